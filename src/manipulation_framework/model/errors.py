@@ -1,0 +1,40 @@
+"""Typed exceptions of the core; the ROS edge turns them into result codes."""
+
+
+class ManipulationError(Exception):
+    """Base class of every error raised by the framework core."""
+
+
+class ConfigError(ManipulationError):
+    """A configuration file or value is invalid."""
+
+
+class RobotModelError(ManipulationError):
+    """A robot description is missing, malformed or inconsistent."""
+
+
+class UnknownLinkError(RobotModelError):
+    """A link name does not exist in the robot model."""
+
+
+class ChainError(RobotModelError):
+    """Two links do not form a serial kinematic chain."""
+
+
+class UnknownGroupError(ManipulationError):
+    """A move group name is not configured."""
+
+
+class InvalidPoseError(ManipulationError, ValueError):
+    """A pose has NaN/inf values, a zero quaternion or a wrong shape."""
+
+
+class InvalidJointStateError(ManipulationError, ValueError):
+    """A joint configuration has the wrong size or non-finite values."""
+
+
+class UnknownNameError(ManipulationError, KeyError):
+    """A name asked of a registry is not registered."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""

@@ -1,0 +1,1 @@
+"""Robot model (URDF), move groups and kinematics (FK, Jacobian, IK solvers)."""

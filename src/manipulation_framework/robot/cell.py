@@ -1,0 +1,216 @@
+"""A robot cell composed into one URDF: fixtures, a robot mounted in the world, tools on its links."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.errors import ConfigError, RobotModelError
+from ..model.geometry import matrix_to_rpy, rpy_to_matrix, transform
+from .resources import resolve_uri
+from .urdf_model import RobotModel, parse_urdf
+
+#: primitive fixture shapes and how many dimensions each takes
+_SHAPES = {"box": 3, "cylinder": 2, "sphere": 1}
+
+
+@dataclass(frozen=True)
+class Mount:
+    """Where a part is attached: a parent link and an origin (xyz, rpy) in it."""
+
+    parent: str
+    xyz: tuple[float, ...] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, ...] = (0.0, 0.0, 0.0)
+
+    def matrix(self) -> np.ndarray:
+        """The parent->part transform."""
+        return transform(rpy_to_matrix(*self.rpy), self.xyz)
+
+
+@dataclass(frozen=True)
+class Fixture:
+    """A fixed collision body of the cell (table, wall ...), one primitive shape."""
+
+    name: str
+    mount: Mount
+    shape: str
+    dimensions: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Part:
+    """A URDF (robot or tool) attached to the cell at `mount`."""
+
+    urdf: str
+    mount: Mount
+
+
+@dataclass
+class CellConfig:
+    """The parts of a cell, as read from the `cell:` section of a cell YAML file."""
+
+    name: str
+    robot: Part
+    world_link: str = "world"
+    fixtures: list[Fixture] = field(default_factory=list)
+    tools: list[Part] = field(default_factory=list)
+    base_dir: Path | None = None
+
+
+def _vector(data: dict, key: str, size: int, where: str) -> tuple[float, ...]:
+    value = data.get(key, [0.0] * size)
+    if not isinstance(value, (list, tuple)) or len(value) != size:
+        raise ConfigError(f"{where}.{key}: expected a list of {size} numbers, got {value!r}")
+    try:
+        return tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{where}.{key}: expected numbers, got {value!r}") from None
+
+
+def _mount(data: dict, where: str, default_parent: str | None = None) -> Mount:
+    parent = data.get("parent", default_parent)
+    if not isinstance(parent, str) or not parent:
+        raise ConfigError(f"{where}.parent: a parent link name is required")
+    return Mount(parent, _vector(data, "xyz", 3, where), _vector(data, "rpy", 3, where))
+
+
+def _part(data: Any, where: str, world: str) -> Part:
+    if not isinstance(data, dict) or not isinstance(data.get("urdf"), str):
+        raise ConfigError(f"{where}.urdf: a URDF path or package:// URI is required")
+    return Part(data["urdf"], _mount(data, where, world))
+
+
+def _fixture(data: Any, where: str, world: str) -> Fixture:
+    if not isinstance(data, dict) or not isinstance(data.get("name"), str):
+        raise ConfigError(f"{where}.name: a fixture needs a name")
+    shapes = [s for s in _SHAPES if s in data]
+    if len(shapes) != 1:
+        raise ConfigError(f"{where}: give exactly one of {sorted(_SHAPES)}")
+    shape = shapes[0]
+    size = _SHAPES[shape]
+    dims = data[shape] if isinstance(data[shape], list) else [data[shape]]
+    dims = _vector({shape: dims}, shape, size, where)
+    if any(d <= 0 for d in dims):
+        raise ConfigError(f"{where}.{shape}: dimensions must be positive, got {list(dims)}")
+    return Fixture(data["name"], _mount(data, where, world), shape, dims)
+
+
+def parse_cell(data: Any, base_dir: Path | None = None, where: str = "cell") -> CellConfig:
+    """A CellConfig from the `cell:` mapping; raises ConfigError naming the key."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected a mapping")
+    world = data.get("world_link", "world")
+    if "robot" not in data:
+        raise ConfigError(f"{where}.robot: required")
+    fixtures = [_fixture(f, f"{where}.fixtures[{i}]", world) for i, f in enumerate(data.get("fixtures") or [])]
+    tools = [_part(t, f"{where}.tools[{i}]", world) for i, t in enumerate(data.get("tools") or [])]
+    return CellConfig(str(data.get("name", "cell")), _part(data["robot"], f"{where}.robot", world), world,
+                      fixtures, tools, base_dir)
+
+
+def _origin_element(matrix: np.ndarray) -> ET.Element:
+    rpy = matrix_to_rpy(matrix[:3, :3])
+    return ET.Element("origin", xyz=" ".join(repr(float(v)) for v in matrix[:3, 3]), rpy=" ".join(repr(v) for v in rpy))
+
+
+def _fixed_joint(name: str, parent: str, child: str, matrix: np.ndarray) -> ET.Element:
+    joint = ET.Element("joint", name=name, type="fixed")
+    joint.append(_origin_element(matrix))
+    ET.SubElement(joint, "parent", link=parent)
+    ET.SubElement(joint, "child", link=child)
+    return joint
+
+
+def _fixture_link(fixture: Fixture) -> ET.Element:
+    link = ET.Element("link", name=fixture.name)
+    for tag in ("visual", "collision"):
+        body = ET.SubElement(link, tag)
+        geometry = ET.SubElement(body, "geometry")
+        if fixture.shape == "box":
+            ET.SubElement(geometry, "box", size=" ".join(map(repr, fixture.dimensions)))
+        elif fixture.shape == "cylinder":
+            ET.SubElement(geometry, "cylinder", radius=repr(fixture.dimensions[0]), length=repr(fixture.dimensions[1]))
+        else:
+            ET.SubElement(geometry, "sphere", radius=repr(fixture.dimensions[0]))
+    return link
+
+
+def _read_part(part: Part, base_dir: Path | None) -> tuple[ET.Element, Path]:
+    path = resolve_uri(part.urdf, base_dir)
+    try:
+        root = ET.fromstring(path.read_text())
+    except OSError as exc:
+        raise RobotModelError(f"cannot read URDF {part.urdf!r} ({path}): {exc.strerror}") from None
+    except ET.ParseError as exc:
+        raise RobotModelError(f"{path}: malformed URDF XML: {exc}") from None
+    return root, path
+
+
+def _absolute_meshes(root: ET.Element, base_dir: Path) -> None:
+    """Relative mesh paths of a part are made absolute so they survive composition."""
+    for mesh in root.iter("mesh"):
+        uri = mesh.get("filename", "")
+        if uri and "://" not in uri and not uri.startswith("/"):
+            mesh.set("filename", str(base_dir / uri))
+
+
+def _merge(cell: ET.Element, names: set[str], part: ET.Element, mount: Mount, world: str, source: str) -> None:
+    links = [e for e in part if e.tag == "link"]
+    joints = [e for e in part if e.tag == "joint"]
+    children = {j.find("child").get("link") for j in joints if j.find("child") is not None}
+    roots = [link.get("name") for link in links if link.get("name") not in children]
+    if len(roots) != 1:
+        raise RobotModelError(f"{source}: expected one root link, found {roots}")
+    root = roots[0]
+    if root == world:
+        # The part brings its own world link: its joints from it are re-rooted at the mount.
+        for joint in joints:
+            if joint.find("parent").get("link") == world:
+                joint.find("parent").set("link", mount.parent)
+                origin = joint.find("origin")
+                xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+                rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+                combined = mount.matrix() @ transform(rpy_to_matrix(*rpy), xyz)
+                if origin is not None:
+                    joint.remove(origin)
+                joint.insert(0, _origin_element(combined))
+        links = [link for link in links if link.get("name") != world]
+    for elem in links + joints:
+        key = (elem.tag, elem.get("name"))
+        if key in names:
+            raise RobotModelError(f"{source}: {elem.tag} {elem.get('name')!r} already exists in the cell")
+        names.add(key)
+    for elem in part:
+        if elem.tag in ("material",) or elem in links or elem in joints:
+            cell.append(elem)
+    if root != world:
+        name = f"{mount.parent}_to_{root}"
+        names.add(("joint", name))
+        cell.append(_fixed_joint(name, mount.parent, root, mount.matrix()))
+
+
+def compose_cell(config: CellConfig) -> str:
+    """The URDF text of the whole cell."""
+    cell = ET.Element("robot", name=config.name)
+    ET.SubElement(cell, "link", name=config.world_link)
+    names: set[tuple[str, str]] = {("link", config.world_link)}
+    for fixture in config.fixtures:
+        names |= {("link", fixture.name), ("joint", f"{fixture.name}_joint")}
+        cell.append(_fixture_link(fixture))
+        cell.append(_fixed_joint(f"{fixture.name}_joint", fixture.mount.parent, fixture.name, fixture.mount.matrix()))
+    for part in [config.robot, *config.tools]:
+        root, path = _read_part(part, config.base_dir)
+        _absolute_meshes(root, path.parent)
+        _merge(cell, names, root, part.mount, config.world_link, str(path))
+    ET.indent(cell)
+    return ET.tostring(cell, encoding="unicode")
+
+
+def load_cell_model(config: CellConfig) -> tuple[RobotModel, str]:
+    """The robot model of the composed cell and its URDF text (for robot_description)."""
+    xml = compose_cell(config)
+    return parse_urdf(xml, config.base_dir, source=f"cell {config.name!r}"), xml

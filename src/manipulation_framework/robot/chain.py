@@ -1,0 +1,179 @@
+"""A serial kinematic chain between two links: FK, Jacobian and joint limits, batched with numpy."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.errors import ChainError, InvalidJointStateError
+from .urdf_model import Joint, RobotModel
+
+TWO_PI = 2.0 * math.pi
+
+
+def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) about a unit axis by N angles (Rodrigues)."""
+    x, y, z = axis
+    c, s = np.cos(angles), np.sin(angles)
+    v = 1.0 - c
+    out = np.empty(angles.shape + (3, 3))
+    out[..., 0, 0] = c + x * x * v
+    out[..., 0, 1] = x * y * v - z * s
+    out[..., 0, 2] = x * z * v + y * s
+    out[..., 1, 0] = y * x * v + z * s
+    out[..., 1, 1] = c + y * y * v
+    out[..., 1, 2] = y * z * v - x * s
+    out[..., 2, 0] = z * x * v - y * s
+    out[..., 2, 1] = z * y * v + x * s
+    out[..., 2, 2] = c + z * z * v
+    return out
+
+
+@dataclass(frozen=True)
+class ChainJoint:
+    """An actuated joint of a chain, with the fixed transform that precedes it."""
+
+    name: str
+    type: str
+    axis: np.ndarray
+    pre: np.ndarray
+    lower: float
+    upper: float
+    velocity: float
+
+
+class KinematicChain:
+    """The actuated joints from a base link to a tip link, with fixed segments folded in."""
+
+    def __init__(self, model: RobotModel, base: str, tip: str) -> None:
+        path = model.chain(base, tip)
+        self.model = model
+        self.base = base
+        self.tip = tip
+        self.urdf_joints: list[Joint] = path
+        joints: list[ChainJoint] = []
+        pending = np.eye(4)
+        for joint in path:
+            if joint.type == "fixed":
+                pending = pending @ joint.origin
+                continue
+            if joint.type not in ("revolute", "continuous", "prismatic"):
+                raise ChainError(f"joint {joint.name!r} in {base!r} -> {tip!r} is {joint.type}: not supported in a chain")
+            if joint.mimic is not None:
+                raise ChainError(f"joint {joint.name!r} in {base!r} -> {tip!r} mimics {joint.mimic.joint!r}")
+            lim = joint.limits
+            joints.append(ChainJoint(joint.name, joint.type, joint.axis, pending @ joint.origin, lim.lower, lim.upper, lim.velocity))
+            pending = np.eye(4)
+        if not joints:
+            raise ChainError(f"{base!r} -> {tip!r} has no actuated joint")
+        self.joints = tuple(joints)
+        self.post = pending
+        self.joint_names = [j.name for j in joints]
+        self.lower = np.array([j.lower for j in joints])
+        self.upper = np.array([j.upper for j in joints])
+        self.velocity_limits = np.array([j.velocity for j in joints])
+        self.revolute = np.array([j.type != "prismatic" for j in joints])
+        self._lower_list = self.lower.tolist()
+        self._upper_list = self.upper.tolist()
+        self._revolute_list = self.revolute.tolist()
+
+    @property
+    def dof(self) -> int:
+        """Number of actuated joints."""
+        return len(self.joints)
+
+    def check_configuration(self, q: np.ndarray) -> np.ndarray:
+        """`q` as a float array of shape (..., dof); raises InvalidJointStateError on size or NaN/inf."""
+        arr = np.asarray(q, dtype=float)
+        if arr.shape[-1:] != (self.dof,):
+            raise InvalidJointStateError(f"expected {self.dof} joint values for {self.joint_names}, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise InvalidJointStateError(f"joint values have NaN or inf: {arr.tolist()}")
+        return arr
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """Base->tip transform (4, 4) for one configuration, or (N, 4, 4) for N configurations."""
+        return self.fk_frames(q)[-1]
+
+    def fk_frames(self, q: np.ndarray) -> list[np.ndarray]:
+        """Base->frame transforms after each joint, then base->tip, as (..., 4, 4) arrays."""
+        arr = self.check_configuration(q)
+        batch = arr.shape[:-1]
+        current = np.broadcast_to(np.eye(4), batch + (4, 4))
+        frames = []
+        for i, joint in enumerate(self.joints):
+            motion = np.broadcast_to(np.eye(4), batch + (4, 4)).copy()
+            if joint.type == "prismatic":
+                motion[..., :3, 3] = arr[..., i, None] * joint.axis
+            else:
+                motion[..., :3, :3] = _rotations(joint.axis, arr[..., i])
+            current = current @ joint.pre @ motion
+            frames.append(current)
+        frames.append(current @ self.post)
+        return frames
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Geometric Jacobian (6, dof) of the tip in the base frame, rows (v, w)."""
+        frames = self.fk_frames(q)
+        tip = frames[-1][..., :3, 3]
+        jac = np.zeros(tip.shape[:-1] + (6, self.dof))
+        for i, joint in enumerate(self.joints):
+            axis = frames[i][..., :3, :3] @ joint.axis
+            if joint.type == "prismatic":
+                jac[..., :3, i] = axis
+            else:
+                jac[..., :3, i] = np.cross(axis, tip - frames[i][..., :3, 3])
+                jac[..., 3:, i] = axis
+        return jac
+
+    def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+        """True where every joint of `q` (..., dof) lies within its position limits."""
+        arr = np.asarray(q, dtype=float)
+        return np.all((arr >= self.lower - tol) & (arr <= self.upper + tol), axis=-1)
+
+    def nearest_within_limits(self, q: np.ndarray, reference: np.ndarray) -> np.ndarray | None:
+        """The 2*pi-turn variant of `q` within limits closest to `reference`, or None if none is."""
+        out = self.nearest_within_limits_list(q.tolist(), reference.tolist())
+        return None if out is None else np.array(out)
+
+    def nearest_within_limits_list(self, q: list[float], reference: list[float]) -> list[float] | None:
+        """`nearest_within_limits` on plain lists: it runs per IK candidate, where numpy calls cost most."""
+        out = []
+        for value, ref, lo, hi, rev in zip(q, reference, self._lower_list, self._upper_list, self._revolute_list):
+            if rev:
+                value += TWO_PI * round((ref - value) / TWO_PI)
+                if value > hi:
+                    value -= TWO_PI
+                elif value < lo:
+                    value += TWO_PI
+            if value < lo - 1e-9 or value > hi + 1e-9:
+                return None
+            out.append(value)
+        return out
+
+    def turn_variants(self, q: np.ndarray) -> np.ndarray:
+        """Every 2*pi-turn variant of `q` within limits, shape (M, dof) with M >= 0."""
+        choices = []
+        for i in range(self.dof):
+            if not self.revolute[i] or not math.isfinite(self.upper[i] - self.lower[i]):
+                choices.append(np.array([q[i]]))
+                continue
+            k_lo = math.ceil((self.lower[i] - q[i]) / TWO_PI - 1e-12)
+            k_hi = math.floor((self.upper[i] - q[i]) / TWO_PI + 1e-12)
+            choices.append(q[i] + TWO_PI * np.arange(k_lo, k_hi + 1))
+        grids = np.meshgrid(*choices, indexing="ij")
+        variants = np.stack([g.reshape(-1) for g in grids], axis=-1)
+        return variants[self.within_limits(variants)]
+
+    def random_configurations(self, count: int, rng: np.random.Generator) -> np.ndarray:
+        """`count` uniform samples within limits (continuous joints in [-pi, pi])."""
+        lo = np.where(np.isfinite(self.lower), self.lower, -math.pi)
+        hi = np.where(np.isfinite(self.upper), self.upper, math.pi)
+        return rng.uniform(lo, hi, size=(count, self.dof))
+
+    def middle_configuration(self) -> np.ndarray:
+        """The middle of the joint limits (0 for unbounded joints)."""
+        mid = 0.5 * (self.lower + self.upper)
+        return np.where(np.isfinite(mid), mid, 0.0)

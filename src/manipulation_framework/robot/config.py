@@ -1,0 +1,82 @@
+"""Loading a cell YAML file: the composed robot model and its move groups."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..model.errors import ConfigError, ManipulationError, UnknownGroupError
+from .cell import load_cell_model, parse_cell
+from .move_group import MoveGroup, MoveGroupConfig
+from .urdf_model import RobotModel
+
+_GROUP_KEYS = {f.name for f in dataclasses.fields(MoveGroupConfig)} - {"name"}
+
+
+@dataclass
+class Robot:
+    """A composed cell: its model, its URDF text and its move groups by name."""
+
+    model: RobotModel
+    urdf: str
+    groups: dict[str, MoveGroup]
+
+    def group(self, name: str) -> MoveGroup:
+        """The move group called `name`; raises UnknownGroupError listing the configured ones."""
+        try:
+            return self.groups[name]
+        except KeyError:
+            raise UnknownGroupError(f"unknown move group {name!r} (configured: {sorted(self.groups)})") from None
+
+
+def parse_group(name: str, data: Any, where: str) -> MoveGroupConfig:
+    """A MoveGroupConfig from its YAML mapping; unknown or missing keys are errors."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected a mapping")
+    unknown = set(data) - _GROUP_KEYS
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(_GROUP_KEYS)})")
+    for key in ("base_link", "tip_link"):
+        if not isinstance(data.get(key), str) or not data[key]:
+            raise ConfigError(f"{where}.{key}: a link name is required")
+    values = dict(data)
+    for key in ("preferred_configuration", "joint_weights"):
+        if values.get(key) is not None:
+            values[key] = tuple(values[key])
+    return MoveGroupConfig(name=name, **values)
+
+
+def build_robot(data: dict, base_dir: Path | None, source: str) -> Robot:
+    """A Robot from a parsed cell document (`cell:` and `move_groups:` sections)."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping at the top level")
+    model, urdf = load_cell_model(parse_cell(data.get("cell"), base_dir, where=f"{source}: cell"))
+    groups_data = data.get("move_groups")
+    if not isinstance(groups_data, dict) or not groups_data:
+        raise ConfigError(f"{source}: move_groups: at least one move group is required")
+    groups = {}
+    for name, group in groups_data.items():
+        where = f"{source}: move_groups.{name}"
+        try:
+            groups[name] = MoveGroup(model, parse_group(name, group, where))
+        except ConfigError:
+            raise
+        except ManipulationError as exc:
+            raise ConfigError(f"{where}: {exc}") from exc
+    return Robot(model, urdf, groups)
+
+
+def load_robot(path: str | Path) -> Robot:
+    """A Robot from a cell YAML file; errors name the file and key."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ConfigError(f"cannot read cell file {path}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: invalid YAML: {exc}") from None
+    return build_robot(data, path.parent, str(path))
