@@ -9,7 +9,7 @@ cell:
     parent: world
     xyz: [0.0, 0.0, 0.8]
   tools:
-    - {urdf: ../tools/parallel_gripper_2f140.urdf, parent: tool0}
+    - {urdf: package://manipulation_framework/config/tools/parallel_gripper_2f140.urdf, parent: tool0}
 
 move_groups:
   manipulator:

@@ -10,6 +10,11 @@ from urllib.parse import unquote, urlparse
 from ..model.errors import RobotModelError
 
 
+#: this package's own root (src/manipulation_framework/robot -> repository root), found without ROS
+_OWN_NAME = "manipulation_framework"
+_OWN_ROOT = Path(__file__).resolve().parents[3]
+
+
 def _package_roots() -> list[Path]:
     """Folders that may hold ROS packages: ROS_PACKAGE_PATH, then cmeel prefixes (PyPI robot data)."""
     roots = [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
@@ -39,6 +44,8 @@ def resolve_uri(uri: str, base_dir: Path | None = None, packages: dict[str, str]
         name, rel = parsed.netloc, unquote(parsed.path).lstrip("/")
         if packages and name in packages:
             root = Path(packages[name])
+        elif name == _OWN_NAME and (_OWN_ROOT / "package.xml").is_file():
+            root = _OWN_ROOT
         else:
             root = _find_package(name, _package_roots())
         if root is None:

@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(manipulation_framework)
+
+find_package(catkin REQUIRED COMPONENTS
+  message_generation
+  std_msgs
+  geometry_msgs
+  sensor_msgs
+  trajectory_msgs
+)
+
+catkin_python_setup()
+
+add_message_files(FILES
+  ErrorCodes.msg
+  JointPositions.msg
+)
+
+add_service_files(FILES
+  GetPositionFK.srv
+  GetPositionIK.srv
+)
+
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs sensor_msgs trajectory_msgs)
+
+catkin_install_python(PROGRAMS
+  scripts/kinematics_server
+  scripts/kinematics_demo
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
+)
+
+install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  add_rostest(test/ros/kinematics.test)
+endif()

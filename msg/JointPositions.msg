@@ -1,0 +1,2 @@
+# One joint configuration, in the joint order given beside it.
+float64[] positions

@@ -1,0 +1,1 @@
+"""ROS glue: nodes, services and msg <-> model conversions (the only layer importing rospy)."""

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The whole suite: pytest unit tests, then every rostest launch file in test/ros/.
+# Exits non-zero when a test fails or when no test ran; ends with one summary line.
+set -uo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
+passed=0 failed=0 status=0
+
+if [ "${1:-}" != "--rostest-only" ]; then
+  python -m pytest -q test/unit -p no:cacheprovider --junitxml=.cache/pytest.xml
+  rc=$?
+  if [ $rc -ne 0 ]; then status=1; fi
+  read -r p f < <(python - <<'PY'
+import xml.etree.ElementTree as ET
+try:
+    s = ET.parse(".cache/pytest.xml").getroot()
+    s = s if s.tag == "testsuite" else s[0]
+    t, f, e, sk = (int(s.get(k, 0)) for k in ("tests", "failures", "errors", "skipped"))
+    print(t - f - e - sk, f + e)
+except Exception:
+    print(0, 1)
+PY
+)
+  passed=$((passed + p)); failed=$((failed + f))
+fi
+
+for launch in test/ros/*.test; do
+  [ -e "$launch" ] || continue
+  name=$(basename "$launch")
+  echo "=== rostest $name"
+  out=$(rostest --text manipulation_framework "$name" 2>&1)
+  rc=$?
+  echo "$out" | grep -E 'SUMMARY|RESULT|\* TESTS|\* ERRORS|\* FAILURES|FAILURE|ERROR' | head -n 20
+  t=$(echo "$out" | sed -n 's/^ \* TESTS: \([0-9]*\).*/\1/p' | tail -n1)
+  e=$(echo "$out" | sed -n 's/^ \* ERRORS: \([0-9]*\).*/\1/p' | tail -n1)
+  f=$(echo "$out" | sed -n 's/^ \* FAILURES: \([0-9]*\).*/\1/p' | tail -n1)
+  t=${t:-0} e=${e:-0} f=${f:-0}
+  if [ $rc -ne 0 ] || [ "$t" -eq 0 ]; then
+    status=1
+    echo "$out" | tail -n 60
+    [ $((e + f)) -eq 0 ] && f=1
+  fi
+  passed=$((passed + t - e - f)); failed=$((failed + e + f))
+done
+
+if [ $((passed + failed)) -eq 0 ]; then
+  echo "no test ran"
+  status=1
+fi
+echo "$passed passed, $failed failed"
+exit $status
