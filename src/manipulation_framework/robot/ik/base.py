@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
 from typing import Any
 
@@ -19,10 +20,8 @@ class IkSolver(ABC):
     #: Lower is tried first by `select_solver("auto", ...)`.
     priority = 100
 
-    def __init__(self, chain: KinematicChain, **params: Any) -> None:
+    def __init__(self, chain: KinematicChain) -> None:
         self.chain = chain
-        if params:
-            raise ConfigError(f"IK solver {self.name!r} has no parameter(s) {sorted(params)}")
 
     @classmethod
     def supports(cls, chain: KinematicChain) -> bool:
@@ -45,16 +44,24 @@ class IkSolver(ABC):
 IK_SOLVERS: Registry[type[IkSolver]] = Registry("IK solver")
 
 
+def _build(cls: type[IkSolver], chain: KinematicChain, params: dict[str, Any]) -> IkSolver:
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "chain"}
+    unknown = set(params) - accepted
+    if unknown:
+        raise ConfigError(f"IK solver {cls.name!r}: unknown parameter(s) {sorted(unknown)} (known: {sorted(accepted)})")
+    return cls(chain, **params)
+
+
 def select_solver(name: str, chain: KinematicChain, **params: Any) -> IkSolver:
     """The solver called `name` for `chain`; "auto" takes the first (by priority) that supports it."""
     if name != "auto":
         cls = IK_SOLVERS.get(name)
         if not cls.supports(chain):
             raise ConfigError(f"IK solver {name!r} does not apply to chain {chain.base!r} -> {chain.tip!r}")
-        return cls(chain, **params)
+        return _build(cls, chain, params)
     for _, cls in sorted(IK_SOLVERS, key=lambda item: item[1].priority):
         if cls.supports(chain):
-            return cls(chain, **params)
+            return _build(cls, chain, params)
     raise ConfigError(f"no IK solver applies to chain {chain.base!r} -> {chain.tip!r}")
 
 

@@ -1,0 +1,53 @@
+"""Shared fixtures: the default cells and bare UR10 / Panda chains from example-robot-data."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT / "src") not in sys.path:
+    sys.path.insert(0, str(ROOT / "src"))
+
+from manipulation_framework.robot.chain import KinematicChain  # noqa: E402
+from manipulation_framework.robot.config import load_robot  # noqa: E402
+from manipulation_framework.robot.urdf_model import load_urdf  # noqa: E402
+
+UR10_URDF = "package://example-robot-data/robots/ur_description/urdf/ur10_robot.urdf"
+PANDA_URDF = "package://example-robot-data/robots/panda_description/urdf/panda.urdf"
+
+
+@pytest.fixture(scope="session")
+def ur10_model():
+    return load_urdf(UR10_URDF)
+
+
+@pytest.fixture(scope="session")
+def panda_model():
+    return load_urdf(PANDA_URDF)
+
+
+@pytest.fixture(scope="session")
+def ur10_chain(ur10_model):
+    return KinematicChain(ur10_model, "base_link", "tool0")
+
+
+@pytest.fixture(scope="session")
+def panda_chain(panda_model):
+    return KinematicChain(panda_model, "panda_link0", "panda_link8")
+
+
+@pytest.fixture(scope="session")
+def ur10_cell():
+    return load_robot(ROOT / "config" / "cells" / "ur10_cell.yaml")
+
+
+@pytest.fixture(scope="session")
+def panda_cell():
+    return load_robot(ROOT / "config" / "cells" / "panda_cell.yaml")
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(42)
