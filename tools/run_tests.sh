@@ -7,6 +7,9 @@ cd "$root"
 passed=0 failed=0 status=0
 
 if [ "${1:-}" != "--rostest-only" ]; then
+  echo "=== ruff"
+  ruff check --quiet src scripts bench test tools && ruff format --check --quiet src scripts bench test tools || status=1
+  echo "=== pytest"
   python -m pytest -q test/unit -p no:cacheprovider --junitxml=.cache/pytest.xml
   rc=$?
   if [ $rc -ne 0 ]; then status=1; fi

@@ -57,8 +57,13 @@ class KinematicsServiceTest(unittest.TestCase):
         self.assertTrue(any(max(abs(a - b) for a, b in zip(s.positions, q)) < 1e-6 for s in res.solutions))
         for sol in res.solutions:
             back = self.fk(group=GROUP, positions=sol.positions, frame_id="world").pose.pose
-            self.assertLess(math.dist((back.position.x, back.position.y, back.position.z),
-                                      (pose.pose.position.x, pose.pose.position.y, pose.pose.position.z)), 1e-6)
+            self.assertLess(
+                math.dist(
+                    (back.position.x, back.position.y, back.position.z),
+                    (pose.pose.position.x, pose.pose.position.y, pose.pose.position.z),
+                ),
+                1e-6,
+            )
 
     def test_non_normalised_quaternion_is_accepted(self):
         pose = self.target(HOME)
@@ -88,9 +93,16 @@ class KinematicsServiceTest(unittest.TestCase):
         unknown_frame.header.frame_id = "camera_link"
         cases.append((self.solve(unknown_frame), ErrorCodes.INVALID_LINK_NAME, "camera_link"))
         cases.append((self.solve(good, seed=[0.0, 1.0]), ErrorCodes.INVALID_ROBOT_STATE, "expected 6"))
-        cases.append((self.fk(group=GROUP, positions=[0.0] * 5, frame_id=""), ErrorCodes.INVALID_ROBOT_STATE, "expected 6"))
-        cases.append((self.fk(group=GROUP, positions=HOME, frame_id="wrist_1_link"),
-                      ErrorCodes.FRAME_TRANSFORM_FAILURE, "not rigidly connected"))
+        cases.append(
+            (self.fk(group=GROUP, positions=[0.0] * 5, frame_id=""), ErrorCodes.INVALID_ROBOT_STATE, "expected 6")
+        )
+        cases.append(
+            (
+                self.fk(group=GROUP, positions=HOME, frame_id="wrist_1_link"),
+                ErrorCodes.FRAME_TRANSFORM_FAILURE,
+                "not rigidly connected",
+            )
+        )
         for res, code, fragment in cases:
             self.assertEqual(res.code.val, code, res.message)
             self.assertIn(fragment, res.message)

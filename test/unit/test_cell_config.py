@@ -5,14 +5,13 @@ import copy
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT
 
 from manipulation_framework.model.errors import ConfigError, RobotModelError, UnknownGroupError
-from manipulation_framework.robot.chain import KinematicChain
 from manipulation_framework.robot.cell import compose_cell, parse_cell
+from manipulation_framework.robot.chain import KinematicChain
 from manipulation_framework.robot.config import build_robot, load_robot
 from manipulation_framework.robot.urdf_model import Box, parse_urdf
-
-from conftest import ROOT
 
 CELL_FILE = ROOT / "config" / "cells" / "ur10_cell.yaml"
 
@@ -50,20 +49,26 @@ def test_unknown_group(ur10_cell):
         ur10_cell.group("arm")
 
 
-@pytest.mark.parametrize("edit, fragment", [
-    (lambda d: d["move_groups"]["manipulator"].update(tip_lnk="x"), "unknown key.*tip_lnk"),
-    (lambda d: d["move_groups"]["manipulator"].pop("base_link"), "base_link: a link name is required"),
-    (lambda d: d["move_groups"]["manipulator"].update(tip_link="nowhere"), "manipulator.*nowhere"),
-    (lambda d: d["move_groups"]["manipulator"].update(preferred_configuration=[9, 0, 0, 0, 0, 0]), "outside the joint limits"),
-    (lambda d: d["move_groups"]["manipulator"].update(joint_weights=[1, 1]), "joint_weights needs 6"),
-    (lambda d: d["move_groups"]["manipulator"].update(ik_solver="magic"), "unknown IK solver 'magic'"),
-    (lambda d: d["move_groups"]["manipulator"].update(tool_link="gripper_left_finger"), "not rigid"),
-    (lambda d: d.pop("move_groups"), "at least one move group"),
-    (lambda d: d["cell"].pop("robot"), "cell.robot: required"),
-    (lambda d: d["cell"]["fixtures"][0].update(box=[1, -1, 1]), r"fixtures\[0\].box: dimensions must be positive"),
-    (lambda d: d["cell"]["fixtures"][0].update(sphere=0.3), r"fixtures\[0\]: give exactly one"),
-    (lambda d: d["cell"]["robot"].update(xyz=[0, 0]), "robot.xyz: expected a list of 3"),
-])
+@pytest.mark.parametrize(
+    "edit, fragment",
+    [
+        (lambda d: d["move_groups"]["manipulator"].update(tip_lnk="x"), "unknown key.*tip_lnk"),
+        (lambda d: d["move_groups"]["manipulator"].pop("base_link"), "base_link: a link name is required"),
+        (lambda d: d["move_groups"]["manipulator"].update(tip_link="nowhere"), "manipulator.*nowhere"),
+        (
+            lambda d: d["move_groups"]["manipulator"].update(preferred_configuration=[9, 0, 0, 0, 0, 0]),
+            "outside the joint limits",
+        ),
+        (lambda d: d["move_groups"]["manipulator"].update(joint_weights=[1, 1]), "joint_weights needs 6"),
+        (lambda d: d["move_groups"]["manipulator"].update(ik_solver="magic"), "unknown IK solver 'magic'"),
+        (lambda d: d["move_groups"]["manipulator"].update(tool_link="gripper_left_finger"), "not rigid"),
+        (lambda d: d.pop("move_groups"), "at least one move group"),
+        (lambda d: d["cell"].pop("robot"), "cell.robot: required"),
+        (lambda d: d["cell"]["fixtures"][0].update(box=[1, -1, 1]), r"fixtures\[0\].box: dimensions must be positive"),
+        (lambda d: d["cell"]["fixtures"][0].update(sphere=0.3), r"fixtures\[0\]: give exactly one"),
+        (lambda d: d["cell"]["robot"].update(xyz=[0, 0]), "robot.xyz: expected a list of 3"),
+    ],
+)
 def test_invalid_cell_configuration_names_the_key(cell_doc, edit, fragment):
     doc = copy.deepcopy(cell_doc)
     edit(doc)
@@ -89,9 +94,11 @@ def test_missing_and_invalid_files(tmp_path):
 
 def test_part_without_world_link_gets_a_mount_joint(tmp_path):
     tool = tmp_path / "tool.urdf"
-    tool.write_text('<robot name="t"><link name="t_base"/><link name="t_tip"/>'
-                    '<joint name="tj" type="fixed"><parent link="t_base"/><child link="t_tip"/>'
-                    '<origin xyz="0 0 0.1"/></joint></robot>')
+    tool.write_text(
+        '<robot name="t"><link name="t_base"/><link name="t_tip"/>'
+        '<joint name="tj" type="fixed"><parent link="t_base"/><child link="t_tip"/>'
+        '<origin xyz="0 0 0.1"/></joint></robot>'
+    )
     config = parse_cell({"robot": {"urdf": str(tool), "parent": "world", "xyz": [1, 2, 3], "rpy": [0, 0, 1.0]}})
     model = parse_urdf(compose_cell(config))
     T = model.rigid_transform("world", "t_tip")

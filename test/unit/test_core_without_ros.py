@@ -9,7 +9,8 @@ from conftest import ROOT
 import manipulation_framework
 
 CORE = sorted(
-    m.name for m in pkgutil.walk_packages(manipulation_framework.__path__, "manipulation_framework.")
+    m.name
+    for m in pkgutil.walk_packages(manipulation_framework.__path__, "manipulation_framework.")
     if ".ros" not in m.name and not m.name.endswith((".msg", ".srv")) and "._" not in m.name
 )
 

@@ -7,7 +7,15 @@ import pytest
 
 from manipulation_framework.model.errors import InvalidPoseError
 from manipulation_framework.model.geometry import (
-    Pose, invert, matrix_to_pose, matrix_to_quaternion, matrix_to_rpy, pose_error, quaternion_to_matrix, rpy_to_matrix)
+    Pose,
+    invert,
+    matrix_to_pose,
+    matrix_to_quaternion,
+    matrix_to_rpy,
+    pose_error,
+    quaternion_to_matrix,
+    rpy_to_matrix,
+)
 
 
 def test_quaternion_round_trip(rng):

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from manipulation_framework.model.errors import (
-    ChainError, ConfigError, InvalidJointStateError, InvalidPoseError, UnknownLinkError, UnknownNameError)
+    ChainError,
+    ConfigError,
+    InvalidJointStateError,
+    InvalidPoseError,
+    UnknownLinkError,
+    UnknownNameError,
+)
 from manipulation_framework.model.geometry import Pose, pose_error
 from manipulation_framework.robot.ik import select_solver
 from manipulation_framework.robot.ik.ur_geometry import derive_dh
@@ -133,13 +139,16 @@ def test_unreachable_pose_gives_empty_result(ur10_cell, panda_cell):
         assert not result and result.solutions.shape == (0, group.dof)
 
 
-@pytest.mark.parametrize("pose, fragment", [
-    (Pose((math.nan, 0, 0), (0, 0, 0, 1)), "NaN or inf"),
-    (Pose((0, math.inf, 0), (0, 0, 0, 1)), "NaN or inf"),
-    (Pose((0, 0, 0), (0, 0, 0, 0)), "quaternion is zero"),
-    (Pose((0, 0, 0), (0, 0, math.nan, 1)), "NaN or inf"),
-    (Pose((0, 0), (0, 0, 0, 1)), "needs 3 values"),
-])
+@pytest.mark.parametrize(
+    "pose, fragment",
+    [
+        (Pose((math.nan, 0, 0), (0, 0, 0, 1)), "NaN or inf"),
+        (Pose((0, math.inf, 0), (0, 0, 0, 1)), "NaN or inf"),
+        (Pose((0, 0, 0), (0, 0, 0, 0)), "quaternion is zero"),
+        (Pose((0, 0, 0), (0, 0, math.nan, 1)), "NaN or inf"),
+        (Pose((0, 0), (0, 0, 0, 1)), "needs 3 values"),
+    ],
+)
 def test_bad_poses_are_typed_errors(ur10_cell, pose, fragment):
     with pytest.raises(InvalidPoseError, match=fragment):
         ur10_cell.group("manipulator").ik(pose)

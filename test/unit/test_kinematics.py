@@ -19,8 +19,9 @@ def dh_fk(q):
     out = np.eye(4)
     for theta, d, a, alpha in zip(q, UR10_D, UR10_A, UR10_ALPHA):
         ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
-        out = out @ np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
-                              [0, sa, ca, d], [0, 0, 0, 1]])
+        out = out @ np.array(
+            [[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1]]
+        )
     return out
 
 
@@ -83,7 +84,7 @@ def test_turn_variants_respect_limits(ur10_chain):
     q = np.array([0.5, -1.0, 1.0, 0.2, -0.3, 3.0])
     variants = ur10_chain.turn_variants(q)
     # joints 1,2,4,5,6 have +-2pi limits (two turns each), the elbow +-pi (one)
-    assert len(variants) == 2 ** 5
+    assert len(variants) == 2**5
     assert np.all(ur10_chain.within_limits(variants))
     assert np.allclose(np.mod(variants - q + math.pi, 2 * math.pi) - math.pi, 0, atol=1e-12)
     near = ur10_chain.nearest_within_limits(q + 2 * math.pi, np.zeros(6))

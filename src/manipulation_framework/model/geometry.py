@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -26,13 +26,13 @@ class Pose:
         return pose_to_matrix(self.position, self.orientation)
 
     @classmethod
-    def from_matrix(cls, matrix: np.ndarray, frame: str = "") -> "Pose":
+    def from_matrix(cls, matrix: np.ndarray, frame: str = "") -> Pose:
         """The pose of a 4x4 homogeneous transform."""
         position, quat = matrix_to_pose(matrix)
         return cls(tuple(position), tuple(quat), frame)
 
     @classmethod
-    def from_list(cls, values: Sequence[float], frame: str = "") -> "Pose":
+    def from_list(cls, values: Sequence[float], frame: str = "") -> Pose:
         """A pose from [x, y, z, qx, qy, qz, qw] (the seed-2 YAML goal form)."""
         if len(values) != 7:
             raise InvalidPoseError(f"pose list needs 7 values [x, y, z, qx, qy, qz, qw], got {len(values)}")

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Callable, Generic, Iterator, TypeVar
+from collections.abc import Callable, Iterator
+from typing import Generic, TypeVar
 
 from .errors import UnknownNameError
 
@@ -32,7 +33,9 @@ class Registry(Generic[T]):
         try:
             return self._entries[name]
         except KeyError:
-            raise UnknownNameError(f"unknown {self.kind} {name!r} (known: {', '.join(sorted(self._entries))})") from None
+            raise UnknownNameError(
+                f"unknown {self.kind} {name!r} (known: {', '.join(sorted(self._entries))})"
+            ) from None
 
     def names(self) -> list[str]:
         """Registered names, in registration order."""

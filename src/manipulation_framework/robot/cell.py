@@ -108,8 +108,9 @@ def parse_cell(data: Any, base_dir: Path | None = None, where: str = "cell") -> 
         raise ConfigError(f"{where}.robot: required")
     fixtures = [_fixture(f, f"{where}.fixtures[{i}]", world) for i, f in enumerate(data.get("fixtures") or [])]
     tools = [_part(t, f"{where}.tools[{i}]", world) for i, t in enumerate(data.get("tools") or [])]
-    return CellConfig(str(data.get("name", "cell")), _part(data["robot"], f"{where}.robot", world), world,
-                      fixtures, tools, base_dir)
+    return CellConfig(
+        str(data.get("name", "cell")), _part(data["robot"], f"{where}.robot", world), world, fixtures, tools, base_dir
+    )
 
 
 def _origin_element(matrix: np.ndarray) -> ET.Element:

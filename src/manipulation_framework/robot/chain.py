@@ -11,6 +11,7 @@ from ..model.errors import ChainError, InvalidJointStateError
 from .urdf_model import Joint, RobotModel
 
 TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / TWO_PI
 
 
 def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
@@ -60,11 +61,17 @@ class KinematicChain:
                 pending = pending @ joint.origin
                 continue
             if joint.type not in ("revolute", "continuous", "prismatic"):
-                raise ChainError(f"joint {joint.name!r} in {base!r} -> {tip!r} is {joint.type}: not supported in a chain")
+                raise ChainError(
+                    f"joint {joint.name!r} in {base!r} -> {tip!r} is {joint.type}: not supported in a chain"
+                )
             if joint.mimic is not None:
                 raise ChainError(f"joint {joint.name!r} in {base!r} -> {tip!r} mimics {joint.mimic.joint!r}")
             lim = joint.limits
-            joints.append(ChainJoint(joint.name, joint.type, joint.axis, pending @ joint.origin, lim.lower, lim.upper, lim.velocity))
+            joints.append(
+                ChainJoint(
+                    joint.name, joint.type, joint.axis, pending @ joint.origin, lim.lower, lim.upper, lim.velocity
+                )
+            )
             pending = np.eye(4)
         if not joints:
             raise ChainError(f"{base!r} -> {tip!r} has no actuated joint")
@@ -75,9 +82,7 @@ class KinematicChain:
         self.upper = np.array([j.upper for j in joints])
         self.velocity_limits = np.array([j.velocity for j in joints])
         self.revolute = np.array([j.type != "prismatic" for j in joints])
-        self._lower_list = self.lower.tolist()
-        self._upper_list = self.upper.tolist()
-        self._revolute_list = self.revolute.tolist()
+        self._limit_rows = tuple(zip(self.lower.tolist(), self.upper.tolist(), self.revolute.tolist()))
 
     @property
     def dof(self) -> int:
@@ -88,7 +93,9 @@ class KinematicChain:
         """`q` as a float array of shape (..., dof); raises InvalidJointStateError on size or NaN/inf."""
         arr = np.asarray(q, dtype=float)
         if arr.shape[-1:] != (self.dof,):
-            raise InvalidJointStateError(f"expected {self.dof} joint values for {self.joint_names}, got shape {arr.shape}")
+            raise InvalidJointStateError(
+                f"expected {self.dof} joint values for {self.joint_names}, got shape {arr.shape}"
+            )
         if not np.all(np.isfinite(arr)):
             raise InvalidJointStateError(f"joint values have NaN or inf: {arr.tolist()}")
         return arr
@@ -141,14 +148,14 @@ class KinematicChain:
     def nearest_within_limits_list(self, q: list[float], reference: list[float]) -> list[float] | None:
         """`nearest_within_limits` on plain lists: it runs per IK candidate, where numpy calls cost most."""
         out = []
-        for value, ref, lo, hi, rev in zip(q, reference, self._lower_list, self._upper_list, self._revolute_list):
+        for value, ref, (lo, hi, rev) in zip(q, reference, self._limit_rows):
             if rev:
-                value += TWO_PI * round((ref - value) / TWO_PI)
+                value += TWO_PI * round((ref - value) * _INV_TWO_PI)
                 if value > hi:
                     value -= TWO_PI
                 elif value < lo:
                     value += TWO_PI
-            if value < lo - 1e-9 or value > hi + 1e-9:
+            if not lo - 1e-9 <= value <= hi + 1e-9:
                 return None
             out.append(value)
         return out

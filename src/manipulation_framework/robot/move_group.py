@@ -65,8 +65,9 @@ class MoveGroup:
         self.end_link = end
         self.joint_names = list(self.chain.joint_names)
         dof = self.chain.dof
-        self.preferred = self._vector(config.preferred_configuration, dof, "preferred_configuration",
-                                      self.chain.middle_configuration())
+        self.preferred = self._vector(
+            config.preferred_configuration, dof, "preferred_configuration", self.chain.middle_configuration()
+        )
         self.weights = self._vector(config.joint_weights, dof, "joint_weights", np.ones(dof))
         if np.any(self.weights < 0):
             raise ConfigError(f"group {config.name!r}: joint_weights must be >= 0")
@@ -137,7 +138,7 @@ class MoveGroup:
         t0 = time.perf_counter()
         raw = self.solver.solve(target, start, count, self.config.ik_timeout if timeout is None else timeout)
         elapsed = time.perf_counter() - t0
-        solutions, costs = self._sort(np.array(raw).reshape(-1, self.dof))
+        solutions, costs = self._sort(raw)
         return IkResult(solutions, costs, self.solver.name, elapsed)
 
     def ik_batch(
@@ -150,7 +151,8 @@ class MoveGroup:
         targets = self.frame_transform(frame) @ targets
         count = max_solutions or self.config.max_ik_solutions
         t0 = time.perf_counter()
-        raw = self.solver.solve_batch(targets, self.preferred, count, self.config.ik_timeout if timeout is None else timeout)
+        raw = self.solver.solve_batch(
+            targets, self.preferred, count, self.config.ik_timeout if timeout is None else timeout
+        )
         per_pose = (time.perf_counter() - t0) / max(len(targets), 1)
         return [IkResult(*self._sort(sols), self.solver.name, per_pose) for sols in raw]
-

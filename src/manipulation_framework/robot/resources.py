@@ -9,7 +9,6 @@ from urllib.parse import unquote, urlparse
 
 from ..model.errors import RobotModelError
 
-
 #: this package's own root (src/manipulation_framework/robot -> repository root), found without ROS
 _OWN_NAME = "manipulation_framework"
 _OWN_ROOT = Path(__file__).resolve().parents[3]

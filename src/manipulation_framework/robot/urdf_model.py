@@ -126,7 +126,9 @@ class RobotModel:
         try:
             return self.links[name]
         except KeyError:
-            raise UnknownLinkError(f"link {name!r} is not in robot {self.name!r} (links: {sorted(self.links)})") from None
+            raise UnknownLinkError(
+                f"link {name!r} is not in robot {self.name!r} (links: {sorted(self.links)})"
+            ) from None
 
     def parent_joint(self, link: str) -> Joint | None:
         """The joint whose child is `link`, None for the root."""
@@ -156,7 +158,6 @@ class RobotModel:
             out = out @ joint.origin
         return out
 
-
     def rigid_transform(self, frame_a: str, frame_b: str) -> np.ndarray:
         """The constant a->b transform when only fixed joints lie on the tree path between them."""
         ancestors_a = self._ancestors(frame_a)
@@ -164,7 +165,9 @@ class RobotModel:
         try:
             return np.linalg.inv(self.fixed_transform(common, frame_a)) @ self.fixed_transform(common, frame_b)
         except ChainError:
-            raise ChainError(f"{frame_a!r} and {frame_b!r} are not rigidly connected (a joint between them moves)") from None
+            raise ChainError(
+                f"{frame_a!r} and {frame_b!r} are not rigidly connected (a joint between them moves)"
+            ) from None
 
     def _ancestors(self, link: str) -> list[str]:
         self.link(link)
@@ -262,15 +265,28 @@ def _joint(elem: ET.Element) -> Joint:
         if limits.lower > limits.upper:
             raise RobotModelError(f"{where}: lower limit {limits.lower} > upper limit {limits.upper}")
     elif jtype == "continuous" and lim is not None:
-        limits = JointLimits(velocity=_number(lim, "velocity", math.inf, where), effort=_number(lim, "effort", math.inf, where))
+        limits = JointLimits(
+            velocity=_number(lim, "velocity", math.inf, where), effort=_number(lim, "effort", math.inf, where)
+        )
     mimic = None
     mim = elem.find("mimic")
     if mim is not None:
         mimic = Mimic(mim.get("joint", ""), _number(mim, "multiplier", 1.0, where), _number(mim, "offset", 0.0, where))
-    return Joint(name, jtype, parent.get("link"), child.get("link"), _origin(elem.find("origin"), where), axis / max(norm, 1e-300), limits, mimic)
+    return Joint(
+        name,
+        jtype,
+        parent.get("link"),
+        child.get("link"),
+        _origin(elem.find("origin"), where),
+        axis / max(norm, 1e-300),
+        limits,
+        mimic,
+    )
 
 
-def parse_urdf(xml: str, base_dir: Path | None = None, check_files: bool = True, source: str = "<string>") -> RobotModel:
+def parse_urdf(
+    xml: str, base_dir: Path | None = None, check_files: bool = True, source: str = "<string>"
+) -> RobotModel:
     """A RobotModel from URDF text; raises RobotModelError naming what is wrong."""
     if not xml or not xml.strip():
         raise RobotModelError(f"{source}: the robot description is empty")

@@ -29,16 +29,14 @@ class IkSolver(ABC):
         return True
 
     @abstractmethod
-    def solve(self, target: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> list[np.ndarray]:
-        """Up to `max_solutions` distinct configurations within limits reaching `target` (4x4)."""
+    def solve(self, target: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> np.ndarray:
+        """Up to `max_solutions` distinct configurations (M, dof) within limits reaching `target` (4x4)."""
 
-    def solve_batch(self, targets: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> list[np.ndarray]:
+    def solve_batch(
+        self, targets: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float
+    ) -> list[np.ndarray]:
         """Solutions (M_i, dof) for each of N targets (N, 4, 4)."""
-        out = []
-        for target in targets:
-            sols = self.solve(target, seed, max_solutions, timeout)
-            out.append(np.array(sols).reshape(-1, self.chain.dof))
-        return out
+        return [self.solve(target, seed, max_solutions, timeout) for target in targets]
 
 
 IK_SOLVERS: Registry[type[IkSolver]] = Registry("IK solver")

@@ -52,10 +52,10 @@ class KdlNumericSolver(IkSolver):
         self,
         chain: KinematicChain,
         tolerance: float = 1e-5,
-        max_iterations: int = 100,
+        max_iterations: int = 50,
         distinct_tolerance: float = 1e-3,
         seed_table_size: int = 2048,
-        table_seeds: int = 8,
+        table_seeds: int = 16,
         rotation_weight: float = 0.3,
         random_seed: int = 0,
     ) -> None:
@@ -78,7 +78,7 @@ class KdlNumericSolver(IkSolver):
         while True:
             yield self.chain.random_configurations(1, self._rng)[0]
 
-    def solve(self, target: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> list[np.ndarray]:
+    def solve(self, target: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> np.ndarray:
         """Solutions from successive starts until `max_solutions` are found or `timeout` (s) passes."""
         goal = frame_from_matrix(target)
         deadline = time.perf_counter() + timeout
@@ -92,4 +92,4 @@ class KdlNumericSolver(IkSolver):
                         break
             if time.perf_counter() >= deadline:
                 break
-        return found
+        return np.array(found).reshape(-1, self.chain.dof)

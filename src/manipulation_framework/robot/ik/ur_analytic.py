@@ -26,11 +26,21 @@ def _clamp_math(x: float) -> float:
 
 
 _MATH = SimpleNamespace(
-    sin=math.sin, cos=math.cos, atan2=math.atan2, sqrt=math.sqrt, clamp=_clamp_math, abs=abs,
+    sin=math.sin,
+    cos=math.cos,
+    atan2=math.atan2,
+    sqrt=math.sqrt,
+    clamp=_clamp_math,
+    abs=abs,
     where=lambda cond, a, b: a if cond else b,
 )
 _NUMPY = SimpleNamespace(
-    sin=np.sin, cos=np.cos, atan2=np.arctan2, sqrt=np.sqrt, clamp=lambda x: np.clip(x, -1.0, 1.0), abs=np.abs,
+    sin=np.sin,
+    cos=np.cos,
+    atan2=np.arctan2,
+    sqrt=np.sqrt,
+    clamp=lambda x: np.clip(x, -1.0, 1.0),
+    abs=np.abs,
     where=np.where,
 )
 
@@ -151,18 +161,17 @@ class UrAnalyticSolver(IkSolver):
         return dh is not None and dh.is_ur_like()
 
     def _to_joints(self, thetas, reference: list[float]) -> list[float] | None:
-        sign, offset = self.params.sign, self.params.offset
-        q = [sign[i] * (theta - offset[i]) for i, theta in enumerate(thetas)]
+        q = [sign * (theta - offset) for theta, sign, offset in zip(thetas, self.params.sign, self.params.offset)]
         return self.chain.nearest_within_limits_list(q, reference)
 
-    def solve(self, target: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> list[np.ndarray]:
+    def solve(self, target: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> np.ndarray:
         """Every branch within limits (the turn nearest `seed`), at most `max_solutions`."""
         p = self.params
         t06 = p.base_inv @ target @ p.tool_inv
         t = t06[:3, :3].ravel().tolist() + t06[:3, 3].tolist()
         reference = np.asarray(seed, dtype=float).tolist()
         tol = self._distinct
-        found: list[np.ndarray] = []
+        found: list[list[float]] = []
         # the second branch of a pair is skipped where it coincides with the first (gap ~ 0)
         for shoulder in SIGNS:
             sh = _shoulder(p, t, shoulder, _MATH)
@@ -178,10 +187,10 @@ class UrAnalyticSolver(IkSolver):
                         continue
                     q = self._to_joints((sh.theta1, theta2, theta3, theta4, wr.theta5, wr.theta6), reference)
                     if q is not None:
-                        found.append(np.array(q))
+                        found.append(q)
                         if len(found) >= max_solutions:
-                            return found
-        return found
+                            return np.array(found)
+        return np.array(found).reshape(-1, 6)
 
     def solve_all(self, targets: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """All 8 branches of N targets (N, 4, 4): configurations (N, 8, 6) and a validity mask (N, 8)."""
@@ -209,7 +218,9 @@ class UrAnalyticSolver(IkSolver):
             valid[:, j] &= ~np.any(same, axis=-1)
         return q, valid
 
-    def solve_batch(self, targets: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> list[np.ndarray]:
+    def solve_batch(
+        self, targets: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float
+    ) -> list[np.ndarray]:
         """Solutions (M_i, 6) for each of N targets, vectorised over poses and branches."""
         q, valid = self.solve_all(targets, seed)
         return [q[i][valid[i]][:max_solutions] for i in range(len(q))]

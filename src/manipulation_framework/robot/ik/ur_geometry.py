@@ -48,7 +48,17 @@ class DhModel:
     def is_ur_like(self, tol: float = 1e-6) -> bool:
         """True for the UR pattern: a1 = a4 = a5 = a6 = d2 = d3 = 0, alpha = (+-90, 0, 0, +-90, +-90, 0)."""
         half = math.pi / 2
-        zeros = (self.a[0], self.a[3], self.a[4], self.a[5], self.d[1], self.d[2], self.alpha[1], self.alpha[2], self.alpha[5])
+        zeros = (
+            self.a[0],
+            self.a[3],
+            self.a[4],
+            self.a[5],
+            self.d[1],
+            self.d[2],
+            self.alpha[1],
+            self.alpha[2],
+            self.alpha[5],
+        )
         right = (self.alpha[0], self.alpha[3], self.alpha[4])
         return (
             all(abs(v) < tol for v in zeros)
