@@ -2,9 +2,10 @@
 """IK benchmark, TRAC-IK protocol (../shared/BENCHMARKS.md section 1), plus the UR10 batch case.
 
 N random configurations within limits -> FK -> target; each solver gets the target with the
-seed at the middle of the limits, a 5 ms budget and a 1e-5 tolerance (position m and rotation
-rad). A solve counts as a success only when a returned configuration is within limits and
-its FK is within tolerance (checked outside the timed region). Mean time includes failures.
+seed at the middle of the limits, a 5 ms budget and a 1e-5 tolerance. A solve counts as a
+success only when a returned configuration is within limits and every component of the 6-D
+error twist (KDL's diff, the tolerance TRAC-IK and KDL apply) is below 1e-5, checked outside
+the timed region. Mean time includes failures.
 
 Usage:  python bench/ik_bench.py [--samples 10000] [--batch 2400] [--repeats 20]
 Prints a table and one JSON line (prefix "JSON ").
@@ -24,7 +25,7 @@ import PyKDL as kdl
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from manipulation_framework.model.geometry import matrix_to_pose, pose_error  # noqa: E402
+from manipulation_framework.model.geometry import matrix_to_pose  # noqa: E402
 from manipulation_framework.robot.chain import KinematicChain  # noqa: E402
 from manipulation_framework.robot.ik import select_solver  # noqa: E402
 from manipulation_framework.robot.kdl import frame_from_matrix, jnt_array, to_kdl_chain, to_numpy  # noqa: E402
@@ -129,8 +130,8 @@ def succeeded(chain, solutions, target, wrap_limits: bool) -> bool:
                 continue
         if not chain.within_limits(q):
             continue
-        dp, dr = pose_error(chain.fk(q), target)
-        if dp < TOLERANCE and dr < TOLERANCE:
+        twist = kdl.diff(frame_from_matrix(chain.fk(q)), frame_from_matrix(target))
+        if max(abs(twist[i]) for i in range(6)) < TOLERANCE:
             return True
     return False
 
