@@ -14,6 +14,17 @@ TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / TWO_PI
 
 
+def wrap_into_limits(value: float, reference: float, lower: float, upper: float, revolute: bool) -> float | None:
+    """The whole-turn variant of one joint value nearest `reference` within [lower, upper], or None."""
+    if revolute:
+        value += TWO_PI * round((reference - value) * _INV_TWO_PI)
+        if value > upper:
+            value -= TWO_PI
+        elif value < lower:
+            value += TWO_PI
+    return value if lower - 1e-9 <= value <= upper + 1e-9 else None
+
+
 def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Rotation matrices (N, 3, 3) about a unit axis by N angles (Rodrigues)."""
     x, y, z = axis
@@ -149,16 +160,15 @@ class KinematicChain:
         """`nearest_within_limits` on plain lists: it runs per IK candidate, where numpy calls cost most."""
         out = []
         for value, ref, (lo, hi, rev) in zip(q, reference, self._limit_rows):
-            if rev:
-                value += TWO_PI * round((ref - value) * _INV_TWO_PI)
-                if value > hi:
-                    value -= TWO_PI
-                elif value < lo:
-                    value += TWO_PI
-            if not lo - 1e-9 <= value <= hi + 1e-9:
+            value = wrap_into_limits(value, ref, lo, hi, rev)
+            if value is None:
                 return None
             out.append(value)
         return out
+
+    def limit_rows(self) -> tuple[tuple[float, float, bool], ...]:
+        """(lower, upper, revolute) of each joint, as plain Python values."""
+        return self._limit_rows
 
     def turn_variants(self, q: np.ndarray) -> np.ndarray:
         """Every 2*pi-turn variant of `q` within limits, shape (M, dof) with M >= 0."""

@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ...model.errors import ChainError
-from ..chain import TWO_PI, KinematicChain
+from ..chain import TWO_PI, KinematicChain, wrap_into_limits
 from .base import IK_SOLVERS, IkSolver
 from .ur_geometry import derive_dh
 
@@ -153,6 +153,10 @@ class UrAnalyticSolver(IkSolver):
         super().__init__(chain)
         self.params = _Params(chain)
         self._distinct = distinct_tolerance
+        self._rows = tuple(
+            (sign, offset, *limits)
+            for sign, offset, limits in zip(self.params.sign, self.params.offset, chain.limit_rows())
+        )
 
     @classmethod
     def supports(cls, chain: KinematicChain) -> bool:
@@ -160,36 +164,43 @@ class UrAnalyticSolver(IkSolver):
         dh = derive_dh(chain)
         return dh is not None and dh.is_ur_like()
 
-    def _to_joints(self, thetas, reference: list[float]) -> list[float] | None:
-        q = [sign * (theta - offset) for theta, sign, offset in zip(thetas, self.params.sign, self.params.offset)]
-        return self.chain.nearest_within_limits_list(q, reference)
-
     def solve(self, target: np.ndarray, seed: np.ndarray, max_solutions: int, timeout: float) -> np.ndarray:
         """Every branch within limits (the turn nearest `seed`), at most `max_solutions`."""
         p = self.params
         t06 = p.base_inv @ target @ p.tool_inv
         t = t06[:3, :3].ravel().tolist() + t06[:3, 3].tolist()
         reference = np.asarray(seed, dtype=float).tolist()
+        rows = self._rows
+
+        def joint(i: int, theta: float) -> float | None:
+            sign, offset, lower, upper, revolute = rows[i]
+            return wrap_into_limits(sign * (theta - offset), reference[i], lower, upper, revolute)
+
         tol = self._distinct
         found: list[list[float]] = []
-        # the second branch of a pair is skipped where it coincides with the first (gap ~ 0)
+        # Each joint is mapped to the URDF and wrapped into its limits at the stage that computes
+        # it; the second branch of a pair is skipped where it coincides with the first (gap ~ 0).
         for shoulder in SIGNS:
             sh = _shoulder(p, t, shoulder, _MATH)
-            if not sh.valid or (shoulder < 0 and sh.gap < tol):
+            if not sh.valid or (shoulder < 0 and sh.gap < tol) or (q1 := joint(0, sh.theta1)) is None:
                 continue
             for wrist in SIGNS:
                 wr = _wrist(p, t, sh, wrist, _MATH)
                 if not wr.valid or (wrist < 0 and wr.gap < tol):
                     continue
+                q5, q6 = joint(4, wr.theta5), joint(5, wr.theta6)
+                if q5 is None or q6 is None:
+                    continue
                 for elbow in SIGNS:
                     theta2, theta3, theta4, valid, gap = _elbow(p, sh, wr, elbow, _MATH)
                     if not valid or (elbow < 0 and gap < tol):
                         continue
-                    q = self._to_joints((sh.theta1, theta2, theta3, theta4, wr.theta5, wr.theta6), reference)
-                    if q is not None:
-                        found.append(q)
-                        if len(found) >= max_solutions:
-                            return np.array(found)
+                    q2, q3, q4 = joint(1, theta2), joint(2, theta3), joint(3, theta4)
+                    if q2 is None or q3 is None or q4 is None:
+                        continue
+                    found.append([q1, q2, q3, q4, q5, q6])
+                    if len(found) >= max_solutions:
+                        return np.array(found)
         return np.array(found).reshape(-1, 6)
 
     def solve_all(self, targets: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
