@@ -12,6 +12,7 @@ import numpy as np
 
 from ..model.errors import ChainError, RobotModelError, UnknownLinkError
 from ..model.geometry import rpy_to_matrix, transform
+from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 from .resources import resolve_uri
 
 log = logging.getLogger(__name__)
@@ -20,37 +21,6 @@ JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "plan
 ACTUATED = ("revolute", "continuous", "prismatic")
 
 
-@dataclass(frozen=True)
-class Box:
-    """A box with full side lengths (x, y, z)."""
-
-    size: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class Cylinder:
-    """A cylinder along z, centred on its origin."""
-
-    radius: float
-    length: float
-
-
-@dataclass(frozen=True)
-class Sphere:
-    """A sphere centred on its origin."""
-
-    radius: float
-
-
-@dataclass(frozen=True)
-class Mesh:
-    """A mesh file (resolved path) with a per-axis scale."""
-
-    filename: str
-    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
-
-
-Geometry = Box | Cylinder | Sphere | Mesh
 
 
 @dataclass(frozen=True)
