@@ -25,7 +25,7 @@ def wrap_into_limits(value: float, reference: float, lower: float, upper: float,
     return value if lower - 1e-9 <= value <= upper + 1e-9 else None
 
 
-def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+def rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Rotation matrices (N, 3, 3) about a unit axis by N angles (Rodrigues)."""
     x, y, z = axis
     c, s = np.cos(angles), np.sin(angles)
@@ -126,7 +126,7 @@ class KinematicChain:
             if joint.type == "prismatic":
                 motion[..., :3, 3] = arr[..., i, None] * joint.axis
             else:
-                motion[..., :3, :3] = _rotations(joint.axis, arr[..., i])
+                motion[..., :3, :3] = rotations(joint.axis, arr[..., i])
             current = current @ joint.pre @ motion
             frames.append(current)
         frames.append(current @ self.post)

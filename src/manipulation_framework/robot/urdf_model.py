@@ -21,8 +21,6 @@ JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "plan
 ACTUATED = ("revolute", "continuous", "prismatic")
 
 
-
-
 @dataclass(frozen=True)
 class Collision:
     """One collision shape of a link, at `origin` in the link frame."""
@@ -171,7 +169,7 @@ def _number(elem: ET.Element, key: str, default: float, where: str) -> float:
     return _floats(elem.get(key), 1, (default,), f"{where} {key}")[0]
 
 
-def _geometry(elem: ET.Element | None, where: str, base_dir: Path | None, check_files: bool) -> Geometry:
+def _geometry(elem: ET.Element | None, where: str, base_dir: Path | None, check_files: bool, packages) -> Geometry:
     if elem is None or len(elem) == 0:
         raise RobotModelError(f"{where}: <geometry> is missing or empty")
     shape = elem[0]
@@ -185,21 +183,21 @@ def _geometry(elem: ET.Element | None, where: str, base_dir: Path | None, check_
         uri = shape.get("filename")
         if not uri:
             raise RobotModelError(f"{where}: <mesh> has no filename")
-        path = resolve_uri(uri, base_dir)
+        path = resolve_uri(uri, base_dir, packages)
         if check_files and not path.is_file():
             raise RobotModelError(f"{where}: mesh {uri!r} resolves to {path}, which does not exist")
         return Mesh(str(path), _floats(shape.get("scale"), 3, (1.0, 1.0, 1.0), f"{where} mesh scale"))
     raise RobotModelError(f"{where}: unknown geometry <{shape.tag}>")
 
 
-def _link(elem: ET.Element, base_dir: Path | None, check_files: bool) -> Link:
+def _link(elem: ET.Element, base_dir: Path | None, check_files: bool, packages) -> Link:
     name = elem.get("name")
     if not name:
         raise RobotModelError("a <link> has no name")
     collisions = []
     for i, col in enumerate(elem.findall("collision")):
         where = f"link {name!r} collision {i}"
-        geometry = _geometry(col.find("geometry"), where, base_dir, check_files)
+        geometry = _geometry(col.find("geometry"), where, base_dir, check_files, packages)
         collisions.append(Collision(geometry, _origin(col.find("origin"), where)))
     return Link(name, tuple(collisions))
 
@@ -255,9 +253,17 @@ def _joint(elem: ET.Element) -> Joint:
 
 
 def parse_urdf(
-    xml: str, base_dir: Path | None = None, check_files: bool = True, source: str = "<string>"
+    xml: str,
+    base_dir: Path | None = None,
+    check_files: bool = True,
+    source: str = "<string>",
+    packages: dict[str, str] | None = None,
 ) -> RobotModel:
-    """A RobotModel from URDF text; raises RobotModelError naming what is wrong."""
+    """A RobotModel from URDF text; raises RobotModelError naming what is wrong.
+
+    Relative mesh paths resolve against `base_dir`; `packages` maps package names to folders
+    for package:// URIs that ROS_PACKAGE_PATH does not know.
+    """
     if not xml or not xml.strip():
         raise RobotModelError(f"{source}: the robot description is empty")
     try:
@@ -268,7 +274,7 @@ def parse_urdf(
         raise RobotModelError(f"{source}: root element is <{root.tag}>, expected <robot>")
     links: dict[str, Link] = {}
     for elem in root.findall("link"):
-        link = _link(elem, base_dir, check_files)
+        link = _link(elem, base_dir, check_files, packages)
         if link.name in links:
             raise RobotModelError(f"{source}: link {link.name!r} is defined twice")
         links[link.name] = link
@@ -296,11 +302,11 @@ def parse_urdf(
     return model
 
 
-def load_urdf(uri: str, check_files: bool = True) -> RobotModel:
+def load_urdf(uri: str, check_files: bool = True, packages: dict[str, str] | None = None) -> RobotModel:
     """A RobotModel from a URDF file path or package:// / file:// URI."""
-    path = resolve_uri(uri)
+    path = resolve_uri(uri, packages=packages)
     try:
         xml = path.read_text()
     except OSError as exc:
         raise RobotModelError(f"cannot read URDF {uri!r} ({path}): {exc.strerror}") from None
-    return parse_urdf(xml, path.parent, check_files, source=str(path))
+    return parse_urdf(xml, path.parent, check_files, source=str(path), packages=packages)

@@ -1,0 +1,1 @@
+"""Planning scene: world objects, OctoMap, attached objects, allowed collisions; cloned per plan."""

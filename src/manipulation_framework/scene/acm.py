@@ -1,0 +1,111 @@
+"""The allowed-collision matrix: link pairs (and link-object pairs) whose contact is ignored."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import logging
+import os
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import fcl
+import numpy as np
+
+from .robot_body import RobotBody
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class AllowedCollisions:
+    """Unordered name pairs allowed to touch."""
+
+    pairs: frozenset[frozenset[str]] = frozenset()
+
+    def allowed(self, a: str, b: str) -> bool:
+        """True when contact between `a` and `b` is ignored."""
+        return frozenset((a, b)) in self.pairs
+
+    def with_pairs(self, pairs: Iterable[tuple[str, str]]) -> AllowedCollisions:
+        """A copy that also allows `pairs`."""
+        return AllowedCollisions(self.pairs | {frozenset(p) for p in pairs})
+
+
+def adjacent_pairs(body: RobotBody) -> set[tuple[str, str]]:
+    """Each link with geometry and its nearest ancestor with geometry."""
+    out = set()
+    model = body.model
+    for name in body.links:
+        link = name
+        while (joint := model.parent_joint(link)) is not None:
+            link = joint.parent
+            if link in body.links:
+                out.add((name, link))
+                break
+    return out
+
+
+def srdf_pairs(path: str | Path) -> set[tuple[str, str]]:
+    """The <disable_collisions link1 link2> pairs of an SRDF file."""
+    root = ET.parse(path).getroot()
+    return {(e.get("link1"), e.get("link2")) for e in root.iter("disable_collisions")}
+
+
+def _in_collision(a: list[fcl.CollisionObject], b: list[fcl.CollisionObject]) -> bool:
+    request = fcl.CollisionRequest()
+    return any(fcl.collide(x, y, request, fcl.CollisionResult()) > 0 for x in a for y in b)
+
+
+def sampled_pairs(body: RobotBody, samples: int, seed: int = 0) -> set[tuple[str, str]]:
+    """Link pairs that never touch, or always touch, over `samples` random joint states."""
+    rng = np.random.default_rng(seed)
+    names = sorted(body.links)
+    pairs = list(itertools.combinations(names, 2))
+    hits = dict.fromkeys(pairs, 0)
+    objects = body.fcl_objects()
+    joints = [body.model.joints[j] for j in body.tree.variable_joints]
+    lo = np.array([j.limits.lower if np.isfinite(j.limits.lower) else -np.pi for j in joints])
+    hi = np.array([j.limits.upper if np.isfinite(j.limits.upper) else np.pi for j in joints])
+    for q in rng.uniform(lo, hi, size=(samples, len(joints))):
+        body.place(objects, body.tree.link_poses(dict(zip(body.tree.variable_joints, q))))
+        for pair in pairs:
+            if _in_collision(objects[pair[0]], objects[pair[1]]):
+                hits[pair] += 1
+    return {p for p, n in hits.items() if n == 0 or n == samples}
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("MANIPULATION_FRAMEWORK_CACHE", Path.home() / ".cache" / "manipulation_framework"))
+
+
+def default_allowed(
+    body: RobotBody, urdf_text: str, srdf: str | Path | None = None, samples: int = 2000
+) -> AllowedCollisions:
+    """Adjacent links + the SRDF's disabled pairs + sampled never/always-in-collision pairs.
+
+    The sampled set is cached on disk by a hash of the URDF, the padding and the sample count.
+    """
+    pairs = adjacent_pairs(body)
+    if srdf is not None:
+        pairs |= srdf_pairs(srdf)
+    if samples > 0:
+        pads = sorted((n, b.padding) for n, b in body.links.items())
+        key = hashlib.sha256(f"{urdf_text}\n{pads}\n{samples}".encode()).hexdigest()[:32]
+        cache = _cache_dir() / "acm" / f"{key}.json"
+        try:
+            sampled = {tuple(p) for p in json.loads(cache.read_text())}
+        except (OSError, ValueError):
+            sampled = sampled_pairs(body, samples)
+            try:
+                cache.parent.mkdir(parents=True, exist_ok=True)
+                tmp = cache.with_suffix(".tmp")
+                tmp.write_text(json.dumps(sorted(sampled)))
+                tmp.replace(cache)
+            except OSError as exc:  # a read-only home only costs the sampling next time
+                log.warning("cannot cache the allowed-collision matrix in %s: %s", cache, exc)
+        pairs |= sampled
+    return AllowedCollisions(frozenset(frozenset(p) for p in pairs))

@@ -1,0 +1,403 @@
+"""Collision checking of one move group's states against one scene snapshot.
+
+Exact answers come from python-fcl. Two conservative sphere levels come first, vectorised
+over many states: coarse spheres enclosing every moving shape are tested against boxes
+enclosing every obstacle (and a distance grid of the OctoMap); where nothing touches, the
+state is free for certain. Body pairs whose coarse spheres touched are re-tested with fine
+spheres against the obstacles' exact primitives; only pairs still touching go to FCL.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import fcl
+import numpy as np
+
+from ..model.shapes import Box, Cylinder, Geometry, Sphere
+from ..robot.chain import KinematicChain
+from .fcl_shapes import fcl_geometry, fcl_transform, padded
+from .planning_scene import SceneState
+from .robot_body import RobotBody
+from .spheres import shape_spheres
+
+OCTOMAP = "<octomap>"
+_FINE_TRIAL = 64  # states a pair's fine test is tried on before its usefulness is judged
+_FINE_WORTH = 0.25  # the fine test is kept for a pair while it clears at least this share
+_REQUEST = fcl.CollisionRequest()
+
+
+@dataclass
+class _Body:
+    """A body moving with the group: a link, or an object attached to a moving link."""
+
+    name: str
+    joint: int  # index of the last group joint upstream of it
+    shapes: list[tuple[fcl.CollisionGeometry, np.ndarray]]  # geometry, joint frame -> shape
+    ignores: frozenset[str]  # names it may touch (its link and touch links, for attached objects)
+    fine_centers: np.ndarray  # (k, 3) in the joint frame
+    fine_radii: np.ndarray
+
+
+@dataclass
+class _Obstacle:
+    """Something that does not move during the plan: world object, static link, attached-to-static."""
+
+    name: str
+    objects: list[fcl.CollisionObject] = field(default_factory=list)
+    boxes: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # exact: pose, half extents
+    cylinders: list[tuple[np.ndarray, float, float]] = field(default_factory=list)  # pose, radius, half length
+    sphere_centers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # exact spheres, mesh covers
+    sphere_radii: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Two named bodies in contact."""
+
+    a: str
+    b: str
+
+
+def _obstacle(name: str, parts: list[tuple[Geometry, np.ndarray]], padding: float) -> _Obstacle:
+    """An obstacle from shapes posed in the planning frame."""
+    obs = _Obstacle(name)
+    centers, radii = [], []
+    for shape, pose in parts:
+        obs.objects.append(fcl.CollisionObject(fcl_geometry(shape, padding), fcl_transform(pose)))
+        grown = padded(shape, padding)
+        if isinstance(grown, Box):
+            obs.boxes.append((pose, 0.5 * np.asarray(grown.size, dtype=float)))
+        elif isinstance(grown, Cylinder):
+            obs.cylinders.append((pose, grown.radius, 0.5 * grown.length))
+        elif isinstance(grown, Sphere):
+            centers.append(pose[:3, 3][None])
+            radii.append(np.array([grown.radius]))
+        else:
+            c, r = shape_spheres(shape, pose, padding, fine=True)
+            centers.append(c)
+            radii.append(r)
+    if centers:
+        obs.sphere_centers, obs.sphere_radii = np.concatenate(centers), np.concatenate(radii)
+    return obs
+
+
+def _box_hits(centers: np.ndarray, radii: np.ndarray, pose: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Which spheres (..., 3) with radii (...,) touch the box."""
+    local = np.abs((centers - pose[:3, 3]) @ pose[:3, :3])
+    excess = np.maximum(local - half, 0.0)
+    return np.einsum("...j,...j->...", excess, excess) < radii * radii
+
+
+def _cylinder_hits(centers: np.ndarray, radii: np.ndarray, pose: np.ndarray, radius: float, half: float) -> np.ndarray:
+    local = (centers - pose[:3, 3]) @ pose[:3, :3]
+    radial = np.maximum(np.hypot(local[..., 0], local[..., 1]) - radius, 0.0)
+    axial = np.maximum(np.abs(local[..., 2]) - half, 0.0)
+    return radial * radial + axial * axial < radii * radii
+
+
+def _sphere_hits(centers: np.ndarray, radii: np.ndarray, others: np.ndarray, other_radii: np.ndarray) -> np.ndarray:
+    """(..., k) spheres vs (m,) spheres: which of the first touch any of the second."""
+    d = centers[..., :, None, :] - others
+    reach = radii[:, None] + other_radii
+    return np.any(np.einsum("...kmj,...kmj->...km", d, d) < reach * reach, axis=-1)
+
+
+class CollisionChecker:
+    """Checks configurations of `chain` (the move group) in `state`; not shared between threads."""
+
+    def __init__(self, body: RobotBody, state: SceneState, chain: KinematicChain) -> None:
+        self.chain = chain
+        self.state = state
+        values = dict(state.robot_state)
+        values.update(dict.fromkeys(chain.joint_names, 0.0))
+        poses = body.tree.link_poses(values)
+        self._root_base = poses[chain.base]
+        ref_frames = [self._root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[:-1]]
+        depends = self._dependencies(body, chain)
+        self.bodies: list[_Body] = []
+        self.obstacles: list[_Obstacle] = []
+        coarse: list[tuple[int, np.ndarray, np.ndarray]] = []  # body index, centres in joint frame, radii
+
+        def add_moving(name, joint, offset, shapes, padding, ignores):
+            fine = [shape_spheres(g, offset @ o, padding, fine=True) for g, o in shapes]
+            self.bodies.append(
+                _Body(
+                    name,
+                    joint,
+                    [(fcl_geometry(g, padding), offset @ o) for g, o in shapes],
+                    ignores,
+                    np.concatenate([c for c, _ in fine]),
+                    np.concatenate([r for _, r in fine]),
+                )
+            )
+            for g, o in shapes:
+                coarse.append((len(self.bodies) - 1, *shape_spheres(g, offset @ o, padding)))
+
+        for name, link in body.links.items():
+            k = depends.get(name, -1)
+            if k >= 0:
+                add_moving(name, k, np.linalg.inv(ref_frames[k]) @ poses[name], link.shapes, link.padding, frozenset())
+            else:
+                self.obstacles.append(_obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding))
+        for oid, att in state.attached.items():
+            k = depends.get(att.link, -1)
+            at = poses[att.link] @ att.object.pose
+            if k >= 0:
+                add_moving(
+                    oid, k, np.linalg.inv(ref_frames[k]) @ at, att.object.shapes, 0.0, att.touch_links | {att.link}
+                )
+            else:
+                self.obstacles.append(_obstacle(oid, [(g, at @ o) for g, o in att.object.shapes], 0.0))
+        for oid, obj in state.world.items():
+            self.obstacles.append(_obstacle(oid, [(g, obj.pose @ o) for g, o in obj.shapes], 0.0))
+        self._octomap_index = -1
+        if state.octomap is not None and state.octomap.fcl_object is not None:
+            self._octomap_index = len(self.obstacles)
+            self.obstacles.append(_Obstacle(OCTOMAP, [state.octomap.fcl_object]))
+
+        allowed = state.allowed
+        self._check = np.array(
+            [[self._checked(b, o.name, allowed) for o in self.obstacles] for b in self.bodies], dtype=bool
+        ).reshape(len(self.bodies), len(self.obstacles))
+        self._body_pairs = [
+            (i, j)
+            for i in range(len(self.bodies))
+            for j in range(i + 1, len(self.bodies))
+            if self._checked(self.bodies[i], self.bodies[j].name, allowed)
+            and self._checked(self.bodies[j], self.bodies[i].name, allowed)
+        ]
+        self._build_coarse(coarse)
+        if self._octomap_index >= 0:
+            # the grid reaches a sphere radius beyond the voxels: centres outside it are then clear
+            reach = max(float(self._sph_radius.max(initial=0.0)), max(float(b.fine_radii.max()) for b in self.bodies))
+            self._grid = state.octomap.distance_grid(margin=reach + 0.01)
+        # Pairs that are always near (a link and its neighbour's housing) rarely clear at the fine
+        # level; after a trial the fine test is skipped for them and FCL answers directly.
+        self._fine_stats: dict[tuple[int, int, bool], tuple[int, int]] = defaultdict(lambda: (0, 0))
+        self._fcl_bodies = [[fcl.CollisionObject(g, fcl.Transform()) for g, _ in b.shapes] for b in self.bodies]
+
+    def _build_coarse(self, coarse: list[tuple[int, np.ndarray, np.ndarray]]) -> None:
+        """Flat arrays of the coarse spheres, the obstacles' enclosing boxes and the sphere pairs."""
+        owners = [np.full(len(r), i) for i, _, r in coarse]
+        self._sph_owner = np.concatenate(owners).astype(int) if owners else np.zeros(0, int)
+        self._sph_local = np.concatenate([c for _, c, _ in coarse]) if coarse else np.zeros((0, 3))
+        self._sph_radius = np.concatenate([r for _, _, r in coarse]) if coarse else np.zeros(0)
+        self._sph_joint = np.array([self.bodies[i].joint for i in self._sph_owner], dtype=int)
+        box_pose, box_half, box_owner = [], [], []
+        for index, obs in enumerate(self.obstacles):
+            if index == self._octomap_index:
+                continue
+            for pose, half in obs.boxes:
+                box_pose.append(pose), box_half.append(half), box_owner.append(index)
+            for pose, radius, half in obs.cylinders:
+                box_pose.append(pose), box_half.append(np.array([radius, radius, half])), box_owner.append(index)
+            if len(obs.sphere_radii):  # one enclosing box of its spheres, axis-aligned
+                lo = (obs.sphere_centers - obs.sphere_radii[:, None]).min(axis=0)
+                hi = (obs.sphere_centers + obs.sphere_radii[:, None]).max(axis=0)
+                pose = np.eye(4)
+                pose[:3, 3] = 0.5 * (lo + hi)
+                box_pose.append(pose), box_half.append(0.5 * (hi - lo)), box_owner.append(index)
+        self._box_pose = np.array(box_pose).reshape(-1, 4, 4)
+        self._box_half = np.array(box_half).reshape(-1, 3)
+        self._box_owner = np.array(box_owner, dtype=int)
+        self._box_check = self._check[self._sph_owner][:, self._box_owner]
+        self._box_center = self._box_pose[:, :3, 3]
+        self._box_center_sq = (self._box_center**2).sum(1)[None, :]
+        self._box_reach = np.linalg.norm(self._box_half, axis=1)[None, :]
+        self._owner_spheres = [np.nonzero(self._sph_owner == i)[0] for i in range(len(self.bodies))]
+        self._body_joint = np.array([b.joint for b in self.bodies], dtype=int)
+        local, reach = [], []
+        for idx in self._owner_spheres:
+            c = self._sph_local[idx]
+            mid = 0.5 * (c.min(axis=0) + c.max(axis=0)) if len(c) else np.zeros(3)
+            local.append(mid)
+            reach.append(float(np.max(np.linalg.norm(c - mid, axis=1) + self._sph_radius[idx])) if len(c) else 0.0)
+        self._body_local = np.array(local).reshape(-1, 3)
+        self._body_reach2 = np.array([(reach[i] + reach[j]) ** 2 for i, j in self._body_pairs])
+
+    @staticmethod
+    def _dependencies(body: RobotBody, chain: KinematicChain) -> dict[str, int]:
+        """For each link moved by the group, the index of the last group joint above it."""
+        index = {name: i for i, name in enumerate(chain.joint_names)}
+        out = {}
+        for link in body.model.links:
+            joint = body.model.parent_joint(link)
+            last = -1
+            while joint is not None:
+                last = max(last, index.get(joint.name, -1))
+                joint = body.model.parent_joint(joint.parent)
+            if last >= 0:
+                out[link] = last
+        return out
+
+    @staticmethod
+    def _checked(body: _Body, other: str, allowed) -> bool:
+        return other not in body.ignores and not allowed.allowed(body.name, other)
+
+    # ---- geometry of states --------------------------------------------------------------
+    def joint_frames(self, states: np.ndarray) -> np.ndarray:
+        """Planning frame -> joint frames, (S, dof, 4, 4)."""
+        frames = self.chain.fk_frames(states)[:-1]
+        return self._root_base @ np.stack(frames, axis=-3)
+
+    def sphere_centers(self, frames: np.ndarray) -> np.ndarray:
+        """Centres (S, Nsph, 3) of the coarse moving spheres."""
+        f = frames[:, self._sph_joint]
+        return np.einsum("snij,nj->sni", f[..., :3, :3], self._sph_local) + f[..., :3, 3]
+
+    def _fine_centers(self, index: int, frames: np.ndarray) -> np.ndarray:
+        body = self.bodies[index]
+        f = frames[:, body.joint]
+        return np.einsum("sij,kj->ski", f[:, :3, :3], body.fine_centers) + f[:, None, :3, 3]
+
+    # ---- level 1: coarse spheres -----------------------------------------------------------
+    def _coarse(self, centers: np.ndarray, frames: np.ndarray) -> dict[tuple[int, int, bool], np.ndarray]:
+        """The states (index arrays) at which each (body, other, other_is_body) pair may touch."""
+        S, N = centers.shape[:2]
+        r = self._sph_radius
+        groups: dict[tuple[int, int, bool], list[np.ndarray]] = defaultdict(list)
+        if len(self._box_owner):
+            # bounding-sphere prefilter with one matrix product, then the box test on survivors
+            flat = centers.reshape(-1, 3)
+            d2 = (flat * flat).sum(1)[:, None] - 2.0 * flat @ self._box_center.T + self._box_center_sq
+            reach = np.tile(r, S)[:, None] + self._box_reach
+            m, o = np.nonzero((d2 < reach * reach) & np.tile(self._box_check, (S, 1)))
+            if len(m):
+                n = m % N
+                local = np.abs(np.einsum("pk,pkj->pj", flat[m] - self._box_pose[o, :3, 3], self._box_pose[o, :3, :3]))
+                excess = np.maximum(local - self._box_half[o], 0.0)
+                hit = (excess * excess).sum(1) < r[n] ** 2
+                self._group(groups, m[hit] // N, self._sph_owner[n[hit]], self._box_owner[o[hit]], False)
+        if self._body_pairs:
+            # body bounding spheres first; sphere pairs only for the body pairs that pass
+            bc = self._body_centers(frames)
+            for p, (i, j) in enumerate(self._body_pairs):
+                dd = bc[:, i] - bc[:, j]
+                near = np.nonzero((dd * dd).sum(1) < self._body_reach2[p])[0]
+                if len(near) == 0:
+                    continue
+                a = centers[near][:, self._owner_spheres[i]]
+                b = centers[near][:, self._owner_spheres[j]]
+                d = a[:, :, None, :] - b[:, None, :, :]
+                rr = r[self._owner_spheres[i]][:, None] + r[self._owner_spheres[j]][None, :]
+                hit = np.any(((d * d).sum(-1) < rr * rr).reshape(len(near), -1), axis=1)
+                if hit.any():
+                    groups[(i, j, True)].append(near[hit])
+        if self._octomap_index >= 0:
+            s, n = np.nonzero(self._voxel_hits(centers, r) & self._check[self._sph_owner, self._octomap_index][None])
+            self._group(groups, s, self._sph_owner[n], np.full(len(n), self._octomap_index), False)
+        return {pair: np.unique(np.concatenate(parts)) for pair, parts in groups.items()}
+
+    @staticmethod
+    def _group(groups, states: np.ndarray, bodies: np.ndarray, others: np.ndarray, other_is_body: bool) -> None:
+        if len(states) == 0:
+            return
+        keys = np.unique(np.stack([bodies, others, states], axis=1), axis=0)
+        splits = np.nonzero(np.any(np.diff(keys[:, :2], axis=0) != 0, axis=1))[0] + 1
+        for chunk in np.split(keys, splits):
+            groups[(int(chunk[0, 0]), int(chunk[0, 1]), other_is_body)].append(chunk[:, 2])
+
+    def _body_centers(self, frames: np.ndarray) -> np.ndarray:
+        """Centres (S, B, 3) of each moving body's bounding sphere."""
+        f = frames[:, self._body_joint]
+        return np.einsum("sbij,bj->sbi", f[..., :3, :3], self._body_local) + f[..., :3, 3]
+
+    def _voxel_hits(self, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """Which spheres (S, k) may touch an occupied voxel, from the cached distance grid."""
+        grid = self._grid
+        cells = np.floor((centers - grid.origin) / grid.cell).astype(int)
+        inside = np.all((cells >= 0) & (cells < grid.shape), axis=-1)
+        clearance = np.full(centers.shape[:-1], np.inf)
+        idx = cells[inside]
+        clearance[inside] = grid.distance[idx[:, 0], idx[:, 1], idx[:, 2]] - grid.slack
+        return clearance < radii
+
+    # ---- level 2: fine spheres against exact primitives ------------------------------------
+    def _fine(self, pair: tuple[int, int, bool], states: np.ndarray, frames: np.ndarray) -> np.ndarray:
+        """The subset of `states` at which the pair's fine covers still touch."""
+        i, j, other_is_body = pair
+        f = frames[states]
+        a = self._fine_centers(i, f)
+        ra = self.bodies[i].fine_radii
+        if other_is_body:
+            b, rb = self._fine_centers(j, f), self.bodies[j].fine_radii
+            d = a[:, :, None, :] - b[:, None, :, :]
+            reach = ra[:, None] + rb[None, :]
+            hit = np.einsum("skmj,skmj->skm", d, d) < reach * reach
+            return states[np.any(hit, axis=(1, 2))]
+        if j == self._octomap_index:
+            return states[np.any(self._voxel_hits(a, ra), axis=1)]
+        obs = self.obstacles[j]
+        hit = np.zeros(a.shape[:2], dtype=bool)
+        for pose, half in obs.boxes:
+            hit |= _box_hits(a, ra, pose, half)
+        for pose, radius, half in obs.cylinders:
+            hit |= _cylinder_hits(a, ra, pose, radius, half)
+        if len(obs.sphere_radii):
+            hit |= _sphere_hits(a, ra, obs.sphere_centers, obs.sphere_radii)
+        return states[np.any(hit, axis=1)]
+
+    # ---- level 3: FCL ----------------------------------------------------------------------
+    def _body_objects(self, index: int, frames: np.ndarray) -> list[fcl.CollisionObject]:
+        """The FCL objects of body `index`, moved to the state whose joint frames are `frames`."""
+        body = self.bodies[index]
+        frame = frames[body.joint]
+        objects = self._fcl_bodies[index]
+        for obj, (_, offset) in zip(objects, body.shapes):
+            obj.setTransform(fcl_transform(frame @ offset))
+        return objects
+
+    def _exact_pair(self, pair: tuple[int, int, bool], frames: np.ndarray) -> bool:
+        i, j, other_is_body = pair
+        mine = self._body_objects(i, frames)
+        others = self._body_objects(j, frames) if other_is_body else self.obstacles[j].objects
+        return any(fcl.collide(a, b, _REQUEST, fcl.CollisionResult()) > 0 for a in mine for b in others)
+
+    def _name(self, pair: tuple[int, int, bool]) -> Contact:
+        i, j, other_is_body = pair
+        return Contact(self.bodies[i].name, (self.bodies[j] if other_is_body else self.obstacles[j]).name)
+
+    # ---- public checks ---------------------------------------------------------------------
+    def valid_states(self, states: np.ndarray, stop_at_first: bool = False) -> np.ndarray:
+        """Collision-free mask (S,) for states (S, dof): exact, accelerated by the sphere levels."""
+        states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
+        frames = self.joint_frames(states)
+        suspects: dict[int, list[tuple[int, int, bool]]] = defaultdict(list)
+        for pair, at in self._coarse(self.sphere_centers(frames), frames).items():
+            tries, cleared = self._fine_stats[pair]
+            if tries < _FINE_TRIAL or cleared >= _FINE_WORTH * tries:
+                left = self._fine(pair, at, frames)
+                self._fine_stats[pair] = (tries + len(at), cleared + len(at) - len(left))
+                at = left
+            for s in at.tolist():
+                suspects[s].append(pair)
+        valid = np.ones(len(states), dtype=bool)
+        for s in sorted(suspects):
+            if any(self._exact_pair(pair, frames[s]) for pair in suspects[s]):
+                valid[s] = False
+                if stop_at_first:
+                    valid[s + 1 :] = False  # not examined: the caller only needs the first failure
+                    break
+        return valid
+
+    def is_valid(self, q: np.ndarray) -> bool:
+        """True when configuration q is collision-free."""
+        return bool(self.valid_states(q)[0])
+
+    def contacts(self, q: np.ndarray) -> list[Contact]:
+        """Every contact at configuration q, from FCL on all checked pairs (no sphere shortcut)."""
+        frames = self.joint_frames(np.asarray(q, dtype=float).reshape(1, -1))[0]
+        pairs = [
+            (i, o, False) for i in range(len(self.bodies)) for o in range(len(self.obstacles)) if self._check[i, o]
+        ]
+        pairs += [(i, j, True) for i, j in self._body_pairs]
+        return [self._name(p) for p in pairs if self._exact_pair(p, frames)]
+
+    def motion_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
+        """True when the straight joint-space segment a -> b is free at `resolution` (rad or m)."""
+        steps = max(1, math.ceil(float(np.max(np.abs(b - a))) / resolution))
+        t = np.linspace(0.0, 1.0, steps + 1)[1:, None]
+        return bool(np.all(self.valid_states(a + t * (b - a), stop_at_first=True)))

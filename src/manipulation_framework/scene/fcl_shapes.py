@@ -1,0 +1,58 @@
+"""python-fcl geometry of our shapes, with padding; one geometry object per distinct shape."""
+
+from __future__ import annotations
+
+import functools
+
+import fcl
+import numpy as np
+
+from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from .meshes import load_mesh
+
+
+def padded(shape: Geometry, padding: float) -> Geometry:
+    """The shape grown by `padding` metres on every side (meshes are grown in fcl_geometry)."""
+    if padding == 0.0 or isinstance(shape, Mesh):
+        return shape
+    if isinstance(shape, Box):
+        return Box(tuple(s + 2.0 * padding for s in shape.size))
+    if isinstance(shape, Cylinder):
+        return Cylinder(shape.radius + padding, shape.length + 2.0 * padding)
+    return Sphere(shape.radius + padding)
+
+
+@functools.lru_cache(maxsize=1024)
+def fcl_geometry(shape: Geometry, padding: float = 0.0) -> fcl.CollisionGeometry:
+    """The FCL geometry of a shape (BVH for meshes; vertices pushed out along normals by padding)."""
+    shape = padded(shape, padding)
+    if isinstance(shape, Box):
+        return fcl.Box(*shape.size)
+    if isinstance(shape, Cylinder):
+        return fcl.Cylinder(shape.radius, shape.length)
+    if isinstance(shape, Sphere):
+        return fcl.Sphere(shape.radius)
+    mesh = load_mesh(shape.filename, tuple(shape.scale))
+    vertices = mesh.vertices
+    if padding:
+        vertices = vertices + padding * _vertex_normals(mesh.vertices, mesh.triangles)
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(mesh.triangles))
+    model.addSubModel(vertices, mesh.triangles)
+    model.endModel()
+    return model
+
+
+def _vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    tri = vertices[triangles]
+    face = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normals = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(normals, triangles[:, k], face)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals / np.where(length > 0, length, 1.0)
+
+
+def fcl_transform(matrix: np.ndarray) -> fcl.Transform:
+    """An FCL transform of a 4x4 matrix."""
+    return fcl.Transform(np.ascontiguousarray(matrix[:3, :3]), np.ascontiguousarray(matrix[:3, 3]))

@@ -1,0 +1,104 @@
+"""An OctoMap occupancy tree as one scene collision object; immutable once built (copy on insert)."""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+import octomap
+from scipy import ndimage
+
+from .objects import SceneError
+
+
+@dataclass(frozen=True)
+class DistanceGrid:
+    """Distance from each grid cell centre to the nearest occupied voxel centre.
+
+    A sphere centred anywhere in a cell is clear of every occupied voxel when its radius is
+    below `distance - slack` (slack covers the cell and the voxel half-diagonals). Cells
+    outside the grid are at least `margin` from every voxel.
+    """
+
+    origin: np.ndarray
+    cell: float
+    shape: np.ndarray
+    distance: np.ndarray
+    slack: float
+    margin: float
+
+
+class OctomapLayer:
+    """Occupied voxels of an octomap.OcTree, with its FCL twin and voxel centres for fast checks."""
+
+    def __init__(self, resolution: float, tree: octomap.OcTree | None = None) -> None:
+        if not (np.isfinite(resolution) and resolution > 0):
+            raise SceneError(f"octomap resolution must be positive, got {resolution}")
+        self.resolution = float(resolution)
+        self._tree = tree if tree is not None else octomap.OcTree(self.resolution)
+        self._grid: DistanceGrid | None = None
+
+    def inserted(self, points: np.ndarray, origin: np.ndarray, max_range: float = -1.0) -> OctomapLayer:
+        """A new layer with a point cloud (N, 3, planning frame) ray-cast in from `origin`."""
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise SceneError(f"point cloud must have shape (N, 3), got {pts.shape}")
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        org = np.asarray(origin, dtype=float)
+        if org.shape != (3,) or not np.all(np.isfinite(org)):
+            raise SceneError("point cloud origin must be 3 finite values")
+        tree = octomap.OcTree(self.resolution)
+        if self.occupied_count:
+            tree.readBinary(self._tree.writeBinary())
+        if len(pts):
+            tree.insertPointCloud(pts, org, maxrange=max_range)
+            tree.updateInnerOccupancy()
+        return OctomapLayer(self.resolution, tree)
+
+    @functools.cached_property
+    def occupied_voxels(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (M, 3) and half edge lengths (M,) of the occupied leaves (pruned leaves are larger)."""
+        centers, halves = [], []
+        for leaf in self._tree.begin_leafs():
+            if self._tree.isNodeOccupied(leaf):
+                centers.append(leaf.getCoordinate())
+                halves.append(0.5 * leaf.getSize())
+        return np.asarray(centers, dtype=float).reshape(-1, 3), np.asarray(halves, dtype=float)
+
+    @property
+    def occupied_count(self) -> int:
+        """Number of occupied leaves."""
+        return len(self.occupied_voxels[1])
+
+    def distance_grid(self, margin: float = 0.5) -> DistanceGrid:
+        """The occupied voxels' distance grid (cached), covering them plus `margin` metres."""
+        if self._grid is not None and self._grid.margin >= margin:
+            return self._grid
+        centers, halves = self.occupied_voxels
+        res = self.resolution
+        lo = centers.min(axis=0) - halves.max() - margin if len(centers) else np.zeros(3)
+        hi = centers.max(axis=0) + halves.max() + margin if len(centers) else np.zeros(3)
+        shape = np.maximum(np.ceil((hi - lo) / res).astype(int), 1)
+        occupied = np.zeros(tuple(shape), dtype=bool)
+        for c, h in zip(centers, halves):  # pruned leaves fill all the cells they span
+            a = np.clip(np.floor((c - h - lo) / res + 1e-6).astype(int), 0, shape - 1)
+            b = np.clip(np.ceil((c + h - lo) / res - 1e-6).astype(int), 1, shape)
+            occupied[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = True
+        distance = ndimage.distance_transform_edt(~occupied, sampling=res) if occupied.any() else np.full(shape, np.inf)
+        # cell centre to point: res*sqrt(3)/2; voxel centre to its corner: res*sqrt(3)/2
+        self._grid = DistanceGrid(lo, res, shape, distance, res * math.sqrt(3.0), margin)
+        return self._grid
+
+    @functools.cached_property
+    def fcl_object(self) -> fcl.CollisionObject | None:
+        """The tree as an FCL collision object, None when empty."""
+        if self.occupied_count == 0:
+            return None
+        raw = self._tree.writeBinary()
+        body = raw[raw.index(b"data\n") + 5 :]
+        # python-fcl reads the binary body through a vector<char>: it wants signed bytes
+        geometry = fcl.OcTree(self.resolution, np.frombuffer(body, dtype=np.int8).tolist())
+        return fcl.CollisionObject(geometry, fcl.Transform())

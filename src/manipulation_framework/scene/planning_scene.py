@@ -1,0 +1,209 @@
+"""The shared planning scene: thread-safe updates, immutable snapshots, cheap clones."""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+
+import numpy as np
+
+from ..model.errors import InvalidJointStateError, UnknownLinkError
+from .acm import AllowedCollisions
+from .objects import AttachedObject, CollisionObject, SceneError, UnknownObjectError, validated_pose
+from .octomap_layer import OctomapLayer
+from .robot_body import RobotBody
+
+log = logging.getLogger(__name__)
+
+_EMPTY: Mapping = MappingProxyType({})
+
+
+@dataclass(frozen=True)
+class SceneState:
+    """One consistent, immutable view of the scene: what a plan works on from start to end."""
+
+    world: Mapping[str, CollisionObject] = field(default_factory=lambda: _EMPTY)
+    attached: Mapping[str, AttachedObject] = field(default_factory=lambda: _EMPTY)
+    octomap: OctomapLayer | None = None
+    allowed: AllowedCollisions = field(default_factory=AllowedCollisions)
+    robot_state: Mapping[str, float] = field(default_factory=lambda: _EMPTY)
+    version: int = 0
+
+
+def _with(mapping: Mapping, key: str, value=None, remove: bool = False) -> Mapping:
+    new = dict(mapping)
+    if remove:
+        del new[key]
+    else:
+        new[key] = value
+    return MappingProxyType(new)
+
+
+class PlanningScene:
+    """World objects, an OctoMap, attached objects and allowed collisions over one robot body.
+
+    Every update replaces the immutable SceneState under a lock, so `snapshot()` and `clone()`
+    are O(1): a plan that took a snapshot never sees later updates, from any thread.
+    """
+
+    def __init__(self, body: RobotBody, allowed: AllowedCollisions, octomap_resolution: float = 0.02) -> None:
+        self.body = body
+        self.frame = body.model.root
+        self._lock = threading.Lock()
+        self._state = SceneState(allowed=allowed, robot_state=MappingProxyType(dict(body.tree.defaults)))
+        self._octomap_resolution = octomap_resolution
+
+    # ---- reading -------------------------------------------------------------------------
+    def snapshot(self) -> SceneState:
+        """The current state; immutable, so it stays consistent however the scene changes."""
+        return self._state
+
+    def clone(self) -> PlanningScene:
+        """An independent scene starting from the current state (copy on write, no deep copy)."""
+        other = PlanningScene.__new__(PlanningScene)
+        other.body, other.frame, other._octomap_resolution = self.body, self.frame, self._octomap_resolution
+        other._lock = threading.Lock()
+        other._state = self._state
+        return other
+
+    def object_ids(self) -> list[str]:
+        """Ids of the world objects, sorted."""
+        return sorted(self._state.world)
+
+    def get_object(self, object_id: str) -> CollisionObject:
+        """The world object `object_id`; raises UnknownObjectError."""
+        try:
+            return self._state.world[object_id]
+        except KeyError:
+            raise UnknownObjectError(f"no object {object_id!r} in the scene (objects: {self.object_ids()})") from None
+
+    def frame_pose(self, frame: str, state: SceneState | None = None) -> np.ndarray:
+        """Planning frame -> `frame` for a robot link at the scene's robot state (identity for '')."""
+        if not frame or frame == self.frame:
+            return np.eye(4)
+        self.body.model.link(frame)
+        state = state or self._state
+        return self.body.tree.link_poses(state.robot_state)[frame]
+
+    # ---- updates -------------------------------------------------------------------------
+    def _update(self, change: Callable[[SceneState], SceneState]) -> SceneState:
+        with self._lock:
+            new = change(self._state)
+            self._state = replace(new, version=self._state.version + 1)
+            return self._state
+
+    def add_object(self, obj: CollisionObject, frame: str = "") -> None:
+        """Add a world object whose pose is given in `frame`; a duplicate id is an error."""
+
+        def change(state: SceneState) -> SceneState:
+            if obj.id in state.world or obj.id in state.attached:
+                raise SceneError(f"object {obj.id!r} already exists")
+            placed = obj.moved(self.frame_pose(frame, state) @ obj.pose)
+            return replace(state, world=_with(state.world, obj.id, placed))
+
+        self._update(change)
+
+    def move_object(self, object_id: str, pose: np.ndarray, frame: str = "") -> None:
+        """Put a world object at `pose` (in `frame`)."""
+        pose = validated_pose(pose, f"object {object_id!r}")
+
+        def change(state: SceneState) -> SceneState:
+            obj = self._world_object(state, object_id)
+            return replace(state, world=_with(state.world, object_id, obj.moved(self.frame_pose(frame, state) @ pose)))
+
+        self._update(change)
+
+    def remove_object(self, object_id: str) -> None:
+        """Remove a world object."""
+
+        def change(state: SceneState) -> SceneState:
+            self._world_object(state, object_id)
+            return replace(state, world=_with(state.world, object_id, remove=True))
+
+        self._update(change)
+
+    def attach(self, object_id: str, link: str, touch_links: Iterable[str] = ()) -> None:
+        """Move a world object onto `link` (it then moves with the robot); touch links may touch it."""
+        touch = frozenset(touch_links)
+        for name in touch | {link}:
+            try:
+                self.body.model.link(name)
+            except UnknownLinkError as exc:
+                raise SceneError(f"attach {object_id!r}: {exc}") from None
+
+        def change(state: SceneState) -> SceneState:
+            obj = self._world_object(state, object_id)
+            in_link = np.linalg.inv(self.frame_pose(link, state)) @ obj.pose
+            attached = AttachedObject(obj.moved(in_link), link, touch)
+            return replace(
+                state,
+                world=_with(state.world, object_id, remove=True),
+                attached=_with(state.attached, object_id, attached),
+            )
+
+        self._update(change)
+
+    def detach(self, object_id: str) -> None:
+        """Put an attached object back into the world at its current pose."""
+
+        def change(state: SceneState) -> SceneState:
+            if object_id not in state.attached:
+                raise UnknownObjectError(f"no attached object {object_id!r} (attached: {sorted(state.attached)})")
+            att = state.attached[object_id]
+            world_pose = self.frame_pose(att.link, state) @ att.object.pose
+            return replace(
+                state,
+                attached=_with(state.attached, object_id, remove=True),
+                world=_with(state.world, object_id, att.object.moved(world_pose)),
+            )
+
+        self._update(change)
+
+    def insert_point_cloud(self, points: np.ndarray, origin: np.ndarray, frame: str = "") -> None:
+        """Ray-cast a point cloud (N, 3) seen from `origin` (both in `frame`) into the OctoMap."""
+
+        def change(state: SceneState) -> SceneState:
+            pose = self.frame_pose(frame, state)
+            pts = np.asarray(points, dtype=float)
+            if pts.ndim != 2 or pts.shape[-1] != 3:
+                raise SceneError(f"point cloud must have shape (N, 3), got {pts.shape}")
+            world_pts = pts @ pose[:3, :3].T + pose[:3, 3]
+            world_origin = pose[:3, :3] @ np.asarray(origin, dtype=float) + pose[:3, 3]
+            layer = state.octomap or OctomapLayer(self._octomap_resolution)
+            return replace(state, octomap=layer.inserted(world_pts, world_origin))
+
+        self._update(change)
+
+    def clear_octomap(self) -> None:
+        """Drop every OctoMap voxel."""
+        self._update(lambda state: replace(state, octomap=None))
+
+    def set_robot_state(self, values: Mapping[str, float]) -> None:
+        """Update joint values (all or some); unknown joints or non-finite values are errors."""
+        unknown = set(values) - set(self.body.tree.defaults)
+        if unknown:
+            raise InvalidJointStateError(f"unknown joint(s) {sorted(unknown)}")
+        if not all(np.isfinite(float(v)) for v in values.values()):
+            raise InvalidJointStateError(f"joint values must be finite: {dict(values)}")
+
+        def change(state: SceneState) -> SceneState:
+            merged = dict(state.robot_state)
+            merged.update({k: float(v) for k, v in values.items()})
+            return replace(state, robot_state=MappingProxyType(merged))
+
+        self._update(change)
+
+    def allow(self, pairs: Iterable[tuple[str, str]]) -> None:
+        """Allow contact between the named pairs (links or object ids)."""
+        pairs = list(pairs)
+        self._update(lambda state: replace(state, allowed=state.allowed.with_pairs(pairs)))
+
+    @staticmethod
+    def _world_object(state: SceneState, object_id: str) -> CollisionObject:
+        try:
+            return state.world[object_id]
+        except KeyError:
+            raise UnknownObjectError(f"no object {object_id!r} in the scene (objects: {sorted(state.world)})") from None
