@@ -1,0 +1,241 @@
+"""Planning scene: updates, attach/detach, clone isolation, OctoMap, and the checker's exactness."""
+
+import threading
+
+import numpy as np
+import pytest
+
+from manipulation_framework.model.geometry import rpy_to_matrix, transform
+from manipulation_framework.model.shapes import Box, Cylinder, Sphere
+from manipulation_framework.robot.cell import compose_cell, parse_cell
+from manipulation_framework.robot.chain import KinematicChain
+from manipulation_framework.robot.urdf_model import parse_urdf
+from manipulation_framework.scene.acm import AllowedCollisions, adjacent_pairs, default_allowed
+from manipulation_framework.scene.collision import CollisionChecker
+from manipulation_framework.scene.objects import SceneError, UnknownObjectError, make_object
+from manipulation_framework.scene.planning_scene import PlanningScene
+from manipulation_framework.scene.robot_body import RobotBody
+from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
+
+from conftest import ROOT
+
+MBM = ROOT / "test" / "data" / "mbm"
+
+
+@pytest.fixture(scope="module")
+def ur10(ur10_cell):
+    body = RobotBody(ur10_cell.model)
+    allowed = default_allowed(body, ur10_cell.urdf, samples=300)
+    return ur10_cell, body, allowed
+
+
+@pytest.fixture
+def scene(ur10):
+    _, body, allowed = ur10
+    return PlanningScene(body, allowed)
+
+
+def box(oid, xyz, size=(0.2, 0.2, 0.2)):
+    return make_object(oid, [(Box(size), np.eye(4))], transform(None, xyz))
+
+
+def checker(ur10, scene):
+    cell, body, _ = ur10
+    return CollisionChecker(body, scene.snapshot(), cell.group("manipulator").chain)
+
+
+HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+
+
+def tcp_world(ur10, q=HOME):
+    cell = ur10[0]
+    return cell.model.rigid_transform("world", "base_link") @ cell.group("manipulator").fk(q)
+
+
+def test_add_move_remove_list(scene):
+    scene.add_object(box("a", (1, 0, 1)))
+    scene.add_object(box("b", (0, 1, 1)))
+    assert scene.object_ids() == ["a", "b"]
+    scene.move_object("a", transform(None, (2, 0, 1)))
+    assert np.allclose(scene.get_object("a").pose[:3, 3], [2, 0, 1])
+    scene.remove_object("b")
+    assert scene.object_ids() == ["a"]
+
+
+def test_bad_requests_change_nothing(scene):
+    scene.add_object(box("a", (1, 0, 1)))
+    before = scene.snapshot()
+    with pytest.raises(SceneError, match="already exists"):
+        scene.add_object(box("a", (0, 0, 0)))
+    with pytest.raises(UnknownObjectError, match="no object 'zz'"):
+        scene.move_object("zz", np.eye(4))
+    with pytest.raises(UnknownObjectError):
+        scene.remove_object("zz")
+    bad = np.eye(4)
+    bad[0, 3] = np.nan
+    with pytest.raises(SceneError, match="finite"):
+        scene.move_object("a", bad)
+    with pytest.raises(SceneError, match="positive"):
+        make_object("c", [(Box((0.1, -1, 0.1)), np.eye(4))], np.eye(4))
+    with pytest.raises(SceneError, match="non-empty"):
+        make_object(" ", [(Sphere(0.1), np.eye(4))], np.eye(4))
+    with pytest.raises(SceneError, match="'no_link' is not in robot"):
+        scene.attach("a", "no_link")
+    assert scene.snapshot() is before
+
+
+def test_object_pose_in_a_robot_frame(scene, ur10):
+    scene.add_object(box("on_table", (0.1, 0, 0.5)), frame="table")
+    assert np.allclose(scene.get_object("on_table").pose[:3, 3], [0.1, 0, 0.9])
+
+
+def test_collision_with_world_object(ur10, scene):
+    assert checker(ur10, scene).is_valid(HOME)
+    scene.add_object(box("at_tcp", tcp_world(ur10)[:3, 3], (0.1, 0.1, 0.1)))
+    check = checker(ur10, scene)
+    assert not check.is_valid(HOME)
+    names = {c.b for c in check.contacts(HOME)}
+    assert names == {"at_tcp"}
+
+
+def test_attach_moves_with_robot_and_detach_restores(ur10, scene):
+    cell = ur10[0]
+    tcp = tcp_world(ur10)
+    scene.add_object(make_object("part", [(Cylinder(0.03, 0.1), np.eye(4))], tcp))
+    fingers = ["gripper_left_finger", "gripper_right_finger", "gripper_base_link"]
+    scene.attach("part", "gripper_tcp", touch_links=fingers)
+    assert scene.object_ids() == []
+    check = checker(ur10, scene)
+    assert check.is_valid(HOME)  # touching only its touch links
+    # carried into the table: the part itself collides with the table
+    low = np.array([0.0, -0.6, 2.2, -3.1, -1.5708, 0.0])
+    contacts = check.contacts(low)
+    assert any(c.a == "part" and c.b == "table" for c in contacts)
+    scene.detach("part")
+    assert np.allclose(scene.get_object("part").pose, tcp, atol=1e-9)
+    with pytest.raises(UnknownObjectError, match="no attached object"):
+        scene.detach("part")
+    del cell
+
+
+def test_clone_is_isolated_from_later_changes(scene):
+    scene.add_object(box("a", (1, 0, 1)))
+    clone = scene.clone()
+    snap = scene.snapshot()
+    scene.add_object(box("b", (0, 1, 1)))
+    clone.remove_object("a")
+    assert clone.object_ids() == [] and scene.object_ids() == ["a", "b"]
+    assert sorted(snap.world) == ["a"]
+
+
+def test_snapshot_is_consistent_while_another_thread_updates(scene):
+    scene.add_object(box("a", (1, 0, 1)))
+    snap = scene.snapshot()
+    stop = threading.Event()
+
+    def writer():
+        i = 0
+        while not stop.is_set() and i < 500:
+            scene.add_object(box(f"x{i}", (0, 0, 3)))
+            scene.move_object("a", transform(None, (1 + 0.001 * i, 0, 1)))
+            i += 1
+
+    t = threading.Thread(target=writer)
+    t.start()
+    seen = [(sorted(snap.world), snap.world["a"].pose[0, 3]) for _ in range(200)]
+    stop.set()
+    t.join()
+    assert all(s == (["a"], 1.0) for s in seen)
+    assert len(scene.object_ids()) > 1
+    versions = scene.snapshot().version
+    assert versions > snap.version
+
+
+def test_octomap_insert_collide_and_clear(ur10, scene):
+    tcp = tcp_world(ur10)[:3, 3]
+    rng = np.random.default_rng(0)
+    points = tcp + rng.uniform(-0.05, 0.05, size=(2000, 3))
+    scene.insert_point_cloud(points, origin=tcp + np.array([0, 0, 1.0]))
+    assert scene.snapshot().octomap.occupied_count > 0
+    check = checker(ur10, scene)
+    assert not check.is_valid(HOME)
+    assert any(c.b == "<octomap>" for c in check.contacts(HOME))
+    scene.clear_octomap()
+    assert checker(ur10, scene).is_valid(HOME)
+
+
+def test_padding_makes_near_misses_collide(ur10):
+    cell, _, _ = ur10
+    tcp = tcp_world(ur10)
+    near = box("near", (tcp @ np.array([0, 0, 0.09, 1]))[:3], (0.1, 0.1, 0.1))  # 3 cm beyond the fingertips
+    for padding, free in ((0.0, True), (0.05, False)):
+        body = RobotBody(cell.model, padding=padding)
+        scene = PlanningScene(body, AllowedCollisions().with_pairs(adjacent_pairs(body)))
+        scene.allow([("table", "base_link"), ("gripper_left_finger", "gripper_base_link")])
+        scene.add_object(near)
+        check = CollisionChecker(body, scene.snapshot(), cell.group("manipulator").chain)
+        assert ("near" in {c.b for c in check.contacts(HOME)}) is not free
+        assert check.is_valid(HOME) is free
+
+
+# ---- exactness of the accelerated checker on MotionBenchMaker scenes ------------------------
+
+
+@pytest.fixture(scope="module")
+def ur5_mbm():
+    """example-robot-data's UR5 mounted as in MotionBenchMaker's UR5 problems."""
+    config = parse_cell(
+        {
+            "robot": {
+                "urdf": "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf",
+                "parent": "world",
+                "xyz": [0, 0, 0.9144],
+                "rpy": [0, 0, 1.57],
+            }
+        }
+    )
+    urdf = compose_cell(config)
+    model = parse_urdf(urdf)
+    body = RobotBody(model)
+    return model, body, default_allowed(body, urdf, samples=300), KinematicChain(model, "base_link", "tool0")
+
+
+@pytest.mark.parametrize("name", ["table_pick", "box", "bookshelf_small"])
+def test_fast_checker_never_calls_a_colliding_state_free(ur5_mbm, name):
+    model, body, allowed, chain = ur5_mbm
+    doc = load_planning_scene(MBM / f"{name}_scene0001.yaml")
+    scene = PlanningScene(body, allowed)
+    for obj in doc.objects:
+        scene.add_object(obj)
+    check = CollisionChecker(body, scene.snapshot(), chain)
+    states = chain.random_configurations(3334, np.random.default_rng(7))
+    fast = check.valid_states(states)
+    exact = np.array([not check.contacts(q) for q in states])
+    assert np.sum(fast & ~exact) == 0, "fast path called a colliding state free"
+    assert np.array_equal(fast, exact)  # and, being confirmed by FCL, it never rejects a free one
+    assert 0.05 < exact.mean() < 0.95  # the scene is neither empty nor blocking everything
+
+
+def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):
+    a = HOME.copy()
+    b = HOME.copy()
+    b[0] = 1.2
+    mid = HOME.copy()
+    mid[0] = 0.6
+    scene.add_object(box("wall", tcp_world(ur10, mid)[:3, 3], (0.05, 0.05, 0.3)))
+    check = checker(ur10, scene)
+    assert check.is_valid(a) and check.is_valid(b) and not check.is_valid(mid)
+    assert not check.motion_valid(a, b, resolution=0.01)
+    assert check.motion_valid(a, a + 0.001, resolution=0.01)
+
+
+def test_planning_scene_yaml(tmp_path):
+    doc = load_planning_scene(MBM / "box_scene0001.yaml")
+    can = next(o for o in doc.objects if o.id == "Can1")
+    shape = can.shapes[0][0]
+    assert isinstance(shape, Cylinder) and shape.length == pytest.approx(0.14) and shape.radius == pytest.approx(0.03)
+    assert ("base_link", "shoulder_link") in doc.allowed_pairs or ("shoulder_link", "base_link") in doc.allowed_pairs
+    req = load_joint_goal_request(MBM / "box_request0001.yaml")
+    assert req.group == "manipulator" and len(req.goal) == 6
+    rot = rpy_to_matrix(0, 0, 0)
+    assert rot.shape == (3, 3)
