@@ -27,6 +27,7 @@ OCTOMAP = "<octomap>"
 _FINE_TRIAL = 64  # states a pair's fine test is tried on before its usefulness is judged
 _FINE_WORTH = 0.25  # the fine test is kept for a pair while it clears at least this share
 _REQUEST = fcl.CollisionRequest()
+_DISTANCE = fcl.DistanceRequest()
 
 
 @dataclass
@@ -174,6 +175,8 @@ class CollisionChecker:
             # the grid reaches a sphere radius beyond the voxels: centres outside it are then clear
             reach = max(float(self._sph_radius.max(initial=0.0)), max(float(b.fine_radii.max()) for b in self.bodies))
             self._grid = state.octomap.distance_grid(margin=reach + 0.01)
+        self._pair_index = {pair: p for p, pair in enumerate(self._body_pairs)}
+        self._lever_arms()
         # Pairs that are always near (a link and its neighbour's housing) rarely clear at the fine
         # level; after a trial the fine test is skipped for them and FCL answers directly.
         self._fine_stats: dict[tuple[int, int, bool], tuple[int, int]] = defaultdict(lambda: (0, 0))
@@ -216,7 +219,24 @@ class CollisionChecker:
             local.append(mid)
             reach.append(float(np.max(np.linalg.norm(c - mid, axis=1) + self._sph_radius[idx])) if len(c) else 0.0)
         self._body_local = np.array(local).reshape(-1, 3)
-        self._body_reach2 = np.array([(reach[i] + reach[j]) ** 2 for i, j in self._body_pairs])
+        self._body_reach = np.array([reach[i] + reach[j] for i, j in self._body_pairs])
+
+    def _lever_arms(self) -> None:
+        """Bounds on how far a joint's unit motion moves each body (vs obstacles) and each pair apart."""
+        joints = self.chain.joints
+        seg = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1)]
+        self._levers = np.zeros((len(self.bodies), len(joints)))
+        for b, body in enumerate(self.bodies):
+            reach = float(np.max(np.linalg.norm(body.fine_centers, axis=1) + body.fine_radii))
+            for m in range(body.joint + 1):
+                # a point of the body is at most this far from joint m's axis
+                revolute = joints[m].type != "prismatic"
+                self._levers[b, m] = sum(seg[m : body.joint]) + reach if revolute else 1.0
+        self._pair_levers = np.zeros((len(self._body_pairs), len(joints)))
+        for p, (i, j) in enumerate(self._body_pairs):
+            inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
+            between = slice(self.bodies[inner].joint + 1, self.bodies[outer].joint + 1)
+            self._pair_levers[p, between] = self._levers[outer, between]
 
     @staticmethod
     def _dependencies(body: RobotBody, chain: KinematicChain) -> dict[str, int]:
@@ -254,10 +274,13 @@ class CollisionChecker:
         return np.einsum("sij,kj->ski", f[:, :3, :3], body.fine_centers) + f[:, None, :3, 3]
 
     # ---- level 1: coarse spheres -----------------------------------------------------------
-    def _coarse(self, centers: np.ndarray, frames: np.ndarray) -> dict[tuple[int, int, bool], np.ndarray]:
+    def _coarse(
+        self, centers: np.ndarray, frames: np.ndarray, body_margin: np.ndarray, pair_margin: np.ndarray
+    ) -> dict[tuple[int, int, bool], np.ndarray]:
         """The states (index arrays) at which each (body, other, other_is_body) pair may touch."""
         S, N = centers.shape[:2]
-        r = self._sph_radius
+        r = self._sph_radius + body_margin[self._sph_owner]  # against obstacles
+        rs = self._sph_radius  # between bodies: the pair's margin is added per pair
         groups: dict[tuple[int, int, bool], list[np.ndarray]] = defaultdict(list)
         if len(self._box_owner):
             # bounding-sphere prefilter with one matrix product, then the box test on survivors
@@ -276,13 +299,13 @@ class CollisionChecker:
             bc = self._body_centers(frames)
             for p, (i, j) in enumerate(self._body_pairs):
                 dd = bc[:, i] - bc[:, j]
-                near = np.nonzero((dd * dd).sum(1) < self._body_reach2[p])[0]
+                near = np.nonzero((dd * dd).sum(1) < (self._body_reach[p] + pair_margin[p]) ** 2)[0]
                 if len(near) == 0:
                     continue
                 a = centers[near][:, self._owner_spheres[i]]
                 b = centers[near][:, self._owner_spheres[j]]
                 d = a[:, :, None, :] - b[:, None, :, :]
-                rr = r[self._owner_spheres[i]][:, None] + r[self._owner_spheres[j]][None, :]
+                rr = rs[self._owner_spheres[i]][:, None] + rs[self._owner_spheres[j]][None, :] + pair_margin[p]
                 hit = np.any(((d * d).sum(-1) < rr * rr).reshape(len(near), -1), axis=1)
                 if hit.any():
                     groups[(i, j, True)].append(near[hit])
@@ -316,12 +339,12 @@ class CollisionChecker:
         return clearance < radii
 
     # ---- level 2: fine spheres against exact primitives ------------------------------------
-    def _fine(self, pair: tuple[int, int, bool], states: np.ndarray, frames: np.ndarray) -> np.ndarray:
-        """The subset of `states` at which the pair's fine covers still touch."""
+    def _fine(self, pair: tuple[int, int, bool], states: np.ndarray, frames: np.ndarray, margin: float) -> np.ndarray:
+        """The subset of `states` at which the pair's fine covers, grown by `margin`, still touch."""
         i, j, other_is_body = pair
         f = frames[states]
         a = self._fine_centers(i, f)
-        ra = self.bodies[i].fine_radii
+        ra = self.bodies[i].fine_radii + margin
         if other_is_body:
             b, rb = self._fine_centers(j, f), self.bodies[j].fine_radii
             d = a[:, :, None, :] - b[:, None, :, :]
@@ -350,10 +373,13 @@ class CollisionChecker:
             obj.setTransform(fcl_transform(frame @ offset))
         return objects
 
-    def _exact_pair(self, pair: tuple[int, int, bool], frames: np.ndarray) -> bool:
+    def _exact_pair(self, pair: tuple[int, int, bool], frames: np.ndarray, margin: float = 0.0) -> bool:
+        """FCL: True when the pair is in contact (or, with a margin, closer than it)."""
         i, j, other_is_body = pair
         mine = self._body_objects(i, frames)
         others = self._body_objects(j, frames) if other_is_body else self.obstacles[j].objects
+        if margin > 0.0:  # distance is -1 in contact
+            return any(fcl.distance(a, b, _DISTANCE, fcl.DistanceResult()) <= margin for a in mine for b in others)
         return any(fcl.collide(a, b, _REQUEST, fcl.CollisionResult()) > 0 for a in mine for b in others)
 
     def _name(self, pair: tuple[int, int, bool]) -> Contact:
@@ -361,27 +387,43 @@ class CollisionChecker:
         return Contact(self.bodies[i].name, (self.bodies[j] if other_is_body else self.obstacles[j]).name)
 
     # ---- public checks ---------------------------------------------------------------------
-    def valid_states(self, states: np.ndarray, stop_at_first: bool = False) -> np.ndarray:
-        """Collision-free mask (S,) for states (S, dof): exact, accelerated by the sphere levels."""
+    def valid_states(
+        self, states: np.ndarray, stop_at_first: bool = False, step: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Collision-free mask (S,) for states (S, dof): exact, accelerated by the sphere levels.
+
+        With `step` (the largest joint change to the neighbouring states), each state must also
+        keep every pair apart by half of what the step can move them relative to each other:
+        then nothing can touch anywhere between neighbouring states either.
+        """
         states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
+        body_margin, pair_margin = self._margins(step)
         frames = self.joint_frames(states)
-        suspects: dict[int, list[tuple[int, int, bool]]] = defaultdict(list)
-        for pair, at in self._coarse(self.sphere_centers(frames), frames).items():
+        suspects: dict[int, list[tuple[tuple[int, int, bool], float]]] = defaultdict(list)
+        for pair, at in self._coarse(self.sphere_centers(frames), frames, body_margin, pair_margin).items():
+            margin = float(pair_margin[self._pair_index[pair[:2]]] if pair[2] else body_margin[pair[0]])
             tries, cleared = self._fine_stats[pair]
             if tries < _FINE_TRIAL or cleared >= _FINE_WORTH * tries:
-                left = self._fine(pair, at, frames)
+                left = self._fine(pair, at, frames, margin)
                 self._fine_stats[pair] = (tries + len(at), cleared + len(at) - len(left))
                 at = left
             for s in at.tolist():
-                suspects[s].append(pair)
+                suspects[s].append((pair, margin))
         valid = np.ones(len(states), dtype=bool)
         for s in sorted(suspects):
-            if any(self._exact_pair(pair, frames[s]) for pair in suspects[s]):
+            if any(self._exact_pair(pair, frames[s], margin) for pair, margin in suspects[s]):
                 valid[s] = False
                 if stop_at_first:
                     valid[s + 1 :] = False  # not examined: the caller only needs the first failure
                     break
         return valid
+
+    def _margins(self, step: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """Half the largest relative displacement a joint step causes, per body (vs obstacles) and pair."""
+        if step is None:
+            return np.zeros(len(self.bodies)), np.zeros(len(self._body_pairs))
+        step = np.abs(np.asarray(step, dtype=float))
+        return 0.5 * self._levers @ step, 0.5 * self._pair_levers @ step
 
     def is_valid(self, q: np.ndarray) -> bool:
         """True when configuration q is collision-free."""
@@ -396,8 +438,24 @@ class CollisionChecker:
         pairs += [(i, j, True) for i, j in self._body_pairs]
         return [self._name(p) for p in pairs if self._exact_pair(p, frames)]
 
-    def motion_valid(self, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
-        """True when the straight joint-space segment a -> b is free at `resolution` (rad or m)."""
-        steps = max(1, math.ceil(float(np.max(np.abs(b - a))) / resolution))
-        t = np.linspace(0.0, 1.0, steps + 1)[1:, None]
-        return bool(np.all(self.valid_states(a + t * (b - a), stop_at_first=True)))
+    def motion_valid(self, a: np.ndarray, b: np.ndarray, resolution: float, max_displacement: float = 0.02) -> bool:
+        """True when the whole straight joint-space segment a -> b is free (not only its samples).
+
+        Samples are at most `resolution` apart in every joint and move no point of the robot by
+        more than `max_displacement` metres; each is checked with the margin of
+        `valid_states(step=...)` (at most half of that), which covers the motion between them.
+        The end and every eighth state go first: most blocked edges fail there, at a fraction
+        of the cost of the whole batch.
+        """
+        delta = np.abs(b - a)
+        moved = float(np.max(self._levers @ delta)) if len(self.bodies) else 0.0
+        steps = max(1, math.ceil(float(np.max(delta)) / resolution), math.ceil(moved / max_displacement))
+        t = np.linspace(0.0, 1.0, steps + 1)
+        step = (b - a) / steps
+        first = np.zeros(steps + 1, dtype=bool)
+        first[::-8] = True
+        for part in (t[first], t[~first]):
+            states = a + part[:, None] * (b - a)
+            if len(part) and not np.all(self.valid_states(states, stop_at_first=True, step=step)):
+                return False
+        return True

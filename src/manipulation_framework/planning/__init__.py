@@ -1,0 +1,1 @@
+"""Motion planning: OMPL planners by name, shortcutting, time parameterisation, Cartesian moves."""

@@ -1,0 +1,155 @@
+"""Planning for one move group on snapshots of one planning scene: joint, pose and Cartesian goals."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..model.codes import Code
+from ..model.errors import ManipulationError
+from ..model.geometry import Pose, matrix_to_quaternion, quaternion_to_matrix
+from ..robot.move_group import MoveGroup
+from ..scene.collision import CollisionChecker
+from ..scene.planning_scene import PlanningScene
+from .motion_planner import MotionPlanner
+from .params import PlanningParams
+from .result import PlanResult, Trajectory
+from .time_parameterization import rest_to_rest, time_optimal
+
+
+@dataclass(frozen=True)
+class CartesianResult:
+    """A straight-line move: the joint path of the part achieved and the fraction of the line it covers."""
+
+    path: np.ndarray
+    fraction: float
+    message: str
+
+
+class PlanningContext:
+    """Plans `group` motions; every plan works on the scene snapshot taken when it starts."""
+
+    def __init__(
+        self,
+        scene: PlanningScene,
+        group: MoveGroup,
+        params: PlanningParams | None = None,
+        acceleration_limits: np.ndarray | None = None,
+    ) -> None:
+        self.scene = scene
+        self.group = group
+        self.params = params or PlanningParams()
+        chain = group.chain
+        self._vmax = np.where(np.isfinite(chain.velocity_limits), chain.velocity_limits, 1.0)
+        acc = self.params.default_acceleration_limit if acceleration_limits is None else acceleration_limits
+        self._amax = np.broadcast_to(np.asarray(acc, dtype=float), (chain.dof,)).copy()
+
+    def checker(self) -> CollisionChecker:
+        """A collision checker on the current snapshot."""
+        return CollisionChecker(self.scene.body, self.scene.snapshot(), self.group.chain)
+
+    def current_configuration(self) -> np.ndarray:
+        """The group's joints in the scene's robot state."""
+        state = self.scene.snapshot().robot_state
+        return np.array([state[name] for name in self.group.joint_names])
+
+    # ---- goals -----------------------------------------------------------------------------
+    def plan_to_joints(self, goals: np.ndarray, start: np.ndarray | None = None) -> PlanResult:
+        """A timed, collision-free trajectory to the cheapest reachable of `goals` (G, dof)."""
+        checker = self.checker()
+        start = self.current_configuration() if start is None else np.asarray(start, dtype=float)
+        result = MotionPlanner(checker, self.params).plan(start, goals)
+        if not result:
+            return result
+        t0 = time.perf_counter()
+        trajectory = self.parameterize(result.path, checker)
+        return replace(result, trajectory=trajectory, parameterization_time=time.perf_counter() - t0)
+
+    def plan_to_pose(self, pose: Pose | np.ndarray, start: np.ndarray | None = None, frame: str = "") -> PlanResult:
+        """Plan to every IK solution of the end-link pose at once; the planner picks the reachable one."""
+        try:
+            ik = self.group.ik(pose, max_solutions=16, frame=frame)
+        except ManipulationError as exc:
+            return PlanResult(Code.INVALID_GOAL_CONSTRAINTS, str(exc))
+        if not ik:
+            return PlanResult(Code.NO_IK_SOLUTION, "no IK solution for the target pose within the joint limits")
+        return self.plan_to_joints(ik.solutions, start)
+
+    # ---- timing ----------------------------------------------------------------------------
+    def parameterize(self, path: np.ndarray, checker: CollisionChecker) -> Trajectory:
+        """Time-optimal timing when its spline stays collision-free, else rest-to-rest on the checked path."""
+        p = self.params
+        vmax = self._vmax * p.max_velocity_scaling_factor
+        amax = self._amax * p.max_acceleration_scaling_factor
+        names = self.group.joint_names
+        timed = time_optimal(path, names, vmax, amax, p.trajectory_sample_time)
+        if timed is not None and self._stays_free(timed.positions, checker):
+            return timed
+        return rest_to_rest(path, names, vmax, amax, p.trajectory_sample_time)
+
+    def _stays_free(self, positions: np.ndarray, checker: CollisionChecker) -> bool:
+        res = self.params.longest_valid_segment
+        steps = np.maximum(1, np.ceil(np.max(np.abs(np.diff(positions, axis=0)), axis=1) / res)).astype(int)
+        dense = [positions[:1]]
+        for a, b, n in zip(positions[:-1], positions[1:], steps):
+            t = (np.arange(1, n + 1) / n)[:, None]
+            dense.append(a + t * (b - a))
+        return bool(np.all(checker.valid_states(np.concatenate(dense), stop_at_first=True)))
+
+    # ---- Cartesian straight lines ------------------------------------------------------------
+    def cartesian_path(
+        self,
+        target: np.ndarray,
+        start: np.ndarray | None = None,
+        max_step: float = 0.01,
+        jump_threshold: float = 0.5,
+    ) -> CartesianResult:
+        """The end link moved on a straight line to `target` (base frame, 4x4), as far as possible.
+
+        Steps of at most `max_step` metres (orientation slerped alongside); each step's IK is
+        the solution nearest the previous configuration; the move stops at a joint jump larger
+        than `jump_threshold` rad, at a collision, or where IK fails.
+        """
+        group = self.group
+        checker = self.checker()
+        q = self.current_configuration() if start is None else np.asarray(start, dtype=float)
+        begin = group.fk(q)
+        distance = float(np.linalg.norm(target[:3, 3] - begin[:3, 3]))
+        angle = _rotation_angle(begin[:3, :3], target[:3, :3])
+        steps = max(1, math.ceil(max(distance / max_step, angle / (max_step * 10.0))))
+        path = [q]
+        q0, q1 = matrix_to_quaternion(begin[:3, :3]), matrix_to_quaternion(target[:3, :3])
+        for k in range(1, steps + 1):
+            t = k / steps
+            pose = np.eye(4)
+            pose[:3, :3] = quaternion_to_matrix(_slerp(q0, q1, t))
+            pose[:3, 3] = (1 - t) * begin[:3, 3] + t * target[:3, 3]
+            ik = group.ik(pose, max_solutions=8, seed=path[-1], timeout=0.002)
+            if not ik:
+                return CartesianResult(np.array(path), (k - 1) / steps, f"no IK solution at {t:.0%} of the line")
+            nearest = ik.solutions[np.argmin(np.max(np.abs(ik.solutions - path[-1]), axis=1))]
+            if np.max(np.abs(nearest - path[-1])) > jump_threshold:
+                return CartesianResult(np.array(path), (k - 1) / steps, f"joint jump at {t:.0%} of the line")
+            if not checker.motion_valid(path[-1], nearest, self.params.longest_valid_segment):
+                return CartesianResult(np.array(path), (k - 1) / steps, f"collision at {t:.0%} of the line")
+            path.append(nearest)
+        return CartesianResult(np.array(path), 1.0, f"straight line of {distance:.3f} m in {steps} steps")
+
+
+def _slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+    dot = float(a @ b)
+    if dot < 0:
+        b, dot = -b, -dot
+    if dot > 0.9995:
+        out = a + t * (b - a)
+        return out / np.linalg.norm(out)
+    theta = math.acos(dot)
+    return (math.sin((1 - t) * theta) * a + math.sin(t * theta) * b) / math.sin(theta)
+
+
+def _rotation_angle(a: np.ndarray, b: np.ndarray) -> float:
+    cos = (float(np.trace(a.T @ b)) - 1.0) / 2.0
+    return math.acos(max(-1.0, min(1.0, cos)))

@@ -1,0 +1,212 @@
+"""Joint-space planning with OMPL over one collision checker (one scene snapshot)."""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from ..model.codes import Code
+from ..model.errors import UnknownNameError
+from ..scene.collision import CollisionChecker
+from .params import PlanningParams
+from .planners import NEEDS_LAST_VALID, make_planner, planner_name
+from .result import PlanResult
+from .shortcut import shorten
+
+log = logging.getLogger(__name__)
+ou.setLogLevel(ou.LogLevel.LOG_WARN)
+
+
+class _BatchedMotionValidator(ob.MotionValidator):
+    """Edges checked as one batch of states at the configured resolution (not state by state)."""
+
+    def __init__(self, si, checker: CollisionChecker, resolution: float, dof: int) -> None:
+        super().__init__(si)
+        self._checker, self._resolution, self._dof = checker, resolution, dof
+
+    def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802  (OMPL's name)
+        a = np.array([s1[i] for i in range(self._dof)])
+        b = np.array([s2[i] for i in range(self._dof)])
+        return self._checker.motion_valid(a, b, self._resolution)
+
+
+def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
+    """A message naming the first joint of q outside its limits, or None."""
+    for name, value, lo, hi in zip(chain.joint_names, q, chain.lower, chain.upper):
+        if value < lo - 1e-9 or value > hi + 1e-9:
+            excess = lo - value if value < lo else value - hi
+            near = "slightly " if excess <= tolerance else ""
+            return f"joint {name!r} = {value:.6f} is {near}outside its limits [{lo:.6f}, {hi:.6f}] by {excess:.2e}"
+    return None
+
+
+class MotionPlanner:
+    """Plans from a start configuration to any of several goal configurations."""
+
+    def __init__(self, checker: CollisionChecker, params: PlanningParams | None = None) -> None:
+        self.checker = checker
+        self.chain = checker.chain
+        self.params = params or PlanningParams()
+        self.last_simplify_time = 0.0
+
+    def plan(self, start: np.ndarray, goals: np.ndarray) -> PlanResult:
+        """A collision-free path to the cheapest reachable goal of `goals` (G, dof), or why not."""
+        t0 = time.perf_counter()
+        p, chain, dof = self.params, self.chain, self.chain.dof
+        start = np.asarray(start, dtype=float)
+        goals = np.asarray(goals, dtype=float).reshape(-1, dof) if np.size(goals) else np.zeros((0, dof))
+        if start.shape != (dof,) or not np.all(np.isfinite(start)):
+            return PlanResult(
+                Code.INVALID_ROBOT_STATE, f"start must be {dof} finite joint values, got {start.tolist()}"
+            )
+        problem = _limits_problem(chain, start, p.start_state_max_bounds_error)
+        if problem:
+            return PlanResult(Code.INVALID_ROBOT_STATE, f"start state: {problem} (it is not moved silently)")
+        contacts = self.checker.contacts(start)
+        if contacts:
+            pairs = ", ".join(f"{c.a}-{c.b}" for c in contacts)
+            return PlanResult(Code.START_STATE_IN_COLLISION, f"start state is in collision: {pairs}")
+        usable, reasons = self._usable_goals(goals)
+        if len(usable) == 0:
+            code = Code.GOAL_IN_COLLISION if any("collision" in r for r in reasons) else Code.INVALID_GOAL_CONSTRAINTS
+            return PlanResult(code, "no usable goal: " + ("; ".join(reasons) or "none given"))
+        try:
+            path, attempts_time = self._solve(start, goals[usable])
+        except UnknownNameError as exc:
+            return PlanResult(Code.FAILURE, str(exc))
+        if path is None:
+            return PlanResult(
+                Code.PLANNING_FAILED if attempts_time < p.planning_time * p.num_planning_attempts else Code.TIMED_OUT,
+                f"{p.planner_id} found no path in {attempts_time:.3f} s",
+                planning_time=attempts_time,
+                planner=p.planner_id,
+            )
+        goal_index = int(usable[np.argmin(np.linalg.norm(goals[usable] - path[-1], axis=1))])
+        path[-1] = goals[goal_index]
+        return PlanResult(
+            Code.SUCCESS,
+            f"path of {len(path)} waypoints to goal {goal_index}",
+            path=path,
+            goal_index=goal_index,
+            planning_time=time.perf_counter() - t0 - self.last_simplify_time,
+            simplify_time=self.last_simplify_time,
+            planner=p.planner_id,
+        )
+
+    def _edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        return self.checker.motion_valid(a, b, self.params.longest_valid_segment)
+
+    def _usable_goals(self, goals: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        keep, reasons = [], []
+        finite = np.all(np.isfinite(goals), axis=1)
+        free = np.zeros(len(goals), dtype=bool)
+        if finite.any():
+            free[finite] = self.checker.valid_states(goals[finite])
+        for k, goal in enumerate(goals):
+            if not np.all(np.isfinite(goal)):
+                reasons.append(f"goal {k} has NaN or inf")
+            elif problem := _limits_problem(self.chain, goal, 0.0):
+                reasons.append(f"goal {k}: {problem}")
+            elif not free[k]:
+                pairs = ", ".join(f"{c.a}-{c.b}" for c in self.checker.contacts(goal))
+                reasons.append(f"goal {k} is in collision: {pairs}")
+            else:
+                keep.append(k)
+        return np.array(keep, dtype=int), reasons
+
+    def _space(self, start: np.ndarray, goals: np.ndarray) -> ob.RealVectorStateSpace:
+        dof = self.chain.dof
+        self._bounds = np.zeros((2, dof))
+        space = ob.RealVectorStateSpace(dof)
+        bounds = ob.RealVectorBounds(dof)
+        for i in range(dof):
+            lo, hi = self.chain.lower[i], self.chain.upper[i]
+            if not math.isfinite(lo - hi):  # continuous: a turn around the start and the goals
+                lo = min(start[i], goals[:, i].min()) - math.pi
+                hi = max(start[i], goals[:, i].max()) + math.pi
+            bounds.setLow(i, float(lo))
+            bounds.setHigh(i, float(hi))
+            self._bounds[:, i] = (lo, hi)
+        space.setBounds(bounds)
+        return space
+
+    def _solve(self, start: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray | None, float]:
+        """The shortest path over the attempts (simplified when asked), and the time spent."""
+        p, dof = self.params, self.chain.dof
+        _seed_once(p.random_seed)
+        t0 = time.perf_counter()
+        self.last_simplify_time = 0.0
+        # trivial: the start already is a goal
+        near = np.max(np.abs(goals - start), axis=1) <= p.goal_joint_tolerance
+        if np.any(near):
+            return np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0
+        space = self._space(start, goals)
+        ss = og.SimpleSetup(space)
+        si = ss.getSpaceInformation()
+        validator = None
+        if planner_name(p.planner_id) in NEEDS_LAST_VALID:
+            checker = self.checker
+            ss.setStateValidityChecker(lambda s: checker.is_valid(np.array([s[i] for i in range(dof)])))
+            extent = float(np.linalg.norm(np.diff(self._bounds, axis=0)))
+            si.setStateValidityCheckingResolution(min(1.0, p.longest_valid_segment / max(extent, 1e-9)))
+        else:
+            # Every state OMPL keeps is the end of an edge, and edges are checked end first by the
+            # motion validator; a per-state check would only repeat that work one state at a time.
+            ss.setStateValidityChecker(lambda s: True)
+            validator = _BatchedMotionValidator(si, self.checker, p.longest_valid_segment, dof)
+            si.setMotionValidator(validator)
+        ompl_start = space.allocState()
+        for i in range(dof):
+            ompl_start[i] = float(start[i])
+        ss.setStartState(ompl_start)
+        goal = ob.GoalStates(si)
+        kept = []
+        for g in goals:
+            state = space.allocState()
+            for i in range(dof):
+                state[i] = float(g[i])
+            goal.addState(state)
+            kept.append(state)
+        goal.setThreshold(p.goal_joint_tolerance)
+        ss.setGoal(goal)
+        best = None
+        for _ in range(p.num_planning_attempts):
+            ss.clear()
+            ss.setPlanner(make_planner(p.planner_id, si))
+            solved = ss.solve(p.planning_time)
+            if not solved or not ss.haveExactSolutionPath():
+                continue
+            path = ss.getSolutionPath()
+            states = np.array([[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())])
+            if p.simplify:
+                t_s = time.perf_counter()
+                states = shorten(states, self._edge_free, p.simplify_time, p.random_seed)
+                self.last_simplify_time += time.perf_counter() - t_s
+            # the returned path must pass the edge check itself, whatever the planner did
+            if not all(self._edge_free(a, b) for a, b in zip(states[:-1], states[1:])):
+                log.warning("%s returned a path that fails the edge check; attempt dropped", p.planner_id)
+                continue
+            if best is None or _length(states) < _length(best):
+                best = states
+        del kept, validator  # OMPL held raw pointers to these until here
+        return best, time.perf_counter() - t0
+
+
+_SEEDED: list[int] = []
+
+
+def _seed_once(seed: int | None) -> None:
+    """OMPL's generator can be seeded only before its first use in the process."""
+    if seed is not None and not _SEEDED:
+        ou.RNG.setSeed(seed)
+        _SEEDED.append(seed)
+
+
+def _length(path: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))

@@ -1,0 +1,51 @@
+"""Planning parameters, named as in MoveIt where MoveIt has a name for them."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from ..model.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class PlanningParams:
+    """How one plan is made (YAML `planning:` section; see README)."""
+
+    planner_id: str = "RRTConnect"
+    planning_time: float = 1.0  # s, per attempt
+    num_planning_attempts: int = 1  # the shortest of the solved attempts is kept
+    longest_valid_segment: float = 0.02  # rad (m for prismatic joints): edge check resolution
+    goal_joint_tolerance: float = 1e-4  # rad
+    start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
+    simplify: bool = True
+    simplify_time: float = 0.05  # s at most for shortcutting
+    max_velocity_scaling_factor: float = 1.0
+    max_acceleration_scaling_factor: float = 1.0
+    default_acceleration_limit: float = 3.0  # rad/s^2 where the configuration gives none
+    trajectory_sample_time: float = 0.01  # s between output waypoints
+    random_seed: int | None = None
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.planning_time > 0, "planning_time must be > 0"),
+            (self.num_planning_attempts >= 1, "num_planning_attempts must be >= 1"),
+            (self.longest_valid_segment > 0, "longest_valid_segment must be > 0"),
+            (0 < self.max_velocity_scaling_factor <= 1, "max_velocity_scaling_factor must be in (0, 1]"),
+            (0 < self.max_acceleration_scaling_factor <= 1, "max_acceleration_scaling_factor must be in (0, 1]"),
+            (self.trajectory_sample_time > 0, "trajectory_sample_time must be > 0"),
+        ]
+        problems = [msg for ok, msg in checks if not ok]
+        if problems:
+            raise ConfigError("planning parameters: " + "; ".join(problems))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any] | None, where: str = "planning") -> PlanningParams:
+        """Parameters from a YAML mapping; unknown keys are an error naming them."""
+        data = dict(data or {})
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(known)})")
+        return cls(**data)

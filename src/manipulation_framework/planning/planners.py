@@ -1,0 +1,40 @@
+"""OMPL geometric planners by name (MoveIt's planner_id, with or without 'kConfigDefault')."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ompl import geometric as og
+
+from ..model.registry import Registry
+
+PLANNERS: Registry[Callable] = Registry("planner")
+
+for _name, _cls in {
+    "RRTConnect": og.RRTConnect,
+    "RRT": og.RRT,
+    "RRTstar": og.RRTstar,
+    "InformedRRTstar": og.InformedRRTstar,
+    "PRM": og.PRM,
+    "PRMstar": og.PRMstar,
+    "BITstar": og.BITstar,
+    "KPIECE": og.KPIECE1,
+    "BKPIECE": og.BKPIECE1,
+    "LBKPIECE": og.LBKPIECE1,
+}.items():
+    PLANNERS.register(_name)(_cls)
+
+
+#: planners that ask the motion validator for the last valid state of a failed edge; ours does
+#: not report it, so these run with OMPL's own state-by-state motion validator
+NEEDS_LAST_VALID = frozenset({"KPIECE", "BKPIECE", "LBKPIECE"})
+
+
+def planner_name(planner_id: str) -> str:
+    """The registry name of a MoveIt-style planner id."""
+    return planner_id.removeprefix("geometric::").removesuffix("kConfigDefault")
+
+
+def make_planner(planner_id: str, space_information):
+    """An OMPL planner for `planner_id` ('RRTConnect', 'RRTConnectkConfigDefault', 'geometric::RRTConnect')."""
+    return PLANNERS.get(planner_name(planner_id))(space_information)

@@ -1,0 +1,101 @@
+"""Timing a joint path within velocity and acceleration limits (TOPP-RA, rest to rest)."""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from .result import Trajectory
+
+log = logging.getLogger(__name__)
+
+#: toppra enforces limits at its grid points; a small margin keeps samples between them inside
+_MARGIN = 0.97
+
+
+def _rest_to_rest_segment(a: np.ndarray, b: np.ndarray, vmax: np.ndarray, amax: np.ndarray):
+    """Trapezoidal timing of the straight segment a -> b: (duration, s(t), s'(t), s''(t)) in path units."""
+    d = b - a
+    moving = np.abs(d) > 1e-12
+    if not moving.any():
+        return 0.0, None
+    v = float(np.min(vmax[moving] / np.abs(d[moving])))  # path parameter s in [0, 1]
+    acc = float(np.min(amax[moving] / np.abs(d[moving])))
+    t_acc = v / acc
+    if acc * t_acc * t_acc >= 1.0:  # triangular: never reaches v
+        t_acc = math.sqrt(1.0 / acc)
+        v = acc * t_acc
+        duration = 2.0 * t_acc
+    else:
+        duration = 2.0 * t_acc + (1.0 - acc * t_acc * t_acc) / v
+
+    def profile(t: np.ndarray):
+        t = np.clip(t, 0.0, duration)
+        s = np.where(t < t_acc, 0.5 * acc * t * t, 0.0)
+        sd = np.where(t < t_acc, acc * t, v)
+        sdd = np.where(t < t_acc, acc, 0.0)
+        cruise = (t >= t_acc) & (t <= duration - t_acc)
+        s = np.where(cruise, 0.5 * acc * t_acc * t_acc + v * (t - t_acc), s)
+        tail = t > duration - t_acc
+        tr = duration - t
+        s = np.where(tail, 1.0 - 0.5 * acc * tr * tr, s)
+        sd = np.where(tail, acc * tr, sd)
+        sdd = np.where(tail, -acc, np.where(cruise, 0.0, sdd))
+        return s, sd, sdd
+
+    return duration, profile
+
+
+def rest_to_rest(path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
+    """Straight segments exactly as checked, each timed rest to rest (stops at every waypoint)."""
+    times, pos, vel, acc = [np.zeros(1)], [path[:1]], [np.zeros((1, path.shape[1]))], [np.zeros((1, path.shape[1]))]
+    offset = 0.0
+    for a, b in zip(path[:-1], path[1:]):
+        duration, profile = _rest_to_rest_segment(a, b, vmax, amax)
+        if profile is None:
+            continue
+        t = np.append(np.arange(dt, duration, dt), duration)
+        s, sd, sdd = profile(t)
+        d = b - a
+        times.append(offset + t)
+        pos.append(a + s[:, None] * d)
+        vel.append(sd[:, None] * d)
+        acc.append(sdd[:, None] * d)
+        offset += duration
+    return Trajectory(names, np.concatenate(times), np.concatenate(pos), np.concatenate(vel), np.concatenate(acc))
+
+
+def time_optimal(
+    path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.ndarray, dt: float
+) -> Trajectory | None:
+    """TOPP-RA along a spline through the waypoints (None when toppra cannot time it)."""
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    ta.setup_logging("WARNING")
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    keep = np.concatenate([[True], seg > 1e-9])
+    path = path[keep]
+    if len(path) < 2:
+        return None
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
+    vlim = np.stack([-vmax, vmax], axis=1) * _MARGIN
+    alim = np.stack([-amax, amax], axis=1) * _MARGIN
+    instance = algo.TOPPRA(
+        [constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
+        spline,
+        parametrizer="ParametrizeConstAccel",
+    )
+    traj = instance.compute_trajectory(0.0, 0.0)
+    if traj is None:
+        return None
+    t = np.append(np.arange(0.0, traj.duration, dt), traj.duration)
+    positions = traj(t)
+    positions[0], positions[-1] = path[0], path[-1]
+    velocities, accelerations = traj(t, 1), traj(t, 2)
+    velocities[[0, -1]] = 0.0
+    return Trajectory(names, t, positions, velocities, accelerations)

@@ -1,0 +1,172 @@
+"""Planning: OMPL planners by name, goal sets, start checks, dense re-check, timing limits, Cartesian lines."""
+
+import numpy as np
+import pytest
+
+from manipulation_framework.model.codes import Code
+from manipulation_framework.model.geometry import Pose, transform
+from manipulation_framework.model.shapes import Box
+from manipulation_framework.planning.context import PlanningContext
+from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
+from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
+from manipulation_framework.scene.acm import default_allowed
+from manipulation_framework.scene.objects import make_object
+from manipulation_framework.scene.planning_scene import PlanningScene
+from manipulation_framework.scene.robot_body import RobotBody
+
+HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+GOAL = np.array([1.5, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+MID = np.array([0.75, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+
+
+@pytest.fixture(scope="module")
+def cell(ur10_cell):
+    body = RobotBody(ur10_cell.model)
+    return ur10_cell, body, default_allowed(body, ur10_cell.urdf, samples=300)
+
+
+def world_tcp(cell, q):
+    robot = cell[0]
+    return robot.model.rigid_transform("world", "base_link") @ robot.group("manipulator").fk(q)
+
+
+@pytest.fixture
+def context(cell):
+    robot, body, allowed = cell
+    scene = PlanningScene(body, allowed)
+    wall = make_object("wall", [(Box((0.1, 0.1, 0.6)), np.eye(4))], transform(None, world_tcp(cell, MID)[:3, 3]))
+    scene.add_object(wall)
+    return PlanningContext(scene, robot.group("manipulator"), PlanningParams(planning_time=2.0, random_seed=3))
+
+
+def densely_free(context, path, resolution=0.004):
+    checker = context.checker()
+    return all(checker.motion_valid(a, b, resolution) for a, b in zip(path[:-1], path[1:]))
+
+
+def test_plan_around_an_obstacle_is_free_when_rechecked_densely(context):
+    assert not context.checker().motion_valid(HOME, GOAL, 0.01)  # the straight move is blocked
+    result = context.plan_to_joints(GOAL[None], start=HOME)
+    assert result, result.message
+    assert np.allclose(result.path[0], HOME) and np.allclose(result.path[-1], GOAL)
+    assert densely_free(context, result.path)
+    assert result.trajectory is not None and np.allclose(result.trajectory.positions[-1], GOAL)
+    assert result.planning_time > 0 and result.planner == "RRTConnect"
+
+
+def test_trajectory_stays_within_velocity_and_acceleration_limits(context):
+    result = context.plan_to_joints(GOAL[None], start=HOME)
+    chain = context.group.chain
+    vmax, amax = chain.velocity_limits, np.full(chain.dof, context.params.default_acceleration_limit)
+    for traj in (
+        result.trajectory,
+        rest_to_rest(result.path, chain.joint_names, vmax * 0.5, amax * 0.5, 0.01),
+        time_optimal(result.path, chain.joint_names, vmax * 0.5, amax * 0.5, 0.01),
+    ):
+        scale = 1.0 if traj is result.trajectory else 0.5
+        assert np.all(np.abs(traj.velocities) <= vmax * scale * (1 + 1e-6))
+        assert np.all(np.abs(traj.accelerations) <= amax * scale * (1 + 1e-6))
+        assert np.all(np.diff(traj.times) > 0)
+        assert np.allclose(traj.velocities[[0, -1]], 0.0)
+        assert np.allclose(traj.positions[0], result.path[0]) and np.allclose(traj.positions[-1], result.path[-1])
+        # velocities are the derivative of the positions (to the sampling error)
+        fd = np.diff(traj.positions, axis=0) / np.diff(traj.times)[:, None]
+        mid = 0.5 * (traj.velocities[1:] + traj.velocities[:-1])
+        assert np.max(np.abs(fd - mid)) < 0.05
+
+
+def test_velocity_scaling_slows_the_trajectory(context):
+    fast = context.plan_to_joints(MID[None] * 0 + HOME + 0.3, start=HOME)
+    context.params = PlanningParams(max_velocity_scaling_factor=0.25, max_acceleration_scaling_factor=0.25)
+    slow = context.plan_to_joints(HOME[None] + 0.3, start=HOME)
+    assert fast and slow and slow.trajectory.duration > 2.0 * fast.trajectory.duration
+
+
+def test_goal_set_reaches_a_free_goal(context, cell):
+    blocked = world_tcp(cell, GOAL)
+    context.scene.add_object(make_object("on_goal", [(Box((0.2, 0.2, 0.2)), np.eye(4))], blocked))
+    other = HOME.copy()
+    other[0] = -1.0
+    result = context.plan_to_joints(np.stack([GOAL, other]), start=HOME)
+    assert result and result.goal_index == 1 and np.allclose(result.path[-1], other)
+    only_blocked = context.plan_to_joints(GOAL[None], start=HOME)
+    assert only_blocked.code == Code.GOAL_IN_COLLISION and "on_goal" in only_blocked.message
+
+
+def test_bad_starts_and_goals_get_clear_codes(context, cell):
+    chain = context.group.chain
+    slightly = HOME.copy()
+    slightly[2] = chain.upper[2] + 0.01
+    res = context.plan_to_joints(GOAL[None], start=slightly)
+    assert res.code == Code.INVALID_ROBOT_STATE and "slightly outside" in res.message and "elbow_joint" in res.message
+    touching = context.plan_to_joints(GOAL[None], start=MID)
+    assert touching.code == Code.START_STATE_IN_COLLISION and "wall" in touching.message
+    beyond = GOAL.copy()
+    beyond[2] = 4.0
+    res = context.plan_to_joints(beyond[None], start=HOME)
+    assert res.code == Code.INVALID_GOAL_CONSTRAINTS and "outside its limits" in res.message
+    res = context.plan_to_joints(np.array([[np.nan] * 6]), start=HOME)
+    assert res.code == Code.INVALID_GOAL_CONSTRAINTS
+    res = context.plan_to_joints(GOAL[None], start=np.zeros(3))
+    assert res.code == Code.INVALID_ROBOT_STATE
+
+
+def test_plan_to_pose_and_unreachable_pose(context):
+    target = context.group.fk(GOAL)
+    result = context.plan_to_pose(Pose.from_matrix(target), start=HOME)
+    assert result, result.message
+    assert np.allclose(context.group.fk(result.path[-1]), target, atol=1e-6)
+    far = context.plan_to_pose(Pose((4.0, 0.0, 0.0)), start=HOME)
+    assert far.code == Code.NO_IK_SOLUTION
+    bad = context.plan_to_pose(Pose((0, 0, 0), (0, 0, 0, 0)), start=HOME)
+    assert bad.code == Code.INVALID_GOAL_CONSTRAINTS
+
+
+@pytest.mark.parametrize("planner", PLANNERS.names())
+def test_every_planner_by_name(cell, planner):
+    robot, body, allowed = cell
+    scene = PlanningScene(body, allowed)
+    params = PlanningParams(planner_id=planner, planning_time=6.0, random_seed=3)
+    ctx = PlanningContext(scene, robot.group("manipulator"), params)
+    near_goal = HOME + np.array([0.6, 0.2, -0.2, 0.1, 0.3, 0.0])
+    result = ctx.plan_to_joints(near_goal[None], start=HOME)
+    if planner in NEEDS_LAST_VALID and not result:
+        # these check state by state through Python (see planners.NEEDS_LAST_VALID): they may run
+        # out of time, and must then say so
+        assert result.code == Code.TIMED_OUT and planner in result.message
+        return
+    assert result, f"{planner}: {result.message}"
+    assert densely_free(ctx, result.path)
+
+
+def test_unknown_planner(context):
+    context.params = PlanningParams(planner_id="Teleport")
+    result = context.plan_to_joints(GOAL[None], start=HOME)
+    assert result.code == Code.FAILURE and "unknown planner 'Teleport'" in result.message
+
+
+def test_cartesian_line_is_straight(context):
+    group = context.group
+    start_pose = group.fk(HOME)
+    target = start_pose @ transform(None, (0.0, 0.0, -0.25))
+    line = context.cartesian_path(target, start=HOME, max_step=0.01)
+    assert line.fraction == 1.0 and len(line.path) == 26
+    a, b = start_pose[:3, 3], target[:3, 3]
+    for q in line.path:
+        p = group.fk(q)
+        offset = p[:3, 3] - a
+        along = offset @ (b - a) / np.linalg.norm(b - a)
+        assert np.linalg.norm(offset - along * (b - a) / np.linalg.norm(b - a)) < 1e-6
+        assert np.allclose(p[:3, :3], start_pose[:3, :3], atol=1e-6)
+    assert np.max(np.abs(np.diff(line.path, axis=0))) < 0.1
+
+
+def test_cartesian_line_stops_at_an_obstacle(context, cell):
+    group = context.group
+    start_pose = group.fk(HOME)
+    target = start_pose @ transform(None, (0.0, 0.0, 0.3))  # along the tool axis
+    ahead = cell[0].model.rigid_transform("world", "base_link") @ start_pose @ transform(None, (0, 0, 0.2))
+    context.scene.add_object(make_object("ahead", [(Box((0.2, 0.2, 0.05)), np.eye(4))], ahead))
+    line = context.cartesian_path(target, start=HOME, max_step=0.01)
+    assert 0.2 < line.fraction < 0.6 and "collision" in line.message
