@@ -58,7 +58,9 @@ rostest: setup
 	$(RUN) bash tools/run_tests.sh --rostest-only
 
 bench: setup $(STAMPS)/bench-deps
+	$(RUN) bash tools/fetch_mbm.sh
 	$(RUN) python bench/ik_bench.py
+	$(RUN) python bench/collision_bench.py
 
 lint: setup
 	$(RUN) ruff check src scripts bench test tools

@@ -4,6 +4,7 @@ import threading
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
 from manipulation_framework.model.shapes import Box, Cylinder, Sphere
@@ -16,8 +17,6 @@ from manipulation_framework.scene.objects import SceneError, UnknownObjectError,
 from manipulation_framework.scene.planning_scene import PlanningScene
 from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
-
-from conftest import ROOT
 
 MBM = ROOT / "test" / "data" / "mbm"
 
