@@ -61,6 +61,7 @@ bench: setup $(STAMPS)/bench-deps
 	$(RUN) bash tools/fetch_mbm.sh
 	$(RUN) python bench/ik_bench.py
 	$(RUN) python bench/collision_bench.py
+	$(RUN) python bench/mbm_bench.py
 
 lint: setup
 	$(RUN) ruff check src scripts bench test tools

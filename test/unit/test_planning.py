@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from manipulation_framework.model.codes import Code
+from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.planning.context import PlanningContext
@@ -37,7 +38,8 @@ def context(cell):
     scene = PlanningScene(body, allowed)
     wall = make_object("wall", [(Box((0.1, 0.1, 0.6)), np.eye(4))], transform(None, world_tcp(cell, MID)[:3, 3]))
     scene.add_object(wall)
-    return PlanningContext(scene, robot.group("manipulator"), PlanningParams(planning_time=2.0, random_seed=3))
+    params = PlanningParams(planning_time=2.0, random_seed=3, continuous_motion_check=0.02)
+    return PlanningContext(scene, robot.group("manipulator"), params)
 
 
 def densely_free(context, path, resolution=0.004):
@@ -46,6 +48,7 @@ def densely_free(context, path, resolution=0.004):
 
 
 def test_plan_around_an_obstacle_is_free_when_rechecked_densely(context):
+    # continuous motion checks: the path must be free between its samples, at any density
     assert not context.checker().motion_valid(HOME, GOAL, 0.01)  # the straight move is blocked
     result = context.plan_to_joints(GOAL[None], start=HOME)
     assert result, result.message
@@ -170,3 +173,12 @@ def test_cartesian_line_stops_at_an_obstacle(context, cell):
     context.scene.add_object(make_object("ahead", [(Box((0.2, 0.2, 0.05)), np.eye(4))], ahead))
     line = context.cartesian_path(target, start=HOME, max_step=0.01)
     assert 0.2 < line.fraction < 0.6 and "collision" in line.message
+
+
+def test_planning_params_from_yaml_mapping():
+    params = PlanningParams.from_dict({"planner_id": "PRMstar", "planning_time": 2.5})
+    assert params.planner_id == "PRMstar" and params.planning_time == 2.5
+    with pytest.raises(ConfigError, match="unknown key.*planing_time"):
+        PlanningParams.from_dict({"planing_time": 1.0})
+    with pytest.raises(ConfigError, match="max_velocity_scaling_factor must be in"):
+        PlanningParams(max_velocity_scaling_factor=0.0)

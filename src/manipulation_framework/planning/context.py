@@ -133,7 +133,8 @@ class PlanningContext:
             nearest = ik.solutions[np.argmin(np.max(np.abs(ik.solutions - path[-1]), axis=1))]
             if np.max(np.abs(nearest - path[-1])) > jump_threshold:
                 return CartesianResult(np.array(path), (k - 1) / steps, f"joint jump at {t:.0%} of the line")
-            if not checker.motion_valid(path[-1], nearest, self.params.longest_valid_segment):
+            p = self.params
+            if not checker.motion_valid(path[-1], nearest, p.longest_valid_segment, p.continuous_motion_check):
                 return CartesianResult(np.array(path), (k - 1) / steps, f"collision at {t:.0%} of the line")
             path.append(nearest)
         return CartesianResult(np.array(path), 1.0, f"straight line of {distance:.3f} m in {steps} steps")

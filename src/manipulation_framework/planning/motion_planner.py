@@ -26,14 +26,15 @@ ou.setLogLevel(ou.LogLevel.LOG_WARN)
 class _BatchedMotionValidator(ob.MotionValidator):
     """Edges checked as one batch of states at the configured resolution (not state by state)."""
 
-    def __init__(self, si, checker: CollisionChecker, resolution: float, dof: int) -> None:
+    def __init__(self, si, checker: CollisionChecker, params: PlanningParams, dof: int) -> None:
         super().__init__(si)
-        self._checker, self._resolution, self._dof = checker, resolution, dof
+        self._checker, self._dof = checker, dof
+        self._resolution, self._displacement = params.longest_valid_segment, params.continuous_motion_check
 
     def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802  (OMPL's name)
         a = np.array([s1[i] for i in range(self._dof)])
         b = np.array([s2[i] for i in range(self._dof)])
-        return self._checker.motion_valid(a, b, self._resolution)
+        return self._checker.motion_valid(a, b, self._resolution, self._displacement)
 
 
 def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
@@ -100,7 +101,7 @@ class MotionPlanner:
         )
 
     def _edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        return self.checker.motion_valid(a, b, self.params.longest_valid_segment)
+        return self.checker.motion_valid(a, b, self.params.longest_valid_segment, self.params.continuous_motion_check)
 
     def _usable_goals(self, goals: np.ndarray) -> tuple[np.ndarray, list[str]]:
         keep, reasons = [], []
@@ -159,7 +160,7 @@ class MotionPlanner:
             # Every state OMPL keeps is the end of an edge, and edges are checked end first by the
             # motion validator; a per-state check would only repeat that work one state at a time.
             ss.setStateValidityChecker(lambda s: True)
-            validator = _BatchedMotionValidator(si, self.checker, p.longest_valid_segment, dof)
+            validator = _BatchedMotionValidator(si, self.checker, p, dof)
             si.setMotionValidator(validator)
         ompl_start = space.allocState()
         for i in range(dof):

@@ -17,6 +17,9 @@ class PlanningParams:
     planning_time: float = 1.0  # s, per attempt
     num_planning_attempts: int = 1  # the shortest of the solved attempts is kept
     longest_valid_segment: float = 0.02  # rad (m for prismatic joints): edge check resolution
+    # m: with a value, edges are checked as whole motions (no robot point moves more than this
+    # between samples, and samples keep a margin of half of it); None: the samples only
+    continuous_motion_check: float | None = None
     goal_joint_tolerance: float = 1e-4  # rad
     start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
     simplify: bool = True

@@ -333,7 +333,7 @@ class CollisionChecker:
         grid = self._grid
         cells = np.floor((centers - grid.origin) / grid.cell).astype(int)
         inside = np.all((cells >= 0) & (cells < grid.shape), axis=-1)
-        clearance = np.full(centers.shape[:-1], np.inf)
+        clearance = np.full(centers.shape[:-1], grid.margin)  # outside the grid: at least the margin away
         idx = cells[inside]
         clearance[inside] = grid.distance[idx[:, 0], idx[:, 1], idx[:, 2]] - grid.slack
         return clearance < radii
@@ -438,20 +438,23 @@ class CollisionChecker:
         pairs += [(i, j, True) for i, j in self._body_pairs]
         return [self._name(p) for p in pairs if self._exact_pair(p, frames)]
 
-    def motion_valid(self, a: np.ndarray, b: np.ndarray, resolution: float, max_displacement: float = 0.02) -> bool:
-        """True when the whole straight joint-space segment a -> b is free (not only its samples).
+    def motion_valid(
+        self, a: np.ndarray, b: np.ndarray, resolution: float, max_displacement: float | None = None
+    ) -> bool:
+        """True when the straight joint-space segment a -> b is free.
 
-        Samples are at most `resolution` apart in every joint and move no point of the robot by
-        more than `max_displacement` metres; each is checked with the margin of
-        `valid_states(step=...)` (at most half of that), which covers the motion between them.
-        The end and every eighth state go first: most blocked edges fail there, at a fraction
-        of the cost of the whole batch.
+        Samples are at most `resolution` apart in every joint. With `max_displacement` (m) the
+        whole motion is checked, not only its samples: samples then also move no point of the
+        robot by more than that, and each is checked with the margin of `valid_states(step=...)`
+        (at most half of it), which covers the motion between them. The end and every eighth
+        sample go first: most blocked edges fail there, at a fraction of the cost of the batch.
         """
         delta = np.abs(b - a)
-        moved = float(np.max(self._levers @ delta)) if len(self.bodies) else 0.0
-        steps = max(1, math.ceil(float(np.max(delta)) / resolution), math.ceil(moved / max_displacement))
+        steps = max(1, math.ceil(float(np.max(delta)) / resolution))
+        if max_displacement is not None and len(self.bodies):
+            steps = max(steps, math.ceil(float(np.max(self._levers @ delta)) / max_displacement))
         t = np.linspace(0.0, 1.0, steps + 1)
-        step = (b - a) / steps
+        step = (b - a) / steps if max_displacement is not None else None
         first = np.zeros(steps + 1, dtype=bool)
         first[::-8] = True
         for part in (t[first], t[~first]):
