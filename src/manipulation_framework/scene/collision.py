@@ -220,6 +220,8 @@ class CollisionChecker:
             reach.append(float(np.max(np.linalg.norm(c - mid, axis=1) + self._sph_radius[idx])) if len(c) else 0.0)
         self._body_local = np.array(local).reshape(-1, 3)
         self._body_reach = np.array([reach[i] + reach[j] for i, j in self._body_pairs])
+        self._pair_a = np.array([i for i, _ in self._body_pairs], dtype=int)
+        self._pair_b = np.array([j for _, j in self._body_pairs], dtype=int)
 
     def _lever_arms(self) -> None:
         """Bounds on how far a joint's unit motion moves each body (vs obstacles) and each pair apart."""
@@ -285,23 +287,24 @@ class CollisionChecker:
         if len(self._box_owner):
             # bounding-sphere prefilter with one matrix product, then the box test on survivors
             flat = centers.reshape(-1, 3)
-            d2 = (flat * flat).sum(1)[:, None] - 2.0 * flat @ self._box_center.T + self._box_center_sq
-            reach = np.tile(r, S)[:, None] + self._box_reach
-            m, o = np.nonzero((d2 < reach * reach) & np.tile(self._box_check, (S, 1)))
-            if len(m):
-                n = m % N
-                local = np.abs(np.einsum("pk,pkj->pj", flat[m] - self._box_pose[o, :3, 3], self._box_pose[o, :3, :3]))
+            d2 = ((flat * flat).sum(1)[:, None] - 2.0 * flat @ self._box_center.T).reshape(S, N, -1)
+            reach = r[:, None] + self._box_reach[0]
+            s, n, o = np.nonzero((d2 + self._box_center_sq[0] < reach * reach) & self._box_check)
+            if len(s):
+                local = np.abs(
+                    np.einsum("pk,pkj->pj", centers[s, n] - self._box_pose[o, :3, 3], self._box_pose[o, :3, :3])
+                )
                 excess = np.maximum(local - self._box_half[o], 0.0)
                 hit = (excess * excess).sum(1) < r[n] ** 2
-                self._group(groups, m[hit] // N, self._sph_owner[n[hit]], self._box_owner[o[hit]], False)
+                self._group(groups, s[hit], self._sph_owner[n[hit]], self._box_owner[o[hit]], False)
         if self._body_pairs:
-            # body bounding spheres first; sphere pairs only for the body pairs that pass
+            # body bounding spheres first, all pairs at once; sphere pairs only where those touch
             bc = self._body_centers(frames)
-            for p, (i, j) in enumerate(self._body_pairs):
-                dd = bc[:, i] - bc[:, j]
-                near = np.nonzero((dd * dd).sum(1) < (self._body_reach[p] + pair_margin[p]) ** 2)[0]
-                if len(near) == 0:
-                    continue
+            dd = bc[:, self._pair_a] - bc[:, self._pair_b]
+            near_all = np.einsum("spk,spk->sp", dd, dd) < (self._body_reach + pair_margin) ** 2
+            for p in np.nonzero(near_all.any(axis=0))[0].tolist():
+                i, j = self._body_pairs[p]
+                near = np.nonzero(near_all[:, p])[0]
                 a = centers[near][:, self._owner_spheres[i]]
                 b = centers[near][:, self._owner_spheres[j]]
                 d = a[:, :, None, :] - b[:, None, :, :]
