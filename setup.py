@@ -1,14 +1,10 @@
 """catkin_python_setup entry: the pure-Python package lives in src/."""
-from setuptools import setup
+
+from setuptools import find_packages, setup
 
 setup(
     name="manipulation_framework",
     version="0.1.0",
-    packages=[
-        "manipulation_framework",
-        "manipulation_framework.model",
-        "manipulation_framework.robot",
-        "manipulation_framework.ros",
-    ],
+    packages=find_packages("src"),
     package_dir={"": "src"},
 )

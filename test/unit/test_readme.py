@@ -7,35 +7,24 @@ import sys
 from conftest import ROOT
 
 
-def test_readme_python_example_runs():
-    text = (ROOT / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
-    assert blocks, "README has no python example"
+def _run_block(index: int) -> list[str]:
+    """Run the README's python block `index` in a clean interpreter; its output lines."""
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    assert len(blocks) > index, "README lacks the python example"
+    env = {"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "HOME": str(ROOT / ".cache")}
     out = subprocess.run(
-        [sys.executable, "-c", blocks[0]],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin"},
+        [sys.executable, "-c", blocks[index]], cwd=ROOT, capture_output=True, text=True, timeout=300, env=env
     )
     assert out.returncode == 0, out.stderr
-    lines = out.stdout.strip().splitlines()
+    return out.stdout.strip().splitlines()
+
+
+def test_readme_python_example_runs():
+    lines = _run_block(0)
     assert "ur_analytic" in lines[0]
     assert lines[2] == "True"
     assert int(lines[3]) > 2400
 
 
 def test_readme_planning_example_runs():
-    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
-    assert len(blocks) >= 2
-    out = subprocess.run(
-        [sys.executable, "-c", blocks[1]],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "HOME": str(ROOT / ".cache")},
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.startswith("SUCCESS"), out.stdout
+    assert _run_block(1)[0].startswith("SUCCESS")

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from ..model.errors import ConfigError, ManipulationError, UnknownGroupError
+from ..model.yaml_file import read_yaml
 from .cell import load_cell_model, parse_cell
 from .move_group import MoveGroup, MoveGroupConfig
 from .urdf_model import RobotModel
@@ -73,10 +72,4 @@ def build_robot(data: dict, base_dir: Path | None, source: str) -> Robot:
 def load_robot(path: str | Path) -> Robot:
     """A Robot from a cell YAML file; errors name the file and key."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"cannot read cell file {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML: {exc}") from None
-    return build_robot(data, path.parent, str(path))
+    return build_robot(read_yaml(path, "cell file"), path.parent, str(path))

@@ -5,25 +5,15 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-import yaml
 
 from ..model.errors import ConfigError
 from ..model.geometry import pose_to_matrix
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from ..model.yaml_file import read_yaml
 from ..robot.resources import resolve_uri
 from .objects import CollisionObject, make_object
-
-
-def _read(path: str | Path) -> Any:
-    try:
-        return yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: invalid YAML: {exc}") from None
 
 
 def _pose(data: Mapping, where: str) -> np.ndarray:
@@ -79,7 +69,7 @@ class SceneDocument:
 
 def load_planning_scene(path: str | Path) -> SceneDocument:
     """A moveit_msgs/PlanningScene YAML file (as MotionBenchMaker writes them)."""
-    data = _read(path) or {}
+    data = read_yaml(path) or {}
     world = (data.get("world") or {}).get("collision_objects") or []
     objects = [collision_object_from_msg(o, f"{path}: world.collision_objects[{i}]") for i, o in enumerate(world)]
     joint_state = (data.get("robot_state") or {}).get("joint_state") or {}
@@ -103,7 +93,7 @@ class JointGoalRequest:
 
 def load_joint_goal_request(path: str | Path) -> JointGoalRequest:
     """A moveit_msgs/MotionPlanRequest YAML file with joint constraints as its goal."""
-    data = _read(path) or {}
+    data = read_yaml(path) or {}
     start_js = (data.get("start_state") or {}).get("joint_state") or {}
     start = dict(zip(start_js.get("name", []), map(float, start_js.get("position", []))))
     goals = data.get("goal_constraints") or []
