@@ -219,6 +219,11 @@ class CollisionChecker:
             local.append(mid)
             reach.append(float(np.max(np.linalg.norm(c - mid, axis=1) + self._sph_radius[idx])) if len(c) else 0.0)
         self._body_local = np.array(local).reshape(-1, 3)
+        self._body_radius = np.array(reach)
+        self._sph_count = np.array([len(idx) for idx in self._owner_spheres], dtype=int)
+        # a body's coarse spheres are contiguous (added body by body): its first index and count
+        self._sph_start = np.array([idx[0] if len(idx) else 0 for idx in self._owner_spheres], dtype=int)
+        self._body_box_check = self._check[:, self._box_owner][None]
         self._body_reach = np.array([reach[i] + reach[j] for i, j in self._body_pairs])
         self._pair_a = np.array([i for i, _ in self._body_pairs], dtype=int)
         self._pair_b = np.array([j for _, j in self._body_pairs], dtype=int)
@@ -280,17 +285,22 @@ class CollisionChecker:
         self, centers: np.ndarray, frames: np.ndarray, body_margin: np.ndarray, pair_margin: np.ndarray
     ) -> dict[tuple[int, int, bool], np.ndarray]:
         """The states (index arrays) at which each (body, other, other_is_body) pair may touch."""
-        S, N = centers.shape[:2]
         r = self._sph_radius + body_margin[self._sph_owner]  # against obstacles
         rs = self._sph_radius  # between bodies: the pair's margin is added per pair
         groups: dict[tuple[int, int, bool], list[np.ndarray]] = defaultdict(list)
+        bc = self._body_centers(frames)
         if len(self._box_owner):
-            # bounding-sphere prefilter with one matrix product, then the box test on survivors
-            flat = centers.reshape(-1, 3)
-            d2 = ((flat * flat).sum(1)[:, None] - 2.0 * flat @ self._box_center.T).reshape(S, N, -1)
-            reach = r[:, None] + self._box_reach[0]
-            s, n, o = np.nonzero((d2 + self._box_center_sq[0] < reach * reach) & self._box_check)
+            # body bounding spheres against box bounding spheres, then each sphere of a near body
+            # against the box itself
+            d = bc[:, :, None, :] - self._box_center[None, None]
+            reach = self._body_radius[:, None] + body_margin[:, None] + self._box_reach[0][None, :]
+            near = (np.einsum("sboj,sboj->sbo", d, d) < reach * reach) & self._body_box_check
+            s, b, o = np.nonzero(near)
             if len(s):
+                counts = self._sph_count[b]
+                s, o = np.repeat(s, counts), np.repeat(o, counts)
+                first = np.repeat(self._sph_start[b], counts)
+                n = first + np.arange(len(first)) - np.repeat(np.cumsum(counts) - counts, counts)
                 local = np.abs(
                     np.einsum("pk,pkj->pj", centers[s, n] - self._box_pose[o, :3, 3], self._box_pose[o, :3, :3])
                 )
@@ -299,7 +309,6 @@ class CollisionChecker:
                 self._group(groups, s[hit], self._sph_owner[n[hit]], self._box_owner[o[hit]], False)
         if self._body_pairs:
             # body bounding spheres first, all pairs at once; sphere pairs only where those touch
-            bc = self._body_centers(frames)
             dd = bc[:, self._pair_a] - bc[:, self._pair_b]
             near_all = np.einsum("spk,spk->sp", dd, dd) < (self._body_reach + pair_margin) ** 2
             for p in np.nonzero(near_all.any(axis=0))[0].tolist():
