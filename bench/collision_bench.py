@@ -2,10 +2,11 @@
 """Collision-checking throughput on MotionBenchMaker UR5 scenes (BENCHMARKS.md section 2).
 
 Per scene: edges between random collision-free states, sampled as the planner's edge check
-does; states/s for our batched checker (sphere levels + FCL, with the motion margins) and
-for the baseline, one python-fcl broadphase collide per state (robot links in one
+does (0.02 rad); states/s for our checker (sphere levels + FCL) one edge batch at a time,
+the same with the opt-in continuous check's margins, all states as one batch, and the
+baseline, one python-fcl broadphase query per state (each robot link against a
 DynamicAABBTree manager of the world, then the self pairs the ACM checks), in one run.
-The two answers are compared state by state (without margins).
+Our answers and the baseline's are compared state by state.
 
 Usage:  python bench/collision_bench.py [--edges 40] [--repeats 5]
 """
@@ -91,8 +92,12 @@ def main() -> int:
         baseline = BroadphaseBaseline(robot, scene)
         batches = edges(checker, robot.chain, args.edges, np.random.default_rng(11))
         states = np.concatenate([s for s, _ in batches])
-        ours_batched, ours_single, base = [], [], []
+        ours_edges, ours_batched, ours_single, base = [], [], [], []
         for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            for s, _step in batches:
+                checker.valid_states(s)
+            ours_edges.append(len(states) / (time.perf_counter() - t0))
             t0 = time.perf_counter()
             for s, step in batches:
                 checker.valid_states(s, step=step)
@@ -111,16 +116,17 @@ def main() -> int:
             "ours_edges_states_per_s": summary(ours_batched),
             "ours_one_batch_states_per_s": summary(ours_single),
             "baseline_states_per_s": summary(base),
-            "ratio_edges_median": float(np.median(ours_batched) / np.median(base)),
+            "ratio_edges_median": float(np.median(ours_edges) / np.median(base)),
             "ratio_one_batch_median": float(np.median(ours_single) / np.median(base)),
         }
         rows.append(row)
-        rates = [row[k]["median"] for k in ("ours_edges_states_per_s", "ours_one_batch_states_per_s")]
+        keys = ("ours_edges_states_per_s", "ours_continuous_edges_states_per_s", "ours_one_batch_states_per_s")
+        rates = [row[k]["median"] for k in keys]
         base_rate = row["baseline_states_per_s"]["median"]
         print(
-            f"  {name:16s} {len(states):6d} states  ours (edge batches, margins) {rates[0]:9.0f}/s  "
-            f"ours (one batch) {rates[1]:9.0f}/s  baseline {base_rate:8.0f}/s  x{row['ratio_edges_median']:.2f}  "
-            f"agree {agree}/{len(states)}"
+            f"  {name:16s} {len(states):6d} states  ours: edges {rates[0]:7.0f}/s  continuous edges {rates[1]:7.0f}/s  "
+            f"one batch {rates[2]:7.0f}/s  baseline {base_rate:7.0f}/s  "
+            f"edges/baseline x{row['ratio_edges_median']:.2f}  agree {agree}/{len(states)}"
         )
     print("JSON " + json.dumps({"bench": "collision", "rows": rows}))
     return 0
