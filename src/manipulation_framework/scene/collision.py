@@ -18,7 +18,7 @@ import numpy as np
 
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
 from ..robot.chain import KinematicChain
-from .fcl_shapes import fcl_geometry, fcl_transform, padded
+from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .planning_scene import SceneState
 from .robot_body import RobotBody
 from .spheres import shape_spheres
@@ -38,6 +38,7 @@ class _Body:
     joint: int  # index of the last group joint upstream of it
     shapes: list[tuple[fcl.CollisionGeometry, np.ndarray]]  # geometry, joint frame -> shape
     ignores: frozenset[str]  # names it may touch (its link and touch links, for attached objects)
+    hulls: list[fcl.CollisionGeometry | None]  # convex hull per shape (None: a primitive)
     fine_centers: np.ndarray  # (k, 3) in the joint frame
     fine_radii: np.ndarray
 
@@ -48,6 +49,7 @@ class _Obstacle:
 
     name: str
     objects: list[fcl.CollisionObject] = field(default_factory=list)
+    hulls: list[fcl.CollisionObject | None] = field(default_factory=list)  # convex hulls of mesh objects
     boxes: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # exact: pose, half extents
     cylinders: list[tuple[np.ndarray, float, float]] = field(default_factory=list)  # pose, radius, half length
     sphere_centers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # exact spheres, mesh covers
@@ -68,6 +70,8 @@ def _obstacle(name: str, parts: list[tuple[Geometry, np.ndarray]], padding: floa
     centers, radii = [], []
     for shape, pose in parts:
         obs.objects.append(fcl.CollisionObject(fcl_geometry(shape, padding), fcl_transform(pose)))
+        hull = fcl_hull(shape, padding)
+        obs.hulls.append(None if hull is None else fcl.CollisionObject(hull, fcl_transform(pose)))
         grown = padded(shape, padding)
         if isinstance(grown, Box):
             obs.boxes.append((pose, 0.5 * np.asarray(grown.size, dtype=float)))
@@ -130,6 +134,7 @@ class CollisionChecker:
                     joint,
                     [(fcl_geometry(g, padding), offset @ o) for g, o in shapes],
                     ignores,
+                    [fcl_hull(g, padding) for g, _ in shapes],
                     np.concatenate([c for c, _ in fine]),
                     np.concatenate([r for _, r in fine]),
                 )
@@ -157,7 +162,7 @@ class CollisionChecker:
         self._octomap_index = -1
         if state.octomap is not None and state.octomap.fcl_object is not None:
             self._octomap_index = len(self.obstacles)
-            self.obstacles.append(_Obstacle(OCTOMAP, [state.octomap.fcl_object]))
+            self.obstacles.append(_Obstacle(OCTOMAP, [state.octomap.fcl_object], [None]))
 
         allowed = state.allowed
         self._check = np.array(
@@ -181,6 +186,7 @@ class CollisionChecker:
         # level; after a trial the fine test is skipped for them and FCL answers directly.
         self._fine_stats: dict[tuple[int, int, bool], tuple[int, int]] = defaultdict(lambda: (0, 0))
         self._fcl_bodies = [[fcl.CollisionObject(g, fcl.Transform()) for g, _ in b.shapes] for b in self.bodies]
+        self._fcl_hulls = [[h and fcl.CollisionObject(h, fcl.Transform()) for h in b.hulls] for b in self.bodies]
 
     def _build_coarse(self, coarse: list[tuple[int, np.ndarray, np.ndarray]]) -> None:
         """Flat arrays of the coarse spheres, the obstacles' enclosing boxes and the sphere pairs."""
@@ -376,23 +382,38 @@ class CollisionChecker:
         return states[np.any(hit, axis=1)]
 
     # ---- level 3: FCL ----------------------------------------------------------------------
-    def _body_objects(self, index: int, frames: np.ndarray) -> list[fcl.CollisionObject]:
-        """The FCL objects of body `index`, moved to the state whose joint frames are `frames`."""
+    def _body_objects(self, index: int, frames: np.ndarray, hulls: bool = False) -> list:
+        """FCL objects (or convex hulls, None for primitives) of body `index`, moved to the state `frames`."""
         body = self.bodies[index]
         frame = frames[body.joint]
-        objects = self._fcl_bodies[index]
+        objects = self._fcl_hulls[index] if hulls else self._fcl_bodies[index]
         for obj, (_, offset) in zip(objects, body.shapes):
-            obj.setTransform(fcl_transform(frame @ offset))
+            if obj is not None:
+                obj.setTransform(fcl_transform(frame @ offset))
         return objects
 
     def _exact_pair(self, pair: tuple[int, int, bool], frames: np.ndarray, margin: float = 0.0) -> bool:
-        """FCL: True when the pair is in contact (or, with a margin, closer than it)."""
+        """FCL: True when the pair is in contact (or, with a margin, closer than it).
+
+        Convex hulls (which contain their meshes) are tried first: shape pairs whose hulls are
+        apart are apart; only the others are asked of the meshes.
+        """
         i, j, other_is_body = pair
         mine = self._body_objects(i, frames)
         others = self._body_objects(j, frames) if other_is_body else self.obstacles[j].objects
         if margin > 0.0:  # distance is -1 in contact
             return any(fcl.distance(a, b, _DISTANCE, fcl.DistanceResult()) <= margin for a in mine for b in others)
-        return any(fcl.collide(a, b, _REQUEST, fcl.CollisionResult()) > 0 for a in mine for b in others)
+        my_hulls = self._body_objects(i, frames, hulls=True)
+        other_hulls = self._body_objects(j, frames, hulls=True) if other_is_body else self.obstacles[j].hulls
+        for a, ha in zip(mine, my_hulls, strict=True):
+            for b, hb in zip(others, other_hulls, strict=True):
+                if ha is None and hb is None:
+                    if fcl.collide(a, b, _REQUEST, fcl.CollisionResult()) > 0:
+                        return True
+                elif fcl.collide(ha or a, hb or b, _REQUEST, fcl.CollisionResult()) > 0:
+                    if fcl.collide(a, b, _REQUEST, fcl.CollisionResult()) > 0:
+                        return True
+        return False
 
     def _name(self, pair: tuple[int, int, bool]) -> Contact:
         i, j, other_is_body = pair

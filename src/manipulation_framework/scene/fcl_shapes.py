@@ -43,6 +43,22 @@ def fcl_geometry(shape: Geometry, padding: float = 0.0) -> fcl.CollisionGeometry
     return model
 
 
+@functools.lru_cache(maxsize=1024)
+def fcl_hull(shape: Geometry, padding: float = 0.0) -> fcl.CollisionGeometry | None:
+    """The FCL convex hull of a (padded) mesh, None for primitives (they are their own hull)."""
+    if not isinstance(shape, Mesh):
+        return None
+    import trimesh
+
+    mesh = load_mesh(shape.filename, tuple(shape.scale))
+    vertices = mesh.vertices
+    if padding:
+        vertices = vertices + padding * _vertex_normals(mesh.vertices, mesh.triangles)
+    hull = trimesh.convex.convex_hull(vertices)
+    faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel()
+    return fcl.Convex(np.asarray(hull.vertices, dtype=float), len(hull.faces), faces)
+
+
 def _vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     tri = vertices[triangles]
     face = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
