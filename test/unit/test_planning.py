@@ -182,3 +182,22 @@ def test_planning_params_from_yaml_mapping():
         PlanningParams.from_dict({"planing_time": 1.0})
     with pytest.raises(ConfigError, match="max_velocity_scaling_factor must be in"):
         PlanningParams(max_velocity_scaling_factor=0.0)
+
+
+def test_planner_settings_by_name(context):
+    from ompl import base as ob
+
+    from manipulation_framework.planning.planners import make_planner
+
+    space = ob.RealVectorStateSpace(2)
+    bounds = ob.RealVectorBounds(2)
+    bounds.setLow(-1)
+    bounds.setHigh(1)
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    assert make_planner("RRTConnectkConfigDefault", si, {"range": 0.25}).getRange() == 0.25
+    with pytest.raises(ConfigError, match="no parameter 'warp_speed'"):
+        make_planner("RRTConnect", si, {"warp_speed": 9})
+    context.params = PlanningParams(planner_settings={"warp_speed": 9})
+    result = context.plan_to_joints(GOAL[None], start=HOME)
+    assert result.code == Code.FAILURE and "warp_speed" in result.message

@@ -12,7 +12,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from ..model.codes import Code
-from ..model.errors import UnknownNameError
+from ..model.errors import ConfigError, UnknownNameError
 from ..scene.collision import CollisionChecker
 from .params import PlanningParams
 from .planners import NEEDS_LAST_VALID, make_planner, planner_name
@@ -79,7 +79,7 @@ class MotionPlanner:
             return PlanResult(code, "no usable goal: " + ("; ".join(reasons) or "none given"))
         try:
             path, attempts_time = self._solve(start, goals[usable])
-        except UnknownNameError as exc:
+        except (UnknownNameError, ConfigError) as exc:
             return PlanResult(Code.FAILURE, str(exc))
         if path is None:
             return PlanResult(
@@ -179,7 +179,7 @@ class MotionPlanner:
         best = None
         for _ in range(p.num_planning_attempts):
             ss.clear()
-            ss.setPlanner(make_planner(p.planner_id, si))
+            ss.setPlanner(make_planner(p.planner_id, si, p.planner_settings))
             solved = ss.solve(p.planning_time)
             if not solved or not ss.haveExactSolutionPath():
                 continue

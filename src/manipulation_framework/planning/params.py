@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..model.errors import ConfigError
@@ -14,6 +14,7 @@ class PlanningParams:
     """How one plan is made (YAML `planning:` section; see README)."""
 
     planner_id: str = "RRTConnect"
+    planner_settings: dict = field(default_factory=dict)  # the planner's own, e.g. {range: 1.0}
     planning_time: float = 1.0  # s, per attempt
     num_planning_attempts: int = 1  # the shortest of the solved attempts is kept
     longest_valid_segment: float = 0.02  # rad (m for prismatic joints): edge check resolution

@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 from ompl import geometric as og
 
+from ..model.errors import ConfigError
 from ..model.registry import Registry
 
 PLANNERS: Registry[Callable] = Registry("planner")
@@ -35,6 +36,16 @@ def planner_name(planner_id: str) -> str:
     return planner_id.removeprefix("geometric::").removesuffix("kConfigDefault")
 
 
-def make_planner(planner_id: str, space_information):
-    """An OMPL planner for `planner_id` ('RRTConnect', 'RRTConnectkConfigDefault', 'geometric::RRTConnect')."""
-    return PLANNERS.get(planner_name(planner_id))(space_information)
+def make_planner(planner_id: str, space_information, settings: dict | None = None):
+    """An OMPL planner for `planner_id` ('RRTConnect', 'RRTConnectkConfigDefault', 'geometric::RRTConnect').
+
+    `settings` are the planner's own parameters by their MoveIt / OMPL names (`range`,
+    `goal_bias`, ...), applied through the planner's setters; an unknown name is an error.
+    """
+    planner = PLANNERS.get(planner_name(planner_id))(space_information)
+    for key, value in (settings or {}).items():
+        setter = getattr(planner, "set" + "".join(part.capitalize() for part in key.split("_")), None)
+        if setter is None:
+            raise ConfigError(f"planner {planner_id!r} has no parameter {key!r}")
+        setter(value)
+    return planner
