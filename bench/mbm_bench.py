@@ -3,8 +3,8 @@
 
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
 and planning + simplification; re-check the final path densely (0.005 rad) with the exact
-checker and count a success only when that passes. Ours: MotionPlanner (RRTConnect, batched
-motion checks, shortcutting). Baseline in the same run: OMPL RRTConnect with a plain
+checker and count a success only when that passes. Ours: MotionPlanner (RRTConnect with a
+1 rad range, batched motion checks, shortcutting). Baseline in the same run: OMPL RRTConnect with a plain
 python-fcl per-state checker and OMPL's own motion validator and simplifier. Writes one OMPL
 benchmark log per set to bench/results/mbm_<set>.log.
 
@@ -31,6 +31,7 @@ from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
+RANGE = 1.0  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad for this space)
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
@@ -82,7 +83,7 @@ def length(path) -> float:
 
 def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
     ours, base = PlannerRuns("geometric_RRTConnect_ours"), PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
-    params = PlanningParams(planning_time=BUDGET)
+    params = PlanningParams(planning_time=BUDGET, planner_settings={"range": RANGE})
     t_start = time.perf_counter()
     for index in range(1, count + 1):
         scene, request = problem(robot, name, index)
