@@ -56,16 +56,15 @@ def kdl_nr_jl(chain, urdf_text, model):
     solver = kdl.ChainIkSolverPos_NR_JL(kchain, jnt_array(chain.lower), jnt_array(chain.upper), fk, vel, 100, TOLERANCE)
     out = kdl.JntArray(chain.dof)
     rng = np.random.default_rng(7)
-    keep = (kchain, fk, vel)  # KDL solvers hold references: keep their inputs alive
 
-    def solve(target, seed):
+    def solve(target, seed, _inputs=(kchain, fk, vel)):  # KDL solvers hold references: keep them alive
         goal = frame_from_matrix(target)
         deadline = time.perf_counter() + BUDGET
         start = seed
         while True:
             if solver.CartToJnt(jnt_array(start), goal, out) >= 0:
                 return [to_numpy(out)]
-            if time.perf_counter() >= deadline or keep is None:
+            if time.perf_counter() >= deadline:
                 return []
             start = chain.random_configurations(1, rng)[0]
 

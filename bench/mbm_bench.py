@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from ompl_log import PlannerRuns, write_log
 
 from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
@@ -37,11 +37,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 def densely_free(checker: CollisionChecker, path: np.ndarray, resolution: float = 0.005) -> bool:
     """Every state on the path, sampled every `resolution` rad, is collision-free (FCL-exact)."""
-    states = [path[:1]]
-    for a, b in zip(path[:-1], path[1:]):
-        n = max(1, math.ceil(float(np.max(np.abs(b - a))) / resolution))
-        states.append(a + (np.arange(1, n + 1) / n)[:, None] * (b - a))
-    return bool(np.all(checker.valid_states(np.concatenate(states))))
+    return bool(np.all(checker.valid_states(densify(path, resolution))))
 
 
 def baseline_plan(robot, scene, start, goal):
@@ -78,7 +74,7 @@ def baseline_plan(robot, scene, start, goal):
 
 
 def length(path) -> float:
-    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if path is not None else float("nan")
+    return path_length(path) if path is not None else float("nan")
 
 
 def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:

@@ -16,6 +16,7 @@ from ..scene.collision import CollisionChecker
 from ..scene.planning_scene import PlanningScene
 from .motion_planner import MotionPlanner
 from .params import PlanningParams
+from .paths import densify
 from .result import PlanResult, Trajectory
 from .time_parameterization import rest_to_rest, time_optimal
 
@@ -91,13 +92,8 @@ class PlanningContext:
         return rest_to_rest(path, names, vmax, amax, p.trajectory_sample_time)
 
     def _stays_free(self, positions: np.ndarray, checker: CollisionChecker) -> bool:
-        res = self.params.longest_valid_segment
-        steps = np.maximum(1, np.ceil(np.max(np.abs(np.diff(positions, axis=0)), axis=1) / res)).astype(int)
-        dense = [positions[:1]]
-        for a, b, n in zip(positions[:-1], positions[1:], steps):
-            t = (np.arange(1, n + 1) / n)[:, None]
-            dense.append(a + t * (b - a))
-        return bool(np.all(checker.valid_states(np.concatenate(dense), stop_at_first=True)))
+        dense = densify(positions, self.params.longest_valid_segment)
+        return bool(np.all(checker.valid_states(dense, stop_at_first=True)))
 
     # ---- Cartesian straight lines ------------------------------------------------------------
     def cartesian_path(

@@ -15,6 +15,7 @@ from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..scene.collision import CollisionChecker
 from .params import PlanningParams
+from .paths import path_length
 from .planners import NEEDS_LAST_VALID, make_planner, planner_name
 from .result import PlanResult
 from .shortcut import shorten
@@ -54,7 +55,6 @@ class MotionPlanner:
         self.checker = checker
         self.chain = checker.chain
         self.params = params or PlanningParams()
-        self.last_simplify_time = 0.0
 
     def plan(self, start: np.ndarray, goals: np.ndarray) -> PlanResult:
         """A collision-free path to the cheapest reachable goal of `goals` (G, dof), or why not."""
@@ -78,7 +78,7 @@ class MotionPlanner:
             code = Code.GOAL_IN_COLLISION if any("collision" in r for r in reasons) else Code.INVALID_GOAL_CONSTRAINTS
             return PlanResult(code, "no usable goal: " + ("; ".join(reasons) or "none given"))
         try:
-            path, attempts_time = self._solve(start, goals[usable])
+            path, attempts_time, simplify_time = self._solve(start, goals[usable])
         except (UnknownNameError, ConfigError) as exc:
             return PlanResult(Code.FAILURE, str(exc))
         if path is None:
@@ -95,8 +95,8 @@ class MotionPlanner:
             f"path of {len(path)} waypoints to goal {goal_index}",
             path=path,
             goal_index=goal_index,
-            planning_time=time.perf_counter() - t0 - self.last_simplify_time,
-            simplify_time=self.last_simplify_time,
+            planning_time=time.perf_counter() - t0 - simplify_time,
+            simplify_time=simplify_time,
             planner=p.planner_id,
         )
 
@@ -121,9 +121,10 @@ class MotionPlanner:
                 keep.append(k)
         return np.array(keep, dtype=int), reasons
 
-    def _space(self, start: np.ndarray, goals: np.ndarray) -> ob.RealVectorStateSpace:
+    def _space(self, start: np.ndarray, goals: np.ndarray) -> tuple[ob.RealVectorStateSpace, np.ndarray]:
+        """The state space over the joint limits, and its bounds (2, dof)."""
         dof = self.chain.dof
-        self._bounds = np.zeros((2, dof))
+        limits = np.zeros((2, dof))
         space = ob.RealVectorStateSpace(dof)
         bounds = ob.RealVectorBounds(dof)
         for i in range(dof):
@@ -133,47 +134,43 @@ class MotionPlanner:
                 hi = max(start[i], goals[:, i].max()) + math.pi
             bounds.setLow(i, float(lo))
             bounds.setHigh(i, float(hi))
-            self._bounds[:, i] = (lo, hi)
+            limits[:, i] = (lo, hi)
         space.setBounds(bounds)
-        return space
+        return space, limits
 
-    def _solve(self, start: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray | None, float]:
-        """The shortest path over the attempts (simplified when asked), and the time spent."""
+    def _solve(self, start: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray | None, float, float]:
+        """The shortest path over the attempts (simplified when asked), the time spent, and its simplifying part."""
         p, dof = self.params, self.chain.dof
         _seed_once(p.random_seed)
         t0 = time.perf_counter()
-        self.last_simplify_time = 0.0
+        simplify_time = 0.0
         # trivial: the start already is a goal
         near = np.max(np.abs(goals - start), axis=1) <= p.goal_joint_tolerance
         if np.any(near):
-            return np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0
-        space = self._space(start, goals)
+            return np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0, 0.0
+        space, limits = self._space(start, goals)
         ss = og.SimpleSetup(space)
         si = ss.getSpaceInformation()
-        validator = None
         if planner_name(p.planner_id) in NEEDS_LAST_VALID:
             checker = self.checker
             ss.setStateValidityChecker(lambda s: checker.is_valid(np.array([s[i] for i in range(dof)])))
-            extent = float(np.linalg.norm(np.diff(self._bounds, axis=0)))
+            extent = float(np.linalg.norm(np.diff(limits, axis=0)))
             si.setStateValidityCheckingResolution(min(1.0, p.longest_valid_segment / max(extent, 1e-9)))
         else:
             # Every state OMPL keeps is the end of an edge, and edges are checked end first by the
             # motion validator; a per-state check would only repeat that work one state at a time.
             ss.setStateValidityChecker(lambda s: True)
-            validator = _BatchedMotionValidator(si, self.checker, p, dof)
-            si.setMotionValidator(validator)
+            si.setMotionValidator(_BatchedMotionValidator(si, self.checker, p, dof))
         ompl_start = space.allocState()
         for i in range(dof):
             ompl_start[i] = float(start[i])
         ss.setStartState(ompl_start)
         goal = ob.GoalStates(si)
-        kept = []
         for g in goals:
             state = space.allocState()
             for i in range(dof):
                 state[i] = float(g[i])
-            goal.addState(state)
-            kept.append(state)
+            goal.addState(state)  # OMPL keeps a copy
         goal.setThreshold(p.goal_joint_tolerance)
         ss.setGoal(goal)
         best = None
@@ -188,15 +185,14 @@ class MotionPlanner:
             if p.simplify:
                 t_s = time.perf_counter()
                 states = shorten(states, self._edge_free, p.simplify_time, p.random_seed)
-                self.last_simplify_time += time.perf_counter() - t_s
+                simplify_time += time.perf_counter() - t_s
             # the returned path must pass the edge check itself, whatever the planner did
             if not all(self._edge_free(a, b) for a, b in zip(states[:-1], states[1:])):
                 log.warning("%s returned a path that fails the edge check; attempt dropped", p.planner_id)
                 continue
-            if best is None or _length(states) < _length(best):
+            if best is None or path_length(states) < path_length(best):
                 best = states
-        del kept, validator  # OMPL held raw pointers to these until here
-        return best, time.perf_counter() - t0
+        return best, time.perf_counter() - t0, simplify_time
 
 
 _SEEDED: list[int] = []
@@ -207,7 +203,3 @@ def _seed_once(seed: int | None) -> None:
     if seed is not None and not _SEEDED:
         ou.RNG.setSeed(seed)
         _SEEDED.append(seed)
-
-
-def _length(path: np.ndarray) -> float:
-    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.codes import Code
+from .paths import path_length
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,4 @@ class PlanResult:
     @property
     def length(self) -> float:
         """Joint-space length of the path (sum of Euclidean segment lengths)."""
-        if len(self.path) < 2:
-            return 0.0
-        return float(np.sum(np.linalg.norm(np.diff(self.path, axis=0), axis=1)))
+        return path_length(self.path)

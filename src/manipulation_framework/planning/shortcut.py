@@ -28,8 +28,6 @@ def random_shortcuts(path: np.ndarray, valid: MotionCheck, rng: np.random.Genera
     failures = 0
     while len(path) > 2 and failures < 2 * len(path) and time.perf_counter() < deadline:
         i, j = sorted(rng.choice(len(path) - 1, size=2, replace=False))
-        if j - i < 1:
-            continue
         a = path[i] + rng.uniform() * (path[i + 1] - path[i])
         b = path[j] + rng.uniform() * (path[j + 1] - path[j])
         old = (

@@ -73,6 +73,7 @@ class MoveGroup:
             raise ConfigError(f"group {config.name!r}: joint_weights must be >= 0")
         if not self.chain.within_limits(self.preferred):
             raise ConfigError(f"group {config.name!r}: preferred_configuration is outside the joint limits")
+        self._frames: dict[str, np.ndarray] = {}
         self.solver = select_solver(config.ik_solver, self.chain, **config.ik_parameters)
         log.info("group %s: %s -> %s, %d joints, IK solver %s", self.name, config.base_link, end, dof, self.solver.name)
 
@@ -101,7 +102,11 @@ class MoveGroup:
         """The constant base->`frame` transform, for a frame rigidly connected to the group base."""
         if not frame or frame == self.config.base_link:
             return np.eye(4)
-        return self.model.rigid_transform(self.config.base_link, frame)
+        if frame not in self._frames:  # constant: found once (errors are raised, not cached)
+            matrix = self.model.rigid_transform(self.config.base_link, frame)
+            matrix.setflags(write=False)
+            self._frames[frame] = matrix
+        return self._frames[frame]
 
     def target_matrix(self, pose: Pose | np.ndarray, frame: str = "") -> np.ndarray:
         """A validated base->end-link target from a Pose (in its frame) or a 4x4 matrix (in `frame`)."""

@@ -41,7 +41,7 @@ class TreeKinematics:
         self, values: Mapping[str, np.ndarray | float], batch: tuple[int, ...] = ()
     ) -> dict[str, np.ndarray]:
         """Root->link transforms, each (*batch, 4, 4), for joint values (scalars or arrays of shape batch)."""
-        unknown = set(values) - set(self.defaults)
+        unknown = values.keys() - self.defaults.keys()
         if unknown:
             raise InvalidJointStateError(f"unknown joint(s) {sorted(unknown)} (robot joints: {self.variable_joints})")
         poses = {self.model.root: np.broadcast_to(np.eye(4), batch + (4, 4))}

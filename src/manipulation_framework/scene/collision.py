@@ -212,10 +212,8 @@ class CollisionChecker:
         self._box_pose = np.array(box_pose).reshape(-1, 4, 4)
         self._box_half = np.array(box_half).reshape(-1, 3)
         self._box_owner = np.array(box_owner, dtype=int)
-        self._box_check = self._check[self._sph_owner][:, self._box_owner]
         self._box_center = self._box_pose[:, :3, 3]
-        self._box_center_sq = (self._box_center**2).sum(1)[None, :]
-        self._box_reach = np.linalg.norm(self._box_half, axis=1)[None, :]
+        self._box_reach = np.linalg.norm(self._box_half, axis=1)
         self._owner_spheres = [np.nonzero(self._sph_owner == i)[0] for i in range(len(self.bodies))]
         self._body_joint = np.array([b.joint for b in self.bodies], dtype=int)
         local, reach = [], []
@@ -299,7 +297,7 @@ class CollisionChecker:
             # body bounding spheres against box bounding spheres, then each sphere of a near body
             # against the box itself
             d = bc[:, :, None, :] - self._box_center[None, None]
-            reach = self._body_radius[:, None] + body_margin[:, None] + self._box_reach[0][None, :]
+            reach = self._body_radius[:, None] + body_margin[:, None] + self._box_reach[None, :]
             near = (np.einsum("sboj,sboj->sbo", d, d) < reach * reach) & self._body_box_check
             s, b, o = np.nonzero(near)
             if len(s):

@@ -51,7 +51,7 @@ class OctomapLayer:
         if org.shape != (3,) or not np.all(np.isfinite(org)):
             raise SceneError("point cloud origin must be 3 finite values")
         tree = octomap.OcTree(self.resolution)
-        if self.occupied_count:
+        if self._tree.size():  # copy on write: snapshots holding this layer keep the old tree
             tree.readBinary(self._tree.writeBinary())
         if len(pts):
             tree.insertPointCloud(pts, org, maxrange=max_range)

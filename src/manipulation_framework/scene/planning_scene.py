@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import logging
 import threading
 from collections.abc import Callable, Iterable, Mapping
@@ -63,10 +64,8 @@ class PlanningScene:
 
     def clone(self) -> PlanningScene:
         """An independent scene starting from the current state (copy on write, no deep copy)."""
-        other = PlanningScene.__new__(PlanningScene)
-        other.body, other.frame, other._octomap_resolution = self.body, self.frame, self._octomap_resolution
+        other = copy.copy(self)  # shares the immutable state; updates replace it, never mutate it
         other._lock = threading.Lock()
-        other._state = self._state
         return other
 
     def object_ids(self) -> list[str]:

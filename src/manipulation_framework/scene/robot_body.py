@@ -1,4 +1,4 @@
-"""The robot's collision bodies: per-link shapes with padding, FCL objects and sphere covers."""
+"""The robot's collision bodies: per-link shapes with padding, and their FCL objects."""
 
 from __future__ import annotations
 
@@ -12,18 +12,15 @@ from ..model.shapes import Geometry
 from ..robot.tree import TreeKinematics
 from ..robot.urdf_model import RobotModel
 from .fcl_shapes import fcl_geometry, fcl_transform
-from .spheres import shape_spheres
 
 
 @dataclass(frozen=True)
 class LinkBody:
-    """The collision shapes of one link (in the link frame) and their sphere cover."""
+    """The collision shapes of one link (in the link frame) and their padding."""
 
     link: str
     shapes: tuple[tuple[Geometry, np.ndarray], ...]
     padding: float
-    sphere_centers: np.ndarray  # (k, 3) in the link frame
-    sphere_radii: np.ndarray  # (k,)
 
 
 class RobotBody:
@@ -38,14 +35,7 @@ class RobotBody:
                 continue
             pad = float(padding.get(name, 0.0) if isinstance(padding, Mapping) else padding)
             shapes = tuple((c.geometry, c.origin) for c in link.collisions)
-            covers = [shape_spheres(g, o, pad) for g, o in shapes]
-            self.links[name] = LinkBody(
-                name,
-                shapes,
-                pad,
-                np.concatenate([c for c, _ in covers]),
-                np.concatenate([r for _, r in covers]),
-            )
+            self.links[name] = LinkBody(name, shapes, pad)
 
     def fcl_objects(self) -> dict[str, list[fcl.CollisionObject]]:
         """Fresh FCL objects per link (each checker moves its own; the geometry is shared)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -108,8 +109,20 @@ def _next_frame(origin: np.ndarray, x_prev: np.ndarray, z_prev: np.ndarray, poin
     return c_next, x, float(t_prev), a
 
 
+_DERIVED: weakref.WeakKeyDictionary[KinematicChain, DhModel | None] = weakref.WeakKeyDictionary()
+
+
 def derive_dh(chain: KinematicChain) -> DhModel | None:
-    """The DH model of a 6-revolute chain from its zero-configuration axes, or None if it has none."""
+    """The DH model of a 6-revolute chain from its zero-configuration axes, or None if it has none.
+
+    Derived once per chain: solver selection asks before the solver itself is built.
+    """
+    if chain not in _DERIVED:
+        _DERIVED[chain] = _derive(chain)
+    return _DERIVED[chain]
+
+
+def _derive(chain: KinematicChain) -> DhModel | None:
     if chain.dof != 6 or not all(chain.revolute):
         return None
     frames = chain.fk_frames(np.zeros(6))

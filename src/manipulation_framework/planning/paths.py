@@ -1,0 +1,23 @@
+"""Joint-space polylines: length and dense resampling."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def path_length(path: np.ndarray) -> float:
+    """Sum of the Euclidean lengths of the segments of a (M, dof) path (0 for fewer than 2 points)."""
+    if len(path) < 2:
+        return 0.0
+    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+
+
+def densify(path: np.ndarray, resolution: float) -> np.ndarray:
+    """The path's states with every segment split so no joint moves more than `resolution` per step."""
+    states = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, math.ceil(float(np.max(np.abs(b - a))) / resolution))
+        states.append(a + (np.arange(1, n + 1) / n)[:, None] * (b - a))
+    return np.concatenate(states)
