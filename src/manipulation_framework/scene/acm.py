@@ -6,7 +6,6 @@ import hashlib
 import itertools
 import json
 import logging
-import os
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -15,6 +14,7 @@ from pathlib import Path
 import fcl
 import numpy as np
 
+from ..model.cache import cache_dir
 from .robot_body import RobotBody
 
 log = logging.getLogger(__name__)
@@ -78,10 +78,6 @@ def sampled_pairs(body: RobotBody, samples: int, seed: int = 0) -> set[tuple[str
     return {p for p, n in hits.items() if n == 0 or n == samples}
 
 
-def _cache_dir() -> Path:
-    return Path(os.environ.get("MANIPULATION_FRAMEWORK_CACHE", Path.home() / ".cache" / "manipulation_framework"))
-
-
 def default_allowed(
     body: RobotBody, urdf_text: str, srdf: str | Path | None = None, samples: int = 2000
 ) -> AllowedCollisions:
@@ -95,7 +91,7 @@ def default_allowed(
     if samples > 0:
         pads = sorted((n, b.padding) for n, b in body.links.items())
         key = hashlib.sha256(f"{urdf_text}\n{pads}\n{samples}".encode()).hexdigest()[:32]
-        cache = _cache_dir() / "acm" / f"{key}.json"
+        cache = cache_dir("acm") / f"{key}.json"
         try:
             sampled = {tuple(p) for p in json.loads(cache.read_text())}
         except (OSError, ValueError):

@@ -4,31 +4,13 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
 
 import fcl
 import numpy as np
 import octomap
-from scipy import ndimage
 
+from .distance_grid import DistanceGrid, marked_distance_grid
 from .objects import SceneError
-
-
-@dataclass(frozen=True)
-class DistanceGrid:
-    """Distance from each grid cell centre to the nearest occupied voxel centre.
-
-    A sphere centred anywhere in a cell is clear of every occupied voxel when its radius is
-    below `distance - slack` (slack covers the cell and the voxel half-diagonals). Cells
-    outside the grid are at least `margin` from every voxel.
-    """
-
-    origin: np.ndarray
-    cell: float
-    shape: np.ndarray
-    distance: np.ndarray
-    slack: float
-    margin: float
 
 
 class OctomapLayer:
@@ -87,9 +69,8 @@ class OctomapLayer:
             a = np.clip(np.floor((c - h - lo) / res + 1e-6).astype(int), 0, shape - 1)
             b = np.clip(np.ceil((c + h - lo) / res - 1e-6).astype(int), 1, shape)
             occupied[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = True
-        distance = ndimage.distance_transform_edt(~occupied, sampling=res) if occupied.any() else np.full(shape, np.inf)
         # cell centre to point: res*sqrt(3)/2; voxel centre to its corner: res*sqrt(3)/2
-        self._grid = DistanceGrid(lo, res, shape, distance, res * math.sqrt(3.0), margin)
+        self._grid = marked_distance_grid(occupied, lo, res, res * math.sqrt(3.0), margin)
         return self._grid
 
     @functools.cached_property

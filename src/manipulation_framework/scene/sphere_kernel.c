@@ -1,0 +1,283 @@
+/* Conservative sphere-tree collision pre-check of many states of one move group.
+ *
+ * For every state: forward kinematics of the chain, then each moving body's sphere tree
+ * against every obstacle part it is checked with (exact boxes, cylinders, spheres; static
+ * sphere trees; the OctoMap's distance grid) and against every checked moving body. A pair
+ * is reported as a suspect when two leaf spheres (or a leaf and a primitive) touch; a pair
+ * whose trees stay apart is free for certain, since the trees enclose the exact geometry.
+ * Suspects are answered exactly by FCL in Python.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+typedef struct {
+    int32_t dof;
+    const double *root;       /* 12: planning frame <- chain base, 3x4 row-major */
+    const double *pre;        /* dof x 12: fixed transform before each joint */
+    const double *axis;       /* dof x 3 */
+    const int32_t *prismatic; /* dof */
+    /* all sphere-tree nodes; a node's children are left/right, both -1 at a leaf */
+    const double *node_c;     /* N x 3, in the owner's frame */
+    const double *node_r;     /* N */
+    const int32_t *node_l;
+    const int32_t *node_rt;
+    int32_t n_bodies;
+    const int32_t *body_joint; /* B */
+    const int32_t *body_root;  /* B */
+    int32_t n_obstacles;
+    const uint8_t *check;      /* B x n_obstacles */
+    int32_t n_parts;
+    const int32_t *part_kind;  /* 0 box, 1 cylinder, 2 sphere, 3 sphere tree, 4 distance grid */
+    const int32_t *part_owner; /* obstacle index */
+    const double *part_pose;   /* P x 12 (planning frame) */
+    const double *part_size;   /* P x 3: box half extents; cylinder radius, half length; sphere radius */
+    const int32_t *part_root;  /* P: tree root for kind 3, grid index for kind 4 */
+    const double *part_bound;  /* P x 4: enclosing sphere centre, radius */
+    int32_t n_pairs;
+    const int32_t *pair_a;
+    const int32_t *pair_b;
+    /* distance grids: a lower bound on the distance to the part from any point of a cell is
+     * dist - slack; points outside the grid are at least `margin` away */
+    const double *grid_origin; /* G x 3, in the part's frame */
+    const int32_t *grid_shape; /* G x 3 */
+    const double *grid_cell;   /* G */
+    const double *grid_slack;  /* G */
+    const double *grid_margin; /* G */
+    const float *const *grid_dist; /* G: row-major (x, y, z) distances of each grid */
+} Model;
+
+#define STACK 2048
+
+static void compose(const double *a, const double *b, double *out)
+{
+    /* out = a @ b for 3x4 affine transforms */
+    for (int i = 0; i < 3; ++i) {
+        const double *r = a + 4 * i;
+        for (int j = 0; j < 4; ++j)
+            out[4 * i + j] = r[0] * b[j] + r[1] * b[4 + j] + r[2] * b[8 + j];
+        out[4 * i + 3] += r[3];
+    }
+}
+
+static void joint_motion(const double *axis, double q, int prismatic, double *m)
+{
+    memset(m, 0, 12 * sizeof(double));
+    if (prismatic) {
+        m[0] = m[5] = m[10] = 1.0;
+        m[3] = q * axis[0];
+        m[7] = q * axis[1];
+        m[11] = q * axis[2];
+        return;
+    }
+    double x = axis[0], y = axis[1], z = axis[2];
+    double c = cos(q), s = sin(q), t = 1.0 - c;
+    m[0] = t * x * x + c;     m[1] = t * x * y - s * z; m[2] = t * x * z + s * y;
+    m[4] = t * x * y + s * z; m[5] = t * y * y + c;     m[6] = t * y * z - s * x;
+    m[8] = t * x * z - s * y; m[9] = t * y * z + s * x; m[10] = t * z * z + c;
+}
+
+static void forward(const Model *m, const double *q, double *frames)
+{
+    double tmp[12], motion[12];
+    const double *prev = m->root;
+    for (int i = 0; i < m->dof; ++i) {
+        compose(prev, m->pre + 12 * i, tmp);
+        joint_motion(m->axis + 3 * i, q[i], m->prismatic[i], motion);
+        compose(tmp, motion, frames + 12 * i);
+        prev = frames + 12 * i;
+    }
+}
+
+static inline void place(const double *t, const double *c, double *out)
+{
+    out[0] = t[0] * c[0] + t[1] * c[1] + t[2] * c[2] + t[3];
+    out[1] = t[4] * c[0] + t[5] * c[1] + t[6] * c[2] + t[7];
+    out[2] = t[8] * c[0] + t[9] * c[1] + t[10] * c[2] + t[11];
+}
+
+static inline double dist2(const double *a, const double *b)
+{
+    double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    return dx * dx + dy * dy + dz * dz;
+}
+
+/* Does the sphere (world centre w, radius r) touch part p (a primitive)? */
+static int sphere_touches_part(const Model *m, int p, const double *w, double r)
+{
+    const double *t = m->part_pose + 12 * p;
+    const double *size = m->part_size + 3 * p;
+    double d[3] = {w[0] - t[3], w[1] - t[7], w[2] - t[11]};
+    if (m->part_kind[p] == 2)
+        return d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < (r + size[0]) * (r + size[0]);
+    double l[3];
+    for (int k = 0; k < 3; ++k)  /* R^T d */
+        l[k] = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
+    if (m->part_kind[p] == 0) {
+        double e2 = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            double e = fabs(l[k]) - size[k];
+            if (e > 0.0)
+                e2 += e * e;
+        }
+        return e2 < r * r;
+    }
+    double radial = hypot(l[0], l[1]) - size[0];
+    double axial = fabs(l[2]) - size[1];
+    radial = radial > 0.0 ? radial : 0.0;
+    axial = axial > 0.0 ? axial : 0.0;
+    return radial * radial + axial * axial < r * r;
+}
+
+static int tree_touches_part(const Model *m, const double *t, int root, double margin, int p)
+{
+    int stack[STACK];
+    int top = 0;
+    stack[top++] = root;
+    while (top) {
+        int n = stack[--top];
+        double w[3];
+        place(t, m->node_c + 3 * n, w);
+        if (!sphere_touches_part(m, p, w, m->node_r[n] + margin))
+            continue;
+        if (m->node_l[n] < 0)
+            return 1;
+        if (top + 2 > STACK)
+            return 1; /* conservative: too deep to follow */
+        stack[top++] = m->node_l[n];
+        stack[top++] = m->node_rt[n];
+    }
+    return 0;
+}
+
+static int trees_touch(const Model *m, const double *ta, int ra, const double *tb, int rb, double margin)
+{
+    int stack[2 * STACK];
+    int top = 0;
+    stack[top++] = ra;
+    stack[top++] = rb;
+    while (top) {
+        int b = stack[--top];
+        int a = stack[--top];
+        double wa[3], wb[3];
+        place(ta, m->node_c + 3 * a, wa);
+        place(tb, m->node_c + 3 * b, wb);
+        double reach = m->node_r[a] + m->node_r[b] + margin;
+        if (dist2(wa, wb) >= reach * reach)
+            continue;
+        int leaf_a = m->node_l[a] < 0, leaf_b = m->node_l[b] < 0;
+        if (leaf_a && leaf_b)
+            return 1;
+        if (top + 4 > 2 * STACK)
+            return 1;
+        if (leaf_b || (!leaf_a && m->node_r[a] >= m->node_r[b])) {
+            stack[top++] = m->node_l[a]; stack[top++] = b;
+            stack[top++] = m->node_rt[a]; stack[top++] = b;
+        } else {
+            stack[top++] = a; stack[top++] = m->node_l[b];
+            stack[top++] = a; stack[top++] = m->node_rt[b];
+        }
+    }
+    return 0;
+}
+
+static double clearance(const Model *m, int g, const double *t, const double *w)
+{
+    /* w in the planning frame; t: planning frame <- grid frame */
+    double d[3] = {w[0] - t[3], w[1] - t[7], w[2] - t[11]};
+    const double *origin = m->grid_origin + 3 * g;
+    const int32_t *shape = m->grid_shape + 3 * g;
+    int idx[3];
+    for (int k = 0; k < 3; ++k) {
+        double local = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
+        double f = floor((local - origin[k]) / m->grid_cell[g]);
+        if (f < 0.0 || f >= (double)shape[k])
+            return m->grid_margin[g]; /* outside the grid: at least the margin away */
+        idx[k] = (int)f;
+    }
+    long flat = ((long)idx[0] * shape[1] + idx[1]) * shape[2] + idx[2];
+    return (double)m->grid_dist[g][flat] - m->grid_slack[g];
+}
+
+static int tree_touches_grid(const Model *m, const double *t, int root, double margin, int p)
+{
+    int g = m->part_root[p];
+    const double *pose = m->part_pose + 12 * p;
+    int stack[STACK];
+    int top = 0;
+    stack[top++] = root;
+    while (top) {
+        int n = stack[--top];
+        double w[3];
+        place(t, m->node_c + 3 * n, w);
+        if (clearance(m, g, pose, w) >= m->node_r[n] + margin)
+            continue;
+        if (m->node_l[n] < 0)
+            return 1;
+        if (top + 2 > STACK)
+            return 1;
+        stack[top++] = m->node_l[n];
+        stack[top++] = m->node_rt[n];
+    }
+    return 0;
+}
+
+static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+
+/* Checks n states (n x dof). Writes each state's joint frames (n x dof x 12) and the
+ * suspect pairs as (state, body, other, other_is_body) rows; returns their count, or -1
+ * when more than `capacity` rows would be needed. Margins may be NULL (zero). */
+int mf_check(const Model *m, int n, const double *q, const double *body_margin, const double *pair_margin,
+             double *frames, int32_t *out, int capacity)
+{
+    int count = 0;
+    uint8_t touched[4096];
+    int n_obs = m->n_obstacles < 4096 ? m->n_obstacles : 4096;
+    for (int s = 0; s < n; ++s) {
+        double *f = frames + (long)s * m->dof * 12;
+        forward(m, q + (long)s * m->dof, f);
+        for (int b = 0; b < m->n_bodies; ++b) {
+            const double *t = f + 12 * m->body_joint[b];
+            const uint8_t *check = m->check + (long)b * m->n_obstacles;
+            double margin = body_margin ? body_margin[b] : 0.0;
+            int root = m->body_root[b];
+            double w[3];
+            place(t, m->node_c + 3 * root, w);
+            double reach = m->node_r[root] + margin;
+            memset(touched, 0, n_obs);
+            for (int p = 0; p < m->n_parts; ++p) {
+                int o = m->part_owner[p];
+                if (!check[o] || (o < n_obs && touched[o]))
+                    continue;
+                const double *bound = m->part_bound + 4 * p;
+                double r = reach + bound[3];
+                if (dist2(w, bound) >= r * r)
+                    continue;
+                int kind = m->part_kind[p];
+                int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin)
+                          : kind == 4 ? tree_touches_grid(m, t, root, margin, p)
+                                      : tree_touches_part(m, t, root, margin, p);
+                if (!hit)
+                    continue;
+                if (o < n_obs)
+                    touched[o] = 1;
+                if (count >= capacity)
+                    return -1;
+                int32_t *row = out + 4 * count++;
+                row[0] = s; row[1] = b; row[2] = o; row[3] = 0;
+            }
+        }
+        for (int p = 0; p < m->n_pairs; ++p) {
+            int a = m->pair_a[p], b = m->pair_b[p];
+            const double *ta = f + 12 * m->body_joint[a];
+            const double *tb = f + 12 * m->body_joint[b];
+            if (!trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], pair_margin ? pair_margin[p] : 0.0))
+                continue;
+            if (count >= capacity)
+                return -1;
+            int32_t *row = out + 4 * count++;
+            row[0] = s; row[1] = a; row[2] = b; row[3] = 1;
+        }
+    }
+    return count;
+}

@@ -1,0 +1,196 @@
+"""The compiled sphere-tree pre-check (sphere_kernel.c), built on first use and cached.
+
+The C source ships with the package; it is compiled once per machine with the system C
+compiler into the user's cache (keyed by the source's hash) and loaded with ctypes.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import logging
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..model.cache import cache_dir
+from ..model.errors import ManipulationError
+
+log = logging.getLogger(__name__)
+SOURCE = Path(__file__).with_name("sphere_kernel.c")
+FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
+_P = ctypes.c_void_p
+
+
+class KernelBuildError(ManipulationError):
+    """The C compiler could not build the collision kernel."""
+
+
+class _Model(ctypes.Structure):
+    _fields_ = [
+        ("dof", ctypes.c_int32),
+        ("root", _P),
+        ("pre", _P),
+        ("axis", _P),
+        ("prismatic", _P),
+        ("node_c", _P),
+        ("node_r", _P),
+        ("node_l", _P),
+        ("node_rt", _P),
+        ("n_bodies", ctypes.c_int32),
+        ("body_joint", _P),
+        ("body_root", _P),
+        ("n_obstacles", ctypes.c_int32),
+        ("check", _P),
+        ("n_parts", ctypes.c_int32),
+        ("part_kind", _P),
+        ("part_owner", _P),
+        ("part_pose", _P),
+        ("part_size", _P),
+        ("part_root", _P),
+        ("part_bound", _P),
+        ("n_pairs", ctypes.c_int32),
+        ("pair_a", _P),
+        ("pair_b", _P),
+        ("grid_origin", _P),
+        ("grid_shape", _P),
+        ("grid_cell", _P),
+        ("grid_slack", _P),
+        ("grid_margin", _P),
+        ("grid_dist", _P),
+    ]
+
+
+def _library_path() -> Path:
+    digest = hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
+    path = cache_dir("native") / f"sphere_kernel_{digest}.so"
+    if path.exists():
+        return path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    compiler = os.environ.get("CC", "cc")
+    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+        built = Path(tmp) / path.name
+        proc = subprocess.run(
+            [compiler, *FLAGS, "-o", str(built), str(SOURCE), "-lm"], capture_output=True, text=True, check=False
+        )
+        if proc.returncode != 0:
+            raise KernelBuildError(f"{compiler} failed to build {SOURCE.name}: {proc.stderr.strip()}")
+        os.replace(built, path)  # atomic: concurrent builders each install a complete file
+    log.info("built %s", path)
+    return path
+
+
+_LIB: ctypes.CDLL | None = None
+
+
+def library() -> ctypes.CDLL:
+    """The loaded kernel (built on the first call of the process if the cache has none)."""
+    global _LIB
+    if _LIB is None:
+        lib = ctypes.CDLL(str(_library_path()))
+        lib.mf_check.restype = ctypes.c_int
+        lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, _P, _P, _P, _P, ctypes.c_int]
+        _LIB = lib
+    return _LIB
+
+
+def _affine(m: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(m, dtype=float)[..., :3, :4])
+
+
+@dataclass
+class KernelModel:
+    """Everything the kernel reads, as contiguous arrays kept alive for the C side."""
+
+    root: np.ndarray  # (4, 4) planning frame <- chain base
+    pre: np.ndarray  # (dof, 4, 4)
+    axis: np.ndarray  # (dof, 3)
+    prismatic: np.ndarray  # (dof,)
+    node_c: np.ndarray
+    node_r: np.ndarray
+    node_l: np.ndarray
+    node_rt: np.ndarray
+    body_joint: np.ndarray
+    body_root: np.ndarray
+    check: np.ndarray  # (B, O) bool
+    part_kind: np.ndarray
+    part_owner: np.ndarray
+    part_pose: np.ndarray  # (P, 4, 4)
+    part_size: np.ndarray  # (P, 3)
+    part_root: np.ndarray
+    part_bound: np.ndarray  # (P, 4)
+    pair_a: np.ndarray
+    pair_b: np.ndarray
+    grids: list = field(default_factory=list)  # DistanceGrid per grid part (part_root indexes it)
+    _keep: list = field(default_factory=list, repr=False)
+    _struct: _Model | None = field(default=None, repr=False)
+
+    def struct(self) -> _Model:
+        """The ctypes view (built once)."""
+        if self._struct is not None:
+            return self._struct
+
+        def arr(a, dtype):
+            a = np.ascontiguousarray(a, dtype=dtype)
+            self._keep.append(a)
+            return a.ctypes.data if a.size else None
+
+        f64, i32 = np.float64, np.int32
+        m = _Model()
+        m.dof = len(self.prismatic)
+        m.root, m.pre = arr(_affine(self.root), f64), arr(_affine(self.pre), f64)
+        m.axis, m.prismatic = arr(self.axis, f64), arr(self.prismatic, i32)
+        m.node_c, m.node_r = arr(self.node_c, f64), arr(self.node_r, f64)
+        m.node_l, m.node_rt = arr(self.node_l, i32), arr(self.node_rt, i32)
+        m.n_bodies = len(self.body_joint)
+        m.body_joint, m.body_root = arr(self.body_joint, i32), arr(self.body_root, i32)
+        m.n_obstacles = self.check.shape[1]
+        m.check = arr(self.check, np.uint8)
+        m.n_parts = len(self.part_kind)
+        m.part_kind, m.part_owner = arr(self.part_kind, i32), arr(self.part_owner, i32)
+        m.part_pose = arr(_affine(self.part_pose.reshape(-1, 4, 4)), f64)
+        m.part_size, m.part_root = arr(self.part_size, f64), arr(self.part_root, i32)
+        m.part_bound = arr(self.part_bound, f64)
+        m.n_pairs = len(self.pair_a)
+        m.pair_a, m.pair_b = arr(self.pair_a, i32), arr(self.pair_b, i32)
+        if self.grids:
+            g = self.grids
+            m.grid_origin = arr([x.origin for x in g], f64)
+            m.grid_shape = arr([x.shape for x in g], i32)
+            m.grid_cell = arr([x.cell for x in g], f64)
+            m.grid_slack = arr([x.slack for x in g], f64)
+            m.grid_margin = arr([x.margin for x in g], f64)
+            m.grid_dist = arr([arr(x.distance, np.float32) for x in g], np.uintp)
+        self._struct = m
+        return m
+
+    def check_states(
+        self, states: np.ndarray, body_margin: np.ndarray | None = None, pair_margin: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Joint frames (S, dof, 3, 4) of the states and their suspect rows (state, body, other, is_body)."""
+        states = np.ascontiguousarray(states, dtype=np.float64)
+        n, dof = states.shape
+        frames = np.empty((n, dof, 3, 4))
+        bm = None if body_margin is None else np.ascontiguousarray(body_margin, dtype=np.float64)
+        pm = None if pair_margin is None else np.ascontiguousarray(pair_margin, dtype=np.float64)
+        capacity = max(64, 8 * n)
+        lib, model = library(), self.struct()
+        while True:
+            out = np.empty((capacity, 4), dtype=np.int32)
+            count = lib.mf_check(
+                ctypes.byref(model),
+                n,
+                states.ctypes.data,
+                None if bm is None else bm.ctypes.data,
+                None if pm is None else pm.ctypes.data,
+                frames.ctypes.data,
+                out.ctypes.data,
+                capacity,
+            )
+            if count >= 0:
+                return frames, out[:count]
+            capacity *= 4

@@ -1,0 +1,169 @@
+"""Conservative sphere trees of shapes: every point of the (padded) shape lies in a leaf sphere.
+
+Leaves are small (a few millimetres on meshes), so two bodies whose leaves stay apart are
+apart, even when they pass within a centimetre of each other. Each inner node encloses
+all the leaves below it. Meshes are covered as surfaces (as FCL treats them); boxes and
+cylinders as solids.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from .fcl_shapes import padded
+from .meshes import load_mesh
+
+#: target leaf size on meshes (m): cell of the surface clustering
+MESH_LEAF = 0.006
+#: most leaves a box or cylinder is split into (its cells grow past MESH_LEAF to stay under)
+SOLID_LEAVES = 512
+
+
+@dataclass(frozen=True)
+class SphereTree:
+    """Nodes of a binary sphere tree; leaves have left == right == -1; `root` is the top node."""
+
+    centers: np.ndarray  # (N, 3)
+    radii: np.ndarray  # (N,)
+    left: np.ndarray  # (N,) int32
+    right: np.ndarray  # (N,) int32
+    root: int
+
+    @property
+    def leaves(self) -> np.ndarray:
+        """Indices of the leaf nodes."""
+        return np.nonzero(self.left < 0)[0]
+
+    def moved(self, pose: np.ndarray) -> SphereTree:
+        """The same tree with its centres in the frame `pose` maps from."""
+        centers = self.centers @ pose[:3, :3].T + pose[:3, 3]
+        return SphereTree(centers, self.radii, self.left, self.right, self.root)
+
+
+def _enclose(points: np.ndarray, radii: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per segment of consecutive rows (starting at `starts`): a sphere holding all its spheres."""
+    lo = np.minimum.reduceat(points - radii[:, None], starts, axis=0)
+    hi = np.maximum.reduceat(points + radii[:, None], starts, axis=0)
+    center = 0.5 * (lo + hi)
+    counts = np.diff(np.append(starts, len(points)))
+    reach = np.linalg.norm(points - np.repeat(center, counts, axis=0), axis=1) + radii
+    return center, np.maximum.reduceat(reach, starts)
+
+
+def _morton_order(points: np.ndarray) -> np.ndarray:
+    """An order of the points along a Z curve (neighbours in space stay near in the order)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    cells = ((points - lo) / np.maximum(hi - lo, 1e-12) * 1023.0).astype(np.uint64)
+    code = np.zeros(len(points), dtype=np.uint64)
+    for bit in range(10):
+        for axis in range(3):
+            code |= ((cells[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + axis)
+    return np.argsort(code, kind="stable")
+
+
+def build_tree(centers: np.ndarray, radii: np.ndarray) -> SphereTree:
+    """A balanced tree over leaf spheres in Z-curve order; each node encloses its leaves."""
+    if len(radii) == 0:
+        raise ValueError("a sphere tree needs at least one leaf")
+    order = _morton_order(centers)
+    leaf_c, leaf_r = centers[order].astype(float), radii[order].astype(float)
+    n = len(leaf_r)
+    node_c, node_r = [leaf_c], [leaf_r]
+    left, right = [np.full(n, -1)], [np.full(n, -1)]
+    ids, starts = np.arange(n), np.arange(n)
+    count = n
+    while len(ids) > 1:
+        pairs = len(ids) // 2
+        merged = starts[0 : 2 * pairs : 2]
+        seg_starts = np.append(merged, starts[-1]) if len(ids) % 2 else merged
+        c, r = _enclose(leaf_c, leaf_r, seg_starts)
+        new = count + np.arange(pairs)
+        node_c.append(c[:pairs]), node_r.append(r[:pairs])
+        left.append(ids[0 : 2 * pairs : 2]), right.append(ids[1 : 2 * pairs : 2])
+        count += pairs
+        ids, starts = (np.append(new, ids[-1]), seg_starts) if len(ids) % 2 else (new, merged)
+    return SphereTree(
+        np.concatenate(node_c),
+        np.concatenate(node_r),
+        np.concatenate(left).astype(np.int32),
+        np.concatenate(right).astype(np.int32),
+        int(ids[0]),
+    )
+
+
+def _mesh_leaves(mesh: Mesh, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles split to edges below `cell`, grouped by the cell of their centroid."""
+    import trimesh
+
+    data = load_mesh(mesh.filename, tuple(mesh.scale))
+    vertices, faces = trimesh.remesh.subdivide_to_size(data.vertices, data.triangles, max_edge=cell)
+    tri = vertices[faces]  # (T, 3, 3)
+    keys = np.floor(tri.mean(axis=1) / cell).astype(np.int64)
+    _, group = np.unique(keys, axis=0, return_inverse=True)
+    order = np.argsort(group.ravel(), kind="stable")
+    points = tri[order].reshape(-1, 3)
+    groups = group.ravel()[order]
+    starts = np.nonzero(np.diff(np.concatenate([[-1], groups])))[0] * 3
+    return _enclose(points, np.zeros(len(points)), starts)
+
+
+def _grid_cells(size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cell centres and cell size of a grid over a box of `size`, near MESH_LEAF, capped in count."""
+    cell = MESH_LEAF
+    while True:
+        counts = np.maximum(np.ceil(size / cell - 1e-9).astype(int), 1)
+        if counts.prod() <= SOLID_LEAVES:
+            break
+        cell *= 1.25
+    step = size / counts
+    axes = [-0.5 * size[i] + step[i] * (np.arange(counts[i]) + 0.5) for i in range(3)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    return grid, step
+
+
+@functools.lru_cache(maxsize=1024)
+def shape_leaves(shape: Geometry, padding: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Leaf spheres (centres (k, 3) in the shape frame, radii (k,)) covering the padded shape."""
+    if isinstance(shape, Mesh):
+        centers, radii = _mesh_leaves(shape, MESH_LEAF)
+        radii = radii + padding  # padded vertices move by `padding` along their normals
+    else:
+        grown = padded(shape, padding)
+        if isinstance(grown, Sphere):
+            centers, radii = np.zeros((1, 3)), np.array([grown.radius])
+        elif isinstance(grown, Box):
+            centers, step = _grid_cells(np.asarray(grown.size, dtype=float))
+            radii = np.full(len(centers), 0.5 * float(np.linalg.norm(step)))
+        elif isinstance(grown, Cylinder):
+            size = np.array([2 * grown.radius, 2 * grown.radius, grown.length])
+            centers, step = _grid_cells(size)
+            # keep the cells whose rectangle reaches into the disc
+            nearest = np.maximum(np.abs(centers[:, :2]) - 0.5 * step[:2], 0.0)
+            centers = centers[np.hypot(nearest[:, 0], nearest[:, 1]) <= grown.radius]
+            radii = np.full(len(centers), 0.5 * float(np.linalg.norm(step)))
+        else:
+            raise TypeError(f"no sphere cover for {type(shape).__name__}")
+    for arr in (centers, radii):
+        arr.setflags(write=False)
+    return centers, radii
+
+
+@functools.lru_cache(maxsize=1024)
+def _cached_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> SphereTree:
+    centers, radii = [], []
+    for shape, pose_bytes in parts:
+        pose = np.frombuffer(pose_bytes).reshape(4, 4)
+        c, r = shape_leaves(shape, padding)
+        centers.append(c @ pose[:3, :3].T + pose[:3, 3])
+        radii.append(r)
+    return build_tree(np.concatenate(centers), np.concatenate(radii))
+
+
+def shapes_tree(shapes: list[tuple[Geometry, np.ndarray]], padding: float = 0.0) -> SphereTree:
+    """One tree over the shapes, each posed in a common frame (cached per shapes and poses)."""
+    key = tuple((shape, np.ascontiguousarray(pose, dtype=float).tobytes()) for shape, pose in shapes)
+    return _cached_tree(key, float(padding))
