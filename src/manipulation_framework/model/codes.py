@@ -26,15 +26,27 @@ class Code(IntEnum):
     INVALID_OBJECT_NAME = -19
     FRAME_TRANSFORM_FAILURE = -21
     NO_IK_SOLUTION = -31
+    # the framework's own (no MoveIt equivalent)
+    DUPLICATE_NAME = -100
+    UNKNOWN_NAME = -101
+    INVALID_NAME = -102
+    SHUTTING_DOWN = -103
 
 
 # Most specific first: the first matching class gives the code.
 _ERROR_CODES: list[tuple[type[Exception], Code]] = [
     (errors.UnknownGroupError, Code.INVALID_GROUP_NAME),
+    (errors.TransformError, Code.FRAME_TRANSFORM_FAILURE),
+    (errors.DuplicateNameError, Code.DUPLICATE_NAME),
+    (errors.UnreachableError, Code.NO_IK_SOLUTION),
+    (errors.ShuttingDownError, Code.SHUTTING_DOWN),
+    (errors.InvalidNameError, Code.INVALID_NAME),
     (errors.UnknownLinkError, Code.INVALID_LINK_NAME),
     (errors.ChainError, Code.FRAME_TRANSFORM_FAILURE),
     (errors.InvalidPoseError, Code.INVALID_GOAL_CONSTRAINTS),
     (errors.InvalidJointStateError, Code.INVALID_ROBOT_STATE),
+    (errors.UnknownNameError, Code.UNKNOWN_NAME),
+    (errors.ManipulationError, Code.FAILURE),
 ]
 
 

@@ -38,3 +38,23 @@ class UnknownNameError(ManipulationError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+class TransformError(ManipulationError):
+    """A frame could not be resolved to the planning frame (unknown frame, TF timeout)."""
+
+
+class DuplicateNameError(ManipulationError, ValueError):
+    """A name that must be unique is already taken."""
+
+
+class UnreachableError(ManipulationError):
+    """A pose (of a location) has no IK solution for a move group."""
+
+
+class ShuttingDownError(ManipulationError):
+    """A request arrived while the node shuts down."""
+
+
+class InvalidNameError(ManipulationError, ValueError):
+    """A name is empty or malformed."""

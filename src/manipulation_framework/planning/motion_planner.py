@@ -21,6 +21,9 @@ from .result import PlanResult
 from .shortcut import shorten
 
 log = logging.getLogger(__name__)
+#: goals planned to at once (the nearest usable ones), and how many are checked per batch
+MAX_GOALS = 64
+GOAL_CHUNK = 256
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
 
@@ -73,7 +76,7 @@ class MotionPlanner:
         if contacts:
             pairs = ", ".join(f"{c.a}-{c.b}" for c in contacts)
             return PlanResult(Code.START_STATE_IN_COLLISION, f"start state is in collision: {pairs}")
-        usable, reasons = self._usable_goals(goals)
+        usable, reasons = self._usable_goals(goals, start)
         if len(usable) == 0:
             code = Code.GOAL_IN_COLLISION if any("collision" in r for r in reasons) else Code.INVALID_GOAL_CONSTRAINTS
             return PlanResult(code, "no usable goal: " + ("; ".join(reasons) or "none given"))
@@ -103,23 +106,40 @@ class MotionPlanner:
     def _edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         return self.checker.motion_valid(a, b, self.params.longest_valid_segment, self.params.continuous_motion_check)
 
-    def _usable_goals(self, goals: np.ndarray) -> tuple[np.ndarray, list[str]]:
-        keep, reasons = [], []
+    def _usable_goals(self, goals: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """Indices of the goals worth planning to, nearest the start first, and why others are not.
+
+        Goals are checked nearest first, in chunks, until MAX_GOALS are usable: a far goal
+        cannot be the cheapest when that many nearer ones are free (and a goal set of thousands
+        would cost more to check than to plan).
+        """
+        reasons: list[str] = []
         finite = np.all(np.isfinite(goals), axis=1)
-        free = np.zeros(len(goals), dtype=bool)
-        if finite.any():
-            free[finite] = self.checker.valid_states(goals[finite])
-        for k, goal in enumerate(goals):
-            if not np.all(np.isfinite(goal)):
-                reasons.append(f"goal {k} has NaN or inf")
-            elif problem := _limits_problem(self.chain, goal, 0.0):
+        reasons += [f"goal {k} has NaN or inf" for k in np.nonzero(~finite)[0].tolist()]
+        candidates = []
+        for k in np.nonzero(finite)[0].tolist():
+            if problem := _limits_problem(self.chain, goals[k], 0.0):
                 reasons.append(f"goal {k}: {problem}")
-            elif not free[k]:
-                pairs = ", ".join(f"{c.a}-{c.b}" for c in self.checker.contacts(goal))
-                reasons.append(f"goal {k} is in collision: {pairs}")
             else:
-                keep.append(k)
-        return np.array(keep, dtype=int), reasons
+                candidates.append(k)
+        order = np.array(candidates, dtype=int)
+        if len(order):
+            order = order[np.argsort(np.linalg.norm(goals[order] - start, axis=1), kind="stable")]
+        keep: list[int] = []
+        colliding: list[int] = []
+        for first in range(0, len(order), GOAL_CHUNK):
+            chunk = order[first : first + GOAL_CHUNK]
+            free = self.checker.valid_states(goals[chunk])
+            keep += chunk[free].tolist()
+            colliding += chunk[~free].tolist()
+            if len(keep) >= MAX_GOALS:
+                break
+        for k in colliding[:3]:  # naming the contacts costs a full FCL pass: a few are enough
+            pairs = ", ".join(f"{c.a}-{c.b}" for c in self.checker.contacts(goals[k]))
+            reasons.append(f"goal {k} is in collision: {pairs}")
+        if len(colliding) > 3:
+            reasons.append(f"{len(colliding) - 3} more goals in collision")
+        return np.array(keep[:MAX_GOALS], dtype=int), reasons
 
     def _space(self, start: np.ndarray, goals: np.ndarray) -> tuple[ob.RealVectorStateSpace, np.ndarray]:
         """The state space over the joint limits, and its bounds (2, dof)."""
@@ -148,6 +168,10 @@ class MotionPlanner:
         near = np.max(np.abs(goals - start), axis=1) <= p.goal_joint_tolerance
         if np.any(near):
             return np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0, 0.0
+        # direct: no path is shorter than the straight line to the nearest goal, so when that
+        # line is free it is the answer (goals come nearest first)
+        if self._edge_free(start, goals[0]):
+            return np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0
         space, limits = self._space(start, goals)
         ss = og.SimpleSetup(space)
         si = ss.getSpaceInformation()

@@ -1,0 +1,191 @@
+"""Locations Manager: cached index-paired IK, all-or-nothing adds, best-of-many planning."""
+
+import numpy as np
+import pytest
+
+from manipulation_framework.locations.manager import LocationsManager
+from manipulation_framework.model.codes import Code, code_for
+from manipulation_framework.model.errors import (
+    DuplicateNameError,
+    InvalidNameError,
+    InvalidPoseError,
+    TransformError,
+    UnknownGroupError,
+    UnknownNameError,
+    UnreachableError,
+)
+from manipulation_framework.model.geometry import Pose, transform
+from manipulation_framework.model.shapes import Box
+from manipulation_framework.model.world import Location, Phase
+from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.scene.acm import default_allowed
+from manipulation_framework.scene.objects import make_object
+from manipulation_framework.scene.planning_scene import PlanningScene
+from manipulation_framework.scene.robot_body import RobotBody
+
+HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+APPROACH = Pose((0.0, 0.0, -0.1))  # 10 cm back along the tool axis
+LEAVE = Pose((0.0, 0.0, -0.15))
+
+
+@pytest.fixture(scope="module")
+def cell(ur10_cell):
+    body = RobotBody(ur10_cell.model)
+    return ur10_cell, body, default_allowed(body, ur10_cell.urdf, samples=300)
+
+
+@pytest.fixture
+def manager(cell):
+    robot, body, allowed = cell
+    scene = PlanningScene(body, allowed)
+    params = PlanningParams(planning_time=2.0, random_seed=5)
+    return LocationsManager(scene, {"manipulator": robot.group("manipulator")}, params)
+
+
+def location_at(manager, name, q, frame="world"):
+    """A location whose pose is the TCP at configuration q."""
+    scene, group = manager.scene, manager.groups["manipulator"]
+    world = scene.frame_pose(group.config.base_link) @ group.fk(np.asarray(q, dtype=float))
+    local = np.linalg.inv(scene.frame_pose(frame)) @ world
+    return Location(name, frame, Pose.from_matrix(local), APPROACH, LEAVE)
+
+
+def joints(delta0):
+    q = HOME.copy()
+    q[0] += delta0
+    return q
+
+
+def test_added_locations_cache_index_paired_ik_sorted_by_preference(manager):
+    manager.add_locations([location_at(manager, "a", joints(0.4)), location_at(manager, "b", joints(-0.6))])
+    assert manager.names() == ["a", "b"]
+    group = manager.groups["manipulator"]
+    base = manager.scene.frame_pose(group.config.base_link)
+    for name in ("a", "b"):
+        ik = manager.ik(name, "manipulator")
+        targets = manager.get(name).targets
+        assert len(ik.pose) >= 2 and np.all(np.diff(ik.costs) >= -1e-12)
+        for k in range(len(ik.pose)):
+            for phase in Phase:
+                reached = base @ group.fk(ik.phase(phase)[k])
+                assert np.allclose(reached, targets[phase], atol=1e-6)
+            # approach and leave of solution k stay on solution k's branch
+            assert np.max(np.abs(ik.approach[k] - ik.pose[k])) < 1.0
+            assert np.max(np.abs(ik.leave[k] - ik.pose[k])) < 1.0
+        # the approach pose is 10 cm back along the location's z axis
+        offset = np.linalg.inv(targets[Phase.POSE]) @ targets[Phase.APPROACH]
+        assert np.allclose(offset[:3, 3], [0, 0, -0.1])
+
+
+def test_frames_are_resolved_to_the_planning_frame(manager):
+    q = joints(0.3)
+    manager.add_location(location_at(manager, "in_base", q, frame="base_link"))
+    manager.add_location(location_at(manager, "in_world", q, frame="world"))
+    a, b = manager.get("in_base").targets[Phase.POSE], manager.get("in_world").targets[Phase.POSE]
+    assert np.allclose(a, b, atol=1e-9)
+
+
+def _bad_inputs(manager):
+    good = location_at(manager, "good", joints(0.2))
+    nan = Location("nan", "world", Pose((float("nan"), 0, 1)))
+    zero_q = Location("zero_q", "world", Pose((0.5, 0, 1), (0, 0, 0, 0)))
+    far = Location("far", "world", Pose((5.0, 0.0, 1.0)))
+    return [
+        ([good, good], DuplicateNameError, "twice"),
+        ([good, Location("", "world", Pose((0.5, 0, 1)))], InvalidNameError, "non-empty"),
+        ([good, nan], InvalidPoseError, "nan"),
+        ([good, zero_q], InvalidPoseError, "zero"),
+        ([good, Location("tf", "no_such_frame", Pose((0.5, 0, 1)))], TransformError, "no_such_frame"),
+        ([good, far], UnreachableError, "far"),
+    ]
+
+
+def test_bad_input_adds_nothing_and_names_what_failed(manager):
+    manager.add_location(location_at(manager, "kept", joints(0.1)))
+    before = manager.names()
+    for batch, error, word in _bad_inputs(manager):
+        with pytest.raises(error) as info:
+            manager.add_locations(batch)
+        assert word in str(info.value).lower()
+        assert code_for(info.value) != Code.FAILURE  # a specific code at the ROS edge
+        assert manager.names() == before
+    with pytest.raises(DuplicateNameError, match="kept"):
+        manager.add_location(location_at(manager, "kept", joints(0.5)))
+    with pytest.raises(UnknownGroupError):
+        manager.add_locations([location_at(manager, "x", joints(0.5))], groups=["left_arm"])
+    assert manager.names() == before
+
+
+def test_fifty_locations_with_one_invalid_add_none(manager):
+    batch = [location_at(manager, f"slot_{i:02d}", joints(-1.0 + 0.04 * i)) for i in range(50)]
+    batch[37] = Location("slot_37", "world", Pose((9.0, 9.0, 9.0)))
+    with pytest.raises(UnreachableError, match="slot_37"):
+        manager.add_locations(batch)
+    assert manager.names() == []
+    batch[37] = location_at(manager, "slot_37", joints(0.48))
+    manager.add_locations(batch)
+    assert len(manager.names()) == 50
+
+
+def test_remove_is_all_or_nothing(manager):
+    manager.add_locations([location_at(manager, "a", joints(0.2)), location_at(manager, "b", joints(0.4))])
+    with pytest.raises(UnknownNameError, match="nope"):
+        manager.remove_locations(["a", "nope"])
+    assert manager.names() == ["a", "b"]
+    manager.remove_locations(["a"])
+    assert manager.names() == ["b"]
+
+
+def test_plan_reaches_the_cheapest_candidate(manager):
+    near, far = location_at(manager, "near", joints(0.3)), location_at(manager, "far", joints(-1.2))
+    manager.add_locations([far, near])
+    plan = manager.plan_to("manipulator", ["far", "near"], Phase.POSE, start=HOME)
+    assert plan, plan.message
+    assert plan.location == "near"
+    ik = manager.ik("near", "manipulator")
+    assert np.allclose(plan.result.path[-1], ik.pose[plan.solution])
+    all_goals = np.vstack([manager.ik(n, "manipulator").pose for n in ("far", "near")])
+    cheapest = np.min(np.linalg.norm(all_goals - HOME, axis=1))
+    assert plan.cost == pytest.approx(cheapest, abs=1e-9)
+    traj = plan.result.trajectory
+    assert traj is not None and np.allclose(traj.positions[-1], plan.result.path[-1], atol=1e-6)
+
+
+def test_an_obstacle_at_the_cheapest_candidate_moves_the_plan_to_another(manager):
+    manager.add_locations([location_at(manager, "near", joints(0.8)), location_at(manager, "far", joints(-1.2))])
+    assert manager.plan_to("manipulator", ["near", "far"], Phase.POSE, start=HOME).location == "near"
+    tcp = manager.get("near").targets[Phase.POSE]
+    manager.scene.add_object(make_object("crate", [(Box((0.2, 0.2, 0.2)), np.eye(4))], transform(None, tcp[:3, 3])))
+    plan = manager.plan_to("manipulator", ["near", "far"], Phase.POSE, start=HOME)
+    assert plan, plan.message
+    assert plan.location == "far"
+
+
+def test_plan_bad_input_gets_codes(manager):
+    manager.add_location(location_at(manager, "a", joints(0.3)))
+    with pytest.raises(UnknownGroupError):
+        manager.plan_to("left_arm", ["a"])
+    with pytest.raises(UnknownNameError, match="ghost"):
+        manager.plan_to("manipulator", ["a", "ghost"])
+    with pytest.raises(InvalidNameError):
+        manager.plan_to("manipulator", [])
+    with pytest.raises(ValueError):
+        manager.plan_to("manipulator", ["a"], phase="sideways")
+
+
+def test_approach_then_straight_line_to_the_pose_and_out(manager):
+    manager.add_location(location_at(manager, "bin", joints(0.5)))
+    approach = manager.plan_to("manipulator", ["bin"], Phase.APPROACH, start=HOME)
+    assert approach, approach.message
+    down = manager.plan_to(
+        "manipulator", ["bin"], Phase.POSE, start=approach.result.path[-1], cartesian=True, solution=approach.solution
+    )
+    assert down, down.message
+    group, scene = manager.groups["manipulator"], manager.scene
+    base = scene.frame_pose(group.config.base_link)
+    tcp = np.array([(base @ group.fk(q))[:3, 3] for q in down.result.path])
+    a, b = manager.get("bin").targets[Phase.APPROACH][:3, 3], manager.get("bin").targets[Phase.POSE][:3, 3]
+    # every waypoint on the segment approach -> pose
+    u = (b - a) / np.linalg.norm(b - a)
+    off_line = np.linalg.norm((tcp - a) - np.outer((tcp - a) @ u, u), axis=1)
+    assert np.max(off_line) < 1e-4 and np.allclose(tcp[-1], b, atol=1e-5)
