@@ -7,6 +7,8 @@ find_package(catkin REQUIRED COMPONENTS
   geometry_msgs
   sensor_msgs
   trajectory_msgs
+  shape_msgs
+  visualization_msgs
 )
 
 catkin_python_setup()
@@ -14,20 +16,41 @@ catkin_python_setup()
 add_message_files(FILES
   ErrorCodes.msg
   JointPositions.msg
+  Location.msg
+  Grasp.msg
+  Object.msg
+  Box.msg
+  Slot.msg
+  SlotsGroup.msg
+  CollisionObject.msg
+  LocationIk.msg
 )
 
 add_service_files(FILES
   GetPositionFK.srv
   GetPositionIK.srv
+  AddLocations.srv
+  RemoveLocations.srv
+  ListLocations.srv
+  GetLocationIk.srv
+  AddCollisionObjects.srv
+  RemoveCollisionObjects.srv
+  MoveCollisionObject.srv
+  ListCollisionObjects.srv
+  AttachObject.srv
+  DetachObject.srv
+  GetScene.srv
+  Plan.srv
 )
 
-generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs sensor_msgs trajectory_msgs)
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs visualization_msgs)
 
 catkin_install_python(PROGRAMS
   scripts/kinematics_server
   scripts/kinematics_demo
+  scripts/planning_server
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
@@ -36,4 +59,5 @@ install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest(test/ros/kinematics.test)
+  add_rostest(test/ros/planning_server.test)
 endif()

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.errors import ManipulationError
+from ..model.errors import DuplicateNameError, ManipulationError, UnknownNameError
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 
 
@@ -14,7 +14,11 @@ class SceneError(ManipulationError):
     """A scene request names an unknown, duplicate or invalid object, link or frame."""
 
 
-class UnknownObjectError(SceneError, KeyError):
+class DuplicateObjectError(SceneError, DuplicateNameError):
+    """An object id is already taken."""
+
+
+class UnknownObjectError(SceneError, UnknownNameError):
     """No object with this id is in the scene."""
 
     def __str__(self) -> str:

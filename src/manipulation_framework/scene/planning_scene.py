@@ -13,7 +13,14 @@ import numpy as np
 
 from ..model.errors import InvalidJointStateError, UnknownLinkError
 from .acm import AllowedCollisions
-from .objects import AttachedObject, CollisionObject, SceneError, UnknownObjectError, validated_pose
+from .objects import (
+    AttachedObject,
+    CollisionObject,
+    DuplicateObjectError,
+    SceneError,
+    UnknownObjectError,
+    validated_pose,
+)
 from .octomap_layer import OctomapLayer
 from .robot_body import RobotBody
 
@@ -96,12 +103,21 @@ class PlanningScene:
 
     def add_object(self, obj: CollisionObject, frame: str = "") -> None:
         """Add a world object whose pose is given in `frame`; a duplicate id is an error."""
+        self.add_objects([obj], frame)
+
+    def add_objects(self, objects: Iterable[CollisionObject], frame: str = "") -> None:
+        """Add all objects (poses in `frame`) or none: a duplicate id is an error naming it."""
+        objects = list(objects)
 
         def change(state: SceneState) -> SceneState:
-            if obj.id in state.world or obj.id in state.attached:
-                raise SceneError(f"object {obj.id!r} already exists")
-            placed = obj.moved(self.frame_pose(frame, state) @ obj.pose)
-            return replace(state, world=_with(state.world, obj.id, placed))
+            world = dict(state.world)
+            for obj in objects:
+                if not obj.id:
+                    raise SceneError("an object needs a non-empty id")
+                if obj.id in world or obj.id in state.attached:
+                    raise DuplicateObjectError(f"object {obj.id!r} already exists: nothing added")
+                world[obj.id] = obj.moved(self.frame_pose(frame, state) @ obj.pose)
+            return replace(state, world=MappingProxyType(world))
 
         self._update(change)
 
@@ -117,10 +133,16 @@ class PlanningScene:
 
     def remove_object(self, object_id: str) -> None:
         """Remove a world object."""
+        self.remove_objects([object_id])
+
+    def remove_objects(self, object_ids: Iterable[str]) -> None:
+        """Remove all the world objects, or none when one is unknown."""
+        ids = list(object_ids)
 
         def change(state: SceneState) -> SceneState:
-            self._world_object(state, object_id)
-            return replace(state, world=_with(state.world, object_id, remove=True))
+            for oid in ids:
+                self._world_object(state, oid)
+            return replace(state, world=MappingProxyType({k: v for k, v in state.world.items() if k not in set(ids)}))
 
         self._update(change)
 

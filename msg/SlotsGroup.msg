@@ -1,0 +1,3 @@
+# Slots used interchangeably.
+string name
+Slot[] slots

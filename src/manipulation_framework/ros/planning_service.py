@@ -1,0 +1,323 @@
+"""The planning node's services: locations, scene objects and plans (see README, planning_server)."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+import numpy as np
+import rospy
+import tf2_ros
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger, TriggerResponse
+
+from manipulation_framework.msg import ErrorCodes, JointPositions
+from manipulation_framework.msg import LocationIk as LocationIkMsg
+from manipulation_framework.srv import (
+    AddCollisionObjects,
+    AddCollisionObjectsResponse,
+    AddLocations,
+    AddLocationsResponse,
+    AttachObject,
+    AttachObjectResponse,
+    DetachObject,
+    DetachObjectResponse,
+    GetLocationIk,
+    GetLocationIkResponse,
+    GetScene,
+    GetSceneResponse,
+    ListCollisionObjects,
+    ListCollisionObjectsResponse,
+    ListLocations,
+    ListLocationsResponse,
+    MoveCollisionObject,
+    MoveCollisionObjectResponse,
+    Plan,
+    PlanResponse,
+    RemoveCollisionObjects,
+    RemoveCollisionObjectsResponse,
+    RemoveLocations,
+    RemoveLocationsResponse,
+)
+
+from ..locations.manager import LocationPlan, LocationsManager
+from ..model.codes import Code, code_for
+from ..model.errors import InvalidPoseError, ManipulationError, ShuttingDownError, TransformError, UnknownLinkError
+from ..model.geometry import pose_to_matrix
+from ..model.world import Phase
+from ..planning.context import PlanningContext
+from ..scene.scene_yaml import collision_object_from_msg
+from .conversions import (
+    collision_object_dict,
+    collision_object_msg,
+    location_from_msg,
+    location_msg,
+    pose_from_msg,
+    trajectory_msg,
+)
+from .scene_markers import SceneMarkers
+
+
+class TfFrames:
+    """Robot links from the scene (exact, no waiting); any other frame from TF with a timeout."""
+
+    def __init__(self, scene, timeout: float) -> None:
+        self.scene = scene
+        self.timeout = timeout
+        self.buffer = tf2_ros.Buffer()
+        self.listener = tf2_ros.TransformListener(self.buffer)
+
+    def _in_planning_frame(self, frame: str) -> np.ndarray:
+        try:
+            return self.scene.frame_pose(frame)
+        except UnknownLinkError:
+            pass
+        try:
+            tf = self.buffer.lookup_transform(self.scene.frame, frame, rospy.Time(0), rospy.Duration(self.timeout))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+            raise TransformError(
+                f"frame {frame!r}: no transform to {self.scene.frame!r} within {self.timeout} s ({exc})"
+            ) from None
+        t, q = tf.transform.translation, tf.transform.rotation
+        return pose_to_matrix((t.x, t.y, t.z), (q.x, q.y, q.z, q.w))
+
+    def transform(self, target: str, source: str) -> np.ndarray:
+        """target <- source."""
+        return np.linalg.inv(self._in_planning_frame(target)) @ self._in_planning_frame(source)
+
+
+def _respond(response, action: Callable[[], str]):
+    """Run `action`; fill code and message (typed errors become their codes)."""
+    try:
+        response.message = action()
+        response.code = ErrorCodes(int(Code.SUCCESS))
+    except ManipulationError as exc:
+        response.code = ErrorCodes(int(code_for(exc)))
+        response.message = str(exc)
+        rospy.logwarn("%s", response.message)
+    return response
+
+
+class PlanningService:
+    """Owns the scene's ROS side and the Locations Manager's services, under the node's namespace."""
+
+    def __init__(self, manager: LocationsManager, tf_timeout: float = 0.5) -> None:
+        self.manager = manager
+        self.scene = manager.scene
+        self.frames = TfFrames(self.scene, tf_timeout)
+        manager.transforms = self.frames
+        self.markers = SceneMarkers(manager)
+        self._stopping = threading.Event()
+        rospy.on_shutdown(self._stopping.set)
+        self._joint_names = set(self.scene.body.tree.defaults)
+        self._subscriber = rospy.Subscriber("joint_states", JointState, self._on_joint_state, queue_size=1)
+        services = [
+            ("add_locations", AddLocations, self.add_locations),
+            ("remove_locations", RemoveLocations, self.remove_locations),
+            ("list_locations", ListLocations, self.list_locations),
+            ("get_location_ik", GetLocationIk, self.get_location_ik),
+            ("add_collision_objects", AddCollisionObjects, self.add_objects),
+            ("remove_collision_objects", RemoveCollisionObjects, self.remove_objects),
+            ("move_collision_object", MoveCollisionObject, self.move_object),
+            ("list_collision_objects", ListCollisionObjects, self.list_objects),
+            ("attach_object", AttachObject, self.attach),
+            ("detach_object", DetachObject, self.detach),
+            ("clear_octomap", Trigger, self.clear_octomap),
+            ("get_scene", GetScene, self.get_scene),
+            ("plan", Plan, self.plan),
+        ]
+        self._services = [rospy.Service("~" + name, kind, handler) for name, kind, handler in services]
+        self.markers.publish()
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        values = {n: float(p) for n, p in zip(msg.name, msg.position) if n in self._joint_names}
+        if values and all(np.isfinite(list(values.values()))):
+            self.scene.set_robot_state(values)
+
+    def _changed(self, message: str) -> str:
+        self.markers.publish()
+        return message
+
+    # ---- locations -------------------------------------------------------------------------
+    def add_locations(self, req) -> AddLocationsResponse:
+        """All or none of the locations, solved for the groups asked for."""
+        response = AddLocationsResponse()
+
+        def run() -> str:
+            locations = [location_from_msg(m) for m in req.locations]
+            names = self.manager.add_locations(locations, list(req.groups) or None)
+            response.added = names
+            return self._changed(f"added {len(names)} locations")
+
+        return _respond(response, run)
+
+    def remove_locations(self, req) -> RemoveLocationsResponse:
+        """All named locations, or none."""
+        response = RemoveLocationsResponse()
+
+        def run() -> str:
+            self.manager.remove_locations(list(req.names))
+            return self._changed(f"removed {len(req.names)} locations")
+
+        return _respond(response, run)
+
+    def list_locations(self, req) -> ListLocationsResponse:
+        """Every stored location as it was added."""
+        return ListLocationsResponse([location_msg(self.manager.get(n).location) for n in self.manager.names()])
+
+    def get_location_ik(self, req) -> GetLocationIkResponse:
+        """The cached solutions of one location for one group."""
+        response = GetLocationIkResponse()
+
+        def run() -> str:
+            ik = self.manager.ik(req.name, req.group)
+            rows = lambda arr: [JointPositions(q.tolist()) for q in arr]  # noqa: E731
+            response.ik = LocationIkMsg(
+                location=req.name,
+                group=req.group,
+                joint_names=list(ik.joint_names),
+                pose=rows(ik.pose),
+                approach=rows(ik.approach),
+                leave=rows(ik.leave),
+                costs=ik.costs.tolist(),
+            )
+            return f"{len(ik.pose)} solutions"
+
+        return _respond(response, run)
+
+    # ---- scene -----------------------------------------------------------------------------
+    def _frame(self, frame: str) -> np.ndarray:
+        return self.frames._in_planning_frame(frame) if frame else np.eye(4)
+
+    def add_objects(self, req) -> AddCollisionObjectsResponse:
+        """All objects or none."""
+        response = AddCollisionObjectsResponse()
+
+        def run() -> str:
+            objects = []
+            for i, msg in enumerate(req.objects):
+                obj = collision_object_from_msg(collision_object_dict(msg), f"objects[{i}] ({msg.id!r})")
+                objects.append(obj.moved(self._frame(msg.frame_id) @ obj.pose))
+            self.scene.add_objects(objects)
+            return self._changed(f"added {[o.id for o in objects]}")
+
+        return _respond(response, run)
+
+    def remove_objects(self, req) -> RemoveCollisionObjectsResponse:
+        """All ids or none."""
+        response = RemoveCollisionObjectsResponse()
+
+        def run() -> str:
+            self.scene.remove_objects(list(req.ids))
+            return self._changed(f"removed {list(req.ids)}")
+
+        return _respond(response, run)
+
+    def move_object(self, req) -> MoveCollisionObjectResponse:
+        """A new pose for one world object."""
+        response = MoveCollisionObjectResponse()
+
+        def run() -> str:
+            pose = pose_from_msg(req.pose)
+            self.scene.move_object(req.id, self._frame(pose.frame) @ pose.matrix())
+            return self._changed(f"moved {req.id!r}")
+
+        return _respond(response, run)
+
+    def list_objects(self, req) -> ListCollisionObjectsResponse:
+        """World and attached object ids."""
+        state = self.scene.snapshot()
+        return ListCollisionObjectsResponse(sorted(state.world), sorted(state.attached))
+
+    def attach(self, req) -> AttachObjectResponse:
+        """Attach a world object to a link, with touch links."""
+        response = AttachObjectResponse()
+
+        def run() -> str:
+            self.scene.attach(req.id, req.link, list(req.touch_links))
+            return self._changed(f"attached {req.id!r} to {req.link!r}")
+
+        return _respond(response, run)
+
+    def detach(self, req) -> DetachObjectResponse:
+        """Put an attached object back into the world where it is."""
+        response = DetachObjectResponse()
+
+        def run() -> str:
+            self.scene.detach(req.id)
+            return self._changed(f"detached {req.id!r}")
+
+        return _respond(response, run)
+
+    def clear_octomap(self, req) -> TriggerResponse:
+        """Empty the OctoMap layer."""
+        self.scene.clear_octomap()
+        self.markers.publish()
+        return TriggerResponse(True, "octomap cleared")
+
+    def get_scene(self, req) -> GetSceneResponse:
+        """The world objects, attached objects and OctoMap size of the current snapshot."""
+        state = self.scene.snapshot()
+        response = GetSceneResponse(frame_id=self.scene.frame, version=state.version)
+        response.objects = [collision_object_msg(o, self.scene.frame) for _, o in sorted(state.world.items())]
+        response.attached_ids = sorted(state.attached)
+        response.attached_links = [state.attached[k].link for k in response.attached_ids]
+        response.octomap_voxels = state.octomap.occupied_count if state.octomap is not None else 0
+        return response
+
+    # ---- planning --------------------------------------------------------------------------
+    def plan(self, req) -> PlanResponse:
+        """Plan only: to the cheapest of candidate locations, a joint goal or a pose goal."""
+        response = PlanResponse(solution=-1, cost=float("nan"))
+
+        def run() -> str:
+            if self._stopping.is_set() or rospy.is_shutdown():
+                raise ShuttingDownError("the planning server is shutting down: no new plans")
+            start = np.array(req.start, dtype=float) if len(req.start) else None
+            if req.locations:
+                outcome = self.manager.plan_to(
+                    req.group,
+                    list(req.locations),
+                    Phase(req.phase or "pose"),
+                    start,
+                    cartesian=req.cartesian,
+                    solution=None if req.solution < 0 else int(req.solution),
+                )
+            else:
+                outcome = LocationPlan(self._plan_goal(req, start))
+            result = outcome.result
+            response.planning_time = result.planning_time
+            response.total_time = outcome.total_time
+            if not result:
+                raise _PlanFailure(result.code, result.message)
+            response.trajectory = trajectory_msg(result.trajectory)
+            response.location, response.solution = outcome.location, outcome.solution
+            response.cost = result.length
+            self.markers.set_path(self.manager.group(req.group), result.path)
+            return result.message
+
+        try:
+            return _respond(response, run)
+        except _PlanFailure as failure:
+            response.code, response.message = ErrorCodes(int(failure.code)), failure.message
+            rospy.logwarn("plan failed: %s", failure.message)
+            return response
+
+    def _plan_goal(self, req, start):
+        group = self.manager.group(req.group)
+        context = PlanningContext(self.scene, group, self.manager.params)
+        if len(req.joint_goal):
+            goal = group.chain.check_configuration(np.array(req.joint_goal, dtype=float))
+            return context.plan_to_joints(goal[None], start)
+        pose = pose_from_msg(req.pose_goal)
+        q = req.pose_goal.pose.orientation
+        if not pose.frame and (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 0.0):
+            raise InvalidPoseError("plan: give candidate locations, a joint goal or a pose goal")
+        target = np.linalg.inv(self.scene.frame_pose(group.config.base_link)) @ self._frame(pose.frame) @ pose.matrix()
+        return context.plan_to_pose(target, start)
+
+
+class _PlanFailure(Exception):
+    def __init__(self, code: Code, message: str) -> None:
+        super().__init__(message)
+        self.code, self.message = code, message
