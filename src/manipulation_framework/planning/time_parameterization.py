@@ -11,8 +11,9 @@ from .result import Trajectory
 
 log = logging.getLogger(__name__)
 
-#: toppra enforces limits at its grid points; a small margin keeps samples between them inside
-_MARGIN = 0.97
+#: toppra enforces limits at its grid points only: the limits are shrunk by these factors in
+#: turn until every output sample is within the real limits
+_MARGINS = (0.97, 0.9, 0.75)
 
 
 def _rest_to_rest_segment(a: np.ndarray, b: np.ndarray, vmax: np.ndarray, amax: np.ndarray):
@@ -83,19 +84,23 @@ def time_optimal(
         return None
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
-    vlim = np.stack([-vmax, vmax], axis=1) * _MARGIN
-    alim = np.stack([-amax, amax], axis=1) * _MARGIN
-    instance = algo.TOPPRA(
-        [constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
-        spline,
-        parametrizer="ParametrizeConstAccel",
-    )
-    traj = instance.compute_trajectory(0.0, 0.0)
-    if traj is None:
-        return None
-    t = np.append(np.arange(0.0, traj.duration, dt), traj.duration)
-    positions = traj(t)
-    positions[0], positions[-1] = path[0], path[-1]
-    velocities, accelerations = traj(t, 1), traj(t, 2)
-    velocities[[0, -1]] = 0.0
-    return Trajectory(names, t, positions, velocities, accelerations)
+    for margin in _MARGINS:
+        vlim = np.stack([-vmax, vmax], axis=1) * margin
+        alim = np.stack([-amax, amax], axis=1) * margin
+        instance = algo.TOPPRA(
+            [constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
+            spline,
+            parametrizer="ParametrizeConstAccel",
+        )
+        traj = instance.compute_trajectory(0.0, 0.0)
+        if traj is None:
+            return None
+        t = np.append(np.arange(0.0, traj.duration, dt), traj.duration)
+        positions = traj(t)
+        positions[0], positions[-1] = path[0], path[-1]
+        velocities, accelerations = traj(t, 1), traj(t, 2)
+        velocities[[0, -1]] = 0.0
+        within = np.all(np.abs(velocities) <= vmax * (1 + 1e-9)) and np.all(np.abs(accelerations) <= amax * (1 + 1e-9))
+        if within:
+            return Trajectory(names, t, positions, velocities, accelerations)
+    return None
