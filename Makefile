@@ -62,6 +62,7 @@ bench: setup $(STAMPS)/bench-deps
 	$(RUN) python bench/ik_bench.py
 	$(RUN) python bench/collision_bench.py
 	$(RUN) python bench/mbm_bench.py
+	$(RUN) python bench/locations_bench.py
 
 lint: setup
 	$(RUN) ruff check src scripts bench test tools

@@ -28,3 +28,12 @@ def test_readme_python_example_runs():
 
 def test_readme_planning_example_runs():
     assert _run_block(1)[0].startswith("SUCCESS")
+
+
+def test_readme_locations_example_runs():
+    block = "\n".join(re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)[1:3])
+    env = {"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "HOME": str(ROOT / ".cache")}
+    proc = subprocess.run([sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    assert proc.returncode == 0, proc.stderr
+    last = proc.stdout.strip().splitlines()[-1].split()
+    assert last[0] in ("bin_a", "bin_b") and float(last[1]) > 0 and "straight line" in proc.stdout
