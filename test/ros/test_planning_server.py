@@ -176,6 +176,23 @@ class PlanningServerTest(unittest.TestCase):
         res = self.plan(group=GROUP, start=HOME, solution=-1)
         self.assertEqual(res.code.val, ErrorCodes.INVALID_GOAL_CONSTRAINTS, res.message)
 
+    def test_a_plan_during_shutdown_is_refused_with_its_code(self):
+        # the service object in this process (its shutdown flag set as rospy.on_shutdown sets it)
+        from manipulation_framework.locations.manager import LocationsManager
+        from manipulation_framework.ros.planning_service import PlanningService
+        from manipulation_framework.scene.acm import default_allowed
+        from manipulation_framework.scene.planning_scene import PlanningScene
+        from manipulation_framework.scene.robot_body import RobotBody
+        from manipulation_framework.srv import PlanRequest
+
+        body = RobotBody(self.robot.model)
+        scene = PlanningScene(body, default_allowed(body, self.robot.urdf, samples=100))
+        service = PlanningService(LocationsManager(scene, self.robot.groups))
+        service._stopping.set()
+        res = service.plan(PlanRequest(group=GROUP, joint_goal=self.joints(0.5), start=HOME, solution=-1))
+        self.assertEqual(res.code.val, ErrorCodes.SHUTTING_DOWN, res.message)
+        self.assertIn("shutting down", res.message)
+
     def test_duplicate_object_is_rejected_and_the_scene_unchanged(self):
         version = self.scene().version
         box = CollisionObject(id="crate", frame_id="world", pose=pose_msg((0.5, 0.5, 1.0)))

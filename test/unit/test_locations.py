@@ -18,6 +18,7 @@ from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.model.world import Location, Phase
 from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.robot.move_group import MoveGroup, MoveGroupConfig
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
@@ -189,3 +190,33 @@ def test_approach_then_straight_line_to_the_pose_and_out(manager):
     u = (b - a) / np.linalg.norm(b - a)
     off_line = np.linalg.norm((tcp - a) - np.outer((tcp - a) @ u, u), axis=1)
     assert np.max(off_line) < 1e-4 and np.allclose(tcp[-1], b, atol=1e-5)
+
+
+def test_several_groups_in_one_manager_and_managers_sharing_one_scene(cell):
+    robot, body, allowed = cell
+
+    flange = MoveGroup(
+        robot.model, MoveGroupConfig("flange", "base_link", "tool0", preferred_configuration=tuple(HOME))
+    )
+    scene = PlanningScene(body, allowed)
+    both = LocationsManager(scene, {"manipulator": robot.group("manipulator"), "flange": flange})
+    other = LocationsManager(scene, {"flange": flange})
+    target = location_at(both, "spot", joints(0.5))
+    both.add_location(target)
+    # one location, solved for each group's own end link
+    tcp, flange_q = both.ik("spot", "manipulator").pose[0], both.ik("spot", "flange").pose[0]
+    assert not np.allclose(tcp, flange_q)
+    base = scene.frame_pose("base_link")
+    assert np.allclose(base @ flange.fk(flange_q), both.get("spot").targets[Phase.POSE], atol=1e-6)
+    only_flange = LocationsManager(scene, {"manipulator": robot.group("manipulator"), "flange": flange})
+    only_flange.add_locations([location_at(both, "f_only", joints(0.6))], groups=["flange"])
+    with pytest.raises(UnknownNameError, match="not solved"):
+        only_flange.ik("f_only", "manipulator")
+    # the scene is shared: an obstacle added once blocks plans of both managers
+    other.add_location(location_at(both, "spot", joints(0.5)), groups=["flange"])
+    assert other.plan_to("flange", ["spot"], Phase.POSE, start=HOME)
+    tip = both.get("spot").targets[Phase.POSE][:3, 3]
+    scene.add_object(make_object("pillar", [(Box((0.25, 0.25, 0.6)), np.eye(4))], transform(None, tip)))
+    for manager, group in ((both, "manipulator"), (other, "flange")):
+        blocked = manager.plan_to(group, ["spot"], Phase.POSE, start=HOME)
+        assert not blocked and blocked.code == Code.GOAL_IN_COLLISION, blocked.message
