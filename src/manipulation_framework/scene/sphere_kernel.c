@@ -129,7 +129,10 @@ static int sphere_touches_part(const Model *m, int p, const double *w, double r)
     return radial * radial + axial * axial < r * r;
 }
 
-static int tree_touches_part(const Model *m, const double *t, int root, double margin, int p)
+typedef int (*NodeTest)(const Model *m, int p, const double *w, double r);
+
+/* Does any leaf of the tree (placed by t) touch part p, by the node test `touches`? */
+static int tree_touches(const Model *m, const double *t, int root, double margin, int p, NodeTest touches)
 {
     int stack[STACK];
     int top = 0;
@@ -138,7 +141,7 @@ static int tree_touches_part(const Model *m, const double *t, int root, double m
         int n = stack[--top];
         double w[3];
         place(t, m->node_c + 3 * n, w);
-        if (!sphere_touches_part(m, p, w, m->node_r[n] + margin))
+        if (!touches(m, p, w, m->node_r[n] + margin))
             continue;
         if (m->node_l[n] < 0)
             return 1;
@@ -199,27 +202,9 @@ static double clearance(const Model *m, int g, const double *t, const double *w)
     return (double)m->grid_dist[g][flat] - m->grid_slack[g];
 }
 
-static int tree_touches_grid(const Model *m, const double *t, int root, double margin, int p)
+static int sphere_touches_grid(const Model *m, int p, const double *w, double r)
 {
-    int g = m->part_root[p];
-    const double *pose = m->part_pose + 12 * p;
-    int stack[STACK];
-    int top = 0;
-    stack[top++] = root;
-    while (top) {
-        int n = stack[--top];
-        double w[3];
-        place(t, m->node_c + 3 * n, w);
-        if (clearance(m, g, pose, w) >= m->node_r[n] + margin)
-            continue;
-        if (m->node_l[n] < 0)
-            return 1;
-        if (top + 2 > STACK)
-            return 1;
-        stack[top++] = m->node_l[n];
-        stack[top++] = m->node_rt[n];
-    }
-    return 0;
+    return clearance(m, m->part_root[p], m->part_pose + 12 * p, w) < r;
 }
 
 static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
@@ -255,8 +240,8 @@ int mf_check(const Model *m, int n, const double *q, const double *body_margin, 
                     continue;
                 int kind = m->part_kind[p];
                 int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin)
-                          : kind == 4 ? tree_touches_grid(m, t, root, margin, p)
-                                      : tree_touches_part(m, t, root, margin, p);
+                          : kind == 4 ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
+                                      : tree_touches(m, t, root, margin, p, sphere_touches_part);
                 if (!hit)
                     continue;
                 if (o < n_obs)
