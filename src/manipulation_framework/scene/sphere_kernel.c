@@ -209,60 +209,62 @@ static int sphere_touches_grid(const Model *m, int p, const double *w, double r)
 
 static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
-/* Checks n states (n x dof). Writes each state's joint frames (n x dof x 12) and the
- * suspect pairs as (state, body, other, other_is_body) rows; returns their count, or -1
- * when more than `capacity` rows would be needed. Margins may be NULL (zero). */
-int mf_check(const Model *m, int n, const double *q, const double *body_margin, const double *pair_margin,
-             double *frames, int32_t *out, int capacity)
+/* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
+ * returns the row count (at most n_bodies * n_obstacles + n_pairs). */
+static int check_state(const Model *m, const double *q, const double *body_margin, const double *pair_margin,
+                       double *f, int32_t *rows)
 {
     int count = 0;
-    uint8_t touched[4096];
-    int n_obs = m->n_obstacles < 4096 ? m->n_obstacles : 4096;
-    for (int s = 0; s < n; ++s) {
-        double *f = frames + (long)s * m->dof * 12;
-        forward(m, q + (long)s * m->dof, f);
-        for (int b = 0; b < m->n_bodies; ++b) {
-            const double *t = f + 12 * m->body_joint[b];
-            const uint8_t *check = m->check + (long)b * m->n_obstacles;
-            double margin = body_margin ? body_margin[b] : 0.0;
-            int root = m->body_root[b];
-            double w[3];
-            place(t, m->node_c + 3 * root, w);
-            double reach = m->node_r[root] + margin;
-            memset(touched, 0, n_obs);
-            for (int p = 0; p < m->n_parts; ++p) {
-                int o = m->part_owner[p];
-                if (!check[o] || (o < n_obs && touched[o]))
-                    continue;
-                const double *bound = m->part_bound + 4 * p;
-                double r = reach + bound[3];
-                if (dist2(w, bound) >= r * r)
-                    continue;
-                int kind = m->part_kind[p];
-                int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin)
-                          : kind == 4 ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
-                                      : tree_touches(m, t, root, margin, p, sphere_touches_part);
-                if (!hit)
-                    continue;
-                if (o < n_obs)
-                    touched[o] = 1;
-                if (count >= capacity)
-                    return -1;
-                int32_t *row = out + 4 * count++;
-                row[0] = s; row[1] = b; row[2] = o; row[3] = 0;
-            }
-        }
-        for (int p = 0; p < m->n_pairs; ++p) {
-            int a = m->pair_a[p], b = m->pair_b[p];
-            const double *ta = f + 12 * m->body_joint[a];
-            const double *tb = f + 12 * m->body_joint[b];
-            if (!trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], pair_margin ? pair_margin[p] : 0.0))
+    uint8_t touched[m->n_obstacles > 0 ? m->n_obstacles : 1]; /* each pair is reported once */
+    forward(m, q, f);
+    for (int b = 0; b < m->n_bodies; ++b) {
+        const double *t = f + 12 * m->body_joint[b];
+        const uint8_t *check = m->check + (long)b * m->n_obstacles;
+        double margin = body_margin ? body_margin[b] : 0.0;
+        int root = m->body_root[b];
+        double w[3];
+        place(t, m->node_c + 3 * root, w);
+        double reach = m->node_r[root] + margin;
+        memset(touched, 0, sizeof touched);
+        for (int p = 0; p < m->n_parts; ++p) {
+            int o = m->part_owner[p];
+            if (!check[o] || touched[o])
                 continue;
-            if (count >= capacity)
-                return -1;
-            int32_t *row = out + 4 * count++;
-            row[0] = s; row[1] = a; row[2] = b; row[3] = 1;
+            const double *bound = m->part_bound + 4 * p;
+            double r = reach + bound[3];
+            if (dist2(w, bound) >= r * r)
+                continue;
+            int kind = m->part_kind[p];
+            int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin)
+                      : kind == 4 ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
+                                  : tree_touches(m, t, root, margin, p, sphere_touches_part);
+            if (!hit)
+                continue;
+            touched[o] = 1;
+            int32_t *row = rows + 3 * count++;
+            row[0] = b; row[1] = o; row[2] = 0;
         }
     }
+    for (int p = 0; p < m->n_pairs; ++p) {
+        int a = m->pair_a[p], b = m->pair_b[p];
+        const double *ta = f + 12 * m->body_joint[a];
+        const double *tb = f + 12 * m->body_joint[b];
+        if (!trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], pair_margin ? pair_margin[p] : 0.0))
+            continue;
+        int32_t *row = rows + 3 * count++;
+        row[0] = a; row[1] = b; row[2] = 1;
+    }
     return count;
+}
+
+/* Checks n states (n x dof), in parallel over states. Writes each state's joint frames
+ * (n x dof x 12), its suspect rows at out + 3 * per_state * s and their number in counts[s].
+ * Margins may be NULL (zero). */
+void mf_check(const Model *m, int n, const double *q, const double *body_margin, const double *pair_margin,
+              double *frames, int32_t *out, int32_t *counts, int per_state)
+{
+#pragma omp parallel for schedule(dynamic, 4) if (n >= 16)
+    for (int s = 0; s < n; ++s)
+        counts[s] = check_state(m, q + (long)s * m->dof, body_margin, pair_margin, frames + (long)s * m->dof * 12,
+                                out + 3L * per_state * s);
 }

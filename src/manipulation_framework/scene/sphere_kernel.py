@@ -22,7 +22,7 @@ from ..model.errors import ManipulationError
 
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
-FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
+FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno", "-fopenmp"]
 _P = ctypes.c_void_p
 
 
@@ -92,8 +92,8 @@ def library() -> ctypes.CDLL:
     global _LIB
     if _LIB is None:
         lib = ctypes.CDLL(str(_library_path()))
-        lib.mf_check.restype = ctypes.c_int
-        lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, _P, _P, _P, _P, ctypes.c_int]
+        lib.mf_check.restype = None
+        lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, _P, _P, _P, _P, _P, ctypes.c_int]
         _LIB = lib
     return _LIB
 
@@ -177,20 +177,25 @@ class KernelModel:
         frames = np.empty((n, dof, 3, 4))
         bm = None if body_margin is None else np.ascontiguousarray(body_margin, dtype=np.float64)
         pm = None if pair_margin is None else np.ascontiguousarray(pair_margin, dtype=np.float64)
-        capacity = max(64, 8 * n)
-        lib, model = library(), self.struct()
-        while True:
-            out = np.empty((capacity, 4), dtype=np.int32)
-            count = lib.mf_check(
-                ctypes.byref(model),
-                n,
-                states.ctypes.data,
-                None if bm is None else bm.ctypes.data,
-                None if pm is None else pm.ctypes.data,
-                frames.ctypes.data,
-                out.ctypes.data,
-                capacity,
-            )
-            if count >= 0:
-                return frames, out[:count]
-            capacity *= 4
+        model = self.struct()
+        per_state = model.n_bodies * model.n_obstacles + model.n_pairs
+        out = np.empty((n, max(per_state, 1), 3), dtype=np.int32)
+        counts = np.empty(n, dtype=np.int32)
+        library().mf_check(
+            ctypes.byref(model),
+            n,
+            states.ctypes.data,
+            None if bm is None else bm.ctypes.data,
+            None if pm is None else pm.ctypes.data,
+            frames.ctypes.data,
+            out.ctypes.data,
+            counts.ctypes.data,
+            per_state,
+        )
+        if not counts.any():
+            return frames, np.zeros((0, 4), dtype=np.int32)
+        width = int(counts.max())
+        mask = np.arange(width)[None, :] < counts[:, None]
+        rows = out[:, :width][mask]  # state order
+        states_of = np.repeat(np.arange(n, dtype=np.int32), counts)
+        return frames, np.column_stack([states_of, rows])
