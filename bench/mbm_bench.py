@@ -2,10 +2,11 @@
 """Motion planning on MotionBenchMaker UR5 problems (BENCHMARKS.md section 3).
 
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
-and planning + simplification; re-check the final path densely (0.005 rad) with the exact
+and planning + simplification; re-check the final path densely (0.0025 rad) with the exact
 checker and count a success only when that passes. Ours: MotionPlanner (RRTConnect with a
-1 rad range, batched motion checks, shortcutting). Baseline in the same run: OMPL RRTConnect with a plain
-python-fcl per-state checker and OMPL's own motion validator and simplifier. Writes one OMPL
+1 rad range, edges sampled every 0.005 rad in batches, shortcutting). Baseline in the same
+run: OMPL RRTConnect with a plain python-fcl per-state checker and OMPL's own motion
+validator (0.02 rad) and simplifier. Writes one OMPL
 benchmark log per set to bench/results/mbm_<set>.log.
 
 Usage:  python bench/mbm_bench.py [--problems 100] [--sets table_pick box bookshelf_small]
@@ -32,10 +33,12 @@ from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
 RANGE = 1.0  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad for this space)
+RESOLUTION = 0.005  # rad: our edge samples (docs/decisions.md #25)
+DENSE_CHECK = 0.0025  # rad: the exact re-check that decides success, twice as dense as our edges
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
-def densely_free(checker: CollisionChecker, path: np.ndarray, resolution: float = 0.005) -> bool:
+def densely_free(checker: CollisionChecker, path: np.ndarray, resolution: float = DENSE_CHECK) -> bool:
     """Every state on the path, sampled every `resolution` rad, is collision-free (FCL-exact)."""
     return bool(np.all(checker.valid_states(densify(path, resolution))))
 
@@ -79,7 +82,7 @@ def length(path) -> float:
 
 def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
     ours, base = PlannerRuns("geometric_RRTConnect_ours"), PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
-    params = PlanningParams(planning_time=BUDGET, planner_settings={"range": RANGE})
+    params = PlanningParams(planning_time=BUDGET, planner_settings={"range": RANGE}, longest_valid_segment=RESOLUTION)
     t_start = time.perf_counter()
     for index in range(1, count + 1):
         scene, request = problem(robot, name, index)

@@ -35,7 +35,9 @@ def random_shortcuts(path: np.ndarray, valid: MotionCheck, rng: np.random.Genera
             + np.sum(np.linalg.norm(np.diff(path[i + 1 : j + 1], axis=0), axis=1))
             + np.linalg.norm(path[j] - b)
         )
-        if np.linalg.norm(b - a) < old - 1e-6 and valid(a, b):
+        # the pieces kept of segments i and j are checked too: their samples differ from the
+        # samples the whole segments passed with
+        if np.linalg.norm(b - a) < old - 1e-6 and valid(a, b) and valid(path[i], a) and valid(b, path[j + 1]):
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
             failures = 0
         else:

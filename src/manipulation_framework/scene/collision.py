@@ -19,6 +19,7 @@ from ..model.shapes import Box, Cylinder, Geometry, Sphere
 from ..robot.chain import KinematicChain
 from .distance_grid import DistanceGrid
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
+from .pair_tables import SAMPLES, PairTable, pair_table, table_key
 from .planning_scene import SceneState
 from .robot_body import RobotBody
 from .sphere_kernel import KernelModel
@@ -62,6 +63,7 @@ class _Obstacle:
     objects: list[fcl.CollisionObject] = field(default_factory=list)
     hulls: list[fcl.CollisionObject | None] = field(default_factory=list)  # convex hulls of mesh objects
     parts: list[_Part] = field(default_factory=list)
+    robot_link: bool = False  # a link the group does not move (its geometry is the robot's)
 
 
 @dataclass(frozen=True)
@@ -145,7 +147,9 @@ class CollisionChecker:
             if k >= 0:
                 add_moving(name, k, np.linalg.inv(ref_frames[k]) @ poses[name], link.shapes, link.padding, frozenset())
             else:
-                self.obstacles.append(_obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding))
+                static = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding)
+                static.robot_link = True
+                self.obstacles.append(static)
         for oid, att in state.attached.items():
             k = depends.get(att.link, -1)
             at = poses[att.link] @ att.object.pose
@@ -175,9 +179,10 @@ class CollisionChecker:
         ]
         self._pair_index = {pair: p for p, pair in enumerate(self._body_pairs)}
         self._lever_arms()
-        self._kernel = self._kernel_model()
         self._fcl_bodies = [[fcl.CollisionObject(g, fcl.Transform()) for g, _ in b.shapes] for b in self.bodies]
         self._fcl_hulls = [[h and fcl.CollisionObject(h, fcl.Transform()) for h in b.hulls] for b in self.bodies]
+        self._build_pair_tables(ref_frames)
+        self._kernel = self._kernel_model()
 
     def _kernel_model(self) -> KernelModel:
         """The flat arrays of the compiled pre-check: chain, all sphere trees, obstacle parts, pairs."""
@@ -230,6 +235,9 @@ class CollisionChecker:
             pair_a=np.array([i for i, _ in self._body_pairs]),
             pair_b=np.array([j for _, j in self._body_pairs]),
             grids=grids,
+            tables=self._tables,
+            pair_table=self._pair_table,
+            bo_table=self._bo_table,
         )
 
     def _lever_arms(self) -> None:
@@ -249,6 +257,72 @@ class CollisionChecker:
             inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
             between = slice(self.bodies[inner].joint + 1, self.bodies[outer].joint + 1)
             self._pair_levers[p, between] = self._levers[outer, between]
+
+    def _build_pair_tables(self, ref_frames: list[np.ndarray]) -> None:
+        """Distance tables for near robot link pairs whose relative pose depends on <= 2 joints."""
+        joints, dof = self.chain.joints, self.chain.dof
+        self._tables: list[PairTable] = []
+        self._pair_table = np.full(len(self._body_pairs), -1, dtype=np.int32)
+        self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
+        seg = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(dof - 1)] + [0.0]
+        reach = []
+        for body in self.bodies:
+            leaves = body.tree.leaves
+            reach.append(float(np.max(np.linalg.norm(body.tree.centers[leaves], axis=1) + body.tree.radii[leaves])))
+        samples = self.chain.random_configurations(SAMPLES, np.random.default_rng(0))
+        probes = self.chain.random_configurations(3, np.random.default_rng(1))
+        probe_frames = self.joint_frames(probes)
+
+        def tabulate(pair, deps, levers, geometry: bytes, relative: np.ndarray) -> int:
+            if any(joints[k].type == "prismatic" for k in deps):
+                return -1
+            key = table_key(geometry, np.round(relative, 9).tobytes(), f"{deps}", np.round(levers, 9).tobytes())
+            table = pair_table(lambda states: self._pair_distances(pair, states), deps, levers, samples, key)
+            if table is None:
+                return -1
+            self._tables.append(table)
+            return len(self._tables) - 1
+
+        for p, (i, j) in enumerate(self._body_pairs):
+            inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
+            ji, jj = self.bodies[inner].joint, self.bodies[outer].joint
+            deps = tuple(range(ji + 1, jj + 1))
+            if len(deps) > 2 or not self._is_link(i) or not self._is_link(j):
+                continue
+            # relative motion: the smaller of the two bodies' lever arms about each joint bounds it
+            levers = np.array([min(reach[inner] + sum(seg[ji:k]), self._levers[outer, k]) for k in deps])
+            relative = np.linalg.inv(probe_frames[:, ji]) @ probe_frames[:, jj]
+            geometry = b"".join(
+                self.bodies[k].tree.centers.tobytes() + self.bodies[k].tree.radii.tobytes() for k in (i, j)
+            )
+            self._pair_table[p] = tabulate((i, j, True), deps, levers, geometry, relative)
+        origin = ref_frames[0][:3, 3]
+        for o, obs in enumerate(self.obstacles):
+            if not obs.robot_link:
+                continue
+            static_reach = max(float(np.linalg.norm(part.bound[:3] - origin) + part.bound[3]) for part in obs.parts)
+            parts = b"".join(part.pose.tobytes() + part.size.tobytes() + part.bound.tobytes() for part in obs.parts)
+            for b, body in enumerate(self.bodies):
+                deps = tuple(range(body.joint + 1))
+                if not self._check[b, o] or len(deps) > 2 or not self._is_link(b):
+                    continue
+                levers = np.array([min(static_reach + sum(seg[0:k]), self._levers[b, k]) for k in deps])
+                geometry = parts + body.tree.centers.tobytes() + body.tree.radii.tobytes()
+                self._bo_table[b, o] = tabulate((b, o, False), deps, levers, geometry, probe_frames[:, body.joint])
+
+    def _is_link(self, index: int) -> bool:
+        """Body `index` is a robot link (not an attached object, whose geometry changes)."""
+        return not self.bodies[index].ignores
+
+    def _pair_distances(self, pair: tuple[int, int, bool], states: np.ndarray) -> np.ndarray:
+        """FCL distance (negative in contact) of a pair at each of the states."""
+        i, j, other_is_body = pair
+        out = np.empty(len(states))
+        for s, frames in enumerate(self.joint_frames(states)):
+            mine = self._body_objects(i, frames)
+            others = self._body_objects(j, frames) if other_is_body else self.obstacles[j].objects
+            out[s] = min(fcl.distance(a, b, _DISTANCE, fcl.DistanceResult()) for a in mine for b in others)
+        return out
 
     @staticmethod
     def _dependencies(body: RobotBody, chain: KinematicChain) -> dict[str, int]:

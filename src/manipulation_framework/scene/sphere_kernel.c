@@ -45,6 +45,16 @@ typedef struct {
     const double *grid_slack;  /* G */
     const double *grid_margin; /* G */
     const float *const *grid_dist; /* G: row-major (x, y, z) distances of each grid */
+    /* pair tables: certified lower bounds of a robot link pair's distance on a periodic grid
+     * over the (at most two) joints its relative pose depends on */
+    const int32_t *table_count;   /* T: joints of each table (0-2) */
+    const int32_t *table_joints;  /* T x 2 */
+    const double *table_lower;    /* T x 2 */
+    const double *table_step;     /* T */
+    const int32_t *table_size;    /* T */
+    const float *const *table_bound;
+    const int32_t *pair_table;    /* n_pairs: table of each body pair, -1 none */
+    const int32_t *bo_table;      /* B x n_obstacles: table of each body / static link pair, -1 none */
 } Model;
 
 #define STACK 2048
@@ -207,6 +217,23 @@ static int sphere_touches_grid(const Model *m, int p, const double *w, double r)
     return clearance(m, m->part_root[p], m->part_pose + 12 * p, w) < r;
 }
 
+/* Is the pair of table `k` certified apart by more than `margin` at configuration q? */
+static int certified(const Model *m, int k, const double *q, double margin)
+{
+    if (k < 0)
+        return 0;
+    long index = 0;
+    int size = m->table_size[k];
+    for (int i = 0; i < m->table_count[k]; ++i) {
+        double f = floor((q[m->table_joints[2 * k + i]] - m->table_lower[2 * k + i]) / m->table_step[k] + 0.5);
+        long cell = (long)fmod(f, (double)size);
+        if (cell < 0)
+            cell += size;
+        index = index * size + cell;
+    }
+    return (double)m->table_bound[k][index] > margin;
+}
+
 static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
@@ -230,6 +257,10 @@ static int check_state(const Model *m, const double *q, const double *body_margi
             int o = m->part_owner[p];
             if (!check[o] || touched[o])
                 continue;
+            if (certified(m, m->bo_table[(long)b * m->n_obstacles + o], q, margin)) {
+                touched[o] = 1; /* free: no other part of it needs a look */
+                continue;
+            }
             const double *bound = m->part_bound + 4 * p;
             double r = reach + bound[3];
             if (dist2(w, bound) >= r * r)
@@ -249,7 +280,10 @@ static int check_state(const Model *m, const double *q, const double *body_margi
         int a = m->pair_a[p], b = m->pair_b[p];
         const double *ta = f + 12 * m->body_joint[a];
         const double *tb = f + 12 * m->body_joint[b];
-        if (!trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], pair_margin ? pair_margin[p] : 0.0))
+        double margin = pair_margin ? pair_margin[p] : 0.0;
+        if (certified(m, m->pair_table[p], q, margin))
+            continue;
+        if (!trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin))
             continue;
         int32_t *row = rows + 3 * count++;
         row[0] = a; row[1] = b; row[2] = 1;

@@ -62,6 +62,14 @@ class _Model(ctypes.Structure):
         ("grid_slack", _P),
         ("grid_margin", _P),
         ("grid_dist", _P),
+        ("table_count", _P),
+        ("table_joints", _P),
+        ("table_lower", _P),
+        ("table_step", _P),
+        ("table_size", _P),
+        ("table_bound", _P),
+        ("pair_table", _P),
+        ("bo_table", _P),
     ]
 
 
@@ -126,6 +134,9 @@ class KernelModel:
     pair_a: np.ndarray
     pair_b: np.ndarray
     grids: list = field(default_factory=list)  # DistanceGrid per grid part (part_root indexes it)
+    tables: list = field(default_factory=list)  # PairTable
+    pair_table: np.ndarray | None = None  # (pairs,) table index or -1
+    bo_table: np.ndarray | None = None  # (B, O) table index or -1
     _keep: list = field(default_factory=list, repr=False)
     _struct: _Model | None = field(default=None, repr=False)
 
@@ -165,6 +176,18 @@ class KernelModel:
             m.grid_slack = arr([x.slack for x in g], f64)
             m.grid_margin = arr([x.margin for x in g], f64)
             m.grid_dist = arr([arr(x.distance, np.float32) for x in g], np.uintp)
+        if self.tables:
+            t = self.tables
+            m.table_count = arr([len(x.joints) for x in t], i32)
+            m.table_joints = arr([list(x.joints) + [0] * (2 - len(x.joints)) for x in t], i32)
+            m.table_lower = arr([list(x.lower) + [0.0] * (2 - len(x.joints)) for x in t], f64)
+            m.table_step = arr([x.step for x in t], f64)
+            m.table_size = arr([x.size for x in t], i32)
+            m.table_bound = arr([arr(x.bound, np.float32) for x in t], np.uintp)
+        pairs, shape = len(self.pair_a), (len(self.body_joint), self.check.shape[1])
+        no_pair, no_bo = np.full(pairs, -1), np.full(shape, -1)
+        m.pair_table = arr(no_pair if self.pair_table is None else self.pair_table, i32)
+        m.bo_table = arr(no_bo if self.bo_table is None else self.bo_table, i32)
         self._struct = m
         return m
 
