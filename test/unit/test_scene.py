@@ -215,6 +215,29 @@ def test_fast_checker_never_calls_a_colliding_state_free(ur5_mbm, name):
     assert 0.05 < exact.mean() < 0.95  # the scene is neither empty nor blocking everything
 
 
+def test_pair_tables_only_certify_pairs_that_are_apart(ur5_mbm):
+    model, body, allowed, chain = ur5_mbm
+    check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    assert check._tables, "the UR5's upper arm / base pair sits ~1.6 cm apart: it gets a table"
+    rng = np.random.default_rng(11)
+    pairs = [((i, j, True), check._pair_table[p]) for p, (i, j) in enumerate(check._body_pairs)]
+    pairs += [((b, o, False), check._bo_table[b, o]) for b, o in zip(*np.nonzero(check._bo_table >= 0))]
+    for pair, index in pairs:
+        if index < 0:
+            continue
+        table = check._tables[index]
+        states = chain.random_configurations(4000, rng)
+        bound = table.certified(states)
+        assert 0.3 < np.mean(bound > 0) <= 1.0  # it certifies most states of a near pair ...
+        picked = states[bound > 0][:150]
+        # ... and never one where the pair is closer than its bound
+        assert np.all(check._pair_distances(pair, picked) >= table.certified(picked) - 1e-9)
+        # in contact nothing is certified
+        touching = states[:300][check._pair_distances(pair, states[:300]) < 0]
+        if len(touching):
+            assert np.all(table.certified(touching) <= 0)
+
+
 def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):
     a = HOME.copy()
     b = HOME.copy()
