@@ -26,6 +26,8 @@ from .sphere_kernel import KernelModel
 from .sphere_trees import SphereTree, shapes_tree
 
 OCTOMAP = "<octomap>"
+#: halvings of the edge resolution around samples that pass near contact
+REFINE_NEAR_CONTACT = 3
 _REQUEST = fcl.CollisionRequest()
 _DISTANCE = fcl.DistanceRequest()
 _BOX, _CYLINDER, _SPHERE, _TREE, _GRID = range(5)  # part kinds of sphere_kernel.c
@@ -397,9 +399,17 @@ class CollisionChecker:
         keep every pair apart by half of what the step can move them relative to each other:
         then nothing can touch anywhere between neighbouring states either.
         """
+        return self._classify(states, stop_at_first, step)[0]
+
+    def _classify(
+        self, states: np.ndarray, stop_at_first: bool = False, step: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """valid_states, and which states were near contact (some pair needed FCL to clear)."""
         states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
         body_margin, pair_margin = self._margins(step)
         frames, suspects = self._kernel.check_states(states, body_margin, pair_margin)
+        near = np.zeros(len(states), dtype=bool)
+        near[suspects[:, 0]] = True
         valid = np.ones(len(states), dtype=bool)
         current, placed = -1, None
         for s, i, j, is_body in suspects.tolist():  # in state order
@@ -416,7 +426,7 @@ class CollisionChecker:
                 if stop_at_first:
                     valid[s + 1 :] = False  # not examined: the caller only needs the first failure
                     break
-        return valid
+        return valid, near
 
     def _margins(self, step: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Half the largest relative displacement a joint step causes, per body (vs obstacles) and pair."""
@@ -439,15 +449,23 @@ class CollisionChecker:
         return [self._name(p) for p in pairs if self._exact_pair(p, frames)]
 
     def motion_valid(
-        self, a: np.ndarray, b: np.ndarray, resolution: float, max_displacement: float | None = None
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        resolution: float,
+        max_displacement: float | None = None,
+        refine: int = REFINE_NEAR_CONTACT,
     ) -> bool:
         """True when the straight joint-space segment a -> b is free.
 
-        Samples are at most `resolution` apart in every joint. With `max_displacement` (m) the
-        whole motion is checked, not only its samples: samples then also move no point of the
-        robot by more than that, and each is checked with the margin of `valid_states(step=...)`
-        (at most half of it), which covers the motion between them. The end and every eighth
-        sample go first: most blocked edges fail there, at a fraction of the cost of the batch.
+        Samples are at most `resolution` apart in every joint. Around samples that pass close to
+        something (a pair needed FCL to clear), the segment is sampled again at half, then a
+        quarter of that spacing (`refine` halvings): thin contacts hide next to near samples.
+        With `max_displacement` (m) the whole motion is checked, not only its samples: samples
+        then also move no point of the robot by more than that, and each is checked with the
+        margin of `valid_states(step=...)` (at most half of it), which covers the motion between
+        them. The end and every eighth sample go first: most blocked edges fail there, at a
+        fraction of the cost of the batch.
         """
         delta = np.abs(b - a)
         steps = max(1, math.ceil(float(np.max(delta)) / resolution))
@@ -457,8 +475,25 @@ class CollisionChecker:
         step = (b - a) / steps if max_displacement is not None else None
         first = np.zeros(steps + 1, dtype=bool)
         first[::-8] = True
+        near_t = []
         for part in (t[first], t[~first]):
-            states = a + part[:, None] * (b - a)
-            if len(part) and not np.all(self.valid_states(states, stop_at_first=True, step=step)):
+            if not len(part):
+                continue
+            valid, near = self._classify(a + part[:, None] * (b - a), stop_at_first=True, step=step)
+            if not np.all(valid):
                 return False
+            near_t.append(part[near])
+        if max_displacement is not None:
+            return True  # the margins already cover the motion between samples
+        near_t = np.concatenate(near_t)
+        for level in range(1, refine + 1):
+            if not len(near_t):
+                break
+            half = 1.0 / (steps * 2**level)
+            probe = np.unique(np.concatenate([near_t - half, near_t + half]))
+            probe = probe[(probe > 0.0) & (probe < 1.0)]
+            valid, near = self._classify(a + probe[:, None] * (b - a), stop_at_first=True)
+            if not np.all(valid):
+                return False
+            near_t = probe[near]
         return True
