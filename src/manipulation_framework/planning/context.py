@@ -14,7 +14,7 @@ from ..model.geometry import Pose, matrix_to_quaternion, quaternion_to_matrix
 from ..robot.move_group import MoveGroup
 from ..scene.collision import CollisionChecker
 from ..scene.planning_scene import PlanningScene
-from .motion_planner import MotionPlanner
+from .motion_planner import MotionPlanner, edge_free
 from .params import PlanningParams
 from .paths import densify
 from .result import PlanResult, Trajectory
@@ -130,7 +130,7 @@ class PlanningContext:
             if np.max(np.abs(nearest - path[-1])) > jump_threshold:
                 return CartesianResult(np.array(path), (k - 1) / steps, f"joint jump at {t:.0%} of the line")
             p = self.params
-            if not checker.motion_valid(path[-1], nearest, p.longest_valid_segment, p.continuous_motion_check):
+            if not edge_free(checker, p, path[-1], nearest):
                 return CartesianResult(np.array(path), (k - 1) / steps, f"collision at {t:.0%} of the line")
             path.append(nearest)
         return CartesianResult(np.array(path), 1.0, f"straight line of {distance:.3f} m in {steps} steps")

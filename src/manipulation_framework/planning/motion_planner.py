@@ -33,12 +33,19 @@ class _BatchedMotionValidator(ob.MotionValidator):
     def __init__(self, si, checker: CollisionChecker, params: PlanningParams, dof: int) -> None:
         super().__init__(si)
         self._checker, self._dof = checker, dof
-        self._resolution, self._displacement = params.longest_valid_segment, params.continuous_motion_check
+        self._params = params
 
     def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802  (OMPL's name)
         a = np.array([s1[i] for i in range(self._dof)])
         b = np.array([s2[i] for i in range(self._dof)])
-        return self._checker.motion_valid(a, b, self._resolution, self._displacement)
+        return edge_free(self._checker, self._params, a, b)
+
+
+def edge_free(checker: CollisionChecker, params: PlanningParams, a: np.ndarray, b: np.ndarray) -> bool:
+    """The edge check of the planning parameters (resolution, continuous check, refinement)."""
+    return checker.motion_valid(
+        a, b, params.longest_valid_segment, params.continuous_motion_check, params.near_contact_refinement
+    )
 
 
 def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
@@ -104,7 +111,7 @@ class MotionPlanner:
         )
 
     def _edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        return self.checker.motion_valid(a, b, self.params.longest_valid_segment, self.params.continuous_motion_check)
+        return edge_free(self.checker, self.params, a, b)
 
     def _usable_goals(self, goals: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, list[str]]:
         """Indices of the goals worth planning to, nearest the start first, and why others are not.

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..model.errors import ConfigError
+from ..scene.collision import REFINE_NEAR_CONTACT
 
 
 @dataclass(frozen=True)
@@ -21,6 +22,8 @@ class PlanningParams:
     # m: with a value, edges are checked as whole motions (no robot point moves more than this
     # between samples, and samples keep a margin of half of it); None: the samples only
     continuous_motion_check: float | None = None
+    # halvings of longest_valid_segment around edge samples that pass near contact
+    near_contact_refinement: int = REFINE_NEAR_CONTACT
     goal_joint_tolerance: float = 1e-4  # rad
     start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
     simplify: bool = True
@@ -36,6 +39,7 @@ class PlanningParams:
             (self.planning_time > 0, "planning_time must be > 0"),
             (self.num_planning_attempts >= 1, "num_planning_attempts must be >= 1"),
             (self.longest_valid_segment > 0, "longest_valid_segment must be > 0"),
+            (0 <= self.near_contact_refinement <= 8, "near_contact_refinement must be in [0, 8]"),
             (0 < self.max_velocity_scaling_factor <= 1, "max_velocity_scaling_factor must be in (0, 1]"),
             (0 < self.max_acceleration_scaling_factor <= 1, "max_acceleration_scaling_factor must be in (0, 1]"),
             (self.trajectory_sample_time > 0, "trajectory_sample_time must be > 0"),

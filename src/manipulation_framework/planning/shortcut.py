@@ -22,8 +22,16 @@ def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
     return path[kept]
 
 
+#: a shortcut must shorten the path by at least this share of its length to count as progress
+MIN_GAIN = 0.005
+
+
 def random_shortcuts(path: np.ndarray, valid: MotionCheck, rng: np.random.Generator, deadline: float) -> np.ndarray:
-    """Join random points of two different segments when the straight line between them is free."""
+    """Join random points of two different segments when the straight line between them is free.
+
+    Stops at the deadline or after 2 x (waypoints) tries in a row without a gain of MIN_GAIN
+    of the path length (smaller gains are not worth their edge checks).
+    """
     path = path.copy()
     failures = 0
     while len(path) > 2 and failures < 2 * len(path) and time.perf_counter() < deadline:
@@ -35,9 +43,11 @@ def random_shortcuts(path: np.ndarray, valid: MotionCheck, rng: np.random.Genera
             + np.sum(np.linalg.norm(np.diff(path[i + 1 : j + 1], axis=0), axis=1))
             + np.linalg.norm(path[j] - b)
         )
+        length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+        gain = old - np.linalg.norm(b - a)
         # the pieces kept of segments i and j are checked too: their samples differ from the
         # samples the whole segments passed with
-        if np.linalg.norm(b - a) < old - 1e-6 and valid(a, b) and valid(path[i], a) and valid(b, path[j + 1]):
+        if gain > max(1e-6, MIN_GAIN * length) and valid(a, b) and valid(path[i], a) and valid(b, path[j + 1]):
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
             failures = 0
         else:
