@@ -215,6 +215,11 @@ class CollisionChecker:
         offsets = np.cumsum([0] + [len(t.radii) for t in trees[:-1]])
         shift = [np.where(t.left >= 0, t.left + o, -1) for t, o in zip(trees, offsets)]
         shift_r = [np.where(t.right >= 0, t.right + o, -1) for t, o in zip(trees, offsets)]
+        no_tri = [np.zeros(len(t.radii), np.int32) for t in trees]
+        counts = [t.tri_count if t.tri_count is not None else z for t, z in zip(trees, no_tri)]
+        triangles = [t.triangles if t.triangles is not None else np.zeros((0, 3, 3)) for t in trees]
+        tri_offsets = np.cumsum([0] + [len(x) for x in triangles[:-1]])
+        starts = [(t.tri_start if t.tri_start is not None else z) + o for t, z, o in zip(trees, no_tri, tri_offsets)]
         joints = self.chain.joints
         return KernelModel(
             root=self._root_base,
@@ -225,6 +230,9 @@ class CollisionChecker:
             node_r=np.concatenate([t.radii for t in trees]),
             node_l=np.concatenate(shift),
             node_rt=np.concatenate(shift_r),
+            node_tri_start=np.concatenate(starts),
+            node_tri_count=np.concatenate(counts),
+            tri=np.concatenate(triangles),
             body_joint=np.array([b.joint for b in self.bodies]),
             body_root=np.array(body_roots),
             check=self._check,
@@ -407,10 +415,12 @@ class CollisionChecker:
         """valid_states, and which states were near contact (some pair needed FCL to clear)."""
         states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
         body_margin, pair_margin = self._margins(step)
-        frames, suspects = self._kernel.check_states(states, body_margin, pair_margin)
-        near = np.zeros(len(states), dtype=bool)
+        frames, suspects, colliding = self._kernel.check_states(states, body_margin, pair_margin)
+        near = colliding.copy()
         near[suspects[:, 0]] = True
-        valid = np.ones(len(states), dtype=bool)
+        valid = ~colliding
+        if stop_at_first and colliding.any():
+            valid[int(np.argmax(colliding)) :] = False  # what follows the first contact is not examined
         current, placed = -1, None
         for s, i, j, is_body in suspects.tolist():  # in state order
             if not valid[s]:

@@ -35,7 +35,7 @@ def fcl_geometry(shape: Geometry, padding: float = 0.0) -> fcl.CollisionGeometry
     mesh = load_mesh(shape.filename, tuple(shape.scale))
     vertices = mesh.vertices
     if padding:
-        vertices = vertices + padding * _vertex_normals(mesh.vertices, mesh.triangles)
+        vertices = vertices + padding * vertex_normals(mesh.vertices, mesh.triangles)
     model = fcl.BVHModel()
     model.beginModel(len(vertices), len(mesh.triangles))
     model.addSubModel(vertices, mesh.triangles)
@@ -53,13 +53,14 @@ def fcl_hull(shape: Geometry, padding: float = 0.0) -> fcl.CollisionGeometry | N
     mesh = load_mesh(shape.filename, tuple(shape.scale))
     vertices = mesh.vertices
     if padding:
-        vertices = vertices + padding * _vertex_normals(mesh.vertices, mesh.triangles)
+        vertices = vertices + padding * vertex_normals(mesh.vertices, mesh.triangles)
     hull = trimesh.convex.convex_hull(vertices)
     faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel()
     return fcl.Convex(np.asarray(hull.vertices, dtype=float), len(hull.faces), faces)
 
 
-def _vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+def vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Unit normals per vertex (area-weighted face normals), as padding pushes vertices."""
     tri = vertices[triangles]
     face = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     normals = np.zeros_like(vertices)

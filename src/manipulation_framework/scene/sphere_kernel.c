@@ -22,6 +22,9 @@ typedef struct {
     const double *node_r;     /* N */
     const int32_t *node_l;
     const int32_t *node_rt;
+    const int32_t *node_tri_start; /* N: mesh leaves hold their triangles (owner frame) */
+    const int32_t *node_tri_count; /* N: 0 for inner nodes and solid cells */
+    const double *tri;             /* T x 9 */
     int32_t n_bodies;
     const int32_t *body_joint; /* B */
     const int32_t *body_root;  /* B */
@@ -141,11 +144,125 @@ static int sphere_touches_part(const Model *m, int p, const double *w, double r)
 
 typedef int (*NodeTest)(const Model *m, int p, const double *w, double r);
 
-/* Does any leaf of the tree (placed by t) touch part p, by the node test `touches`? */
+static inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static inline void cross3(const double *a, const double *b, double *out)
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Triangle (box frame) vs box [-h, h]: separating axis test (Akenine-Moller). */
+static int triangle_box(const double v[3][3], const double *h)
+{
+    double e[3][3], n[3];
+    for (int k = 0; k < 3; ++k) {
+        double lo = fmin(v[0][k], fmin(v[1][k], v[2][k])), hi = fmax(v[0][k], fmax(v[1][k], v[2][k]));
+        if (lo > h[k] || hi < -h[k])
+            return 0;
+    }
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k)
+            e[i][k] = v[(i + 1) % 3][k] - v[i][k];
+    for (int i = 0; i < 3; ++i) {      /* edge i x box axis a */
+        for (int a = 0; a < 3; ++a) {
+            double axis[3] = {0, 0, 0}, unit[3] = {0, 0, 0};
+            unit[a] = 1.0;
+            cross3(e[i], unit, axis);
+            double p0 = dot3(axis, v[0]), p1 = dot3(axis, v[1]), p2 = dot3(axis, v[2]);
+            double lo = fmin(p0, fmin(p1, p2)), hi = fmax(p0, fmax(p1, p2));
+            double r = h[0] * fabs(axis[0]) + h[1] * fabs(axis[1]) + h[2] * fabs(axis[2]);
+            if (lo > r || hi < -r)
+                return 0;
+        }
+    }
+    cross3(e[0], e[1], n);  /* the triangle's plane against the box */
+    double d = dot3(n, v[0]);
+    double r = h[0] * fabs(n[0]) + h[1] * fabs(n[1]) + h[2] * fabs(n[2]);
+    return fabs(d) <= r;
+}
+
+/* Squared distance from point c to triangle v (Ericson, closest point on triangle). */
+static double triangle_point2(const double v[3][3], const double *c)
+{
+    double ab[3], ac[3], ap[3], q[3];
+    for (int k = 0; k < 3; ++k) {
+        ab[k] = v[1][k] - v[0][k];
+        ac[k] = v[2][k] - v[0][k];
+        ap[k] = c[k] - v[0][k];
+    }
+    double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
+    if (d1 <= 0 && d2 <= 0)
+        return dist2(c, v[0]);
+    double bp[3] = {c[0] - v[1][0], c[1] - v[1][1], c[2] - v[1][2]};
+    double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
+    if (d3 >= 0 && d4 <= d3)
+        return dist2(c, v[1]);
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        double t = d1 / (d1 - d3);
+        for (int k = 0; k < 3; ++k)
+            q[k] = v[0][k] + t * ab[k];
+        return dist2(c, q);
+    }
+    double cp[3] = {c[0] - v[2][0], c[1] - v[2][1], c[2] - v[2][2]};
+    double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
+    if (d6 >= 0 && d5 <= d6)
+        return dist2(c, v[2]);
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        double t = d2 / (d2 - d6);
+        for (int k = 0; k < 3; ++k)
+            q[k] = v[0][k] + t * ac[k];
+        return dist2(c, q);
+    }
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        for (int k = 0; k < 3; ++k)
+            q[k] = v[1][k] + t * (v[2][k] - v[1][k]);
+        return dist2(c, q);
+    }
+    double denom = 1.0 / (va + vb + vc), sv = vb * denom, sw = vc * denom;
+    for (int k = 0; k < 3; ++k)
+        q[k] = v[0][k] + ab[k] * sv + ac[k] * sw;
+    return dist2(c, q);
+}
+
+/* Do the triangles of leaf n (placed by t) touch primitive part p (box or sphere)? */
+static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
+{
+    const double *pose = m->part_pose + 12 * p;
+    const double *size = m->part_size + 3 * p;
+    const double *tri = m->tri + 9L * m->node_tri_start[n];
+    for (int k = 0; k < m->node_tri_count[n]; ++k, tri += 9) {
+        double v[3][3];
+        for (int i = 0; i < 3; ++i) {
+            double w[3];
+            place(t, tri + 3 * i, w);
+            if (m->part_kind[p] == 2) {
+                v[i][0] = w[0], v[i][1] = w[1], v[i][2] = w[2];
+                continue;
+            }
+            double d[3] = {w[0] - pose[3], w[1] - pose[7], w[2] - pose[11]};
+            for (int a = 0; a < 3; ++a)  /* into the box frame: R^T d */
+                v[i][a] = pose[a] * d[0] + pose[4 + a] * d[1] + pose[8 + a] * d[2];
+        }
+        if (m->part_kind[p] == 0 ? triangle_box(v, size)
+                                 : triangle_point2(v, (const double[3]){pose[3], pose[7], pose[11]}) < size[0] * size[0])
+            return 1;
+    }
+    return 0;
+}
+
+/* Does the tree (placed by t) touch part p, by the node test `touches`? 0: no; 1: a leaf
+ * touches (FCL decides); 2: a mesh leaf's triangle touches a box or sphere (a contact). */
 static int tree_touches(const Model *m, const double *t, int root, double margin, int p, NodeTest touches)
 {
     int stack[STACK];
     int top = 0;
+    int exact = margin == 0.0 && (m->part_kind[p] == 0 || m->part_kind[p] == 2);
     stack[top++] = root;
     while (top) {
         int n = stack[--top];
@@ -153,8 +270,13 @@ static int tree_touches(const Model *m, const double *t, int root, double margin
         place(t, m->node_c + 3 * n, w);
         if (!touches(m, p, w, m->node_r[n] + margin))
             continue;
-        if (m->node_l[n] < 0)
-            return 1;
+        if (m->node_l[n] < 0) {
+            if (!exact || m->node_tri_count[n] == 0)
+                return 1;
+            if (leaf_triangles_touch(m, t, n, p))
+                return 2;
+            continue; /* its triangles are clear of the primitive: so is the leaf */
+        }
         if (top + 2 > STACK)
             return 1; /* conservative: too deep to follow */
         stack[top++] = m->node_l[n];
@@ -237,7 +359,7 @@ static int certified(const Model *m, int k, const double *q, double margin)
 static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
- * returns the row count (at most n_bodies * n_obstacles + n_pairs). */
+ * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact. */
 static int check_state(const Model *m, const double *q, const double *body_margin, const double *pair_margin,
                        double *f, int32_t *rows)
 {
@@ -271,6 +393,8 @@ static int check_state(const Model *m, const double *q, const double *body_margi
                                   : tree_touches(m, t, root, margin, p, sphere_touches_part);
             if (!hit)
                 continue;
+            if (hit == 2)
+                return -1; /* a certain contact: the state is in collision */
             touched[o] = 1;
             int32_t *row = rows + 3 * count++;
             row[0] = b; row[1] = o; row[2] = 0;
@@ -292,7 +416,8 @@ static int check_state(const Model *m, const double *q, const double *body_margi
 }
 
 /* Checks n states (n x dof), in parallel over states. Writes each state's joint frames
- * (n x dof x 12), its suspect rows at out + 3 * per_state * s and their number in counts[s].
+ * (n x dof x 12), its suspect rows at out + 3 * per_state * s and their number in counts[s]
+ * (-1: in collision for certain, no rows).
  * Margins may be NULL (zero). */
 void mf_check(const Model *m, int n, const double *q, const double *body_margin, const double *pair_margin,
               double *frames, int32_t *out, int32_t *counts, int per_state)

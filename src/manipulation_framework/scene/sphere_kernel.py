@@ -41,6 +41,9 @@ class _Model(ctypes.Structure):
         ("node_r", _P),
         ("node_l", _P),
         ("node_rt", _P),
+        ("node_tri_start", _P),
+        ("node_tri_count", _P),
+        ("tri", _P),
         ("n_bodies", ctypes.c_int32),
         ("body_joint", _P),
         ("body_root", _P),
@@ -122,6 +125,9 @@ class KernelModel:
     node_r: np.ndarray
     node_l: np.ndarray
     node_rt: np.ndarray
+    node_tri_start: np.ndarray
+    node_tri_count: np.ndarray
+    tri: np.ndarray  # (T, 3, 3) triangles of mesh leaves, in their tree's frame
     body_joint: np.ndarray
     body_root: np.ndarray
     check: np.ndarray  # (B, O) bool
@@ -157,6 +163,8 @@ class KernelModel:
         m.axis, m.prismatic = arr(self.axis, f64), arr(self.prismatic, i32)
         m.node_c, m.node_r = arr(self.node_c, f64), arr(self.node_r, f64)
         m.node_l, m.node_rt = arr(self.node_l, i32), arr(self.node_rt, i32)
+        m.node_tri_start, m.node_tri_count = arr(self.node_tri_start, i32), arr(self.node_tri_count, i32)
+        m.tri = arr(self.tri.reshape(-1, 9), f64)
         m.n_bodies = len(self.body_joint)
         m.body_joint, m.body_root = arr(self.body_joint, i32), arr(self.body_root, i32)
         m.n_obstacles = self.check.shape[1]
@@ -193,8 +201,9 @@ class KernelModel:
 
     def check_states(
         self, states: np.ndarray, body_margin: np.ndarray | None = None, pair_margin: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Joint frames (S, dof, 3, 4) of the states and their suspect rows (state, body, other, is_body)."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint frames (S, dof, 3, 4), suspect rows (state, body, other, is_body) and the states in
+        collision for certain (a mesh triangle in a box or sphere), which have no rows."""
         states = np.ascontiguousarray(states, dtype=np.float64)
         n, dof = states.shape
         frames = np.empty((n, dof, 3, 4))
@@ -215,10 +224,12 @@ class KernelModel:
             counts.ctypes.data,
             per_state,
         )
+        colliding = counts < 0
+        counts[colliding] = 0
         if not counts.any():
-            return frames, np.zeros((0, 4), dtype=np.int32)
+            return frames, np.zeros((0, 4), dtype=np.int32), colliding
         width = int(counts.max())
         mask = np.arange(width)[None, :] < counts[:, None]
         rows = out[:, :width][mask]  # state order
         states_of = np.repeat(np.arange(n, dtype=np.int32), counts)
-        return frames, np.column_stack([states_of, rows])
+        return frames, np.column_stack([states_of, rows]), colliding

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
-from .fcl_shapes import padded
+from .fcl_shapes import padded, vertex_normals
 from .meshes import load_mesh
 
 #: target leaf size on meshes (m): cell of the surface clustering
@@ -32,16 +32,17 @@ class SphereTree:
     left: np.ndarray  # (N,) int32
     right: np.ndarray  # (N,) int32
     root: int
+    source: np.ndarray  # (N,) input index of each leaf (-1 at inner nodes)
+    # mesh leaves hold their triangles (as FCL sees them, padding included): rows
+    # tri_start[n] .. tri_start[n] + tri_count[n] of `triangles` (T, 3, 3)
+    tri_start: np.ndarray | None = None
+    tri_count: np.ndarray | None = None
+    triangles: np.ndarray | None = None
 
     @property
     def leaves(self) -> np.ndarray:
         """Indices of the leaf nodes."""
         return np.nonzero(self.left < 0)[0]
-
-    def moved(self, pose: np.ndarray) -> SphereTree:
-        """The same tree with its centres in the frame `pose` maps from."""
-        centers = self.centers @ pose[:3, :3].T + pose[:3, 3]
-        return SphereTree(centers, self.radii, self.left, self.right, self.root)
 
 
 def _enclose(points: np.ndarray, radii: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -86,29 +87,39 @@ def build_tree(centers: np.ndarray, radii: np.ndarray) -> SphereTree:
         left.append(ids[0 : 2 * pairs : 2]), right.append(ids[1 : 2 * pairs : 2])
         count += pairs
         ids, starts = (np.append(new, ids[-1]), seg_starts) if len(ids) % 2 else (new, merged)
+    source = np.full(count, -1)
+    source[:n] = order
     return SphereTree(
         np.concatenate(node_c),
         np.concatenate(node_r),
         np.concatenate(left).astype(np.int32),
         np.concatenate(right).astype(np.int32),
         int(ids[0]),
+        source,
     )
 
 
-def _mesh_leaves(mesh: Mesh, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles split to edges below `cell`, grouped by the cell of their centroid."""
+def _mesh_leaves(mesh: Mesh, cell: float, padding: float) -> tuple[np.ndarray, ...]:
+    """Triangles split to edges below `cell`, grouped by the cell of their centroid.
+
+    Returns leaf centres, radii, the triangles grouped by leaf (T, 3, 3) and each leaf's
+    first triangle (k + 1 offsets). Vertices are pushed out along their normals by `padding`
+    first, as fcl_geometry does, so the triangles are the padded surface FCL checks.
+    """
     import trimesh
 
     data = load_mesh(mesh.filename, tuple(mesh.scale))
-    vertices, faces = trimesh.remesh.subdivide_to_size(data.vertices, data.triangles, max_edge=cell)
+    vertices = data.vertices + padding * vertex_normals(data.vertices, data.triangles) if padding else data.vertices
+    vertices, faces = trimesh.remesh.subdivide_to_size(vertices, data.triangles, max_edge=cell)
     tri = vertices[faces]  # (T, 3, 3)
     keys = np.floor(tri.mean(axis=1) / cell).astype(np.int64)
     _, group = np.unique(keys, axis=0, return_inverse=True)
     order = np.argsort(group.ravel(), kind="stable")
-    points = tri[order].reshape(-1, 3)
+    tri = tri[order]
     groups = group.ravel()[order]
-    starts = np.nonzero(np.diff(np.concatenate([[-1], groups])))[0] * 3
-    return _enclose(points, np.zeros(len(points)), starts)
+    first = np.nonzero(np.diff(np.concatenate([[-1], groups])))[0]
+    centers, radii = _enclose(tri.reshape(-1, 3), np.zeros(3 * len(tri)), first * 3)
+    return centers, radii, tri, np.append(first, len(tri))
 
 
 def _grid_cells(size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -126,11 +137,11 @@ def _grid_cells(size: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @functools.lru_cache(maxsize=1024)
-def shape_leaves(shape: Geometry, padding: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Leaf spheres (centres (k, 3) in the shape frame, radii (k,)) covering the padded shape."""
+def shape_cover(shape: Geometry, padding: float = 0.0) -> tuple[np.ndarray, ...]:
+    """Leaf spheres covering the padded shape (shape frame): centres (k, 3), radii (k,), and for
+    meshes the triangles of each leaf (T, 3, 3) with leaf offsets (k + 1); none for solids."""
     if isinstance(shape, Mesh):
-        centers, radii = _mesh_leaves(shape, MESH_LEAF)
-        radii = radii + padding  # padded vertices move by `padding` along their normals
+        centers, radii, tri, start = _mesh_leaves(shape, MESH_LEAF, padding)
     else:
         grown = padded(shape, padding)
         if isinstance(grown, Sphere):
@@ -147,20 +158,47 @@ def shape_leaves(shape: Geometry, padding: float = 0.0) -> tuple[np.ndarray, np.
             radii = np.full(len(centers), 0.5 * float(np.linalg.norm(step)))
         else:
             raise TypeError(f"no sphere cover for {type(shape).__name__}")
-    for arr in (centers, radii):
+        tri, start = np.zeros((0, 3, 3)), np.zeros(len(radii) + 1, dtype=int)
+    out = (centers, radii, tri, start)
+    for arr in out:
         arr.setflags(write=False)
-    return centers, radii
+    return out
+
+
+def shape_leaves(shape: Geometry, padding: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Leaf spheres (centres (k, 3) in the shape frame, radii (k,)) covering the padded shape."""
+    return shape_cover(shape, padding)[:2]
 
 
 @functools.lru_cache(maxsize=1024)
 def _cached_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> SphereTree:
-    centers, radii = [], []
+    centers, radii, triangles, counts, firsts = [], [], [], [], []
+    offset = 0
     for shape, pose_bytes in parts:
         pose = np.frombuffer(pose_bytes).reshape(4, 4)
-        c, r = shape_leaves(shape, padding)
+        c, r, tri, start = shape_cover(shape, padding)
         centers.append(c @ pose[:3, :3].T + pose[:3, 3])
         radii.append(r)
-    return build_tree(np.concatenate(centers), np.concatenate(radii))
+        triangles.append(tri @ pose[:3, :3].T + pose[:3, 3])
+        firsts.append(start[:-1] + offset)
+        counts.append(np.diff(start))
+        offset += len(tri)
+    tree = build_tree(np.concatenate(centers), np.concatenate(radii))
+    leaf = tree.source >= 0
+    tri_start, tri_count = np.zeros(len(tree.radii), np.int32), np.zeros(len(tree.radii), np.int32)
+    tri_start[leaf] = np.concatenate(firsts)[tree.source[leaf]]
+    tri_count[leaf] = np.concatenate(counts)[tree.source[leaf]]
+    return SphereTree(
+        tree.centers,
+        tree.radii,
+        tree.left,
+        tree.right,
+        tree.root,
+        tree.source,
+        tri_start,
+        tri_count,
+        np.concatenate(triangles),
+    )
 
 
 def shapes_tree(shapes: list[tuple[Geometry, np.ndarray]], padding: float = 0.0) -> SphereTree:
