@@ -123,13 +123,11 @@ class MotionPlanner:
         reasons: list[str] = []
         finite = np.all(np.isfinite(goals), axis=1)
         reasons += [f"goal {k} has NaN or inf" for k in np.nonzero(~finite)[0].tolist()]
-        candidates = []
-        for k in np.nonzero(finite)[0].tolist():
-            if problem := _limits_problem(self.chain, goals[k], 0.0):
-                reasons.append(f"goal {k}: {problem}")
-            else:
-                candidates.append(k)
-        order = np.array(candidates, dtype=int)
+        inside = np.zeros(len(goals), dtype=bool)
+        inside[finite] = self.chain.within_limits(goals[finite])
+        for k in np.nonzero(finite & ~inside)[0].tolist():
+            reasons.append(f"goal {k}: {_limits_problem(self.chain, goals[k], 0.0)}")
+        order = np.nonzero(inside)[0]
         if len(order):
             order = order[np.argsort(np.linalg.norm(goals[order] - start, axis=1), kind="stable")]
         keep: list[int] = []

@@ -9,6 +9,7 @@ pairs whose leaves touch are asked of FCL (convex hulls first, then meshes).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -23,7 +24,7 @@ from .pair_tables import SAMPLES, PairTable, pair_table, table_key
 from .planning_scene import SceneState
 from .robot_body import RobotBody
 from .sphere_kernel import KernelModel
-from .sphere_trees import SphereTree, shapes_tree
+from .sphere_trees import SphereTree, shapes_tree, tree_digest
 
 OCTOMAP = "<octomap>"
 #: halvings of the edge resolution around samples that pass near contact
@@ -113,6 +114,32 @@ def _homogeneous(frames: np.ndarray) -> np.ndarray:
     out = np.zeros(frames.shape[:-2] + (4, 4))
     out[..., :3, :] = frames
     out[..., 3, 3] = 1.0
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
+    """All trees' nodes in one set of arrays (child and triangle indices shifted), as the kernel
+    reads them; cached, since the robot's trees are the same for every checker of a scene."""
+    offsets = np.cumsum([0] + [len(t.radii) for t in trees[:-1]])
+    no_tri = [np.zeros(len(t.radii), np.int32) for t in trees]
+    triangles = [t.triangles if t.triangles is not None else np.zeros((0, 3, 3)) for t in trees]
+    tri_offsets = np.cumsum([0] + [len(x) for x in triangles[:-1]])
+    out = {
+        "node_c": np.concatenate([t.centers for t in trees]),
+        "node_r": np.concatenate([t.radii for t in trees]),
+        "node_l": np.concatenate([np.where(t.left >= 0, t.left + o, -1) for t, o in zip(trees, offsets)]),
+        "node_rt": np.concatenate([np.where(t.right >= 0, t.right + o, -1) for t, o in zip(trees, offsets)]),
+        "node_tri_start": np.concatenate(
+            [(z if t.tri_start is None else t.tri_start) + o for t, z, o in zip(trees, no_tri, tri_offsets)]
+        ),
+        "node_tri_count": np.concatenate([z if t.tri_count is None else t.tri_count for t, z in zip(trees, no_tri)]),
+        "tri": np.concatenate(triangles).reshape(-1, 9),
+    }
+    dtypes = {"node_c": np.float64, "node_r": np.float64, "tri": np.float64}
+    for key, value in out.items():
+        out[key] = np.ascontiguousarray(value, dtype=dtypes.get(key, np.int32))
+        out[key].setflags(write=False)
     return out
 
 
@@ -212,27 +239,14 @@ class CollisionChecker:
                     grids.append(part.grid)
                 else:
                     roots.append(add(part.tree) if part.tree is not None else -1)
-        offsets = np.cumsum([0] + [len(t.radii) for t in trees[:-1]])
-        shift = [np.where(t.left >= 0, t.left + o, -1) for t, o in zip(trees, offsets)]
-        shift_r = [np.where(t.right >= 0, t.right + o, -1) for t, o in zip(trees, offsets)]
-        no_tri = [np.zeros(len(t.radii), np.int32) for t in trees]
-        counts = [t.tri_count if t.tri_count is not None else z for t, z in zip(trees, no_tri)]
-        triangles = [t.triangles if t.triangles is not None else np.zeros((0, 3, 3)) for t in trees]
-        tri_offsets = np.cumsum([0] + [len(x) for x in triangles[:-1]])
-        starts = [(t.tri_start if t.tri_start is not None else z) + o for t, z, o in zip(trees, no_tri, tri_offsets)]
+        merged = _merged_trees(tuple(trees))
         joints = self.chain.joints
         return KernelModel(
             root=self._root_base,
             pre=np.array([j.pre for j in joints]),
             axis=np.array([j.axis for j in joints], dtype=float),
             prismatic=np.array([j.type == "prismatic" for j in joints]),
-            node_c=np.concatenate([t.centers for t in trees]),
-            node_r=np.concatenate([t.radii for t in trees]),
-            node_l=np.concatenate(shift),
-            node_rt=np.concatenate(shift_r),
-            node_tri_start=np.concatenate(starts),
-            node_tri_count=np.concatenate(counts),
-            tri=np.concatenate(triangles),
+            **merged,
             body_joint=np.array([b.joint for b in self.bodies]),
             body_root=np.array(body_roots),
             check=self._check,
@@ -317,7 +331,7 @@ class CollisionChecker:
                 if not self._check[b, o] or len(deps) > 2 or not self._is_link(b):
                     continue
                 levers = np.array([min(static_reach + sum(seg[0:k]), self._levers[b, k]) for k in deps])
-                geometry = parts + body.tree.centers.tobytes() + body.tree.radii.tobytes()
+                geometry = parts + tree_digest(body.tree)
                 self._bo_table[b, o] = tabulate((b, o, False), deps, levers, geometry, probe_frames[:, body.joint])
 
     def _is_link(self, index: int) -> bool:

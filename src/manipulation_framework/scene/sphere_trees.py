@@ -9,6 +9,7 @@ cylinders as solids.
 from __future__ import annotations
 
 import functools
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +24,7 @@ MESH_LEAF = 0.006
 SOLID_LEAVES = 512
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # compared and hashed by identity: trees are cached and shared
 class SphereTree:
     """Nodes of a binary sphere tree; leaves have left == right == -1; `root` is the top node."""
 
@@ -205,3 +206,12 @@ def shapes_tree(shapes: list[tuple[Geometry, np.ndarray]], padding: float = 0.0)
     """One tree over the shapes, each posed in a common frame (cached per shapes and poses)."""
     key = tuple((shape, np.ascontiguousarray(pose, dtype=float).tobytes()) for shape, pose in shapes)
     return _cached_tree(key, float(padding))
+
+
+@functools.lru_cache(maxsize=1024)
+def tree_digest(tree: SphereTree) -> bytes:
+    """A content hash of a tree's leaves (and triangles), for cache keys."""
+    digest = hashlib.sha256(tree.centers.tobytes() + tree.radii.tobytes())
+    if tree.triangles is not None:
+        digest.update(tree.triangles.tobytes())
+    return digest.digest()
