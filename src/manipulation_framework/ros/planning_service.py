@@ -42,7 +42,7 @@ from manipulation_framework.srv import (
 
 from ..locations.manager import LocationPlan, LocationsManager
 from ..model.codes import Code, code_for
-from ..model.errors import InvalidPoseError, ManipulationError, ShuttingDownError, TransformError, UnknownLinkError
+from ..model.errors import InvalidPoseError, ManipulationError, ShuttingDownError, TransformError
 from ..model.geometry import pose_to_matrix
 from ..model.world import Phase
 from ..planning.context import PlanningContext
@@ -67,11 +67,10 @@ class TfFrames:
         self.buffer = tf2_ros.Buffer()
         self.listener = tf2_ros.TransformListener(self.buffer)
 
-    def _in_planning_frame(self, frame: str) -> np.ndarray:
-        try:
+    def in_planning_frame(self, frame: str) -> np.ndarray:
+        """Planning frame -> `frame` (a robot link, else from TF); raises TransformError."""
+        if not frame or frame in self.scene.body.model.links:
             return self.scene.frame_pose(frame)
-        except UnknownLinkError:
-            pass
         try:
             tf = self.buffer.lookup_transform(self.scene.frame, frame, rospy.Time(0), rospy.Duration(self.timeout))
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
@@ -83,7 +82,7 @@ class TfFrames:
 
     def transform(self, target: str, source: str) -> np.ndarray:
         """target <- source."""
-        return np.linalg.inv(self._in_planning_frame(target)) @ self._in_planning_frame(source)
+        return np.linalg.inv(self.in_planning_frame(target)) @ self.in_planning_frame(source)
 
 
 def _respond(response, action: Callable[[], str]):
@@ -187,7 +186,7 @@ class PlanningService:
 
     # ---- scene -----------------------------------------------------------------------------
     def _frame(self, frame: str) -> np.ndarray:
-        return self.frames._in_planning_frame(frame) if frame else np.eye(4)
+        return self.frames.in_planning_frame(frame) if frame else np.eye(4)
 
     def add_objects(self, req) -> AddCollisionObjectsResponse:
         """All objects or none."""
