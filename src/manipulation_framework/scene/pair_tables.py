@@ -32,6 +32,7 @@ LOSS_SHARE = 0.5
 MAX_NODES = {0: 1, 1: 1024, 2: 128}
 SAMPLES = 24
 VERSION = 1
+_LOADED: dict[str, PairTable | None] = {}  # tables (or "not near") by key, for this process
 
 
 @dataclass(frozen=True)
@@ -74,12 +75,16 @@ def pair_table(
     `distance(states) -> (S,)` gives the pair's exact distance; `samples` are the states its
     nearness is judged on. Both outcomes are cached under `key`, so this runs once per robot.
     """
+    if key in _LOADED:  # every checker of a robot asks again: answer from memory
+        return _LOADED[key]
     path = cache_dir("pair_tables") / f"{key}.npy"
-    try:
-        bound = np.load(path)
-        return _table(joints, bound) if bound.size else None
-    except (OSError, ValueError):
-        pass
+    if path.exists():
+        try:
+            bound = np.load(path)
+            _LOADED[key] = _table(joints, bound) if bound.size else None
+            return _LOADED[key]
+        except (OSError, ValueError) as exc:
+            log.warning("unreadable pair table %s (%s): building it again", path, exc)
     median = float(np.median(distance(samples)))
     bound = np.zeros(0, dtype=np.float32)
     if 0.0 < median < NEAR:
@@ -102,7 +107,8 @@ def pair_table(
         tmp.replace(path)
     except OSError as exc:
         log.warning("cannot cache a pair table in %s: %s", path, exc)
-    return _table(joints, bound) if bound.size else None
+    _LOADED[key] = _table(joints, bound) if bound.size else None
+    return _LOADED[key]
 
 
 def _grid(joints: tuple[int, ...], size: int) -> tuple[np.ndarray, float]:
