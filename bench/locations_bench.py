@@ -28,6 +28,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from mbm_common import summary  # noqa: E402  (bench/ is on the path when run as a script)
+
 from manipulation_framework.locations.manager import LocationsManager  # noqa: E402
 from manipulation_framework.model.geometry import Pose, matrix_to_pose, rpy_to_matrix, transform  # noqa: E402
 from manipulation_framework.model.world import Location, Phase  # noqa: E402
@@ -39,11 +41,6 @@ from manipulation_framework.scene.robot_body import RobotBody  # noqa: E402
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 GROUP = "manipulator"
-
-
-def summary(values) -> dict[str, float]:
-    arr = np.asarray(values, dtype=float)
-    return {"median": float(np.median(arr)), "mean": float(arr.mean()), "p95": float(np.percentile(arr, 95))}
 
 
 def grasp_locations() -> list[Location]:
@@ -87,6 +84,8 @@ def main() -> int:
     manager.add_locations(locations)
     names = manager.names()
     solutions = sum(len(manager.ik(n, GROUP).pose) for n in names)
+    # untimed: the first plan of a process builds the robot's sphere trees (and loads its pair tables)
+    manager.plan_to(GROUP, names[:1], Phase.APPROACH, HOME)
     rng = np.random.default_rng(3)
     full, approach_only, baseline, failures = [], [], [], 0
     for _ in range(args.plans):

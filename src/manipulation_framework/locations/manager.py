@@ -138,6 +138,11 @@ class LocationsManager:
         except KeyError:
             raise UnknownGroupError(f"unknown move group {name!r} (managed: {sorted(self.groups)})") from None
 
+    def context(self, group: str) -> PlanningContext:
+        """The planning context of `group` (on the shared scene, with the manager's parameters)."""
+        self.group(group)
+        return self._contexts[group]
+
     # ---- adding and removing ---------------------------------------------------------------
     def add_locations(self, locations: Sequence[Location], groups: Iterable[str] | None = None) -> list[str]:
         """Resolve, solve and store all `locations`, or none of them (the error names the one that failed)."""
@@ -282,7 +287,7 @@ class LocationsManager:
         reasons = []
         checker = context.checker()
         for s in stored:
-            line = context.cartesian_path(base @ s.targets[phase], begin)
+            line = context.cartesian_path(base @ s.targets[phase], begin, checker=checker)
             if line.fraction < 1.0:
                 reasons.append(f"{s.location.name}: {line.message}")
                 continue

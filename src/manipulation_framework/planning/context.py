@@ -102,15 +102,17 @@ class PlanningContext:
         start: np.ndarray | None = None,
         max_step: float = 0.01,
         jump_threshold: float = 0.5,
+        checker: CollisionChecker | None = None,
     ) -> CartesianResult:
         """The end link moved on a straight line to `target` (base frame, 4x4), as far as possible.
 
         Steps of at most `max_step` metres (orientation slerped alongside); each step's IK is
         the solution nearest the previous configuration; the move stops at a joint jump larger
-        than `jump_threshold` rad, at a collision, or where IK fails.
+        than `jump_threshold` rad, at a collision, or where IK fails. `checker` (default: one on
+        the current snapshot) lets several lines be checked on one snapshot.
         """
         group = self.group
-        checker = self.checker()
+        checker = checker or self.checker()
         q = self.current_configuration() if start is None else np.asarray(start, dtype=float)
         begin = group.fk(q)
         distance = float(np.linalg.norm(target[:3, 3] - begin[:3, 3]))

@@ -45,7 +45,6 @@ from ..model.codes import Code, code_for
 from ..model.errors import InvalidPoseError, ManipulationError, ShuttingDownError, TransformError
 from ..model.geometry import pose_to_matrix
 from ..model.world import Phase
-from ..planning.context import PlanningContext
 from ..scene.scene_yaml import collision_object_from_msg
 from .conversions import (
     collision_object_dict,
@@ -304,7 +303,7 @@ class PlanningService:
 
     def _plan_goal(self, req, start):
         group = self.manager.group(req.group)
-        context = PlanningContext(self.scene, group, self.manager.params)
+        context = self.manager.context(req.group)
         if len(req.joint_goal):
             goal = group.chain.check_configuration(np.array(req.joint_goal, dtype=float))
             return context.plan_to_joints(goal[None], start)

@@ -267,15 +267,19 @@ class CollisionChecker:
     def _lever_arms(self) -> None:
         """Bounds on how far a joint's unit motion moves each body (vs obstacles) and each pair apart."""
         joints = self.chain.joints
-        seg = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1)]
+        # distance between consecutive joint origins, and each body's reach from its joint origin
+        self._segments = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1)]
+        self._reach = [
+            float(np.max(np.linalg.norm(b.tree.centers[b.tree.leaves], axis=1) + b.tree.radii[b.tree.leaves]))
+            for b in self.bodies
+        ]
+        seg = self._segments
         self._levers = np.zeros((len(self.bodies), len(joints)))
         for b, body in enumerate(self.bodies):
-            leaves = body.tree.leaves
-            reach = float(np.max(np.linalg.norm(body.tree.centers[leaves], axis=1) + body.tree.radii[leaves]))
             for m in range(body.joint + 1):
                 # a point of the body is at most this far from joint m's axis
                 revolute = joints[m].type != "prismatic"
-                self._levers[b, m] = sum(seg[m : body.joint]) + reach if revolute else 1.0
+                self._levers[b, m] = sum(seg[m : body.joint]) + self._reach[b] if revolute else 1.0
         self._pair_levers = np.zeros((len(self._body_pairs), len(joints)))
         for p, (i, j) in enumerate(self._body_pairs):
             inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
@@ -284,15 +288,11 @@ class CollisionChecker:
 
     def _build_pair_tables(self, ref_frames: list[np.ndarray]) -> None:
         """Distance tables for near robot link pairs whose relative pose depends on <= 2 joints."""
-        joints, dof = self.chain.joints, self.chain.dof
+        joints = self.chain.joints
         self._tables: list[PairTable] = []
         self._pair_table = np.full(len(self._body_pairs), -1, dtype=np.int32)
         self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
-        seg = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(dof - 1)] + [0.0]
-        reach = []
-        for body in self.bodies:
-            leaves = body.tree.leaves
-            reach.append(float(np.max(np.linalg.norm(body.tree.centers[leaves], axis=1) + body.tree.radii[leaves])))
+        seg, reach = self._segments, self._reach
         samples = self.chain.random_configurations(SAMPLES, np.random.default_rng(0))
         probes = self.chain.random_configurations(3, np.random.default_rng(1))
         probe_frames = self.joint_frames(probes)
