@@ -233,9 +233,28 @@ def test_pair_tables_only_certify_pairs_that_are_apart(ur5_mbm):
         # ... and never one where the pair is closer than its bound
         assert np.all(check._pair_distances(pair, picked) >= table.certified(picked) - 1e-9)
         # in contact nothing is certified
-        touching = states[:300][check._pair_distances(pair, states[:300]) < 0]
+        touching = states[:300][check._pair_distances(pair, states[:300]) <= 0]
         if len(touching):
             assert np.all(table.certified(touching) <= 0)
+        # a stored contact witness is a contact: its node state is in contact by FCL
+        nodes = np.argwhere(table.witness >= 0)[:40]
+        node_states = np.zeros((len(nodes), chain.dof))
+        node_states[:, list(table.joints)] = table.lower + table.step * nodes
+        assert np.all(check._pair_distances(pair, node_states) <= 0)  # FCL: 0 for touching meshes, -1 else
+
+
+def test_kernel_triangle_witness_agrees_with_fcl_contact(ur5_mbm):
+    model, body, allowed, chain = ur5_mbm
+    check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    names = [(check.bodies[i].name, check.bodies[j].name) for i, j in check._body_pairs]
+    i, j = check._body_pairs[names.index(("forearm_link", "wrist_2_link"))]
+    states = np.zeros((1000, chain.dof))
+    states[:, 3:5] = np.random.default_rng(5).uniform(-np.pi, np.pi, (1000, 2))
+    witness = check._kernel.witness(states, i, j, True)
+    contact = check._pair_distances((i, j, True), states) <= 0
+    assert 20 < contact.sum() < 980  # both cases occur
+    # two triangles that the kernel finds intersecting are a contact, and every FCL contact has them
+    assert np.array_equal(witness >= 0, contact)
 
 
 def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):

@@ -9,6 +9,7 @@ pairs whose leaves touch are asked of FCL (convex hulls first, then meshes).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
@@ -210,19 +211,40 @@ class CollisionChecker:
         self._lever_arms()
         self._fcl_bodies = [[fcl.CollisionObject(g, fcl.Transform()) for g, _ in b.shapes] for b in self.bodies]
         self._fcl_hulls = [[h and fcl.CollisionObject(h, fcl.Transform()) for h in b.hulls] for b in self.bodies]
-        self._build_pair_tables(ref_frames)
+        self._tables: list[PairTable] = []
+        self._pair_table = np.full(len(self._body_pairs), -1, dtype=np.int32)
+        self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
         self._kernel = self._kernel_model()
+        self._build_pair_tables(ref_frames)  # the kernel finds their contact witnesses
+        if self._tables:
+            self._kernel = dataclasses.replace(
+                self._kernel,
+                tables=self._tables,
+                pair_table=self._pair_table,
+                bo_table=self._bo_table,
+                table_tri=np.array(self._table_tri, dtype=np.int64).reshape(-1, 2),
+                _keep=[],
+                _struct=None,
+            )
 
     def _kernel_model(self) -> KernelModel:
         """The flat arrays of the compiled pre-check: chain, all sphere trees, obstacle parts, pairs."""
         trees: list[SphereTree] = []
+        self._tri_body: list[int] = []  # first triangle of each body's tree in the kernel's arrays
+        self._tri_obstacle: list[int] = []  # ... and of each obstacle's first part tree
 
         def add(tree: SphereTree) -> int:
             offset = sum(len(t.radii) for t in trees)
             trees.append(tree)
             return offset + tree.root
 
-        body_roots = [add(b.tree) for b in self.bodies]
+        def triangles() -> int:
+            return sum(0 if t.triangles is None else len(t.triangles) for t in trees)
+
+        body_roots = []
+        for b in self.bodies:
+            self._tri_body.append(triangles())
+            body_roots.append(add(b.tree))
         if self._octomap_index >= 0:
             # outside the grid a centre is at least its margin from every voxel: make that
             # margin exceed every leaf, so that leaves there are clear
@@ -231,6 +253,7 @@ class CollisionChecker:
             self.obstacles[self._octomap_index].parts = [_grid_part(grid, np.eye(4))]
         kinds, owners, poses, sizes, roots, bounds, grids = [], [], [], [], [], [], []
         for index, obs in enumerate(self.obstacles):
+            self._tri_obstacle.append(triangles())
             for part in obs.parts:
                 kinds.append(part.kind), owners.append(index), poses.append(part.pose)
                 sizes.append(part.size), bounds.append(part.bound)
@@ -259,9 +282,6 @@ class CollisionChecker:
             pair_a=np.array([i for i, _ in self._body_pairs]),
             pair_b=np.array([j for _, j in self._body_pairs]),
             grids=grids,
-            tables=self._tables,
-            pair_table=self._pair_table,
-            bo_table=self._bo_table,
         )
 
     def _lever_arms(self) -> None:
@@ -289,9 +309,7 @@ class CollisionChecker:
     def _build_pair_tables(self, ref_frames: list[np.ndarray]) -> None:
         """Distance tables for near robot link pairs whose relative pose depends on <= 2 joints."""
         joints = self.chain.joints
-        self._tables: list[PairTable] = []
-        self._pair_table = np.full(len(self._body_pairs), -1, dtype=np.int32)
-        self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
+        self._table_tri: list[tuple[int, int]] = []
         seg, reach = self._segments, self._reach
         samples = self.chain.random_configurations(SAMPLES, np.random.default_rng(0))
         probes = self.chain.random_configurations(3, np.random.default_rng(1))
@@ -301,10 +319,11 @@ class CollisionChecker:
             if any(joints[k].type == "prismatic" for k in deps):
                 return -1
             key = table_key(geometry, np.round(relative, 9).tobytes(), f"{deps}", np.round(levers, 9).tobytes())
-            table = pair_table(lambda states: self._pair_distances(pair, states), deps, levers, samples, key)
+            table = pair_table(lambda states: self._measure(pair, states), deps, levers, samples, key)
             if table is None:
                 return -1
             self._tables.append(table)
+            self._table_tri.append(self._tri_offsets(pair))
             return len(self._tables) - 1
 
         for p, (i, j) in enumerate(self._body_pairs):
@@ -338,8 +357,24 @@ class CollisionChecker:
         """Body `index` is a robot link (not an attached object, whose geometry changes)."""
         return not self.bodies[index].ignores
 
+    def _tri_offsets(self, pair: tuple[int, int, bool]) -> tuple[int, int]:
+        """First kernel triangle of the pair's two trees (witnesses are stored relative to them)."""
+        i, j, other_is_body = pair
+        return self._tri_body[i], (self._tri_body if other_is_body else self._tri_obstacle)[j]
+
+    def _measure(self, pair: tuple[int, int, bool], states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per state, the pair's distance (-1 in contact) and two intersecting triangles (relative to
+        its trees) or -1; contacts are found by the kernel, distances of the rest by FCL."""
+        found = self._kernel.witness(states, *pair)
+        first_a, first_b = self._tri_offsets(pair)
+        local = ((found >> 32) - first_a << 32) | ((found & 0xFFFFFFFF) - first_b)
+        distance = np.full(len(states), -1.0)
+        apart = found < 0
+        distance[apart] = self._pair_distances(pair, states[apart])
+        return distance, np.where(apart, -1, local)
+
     def _pair_distances(self, pair: tuple[int, int, bool], states: np.ndarray) -> np.ndarray:
-        """FCL distance (negative in contact) of a pair at each of the states."""
+        """FCL distance of a pair at each of the states (in contact: 0 for meshes, -1 for primitives)."""
         i, j, other_is_body = pair
         out = np.empty(len(states))
         for s, frames in enumerate(self.joint_frames(states)):

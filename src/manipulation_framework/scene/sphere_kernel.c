@@ -48,16 +48,27 @@ typedef struct {
     const double *grid_slack;  /* G */
     const double *grid_margin; /* G */
     const float *const *grid_dist; /* G: row-major (x, y, z) distances of each grid */
-    /* pair tables: certified lower bounds of a robot link pair's distance on a periodic grid
-     * over the (at most two) joints its relative pose depends on */
+    /* pair tables: lower bounds of a robot link pair's distance at the nodes of a periodic grid
+     * over the (at most two) joints its relative pose depends on, with TABLE_SUB^n sub-nodes in
+     * refined cells; at q the nearest (sub-)node's value minus lever * offset bounds it */
     const int32_t *table_count;   /* T: joints of each table (0-2) */
     const int32_t *table_joints;  /* T x 2 */
     const double *table_lower;    /* T x 2 */
+    const double *table_levers;   /* T x 2: m per rad */
     const double *table_step;     /* T */
     const int32_t *table_size;    /* T */
-    const float *const *table_bound;
+    const float *const *table_node;    /* T: (size^n) node distances */
+    const int32_t *const *table_block; /* T: (size^n) row in table_fine, -1 none */
+    const float *const *table_fine;    /* T: (rows x TABLE_SUB^n) sub-node distances */
+    /* at nodes in contact, two intersecting triangles (a << 32 | b, -1 none), indexed from
+     * table_tri_a / table_tri_b: the contact very likely holds in the rest of the cell too */
+    const int64_t *const *table_witness;      /* T: (size^n) */
+    const int64_t *const *table_fine_witness; /* T: (rows x TABLE_SUB^n) */
+    const int64_t *table_tri_a;               /* T: first triangle of the pair's first tree */
+    const int64_t *table_tri_b;               /* T: ... and of its second */
     const int32_t *pair_table;    /* n_pairs: table of each body pair, -1 none */
     const int32_t *bo_table;      /* B x n_obstacles: table of each body / static link pair, -1 none */
+    int32_t tri_budget;           /* triangle pairs tested per mesh pair before it goes to FCL */
 } Model;
 
 #define STACK 2048
@@ -109,6 +120,10 @@ static inline void place(const double *t, const double *c, double *out)
     out[2] = t[8] * c[0] + t[9] * c[1] + t[10] * c[2] + t[11];
 }
 
+/* fmin/fmax without their NaN rules, so that they inline */
+static inline double min2(double a, double b) { return a < b ? a : b; }
+static inline double max2(double a, double b) { return a > b ? a : b; }
+
 static inline double dist2(const double *a, const double *b)
 {
     double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
@@ -158,7 +173,7 @@ static int triangle_box(const double v[3][3], const double *h)
 {
     double e[3][3], n[3];
     for (int k = 0; k < 3; ++k) {
-        double lo = fmin(v[0][k], fmin(v[1][k], v[2][k])), hi = fmax(v[0][k], fmax(v[1][k], v[2][k]));
+        double lo = min2(v[0][k], min2(v[1][k], v[2][k])), hi = max2(v[0][k], max2(v[1][k], v[2][k]));
         if (lo > h[k] || hi < -h[k])
             return 0;
     }
@@ -171,7 +186,7 @@ static int triangle_box(const double v[3][3], const double *h)
             unit[a] = 1.0;
             cross3(e[i], unit, axis);
             double p0 = dot3(axis, v[0]), p1 = dot3(axis, v[1]), p2 = dot3(axis, v[2]);
-            double lo = fmin(p0, fmin(p1, p2)), hi = fmax(p0, fmax(p1, p2));
+            double lo = min2(p0, min2(p1, p2)), hi = max2(p0, max2(p1, p2));
             double r = h[0] * fabs(axis[0]) + h[1] * fabs(axis[1]) + h[2] * fabs(axis[2]);
             if (lo > r || hi < -r)
                 return 0;
@@ -285,24 +300,158 @@ static int tree_touches(const Model *m, const double *t, int root, double margin
     return 0;
 }
 
-static int trees_touch(const Model *m, const double *ta, int ra, const double *tb, int rb, double margin)
+/* out = inverse(a) @ b for rigid 3x4 transforms (a's rotation is orthonormal) */
+static void relative(const double *a, const double *b, double *out)
+{
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 4; ++j)
+            out[4 * i + j] = a[i] * b[j] + a[4 + i] * b[4 + j] + a[8 + i] * b[8 + j];
+        out[4 * i + 3] -= a[i] * a[3] + a[4 + i] * a[7] + a[8 + i] * a[11];
+    }
+}
+
+#define TRI_EPS 1e-10 /* m: closer calls than this are left to FCL */
+
+/* The interval that triangle v (signed distances `dist` to the other plane, none zero) covers
+ * on the planes' intersection line of direction d. */
+static void line_interval(const double v[3][3], const double *dist, const double *d, double *lo, double *hi)
+{
+    int k = (dist[0] > 0) == (dist[1] > 0) ? 2 : (dist[0] > 0) == (dist[2] > 0) ? 1 : 0; /* the lone vertex */
+    double pk = dot3(d, v[k]), t[2];
+    for (int i = 0, n = 0; i < 3; ++i) {
+        if (i == k)
+            continue;
+        double pi = dot3(d, v[i]);
+        t[n++] = pi + (pk - pi) * dist[i] / (dist[i] - dist[k]);
+    }
+    *lo = min2(t[0], t[1]);
+    *hi = max2(t[0], t[1]);
+}
+
+/* Signed distances of triangle b's vertices to the plane of triangle a: 0 when b is clear
+ * of the plane, 1 when it crosses it, -1 when a vertex is within TRI_EPS (or a is degenerate). */
+static int plane_side(const double a[3][3], const double b[3][3], double *n, double *dist)
+{
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; ++k) {
+        e1[k] = a[1][k] - a[0][k];
+        e2[k] = a[2][k] - a[0][k];
+    }
+    cross3(e1, e2, n);
+    double len = sqrt(dot3(n, n));
+    if (len < 1e-18)
+        return -1;
+    int above = 0, below = 0;
+    for (int i = 0; i < 3; ++i) {
+        double r[3] = {b[i][0] - a[0][0], b[i][1] - a[0][1], b[i][2] - a[0][2]};
+        dist[i] = dot3(n, r) / len;
+        above += dist[i] > TRI_EPS;
+        below += dist[i] < -TRI_EPS;
+    }
+    if (above == 3 || below == 3)
+        return 0;
+    return above + below == 3 ? 1 : -1;
+}
+
+/* Do triangles a and b intersect (Moller's interval test)? 1 yes, 0 no, -1 too close to tell. */
+static int tri_tri(const double a[3][3], const double b[3][3])
+{
+    double na[3], nb[3], da[3], db[3], d[3];
+    int side = plane_side(a, b, na, db);
+    if (side <= 0)
+        return side;
+    side = plane_side(b, a, nb, da);
+    if (side <= 0)
+        return side;
+    cross3(na, nb, d);
+    double len = sqrt(dot3(d, d));
+    if (len < 1e-12 * sqrt(dot3(na, na) * dot3(nb, nb)))
+        return -1; /* nearly coplanar */
+    for (int k = 0; k < 3; ++k)
+        d[k] /= len;
+    double a0, a1, b0, b1;
+    line_interval(a, da, d, &a0, &a1);
+    line_interval(b, db, d, &b0, &b1);
+    if (a1 < b0 - TRI_EPS || b1 < a0 - TRI_EPS)
+        return 0;
+    if (a1 > b0 + TRI_EPS && b1 > a0 + TRI_EPS)
+        return 1;
+    return -1;
+}
+
+/* The triangles of leaf a (placed into b's frame by rel) against those of leaf b:
+ * 2 a pair intersects, 1 undecided (budget spent or too close to tell), 0 none intersects.
+ * Each triangle placed and each triangle pair tested costs one unit of the budget. */
+static int leaves_triangles(const Model *m, const double *rel, int a, int b, int *budget, int64_t *witness)
+{
+    int na = m->node_tri_count[a], nb = m->node_tri_count[b];
+    if ((*budget -= na) < 0)
+        return 1;
+    const double *cb = m->node_c + 3 * b, rb = m->node_r[b];
+    const double *ta = m->tri + 9L * m->node_tri_start[a];
+    const double *tb0 = m->tri + 9L * m->node_tri_start[b];
+    for (int i = 0; i < na; ++i, ta += 9) {
+        double va[3][3], lo[3], hi[3];
+        for (int v = 0; v < 3; ++v)
+            place(rel, ta + 3 * v, va[v]);
+        for (int k = 0; k < 3; ++k) {
+            lo[k] = min2(va[0][k], min2(va[1][k], va[2][k]));
+            hi[k] = max2(va[0][k], max2(va[1][k], va[2][k]));
+            if (lo[k] > cb[k] + rb || hi[k] < cb[k] - rb)
+                goto next; /* this triangle is clear of leaf b's sphere */
+        }
+        const double *tb = tb0;
+        for (int j = 0; j < nb; ++j, tb += 9) {
+            const double(*vb)[3] = (const double(*)[3])tb;
+            int apart = 0;
+            for (int k = 0; k < 3 && !apart; ++k)
+                apart = min2(vb[0][k], min2(vb[1][k], vb[2][k])) > hi[k] || max2(vb[0][k], max2(vb[1][k], vb[2][k])) < lo[k];
+            if (apart)
+                continue;
+            if (--*budget < 0)
+                return 1;
+            int hit = tri_tri((const double(*)[3])va, vb);
+            if (hit > 0) {
+                *witness = ((int64_t)(m->node_tri_start[a] + i) << 32) | (m->node_tri_start[b] + j);
+                return 2;
+            }
+            if (hit)
+                return 1;
+        }
+    next:;
+    }
+    return 0;
+}
+
+/* Does tree ra (placed by ta) touch tree rb (placed by tb)? 0: no; 1: leaves touch (FCL
+ * decides); 2: two mesh leaves' triangles intersect (a contact, stored in *witness). Without
+ * a margin, touching mesh leaves are decided by their triangles while `budget` lasts. */
+static int trees_touch(const Model *m, const double *ta, int ra, const double *tb, int rb, double margin, int budget,
+                       int64_t *witness)
 {
     int stack[2 * STACK];
     int top = 0;
+    double rel[12];
+    relative(tb, ta, rel); /* a's nodes in b's frame */
     stack[top++] = ra;
     stack[top++] = rb;
     while (top) {
         int b = stack[--top];
         int a = stack[--top];
-        double wa[3], wb[3];
-        place(ta, m->node_c + 3 * a, wa);
-        place(tb, m->node_c + 3 * b, wb);
+        double wa[3];
+        place(rel, m->node_c + 3 * a, wa);
         double reach = m->node_r[a] + m->node_r[b] + margin;
-        if (dist2(wa, wb) >= reach * reach)
+        if (dist2(wa, m->node_c + 3 * b) >= reach * reach)
             continue;
         int leaf_a = m->node_l[a] < 0, leaf_b = m->node_l[b] < 0;
-        if (leaf_a && leaf_b)
-            return 1;
+        if (leaf_a && leaf_b) {
+            if (margin != 0.0 || !m->node_tri_count[a] || !m->node_tri_count[b])
+                return 1;
+            int hit = leaves_triangles(m, rel, a, b, &budget, witness);
+            if (hit)
+                return hit;
+            continue; /* their triangles are apart: so are the leaves */
+        }
         if (top + 4 > 2 * STACK)
             return 1;
         if (leaf_b || (!leaf_a && m->node_r[a] >= m->node_r[b])) {
@@ -339,24 +488,61 @@ static int sphere_touches_grid(const Model *m, int p, const double *w, double r)
     return clearance(m, m->part_root[p], m->part_pose + 12 * p, w) < r;
 }
 
-/* Is the pair of table `k` certified apart by more than `margin` at configuration q? */
-static int certified(const Model *m, int k, const double *q, double margin)
+static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+
+/* Do the triangles of witness w (of trees placed by ta and tb) intersect? */
+static int witness_holds(const Model *m, const double *ta, const double *tb, int64_t w)
 {
+    if (w < 0)
+        return 0;
+    long ia = (long)(w >> 32), ib = (long)(w & 0xffffffff);
+    double rel[12], va[3][3];
+    relative(tb, ta, rel);
+    for (int v = 0; v < 3; ++v)
+        place(rel, m->tri + 9 * ia + 3 * v, va[v]);
+    return tri_tri((const double(*)[3])va, (const double(*)[3])(m->tri + 9 * ib)) > 0;
+}
+
+#define TABLE_SUB 4
+
+/* Is the pair of table `k` certified apart by more than `margin` at configuration q? If not,
+ * witness[] holds the (global) contact witnesses of the nearest sub-node and node, or -1. */
+static int certified(const Model *m, int k, const double *q, double margin, int64_t witness[2])
+{
+    witness[0] = witness[1] = -1;
     if (k < 0)
         return 0;
-    long index = 0;
+    long index = 0, sub = 0, subs = 1;
     int size = m->table_size[k];
+    double step = m->table_step[k], coarse = 0.0, fine = 0.0;
     for (int i = 0; i < m->table_count[k]; ++i) {
-        double f = floor((q[m->table_joints[2 * k + i]] - m->table_lower[2 * k + i]) / m->table_step[k] + 0.5);
-        long cell = (long)fmod(f, (double)size);
+        double f = (q[m->table_joints[2 * k + i]] - m->table_lower[2 * k + i]) / step;
+        double nearest = floor(f + 0.5), u = f - nearest;
+        long cell = (long)fmod(nearest, (double)size);
         if (cell < 0)
             cell += size;
         index = index * size + cell;
+        int c = (int)floor((u + 0.5) * TABLE_SUB);
+        c = c < 0 ? 0 : c >= TABLE_SUB ? TABLE_SUB - 1 : c;
+        sub = sub * TABLE_SUB + c;
+        subs *= TABLE_SUB;
+        double lever = m->table_levers[2 * k + i] * step;
+        coarse += lever * fabs(u);
+        fine += lever * fabs(u - (-0.5 + (c + 0.5) / TABLE_SUB));
     }
-    return (double)m->table_bound[k][index] > margin;
+    if ((double)m->table_node[k][index] - coarse > margin)
+        return 1;
+    int block = m->table_block[k][index];
+    if (block >= 0 && (double)m->table_fine[k][block * subs + sub] - fine > margin)
+        return 1;
+    /* the sub-node's witness, then the node's */
+    int64_t found[2] = {block >= 0 ? m->table_fine_witness[k][block * subs + sub] : -1, m->table_witness[k][index]};
+    for (int i = 0; i < 2; ++i) {
+        int64_t w = found[i];
+        witness[i] = w < 0 ? -1 : (((w >> 32) + m->table_tri_a[k]) << 32) | ((w & 0xffffffff) + m->table_tri_b[k]);
+    }
+    return 0;
 }
-
-static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
  * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact. */
@@ -364,6 +550,7 @@ static int check_state(const Model *m, const double *q, const double *body_margi
                        double *f, int32_t *rows)
 {
     int count = 0;
+    int64_t found; /* contact witnesses found on the way are not needed here */
     uint8_t touched[m->n_obstacles > 0 ? m->n_obstacles : 1]; /* each pair is reported once */
     forward(m, q, f);
     for (int b = 0; b < m->n_bodies; ++b) {
@@ -379,16 +566,20 @@ static int check_state(const Model *m, const double *q, const double *body_margi
             int o = m->part_owner[p];
             if (!check[o] || touched[o])
                 continue;
-            if (certified(m, m->bo_table[(long)b * m->n_obstacles + o], q, margin)) {
+            int64_t witness[2];
+            if (certified(m, m->bo_table[(long)b * m->n_obstacles + o], q, margin, witness)) {
                 touched[o] = 1; /* free: no other part of it needs a look */
                 continue;
             }
+            if (witness_holds(m, t, IDENTITY, witness[0]) || witness_holds(m, t, IDENTITY, witness[1]))
+                return -1;
             const double *bound = m->part_bound + 4 * p;
             double r = reach + bound[3];
             if (dist2(w, bound) >= r * r)
                 continue;
             int kind = m->part_kind[p];
-            int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin)
+            int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget,
+                                                &found)
                       : kind == 4 ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
                                   : tree_touches(m, t, root, margin, p, sphere_touches_part);
             if (!hit)
@@ -405,10 +596,16 @@ static int check_state(const Model *m, const double *q, const double *body_margi
         const double *ta = f + 12 * m->body_joint[a];
         const double *tb = f + 12 * m->body_joint[b];
         double margin = pair_margin ? pair_margin[p] : 0.0;
-        if (certified(m, m->pair_table[p], q, margin))
+        int64_t witness[2];
+        if (certified(m, m->pair_table[p], q, margin, witness))
             continue;
-        if (!trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin))
+        if (witness_holds(m, ta, tb, witness[0]) || witness_holds(m, ta, tb, witness[1]))
+            return -1;
+        int hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
+        if (!hit)
             continue;
+        if (hit == 2)
+            return -1;
         int32_t *row = rows + 3 * count++;
         row[0] = a; row[1] = b; row[2] = 1;
     }
@@ -426,4 +623,26 @@ void mf_check(const Model *m, int n, const double *q, const double *body_margin,
     for (int s = 0; s < n; ++s)
         counts[s] = check_state(m, q + (long)s * m->dof, body_margin, pair_margin, frames + (long)s * m->dof * 12,
                                 out + 3L * per_state * s);
+}
+
+/* A contact witness of the pair (body a, body or obstacle `other`) at configuration q: two
+ * intersecting triangles (global a << 32 | b), or -1 when the trees' triangles do not meet. */
+int64_t mf_witness(const Model *m, const double *q, int a, int other, int other_is_body)
+{
+    double f[12 * 64];
+    if (m->dof > 64)
+        return -1;
+    forward(m, q, f);
+    const double *ta = f + 12 * m->body_joint[a];
+    int64_t w = -1;
+    if (other_is_body) {
+        int hit = trees_touch(m, ta, m->body_root[a], f + 12 * m->body_joint[other], m->body_root[other], 0.0,
+                              1 << 30, &w);
+        return hit == 2 ? w : -1;
+    }
+    for (int p = 0; p < m->n_parts; ++p)
+        if (m->part_owner[p] == other && m->part_kind[p] == 3 &&
+            trees_touch(m, ta, m->body_root[a], IDENTITY, m->part_root[p], 0.0, 1 << 30, &w) == 2)
+            return w;
+    return -1;
 }

@@ -24,6 +24,8 @@ log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno", "-fopenmp"]
 _P = ctypes.c_void_p
+#: triangle pairs the kernel tests per pair of touching mesh trees before leaving it to FCL
+TRI_BUDGET = 0
 
 
 class KernelBuildError(ManipulationError):
@@ -68,11 +70,19 @@ class _Model(ctypes.Structure):
         ("table_count", _P),
         ("table_joints", _P),
         ("table_lower", _P),
+        ("table_levers", _P),
         ("table_step", _P),
         ("table_size", _P),
-        ("table_bound", _P),
+        ("table_node", _P),
+        ("table_block", _P),
+        ("table_fine", _P),
+        ("table_witness", _P),
+        ("table_fine_witness", _P),
+        ("table_tri_a", _P),
+        ("table_tri_b", _P),
         ("pair_table", _P),
         ("bo_table", _P),
+        ("tri_budget", ctypes.c_int32),
     ]
 
 
@@ -105,6 +115,8 @@ def library() -> ctypes.CDLL:
         lib = ctypes.CDLL(str(_library_path()))
         lib.mf_check.restype = None
         lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, _P, _P, _P, _P, _P, ctypes.c_int]
+        lib.mf_witness.restype = ctypes.c_int64
+        lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         _LIB = lib
     return _LIB
 
@@ -143,6 +155,8 @@ class KernelModel:
     tables: list = field(default_factory=list)  # PairTable
     pair_table: np.ndarray | None = None  # (pairs,) table index or -1
     bo_table: np.ndarray | None = None  # (B, O) table index or -1
+    table_tri: np.ndarray | None = None  # (T, 2) first triangle of each table's two trees
+    tri_budget: int = TRI_BUDGET
     _keep: list = field(default_factory=list, repr=False)
     _struct: _Model | None = field(default=None, repr=False)
 
@@ -189,15 +203,32 @@ class KernelModel:
             m.table_count = arr([len(x.joints) for x in t], i32)
             m.table_joints = arr([list(x.joints) + [0] * (2 - len(x.joints)) for x in t], i32)
             m.table_lower = arr([list(x.lower) + [0.0] * (2 - len(x.joints)) for x in t], f64)
+            m.table_levers = arr([list(x.levers) + [0.0] * (2 - len(x.joints)) for x in t], f64)
             m.table_step = arr([x.step for x in t], f64)
             m.table_size = arr([x.size for x in t], i32)
-            m.table_bound = arr([arr(x.bound, np.float32) for x in t], np.uintp)
+            m.table_node = arr([arr(x.node, np.float32) for x in t], np.uintp)
+            m.table_block = arr([arr(x.block, i32) for x in t], np.uintp)
+            m.table_fine = arr([arr(x.fine, np.float32) or 0 for x in t], np.uintp)
+            m.table_witness = arr([arr(x.witness, np.int64) for x in t], np.uintp)
+            m.table_fine_witness = arr([arr(x.fine_witness, np.int64) or 0 for x in t], np.uintp)
+            m.table_tri_a = arr(self.table_tri[:, 0], np.int64)
+            m.table_tri_b = arr(self.table_tri[:, 1], np.int64)
         pairs, shape = len(self.pair_a), (len(self.body_joint), self.check.shape[1])
         no_pair, no_bo = np.full(pairs, -1), np.full(shape, -1)
         m.pair_table = arr(no_pair if self.pair_table is None else self.pair_table, i32)
         m.bo_table = arr(no_bo if self.bo_table is None else self.bo_table, i32)
+        m.tri_budget = self.tri_budget
         self._struct = m
         return m
+
+    def witness(self, states: np.ndarray, body: int, other: int, other_is_body: bool) -> np.ndarray:
+        """Per state, two intersecting triangles of the pair (global a << 32 | b), or -1 when none do."""
+        states = np.ascontiguousarray(states, dtype=np.float64)
+        model, lib = self.struct(), library()
+        return np.array(
+            [lib.mf_witness(ctypes.byref(model), q.ctypes.data, body, other, int(other_is_body)) for q in states],
+            dtype=np.int64,
+        )
 
     def check_states(
         self, states: np.ndarray, body_margin: np.ndarray | None = None, pair_margin: np.ndarray | None = None
