@@ -4,9 +4,9 @@
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
 and planning + simplification; re-check the final path densely (0.0025 rad) with the exact
 checker and count a success only when that passes. Ours: MotionPlanner (RRTConnect with a
-0.5 rad range, edges sampled every 0.005 rad in batches, shortcutting). Baseline in the same
-run: OMPL RRTConnect with a plain python-fcl per-state checker and OMPL's own motion
-validator (0.02 rad) and simplifier. Writes one OMPL
+0.5 rad range, edges sampled every 0.01 rad in batches and refined 4 times near contact,
+shortcutting). Baseline in the same run: OMPL RRTConnect with a plain python-fcl per-state
+checker and OMPL's own motion validator (0.02 rad) and simplifier. Writes one OMPL
 benchmark log per set to bench/results/mbm_<set>.log.
 
 Usage:  python bench/mbm_bench.py [--problems 100] [--sets table_pick box bookshelf_small]
@@ -33,7 +33,8 @@ from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
 RANGE = 0.5  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad; decisions 18, 31)
-RESOLUTION = 0.005  # rad: our edge samples (docs/decisions.md #25)
+RESOLUTION = 0.01  # rad: our edge samples (docs/decisions.md #25, #34) ...
+REFINEMENT = 4  # ... halved 4 times around samples near contact (to 0.000625 rad)
 DENSE_CHECK = 0.0025  # rad: the exact re-check that decides success, twice as dense as our edges
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -82,7 +83,12 @@ def length(path) -> float:
 
 def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
     ours, base = PlannerRuns("geometric_RRTConnect_ours"), PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
-    params = PlanningParams(planning_time=BUDGET, planner_settings={"range": RANGE}, longest_valid_segment=RESOLUTION)
+    params = PlanningParams(
+        planning_time=BUDGET,
+        planner_settings={"range": RANGE},
+        longest_valid_segment=RESOLUTION,
+        near_contact_refinement=REFINEMENT,
+    )
     t_start = time.perf_counter()
     for index in range(1, count + 1):
         scene, request = problem(robot, name, index)
@@ -133,6 +139,8 @@ def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
         key = "ours" if planner is ours else "baseline"
         out[key] = {
             "success_pct": 100.0 * len(ok) / len(runs),
+            "unsolved": sum(not r["solved"] for r in runs),
+            "failed_recheck": sum(r["solved"] and not r["correct solution"] for r in runs),
             "plan_s": summary([r["time"] for r in ok]) if ok else None,
             "plan_simplify_s": summary([r["time"] + r["simplification time"] for r in ok]) if ok else None,
             "length": summary([r["solution length"] for r in ok]) if ok else None,
@@ -155,14 +163,15 @@ def main() -> int:
             r = row.get(key)
             if not r:
                 continue
+            failures = f"(unsolved {r['unsolved']}, failed re-check {r['failed_recheck']})"
             if r["plan_s"] is None:
-                print(f"  {name:16s} {key:8s} success {r['success_pct']:5.1f}%")
+                print(f"  {name:16s} {key:8s} success {r['success_pct']:5.1f}% {failures}")
                 continue
             ps, pss, ln = r["plan_s"], r["plan_simplify_s"], r["length"]
             print(
                 f"  {name:16s} {key:8s} success {r['success_pct']:5.1f}%  plan median {1e3 * ps['median']:7.1f} ms "
                 f"mean {1e3 * ps['mean']:7.1f} p95 {1e3 * ps['p95']:7.1f}  plan+simplify median "
-                f"{1e3 * pss['median']:7.1f} p95 {1e3 * pss['p95']:7.1f}  length median {ln['median']:.2f}"
+                f"{1e3 * pss['median']:7.1f} p95 {1e3 * pss['p95']:7.1f}  length median {ln['median']:.2f}  {failures}"
             )
     print("JSON " + json.dumps({"bench": "mbm", "rows": rows}))
     return 0

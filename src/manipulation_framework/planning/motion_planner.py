@@ -79,9 +79,8 @@ class MotionPlanner:
         problem = _limits_problem(chain, start, p.start_state_max_bounds_error)
         if problem:
             return PlanResult(Code.INVALID_ROBOT_STATE, f"start state: {problem} (it is not moved silently)")
-        contacts = self.checker.contacts(start)
-        if contacts:
-            pairs = ", ".join(f"{c.a}-{c.b}" for c in contacts)
+        if not self.checker.is_valid(start):  # exact; naming the contacts costs a full FCL pass
+            pairs = ", ".join(f"{c.a}-{c.b}" for c in self.checker.contacts(start))
             return PlanResult(Code.START_STATE_IN_COLLISION, f"start state is in collision: {pairs}")
         usable, reasons = self._usable_goals(goals, start)
         if len(usable) == 0:

@@ -118,6 +118,22 @@ def _homogeneous(frames: np.ndarray) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=256)
+def capsule(tree: SphereTree) -> np.ndarray:
+    """A capsule holding every leaf of the tree: segment ends along its main axis and a radius (7,)."""
+    leaves = tree.leaves
+    centers, radii = tree.centers[leaves], tree.radii[leaves]
+    mean = centers.mean(axis=0)
+    axis = np.linalg.svd(centers - mean, full_matrices=False)[2][0] if len(leaves) > 1 else np.array([1.0, 0, 0])
+    along = (centers - mean) @ axis
+    ends = mean + np.outer([along.min(), along.max()], axis)
+    t = np.clip((centers - ends[0]) @ (ends[1] - ends[0]) / max(float(np.sum((ends[1] - ends[0]) ** 2)), 1e-18), 0, 1)
+    off_axis = np.linalg.norm(centers - (ends[0] + t[:, None] * (ends[1] - ends[0])), axis=1)
+    out = np.concatenate([ends.ravel(), [float(np.max(off_axis + radii)) * (1 + 1e-9)]])
+    out.setflags(write=False)
+    return out
+
+
 @functools.lru_cache(maxsize=64)
 def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
     """All trees' nodes in one set of arrays (child and triangle indices shifted), as the kernel
@@ -226,6 +242,7 @@ class CollisionChecker:
                 _keep=[],
                 _struct=None,
             )
+        self._kernel.struct()  # built here, not in the first check
 
     def _kernel_model(self) -> KernelModel:
         """The flat arrays of the compiled pre-check: chain, all sphere trees, obstacle parts, pairs."""
@@ -272,6 +289,7 @@ class CollisionChecker:
             **merged,
             body_joint=np.array([b.joint for b in self.bodies]),
             body_root=np.array(body_roots),
+            body_capsule=np.array([capsule(b.tree) for b in self.bodies]).reshape(-1, 7),
             check=self._check,
             part_kind=np.array(kinds),
             part_owner=np.array(owners),
@@ -422,16 +440,20 @@ class CollisionChecker:
     def _exact_pair(self, pair: tuple[int, int, bool], frames: np.ndarray, margin: float = 0.0) -> bool:
         """FCL: True when the pair is in contact (or, with a margin, closer than it).
 
-        Convex hulls (which contain their meshes) are tried first: shape pairs whose hulls are
-        apart are apart; only the others are asked of the meshes.
+        Against obstacles, convex hulls (which contain their meshes) are tried first: shape pairs
+        whose hulls are apart are apart; only the others are asked of the meshes. Two moving
+        bodies that reach FCL are near each other (their pair table and sphere trees could not
+        clear them): their hulls overlap in ~98 % of cases on the UR5, so they go to the meshes.
         """
         i, j, other_is_body = pair
         mine = self._body_objects(i, frames)
         others = self._body_objects(j, frames) if other_is_body else self.obstacles[j].objects
-        if margin > 0.0:  # distance is -1 in contact
+        if margin > 0.0:  # distance is <= 0 in contact
             return any(fcl.distance(a, b, _DISTANCE, fcl.DistanceResult()) <= margin for a in mine for b in others)
+        if other_is_body:
+            return any(fcl.collide(a, b, _REQUEST, fcl.CollisionResult()) > 0 for a in mine for b in others)
         my_hulls = self._body_objects(i, frames, hulls=True)
-        other_hulls = self._body_objects(j, frames, hulls=True) if other_is_body else self.obstacles[j].hulls
+        other_hulls = self.obstacles[j].hulls
         for a, ha in zip(mine, my_hulls, strict=True):
             for b, hb in zip(others, other_hulls, strict=True):
                 if ha is None and hb is None:
@@ -459,14 +481,23 @@ class CollisionChecker:
         return self._classify(states, stop_at_first, step)[0]
 
     def _classify(
-        self, states: np.ndarray, stop_at_first: bool = False, step: np.ndarray | None = None
+        self,
+        states: np.ndarray,
+        stop_at_first: bool = False,
+        step: np.ndarray | None = None,
+        spacing: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """valid_states, and which states were near contact (some pair needed FCL to clear)."""
+        """valid_states, and which states passed near contact: leaves touched (the triangles or FCL
+        cleared the pair), or, with `spacing` (the joint change to the neighbouring samples), a
+        pair table's clearance was under half of what that change can move the pair. (Two
+        neighbours with clearances c1 and c2 keep the pair apart all the way between them when
+        c1 + c2 exceeds that motion: the distance changes at most linearly with it.)"""
         states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
         body_margin, pair_margin = self._margins(step)
-        frames, suspects, colliding = self._kernel.check_states(states, body_margin, pair_margin)
-        near = colliding.copy()
-        near[suspects[:, 0]] = True
+        near_body, near_pair = self._margins(spacing)
+        frames, suspects, colliding, near = self._kernel.check_states(
+            states, body_margin, pair_margin, near_body, near_pair
+        )
         valid = ~colliding
         if stop_at_first and colliding.any():
             valid[int(np.argmax(colliding)) :] = False  # what follows the first contact is not examined
@@ -518,8 +549,9 @@ class CollisionChecker:
         """True when the straight joint-space segment a -> b is free.
 
         Samples are at most `resolution` apart in every joint. Around samples that pass close to
-        something (a pair needed FCL to clear), the segment is sampled again at half, then a
-        quarter of that spacing (`refine` halvings): thin contacts hide next to near samples.
+        something (leaves touched, or a pair table's clearance is under half of what the move to
+        the next sample can close), the segment is sampled again at half, then a quarter of that spacing
+        (`refine` halvings): thin contacts hide next to near samples.
         With `max_displacement` (m) the whole motion is checked, not only its samples: samples
         then also move no point of the robot by more than that, and each is checked with the
         margin of `valid_states(step=...)` (at most half of it), which covers the motion between
@@ -535,10 +567,11 @@ class CollisionChecker:
         first = np.zeros(steps + 1, dtype=bool)
         first[::-8] = True
         near_t = []
+        spacing = (b - a) / steps
         for part in (t[first], t[~first]):
             if not len(part):
                 continue
-            valid, near = self._classify(a + part[:, None] * (b - a), stop_at_first=True, step=step)
+            valid, near = self._classify(a + part[:, None] * (b - a), True, step, spacing)
             if not np.all(valid):
                 return False
             near_t.append(part[near])
@@ -551,7 +584,7 @@ class CollisionChecker:
             half = 1.0 / (steps * 2**level)
             probe = np.unique(np.concatenate([near_t - half, near_t + half]))
             probe = probe[(probe > 0.0) & (probe < 1.0)]
-            valid, near = self._classify(a + probe[:, None] * (b - a), stop_at_first=True)
+            valid, near = self._classify(a + probe[:, None] * (b - a), True, None, spacing / 2**level)
             if not np.all(valid):
                 return False
             near_t = probe[near]

@@ -36,7 +36,7 @@ MAX_NODES = {0: 1, 1: 1024, 2: 128}
 #: sub-nodes per joint in a refined cell
 SUB = 4
 SAMPLES = 24
-VERSION = 4
+VERSION = 5
 _ARRAYS = ("node", "block", "fine", "witness", "fine_witness")
 _LOADED: dict[str, PairTable | None] = {}  # tables (or "not near") by key, for this process
 
@@ -137,7 +137,7 @@ def _tabulate(
     measure: Measure, joints: tuple[int, ...], levers: np.ndarray, dof: int, size: int
 ) -> dict[str, np.ndarray]:
     """Node distances and witnesses on the grid, and the same at sub-nodes of the cells where the
-    bound can reach zero (except cells deep in contact: their neighbours are all in contact too)."""
+    bound can reach zero."""
     lower, step = _grid(joints, size)
     n = len(joints)
 
@@ -159,12 +159,10 @@ def _tabulate(
     shape = (size,) * n
     nodes = np.stack(np.meshgrid(*[np.arange(size)] * n, indexing="ij"), axis=-1).reshape(-1, n)
     node, witness = at(nodes.astype(float))
-    contact = (node <= 0).reshape(shape)  # FCL gives meshes in contact 0, primitives -1
-    deep = contact.copy()
-    for axis in range(n):  # a cell whose neighbours (along each joint) are all in contact
-        deep &= np.roll(contact, 1, axis) & np.roll(contact, -1, axis)
+    # cells in contact are refined too: their sub-nodes' witnesses cover them better (and cost
+    # no FCL call: the kernel finds the contact)
     worst = node - 0.5 * step * float(np.sum(levers))  # the bound at a cell's corner
-    refine = np.nonzero((worst <= 0) & ~deep.reshape(-1))[0]
+    refine = np.nonzero(worst <= 0)[0]
     block = np.full(node.size, -1, dtype=np.int32)
     block[refine] = np.arange(len(refine))
     subs = np.stack(np.meshgrid(*[np.arange(SUB)] * n, indexing="ij"), axis=-1).reshape(-1, n)

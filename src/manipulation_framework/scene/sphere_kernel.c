@@ -28,6 +28,7 @@ typedef struct {
     int32_t n_bodies;
     const int32_t *body_joint; /* B */
     const int32_t *body_root;  /* B */
+    const double *body_capsule; /* B x 7: a capsule holding the body's tree: segment ends (joint frame), radius */
     int32_t n_obstacles;
     const uint8_t *check;      /* B x n_obstacles */
     int32_t n_parts;
@@ -272,11 +273,12 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
 }
 
 /* Does the tree (placed by t) touch part p, by the node test `touches`? 0: no; 1: a leaf
- * touches (FCL decides); 2: a mesh leaf's triangle touches a box or sphere (a contact). */
+ * touches (FCL decides); 2: a mesh leaf's triangle touches a box or sphere (a contact); 3: no,
+ * but a leaf touched and only its triangles cleared the part (the body grazes it). */
 static int tree_touches(const Model *m, const double *t, int root, double margin, int p, NodeTest touches)
 {
     int stack[STACK];
-    int top = 0;
+    int top = 0, grazed = 0;
     int exact = margin == 0.0 && (m->part_kind[p] == 0 || m->part_kind[p] == 2);
     stack[top++] = root;
     while (top) {
@@ -290,6 +292,7 @@ static int tree_touches(const Model *m, const double *t, int root, double margin
                 return 1;
             if (leaf_triangles_touch(m, t, n, p))
                 return 2;
+            grazed = 1;
             continue; /* its triangles are clear of the primitive: so is the leaf */
         }
         if (top + 2 > STACK)
@@ -297,7 +300,7 @@ static int tree_touches(const Model *m, const double *t, int root, double margin
         stack[top++] = m->node_l[n];
         stack[top++] = m->node_rt[n];
     }
-    return 0;
+    return grazed ? 3 : 0;
 }
 
 /* out = inverse(a) @ b for rigid 3x4 transforms (a's rotation is orthonormal) */
@@ -424,13 +427,14 @@ static int leaves_triangles(const Model *m, const double *rel, int a, int b, int
 }
 
 /* Does tree ra (placed by ta) touch tree rb (placed by tb)? 0: no; 1: leaves touch (FCL
- * decides); 2: two mesh leaves' triangles intersect (a contact, stored in *witness). Without
- * a margin, touching mesh leaves are decided by their triangles while `budget` lasts. */
+ * decides); 2: two mesh leaves' triangles intersect (a contact, stored in *witness); 3: no, but
+ * leaves touched and only their triangles cleared them. Without a margin, touching mesh leaves
+ * are decided by their triangles while `budget` lasts. */
 static int trees_touch(const Model *m, const double *ta, int ra, const double *tb, int rb, double margin, int budget,
                        int64_t *witness)
 {
     int stack[2 * STACK];
-    int top = 0;
+    int top = 0, grazed = 0;
     double rel[12];
     relative(tb, ta, rel); /* a's nodes in b's frame */
     stack[top++] = ra;
@@ -450,6 +454,7 @@ static int trees_touch(const Model *m, const double *ta, int ra, const double *t
             int hit = leaves_triangles(m, rel, a, b, &budget, witness);
             if (hit)
                 return hit;
+            grazed = 1;
             continue; /* their triangles are apart: so are the leaves */
         }
         if (top + 4 > 2 * STACK)
@@ -462,7 +467,7 @@ static int trees_touch(const Model *m, const double *ta, int ra, const double *t
             stack[top++] = a; stack[top++] = m->node_rt[b];
         }
     }
-    return 0;
+    return grazed ? 3 : 0;
 }
 
 static double clearance(const Model *m, int g, const double *t, const double *w)
@@ -490,6 +495,62 @@ static int sphere_touches_grid(const Model *m, int p, const double *w, double r)
 
 static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
+static inline double clamp01(double x) { return x < 0.0 ? 0.0 : x > 1.0 ? 1.0 : x; }
+
+/* Squared distance between segments p1-q1 and p2-q2 (Ericson, Real-Time Collision Detection 5.1.9). */
+static double segments2(const double *p1, const double *q1, const double *p2, const double *q2)
+{
+    double d1[3], d2[3], r[3], c1[3], c2[3];
+    for (int k = 0; k < 3; ++k) {
+        d1[k] = q1[k] - p1[k];
+        d2[k] = q2[k] - p2[k];
+        r[k] = p1[k] - p2[k];
+    }
+    double a = dot3(d1, d1), e = dot3(d2, d2), f = dot3(d2, r), s = 0.0, t = 0.0;
+    if (a > 1e-18 || e > 1e-18) {
+        if (a <= 1e-18) {
+            t = clamp01(f / e);
+        } else {
+            double c = dot3(d1, r);
+            if (e <= 1e-18) {
+                s = clamp01(-c / a);
+            } else {
+                double b = dot3(d1, d2), denom = a * e - b * b;
+                s = denom > 1e-18 ? clamp01((b * f - c * e) / denom) : 0.0;
+                t = (b * s + f) / e;
+                if (t < 0.0) {
+                    t = 0.0;
+                    s = clamp01(-c / a);
+                } else if (t > 1.0) {
+                    t = 1.0;
+                    s = clamp01((b - c) / a);
+                }
+            }
+        }
+    }
+    for (int k = 0; k < 3; ++k) {
+        c1[k] = p1[k] + d1[k] * s;
+        c2[k] = p2[k] + d2[k] * t;
+    }
+    return dist2(c1, c2);
+}
+
+/* Squared distance from point c to segment p-q. */
+static double point_segment2(const double *c, const double *p, const double *q)
+{
+    double d[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, r[3] = {c[0] - p[0], c[1] - p[1], c[2] - p[2]};
+    double len2 = dot3(d, d), t = len2 > 1e-18 ? clamp01(dot3(r, d) / len2) : 0.0;
+    double x[3] = {p[0] + t * d[0], p[1] + t * d[1], p[2] + t * d[2]};
+    return dist2(c, x);
+}
+
+/* Are capsules (segment ends a[0..5], radius ra) and (b, rb) farther apart than margin? */
+static inline int capsules_apart(const double *a, double ra, const double *b, double rb, double margin)
+{
+    double reach = ra + rb + margin + 1e-9;
+    return segments2(a, a + 3, b, b + 3) >= reach * reach;
+}
+
 /* Do the triangles of witness w (of trees placed by ta and tb) intersect? */
 static int witness_holds(const Model *m, const double *ta, const double *tb, int64_t w)
 {
@@ -505,13 +566,13 @@ static int witness_holds(const Model *m, const double *ta, const double *tb, int
 
 #define TABLE_SUB 4
 
-/* Is the pair of table `k` certified apart by more than `margin` at configuration q? If not,
- * witness[] holds the (global) contact witnesses of the nearest sub-node and node, or -1. */
-static int certified(const Model *m, int k, const double *q, double margin, int64_t witness[2])
+/* A lower bound of the distance of the pair of table `k` at configuration q (-inf without a
+ * table); witness[] gets the (global) contact witnesses of the nearest sub-node and node, or -1. */
+static double table_clearance(const Model *m, int k, const double *q, int64_t witness[2])
 {
     witness[0] = witness[1] = -1;
     if (k < 0)
-        return 0;
+        return -INFINITY;
     long index = 0, sub = 0, subs = 1;
     int size = m->table_size[k];
     double step = m->table_step[k], coarse = 0.0, fine = 0.0;
@@ -530,33 +591,61 @@ static int certified(const Model *m, int k, const double *q, double margin, int6
         coarse += lever * fabs(u);
         fine += lever * fabs(u - (-0.5 + (c + 0.5) / TABLE_SUB));
     }
-    if ((double)m->table_node[k][index] - coarse > margin)
-        return 1;
+    double clear = (double)m->table_node[k][index] - coarse;
     int block = m->table_block[k][index];
-    if (block >= 0 && (double)m->table_fine[k][block * subs + sub] - fine > margin)
-        return 1;
+    if (block >= 0)
+        clear = max2(clear, (double)m->table_fine[k][block * subs + sub] - fine);
+    if (clear > 0.0)
+        return clear;
     /* the sub-node's witness, then the node's */
     int64_t found[2] = {block >= 0 ? m->table_fine_witness[k][block * subs + sub] : -1, m->table_witness[k][index]};
     for (int i = 0; i < 2; ++i) {
         int64_t w = found[i];
         witness[i] = w < 0 ? -1 : (((w >> 32) + m->table_tri_a[k]) << 32) | ((w & 0xffffffff) + m->table_tri_b[k]);
     }
-    return 0;
+    return clear;
+}
+
+/* Margins of a check; any may be NULL (zero, or no near test). */
+typedef struct {
+    const double *body;      /* B: each body must clear the obstacles by this */
+    const double *pair;      /* n_pairs: each body pair must clear each other by this */
+    const double *near_body; /* B: a table clearance below margin + this makes the state near */
+    const double *near_pair; /* n_pairs */
+} Margins;
+
+/* Is the clearance `clear` of a pair with table k enough, given its margin? Marks *near when it
+ * is within near_margin of that (the move to the next state could close the gap). */
+static inline int clear_enough(double clear, double margin, const double *near_margin, int i, uint8_t *near)
+{
+    if (clear <= margin)
+        return 0;
+    if (near_margin && clear - margin < near_margin[i])
+        *near = 1;
+    return 1;
 }
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
- * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact. */
-static int check_state(const Model *m, const double *q, const double *body_margin, const double *pair_margin,
-                       double *f, int32_t *rows)
+ * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact.
+ * *near is set when a pair passed close: a leaf touched (its triangles or FCL cleared it) or a
+ * table's clearance was within the near margin. */
+static int check_state(const Model *m, const double *q, const Margins *g, double *f, int32_t *rows, uint8_t *near)
 {
     int count = 0;
     int64_t found; /* contact witnesses found on the way are not needed here */
     uint8_t touched[m->n_obstacles > 0 ? m->n_obstacles : 1]; /* each pair is reported once */
+    double capsule[m->n_bodies > 0 ? 6 * m->n_bodies : 1];         /* segment ends in the planning frame */
+    *near = 0;
     forward(m, q, f);
+    for (int b = 0; b < m->n_bodies; ++b) {
+        const double *t = f + 12 * m->body_joint[b], *c = m->body_capsule + 7 * b;
+        place(t, c, capsule + 6 * b);
+        place(t, c + 3, capsule + 6 * b + 3);
+    }
     for (int b = 0; b < m->n_bodies; ++b) {
         const double *t = f + 12 * m->body_joint[b];
         const uint8_t *check = m->check + (long)b * m->n_obstacles;
-        double margin = body_margin ? body_margin[b] : 0.0;
+        double margin = g->body ? g->body[b] : 0.0;
         int root = m->body_root[b];
         double w[3];
         place(t, m->node_c + 3 * root, w);
@@ -567,7 +656,8 @@ static int check_state(const Model *m, const double *q, const double *body_margi
             if (!check[o] || touched[o])
                 continue;
             int64_t witness[2];
-            if (certified(m, m->bo_table[(long)b * m->n_obstacles + o], q, margin, witness)) {
+            double clear = table_clearance(m, m->bo_table[(long)b * m->n_obstacles + o], q, witness);
+            if (clear_enough(clear, margin, g->near_body, b, near)) {
                 touched[o] = 1; /* free: no other part of it needs a look */
                 continue;
             }
@@ -576,6 +666,9 @@ static int check_state(const Model *m, const double *q, const double *body_margi
             const double *bound = m->part_bound + 4 * p;
             double r = reach + bound[3];
             if (dist2(w, bound) >= r * r)
+                continue;
+            r = m->body_capsule[7 * b + 6] + bound[3] + margin + 1e-9;
+            if (point_segment2(bound, capsule + 6 * b, capsule + 6 * b + 3) >= r * r)
                 continue;
             int kind = m->part_kind[p];
             int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget,
@@ -586,6 +679,9 @@ static int check_state(const Model *m, const double *q, const double *body_margi
                 continue;
             if (hit == 2)
                 return -1; /* a certain contact: the state is in collision */
+            *near = 1;
+            if (hit == 3)
+                continue; /* grazed: cleared by the triangles */
             touched[o] = 1;
             int32_t *row = rows + 3 * count++;
             row[0] = b; row[1] = o; row[2] = 0;
@@ -595,17 +691,23 @@ static int check_state(const Model *m, const double *q, const double *body_margi
         int a = m->pair_a[p], b = m->pair_b[p];
         const double *ta = f + 12 * m->body_joint[a];
         const double *tb = f + 12 * m->body_joint[b];
-        double margin = pair_margin ? pair_margin[p] : 0.0;
+        double margin = g->pair ? g->pair[p] : 0.0;
         int64_t witness[2];
-        if (certified(m, m->pair_table[p], q, margin, witness))
+        if (clear_enough(table_clearance(m, m->pair_table[p], q, witness), margin, g->near_pair, p, near))
             continue;
         if (witness_holds(m, ta, tb, witness[0]) || witness_holds(m, ta, tb, witness[1]))
             return -1;
+        if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
+                           margin))
+            continue;
         int hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
         if (!hit)
             continue;
         if (hit == 2)
             return -1;
+        *near = 1;
+        if (hit == 3)
+            continue;
         int32_t *row = rows + 3 * count++;
         row[0] = a; row[1] = b; row[2] = 1;
     }
@@ -613,16 +715,15 @@ static int check_state(const Model *m, const double *q, const double *body_margi
 }
 
 /* Checks n states (n x dof), in parallel over states. Writes each state's joint frames
- * (n x dof x 12), its suspect rows at out + 3 * per_state * s and their number in counts[s]
- * (-1: in collision for certain, no rows).
- * Margins may be NULL (zero). */
-void mf_check(const Model *m, int n, const double *q, const double *body_margin, const double *pair_margin,
-              double *frames, int32_t *out, int32_t *counts, int per_state)
+ * (n x dof x 12), its suspect rows at out + 3 * per_state * s, their number in counts[s]
+ * (-1: in collision for certain, no rows) and whether it passed near something in near[s]. */
+void mf_check(const Model *m, int n, const double *q, const Margins *g, double *frames, int32_t *out, int32_t *counts,
+              uint8_t *near, int per_state)
 {
 #pragma omp parallel for schedule(dynamic, 4) if (n >= 16)
     for (int s = 0; s < n; ++s)
-        counts[s] = check_state(m, q + (long)s * m->dof, body_margin, pair_margin, frames + (long)s * m->dof * 12,
-                                out + 3L * per_state * s);
+        counts[s] = check_state(m, q + (long)s * m->dof, g, frames + (long)s * m->dof * 12, out + 3L * per_state * s,
+                                near + s);
 }
 
 /* A contact witness of the pair (body a, body or obstacle `other`) at configuration q: two

@@ -49,6 +49,7 @@ class _Model(ctypes.Structure):
         ("n_bodies", ctypes.c_int32),
         ("body_joint", _P),
         ("body_root", _P),
+        ("body_capsule", _P),
         ("n_obstacles", ctypes.c_int32),
         ("check", _P),
         ("n_parts", ctypes.c_int32),
@@ -86,6 +87,10 @@ class _Model(ctypes.Structure):
     ]
 
 
+class _Margins(ctypes.Structure):
+    _fields_ = [("body", _P), ("pair", _P), ("near_body", _P), ("near_pair", _P)]
+
+
 def _library_path() -> Path:
     digest = hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
     path = cache_dir("native") / f"sphere_kernel_{digest}.so"
@@ -114,7 +119,8 @@ def library() -> ctypes.CDLL:
     if _LIB is None:
         lib = ctypes.CDLL(str(_library_path()))
         lib.mf_check.restype = None
-        lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, _P, _P, _P, _P, _P, ctypes.c_int]
+        lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, ctypes.POINTER(_Margins)]
+        lib.mf_check.argtypes += [_P, _P, _P, _P, ctypes.c_int]
         lib.mf_witness.restype = ctypes.c_int64
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         _LIB = lib
@@ -142,6 +148,7 @@ class KernelModel:
     tri: np.ndarray  # (T, 3, 3) triangles of mesh leaves, in their tree's frame
     body_joint: np.ndarray
     body_root: np.ndarray
+    body_capsule: np.ndarray  # (B, 7) segment ends (joint frame) and radius of a capsule holding each tree
     check: np.ndarray  # (B, O) bool
     part_kind: np.ndarray
     part_owner: np.ndarray
@@ -181,6 +188,7 @@ class KernelModel:
         m.tri = arr(self.tri.reshape(-1, 9), f64)
         m.n_bodies = len(self.body_joint)
         m.body_joint, m.body_root = arr(self.body_joint, i32), arr(self.body_root, i32)
+        m.body_capsule = arr(self.body_capsule, f64)
         m.n_obstacles = self.check.shape[1]
         m.check = arr(self.check, np.uint8)
         m.n_parts = len(self.part_kind)
@@ -231,36 +239,46 @@ class KernelModel:
         )
 
     def check_states(
-        self, states: np.ndarray, body_margin: np.ndarray | None = None, pair_margin: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint frames (S, dof, 3, 4), suspect rows (state, body, other, is_body) and the states in
-        collision for certain (a mesh triangle in a box or sphere), which have no rows."""
+        self,
+        states: np.ndarray,
+        body_margin: np.ndarray | None = None,
+        pair_margin: np.ndarray | None = None,
+        near_body: np.ndarray | None = None,
+        near_pair: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Joint frames (S, dof, 3, 4), suspect rows (state, body, other, is_body), the states in
+        collision for certain (a mesh triangle in a box or sphere, a table's contact witness),
+        which have no rows, and the states that passed near something: a leaf touched, or a
+        pair table's clearance was under margin + near margin (per body vs obstacles, per pair)."""
         states = np.ascontiguousarray(states, dtype=np.float64)
         n, dof = states.shape
         frames = np.empty((n, dof, 3, 4))
-        bm = None if body_margin is None else np.ascontiguousarray(body_margin, dtype=np.float64)
-        pm = None if pair_margin is None else np.ascontiguousarray(pair_margin, dtype=np.float64)
+        keep = [None if m is None else np.ascontiguousarray(m, dtype=np.float64) for m in (body_margin, pair_margin)]
+        keep += [None if m is None else np.ascontiguousarray(m, dtype=np.float64) for m in (near_body, near_pair)]
+        margins = _Margins(*[None if m is None else m.ctypes.data for m in keep])
         model = self.struct()
         per_state = model.n_bodies * model.n_obstacles + model.n_pairs
         out = np.empty((n, max(per_state, 1), 3), dtype=np.int32)
         counts = np.empty(n, dtype=np.int32)
+        near = np.empty(n, dtype=np.uint8)
         library().mf_check(
             ctypes.byref(model),
             n,
             states.ctypes.data,
-            None if bm is None else bm.ctypes.data,
-            None if pm is None else pm.ctypes.data,
+            ctypes.byref(margins),
             frames.ctypes.data,
             out.ctypes.data,
             counts.ctypes.data,
+            near.ctypes.data,
             per_state,
         )
         colliding = counts < 0
+        near = near.astype(bool) | colliding
         counts[colliding] = 0
         if not counts.any():
-            return frames, np.zeros((0, 4), dtype=np.int32), colliding
+            return frames, np.zeros((0, 4), dtype=np.int32), colliding, near
         width = int(counts.max())
         mask = np.arange(width)[None, :] < counts[:, None]
         rows = out[:, :width][mask]  # state order
         states_of = np.repeat(np.arange(n, dtype=np.int32), counts)
-        return frames, np.column_stack([states_of, rows]), colliding
+        return frames, np.column_stack([states_of, rows]), colliding, near
