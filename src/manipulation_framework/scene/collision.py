@@ -30,6 +30,8 @@ from .sphere_trees import SphereTree, shapes_tree, tree_digest
 OCTOMAP = "<octomap>"
 #: halvings of the edge resolution around samples that pass near contact
 REFINE_NEAR_CONTACT = 3
+#: edges of at least this many steps check the end and every eighth sample first
+SPLIT_EDGES_FROM = 24
 _REQUEST = fcl.CollisionRequest()
 _DISTANCE = fcl.DistanceRequest()
 _BOX, _CYLINDER, _SPHERE, _TREE, _GRID = range(5)  # part kinds of sphere_kernel.c
@@ -562,15 +564,17 @@ class CollisionChecker:
         steps = max(1, math.ceil(float(np.max(delta)) / resolution))
         if max_displacement is not None and len(self.bodies):
             steps = max(steps, math.ceil(float(np.max(self._levers @ delta)) / max_displacement))
-        t = np.linspace(0.0, 1.0, steps + 1)
+        t = np.arange(steps + 1) / steps
         step = (b - a) / steps if max_displacement is not None else None
-        first = np.zeros(steps + 1, dtype=bool)
-        first[::-8] = True
+        if steps < SPLIT_EDGES_FROM:
+            parts = [t[::-1]]  # one batch costs less than two calls
+        else:
+            first = np.zeros(steps + 1, dtype=bool)
+            first[::-8] = True
+            parts = [t[first], t[~first]]
         near_t = []
         spacing = (b - a) / steps
-        for part in (t[first], t[~first]):
-            if not len(part):
-                continue
+        for part in parts:
             valid, near = self._classify(a + part[:, None] * (b - a), True, step, spacing)
             if not np.all(valid):
                 return False
