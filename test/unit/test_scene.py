@@ -257,6 +257,23 @@ def test_kernel_triangle_witness_agrees_with_fcl_contact(ur5_mbm):
     assert np.array_equal(witness >= 0, contact)
 
 
+def test_edge_rounds_in_the_kernel_agree_with_state_batches(ur5_mbm):
+    model, body, allowed, chain = ur5_mbm
+    doc = load_planning_scene(MBM / "bookshelf_small_scene0001.yaml")
+    scene = PlanningScene(body, allowed)
+    for obj in doc.objects:
+        scene.add_object(obj)
+    check = CollisionChecker(body, scene.snapshot(), chain)
+    q = chain.random_configurations(600, np.random.default_rng(3))
+    q = q[check.valid_states(q)]
+    edges = [(x, x + 0.3 * (y - x)) for x, y in zip(q[::2], q[1::2])]
+    in_rounds = [check.motion_valid(x, y, 0.01, refine=4) for x, y in edges]
+    check._edge_in_rounds = lambda *args: None  # the state-batch path
+    in_batches = [check.motion_valid(x, y, 0.01, refine=4) for x, y in edges]
+    assert in_rounds == in_batches
+    assert 0.1 < np.mean(in_rounds) < 0.9  # both outcomes occur
+
+
 def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):
     a = HOME.copy()
     b = HOME.copy()

@@ -243,6 +243,7 @@ class CollisionChecker:
                 table_tri=np.array(self._table_tri, dtype=np.int64).reshape(-1, 2),
                 _keep=[],
                 _struct=None,
+                _scratch=None,
             )
         self._kernel.struct()  # built here, not in the first check
 
@@ -540,6 +541,22 @@ class CollisionChecker:
         pairs += [(i, j, True) for i, j in self._body_pairs]
         return [self._name(p) for p in pairs if self._exact_pair(p, frames)]
 
+    def _edge_in_rounds(self, a: np.ndarray, b: np.ndarray, steps: int, refine: int) -> bool | None:
+        """motion_valid's samples and refinement in kernel rounds, FCL on each round's suspects;
+        None when the edge needs more states than the kernel's buffers hold."""
+        split = steps >= SPLIT_EDGES_FROM
+        return self._kernel.check_edge(a, b, steps, split, refine, self._margins((b - a) / steps), self._any_contact)
+
+    def _any_contact(self, frames: np.ndarray, suspects: np.ndarray) -> bool:
+        """Is some suspect row (state, body, other, is_body) a contact by FCL?"""
+        current, placed = -1, None
+        for s, i, j, is_body in suspects.tolist():
+            if s != current:
+                current, placed = s, _homogeneous(frames[s])
+            if self._exact_pair((i, j, bool(is_body)), placed):
+                return True
+        return False
+
     def motion_valid(
         self,
         a: np.ndarray,
@@ -564,6 +581,10 @@ class CollisionChecker:
         steps = max(1, math.ceil(float(np.max(delta)) / resolution))
         if max_displacement is not None and len(self.bodies):
             steps = max(steps, math.ceil(float(np.max(self._levers @ delta)) / max_displacement))
+        if max_displacement is None:
+            done = self._edge_in_rounds(a, b, steps, refine)
+            if done is not None:
+                return done
         t = np.arange(steps + 1) / steps
         step = (b - a) / steps if max_displacement is not None else None
         if steps < SPLIT_EDGES_FROM:

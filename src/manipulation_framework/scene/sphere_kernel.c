@@ -9,6 +9,7 @@
  */
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 typedef struct {
@@ -746,4 +747,112 @@ int64_t mf_witness(const Model *m, const double *q, int a, int other, int other_
             trees_touch(m, ta, m->body_root[a], IDENTITY, m->part_root[p], 0.0, 1 << 30, &w) == 2)
             return w;
     return -1;
+}
+
+static int compare_doubles(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
+/* Checks the states at t[first .. first + count) of the edge a -> b in parallel; 1 when one
+ * of them is in collision for certain. */
+static int check_edge_states(const Model *m, const double *a, const double *b, const double *t, int first, int count,
+                             const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
+                             int per_state)
+{
+    int blocked = 0;
+#pragma omp parallel for schedule(dynamic, 4) if (count >= 16) reduction(| : blocked)
+    for (int i = first; i < first + count; ++i) {
+        double q[64];
+        for (int k = 0; k < m->dof; ++k)
+            q[k] = a[k] + t[i] * (b[k] - a[k]);
+        counts[i] = check_state(m, q, g, frames + (long)i * m->dof * 12, out + 3L * per_state * i, near + i);
+        blocked |= counts[i] < 0;
+    }
+    return blocked;
+}
+
+/* The edge check of motion_valid: samples at t = i / steps (the end and every eighth first
+ * when split, then the rest), then `refine` rounds of probes at +-1/2^k of the spacing around
+ * the samples of the previous round that passed near something (near margins halve with the
+ * spacing). It pauses after a round whose states have suspect rows, so that FCL can decide
+ * them before more states are checked; `resume` (4 ints: round, states so far, first state of
+ * the round, 0) carries the position between calls and starts zeroed. Returns -1 when a state
+ * is in collision for certain, -2 when `capacity` states are not enough, else the number of
+ * states checked so far; resume[3] is 1 when it paused and 0 when the edge is done. t[],
+ * frames, suspect rows and counts are kept per state, as mf_check writes them. */
+int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine,
+            const double *near_body, const double *near_pair, double *t, double *frames, int32_t *out,
+            int32_t *counts, uint8_t *near, int per_state, int capacity, int32_t *resume)
+{
+    if (m->dof > 64 || steps + 1 > capacity)
+        return -2;
+    int round = resume[0], n = resume[1], first = resume[2];
+    int nb = m->n_bodies, np_ = m->n_pairs, rounds_main = split ? 2 : 1;
+    resume[3] = 0;
+    if (round == 0) { /* lay out the main samples: the end and every eighth back from it, then the rest */
+        n = 0;
+        for (int i = steps; i >= 0; i -= split ? 8 : 1)
+            t[n++] = (double)i / steps;
+        if (split)
+            for (int i = steps - 1; i >= 0; --i)
+                if ((steps - i) % 8)
+                    t[n++] = (double)i / steps;
+        n = 0;
+        first = 0;
+    }
+    double scaled[nb + np_ > 0 ? nb + np_ : 1];
+    Margins g = {NULL, NULL, near_body ? scaled : NULL, near_pair ? scaled + nb : NULL};
+    for (; round < rounds_main + refine; ++round) {
+        int level = round - rounds_main + 1; /* refinement level, < 1 for the main rounds */
+        double factor = level > 0 ? 1.0 / (double)(1 << level) : 1.0;
+        for (int k = 0; k < nb && near_body; ++k)
+            scaled[k] = near_body[k] * factor;
+        for (int k = 0; k < np_ && near_pair; ++k)
+            scaled[nb + k] = near_pair[k] * factor;
+        int begin = n, end;
+        if (level <= 0) {
+            int split_at = (steps / 8) + 1; /* samples in the first round when split */
+            end = !split ? steps + 1 : round == 0 ? split_at : steps + 1;
+        } else {
+            /* probes around the near states of the previous round (or of both main rounds) */
+            int from = level == 1 ? 0 : first;
+            double half = 1.0 / ((double)steps * (double)(1 << level));
+            end = n;
+            for (int i = from; i < n; ++i) {
+                if (!near[i])
+                    continue;
+                for (int side = -1; side <= 1; side += 2) {
+                    double p = t[i] + side * half;
+                    if (p <= 0.0 || p >= 1.0)
+                        continue;
+                    if (end >= capacity)
+                        return -2;
+                    t[end++] = p;
+                }
+            }
+            if (end == n)
+                break; /* nothing near: no more rounds */
+            qsort(t + n, end - n, sizeof(double), compare_doubles);
+            int unique = n;
+            for (int i = n; i < end; ++i)
+                if (unique == n || t[i] != t[unique - 1])
+                    t[unique++] = t[i];
+            end = unique;
+        }
+        if (check_edge_states(m, a, b, t, begin, end - begin, &g, frames, out, counts, near, per_state))
+            return -1;
+        n = end;
+        first = begin;
+        int suspects = 0;
+        for (int i = begin; i < end && !suspects; ++i)
+            suspects = counts[i] > 0;
+        if (suspects && round + 1 < rounds_main + refine) {
+            resume[0] = round + 1, resume[1] = n, resume[2] = first, resume[3] = 1;
+            return n;
+        }
+    }
+    resume[0] = rounds_main + refine, resume[1] = n, resume[2] = first;
+    return n;
 }

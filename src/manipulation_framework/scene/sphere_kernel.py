@@ -12,6 +12,7 @@ import logging
 import os
 import subprocess
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -121,6 +122,9 @@ def library() -> ctypes.CDLL:
         lib.mf_check.restype = None
         lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, ctypes.POINTER(_Margins)]
         lib.mf_check.argtypes += [_P, _P, _P, _P, ctypes.c_int]
+        lib.mf_edge.restype = ctypes.c_int
+        lib.mf_edge.argtypes = [ctypes.POINTER(_Model), _P, _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
+        lib.mf_edge.argtypes += [_P] * 7 + [ctypes.c_int, ctypes.c_int, _P]
         lib.mf_witness.restype = ctypes.c_int64
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         _LIB = lib
@@ -166,6 +170,7 @@ class KernelModel:
     tri_budget: int = TRI_BUDGET
     _keep: list = field(default_factory=list, repr=False)
     _struct: _Model | None = field(default=None, repr=False)
+    _scratch: dict | None = field(default=None, repr=False)  # check_edge's buffers, reused
 
     def struct(self) -> _Model:
         """The ctypes view (built once)."""
@@ -253,12 +258,12 @@ class KernelModel:
         states = np.ascontiguousarray(states, dtype=np.float64)
         n, dof = states.shape
         frames = np.empty((n, dof, 3, 4))
-        keep = [None if m is None else np.ascontiguousarray(m, dtype=np.float64) for m in (body_margin, pair_margin)]
-        keep += [None if m is None else np.ascontiguousarray(m, dtype=np.float64) for m in (near_body, near_pair)]
+        given = (body_margin, pair_margin, near_body, near_pair)
+        keep = [None if m is None else np.ascontiguousarray(m, dtype=np.float64) for m in given]
         margins = _Margins(*[None if m is None else m.ctypes.data for m in keep])
         model = self.struct()
-        per_state = model.n_bodies * model.n_obstacles + model.n_pairs
-        out = np.empty((n, max(per_state, 1), 3), dtype=np.int32)
+        per_state = max(model.n_bodies * model.n_obstacles + model.n_pairs, 1)
+        out = np.empty((n, per_state, 3), dtype=np.int32)
         counts = np.empty(n, dtype=np.int32)
         near = np.empty(n, dtype=np.uint8)
         library().mf_check(
@@ -273,12 +278,68 @@ class KernelModel:
             per_state,
         )
         colliding = counts < 0
-        near = near.astype(bool) | colliding
+        near = near.view(np.bool_) | colliding
         counts[colliding] = 0
-        if not counts.any():
-            return frames, np.zeros((0, 4), dtype=np.int32), colliding, near
-        width = int(counts.max())
-        mask = np.arange(width)[None, :] < counts[:, None]
-        rows = out[:, :width][mask]  # state order
-        states_of = np.repeat(np.arange(n, dtype=np.int32), counts)
-        return frames, np.column_stack([states_of, rows]), colliding, near
+        return frames, _suspects(out, counts), colliding, near
+
+    def check_edge(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        steps: int,
+        split: bool,
+        refine: int,
+        near: tuple[np.ndarray | None, np.ndarray | None],
+        contact: Callable[[np.ndarray, np.ndarray], bool],
+    ) -> bool | None:
+        """motion_valid's samples of the edge a -> b and their refinement, in rounds (see mf_edge):
+        False when a state is in collision for certain or `contact(frames, suspects)` finds one
+        among a round's suspect rows (state, body, other, is_body), True when the edge is free,
+        None when it needs more states than the buffers hold (check it batch by batch instead)."""
+        model = self.struct()
+        dof = len(self.prismatic)
+        per_state = max(model.n_bodies * model.n_obstacles + model.n_pairs, 1)
+        capacity = 2 * (steps + 1) + 256
+        if self._scratch is None or len(self._scratch["t"]) < capacity:
+            size = max(capacity, 1024)
+            self._scratch = {
+                "t": np.empty(size),
+                "frames": np.empty((size, dof, 3, 4)),
+                "out": np.empty((size, per_state, 3), dtype=np.int32),
+                "counts": np.empty(size, dtype=np.int32),
+                "near": np.empty(size, dtype=np.uint8),
+            }
+        buf = self._scratch
+        ends = [np.ascontiguousarray(x, dtype=np.float64) for x in (a, b)]
+        margins = [None if x is None else np.ascontiguousarray(x, dtype=np.float64) for x in near]
+        pointers = [x.ctypes.data for x in ends] + [steps, int(split), refine]
+        pointers += [None if x is None else x.ctypes.data for x in margins]
+        pointers += [buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near")]
+        resume = np.zeros(4, dtype=np.int32)
+        pointers += [per_state, len(buf["t"]), resume.ctypes.data]
+        decided = 0
+        while True:
+            n = library().mf_edge(ctypes.byref(model), *pointers)
+            if n == -2:
+                return None
+            if n == -1:
+                return False
+            suspects = _suspects(buf["out"][decided:n], buf["counts"][decided:n])
+            if len(suspects):
+                suspects[:, 0] += decided
+                if contact(buf["frames"], suspects):
+                    return False
+            decided = n
+            if not resume[3]:
+                return True
+
+
+def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Rows (state, body, other, is_body) of the states' suspects, in state order."""
+    if not counts.any():
+        return np.zeros((0, 4), dtype=np.int32)
+    width = int(counts.max())
+    mask = np.arange(width)[None, :] < counts[:, None]
+    rows = out[:, :width][mask]
+    states_of = np.repeat(np.arange(len(counts), dtype=np.int32), counts)
+    return np.column_stack([states_of, rows])
