@@ -3,8 +3,9 @@
 Exact answers come from python-fcl. A compiled pre-check comes first, over many states at
 once (sphere_kernel.c): conservative sphere trees of every moving body (leaves of a few
 millimetres) against the obstacles' exact primitives, the sphere trees of static meshes, the
-OctoMap's distance grid, and each other. Pairs whose trees stay apart are free for certain; only the
-pairs whose leaves touch are asked of FCL (convex hulls first, then meshes).
+OctoMap's distance grid, and each other, with pair tables for near link pairs and exact
+triangle tests where they settle a pair. Pairs whose trees stay apart are free for certain;
+only the pairs whose leaves touch are asked of FCL.
 """
 
 from __future__ import annotations

@@ -2,10 +2,13 @@
  *
  * For every state: forward kinematics of the chain, then each moving body's sphere tree
  * against every obstacle part it is checked with (exact boxes, cylinders, spheres; static
- * sphere trees; the OctoMap's distance grid) and against every checked moving body. A pair
- * is reported as a suspect when two leaf spheres (or a leaf and a primitive) touch; a pair
- * whose trees stay apart is free for certain, since the trees enclose the exact geometry.
- * Suspects are answered exactly by FCL in Python.
+ * sphere trees; the OctoMap's distance grid) and against every checked moving body. Near robot
+ * link pairs look up their pair table first (a certified clearance, or a contact witness); a
+ * capsule per body rejects far pairs before any tree is opened. A pair is reported as a
+ * suspect when two leaf spheres (or a leaf and a primitive) touch; a pair whose trees stay
+ * apart is free for certain, since the trees enclose the exact geometry. Mesh leaves against
+ * boxes and spheres are decided by their triangles. Suspects are answered exactly by FCL in
+ * Python. mf_edge runs motion_valid's samples and refinement rounds of one edge.
  */
 #include <math.h>
 #include <stdint.h>
