@@ -9,7 +9,9 @@ from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.planning.context import PlanningContext
 from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.planning.paths import path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
+from manipulation_framework.planning.shortcut import _on_samples, shorten
 from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
@@ -201,3 +203,38 @@ def test_planner_settings_by_name(context):
     context.params = PlanningParams(planner_settings={"warp_speed": 9})
     result = context.plan_to_joints(GOAL[None], start=HOME)
     assert result.code == Code.FAILURE and "warp_speed" in result.message
+
+
+def _samples(a, b, resolution):
+    steps = max(1, int(np.ceil(np.max(np.abs(b - a)) / resolution)))
+    return a + (np.arange(steps + 1) / steps)[:, None] * (b - a)
+
+
+def test_shortcut_points_on_segment_samples_reuse_the_segments_samples():
+    rng = np.random.default_rng(4)
+    covered = 0
+    for _ in range(300):
+        p, q = rng.uniform(-3, 3, (2, 6))
+        u, head, tail = _on_samples(p, q, rng.uniform(), 0.02)
+        x = p + u * (q - p)
+        segment = _samples(p, q, 0.02)
+        for flag, piece in ((head, (p, x)), (tail, (x, q))):
+            if flag:  # the piece's samples are the segment's: its check is the segment's
+                gap = np.min(np.linalg.norm(_samples(*piece, 0.02)[:, None] - segment[None], axis=2), axis=1)
+                assert np.all(gap < 1e-9)
+                covered += 1
+    assert covered > 400  # most snapped points qualify
+
+
+def test_shortened_path_stays_free_and_gets_shorter(context):
+    checker = context.checker()
+
+    def valid(a, b):
+        return checker.motion_valid(a, b, 0.02)
+
+    detour = np.array([HOME, HOME + [0.0, -0.6, 0.3, 0.0, 0.0, 0.0], MID + [0.0, -0.6, 0.3, 0.3, 0.0, 0.0], GOAL])
+    assert all(valid(a, b) for a, b in zip(detour[:-1], detour[1:]))
+    short = shorten(detour, valid, 0.5, seed=1, resolution=0.02)
+    assert np.allclose(short[0], HOME) and np.allclose(short[-1], GOAL)
+    assert all(valid(a, b) for a, b in zip(short[:-1], short[1:]))
+    assert path_length(short) < path_length(detour)

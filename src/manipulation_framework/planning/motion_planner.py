@@ -212,7 +212,8 @@ class MotionPlanner:
             states = np.array([[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())])
             if p.simplify:
                 t_s = time.perf_counter()
-                states = shorten(states, self._edge_free, p.simplify_time, p.random_seed)
+                resolution = None if p.continuous_motion_check else p.longest_valid_segment
+                states = shorten(states, self._edge_free, p.simplify_time, p.random_seed, resolution)
                 simplify_time += time.perf_counter() - t_s
             # the returned path must pass the edge check itself, whatever the planner did
             if not all(self._edge_free(a, b) for a, b in zip(states[:-1], states[1:])):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -11,7 +12,11 @@ MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
 
 
 def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
-    """From each kept waypoint, jump to the farthest later waypoint reachable in a straight line."""
+    """From each kept waypoint, jump to the farthest later waypoint reachable in a straight line.
+
+    Far edges are tried first: a blocked edge usually fails at its first samples, so walking
+    back costs less than a binary search, whose middle edges pass and cost their full check.
+    """
     kept = [0]
     while kept[-1] < len(path) - 1:
         i = kept[-1]
@@ -26,18 +31,42 @@ def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
 MIN_GAIN = 0.005
 
 
-def random_shortcuts(path: np.ndarray, valid: MotionCheck, rng: np.random.Generator, deadline: float) -> np.ndarray:
+def _on_samples(p: np.ndarray, q: np.ndarray, u: float, resolution: float | None) -> tuple[float, bool, bool]:
+    """u snapped to a sample of the segment p -> q as an edge check at `resolution` places them,
+    and whether the pieces p -> point and point -> q are then sampled at exactly the segment's
+    own samples (so that the segment's check covers theirs)."""
+    if resolution is None:
+        return u, False, False
+    longest = float(np.max(np.abs(q - p)))
+    steps = max(1, math.ceil(longest / resolution))
+    k = min(max(round(u * steps), 0), steps)
+    head = max(1, math.ceil(k / steps * longest / resolution)) == k
+    tail = max(1, math.ceil((steps - k) / steps * longest / resolution)) == steps - k
+    return k / steps, head and k > 0, tail and k < steps
+
+
+def random_shortcuts(
+    path: np.ndarray,
+    valid: MotionCheck,
+    rng: np.random.Generator,
+    deadline: float,
+    resolution: float | None = None,
+) -> np.ndarray:
     """Join random points of two different segments when the straight line between them is free.
 
     Stops at the deadline or after 2 x (waypoints) tries in a row without a gain of MIN_GAIN
-    of the path length (smaller gains are not worth their edge checks).
+    of the path length (smaller gains are not worth their edge checks). With the edge check's
+    `resolution`, the points are taken at samples of their segments: the pieces kept of them
+    are then sampled exactly as the segments were and need no check of their own.
     """
     path = path.copy()
     failures = 0
     while len(path) > 2 and failures < 2 * len(path) and time.perf_counter() < deadline:
         i, j = sorted(rng.choice(len(path) - 1, size=2, replace=False))
-        a = path[i] + rng.uniform() * (path[i + 1] - path[i])
-        b = path[j] + rng.uniform() * (path[j + 1] - path[j])
+        ua, head_a, tail_a = _on_samples(path[i], path[i + 1], rng.uniform(), resolution)
+        ub, head_b, tail_b = _on_samples(path[j], path[j + 1], rng.uniform(), resolution)
+        a = path[i] + ua * (path[i + 1] - path[i])
+        b = path[j] + ub * (path[j + 1] - path[j])
         old = (
             np.linalg.norm(a - path[i + 1])
             + np.sum(np.linalg.norm(np.diff(path[i + 1 : j + 1], axis=0), axis=1))
@@ -45,9 +74,14 @@ def random_shortcuts(path: np.ndarray, valid: MotionCheck, rng: np.random.Genera
         )
         length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
         gain = old - np.linalg.norm(b - a)
-        # the pieces kept of segments i and j are checked too: their samples differ from the
-        # samples the whole segments passed with
-        if gain > max(1e-6, MIN_GAIN * length) and valid(a, b) and valid(path[i], a) and valid(b, path[j + 1]):
+        # the pieces kept of segments i and j must pass too: sampled anew, a piece's samples
+        # differ from the samples its whole segment passed with (unless they are the same)
+        if (
+            gain > max(1e-6, MIN_GAIN * length)
+            and valid(a, b)
+            and (head_a or valid(path[i], a))
+            and (tail_b or valid(b, path[j + 1]))
+        ):
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
             failures = 0
         else:
@@ -55,9 +89,25 @@ def random_shortcuts(path: np.ndarray, valid: MotionCheck, rng: np.random.Genera
     return path
 
 
-def shorten(path: np.ndarray, valid: MotionCheck, budget: float, seed: int | None = None) -> np.ndarray:
+def shorten(
+    path: np.ndarray, valid: MotionCheck, budget: float, seed: int | None = None, resolution: float | None = None
+) -> np.ndarray:
     """Greedy vertex removal, then random shortcuts until `budget` seconds pass or no gain is found."""
     deadline = time.perf_counter() + budget
+    valid = _remembered(valid)  # the second vertex pass repeats most of the first one's checks
     path = reduce_vertices(path, valid)
-    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline)
+    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, resolution)
     return reduce_vertices(path, valid)
+
+
+def _remembered(valid: MotionCheck) -> MotionCheck:
+    """The motion check, answering an edge it has checked before from memory."""
+    seen: dict[bytes, bool] = {}
+
+    def check(a: np.ndarray, b: np.ndarray) -> bool:
+        key = np.concatenate([a, b]).tobytes()
+        if key not in seen:
+            seen[key] = valid(a, b)
+        return seen[key]
+
+    return check
