@@ -136,7 +136,7 @@ static inline double dist2(const double *a, const double *b)
 }
 
 /* Does the sphere (world centre w, radius r) touch part p (a primitive)? */
-static int sphere_touches_part(const Model *m, int p, const double *w, double r)
+static inline int sphere_touches_part(const Model *m, int p, const double *w, double r)
 {
     const double *t = m->part_pose + 12 * p;
     const double *size = m->part_size + 3 * p;
@@ -279,7 +279,8 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
 /* Does the tree (placed by t) touch part p, by the node test `touches`? 0: no; 1: a leaf
  * touches (FCL decides); 2: a mesh leaf's triangle touches a box or sphere (a contact); 3: no,
  * but a leaf touched and only its triangles cleared the part (the body grazes it). */
-static int tree_touches(const Model *m, const double *t, int root, double margin, int p, NodeTest touches)
+static inline __attribute__((always_inline)) int tree_touches(const Model *m, const double *t, int root,
+                                                              double margin, int p, NodeTest touches)
 {
     int stack[STACK];
     int top = 0, grazed = 0;
@@ -492,7 +493,7 @@ static double clearance(const Model *m, int g, const double *t, const double *w)
     return (double)m->grid_dist[g][flat] - m->grid_slack[g];
 }
 
-static int sphere_touches_grid(const Model *m, int p, const double *w, double r)
+static inline int sphere_touches_grid(const Model *m, int p, const double *w, double r)
 {
     return clearance(m, m->part_root[p], m->part_pose + 12 * p, w) < r;
 }
@@ -659,14 +660,6 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             int o = m->part_owner[p];
             if (!check[o] || touched[o])
                 continue;
-            int64_t witness[2];
-            double clear = table_clearance(m, m->bo_table[(long)b * m->n_obstacles + o], q, witness);
-            if (clear_enough(clear, margin, g->near_body, b, near)) {
-                touched[o] = 1; /* free: no other part of it needs a look */
-                continue;
-            }
-            if (witness_holds(m, t, IDENTITY, witness[0]) || witness_holds(m, t, IDENTITY, witness[1]))
-                return -1;
             const double *bound = m->part_bound + 4 * p;
             double r = reach + bound[3];
             if (dist2(w, bound) >= r * r)
@@ -674,6 +667,16 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             r = m->body_capsule[7 * b + 6] + bound[3] + margin + 1e-9;
             if (point_segment2(bound, capsule + 6 * b, capsule + 6 * b + 3) >= r * r)
                 continue;
+            int table = m->bo_table[(long)b * m->n_obstacles + o];
+            if (table >= 0) {
+                int64_t witness[2];
+                if (clear_enough(table_clearance(m, table, q, witness), margin, g->near_body, b, near)) {
+                    touched[o] = 1; /* free: no other part of it needs a look */
+                    continue;
+                }
+                if (witness_holds(m, t, IDENTITY, witness[0]) || witness_holds(m, t, IDENTITY, witness[1]))
+                    return -1;
+            }
             int kind = m->part_kind[p];
             int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget,
                                                 &found)
@@ -696,14 +699,16 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         const double *ta = f + 12 * m->body_joint[a];
         const double *tb = f + 12 * m->body_joint[b];
         double margin = g->pair ? g->pair[p] : 0.0;
-        int64_t witness[2];
-        if (clear_enough(table_clearance(m, m->pair_table[p], q, witness), margin, g->near_pair, p, near))
-            continue;
-        if (witness_holds(m, ta, tb, witness[0]) || witness_holds(m, ta, tb, witness[1]))
-            return -1;
         if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
                            margin))
             continue;
+        if (m->pair_table[p] >= 0) {
+            int64_t witness[2];
+            if (clear_enough(table_clearance(m, m->pair_table[p], q, witness), margin, g->near_pair, p, near))
+                continue;
+            if (witness_holds(m, ta, tb, witness[0]) || witness_holds(m, ta, tb, witness[1]))
+                return -1;
+        }
         int hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
         if (!hit)
             continue;
