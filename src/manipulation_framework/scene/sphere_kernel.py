@@ -296,42 +296,57 @@ class KernelModel:
         False when a state is in collision for certain or `contact(frames, suspects)` finds one
         among a round's suspect rows (state, body, other, is_body), True when the edge is free,
         None when it needs more states than the buffers hold (check it batch by batch instead)."""
-        model = self.struct()
-        dof = len(self.prismatic)
-        per_state = max(model.n_bodies * model.n_obstacles + model.n_pairs, 1)
         capacity = 2 * (steps + 1) + 256
         if self._scratch is None or len(self._scratch["t"]) < capacity:
-            size = max(capacity, 1024)
-            self._scratch = {
-                "t": np.empty(size),
-                "frames": np.empty((size, dof, 3, 4)),
-                "out": np.empty((size, per_state, 3), dtype=np.int32),
-                "counts": np.empty(size, dtype=np.int32),
-                "near": np.empty(size, dtype=np.uint8),
-            }
+            self._scratch = self._edge_buffers(max(capacity, 1024))
         buf = self._scratch
         ends = [np.ascontiguousarray(x, dtype=np.float64) for x in (a, b)]
         margins = [None if x is None else np.ascontiguousarray(x, dtype=np.float64) for x in near]
-        pointers = [x.ctypes.data for x in ends] + [steps, int(split), refine]
-        pointers += [None if x is None else x.ctypes.data for x in margins]
-        pointers += [buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near")]
-        resume = np.zeros(4, dtype=np.int32)
-        pointers += [per_state, len(buf["t"]), resume.ctypes.data]
+        resume = buf["resume"]
+        resume[:] = 0
+        args = (
+            buf["model"],
+            ends[0].ctypes.data,
+            ends[1].ctypes.data,
+            steps,
+            int(split),
+            refine,
+            None if margins[0] is None else margins[0].ctypes.data,
+            None if margins[1] is None else margins[1].ctypes.data,
+            *buf["pointers"],
+        )
         decided = 0
         while True:
-            n = library().mf_edge(ctypes.byref(model), *pointers)
+            n = buf["edge"](*args)
             if n == -2:
                 return None
             if n == -1:
                 return False
-            suspects = _suspects(buf["out"][decided:n], buf["counts"][decided:n])
-            if len(suspects):
+            if buf["counts"][decided:n].any():
+                suspects = _suspects(buf["out"][decided:n], buf["counts"][decided:n])
                 suspects[:, 0] += decided
                 if contact(buf["frames"], suspects):
                     return False
             decided = n
             if not resume[3]:
                 return True
+
+    def _edge_buffers(self, size: int) -> dict:
+        """check_edge's buffers for `size` states, and the call's fixed arguments."""
+        model = self.struct()
+        per_state = max(model.n_bodies * model.n_obstacles + model.n_pairs, 1)
+        buf = {
+            "t": np.empty(size),
+            "frames": np.empty((size, len(self.prismatic), 3, 4)),
+            "out": np.empty((size, per_state, 3), dtype=np.int32),
+            "counts": np.empty(size, dtype=np.int32),
+            "near": np.empty(size, dtype=np.uint8),
+            "resume": np.zeros(4, dtype=np.int32),
+        }
+        buf["pointers"] = [buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near")]
+        buf["pointers"] += [per_state, size, buf["resume"].ctypes.data]
+        buf["model"], buf["edge"] = ctypes.byref(model), library().mf_edge
+        return buf
 
 
 def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:
