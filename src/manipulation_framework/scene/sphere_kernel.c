@@ -764,19 +764,24 @@ static int compare_doubles(const void *x, const void *y)
 }
 
 /* Checks the states at t[first .. first + count) of the edge a -> b in parallel; 1 when one
- * of them is in collision for certain. */
+ * of them is in collision for certain (the states not yet started then are skipped). */
 static int check_edge_states(const Model *m, const double *a, const double *b, const double *t, int first, int count,
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
                              int per_state)
 {
     int blocked = 0;
-#pragma omp parallel for schedule(dynamic, 4) if (count >= 16) reduction(| : blocked)
+#pragma omp parallel for schedule(dynamic, 4) if (count >= 16)
     for (int i = first; i < first + count; ++i) {
+        if (__atomic_load_n(&blocked, __ATOMIC_RELAXED)) {
+            counts[i] = 0, near[i] = 0;
+            continue;
+        }
         double q[64];
         for (int k = 0; k < m->dof; ++k)
             q[k] = a[k] + t[i] * (b[k] - a[k]);
         counts[i] = check_state(m, q, g, frames + (long)i * m->dof * 12, out + 3L * per_state * i, near + i);
-        blocked |= counts[i] < 0;
+        if (counts[i] < 0)
+            __atomic_store_n(&blocked, 1, __ATOMIC_RELAXED);
     }
     return blocked;
 }
