@@ -212,6 +212,8 @@ class MotionPlanner:
             states = np.array([[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())])
             if p.simplify:
                 t_s = time.perf_counter()
+                # shortcut points on segment samples; the continuous check also spaces its
+                # samples by the displacement bound, so there they cannot be predicted
                 resolution = None if p.continuous_motion_check else p.longest_valid_segment
                 states = shorten(states, self._edge_free, p.simplify_time, p.random_seed, resolution)
                 simplify_time += time.perf_counter() - t_s

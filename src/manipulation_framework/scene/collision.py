@@ -231,6 +231,7 @@ class CollisionChecker:
         self._fcl_bodies = [[fcl.CollisionObject(g, fcl.Transform()) for g, _ in b.shapes] for b in self.bodies]
         self._fcl_hulls = [[h and fcl.CollisionObject(h, fcl.Transform()) for h in b.hulls] for b in self.bodies]
         self._tables: list[PairTable] = []
+        self._table_tri: list[tuple[int, int]] = []  # per table: first triangle of its two trees
         self._pair_table = np.full(len(self._body_pairs), -1, dtype=np.int32)
         self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
         self._kernel = self._kernel_model()
@@ -331,7 +332,6 @@ class CollisionChecker:
     def _build_pair_tables(self, ref_frames: list[np.ndarray]) -> None:
         """Distance tables for near robot link pairs whose relative pose depends on <= 2 joints."""
         joints = self.chain.joints
-        self._table_tri: list[tuple[int, int]] = []
         seg, reach = self._segments, self._reach
         samples = self.chain.random_configurations(SAMPLES, np.random.default_rng(0))
         probes = self.chain.random_configurations(3, np.random.default_rng(1))

@@ -805,15 +805,14 @@ int mf_edge(const Model *m, const double *a, const double *b, int steps, int spl
     int nb = m->n_bodies, np_ = m->n_pairs, rounds_main = split ? 2 : 1;
     resume[3] = 0;
     if (round == 0) { /* lay out the main samples: the end and every eighth back from it, then the rest */
-        n = 0;
+        int laid = 0;
         for (int i = steps; i >= 0; i -= split ? 8 : 1)
-            t[n++] = (double)i / steps;
+            t[laid++] = (double)i / steps;
         if (split)
             for (int i = steps - 1; i >= 0; --i)
                 if ((steps - i) % 8)
-                    t[n++] = (double)i / steps;
-        n = 0;
-        first = 0;
+                    t[laid++] = (double)i / steps;
+        n = first = 0;
     }
     double scaled[nb + np_ > 0 ? nb + np_ : 1];
     Margins g = {NULL, NULL, near_body ? scaled : NULL, near_pair ? scaled + nb : NULL};
@@ -826,8 +825,7 @@ int mf_edge(const Model *m, const double *a, const double *b, int steps, int spl
             scaled[nb + k] = near_pair[k] * factor;
         int begin = n, end;
         if (level <= 0) {
-            int split_at = (steps / 8) + 1; /* samples in the first round when split */
-            end = !split ? steps + 1 : round == 0 ? split_at : steps + 1;
+            end = split && round == 0 ? steps / 8 + 1 : steps + 1; /* the first round holds every eighth */
         } else {
             /* probes around the near states of the previous round (or of both main rounds) */
             int from = level == 1 ? 0 : first;
