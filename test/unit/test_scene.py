@@ -1,5 +1,6 @@
 """Planning scene: updates, attach/detach, clone isolation, OctoMap, and the checker's exactness."""
 
+import dataclasses
 import threading
 
 import numpy as np
@@ -237,10 +238,33 @@ def test_pair_tables_only_certify_pairs_that_are_apart(ur5_mbm):
         if len(touching):
             assert np.all(table.certified(touching) <= 0)
         # a stored contact witness is a contact: its node state is in contact by FCL
-        nodes = np.argwhere(table.witness >= 0)[:40]
+        nodes = np.argwhere(table.witness[0] >= 0)[:40]
         node_states = np.zeros((len(nodes), chain.dof))
         node_states[:, list(table.joints)] = table.lower + table.step * nodes
         assert np.all(check._pair_distances(pair, node_states) <= 0)  # FCL: 0 for touching meshes, -1 else
+
+
+def test_refined_table_levels_certify_states_next_to_contact(ur5_mbm):
+    model, body, allowed, chain = ur5_mbm
+    check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    names = [(check.bodies[i].name, check.bodies[j].name) for i, j in check._body_pairs]
+    p = names.index(("forearm_link", "wrist_2_link"))
+    pair, table = (*check._body_pairs[p], True), check._tables[check._pair_table[p]]
+    assert len(table.distance) == 3  # the grid, its refined cells, their refined free sub-cells
+    states = np.zeros((20000, chain.dof))
+    states[:, 3:5] = np.random.default_rng(9).uniform(-np.pi, np.pi, (20000, 2))
+    bound = table.certified(states)
+    coarser = dataclasses.replace(table, **{k: getattr(table, k)[:2] for k in ("distance", "child", "witness")})
+    # the deepest level clears states within a few millimetres of contact that the others cannot
+    deeper = states[(bound > 0) & (coarser.certified(states) <= 0)]
+    assert len(deeper) > 50
+    distance = check._pair_distances(pair, deeper)
+    assert np.median(distance) < 0.003
+    assert np.all(distance >= table.certified(deeper) - 1e-9)  # and the bound still holds there
+    # the kernel reads the levels as this does: it leaves the pair to nothing else there
+    frames, suspects, colliding, near = check._kernel.check_states(deeper)
+    assert colliding.mean() < 0.5  # (other pairs may touch)
+    assert not any((i, j) == pair[:2] for _, i, j, _ in suspects.tolist())
 
 
 def test_kernel_triangle_witness_agrees_with_fcl_contact(ur5_mbm):

@@ -386,14 +386,19 @@ class CollisionChecker:
 
     def _measure(self, pair: tuple[int, int, bool], states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per state, the pair's distance (-1 in contact) and two intersecting triangles (relative to
-        its trees) or -1; contacts are found by the kernel, distances of the rest by FCL."""
-        found = self._kernel.witness(states, *pair)
-        first_a, first_b = self._tri_offsets(pair)
-        local = ((found >> 32) - first_a << 32) | ((found & 0xFFFFFFFF) - first_b)
-        distance = np.full(len(states), -1.0)
-        apart = found < 0
-        distance[apart] = self._pair_distances(pair, states[apart])
-        return distance, np.where(apart, -1, local)
+        its trees) or -1: distances by FCL, the triangles of the contacts by the kernel (whose
+        exhaustive search costs more than FCL where the pair is apart)."""
+        distance = self._pair_distances(pair, states)
+        touching = distance <= 0
+        distance[touching] = -1.0
+        local = np.full(len(states), -1, dtype=np.int64)
+        if touching.any():
+            found = self._kernel.witness(states[touching], *pair)
+            first_a, first_b = self._tri_offsets(pair)
+            local[touching] = np.where(
+                found < 0, -1, ((found >> 32) - first_a << 32) | ((found & 0xFFFFFFFF) - first_b)
+            )
+        return distance, local
 
     def _pair_distances(self, pair: tuple[int, int, bool], states: np.ndarray) -> np.ndarray:
         """FCL distance of a pair at each of the states (in contact: 0 for meshes, -1 for primitives)."""

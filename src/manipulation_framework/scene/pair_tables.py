@@ -6,10 +6,10 @@ one or two joints only, so their exact (FCL) distance is tabulated once over tho
 a periodic grid. Moving a joint k by delta moves the pair apart or together by at most
 lever_k * |delta|, so at a configuration q the nearest node's distance minus
 sum_k lever_k * |q_k - node_k| is a certified lower bound. Cells where that bound can reach
-zero are tabulated again on a 4x finer grid of their own. A state whose bound is positive
-is free for that pair without any other test. Nodes in contact keep a witness, two
-intersecting triangles: nearby states in contact are very often in contact there too, so
-one triangle test settles them.
+zero are tabulated again on a 4x finer grid of their own, and the free ones among those
+sub-cells once more (levels). A state whose bound is positive is free for that pair without
+any other test. Nodes in contact keep a witness, two intersecting triangles: nearby states in
+contact are very often in contact there too, so one triangle test settles them.
 """
 
 from __future__ import annotations
@@ -35,48 +35,62 @@ LOSS_SHARE = 0.5
 MAX_NODES = {0: 1, 1: 1024, 2: 128}
 #: sub-nodes per joint in a refined cell
 SUB = 4
+#: grid levels: the grid, its refined cells, and their refined free sub-cells
+LEVELS = 3
+#: levels below which cells in contact are refined too (their sub-nodes' witnesses cover them
+#: better); deeper, only free cells are: free states near contact there are what FCL is asked
+REFINE_CONTACT_BELOW = 1
 SAMPLES = 24
-VERSION = 5
-_ARRAYS = ("node", "block", "fine", "witness", "fine_witness")
+VERSION = 6
 _LOADED: dict[str, PairTable | None] = {}  # tables (or "not near") by key, for this process
 
 
 @dataclass(frozen=True)
 class PairTable:
-    """Lower bounds of a pair's distance at the nodes of a grid on its joints, refined where needed."""
+    """Lower bounds of a pair's distance at the nodes of a grid on its joints, refined where needed.
+
+    Level 0 is the grid itself, arrays shaped (size,) * n; level L > 0 has one row of SUB ** n
+    sub-nodes per refined cell of level L - 1, arrays shaped (rows, SUB ** n).
+    """
 
     joints: tuple[int, ...]  # chain joint indices the pair's relative pose depends on (0-2)
     levers: np.ndarray  # m per rad: how fast each joint can change the pair's distance
     lower: np.ndarray  # angle of the first grid node, per joint
     step: float  # rad between nodes (2 pi / size)
     size: int  # nodes per joint
-    node: np.ndarray  # float32 (size,) * n: distance at each node (never above the exact one)
-    block: np.ndarray  # int32 (size,) * n: row of `fine` refining the node's cell, -1 none
-    fine: np.ndarray  # float32 (blocks, SUB ** n): distances at the sub-nodes of refined cells
-    witness: np.ndarray  # int64 like `node`: intersecting triangles (a << 32 | b) at contact nodes, -1
-    fine_witness: np.ndarray  # int64 like `fine`
+    distance: tuple[np.ndarray, ...]  # float32 per level: distance at each node (never above the exact one)
+    child: tuple[np.ndarray, ...]  # int32 per level: row of the next level refining the node's cell, -1 none
+    witness: tuple[np.ndarray, ...]  # int64 per level: intersecting triangles (a << 32 | b) at contact nodes, -1
 
     def certified(self, q: np.ndarray) -> np.ndarray:
         """A lower bound (m) of the pair's distance at configurations q (S, dof)."""
         index = np.zeros(len(q), dtype=np.int64)
-        sub = np.zeros(len(q), dtype=np.int64)
-        coarse_loss = np.zeros(len(q))
-        fine_loss = np.zeros(len(q))
+        loss = np.zeros(len(q))
+        offsets = []
         for k, j in enumerate(self.joints):
             f = (q[:, j] - self.lower[k]) / self.step
             nearest = np.floor(f + 0.5)
-            u = f - nearest  # in [-0.5, 0.5): offset from the node, in cells
+            offsets.append(f - nearest)  # in [-0.5, 0.5): offset from the node, in cells
             index = index * self.size + nearest.astype(np.int64) % self.size
-            cell = np.minimum(np.floor((u + 0.5) * SUB), SUB - 1)
-            sub = sub * SUB + cell.astype(np.int64)
-            coarse_loss += self.levers[k] * self.step * np.abs(u)
-            fine_loss += self.levers[k] * self.step * np.abs(u - (-0.5 + (cell + 0.5) / SUB))
-        bound = self.node.reshape(-1)[index] - coarse_loss
-        block = self.block.reshape(-1)[index]
-        refined = block >= 0
-        if self.fine.size:
-            fine = self.fine[block[refined], sub[refined]] - fine_loss[refined]
-            bound[refined] = np.maximum(bound[refined], fine)
+            loss += self.levers[k] * self.step * np.abs(offsets[-1])
+        bound = self.distance[0].reshape(-1)[index] - loss
+        row = self.child[0].reshape(-1)[index]
+        scale = self.step
+        for level in range(1, len(self.distance)):
+            scale /= SUB
+            sub = np.zeros(len(q), dtype=np.int64)
+            loss = np.zeros(len(q))
+            for k in range(len(self.joints)):
+                cell = np.clip(np.floor((offsets[k] + 0.5) * SUB), 0, SUB - 1)
+                offsets[k] = (offsets[k] + 0.5) * SUB - cell - 0.5
+                sub = sub * SUB + cell.astype(np.int64)
+                loss += self.levers[k] * scale * np.abs(offsets[k])
+            refined = row >= 0
+            entry = row[refined] * SUB ** len(self.joints) + sub[refined]
+            bound[refined] = np.maximum(bound[refined], self.distance[level].reshape(-1)[entry] - loss[refined])
+            following = np.full(len(q), -1, dtype=np.int64)
+            following[refined] = self.child[level].reshape(-1)[entry]
+            row = following
         return bound
 
 
@@ -113,13 +127,13 @@ def pair_table(
     if path.exists():
         try:
             with np.load(path) as data:
-                arrays = {name: data[name] for name in _ARRAYS}
-            _LOADED[key] = _table(joints, levers, **arrays) if arrays["node"].size else None
+                arrays = {name: data[name] for name in data.files}
+            _LOADED[key] = _table(joints, levers, arrays)
             return _LOADED[key]
         except (OSError, ValueError, KeyError) as exc:
             log.warning("unreadable pair table %s (%s): building it again", path, exc)
     median = float(np.median(measure(samples)[0]))
-    arrays = {name: np.zeros(0) for name in _ARRAYS}
+    arrays = {"near": np.zeros(0)}  # "not near": no levels
     if 0.0 < median < NEAR:
         arrays = _tabulate(measure, joints, levers, samples.shape[1], grid_size(joints, levers, median))
     try:
@@ -129,15 +143,15 @@ def pair_table(
         tmp.replace(path)
     except OSError as exc:
         log.warning("cannot cache a pair table in %s: %s", path, exc)
-    _LOADED[key] = _table(joints, levers, **arrays) if arrays["node"].size else None
+    _LOADED[key] = _table(joints, levers, arrays)
     return _LOADED[key]
 
 
 def _tabulate(
     measure: Measure, joints: tuple[int, ...], levers: np.ndarray, dof: int, size: int
 ) -> dict[str, np.ndarray]:
-    """Node distances and witnesses on the grid, and the same at sub-nodes of the cells where the
-    bound can reach zero."""
+    """Each level's node distances, witnesses and refining rows: the grid, then the sub-nodes of
+    the cells where the bound can reach zero, level by level."""
     lower, step = _grid(joints, size)
     n = len(joints)
 
@@ -147,41 +161,46 @@ def _tabulate(
         distance, witness = measure(states)
         return _round_down(distance), witness.astype(np.int64)
 
-    if not n:  # the pair is rigid: one distance
-        node, witness = at(np.zeros((1, 0)))
-        return {
-            "node": node.reshape(()),
-            "block": np.full((), -1, np.int32),
-            "fine": np.zeros((0, 1), np.float32),
-            "witness": witness.reshape(()),
-            "fine_witness": np.zeros((0, 1), np.int64),
-        }
     shape = (size,) * n
-    nodes = np.stack(np.meshgrid(*[np.arange(size)] * n, indexing="ij"), axis=-1).reshape(-1, n)
-    node, witness = at(nodes.astype(float))
-    # cells in contact are refined too: their sub-nodes' witnesses cover them better (and cost
-    # no FCL call: the kernel finds the contact)
-    worst = node - 0.5 * step * float(np.sum(levers))  # the bound at a cell's corner
-    refine = np.nonzero(worst <= 0)[0]
-    block = np.full(node.size, -1, dtype=np.int32)
-    block[refine] = np.arange(len(refine))
-    subs = np.stack(np.meshgrid(*[np.arange(SUB)] * n, indexing="ij"), axis=-1).reshape(-1, n)
-    within = -0.5 + (subs + 0.5) / SUB  # sub-node offsets from the cell's node, in cells
-    fine, fine_witness = at((nodes[refine][:, None, :] + within[None, :, :]).reshape(-1, n))
-    log.info(
-        "pair table over joints %s: %d nodes, %d refined cells, %.1f %% of nodes free",
-        joints,
-        node.size,
-        len(refine),
-        100 * np.mean(node > 0),
-    )
-    return {
-        "node": node.reshape(shape),
-        "block": block.reshape(shape),
-        "fine": fine.reshape(len(refine), SUB**n),
-        "witness": witness.reshape(shape),
-        "fine_witness": fine_witness.reshape(len(refine), SUB**n),
-    }
+    centres = _lattice(size, n).astype(float)
+    within = -0.5 + (_lattice(SUB, n) + 0.5) / SUB  # sub-node offsets from the cell's node, in its width
+    arrays: dict[str, np.ndarray] = {}
+    cell = 1.0  # cell width of the level, in grid cells
+    for level in range(LEVELS):
+        distance, witness = at(centres)
+        worst = distance - 0.5 * cell * step * float(np.sum(levers))  # the bound at a cell's corner
+        refine = worst <= 0
+        if level >= REFINE_CONTACT_BELOW:
+            refine &= distance > 0
+        if level == LEVELS - 1 or not n:
+            refine[:] = False
+        rows = np.nonzero(refine)[0]
+        child = np.full(len(distance), -1, dtype=np.int32)
+        child[rows] = np.arange(len(rows))
+        level_shape = shape if level == 0 else (-1, SUB**n)
+        arrays[f"distance{level}"] = distance.reshape(level_shape)
+        arrays[f"witness{level}"] = witness.reshape(level_shape)
+        arrays[f"child{level}"] = child.reshape(level_shape)
+        log.info(
+            "pair table over joints %s, level %d: %d nodes, %.1f %% free, %d cells refined",
+            joints,
+            level,
+            len(distance),
+            100 * np.mean(distance > 0),
+            len(rows),
+        )
+        if not len(rows):
+            break
+        centres = (centres[rows][:, None, :] + cell * within[None, :, :]).reshape(-1, n)
+        cell /= SUB
+    return arrays
+
+
+def _lattice(k: int, n: int) -> np.ndarray:
+    """The points of {0 .. k-1} ** n, (k ** n, n), the last coordinate fastest."""
+    if not n:
+        return np.zeros((1, 0), dtype=int)
+    return np.stack(np.meshgrid(*[np.arange(k)] * n, indexing="ij"), axis=-1).reshape(-1, n)
 
 
 def _grid(joints: tuple[int, ...], size: int) -> tuple[np.ndarray, float]:
@@ -189,10 +208,15 @@ def _grid(joints: tuple[int, ...], size: int) -> tuple[np.ndarray, float]:
     return np.full(len(joints), -math.pi), 2.0 * math.pi / size
 
 
-def _table(joints: tuple[int, ...], levers: np.ndarray, **arrays: np.ndarray) -> PairTable:
-    size = arrays["node"].shape[0] if joints else 1
+def _table(joints: tuple[int, ...], levers: np.ndarray, arrays: dict[str, np.ndarray]) -> PairTable | None:
+    """The table of the cached arrays, None for a pair cached as not near."""
+    if "distance0" not in arrays:
+        return None
+    levels = sum(1 for name in arrays if name.startswith("distance"))
+    size = arrays["distance0"].shape[0] if joints else 1
     lower, step = _grid(joints, size)
-    return PairTable(joints, np.asarray(levers, dtype=float), lower, step, size, **arrays)
+    per_level = {kind: tuple(arrays[f"{kind}{k}"] for k in range(levels)) for kind in ("distance", "child", "witness")}
+    return PairTable(joints, np.asarray(levers, dtype=float), lower, step, size, **per_level)
 
 
 def table_key(*parts: bytes | str) -> str:

@@ -54,21 +54,22 @@ typedef struct {
     const double *grid_margin; /* G */
     const float *const *grid_dist; /* G: row-major (x, y, z) distances of each grid */
     /* pair tables: lower bounds of a robot link pair's distance at the nodes of a periodic grid
-     * over the (at most two) joints its relative pose depends on, with TABLE_SUB^n sub-nodes in
-     * refined cells; at q the nearest (sub-)node's value minus lever * offset bounds it */
+     * over the (at most two) joints its relative pose depends on; a node's cell may be refined by
+     * TABLE_SUB^n sub-nodes of the next level, and so on (TABLE_LEVELS levels at most); at q
+     * each level's nearest node value minus lever * offset bounds it */
     const int32_t *table_count;   /* T: joints of each table (0-2) */
     const int32_t *table_joints;  /* T x 2 */
     const double *table_lower;    /* T x 2 */
     const double *table_levers;   /* T x 2: m per rad */
     const double *table_step;     /* T */
     const int32_t *table_size;    /* T */
-    const float *const *table_node;    /* T: (size^n) node distances */
-    const int32_t *const *table_block; /* T: (size^n) row in table_fine, -1 none */
-    const float *const *table_fine;    /* T: (rows x TABLE_SUB^n) sub-node distances */
+    /* T x TABLE_LEVELS (NULL beyond a table's levels): level 0 has size^n nodes, level L > 0
+     * rows of TABLE_SUB^n sub-nodes, one row per refined cell of level L - 1 */
+    const float *const *table_distance;
+    const int32_t *const *table_child; /* row of the next level refining the node's cell, -1 none */
     /* at nodes in contact, two intersecting triangles (a << 32 | b, -1 none), indexed from
      * table_tri_a / table_tri_b: the contact very likely holds in the rest of the cell too */
-    const int64_t *const *table_witness;      /* T: (size^n) */
-    const int64_t *const *table_fine_witness; /* T: (rows x TABLE_SUB^n) */
+    const int64_t *const *table_witness;
     const int64_t *table_tri_a;               /* T: first triangle of the pair's first tree */
     const int64_t *table_tri_b;               /* T: ... and of its second */
     const int32_t *pair_table;    /* n_pairs: table of each body pair, -1 none */
@@ -569,46 +570,72 @@ static int witness_holds(const Model *m, const double *ta, const double *tb, int
     return tri_tri((const double(*)[3])va, (const double(*)[3])(m->tri + 9 * ib)) > 0;
 }
 
-#define TABLE_SUB 4
+/* TABLE_SUB and TABLE_LEVELS come from the build flags (pair_tables.py defines the layout) */
 
 /* A lower bound of the distance of the pair of table `k` at configuration q (-inf without a
- * table); witness[] gets the (global) contact witnesses of the nearest sub-node and node, or -1. */
-static double table_clearance(const Model *m, int k, const double *q, int64_t witness[2])
+ * table); witness[] gets the (global) contact witnesses of the nearest node of each level,
+ * deepest first, or -1. */
+static double table_clearance(const Model *m, int k, const double *q, int64_t witness[TABLE_LEVELS])
 {
-    witness[0] = witness[1] = -1;
+    for (int i = 0; i < TABLE_LEVELS; ++i)
+        witness[i] = -1;
     if (k < 0)
         return -INFINITY;
-    long index = 0, sub = 0, subs = 1;
-    int size = m->table_size[k];
-    double step = m->table_step[k], coarse = 0.0, fine = 0.0;
-    for (int i = 0; i < m->table_count[k]; ++i) {
-        double f = (q[m->table_joints[2 * k + i]] - m->table_lower[2 * k + i]) / step;
-        double nearest = floor(f + 0.5), u = f - nearest;
+    int n = m->table_count[k], size = m->table_size[k];
+    long entry = 0;
+    double u[2], scale = m->table_step[k], loss = 0.0;
+    for (int i = 0; i < n; ++i) {
+        double f = (q[m->table_joints[2 * k + i]] - m->table_lower[2 * k + i]) / scale;
+        double nearest = floor(f + 0.5);
         long cell = (long)fmod(nearest, (double)size);
         if (cell < 0)
             cell += size;
-        index = index * size + cell;
-        int c = (int)floor((u + 0.5) * TABLE_SUB);
-        c = c < 0 ? 0 : c >= TABLE_SUB ? TABLE_SUB - 1 : c;
-        sub = sub * TABLE_SUB + c;
-        subs *= TABLE_SUB;
-        double lever = m->table_levers[2 * k + i] * step;
-        coarse += lever * fabs(u);
-        fine += lever * fabs(u - (-0.5 + (c + 0.5) / TABLE_SUB));
+        entry = entry * size + cell;
+        u[i] = f - nearest; /* in [-0.5, 0.5): offset from the node, in cells of the level */
+        loss += m->table_levers[2 * k + i] * scale * fabs(u[i]);
     }
-    double clear = (double)m->table_node[k][index] - coarse;
-    int block = m->table_block[k][index];
-    if (block >= 0)
-        clear = max2(clear, (double)m->table_fine[k][block * subs + sub] - fine);
+    const float *const *distance = m->table_distance + (long)k * TABLE_LEVELS;
+    const int32_t *const *child = m->table_child + (long)k * TABLE_LEVELS;
+    const int64_t *const *witnesses = m->table_witness + (long)k * TABLE_LEVELS;
+    int64_t found[TABLE_LEVELS];
+    double clear = (double)distance[0][entry] - loss;
+    found[0] = witnesses[0][entry];
+    int levels = 1;
+    long subs = 1;
+    for (int i = 0; i < n; ++i)
+        subs *= TABLE_SUB;
+    for (long row = child[0][entry]; row >= 0 && levels < TABLE_LEVELS; ++levels) {
+        scale /= TABLE_SUB;
+        long sub = 0;
+        loss = 0.0;
+        for (int i = 0; i < n; ++i) {
+            int c = (int)floor((u[i] + 0.5) * TABLE_SUB);
+            c = c < 0 ? 0 : c >= TABLE_SUB ? TABLE_SUB - 1 : c;
+            u[i] = (u[i] + 0.5) * TABLE_SUB - c - 0.5;
+            sub = sub * TABLE_SUB + c;
+            loss += m->table_levers[2 * k + i] * scale * fabs(u[i]);
+        }
+        entry = row * subs + sub;
+        clear = max2(clear, (double)distance[levels][entry] - loss);
+        found[levels] = witnesses[levels][entry];
+        row = child[levels][entry];
+    }
     if (clear > 0.0)
         return clear;
-    /* the sub-node's witness, then the node's */
-    int64_t found[2] = {block >= 0 ? m->table_fine_witness[k][block * subs + sub] : -1, m->table_witness[k][index]};
-    for (int i = 0; i < 2; ++i) {
-        int64_t w = found[i];
+    for (int i = 0; i < levels; ++i) {
+        int64_t w = found[levels - 1 - i];
         witness[i] = w < 0 ? -1 : (((w >> 32) + m->table_tri_a[k]) << 32) | ((w & 0xffffffff) + m->table_tri_b[k]);
     }
     return clear;
+}
+
+/* Does one of the table witnesses hold for the trees placed by ta and tb? */
+static int some_witness_holds(const Model *m, const double *ta, const double *tb, const int64_t witness[TABLE_LEVELS])
+{
+    for (int i = 0; i < TABLE_LEVELS; ++i)
+        if (witness_holds(m, ta, tb, witness[i]))
+            return 1;
+    return 0;
 }
 
 /* Margins of a check; any may be NULL (zero, or no near test). */
@@ -669,12 +696,12 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 continue;
             int table = m->bo_table[(long)b * m->n_obstacles + o];
             if (table >= 0) {
-                int64_t witness[2];
+                int64_t witness[TABLE_LEVELS];
                 if (clear_enough(table_clearance(m, table, q, witness), margin, g->near_body, b, near)) {
                     touched[o] = 1; /* free: no other part of it needs a look */
                     continue;
                 }
-                if (witness_holds(m, t, IDENTITY, witness[0]) || witness_holds(m, t, IDENTITY, witness[1]))
+                if (some_witness_holds(m, t, IDENTITY, witness))
                     return -1;
             }
             int kind = m->part_kind[p];
@@ -703,10 +730,10 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                            margin))
             continue;
         if (m->pair_table[p] >= 0) {
-            int64_t witness[2];
+            int64_t witness[TABLE_LEVELS];
             if (clear_enough(table_clearance(m, m->pair_table[p], q, witness), margin, g->near_pair, p, near))
                 continue;
-            if (witness_holds(m, ta, tb, witness[0]) || witness_holds(m, ta, tb, witness[1]))
+            if (some_witness_holds(m, ta, tb, witness))
                 return -1;
         }
         int hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);

@@ -20,10 +20,21 @@ import numpy as np
 
 from ..model.cache import cache_dir
 from ..model.errors import ManipulationError
+from .pair_tables import LEVELS as TABLE_LEVELS
+from .pair_tables import SUB as TABLE_SUB
 
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
-FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno", "-fopenmp"]
+# the pair tables' layout is defined in pair_tables.py
+FLAGS = [
+    "-O3",
+    "-fPIC",
+    "-shared",
+    "-fno-math-errno",
+    "-fopenmp",
+    f"-DTABLE_SUB={TABLE_SUB}",
+    f"-DTABLE_LEVELS={TABLE_LEVELS}",
+]
 _P = ctypes.c_void_p
 #: triangle pairs the kernel tests per pair of touching mesh trees before leaving it to FCL
 TRI_BUDGET = 0
@@ -75,11 +86,9 @@ class _Model(ctypes.Structure):
         ("table_levers", _P),
         ("table_step", _P),
         ("table_size", _P),
-        ("table_node", _P),
-        ("table_block", _P),
-        ("table_fine", _P),
+        ("table_distance", _P),
+        ("table_child", _P),
         ("table_witness", _P),
-        ("table_fine_witness", _P),
         ("table_tri_a", _P),
         ("table_tri_b", _P),
         ("pair_table", _P),
@@ -219,11 +228,10 @@ class KernelModel:
             m.table_levers = arr([list(x.levers) + [0.0] * (2 - len(x.joints)) for x in t], f64)
             m.table_step = arr([x.step for x in t], f64)
             m.table_size = arr([x.size for x in t], i32)
-            m.table_node = arr([arr(x.node, np.float32) for x in t], np.uintp)
-            m.table_block = arr([arr(x.block, i32) for x in t], np.uintp)
-            m.table_fine = arr([arr(x.fine, np.float32) or 0 for x in t], np.uintp)
-            m.table_witness = arr([arr(x.witness, np.int64) for x in t], np.uintp)
-            m.table_fine_witness = arr([arr(x.fine_witness, np.int64) or 0 for x in t], np.uintp)
+            for kind, dtype in (("distance", np.float32), ("child", i32), ("witness", np.int64)):
+                levels = [list(getattr(x, kind)) + [None] * (TABLE_LEVELS - len(x.distance)) for x in t]
+                pointers = [[0 if a is None else arr(a, dtype) or 0 for a in row] for row in levels]
+                setattr(m, f"table_{kind}", arr(pointers, np.uintp))
             m.table_tri_a = arr(self.table_tri[:, 0], np.int64)
             m.table_tri_b = arr(self.table_tri[:, 1], np.int64)
         pairs, shape = len(self.pair_a), (len(self.body_joint), self.check.shape[1])
