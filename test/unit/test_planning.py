@@ -8,10 +8,11 @@ from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.planning.context import PlanningContext
+from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
-from manipulation_framework.planning.shortcut import _on_samples, shorten
+from manipulation_framework.planning.shortcut import RememberedEdges, _on_samples, shorten
 from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
@@ -238,3 +239,40 @@ def test_shortened_path_stays_free_and_gets_shorter(context):
     assert np.allclose(short[0], HOME) and np.allclose(short[-1], GOAL)
     assert all(valid(a, b) for a, b in zip(short[:-1], short[1:]))
     assert path_length(short) < path_length(detour)
+
+
+def test_no_edge_is_checked_twice_in_one_plan(context):
+    # the planner, the shortcuts and the final check share one memory of checked edges, in
+    # either direction; the shortcut pieces on a segment's samples count as checked
+    context.params = PlanningParams(planning_time=2.0, random_seed=3)
+    checker = context.checker()
+    checked = []
+    original = checker.motion_valid
+
+    def counting(a, b, *args):
+        checked.append((a.tobytes(), b.tobytes()))
+        return original(a, b, *args)
+
+    checker.motion_valid = counting
+    result = MotionPlanner(checker, context.params).plan(HOME, GOAL[None])
+    assert result, result.message
+    assert len(result.path) > 2 and len(checked) > 20  # it planned around the wall and shortened
+    unordered = [frozenset(pair) for pair in checked]
+    assert len(set(unordered)) == len(unordered)
+    # and the path is made of checked edges, or of pieces lying on the samples of one
+    assert all(original(a, b, 0.02) for a, b in zip(result.path[:-1], result.path[1:]))
+
+
+def test_remembered_edges_answer_both_directions_from_memory():
+    calls = []
+
+    def valid(a, b):
+        calls.append(1)
+        return bool(a[0] < 1.0 and b[0] < 1.0)
+
+    edges = RememberedEdges(valid)
+    a, b, c = np.zeros(2), np.array([0.5, 0.0]), np.array([2.0, 0.0])
+    assert edges(a, b) and edges(b, a) and len(calls) == 1
+    assert not edges(b, c) and not edges(c, b) and len(calls) == 2  # blocked answers too
+    edges.cover(a, c)  # covered without a check
+    assert edges(c, a) and len(calls) == 2

@@ -18,7 +18,7 @@ from .params import PlanningParams
 from .paths import path_length
 from .planners import NEEDS_LAST_VALID, make_planner, planner_name
 from .result import PlanResult
-from .shortcut import shorten
+from .shortcut import RememberedEdges, shorten
 
 log = logging.getLogger(__name__)
 #: goals planned to at once (the nearest usable ones), and how many are checked per batch
@@ -30,15 +30,14 @@ ou.setLogLevel(ou.LogLevel.LOG_WARN)
 class _BatchedMotionValidator(ob.MotionValidator):
     """Edges checked as one batch of states at the configured resolution (not state by state)."""
 
-    def __init__(self, si, checker: CollisionChecker, params: PlanningParams, dof: int) -> None:
+    def __init__(self, si, check: RememberedEdges, dof: int) -> None:
         super().__init__(si)
-        self._checker, self._dof = checker, dof
-        self._params = params
+        self._check, self._dof = check, dof
 
     def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802  (OMPL's name)
         a = np.array([s1[i] for i in range(self._dof)])
         b = np.array([s2[i] for i in range(self._dof)])
-        return edge_free(self._checker, self._params, a, b)
+        return self._check(a, b)
 
 
 def edge_free(checker: CollisionChecker, params: PlanningParams, a: np.ndarray, b: np.ndarray) -> bool:
@@ -172,9 +171,12 @@ class MotionPlanner:
         near = np.max(np.abs(goals - start), axis=1) <= p.goal_joint_tolerance
         if np.any(near):
             return np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0, 0.0
+        # one memory of checked edges for the planner, the shortcuts and the final check: the
+        # path's edges were all checked on the way (unless the planner used OMPL's own check)
+        edges = RememberedEdges(self._edge_free)
         # direct: no path is shorter than the straight line to the nearest goal, so when that
         # line is free it is the answer (goals come nearest first)
-        if self._edge_free(start, goals[0]):
+        if edges(start, goals[0]):
             return np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0
         space, limits = self._space(start, goals)
         ss = og.SimpleSetup(space)
@@ -188,7 +190,7 @@ class MotionPlanner:
             # Every state OMPL keeps is the end of an edge, and edges are checked end first by the
             # motion validator; a per-state check would only repeat that work one state at a time.
             ss.setStateValidityChecker(lambda s: True)
-            si.setMotionValidator(_BatchedMotionValidator(si, self.checker, p, dof))
+            si.setMotionValidator(_BatchedMotionValidator(si, edges, dof))
         ompl_start = space.allocState()
         for i in range(dof):
             ompl_start[i] = float(start[i])
@@ -215,10 +217,10 @@ class MotionPlanner:
                 # shortcut points on segment samples; the continuous check also spaces its
                 # samples by the displacement bound, so there they cannot be predicted
                 resolution = None if p.continuous_motion_check else p.longest_valid_segment
-                states = shorten(states, self._edge_free, p.simplify_time, p.random_seed, resolution)
+                states = shorten(states, edges, p.simplify_time, p.random_seed, resolution)
                 simplify_time += time.perf_counter() - t_s
             # the returned path must pass the edge check itself, whatever the planner did
-            if not all(self._edge_free(a, b) for a, b in zip(states[:-1], states[1:])):
+            if not all(edges(a, b) for a, b in zip(states[:-1], states[1:])):
                 log.warning("%s returned a path that fails the edge check; attempt dropped", p.planner_id)
                 continue
             if best is None or path_length(states) < path_length(best):

@@ -47,7 +47,7 @@ def _on_samples(p: np.ndarray, q: np.ndarray, u: float, resolution: float | None
 
 def random_shortcuts(
     path: np.ndarray,
-    valid: MotionCheck,
+    valid: RememberedEdges,
     rng: np.random.Generator,
     deadline: float,
     resolution: float | None = None,
@@ -82,6 +82,10 @@ def random_shortcuts(
             and (head_a or valid(path[i], a))
             and (tail_b or valid(b, path[j + 1]))
         ):
+            if head_a:
+                valid.cover(path[i], a)
+            if tail_b:
+                valid.cover(b, path[j + 1])
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
             failures = 0
         else:
@@ -94,20 +98,35 @@ def shorten(
 ) -> np.ndarray:
     """Greedy vertex removal, then random shortcuts until `budget` seconds pass or no gain is found."""
     deadline = time.perf_counter() + budget
-    valid = _remembered(valid)  # the second vertex pass repeats most of the first one's checks
+    if not isinstance(valid, RememberedEdges):
+        valid = RememberedEdges(valid)  # the second vertex pass repeats most of the first one's checks
     path = reduce_vertices(path, valid)
     path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, resolution)
     return reduce_vertices(path, valid)
 
 
-def _remembered(valid: MotionCheck) -> MotionCheck:
-    """The motion check, answering an edge it has checked before from memory."""
-    seen: dict[bytes, bool] = {}
+class RememberedEdges:
+    """A motion check that answers an edge it has checked before (either way round) from memory.
 
-    def check(a: np.ndarray, b: np.ndarray) -> bool:
-        key = np.concatenate([a, b]).tobytes()
-        if key not in seen:
-            seen[key] = valid(a, b)
-        return seen[key]
+    An edge checked at a fixed resolution is sampled at the same states in both directions, so
+    one answer serves both.
+    """
 
-    return check
+    def __init__(self, valid: MotionCheck) -> None:
+        self._valid = valid
+        self._seen: dict[bytes, bool] = {}
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Is the edge a -> b free?"""
+        key = a.tobytes() + b.tobytes()
+        if key not in self._seen:
+            self._remember(a, b, self._valid(a, b))
+        return self._seen[key]
+
+    def cover(self, a: np.ndarray, b: np.ndarray) -> None:
+        """Remember a -> b as free without a check: its samples are those of an edge found free."""
+        self._remember(a, b, True)
+
+    def _remember(self, a: np.ndarray, b: np.ndarray, free: bool) -> None:
+        self._seen[a.tobytes() + b.tobytes()] = free
+        self._seen[b.tobytes() + a.tobytes()] = free
