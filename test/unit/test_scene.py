@@ -10,7 +10,7 @@ from conftest import ROOT
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
 from manipulation_framework.model.shapes import Box, Cylinder, Sphere
 from manipulation_framework.robot.cell import compose_cell, parse_cell
-from manipulation_framework.robot.chain import KinematicChain
+from manipulation_framework.robot.chain import KinematicChain, rotations
 from manipulation_framework.robot.urdf_model import parse_urdf
 from manipulation_framework.scene.acm import AllowedCollisions, adjacent_pairs, default_allowed
 from manipulation_framework.scene.collision import CollisionChecker
@@ -18,6 +18,7 @@ from manipulation_framework.scene.objects import SceneError, UnknownObjectError,
 from manipulation_framework.scene.planning_scene import PlanningScene
 from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
+from manipulation_framework.scene.swept import swept_solid
 
 MBM = ROOT / "test" / "data" / "mbm"
 
@@ -265,6 +266,33 @@ def test_refined_table_levels_certify_states_next_to_contact(ur5_mbm):
     frames, suspects, colliding, near = check._kernel.check_states(deeper)
     assert colliding.mean() < 0.5  # (other pairs may touch)
     assert not any((i, j) == pair[:2] for _, i, j, _ in suspects.tolist())
+
+
+def test_a_swept_link_table_bounds_the_pair_at_every_angle_of_the_third_joint(ur5_mbm):
+    model, body, allowed, chain = ur5_mbm
+    check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    names = [(check.bodies[i].name, check.bodies[j].name) for i, j in check._body_pairs]
+    p = names.index(("forearm_link", "wrist_3_link"))
+    i, j = check._body_pairs[p]
+    assert check._pair_table[p] >= 0, "forearm / wrist 3 depends on three joints: it gets its sweep's table"
+    table = check._tables[check._pair_table[p]]
+    assert table.joints == (3, 4)
+    # the sweep holds the link at any angle of its joint
+    solid = swept_solid(check.bodies[j].tree, chain.joints[5].axis)
+    corners = check.bodies[j].tree.triangles.reshape(-1, 3)
+    for turn in rotations(np.asarray(chain.joints[5].axis, float), np.random.default_rng(4).uniform(-np.pi, np.pi, 8)):
+        assert solid.holds(corners @ turn.T).all()
+    # near the forearm (folded wrists), at random angles of wrist 3: never closer than the bound
+    rng = np.random.default_rng(8)
+    states = np.zeros((20000, chain.dof))
+    states[:, 3:5] = rng.uniform(-np.pi, np.pi, (20000, 2))
+    bound = table.certified(states)
+    near = states[(bound > 0) & (bound < 0.01)][:300]
+    assert len(near) > 100
+    near[:, 5] = rng.uniform(-np.pi, np.pi, len(near))
+    distance = check._pair_distances((i, j, True), near)
+    assert np.all(distance >= table.certified(near) - 1e-9)
+    assert np.median(distance - table.certified(near)) < 0.015  # and the bound is not far below it
 
 
 def test_kernel_triangle_witness_agrees_with_fcl_contact(ur5_mbm):

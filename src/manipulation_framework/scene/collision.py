@@ -27,12 +27,17 @@ from .planning_scene import SceneState
 from .robot_body import RobotBody
 from .sphere_kernel import KernelModel
 from .sphere_trees import SphereTree, shapes_tree, tree_digest
+from .swept import SweptSolid, surface_pieces, swept_solid
 
 OCTOMAP = "<octomap>"
 #: halvings of the edge resolution around samples that pass near contact
 REFINE_NEAR_CONTACT = 3
 #: edges of at least this many steps check the end and every eighth sample first
 SPLIT_EDGES_FROM = 24
+#: a link pair over three joints gets the table of its outer link's sweep when this share of
+#: these many random states brings them within pair_tables.NEAR
+SWEPT_NEAR_SHARE = 0.1
+SWEPT_SAMPLES = 96
 _REQUEST = fcl.CollisionRequest()
 _DISTANCE = fcl.DistanceRequest()
 _BOX, _CYLINDER, _SPHERE, _TREE, _GRID = range(5)  # part kinds of sphere_kernel.c
@@ -330,18 +335,23 @@ class CollisionChecker:
             self._pair_levers[p, between] = self._levers[outer, between]
 
     def _build_pair_tables(self, ref_frames: list[np.ndarray]) -> None:
-        """Distance tables for near robot link pairs whose relative pose depends on <= 2 joints."""
+        """Distance tables for near robot link pairs whose relative pose depends on <= 2 joints, and
+        for three-joint pairs the table of the inner link against the outer one's sweep (decision 40)."""
         joints = self.chain.joints
         seg, reach = self._segments, self._reach
         samples = self.chain.random_configurations(SAMPLES, np.random.default_rng(0))
+        swept_samples = self.chain.random_configurations(SWEPT_SAMPLES, np.random.default_rng(2))
         probes = self.chain.random_configurations(3, np.random.default_rng(1))
         probe_frames = self.joint_frames(probes)
 
-        def tabulate(pair, deps, levers, geometry: bytes, relative: np.ndarray) -> int:
+        def tabulate(pair, deps, levers, geometry: bytes, relative: np.ndarray, measure=None) -> int:
             if any(joints[k].type == "prismatic" for k in deps):
                 return -1
             key = table_key(geometry, np.round(relative, 9).tobytes(), f"{deps}", np.round(levers, 9).tobytes())
-            table = pair_table(lambda states: self._measure(pair, states), deps, levers, samples, key)
+            if measure is None:
+                table = pair_table(lambda states: self._measure(pair, states), deps, levers, samples, key)
+            else:  # a sweep: near in folded poses only, judged on more of them
+                table = pair_table(measure, deps, levers, swept_samples, key, SWEPT_NEAR_SHARE)
             if table is None:
                 return -1
             self._tables.append(table)
@@ -352,7 +362,7 @@ class CollisionChecker:
             inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
             ji, jj = self.bodies[inner].joint, self.bodies[outer].joint
             deps = tuple(range(ji + 1, jj + 1))
-            if len(deps) > 2 or not self._is_link(i) or not self._is_link(j):
+            if len(deps) > 3 or not self._is_link(i) or not self._is_link(j):
                 continue
             # relative motion: the smaller of the two bodies' lever arms about each joint bounds it
             levers = np.array([min(reach[inner] + sum(seg[ji:k]), self._levers[outer, k]) for k in deps])
@@ -360,7 +370,18 @@ class CollisionChecker:
             geometry = b"".join(
                 self.bodies[k].tree.centers.tobytes() + self.bodies[k].tree.radii.tobytes() for k in (i, j)
             )
-            self._pair_table[p] = tabulate((i, j, True), deps, levers, geometry, relative)
+            if len(deps) <= 2:
+                self._pair_table[p] = tabulate((i, j, True), deps, levers, geometry, relative)
+            elif joints[jj].type != "prismatic":  # the outer link's sweep about its joint: two joints left
+                solid = swept_solid(self.bodies[outer].tree, joints[jj].axis)
+                if not solid.tight:
+                    continue
+                measure = functools.partial(self._swept_measure, inner, outer, solid)
+                # the solid reaches a little farther from the joint than the body (slabs, polygons)
+                solid_reach = max(reach[outer], float(np.max(np.linalg.norm(solid.vertices, axis=1))))
+                levers = np.array([min(reach[inner] + sum(seg[ji:k]), sum(seg[k:jj]) + solid_reach) for k in deps[:2]])
+                geometry += f"swept, near {SWEPT_NEAR_SHARE} of {SWEPT_SAMPLES}".encode() + solid.vertices.tobytes()
+                self._pair_table[p] = tabulate((i, j, True), deps[:2], levers, geometry, relative, measure)
         origin = ref_frames[0][:3, 3]
         for o, obs in enumerate(self.obstacles):
             if not obs.robot_link:
@@ -399,6 +420,37 @@ class CollisionChecker:
                 found < 0, -1, ((found >> 32) - first_a << 32) | ((found & 0xFFFFFFFF) - first_b)
             )
         return distance, local
+
+    def _swept_measure(
+        self, inner: int, outer: int, solid: SweptSolid, states: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per state (the outer body's joint at zero), the distance from body `inner` to the solid
+        body `outer` sweeps about its joint (-1 in contact), and no witnesses.
+
+        FCL compares surfaces; a point of the inner body inside the solid counts as contact, so
+        that an inner body (or a part of it) lying wholly inside the solid is not called apart.
+        """
+        model = fcl.BVHModel()
+        model.beginModel(len(solid.vertices), len(solid.triangles))
+        model.addSubModel(solid.vertices, solid.triangles)
+        model.endModel()
+        swept = fcl.CollisionObject(model, fcl.Transform())
+        body = self.bodies[inner]
+        # surfaces apart: each connected piece of the inner body is wholly inside or outside
+        points = [surface_pieces(body.tree.triangles)] if body.tree.triangles is not None else []
+        points += [offset[None, :3, 3] for g, offset in body.shapes if not isinstance(g, fcl.BVHModel)]  # centres
+        points = np.concatenate(points)
+        distance = np.empty(len(states))
+        for s, frames in enumerate(self.joint_frames(states)):
+            to_outer = np.linalg.inv(frames[self.bodies[outer].joint]) @ frames[body.joint]
+            if solid.holds(points @ to_outer[:3, :3].T + to_outer[:3, 3]).any():
+                distance[s] = -1.0
+                continue
+            swept.setTransform(fcl_transform(frames[self.bodies[outer].joint]))
+            mine = self._body_objects(inner, frames)
+            distance[s] = min(fcl.distance(a, swept, _DISTANCE, fcl.DistanceResult()) for a in mine)
+        distance[distance <= 0] = -1.0
+        return distance, np.full(len(states), -1, dtype=np.int64)
 
     def _pair_distances(self, pair: tuple[int, int, bool], states: np.ndarray) -> np.ndarray:
         """FCL distance of a pair at each of the states (in contact: 0 for meshes, -1 for primitives)."""

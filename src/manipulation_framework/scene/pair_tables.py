@@ -9,7 +9,9 @@ sum_k lever_k * |q_k - node_k| is a certified lower bound. Cells where that boun
 zero are tabulated again on a 4x finer grid of their own, and the free ones among those
 sub-cells once more (levels). A state whose bound is positive is free for that pair without
 any other test. Nodes in contact keep a witness, two intersecting triangles: nearby states in
-contact are very often in contact there too, so one triangle test settles them.
+contact are very often in contact there too, so one triangle test settles them. A pair over
+three joints can be tabulated over two of them with the solid its outer link sweeps about the
+third (`swept.py`).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from ..model.cache import cache_dir
 log = logging.getLogger(__name__)
 
 #: a pair is tabulated when its median sampled distance is below this (m): farther pairs are
-#: cleared by the sphere trees near the root already
+#: cleared by the sphere trees near the root already (pairs near only in some poses: a quantile)
 NEAR = 0.03
 #: the grid makes half a cell cost at most this share of the median distance ...
 LOSS_SHARE = 0.5
@@ -94,11 +96,11 @@ class PairTable:
         return bound
 
 
-def grid_size(joints: tuple[int, ...], levers: np.ndarray, median_distance: float) -> int:
+def grid_size(joints: tuple[int, ...], levers: np.ndarray, typical_distance: float) -> int:
     """Nodes per joint so that half a cell moves the pair by at most LOSS_SHARE of its distance."""
     if not joints:
         return 1
-    loss = LOSS_SHARE * max(median_distance, 1e-3)
+    loss = LOSS_SHARE * max(typical_distance, 1e-3)
     need = math.ceil(math.pi * float(np.sum(levers)) / loss)
     return int(np.clip(need, 16, MAX_NODES[len(joints)]))
 
@@ -112,14 +114,20 @@ Measure = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 def pair_table(
-    measure: Measure, joints: tuple[int, ...], levers: np.ndarray, samples: np.ndarray, key: str
+    measure: Measure,
+    joints: tuple[int, ...],
+    levers: np.ndarray,
+    samples: np.ndarray,
+    key: str,
+    near_share: float = 0.5,
 ) -> PairTable | None:
     """The pair's table over `joints`, or None when the pair is not near enough to need one.
 
     `measure(states) -> (distance, witness)` gives, per state, the pair's exact distance
     (<= 0 in contact) and, in contact, two intersecting triangles (else -1); `samples`
-    are the states its nearness is judged on. Both outcomes are cached under `key`, so this
-    runs once per robot.
+    are the states its nearness is judged on: the pair is near when at least `near_share`
+    of them are closer than NEAR (and the pair is not in contact in as many). Both outcomes
+    are cached under `key`, so this runs once per robot.
     """
     if key in _LOADED:  # every checker of a robot asks again: answer from memory
         return _LOADED[key]
@@ -132,10 +140,10 @@ def pair_table(
             return _LOADED[key]
         except (OSError, ValueError, KeyError) as exc:
             log.warning("unreadable pair table %s (%s): building it again", path, exc)
-    median = float(np.median(measure(samples)[0]))
+    typical = float(np.quantile(measure(samples)[0], near_share))
     arrays = {"near": np.zeros(0)}  # "not near": no levels
-    if 0.0 < median < NEAR:
-        arrays = _tabulate(measure, joints, levers, samples.shape[1], grid_size(joints, levers, median))
+    if 0.0 < typical < NEAR:
+        arrays = _tabulate(measure, joints, levers, samples.shape[1], grid_size(joints, levers, typical))
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp.npz")
