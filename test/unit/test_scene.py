@@ -217,6 +217,27 @@ def test_fast_checker_never_calls_a_colliding_state_free(ur5_mbm, name):
     assert 0.05 < exact.mean() < 0.95  # the scene is neither empty nor blocking everything
 
 
+def test_mesh_triangles_against_a_cylinder_decide_as_fcl_does(ur5_mbm):
+    model, body, allowed, chain = ur5_mbm
+    q0 = np.array([0.3, -1.2, 1.4, -1.0, -1.5, 0.2])
+    probe = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    wrist = probe.joint_frames(q0[None])[0][5][:3, 3]  # wrist 3's joint, in the planning frame
+    scene = PlanningScene(body, allowed)
+    # a can standing 6 cm beside wrist 3: small moves of the arm graze it, touch it or clear it
+    can = make_object("can", [(Cylinder(0.03, 0.25), np.eye(4))], transform(None, wrist + [0.0, 0.06, 0.0]))
+    scene.add_object(can)
+    check = CollisionChecker(body, scene.snapshot(), chain)
+    states = q0 + np.random.default_rng(12).uniform(-0.08, 0.08, (1500, chain.dof))
+    exact = np.array([not check.contacts(q) for q in states])
+    assert 0.1 < exact.mean() < 0.9  # both occur
+    assert np.array_equal(check.valid_states(states), exact)
+    # the kernel settles most of the near states itself: few pairs with the can reach FCL
+    frames, suspects, colliding, near = check._kernel.check_states(states)
+    can_index = [o.name for o in check.obstacles].index("can")
+    to_fcl = {s for s, _, other, is_body in suspects.tolist() if other == can_index and not is_body}
+    assert near.sum() > 300 and len(to_fcl) < 0.2 * near.sum()
+
+
 def test_pair_tables_only_certify_pairs_that_are_apart(ur5_mbm):
     model, body, allowed, chain = ur5_mbm
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)

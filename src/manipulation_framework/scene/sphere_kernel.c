@@ -251,7 +251,46 @@ static double triangle_point2(const double v[3][3], const double *c)
     return dist2(c, q);
 }
 
-/* Do the triangles of leaf n (placed by t) touch primitive part p (box or sphere)? */
+static double segments2(const double *p1, const double *q1, const double *p2, const double *q2);
+
+#define CYLINDER_EPS 1e-9 /* m: calls closer than this against a cylinder are left to FCL */
+
+/* Triangle v (cylinder frame: axis z, |z| <= h, radius r) against the solid cylinder: 0 apart, 1 in
+ * contact (a corner inside, or the axis through it), -1 undecided (FCL decides). The cylinder lies
+ * within r of its axis segment, so a triangle farther than that from the segment is apart. */
+static int triangle_cylinder(const double v[3][3], double r, double h)
+{
+    int above = 1, below = 1;
+    for (int i = 0; i < 3; ++i) {
+        above &= v[i][2] > h + CYLINDER_EPS;
+        below &= v[i][2] < -h - CYLINDER_EPS;
+    }
+    if (above || below)
+        return 0;
+    double inner = r - CYLINDER_EPS;
+    for (int i = 0; i < 3; ++i)
+        if (fabs(v[i][2]) < h - CYLINDER_EPS && v[i][0] * v[i][0] + v[i][1] * v[i][1] < inner * inner)
+            return 1;
+    /* where the axis line meets the triangle's plane, if it does inside the triangle */
+    double e1[3], e2[3], n[3];
+    for (int k = 0; k < 3; ++k)
+        e1[k] = v[1][k] - v[0][k], e2[k] = v[2][k] - v[0][k];
+    cross3(e1, e2, n);
+    if (fabs(n[2]) > 1e-12) {
+        double z = dot3(n, v[0]) / n[2], x[3] = {0.0, 0.0, z};
+        if (fabs(z) <= h + CYLINDER_EPS && triangle_point2(v, x) <= 1e-18)
+            return fabs(z) < h - CYLINDER_EPS ? 1 : -1;
+    }
+    const double a[3] = {0.0, 0.0, -h}, b[3] = {0.0, 0.0, h};
+    double d2 = min2(triangle_point2(v, a), triangle_point2(v, b));
+    for (int i = 0; i < 3; ++i)
+        d2 = min2(d2, segments2(a, b, v[i], v[(i + 1) % 3]));
+    double outer = r + CYLINDER_EPS;
+    return d2 > outer * outer ? 0 : -1;
+}
+
+/* Do the triangles of leaf n (placed by t) touch primitive part p (box, sphere or cylinder)? 1: yes
+ * (a contact), 0: no, -1: a triangle is undecided (a cylinder's). */
 static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
 {
     const double *pose = m->part_pose + 12 * p;
@@ -270,6 +309,12 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
             for (int a = 0; a < 3; ++a)  /* into the box frame: R^T d */
                 v[i][a] = pose[a] * d[0] + pose[4 + a] * d[1] + pose[8 + a] * d[2];
         }
+        if (m->part_kind[p] == 1) {
+            int hit = triangle_cylinder(v, size[0], size[1]);
+            if (hit)
+                return hit; /* a contact, or undecided: FCL looks at the whole pair anyway */
+            continue;
+        }
         if (m->part_kind[p] == 0 ? triangle_box(v, size)
                                  : triangle_point2(v, (const double[3]){pose[3], pose[7], pose[11]}) < size[0] * size[0])
             return 1;
@@ -278,14 +323,14 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
 }
 
 /* Does the tree (placed by t) touch part p, by the node test `touches`? 0: no; 1: a leaf
- * touches (FCL decides); 2: a mesh leaf's triangle touches a box or sphere (a contact); 3: no,
+ * touches (FCL decides); 2: a mesh leaf's triangle touches the primitive (a contact); 3: no,
  * but a leaf touched and only its triangles cleared the part (the body grazes it). */
 static inline __attribute__((always_inline)) int tree_touches(const Model *m, const double *t, int root,
                                                               double margin, int p, NodeTest touches)
 {
     int stack[STACK];
     int top = 0, grazed = 0;
-    int exact = margin == 0.0 && (m->part_kind[p] == 0 || m->part_kind[p] == 2);
+    int exact = margin == 0.0 && m->part_kind[p] <= 2; /* box, cylinder, sphere */
     stack[top++] = root;
     while (top) {
         int n = stack[--top];
@@ -296,8 +341,9 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
         if (m->node_l[n] < 0) {
             if (!exact || m->node_tri_count[n] == 0)
                 return 1;
-            if (leaf_triangles_touch(m, t, n, p))
-                return 2;
+            int hit = leaf_triangles_touch(m, t, n, p);
+            if (hit)
+                return hit > 0 ? 2 : 1;
             grazed = 1;
             continue; /* its triangles are clear of the primitive: so is the leaf */
         }
