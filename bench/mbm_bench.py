@@ -4,7 +4,7 @@
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
 and planning + simplification; re-check the final path densely (0.0025 rad) with the exact
 checker and count a success only when that passes. Ours: MotionPlanner (RRTConnect with a
-0.5 rad range, edges sampled every 0.01 rad in batches and refined 4 times near contact,
+0.85 rad range, edges sampled every 0.01 rad in batches and refined 4 times near contact,
 shortcutting). Baseline in the same run: OMPL RRTConnect with a plain python-fcl per-state
 checker and OMPL's own motion validator (0.02 rad) and simplifier. Writes one OMPL
 benchmark log per set to bench/results/mbm_<set>.log.
@@ -32,7 +32,7 @@ from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
-RANGE = 0.5  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad; decisions 18, 31)
+RANGE = 0.85  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad; decisions 18, 31, 42)
 RESOLUTION = 0.01  # rad: our edge samples (docs/decisions.md #25, #34) ...
 REFINEMENT = 4  # ... halved 4 times around samples near contact (to 0.000625 rad)
 DENSE_CHECK = 0.0025  # rad: the exact re-check that decides success, twice as dense as our edges
