@@ -18,6 +18,7 @@ from manipulation_framework.scene.objects import SceneError, UnknownObjectError,
 from manipulation_framework.scene.planning_scene import PlanningScene
 from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
+from manipulation_framework.scene.sphere_kernel import GROUP_FROM, _groups
 from manipulation_framework.scene.swept import swept_solid
 
 MBM = ROOT / "test" / "data" / "mbm"
@@ -370,3 +371,18 @@ def test_planning_scene_yaml(tmp_path):
     assert req.group == "manipulator" and len(req.goal) == 6
     rot = rpy_to_matrix(0, 0, 0)
     assert rot.shape == (3, 3)
+
+
+def test_a_joint_group_sphere_holds_every_capsule_of_its_bodies(ur5_mbm):
+    model, body, allowed, chain = ur5_mbm
+    check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    k = check._kernel
+    joints, spheres, group = _groups(k.body_joint, k.body_capsule)
+    on_joint = np.bincount(k.body_joint)
+    assert np.array_equal(group >= 0, on_joint[k.body_joint] >= GROUP_FROM)  # crowded joints only
+    assert (group >= 0).any()
+    for b in np.nonzero(group >= 0)[0]:
+        centre, radius = spheres[group[b], :3], spheres[group[b], 3]
+        ends, r = k.body_capsule[b, :6].reshape(2, 3), k.body_capsule[b, 6]
+        assert joints[group[b]] == k.body_joint[b]
+        assert np.all(np.linalg.norm(ends - centre, axis=1) + r <= radius)

@@ -33,6 +33,12 @@ typedef struct {
     const int32_t *body_joint; /* B */
     const int32_t *body_root;  /* B */
     const double *body_capsule; /* B x 7: a capsule holding the body's tree: segment ends (joint frame), radius */
+    /* bodies on one joint (the UR wrist 3 carries a dozen) share a sphere that holds them all:
+     * far from it, none of them needs a look */
+    int32_t n_groups;
+    const int32_t *body_group;  /* B: group of the body, -1 none */
+    const int32_t *group_joint; /* G */
+    const double *group_sphere; /* G x 4: centre (joint frame), radius */
     int32_t n_obstacles;
     const uint8_t *check;      /* B x n_obstacles */
     int32_t n_parts;
@@ -720,6 +726,19 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         place(t, c, capsule + 6 * b);
         place(t, c + 3, capsule + 6 * b + 3);
     }
+    /* group spheres, and which parts / bodies they are apart from (decided on first need; without
+     * margins only: with margins each body keeps its own tests) */
+    int groups = g->body || g->pair ? 0 : m->n_groups;
+    double sphere[groups > 0 ? 4 * groups : 1];
+    int8_t part_apart[groups > 0 ? groups * m->n_parts : 1], body_apart[groups > 0 ? groups * m->n_bodies : 1];
+    for (int k = 0; k < groups; ++k) {
+        place(f + 12 * m->group_joint[k], m->group_sphere + 4 * k, sphere + 4 * k);
+        sphere[4 * k + 3] = m->group_sphere[4 * k + 3];
+    }
+    if (groups) {
+        memset(part_apart, -1, sizeof part_apart);
+        memset(body_apart, -1, sizeof body_apart);
+    }
     for (int b = 0; b < m->n_bodies; ++b) {
         const double *t = f + 12 * m->body_joint[b];
         const uint8_t *check = m->check + (long)b * m->n_obstacles;
@@ -729,11 +748,21 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         place(t, m->node_c + 3 * root, w);
         double reach = m->node_r[root] + margin;
         memset(touched, 0, sizeof touched);
+        int group = groups ? m->body_group[b] : -1;
         for (int p = 0; p < m->n_parts; ++p) {
             int o = m->part_owner[p];
             if (!check[o] || touched[o])
                 continue;
             const double *bound = m->part_bound + 4 * p;
+            if (group >= 0) {
+                int8_t *apart = part_apart + group * m->n_parts + p;
+                if (*apart < 0) {
+                    double r = sphere[4 * group + 3] + bound[3];
+                    *apart = dist2(sphere + 4 * group, bound) >= r * r;
+                }
+                if (*apart)
+                    continue;
+            }
             double r = reach + bound[3];
             if (dist2(w, bound) >= r * r)
                 continue;
@@ -772,6 +801,16 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         const double *ta = f + 12 * m->body_joint[a];
         const double *tb = f + 12 * m->body_joint[b];
         double margin = g->pair ? g->pair[p] : 0.0;
+        int group = groups ? m->body_group[b] : -1;
+        if (group >= 0 && group != m->body_group[a]) {
+            int8_t *apart = body_apart + group * m->n_bodies + a;
+            if (*apart < 0) {
+                double r = sphere[4 * group + 3] + m->body_capsule[7 * a + 6];
+                *apart = point_segment2(sphere + 4 * group, capsule + 6 * a, capsule + 6 * a + 3) >= r * r;
+            }
+            if (*apart)
+                continue;
+        }
         if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
                            margin))
             continue;

@@ -62,6 +62,10 @@ class _Model(ctypes.Structure):
         ("body_joint", _P),
         ("body_root", _P),
         ("body_capsule", _P),
+        ("n_groups", ctypes.c_int32),
+        ("body_group", _P),
+        ("group_joint", _P),
+        ("group_sphere", _P),
         ("n_obstacles", ctypes.c_int32),
         ("check", _P),
         ("n_parts", ctypes.c_int32),
@@ -203,6 +207,10 @@ class KernelModel:
         m.n_bodies = len(self.body_joint)
         m.body_joint, m.body_root = arr(self.body_joint, i32), arr(self.body_root, i32)
         m.body_capsule = arr(self.body_capsule, f64)
+        group_joint, group_sphere, body_group = _groups(self.body_joint, self.body_capsule)
+        m.n_groups = len(group_joint)
+        m.body_group, m.group_joint = arr(body_group, i32), arr(group_joint, i32)
+        m.group_sphere = arr(group_sphere, f64)
         m.n_obstacles = self.check.shape[1]
         m.check = arr(self.check, np.uint8)
         m.n_parts = len(self.part_kind)
@@ -366,3 +374,27 @@ def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:
     rows = out[:, :width][mask]
     states_of = np.repeat(np.arange(len(counts), dtype=np.int32), counts)
     return np.column_stack([states_of, rows])
+
+
+#: joints carrying at least this many bodies get a group sphere (fewer: their own tests are cheaper)
+GROUP_FROM = 3
+
+
+def _groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Group joints (G,), spheres holding each group's capsules (G, 4: centre, radius) and each
+    body's group (B,), -1 for bodies on joints with fewer than GROUP_FROM bodies."""
+    body_joint = np.asarray(body_joint, dtype=int)
+    joints, counts = np.unique(body_joint, return_counts=True) if len(body_joint) else (np.zeros(0, int), [])
+    joints = joints[np.asarray(counts) >= GROUP_FROM]
+    body_group = np.full(len(body_joint), -1)
+    spheres = np.zeros((len(joints), 4))
+    for k, joint in enumerate(joints):
+        members = np.nonzero(body_joint == joint)[0]
+        ends = capsules[members, :6].reshape(-1, 3)
+        lo, hi = ends.min(axis=0), ends.max(axis=0)
+        centre = 0.5 * (lo + hi)
+        reach = np.linalg.norm(capsules[members, :6].reshape(-1, 2, 3) - centre, axis=2).max(axis=1)
+        spheres[k, :3] = centre
+        spheres[k, 3] = float(np.max(reach + capsules[members, 6])) * (1 + 1e-9) + 1e-9
+        body_group[members] = k
+    return joints, spheres, body_group
