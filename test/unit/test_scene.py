@@ -373,14 +373,14 @@ def test_planning_scene_yaml(tmp_path):
     assert rot.shape == (3, 3)
 
 
-def test_a_joint_group_sphere_holds_every_capsule_of_its_bodies(ur5_mbm):
-    model, body, allowed, chain = ur5_mbm
-    check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+def test_a_joint_group_sphere_holds_every_capsule_of_its_bodies(ur10):
+    cell, body, allowed = ur10
+    check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), cell.group("manipulator").chain)
     k = check._kernel
     joints, spheres, group = _groups(k.body_joint, k.body_capsule)
     on_joint = np.bincount(k.body_joint)
     assert np.array_equal(group >= 0, on_joint[k.body_joint] >= GROUP_FROM)  # crowded joints only
-    assert (group >= 0).any()
+    assert (group >= 0).any()  # the wrist carries the gripper's links
     for b in np.nonzero(group >= 0)[0]:
         centre, radius = spheres[group[b], :3], spheres[group[b], 3]
         ends, r = k.body_capsule[b, :6].reshape(2, 3), k.body_capsule[b, 6]
