@@ -9,6 +9,7 @@ the third joint, and that can be tabulated over two joints like any other pair.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -56,6 +57,11 @@ class SweptSolid:
 
 def swept_solid(tree: SphereTree, axis: np.ndarray) -> SweptSolid:
     """The solid the tree's geometry (its mesh triangles and its solid leaves) sweeps turning about `axis`."""
+    return _swept(tree, tuple(float(x) for x in axis))
+
+
+@functools.lru_cache(maxsize=256)  # every checker of a robot asks again (trees are shared)
+def _swept(tree: SphereTree, axis: tuple[float, ...]) -> SweptSolid:
     axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     # intervals along the axis and the largest distance from it: a triangle's distance from the
     # axis is convex over it, so its corners bound it; a solid leaf is bounded by its sphere
@@ -85,6 +91,8 @@ def swept_solid(tree: SphereTree, axis: np.ndarray) -> SweptSolid:
     vertices, triangles = _revolve(axis, edges, radius)
     centroid = tree.centers[tree.leaves].mean(axis=0)
     centre_offset = float(np.linalg.norm(centroid - (centroid @ axis) * axis))
+    for shared in (axis, edges, radius, vertices, triangles):
+        shared.setflags(write=False)
     return SweptSolid(axis, edges, radius, vertices, triangles, centre_offset)
 
 
