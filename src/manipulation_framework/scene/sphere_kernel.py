@@ -316,21 +316,17 @@ class KernelModel:
         if self._scratch is None or len(self._scratch["t"]) < capacity:
             self._scratch = self._edge_buffers(max(capacity, 1024))
         buf = self._scratch
-        ends = [np.ascontiguousarray(x, dtype=np.float64) for x in (a, b)]
-        margins = [None if x is None else np.ascontiguousarray(x, dtype=np.float64) for x in near]
+        # copied into buffers whose addresses are known: cheaper than an address per call
+        buf["a"][:], buf["b"][:] = a, b
+        margins = []
+        for value, name in zip(near, ("near_body", "near_pair")):
+            if value is not None:
+                buf[name][:] = value
+            margins.append(None if value is None else buf["addresses"][name])
         resume = buf["resume"]
         resume[:] = 0
-        args = (
-            buf["model"],
-            ends[0].ctypes.data,
-            ends[1].ctypes.data,
-            steps,
-            int(split),
-            refine,
-            None if margins[0] is None else margins[0].ctypes.data,
-            None if margins[1] is None else margins[1].ctypes.data,
-            *buf["pointers"],
-        )
+        args = (buf["model"], buf["addresses"]["a"], buf["addresses"]["b"], steps, int(split), refine, *margins)
+        args += buf["pointers"]
         decided = 0
         while True:
             n = buf["edge"](*args)
@@ -358,9 +354,14 @@ class KernelModel:
             "counts": np.empty(size, dtype=np.int32),
             "near": np.empty(size, dtype=np.uint8),
             "resume": np.zeros(4, dtype=np.int32),
+            "a": np.empty(len(self.prismatic)),
+            "b": np.empty(len(self.prismatic)),
+            "near_body": np.empty(max(model.n_bodies, 1)),
+            "near_pair": np.empty(max(model.n_pairs, 1)),
         }
-        buf["pointers"] = [buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near")]
-        buf["pointers"] += [per_state, size, buf["resume"].ctypes.data]
+        buf["pointers"] = tuple(buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near"))
+        buf["pointers"] += (per_state, size, buf["resume"].ctypes.data)
+        buf["addresses"] = {k: buf[k].ctypes.data for k in ("a", "b", "near_body", "near_pair")}
         buf["model"], buf["edge"] = ctypes.byref(model), library().mf_edge
         return buf
 
