@@ -300,6 +300,8 @@ class CollisionChecker:
             body_joint=np.array([b.joint for b in self.bodies]),
             body_root=np.array(body_roots),
             body_capsule=np.array([capsule(b.tree) for b in self.bodies]).reshape(-1, 7),
+            body_levers=self._levers,
+            pair_levers=self._pair_levers,
             check=self._check,
             part_kind=np.array(kinds),
             part_owner=np.array(owners),
@@ -603,7 +605,7 @@ class CollisionChecker:
         """motion_valid's samples and refinement in kernel rounds, FCL on each round's suspects;
         None when the edge needs more states than the kernel's buffers hold."""
         split = steps >= SPLIT_EDGES_FROM
-        return self._kernel.check_edge(a, b, steps, split, refine, self._margins((b - a) / steps), self._any_contact)
+        return self._kernel.check_edge(a, b, steps, split, refine, self._any_contact)  # margins: from the levers
 
     def _any_contact(self, frames: np.ndarray, suspects: np.ndarray) -> bool:
         """Is some suspect row (state, body, other, is_body) a contact by FCL?"""

@@ -81,6 +81,10 @@ typedef struct {
     const int32_t *pair_table;    /* n_pairs: table of each body pair, -1 none */
     const int32_t *bo_table;      /* B x n_obstacles: table of each body / static link pair, -1 none */
     int32_t tri_budget;           /* triangle pairs tested per mesh pair before it goes to FCL */
+    /* how far a joint's turn can move each body (B x dof) and each pair's bodies relative to each
+     * other (n_pairs x dof), m per rad: an edge's near margins are half of what its step moves */
+    const double *body_levers;
+    const double *pair_levers;
 } Model;
 
 #define STACK 2048
@@ -907,14 +911,26 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
  * is in collision for certain, -2 when `capacity` states are not enough, else the number of
  * states checked so far; resume[3] is 1 when it paused and 0 when the edge is done. t[],
  * frames, suspect rows and counts are kept per state, as mf_check writes them. */
-int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine,
-            const double *near_body, const double *near_pair, double *t, double *frames, int32_t *out,
-            int32_t *counts, uint8_t *near, int per_state, int capacity, int32_t *resume)
+int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, double *t,
+            double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state, int capacity,
+            int32_t *resume)
 {
     if (m->dof > 64 || steps + 1 > capacity)
         return -2;
     int round = resume[0], n = resume[1], first = resume[2];
     int nb = m->n_bodies, np_ = m->n_pairs, rounds_main = split ? 2 : 1;
+    /* near margins: half of what the step to the next sample can move a body or a pair */
+    double step[64], near_margin[nb + np_ > 0 ? nb + np_ : 1];
+    for (int k = 0; k < m->dof; ++k)
+        step[k] = fabs(b[k] - a[k]) / steps;
+    for (int i = 0; i < nb + np_; ++i) {
+        const double *lever = i < nb ? m->body_levers + (long)i * m->dof : m->pair_levers + (long)(i - nb) * m->dof;
+        double sum = 0.0;
+        for (int k = 0; k < m->dof; ++k)
+            sum += lever[k] * step[k];
+        near_margin[i] = 0.5 * sum;
+    }
+    const double *near_body = nb ? near_margin : NULL, *near_pair = np_ ? near_margin + nb : NULL;
     resume[3] = 0;
     if (round == 0) { /* lay out the main samples: the end and every eighth back from it, then the rest */
         int laid = 0;

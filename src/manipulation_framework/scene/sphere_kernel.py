@@ -98,6 +98,8 @@ class _Model(ctypes.Structure):
         ("pair_table", _P),
         ("bo_table", _P),
         ("tri_budget", ctypes.c_int32),
+        ("body_levers", _P),
+        ("pair_levers", _P),
     ]
 
 
@@ -137,7 +139,7 @@ def library() -> ctypes.CDLL:
         lib.mf_check.argtypes += [_P, _P, _P, _P, ctypes.c_int]
         lib.mf_edge.restype = ctypes.c_int
         lib.mf_edge.argtypes = [ctypes.POINTER(_Model), _P, _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
-        lib.mf_edge.argtypes += [_P] * 7 + [ctypes.c_int, ctypes.c_int, _P]
+        lib.mf_edge.argtypes += [_P] * 5 + [ctypes.c_int, ctypes.c_int, _P]
         lib.mf_witness.restype = ctypes.c_int64
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         _LIB = lib
@@ -181,6 +183,8 @@ class KernelModel:
     bo_table: np.ndarray | None = None  # (B, O) table index or -1
     table_tri: np.ndarray | None = None  # (T, 2) first triangle of each table's two trees
     tri_budget: int = TRI_BUDGET
+    body_levers: np.ndarray | None = None  # (B, dof) m per rad a joint's turn can move each body
+    pair_levers: np.ndarray | None = None  # (pairs, dof) ... each pair relative to each other
     _keep: list = field(default_factory=list, repr=False)
     _struct: _Model | None = field(default=None, repr=False)
     _scratch: dict | None = field(default=None, repr=False)  # check_edge's buffers, reused
@@ -247,6 +251,10 @@ class KernelModel:
         m.pair_table = arr(no_pair if self.pair_table is None else self.pair_table, i32)
         m.bo_table = arr(no_bo if self.bo_table is None else self.bo_table, i32)
         m.tri_budget = self.tri_budget
+        dof = len(self.prismatic)
+        no_levers = np.zeros((len(self.body_joint), dof)), np.zeros((len(self.pair_a), dof))
+        m.body_levers = arr(no_levers[0] if self.body_levers is None else self.body_levers, f64)
+        m.pair_levers = arr(no_levers[1] if self.pair_levers is None else self.pair_levers, f64)
         self._struct = m
         return m
 
@@ -305,7 +313,6 @@ class KernelModel:
         steps: int,
         split: bool,
         refine: int,
-        near: tuple[np.ndarray | None, np.ndarray | None],
         contact: Callable[[np.ndarray, np.ndarray], bool],
     ) -> bool | None:
         """motion_valid's samples of the edge a -> b and their refinement, in rounds (see mf_edge):
@@ -316,17 +323,10 @@ class KernelModel:
         if self._scratch is None or len(self._scratch["t"]) < capacity:
             self._scratch = self._edge_buffers(max(capacity, 1024))
         buf = self._scratch
-        # copied into buffers whose addresses are known: cheaper than an address per call
-        buf["a"][:], buf["b"][:] = a, b
-        margins = []
-        for value, name in zip(near, ("near_body", "near_pair")):
-            if value is not None:
-                buf[name][:] = value
-            margins.append(None if value is None else buf["addresses"][name])
+        buf["a"][:], buf["b"][:] = a, b  # into buffers whose addresses are known
         resume = buf["resume"]
         resume[:] = 0
-        args = (buf["model"], buf["addresses"]["a"], buf["addresses"]["b"], steps, int(split), refine, *margins)
-        args += buf["pointers"]
+        args = (buf["model"], buf["ends"][0], buf["ends"][1], steps, int(split), refine, *buf["pointers"])
         decided = 0
         while True:
             n = buf["edge"](*args)
@@ -356,12 +356,10 @@ class KernelModel:
             "resume": np.zeros(4, dtype=np.int32),
             "a": np.empty(len(self.prismatic)),
             "b": np.empty(len(self.prismatic)),
-            "near_body": np.empty(max(model.n_bodies, 1)),
-            "near_pair": np.empty(max(model.n_pairs, 1)),
         }
         buf["pointers"] = tuple(buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near"))
         buf["pointers"] += (per_state, size, buf["resume"].ctypes.data)
-        buf["addresses"] = {k: buf[k].ctypes.data for k in ("a", "b", "near_body", "near_pair")}
+        buf["ends"] = (buf["a"].ctypes.data, buf["b"].ctypes.data)
         buf["model"], buf["edge"] = ctypes.byref(model), library().mf_edge
         return buf
 
