@@ -118,10 +118,11 @@ class RememberedEdges:
 
     def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Is the edge a -> b free?"""
-        key = a.tobytes() + b.tobytes()
-        if key not in self._seen:
-            self._remember(a, b, self._valid(a, b))
-        return self._seen[key]
+        free = self._seen.get(a.tobytes() + b.tobytes())
+        if free is None:
+            free = self._valid(a, b)
+            self._remember(a, b, free)
+        return free
 
     def cover(self, a: np.ndarray, b: np.ndarray) -> None:
         """Remember a -> b as free without a check: its samples are those of an edge found free."""

@@ -930,7 +930,6 @@ int mf_edge(const Model *m, const double *a, const double *b, int steps, int spl
             sum += lever[k] * step[k];
         near_margin[i] = 0.5 * sum;
     }
-    const double *near_body = nb ? near_margin : NULL, *near_pair = np_ ? near_margin + nb : NULL;
     resume[3] = 0;
     if (round == 0) { /* lay out the main samples: the end and every eighth back from it, then the rest */
         int laid = 0;
@@ -943,14 +942,12 @@ int mf_edge(const Model *m, const double *a, const double *b, int steps, int spl
         n = first = 0;
     }
     double scaled[nb + np_ > 0 ? nb + np_ : 1];
-    Margins g = {NULL, NULL, near_body ? scaled : NULL, near_pair ? scaled + nb : NULL};
+    Margins g = {NULL, NULL, nb ? scaled : NULL, np_ ? scaled + nb : NULL};
     for (; round < rounds_main + refine; ++round) {
         int level = round - rounds_main + 1; /* refinement level, < 1 for the main rounds */
         double factor = level > 0 ? 1.0 / (double)(1 << level) : 1.0;
-        for (int k = 0; k < nb && near_body; ++k)
-            scaled[k] = near_body[k] * factor;
-        for (int k = 0; k < np_ && near_pair; ++k)
-            scaled[nb + k] = near_pair[k] * factor;
+        for (int k = 0; k < nb + np_; ++k)
+            scaled[k] = near_margin[k] * factor;
         int begin = n, end;
         if (level <= 0) {
             end = split && round == 0 ? steps / 8 + 1 : steps + 1; /* the first round holds every eighth */
