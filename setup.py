@@ -7,4 +7,5 @@ setup(
     version="0.1.0",
     packages=find_packages("src"),
     package_dir={"": "src"},
+    package_data={"manipulation_framework": ["scene/*.c", "planning/*.c"]},  # compiled on first use
 )

@@ -3,10 +3,11 @@
 
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
 and planning + simplification; re-check the final path densely (0.0025 rad) with the exact
-checker and count a success only when that passes. Ours: MotionPlanner (RRTConnect with a
-0.85 rad range, edges sampled every 0.01 rad in batches and refined 4 times near contact,
-shortcutting). Baseline in the same run: OMPL RRTConnect with a plain python-fcl per-state
-checker and OMPL's own motion validator (0.02 rad) and simplifier. Writes one OMPL
+checker and count a success only when that passes. Ours: MotionPlanner (CompiledRRTConnect,
+RRT-Connect in C over the kernel's edge check, with a 0.6 rad range; edges sampled every
+0.01 rad and refined 4 times near contact; shortcutting). Baseline in the same run: OMPL
+RRTConnect with a plain python-fcl per-state checker and OMPL's own motion validator (0.02
+rad) and simplifier. Writes one OMPL
 benchmark log per set to bench/results/mbm_<set>.log.
 
 Usage:  python bench/mbm_bench.py [--problems 100] [--sets table_pick box bookshelf_small]
@@ -32,7 +33,8 @@ from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
-RANGE = 0.85  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad; decisions 18, 31, 42)
+PLANNER = "CompiledRRTConnect"  # decision 46
+RANGE = 0.6  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad; decisions 18, 31, 42, 46)
 RESOLUTION = 0.01  # rad: our edge samples (docs/decisions.md #25, #34) ...
 REFINEMENT = 4  # ... halved 4 times around samples near contact (to 0.000625 rad)
 DENSE_CHECK = 0.0025  # rad: the exact re-check that decides success, twice as dense as our edges
@@ -82,8 +84,9 @@ def length(path) -> float:
 
 
 def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
-    ours, base = PlannerRuns("geometric_RRTConnect_ours"), PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
+    ours, base = PlannerRuns(f"{PLANNER}_ours"), PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
     params = PlanningParams(
+        planner_id=PLANNER,
         planning_time=BUDGET,
         planner_settings={"range": RANGE},
         longest_valid_segment=RESOLUTION,

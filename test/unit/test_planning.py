@@ -276,3 +276,71 @@ def test_remembered_edges_answer_both_directions_from_memory():
     assert not edges(b, c) and not edges(c, b) and len(calls) == 2  # blocked answers too
     edges.cover(a, c)  # covered without a check
     assert edges(c, a) and len(calls) == 2
+
+
+# ---- the compiled RRT-Connect ------------------------------------------------------------------
+
+
+def compiled_params(**overrides) -> PlanningParams:
+    settings = dict(planner_id="CompiledRRTConnect", planning_time=2.0, random_seed=3, simplify=False)
+    settings.update(overrides)
+    return PlanningParams(**settings)
+
+
+def test_compiled_rrt_connect_plans_around_the_wall(context):
+    context.params = compiled_params(planner_settings={"range": 0.4})
+    checker = context.checker()
+    assert not checker.motion_valid(HOME, GOAL, 0.02)
+    result = MotionPlanner(checker, context.params).plan(HOME, GOAL[None])
+    assert result, result.message
+    path = result.path
+    assert np.array_equal(path[0], HOME) and np.array_equal(path[-1], GOAL)
+    assert len(path) > 2 and np.all(np.linalg.norm(np.diff(path, axis=0), axis=1) <= 0.4 + 1e-9)  # range
+    assert np.all(context.group.chain.within_limits(path))
+    assert densely_free(context, path)  # continuous checks, denser than the planner's 0.02 rad samples
+    # shortened, it stays free and gets shorter
+    context.params = compiled_params(planner_settings={"range": 0.4}, simplify=True)
+    short = MotionPlanner(checker, context.params).plan(HOME, GOAL[None])
+    assert short and densely_free(context, short.path) and path_length(short.path) < path_length(path)
+
+
+def test_compiled_rrt_connect_reaches_one_of_several_goals(context, cell):
+    # all goals root the goal tree at once; the path ends exactly at one of them
+    other = HOME.copy()
+    other[0] = -1.0
+    goals = np.stack([GOAL, other, GOAL + np.array([0.0, 0.2, 0.0, 0.0, 0.0, 0.0])])
+    result = MotionPlanner(context.checker(), compiled_params()).plan(HOME, goals)
+    assert result, result.message
+    assert np.array_equal(result.path[-1], goals[result.goal_index])
+
+
+def test_compiled_rrt_connect_reports_what_it_cannot_do(context, cell):
+    checker = context.checker()
+    unknown = MotionPlanner(checker, compiled_params(planner_settings={"goal_bias": 0.1})).plan(HOME, GOAL[None])
+    assert unknown.code == Code.FAILURE and "goal_bias" in unknown.message and "range" in unknown.message
+    bad_range = MotionPlanner(checker, compiled_params(planner_settings={"range": -1.0})).plan(HOME, GOAL[None])
+    assert bad_range.code == Code.FAILURE and "range must be > 0" in bad_range.message
+    continuous = MotionPlanner(checker, compiled_params(continuous_motion_check=0.02)).plan(HOME, GOAL[None])
+    assert continuous.code == Code.FAILURE and "continuous_motion_check" in continuous.message
+    # trees full before they meet: no path, and it says so without waiting for the budget
+    full = MotionPlanner(checker, compiled_params(planner_settings={"max_states": 2, "range": 0.1})).plan(
+        HOME, GOAL[None]
+    )
+    assert full.code == Code.PLANNING_FAILED and "CompiledRRTConnect found no path" in full.message
+    assert full.planning_time < 1.0
+    # 2 ms cannot take 0.02 rad steps around the wall: out of time, and it says so
+    params = compiled_params(planning_time=0.002, planner_settings={"range": 0.02})
+    late = MotionPlanner(checker, params).plan(HOME, GOAL[None])
+    assert late.code == Code.TIMED_OUT and late.planning_time >= 0.002
+
+
+def test_compiled_rrt_connect_surfaces_an_edge_check_error(context):
+    # an exception cannot cross the C search: it ends the search and comes back as a failure
+    checker = context.checker()
+
+    def broken(frames, suspects):
+        raise RuntimeError("FCL went away")
+
+    checker._any_contact = broken
+    result = MotionPlanner(checker, compiled_params()).plan(HOME, GOAL[None])
+    assert result.code == Code.FAILURE and "FCL went away" in result.message

@@ -1,5 +1,6 @@
 """Planning scene: updates, attach/detach, clone isolation, OctoMap, and the checker's exactness."""
 
+import ctypes
 import dataclasses
 import threading
 
@@ -346,6 +347,29 @@ def test_edge_rounds_in_the_kernel_agree_with_state_batches(ur5_mbm):
     in_batches = [check.motion_valid(x, y, 0.01, refine=4) for x, y in edges]
     assert in_rounds == in_batches
     assert 0.1 < np.mean(in_rounds) < 0.9  # both outcomes occur
+
+
+def test_compiled_edge_check_agrees_with_motion_valid(ur5_mbm):
+    # the C whole-edge check of compiled planners (its own buffers, growth, FCL callback) answers
+    # every edge as motion_valid does, including edges long enough to need bigger buffers
+    model, body, allowed, chain = ur5_mbm
+    doc = load_planning_scene(MBM / "bookshelf_small_scene0001.yaml")
+    scene = PlanningScene(body, allowed)
+    for obj in doc.objects:
+        scene.add_object(obj)
+    check = CollisionChecker(body, scene.snapshot(), chain)
+    q = chain.random_configurations(800, np.random.default_rng(4))
+    edges = [(x, x + f * (y - x)) for (x, y), f in zip(zip(q[::2], q[1::2]), np.tile([0.1, 0.3, 1.0], 200))]
+    compiled = check.edge_check(0.005, refine=4)
+    motion_free = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)(compiled.function)
+    in_c = [motion_free(compiled.pointer, x.ctypes.data, y.ctypes.data) for x, y in edges]
+    in_python = [check.motion_valid(x, y, 0.005, refine=4) for x, y in edges]
+    assert in_c == [int(free) for free in in_python]
+    assert 0.1 < np.mean(in_python) < 0.9  # both outcomes occur
+    stats = compiled.stats()
+    assert stats["edges"] == len(edges) and stats["contact_calls"] > 0  # FCL decided some suspects
+    compiled.close()
+    compiled.close()  # idempotent
 
 
 def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):

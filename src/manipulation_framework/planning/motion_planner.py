@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import logging
 import math
+import random
 import time
+from collections.abc import Callable
 
 import numpy as np
 from ompl import base as ob
@@ -14,9 +16,10 @@ from ompl import util as ou
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..scene.collision import CollisionChecker
+from .compiled_planners import COMPILED_PLANNERS, PlannerError
 from .params import PlanningParams
 from .paths import path_length
-from .planners import NEEDS_LAST_VALID, make_planner, planner_name
+from .planners import NEEDS_LAST_VALID, PLANNERS, make_planner, planner_name
 from .result import PlanResult
 from .shortcut import RememberedEdges, shorten
 
@@ -87,7 +90,7 @@ class MotionPlanner:
             return PlanResult(code, "no usable goal: " + ("; ".join(reasons) or "none given"))
         try:
             path, attempts_time, simplify_time = self._solve(start, goals[usable])
-        except (UnknownNameError, ConfigError) as exc:
+        except (UnknownNameError, ConfigError, PlannerError) as exc:
             return PlanResult(Code.FAILURE, str(exc))
         if path is None:
             return PlanResult(
@@ -163,7 +166,7 @@ class MotionPlanner:
 
     def _solve(self, start: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray | None, float, float]:
         """The shortest path over the attempts (simplified when asked), the time spent, and its simplifying part."""
-        p, dof = self.params, self.chain.dof
+        p = self.params
         _seed_once(p.random_seed)
         t0 = time.perf_counter()
         simplify_time = 0.0
@@ -179,6 +182,42 @@ class MotionPlanner:
         if edges(start, goals[0]):
             return np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0
         space, limits = self._space(start, goals)
+        name = planner_name(p.planner_id)
+        if name not in COMPILED_PLANNERS and name not in PLANNERS:
+            known = ", ".join(sorted([*PLANNERS.names(), *COMPILED_PLANNERS.names()]))
+            raise UnknownNameError(f"unknown planner {p.planner_id!r} (known: {known})")
+        if name in COMPILED_PLANNERS:
+            search, done = self._compiled_search(name, edges, start, goals, limits)
+        else:
+            search, done = self._ompl_search(space, edges, start, goals, limits), lambda: None
+        best = None
+        try:
+            for _ in range(p.num_planning_attempts):
+                states = search()
+                if states is None:
+                    continue
+                if p.simplify:
+                    t_s = time.perf_counter()
+                    # shortcut points on segment samples; the continuous check also spaces its
+                    # samples by the displacement bound, so there they cannot be predicted
+                    resolution = None if p.continuous_motion_check else p.longest_valid_segment
+                    states = shorten(states, edges, p.simplify_time, p.random_seed, resolution)
+                    simplify_time += time.perf_counter() - t_s
+                # the returned path must pass the edge check itself, whatever the planner did
+                if not all(edges(a, b) for a, b in zip(states[:-1], states[1:])):
+                    log.warning("%s returned a path that fails the edge check; attempt dropped", p.planner_id)
+                    continue
+                if best is None or path_length(states) < path_length(best):
+                    best = states
+        finally:
+            done()
+        return best, time.perf_counter() - t0, simplify_time
+
+    def _ompl_search(
+        self, space: ob.RealVectorStateSpace, edges: RememberedEdges, start: np.ndarray, goals: np.ndarray, limits
+    ) -> Callable[[], np.ndarray | None]:
+        """One OMPL planner attempt per call: its path (N, dof), or None."""
+        p, dof = self.params, self.chain.dof
         ss = og.SimpleSetup(space)
         si = ss.getSpaceInformation()
         if planner_name(p.planner_id) in NEEDS_LAST_VALID:
@@ -203,32 +242,47 @@ class MotionPlanner:
             goal.addState(state)  # OMPL keeps a copy
         goal.setThreshold(p.goal_joint_tolerance)
         ss.setGoal(goal)
-        best = None
-        for _ in range(p.num_planning_attempts):
+
+        def attempt() -> np.ndarray | None:
             ss.clear()
             ss.setPlanner(make_planner(p.planner_id, si, p.planner_settings))
-            solved = ss.solve(p.planning_time)
-            if not solved or not ss.haveExactSolutionPath():
-                continue
+            if not ss.solve(p.planning_time) or not ss.haveExactSolutionPath():
+                return None
             path = ss.getSolutionPath()
-            states = np.array([[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())])
-            if p.simplify:
-                t_s = time.perf_counter()
-                # shortcut points on segment samples; the continuous check also spaces its
-                # samples by the displacement bound, so there they cannot be predicted
-                resolution = None if p.continuous_motion_check else p.longest_valid_segment
-                states = shorten(states, edges, p.simplify_time, p.random_seed, resolution)
-                simplify_time += time.perf_counter() - t_s
-            # the returned path must pass the edge check itself, whatever the planner did
-            if not all(edges(a, b) for a, b in zip(states[:-1], states[1:])):
-                log.warning("%s returned a path that fails the edge check; attempt dropped", p.planner_id)
-                continue
-            if best is None or path_length(states) < path_length(best):
-                best = states
-        return best, time.perf_counter() - t0, simplify_time
+            return np.array([[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())])
+
+        return attempt
+
+    def _compiled_search(
+        self, name: str, edges: RememberedEdges, start: np.ndarray, goals: np.ndarray, limits: np.ndarray
+    ) -> tuple[Callable[[], np.ndarray | None], Callable[[], None]]:
+        """One compiled planner attempt per call (its path or None), and what frees its edge check."""
+        p = self.params
+        if p.continuous_motion_check is not None:
+            raise ConfigError(f"{p.planner_id} checks sampled edges only: set continuous_motion_check to null")
+        planner = COMPILED_PLANNERS.get(name).from_settings(p.planner_settings)
+        check = self.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement)
+
+        def attempt() -> np.ndarray | None:
+            path, stats = planner.solve(check, start, goals, limits, p.planning_time, _next_seed(p.random_seed))
+            log.debug("%s: %s", p.planner_id, stats)
+            if path is not None:
+                for a, b in zip(path[:-1], path[1:]):
+                    edges.cover(a, b)  # checked by the compiled edge check, which is motion_valid's
+            return path
+
+        return attempt, check.close
 
 
 _SEEDED: list[int] = []
+_SEEDS: list[random.Random] = []
+
+
+def _next_seed(seed: int | None) -> int:
+    """A seed per compiled search, from one generator per process (seeded by the first plan's random_seed)."""
+    if not _SEEDS:
+        _SEEDS.append(random.Random(seed))
+    return _SEEDS[0].getrandbits(64)
 
 
 def _seed_once(seed: int | None) -> None:

@@ -25,7 +25,7 @@ from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .pair_tables import SAMPLES, PairTable, pair_table, table_key
 from .planning_scene import SceneState
 from .robot_body import RobotBody
-from .sphere_kernel import KernelModel
+from .sphere_kernel import EdgeCheck, KernelModel
 from .sphere_trees import SphereTree, shapes_tree, tree_digest
 from .swept import SweptSolid, surface_pieces, swept_solid
 
@@ -606,6 +606,11 @@ class CollisionChecker:
         None when the edge needs more states than the kernel's buffers hold."""
         split = steps >= SPLIT_EDGES_FROM
         return self._kernel.check_edge(a, b, steps, split, refine, self._any_contact)  # margins: from the levers
+
+    def edge_check(self, resolution: float, refine: int = REFINE_NEAR_CONTACT, parallel: bool = True) -> EdgeCheck:
+        """motion_valid (sampled, without max_displacement) as a C function for compiled planners;
+        `parallel`: each edge's rounds of states are checked on all cores."""
+        return self._kernel.edge_check(resolution, refine, SPLIT_EDGES_FROM, self._any_contact, parallel)
 
     def _any_contact(self, frames: np.ndarray, suspects: np.ndarray) -> bool:
         """Is some suspect row (state, body, other, is_body) a contact by FCL?"""

@@ -883,10 +883,10 @@ static int compare_doubles(const void *x, const void *y)
  * of them is in collision for certain (the states not yet started then are skipped). */
 static int check_edge_states(const Model *m, const double *a, const double *b, const double *t, int first, int count,
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
-                             int per_state)
+                             int per_state, int parallel)
 {
     int blocked = 0;
-#pragma omp parallel for schedule(dynamic, 4) if (count >= 16)
+#pragma omp parallel for schedule(dynamic, 4) if (parallel && count >= 16)
     for (int i = first; i < first + count; ++i) {
         if (__atomic_load_n(&blocked, __ATOMIC_RELAXED)) {
             counts[i] = 0, near[i] = 0;
@@ -910,10 +910,11 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
  * the round, 0) carries the position between calls and starts zeroed. Returns -1 when a state
  * is in collision for certain, -2 when `capacity` states are not enough, else the number of
  * states checked so far; resume[3] is 1 when it paused and 0 when the edge is done. t[],
- * frames, suspect rows and counts are kept per state, as mf_check writes them. */
+ * frames, suspect rows and counts are kept per state, as mf_check writes them. A round's
+ * states are checked by several threads when `parallel` is set. */
 int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, double *t,
             double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state, int capacity,
-            int32_t *resume)
+            int32_t *resume, int parallel)
 {
     if (m->dof > 64 || steps + 1 > capacity)
         return -2;
@@ -977,7 +978,7 @@ int mf_edge(const Model *m, const double *a, const double *b, int steps, int spl
                     t[unique++] = t[i];
             end = unique;
         }
-        if (check_edge_states(m, a, b, t, begin, end - begin, &g, frames, out, counts, near, per_state))
+        if (check_edge_states(m, a, b, t, begin, end - begin, &g, frames, out, counts, near, per_state, parallel))
             return -1;
         n = end;
         first = begin;
@@ -991,4 +992,143 @@ int mf_edge(const Model *m, const double *a, const double *b, int steps, int spl
     }
     resume[0] = rounds_main + refine, resume[1] = n, resume[2] = first;
     return n;
+}
+
+/* ---- whole edge checks for compiled planners ------------------------------------------------ */
+
+/* Decides suspect rows (state, body, other, is_body) of the states whose joint frames are given
+ * (n_states x dof x 12): 1 when one of them is a contact, 0 when none is, < 0 on an error. */
+typedef int (*ContactFn)(const double *frames, int n_states, const int32_t *rows, int n_rows);
+
+/* Everything one planner thread needs to check edges as motion_valid does (sampled, refined
+ * near contact), with buffers that grow as edges need them. */
+typedef struct {
+    const Model *m;
+    double resolution;
+    int refine, split_from, parallel, per_state, capacity, row_capacity;
+    ContactFn contact;
+    double *t, *frames;
+    int32_t *out, *counts, *rows;
+    uint8_t *near;
+    int64_t edges, states, contact_calls; /* what it did, for the caller's statistics */
+} EdgeCheck;
+
+static int edge_check_grow(EdgeCheck *c, int capacity)
+{
+    const Model *m = c->m;
+    double *t = realloc(c->t, sizeof(double) * capacity);
+    if (t)
+        c->t = t;
+    double *frames = realloc(c->frames, sizeof(double) * 12L * m->dof * capacity);
+    if (frames)
+        c->frames = frames;
+    int32_t *out = realloc(c->out, sizeof(int32_t) * 3L * c->per_state * capacity);
+    if (out)
+        c->out = out;
+    int32_t *counts = realloc(c->counts, sizeof(int32_t) * capacity);
+    if (counts)
+        c->counts = counts;
+    uint8_t *near = realloc(c->near, capacity);
+    if (near)
+        c->near = near;
+    if (!t || !frames || !out || !counts || !near)
+        return -1;
+    c->capacity = capacity;
+    return 0;
+}
+
+void mf_edge_check_free(EdgeCheck *c)
+{
+    if (!c)
+        return;
+    free(c->t), free(c->frames), free(c->out), free(c->counts), free(c->near), free(c->rows);
+    free(c);
+}
+
+EdgeCheck *mf_edge_check_new(const Model *m, double resolution, int refine, int split_from, ContactFn contact,
+                             int parallel)
+{
+    EdgeCheck *c = calloc(1, sizeof *c);
+    if (!c)
+        return NULL;
+    c->m = m, c->resolution = resolution, c->refine = refine, c->split_from = split_from;
+    c->contact = contact, c->parallel = parallel;
+    c->per_state = m->n_bodies * m->n_obstacles + m->n_pairs;
+    if (c->per_state < 1)
+        c->per_state = 1;
+    if (edge_check_grow(c, 1024)) {
+        mf_edge_check_free(c);
+        return NULL;
+    }
+    return c;
+}
+
+/* The suspect rows of states [from, to) as (state, body, other, is_body), into c->rows. */
+static int edge_check_rows(EdgeCheck *c, int from, int to)
+{
+    int n = 0;
+    for (int s = from; s < to; ++s)
+        n += c->counts[s] > 0 ? c->counts[s] : 0;
+    if (n > c->row_capacity) {
+        int32_t *rows = realloc(c->rows, sizeof(int32_t) * 4L * n);
+        if (!rows)
+            return -1;
+        c->rows = rows, c->row_capacity = n;
+    }
+    int k = 0;
+    for (int s = from; s < to; ++s)
+        for (int r = 0; r < c->counts[s]; ++r, ++k) {
+            const int32_t *row = c->out + 3L * c->per_state * s + 3L * r;
+            c->rows[4 * k] = s, c->rows[4 * k + 1] = row[0], c->rows[4 * k + 2] = row[1], c->rows[4 * k + 3] = row[2];
+        }
+    return n;
+}
+
+/* Is the straight joint-space edge a -> b free (motion_valid's sampled check)? 1 free, 0 not,
+ * -1 on an error (no memory, or the contact callback failed). */
+int mf_motion_free(void *context, const double *a, const double *b)
+{
+    EdgeCheck *c = context;
+    const Model *m = c->m;
+    double longest = 0.0;
+    for (int k = 0; k < m->dof; ++k)
+        longest = max2(longest, fabs(b[k] - a[k]));
+    int steps = (int)ceil(longest / c->resolution);
+    if (steps < 1)
+        steps = 1;
+    int split = steps >= c->split_from;
+    c->edges++;
+    int need = 2 * (steps + 1) + 256;
+    for (;;) {
+        if (need > c->capacity && edge_check_grow(c, need))
+            return -1;
+        int32_t resume[4] = {0, 0, 0, 0};
+        int decided = 0, n;
+        for (;;) {
+            n = mf_edge(m, a, b, steps, split, c->refine, c->t, c->frames, c->out, c->counts, c->near, c->per_state,
+                        c->capacity, resume, c->parallel);
+            if (n < 0)
+                break;
+            int rows = edge_check_rows(c, decided, n);
+            if (rows < 0)
+                return -1;
+            if (rows > 0) {
+                c->contact_calls++;
+                int hit = c->contact(c->frames, n, c->rows, rows);
+                if (hit)
+                    return hit > 0 ? 0 : -1;
+            }
+            decided = n;
+            if (!resume[3])
+                break;
+        }
+        if (n == -2) { /* the refinement probes need more room: the edge again, with more */
+            if (need > (1 << 22))
+                return -1;
+            need *= 4;
+            continue;
+        }
+        c->states += n > 0 ? n : 0;
+        return n == -1 ? 0 : 1;
+    }
 }

@@ -7,19 +7,14 @@ compiler into the user's cache (keyed by the source's hash) and loaded with ctyp
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import logging
-import os
-import subprocess
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..model.cache import cache_dir
-from ..model.errors import ManipulationError
+from ..model import native
 from .pair_tables import LEVELS as TABLE_LEVELS
 from .pair_tables import SUB as TABLE_SUB
 
@@ -38,10 +33,6 @@ FLAGS = [
 _P = ctypes.c_void_p
 #: triangle pairs the kernel tests per pair of touching mesh trees before leaving it to FCL
 TRI_BUDGET = 0
-
-
-class KernelBuildError(ManipulationError):
-    """The C compiler could not build the collision kernel."""
 
 
 class _Model(ctypes.Structure):
@@ -103,27 +94,30 @@ class _Model(ctypes.Structure):
     ]
 
 
+#: the contact callback of compiled edge checks: (frames, states, rows, row count) -> 1 / 0 / -1 error
+CONTACT_FN = ctypes.CFUNCTYPE(ctypes.c_int, _P, ctypes.c_int, _P, ctypes.c_int)
+
+
+class _EdgeCheckHead(ctypes.Structure):
+    """The C EdgeCheck up to its statistics (the layout of sphere_kernel.c)."""
+
+    _fields_ = [
+        ("m", _P),
+        ("resolution", ctypes.c_double),
+        ("refine", ctypes.c_int32),
+        ("split_from", ctypes.c_int32),
+        ("parallel", ctypes.c_int32),
+        ("ints", ctypes.c_int32 * 3),
+        ("contact", _P),
+        ("buffers", _P * 6),
+        ("edges", ctypes.c_int64),
+        ("states", ctypes.c_int64),
+        ("contact_calls", ctypes.c_int64),
+    ]
+
+
 class _Margins(ctypes.Structure):
     _fields_ = [("body", _P), ("pair", _P), ("near_body", _P), ("near_pair", _P)]
-
-
-def _library_path() -> Path:
-    digest = hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
-    path = cache_dir("native") / f"sphere_kernel_{digest}.so"
-    if path.exists():
-        return path
-    path.parent.mkdir(parents=True, exist_ok=True)
-    compiler = os.environ.get("CC", "cc")
-    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
-        built = Path(tmp) / path.name
-        proc = subprocess.run(
-            [compiler, *FLAGS, "-o", str(built), str(SOURCE), "-lm"], capture_output=True, text=True, check=False
-        )
-        if proc.returncode != 0:
-            raise KernelBuildError(f"{compiler} failed to build {SOURCE.name}: {proc.stderr.strip()}")
-        os.replace(built, path)  # atomic: concurrent builders each install a complete file
-    log.info("built %s", path)
-    return path
 
 
 _LIB: ctypes.CDLL | None = None
@@ -133,13 +127,18 @@ def library() -> ctypes.CDLL:
     """The loaded kernel (built on the first call of the process if the cache has none)."""
     global _LIB
     if _LIB is None:
-        lib = ctypes.CDLL(str(_library_path()))
+        lib = native.load(SOURCE, FLAGS)
         lib.mf_check.restype = None
         lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, ctypes.POINTER(_Margins)]
         lib.mf_check.argtypes += [_P, _P, _P, _P, ctypes.c_int]
         lib.mf_edge.restype = ctypes.c_int
         lib.mf_edge.argtypes = [ctypes.POINTER(_Model), _P, _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
-        lib.mf_edge.argtypes += [_P] * 5 + [ctypes.c_int, ctypes.c_int, _P]
+        lib.mf_edge.argtypes += [_P] * 5 + [ctypes.c_int, ctypes.c_int, _P, ctypes.c_int]
+        lib.mf_edge_check_new.restype = _P
+        lib.mf_edge_check_new.argtypes = [ctypes.POINTER(_Model), ctypes.c_double, ctypes.c_int, ctypes.c_int]
+        lib.mf_edge_check_new.argtypes += [CONTACT_FN, ctypes.c_int]
+        lib.mf_edge_check_free.restype = None
+        lib.mf_edge_check_free.argtypes = [_P]
         lib.mf_witness.restype = ctypes.c_int64
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         _LIB = lib
@@ -343,6 +342,12 @@ class KernelModel:
             if not resume[3]:
                 return True
 
+    def edge_check(
+        self, resolution: float, refine: int, split_from: int, contact: Callable, parallel: bool = True
+    ) -> EdgeCheck:
+        """check_edge's semantics as a C function for compiled planners (see EdgeCheck)."""
+        return EdgeCheck(self, resolution, refine, split_from, contact, parallel)
+
     def _edge_buffers(self, size: int) -> dict:
         """check_edge's buffers for `size` states, and the call's fixed arguments."""
         model = self.struct()
@@ -358,10 +363,64 @@ class KernelModel:
             "b": np.empty(len(self.prismatic)),
         }
         buf["pointers"] = tuple(buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near"))
-        buf["pointers"] += (per_state, size, buf["resume"].ctypes.data)
+        buf["pointers"] += (per_state, size, buf["resume"].ctypes.data, 1)  # rounds on all cores
         buf["ends"] = (buf["a"].ctypes.data, buf["b"].ctypes.data)
         buf["model"], buf["edge"] = ctypes.byref(model), library().mf_edge
         return buf
+
+
+class EdgeCheck:
+    """A compiled whole-edge check (motion_valid's samples and refinement) for compiled planners.
+
+    `function` and `pointer` are handed to C code, which calls `function(pointer, a, b)`: 1 when
+    the edge is free, 0 when not, -1 on an error. Suspects go back to `contact(frames, rows)`
+    in Python under the GIL. Not to be shared between threads; `close()` frees it.
+    """
+
+    def __init__(
+        self,
+        kernel: KernelModel,
+        resolution: float,
+        refine: int,
+        split_from: int,
+        contact: Callable[[np.ndarray, np.ndarray], bool],
+        parallel: bool,
+    ) -> None:
+        dof = len(kernel.prismatic)
+        self.errors: list[BaseException] = []
+
+        def decide(frames: int, n_states: int, rows: int, n_rows: int) -> int:
+            try:
+                f = np.ctypeslib.as_array(ctypes.cast(frames, ctypes.POINTER(ctypes.c_double)), (n_states, dof, 3, 4))
+                r = np.ctypeslib.as_array(ctypes.cast(rows, ctypes.POINTER(ctypes.c_int32)), (n_rows, 4))
+                return int(bool(contact(f, r)))
+            except Exception as exc:  # an exception cannot cross C: the edge fails and the caller re-raises
+                self.errors.append(exc)
+                return -1
+
+        self._kernel, self._callback = kernel, CONTACT_FN(decide)  # both must outlive the C context
+        lib = library()
+        model = kernel.struct()
+        self.pointer = lib.mf_edge_check_new(
+            ctypes.byref(model), resolution, refine, split_from, self._callback, int(parallel)
+        )
+        if not self.pointer:
+            raise MemoryError("no memory for a compiled edge check")
+        self.function = ctypes.cast(lib.mf_motion_free, ctypes.c_void_p).value
+
+    def stats(self) -> dict[str, int]:
+        """Edges and states checked so far, and how often suspects went to FCL."""
+        head = _EdgeCheckHead.from_address(self.pointer)
+        return {"edges": head.edges, "states": head.states, "contact_calls": head.contact_calls}
+
+    def close(self) -> None:
+        """Frees the C context (idempotent)."""
+        if self.pointer:
+            library().mf_edge_check_free(self.pointer)
+            self.pointer = None
+
+    def __del__(self) -> None:
+        self.close()
 
 
 def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:

@@ -1,0 +1,193 @@
+/* RRT-Connect (Kuffner and LaValle 2000) in joint space, as OMPL's geometric::RRTConnect runs it:
+ * a tree from the start and one from the goals grow in turn towards uniform samples, at most
+ * `range` (Euclidean) per edge, and after every extension the other tree is pulled towards the
+ * new state edge by edge until it reaches it (a path) or is blocked. Nearest neighbours are a
+ * linear scan (trees of a few thousand states). Edges are checked by a function the caller
+ * passes (the collision kernel's whole-edge check), start tree edges from parent to child, goal
+ * tree edges from child to parent, as OMPL does.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+/* 1 when the edge a -> b is free, 0 when not, < 0 on an error */
+typedef int (*MotionFn)(void *context, const double *a, const double *b);
+
+typedef struct {
+    int32_t dof;
+    const double *lower, *upper; /* dof: the sampling box */
+    double range;                /* longest edge (Euclidean, rad) */
+    double budget;               /* s */
+    uint64_t seed;
+    const volatile int32_t *stop; /* another thread sets *stop to end the search; may be NULL */
+    int32_t max_states;           /* per tree */
+} Config;
+
+typedef struct {
+    int dof, size, capacity;
+    double *q;      /* size x dof */
+    int32_t *parent; /* -1 at a root */
+} Tree;
+
+static int tree_add(Tree *t, const double *q, int parent)
+{
+    if (t->size == t->capacity) {
+        int capacity = t->capacity ? 2 * t->capacity : 1024;
+        double *nq = realloc(t->q, sizeof(double) * t->dof * capacity);
+        if (nq)
+            t->q = nq;
+        int32_t *np_ = realloc(t->parent, sizeof(int32_t) * capacity);
+        if (np_)
+            t->parent = np_;
+        if (!nq || !np_)
+            return -1;
+        t->capacity = capacity;
+    }
+    memcpy(t->q + (long)t->dof * t->size, q, sizeof(double) * t->dof);
+    t->parent[t->size] = parent;
+    return t->size++;
+}
+
+static int nearest(const Tree *t, const double *q)
+{
+    int best = 0;
+    double best_d = INFINITY;
+    for (int i = 0; i < t->size; ++i) {
+        const double *p = t->q + (long)t->dof * i;
+        double d = 0.0;
+        for (int k = 0; k < t->dof && d < best_d; ++k)
+            d += (p[k] - q[k]) * (p[k] - q[k]);
+        if (d < best_d)
+            best_d = d, best = i;
+    }
+    return best;
+}
+
+/* splitmix64: a small, fast, well-mixed generator */
+static uint64_t next_random(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static double seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+enum { TRAPPED, ADVANCED, REACHED, FAILED };
+
+/* One extension of `t` towards `target`: at most range long; the new state's index in *added. */
+static int grow(Tree *t, int is_start, const double *target, double range, MotionFn motion, void *context, int *added)
+{
+    int dof = t->dof, near = nearest(t, target);
+    const double *from = t->q + (long)dof * near;
+    double d = 0.0, q[64];
+    for (int k = 0; k < dof; ++k)
+        d += (target[k] - from[k]) * (target[k] - from[k]);
+    d = sqrt(d);
+    int reach = d <= range;
+    for (int k = 0; k < dof; ++k)
+        q[k] = reach ? target[k] : from[k] + (target[k] - from[k]) * (range / d);
+    int free = is_start ? motion(context, from, q) : motion(context, q, from);
+    if (free < 0)
+        return FAILED;
+    if (!free)
+        return TRAPPED;
+    if ((*added = tree_add(t, q, near)) < 0)
+        return FAILED;
+    return reach ? REACHED : ADVANCED;
+}
+
+/* The states root(start) -> ... -> a == b -> ... -> root(goal), into a new array *path (n
+ * states; -1 without memory). */
+static int write_path(const Tree *start, int a, const Tree *goal, int b, double **path)
+{
+    int dof = start->dof, to_a = 0, n;
+    for (int i = a; i >= 0; i = start->parent[i])
+        ++to_a;
+    n = to_a;
+    for (int i = goal->parent[b]; i >= 0; i = goal->parent[i])
+        ++n;
+    double *out = malloc(sizeof(double) * dof * n);
+    if (!out)
+        return -1;
+    int k = to_a;
+    for (int i = a; i >= 0; i = start->parent[i])
+        memcpy(out + (long)dof * --k, start->q + (long)dof * i, sizeof(double) * dof);
+    k = to_a;
+    for (int i = goal->parent[b]; i >= 0; i = goal->parent[i])
+        memcpy(out + (long)dof * k++, goal->q + (long)dof * i, sizeof(double) * dof);
+    *path = out;
+    return n;
+}
+
+/* Searches a path from `start` to any of the n_goals goals (n_goals x dof). Returns its number of
+ * states, in a new array *path (the caller frees it with mf_free), 0 when none was found in the
+ * budget (or it was stopped, or a tree filled up), -1 on an error of the motion check or of
+ * memory. stats: iterations, start tree size, goal tree size. */
+int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double *start, const double *goals,
+                   int n_goals, double **path, int64_t *stats)
+{
+    int dof = c->dof, result = 0;
+    if (dof < 1 || dof > 64 || n_goals < 1)
+        return -1;
+    Tree trees[2] = {{dof, 0, 0, NULL, NULL}, {dof, 0, 0, NULL, NULL}};
+    if (tree_add(&trees[0], start, -1) < 0)
+        result = -1;
+    for (int g = 0; g < n_goals && !result; ++g)
+        if (tree_add(&trees[1], goals + (long)dof * g, -1) < 0)
+            result = -1;
+    uint64_t rng = c->seed;
+    double end = seconds() + c->budget, target[64];
+    int64_t iterations = 0;
+    int from_start = 1; /* the tree that grows towards the sample: start and goal in turn */
+    while (!result) {
+        if ((c->stop && *c->stop) || ((iterations & 15) == 0 && seconds() >= end))
+            break;
+        ++iterations;
+        Tree *tree = &trees[from_start ? 0 : 1], *other = &trees[from_start ? 1 : 0];
+        if (tree->size >= c->max_states || other->size >= c->max_states)
+            break;
+        for (int k = 0; k < dof; ++k)
+            target[k] = c->lower[k] + (c->upper[k] - c->lower[k]) * ((next_random(&rng) >> 11) * 0x1.0p-53);
+        int added, state = grow(tree, from_start, target, c->range, motion, context, &added);
+        if (state == FAILED) {
+            result = -1;
+            break;
+        }
+        if (state != TRAPPED) {
+            /* pull the other tree towards the new state until it gets there or is blocked */
+            const double *reached = tree->q + (long)dof * added;
+            memcpy(target, reached, sizeof(double) * dof);
+            int joined, pulled = ADVANCED;
+            while (pulled == ADVANCED && !(c->stop && *c->stop)) /* a long pull must not delay a stop */
+                pulled = grow(other, !from_start, target, c->range, motion, context, &joined);
+            if (pulled == FAILED) {
+                result = -1;
+                break;
+            }
+            if (pulled == REACHED) {
+                result = from_start ? write_path(&trees[0], added, &trees[1], joined, path)
+                                    : write_path(&trees[0], joined, &trees[1], added, path);
+                break;
+            }
+        }
+        from_start = !from_start;
+    }
+    if (stats) {
+        stats[0] = iterations;
+        stats[1] = trees[0].size;
+        stats[2] = trees[1].size;
+    }
+    free(trees[0].q), free(trees[0].parent), free(trees[1].q), free(trees[1].parent);
+    return result;
+}
+
+void mf_free(void *p) { free(p); }
