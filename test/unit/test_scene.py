@@ -4,6 +4,7 @@ import ctypes
 import dataclasses
 import threading
 
+import fcl
 import numpy as np
 import pytest
 from conftest import ROOT
@@ -15,12 +16,13 @@ from manipulation_framework.robot.chain import KinematicChain, rotations
 from manipulation_framework.robot.urdf_model import parse_urdf
 from manipulation_framework.scene.acm import AllowedCollisions, adjacent_pairs, default_allowed
 from manipulation_framework.scene.collision import CollisionChecker
+from manipulation_framework.scene.fcl_shapes import fcl_transform
 from manipulation_framework.scene.objects import SceneError, UnknownObjectError, make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
 from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
 from manipulation_framework.scene.sphere_kernel import GROUP_FROM, _groups
-from manipulation_framework.scene.swept import swept_solid
+from manipulation_framework.scene.swept import _leaf_of_triangle, swept_solid
 
 MBM = ROOT / "test" / "data" / "mbm"
 
@@ -245,7 +247,12 @@ def test_pair_tables_only_certify_pairs_that_are_apart(ur5_mbm):
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
     assert check._tables, "the UR5's upper arm / base pair sits ~1.6 cm apart: it gets a table"
     rng = np.random.default_rng(11)
-    pairs = [((i, j, True), check._pair_table[p]) for p, (i, j) in enumerate(check._body_pairs)]
+    # (a sweep table that leaves outlying leaves to the kernel bounds the rest only: tested below)
+    pairs = [
+        ((i, j, True), check._pair_table[p])
+        for p, (i, j) in enumerate(check._body_pairs)
+        if not len(check._pair_residual[p][0])
+    ]
     pairs += [((b, o, False), check._bo_table[b, o]) for b, o in zip(*np.nonzero(check._bo_table >= 0))]
     for pair, index in pairs:
         if index < 0:
@@ -300,22 +307,46 @@ def test_a_swept_link_table_bounds_the_pair_at_every_angle_of_the_third_joint(ur
     assert check._pair_table[p] >= 0, "forearm / wrist 3 depends on three joints: it gets its sweep's table"
     table = check._tables[check._pair_table[p]]
     assert table.joints == (3, 4)
-    # the sweep holds the link at any angle of its joint
-    solid = swept_solid(check.bodies[j].tree, chain.joints[5].axis)
-    corners = check.bodies[j].tree.triangles.reshape(-1, 3)
-    for turn in rotations(np.asarray(chain.joints[5].axis, float), np.random.default_rng(4).uniform(-np.pi, np.pi, 8)):
+    # the sweep holds the link at any angle of its joint, but for the connector's few leaves,
+    # which would grow it by 5 mm all around; those leaves are within their reach of it
+    tree, axis = check.bodies[j].tree, np.asarray(chain.joints[5].axis, float)
+    solid = swept_solid(tree, axis)
+    assert 0 < len(solid.outliers) <= 12 and 0 < solid.outlier_reach < 0.02
+    inside = ~np.isin(_leaf_of_triangle(tree), solid.outliers)
+    corners = tree.triangles[inside].reshape(-1, 3)
+    for turn in rotations(axis, np.random.default_rng(4).uniform(-np.pi, np.pi, 8)):
         assert solid.holds(corners @ turn.T).all()
+    rng = np.random.default_rng(5)
+    leaf = rng.choice(solid.outliers, 2000)
+    direction = rng.normal(size=(2000, 3))
+    points = tree.centers[leaf] + tree.radii[leaf, None] * direction / np.linalg.norm(direction, axis=1)[:, None]
+    along = points @ axis
+    radial = points - np.outer(along, axis)
+    rho = np.linalg.norm(radial, axis=1)
+    inward = np.outer(along, axis) + radial * (np.maximum(rho - solid.outlier_reach, 0.0) / rho)[:, None]
+    assert solid.holds(inward).all()
     # near the forearm (folded wrists), at random angles of wrist 3: never closer than the bound
-    rng = np.random.default_rng(8)
-    states = np.zeros((20000, chain.dof))
-    states[:, 3:5] = rng.uniform(-np.pi, np.pi, (20000, 2))
+    # but through the connector, which the kernel still tests where the table clears the pair
+    states = np.zeros((200000, chain.dof))
+    states[:, 3:5] = rng.uniform(-np.pi, np.pi, (200000, 2))
     bound = table.certified(states)
-    near = states[(bound > 0) & (bound < 0.01)][:300]
-    assert len(near) > 100
+    near = states[(bound > 0) & (bound < 0.004)][:2000]
+    assert len(near) > 1000
     near[:, 5] = rng.uniform(-np.pi, np.pi, len(near))
-    distance = check._pair_distances((i, j, True), near)
-    assert np.all(distance >= table.certified(near) - 1e-9)
-    assert np.median(distance - table.certified(near)) < 0.015  # and the bound is not far below it
+    core = fcl.BVHModel()
+    core.beginModel(3 * int(inside.sum()), int(inside.sum()))
+    core.addSubModel(corners, np.arange(len(corners)).reshape(-1, 3))
+    core.endModel()
+    core_object = fcl.CollisionObject(core, fcl.Transform())
+    for q in near[:300]:
+        frames = check.joint_frames(q[None])[0]
+        core_object.setTransform(fcl_transform(frames[check.bodies[j].joint]))
+        mine = check._body_objects(i, frames)
+        apart = min(fcl.distance(a, core_object, fcl.DistanceRequest(), fcl.DistanceResult()) for a in mine)
+        assert apart >= table.certified(q[None])[0] - 1e-9
+    touching = check._pair_distances((i, j, True), near) <= 0
+    assert touching.sum() >= 10, "the connector reaches the forearm where the core's sweep is clear"
+    assert not check.valid_states(near[touching]).any()  # none of those is called free
 
 
 def test_kernel_triangle_witness_agrees_with_fcl_contact(ur5_mbm):

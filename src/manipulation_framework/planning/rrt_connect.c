@@ -149,7 +149,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
     int64_t iterations = 0;
     int from_start = 1; /* the tree that grows towards the sample: start and goal in turn */
     while (!result) {
-        if ((c->stop && *c->stop) || ((iterations & 15) == 0 && seconds() >= end))
+        if ((c->stop && *c->stop) || seconds() >= end) /* the clock costs ~25 ns (vDSO) */
             break;
         ++iterations;
         Tree *tree = &trees[from_start ? 0 : 1], *other = &trees[from_start ? 1 : 0];

@@ -238,6 +238,8 @@ class CollisionChecker:
         self._tables: list[PairTable] = []
         self._table_tri: list[tuple[int, int]] = []  # per table: first triangle of its two trees
         self._pair_table = np.full(len(self._body_pairs), -1, dtype=np.int32)
+        # per pair: kernel nodes of the outer body that its table's sweep leaves out, and whether it is the second
+        self._pair_residual = [(np.zeros(0, dtype=np.int64), False, 0.0)] * len(self._body_pairs)
         self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
         self._kernel = self._kernel_model()
         self._build_pair_tables(ref_frames)  # the kernel finds their contact witnesses
@@ -247,6 +249,7 @@ class CollisionChecker:
                 tables=self._tables,
                 pair_table=self._pair_table,
                 bo_table=self._bo_table,
+                pair_residual=self._pair_residual,
                 table_tri=np.array(self._table_tri, dtype=np.int64).reshape(-1, 2),
                 _keep=[],
                 _struct=None,
@@ -265,6 +268,8 @@ class CollisionChecker:
             trees.append(tree)
             return offset + tree.root
 
+        self._tree_offset: list[int] = []  # first kernel node of each body's tree
+
         def triangles() -> int:
             return sum(0 if t.triangles is None else len(t.triangles) for t in trees)
 
@@ -272,6 +277,7 @@ class CollisionChecker:
         for b in self.bodies:
             self._tri_body.append(triangles())
             body_roots.append(add(b.tree))
+            self._tree_offset.append(body_roots[-1] - b.tree.root)
         if self._octomap_index >= 0:
             # outside the grid a centre is at least its margin from every voxel: make that
             # margin exceed every leaf, so that leaves there are clear
@@ -384,6 +390,9 @@ class CollisionChecker:
                 levers = np.array([min(reach[inner] + sum(seg[ji:k]), sum(seg[k:jj]) + solid_reach) for k in deps[:2]])
                 geometry += f"swept, near {SWEPT_NEAR_SHARE} of {SWEPT_SAMPLES}".encode() + solid.vertices.tobytes()
                 self._pair_table[p] = tabulate((i, j, True), deps[:2], levers, geometry, relative, measure)
+                if self._pair_table[p] >= 0 and len(solid.outliers):
+                    nodes = self._tree_offset[outer] + solid.outliers
+                    self._pair_residual[p] = (nodes, outer == j, min(solid.outlier_reach, 1e300))
         origin = ref_frames[0][:3, 3]
         for o, obs in enumerate(self.obstacles):
             if not obs.robot_link:

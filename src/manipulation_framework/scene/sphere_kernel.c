@@ -85,6 +85,14 @@ typedef struct {
      * other (n_pairs x dof), m per rad: an edge's near margins are half of what its step moves */
     const double *body_levers;
     const double *pair_levers;
+    /* a pair whose table is of the outer body's sweep without some outlying leaves (decision 47):
+     * where the table clears the pair, those leaves (global nodes, of body pair_b when
+     * residual_in_b, else of pair_a) are still tested against the inner body's tree */
+    const int32_t *pair_residual_start; /* n_pairs */
+    const int32_t *pair_residual_count; /* n_pairs */
+    const int32_t *pair_residual_in_b;  /* n_pairs */
+    const double *pair_residual_reach;  /* n_pairs, m: the leaves are within this of the sweep (0 none) */
+    const int32_t *residual_node;
 } Model;
 
 #define STACK 2048
@@ -717,6 +725,23 @@ static inline int clear_enough(double clear, double margin, const double *near_m
  * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact.
  * *near is set when a pair passed close: a leaf touched (its triangles or FCL cleared it) or a
  * table's clearance was within the near margin. */
+/* Do the outlying leaves of pair p's outer body (left out of its table's sweep) touch the inner body's tree? */
+static int residual_touches(const Model *m, int p, const double *ta, const double *tb, double margin)
+{
+    int count = m->pair_residual_count[p];
+    if (!count)
+        return 0;
+    int in_b = m->pair_residual_in_b[p];
+    const double *inner_t = in_b ? ta : tb, *outer_t = in_b ? tb : ta;
+    int inner_root = m->body_root[in_b ? m->pair_a[p] : m->pair_b[p]];
+    const int32_t *node = m->residual_node + m->pair_residual_start[p];
+    int64_t found;
+    for (int k = 0; k < count; ++k)
+        if (trees_touch(m, inner_t, inner_root, outer_t, node[k], margin, 0, &found))
+            return 1;
+    return 0;
+}
+
 static int check_state(const Model *m, const double *q, const Margins *g, double *f, int32_t *rows, uint8_t *near)
 {
     int count = 0;
@@ -818,14 +843,22 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
                            margin))
             continue;
+        int hit;
         if (m->pair_table[p] >= 0) {
             int64_t witness[TABLE_LEVELS];
-            if (clear_enough(table_clearance(m, m->pair_table[p], q, witness), margin, g->near_pair, p, near))
+            double clear = table_clearance(m, m->pair_table[p], q, witness);
+            if (clear_enough(clear, margin, g->near_pair, p, near)) {
+                if (clear > m->pair_residual_reach[p] + margin || !residual_touches(m, p, ta, tb, margin))
+                    continue;
+                *near = 1; /* the outlying leaves touch: FCL decides the pair */
+                int32_t *row = rows + 3 * count++;
+                row[0] = a; row[1] = b; row[2] = 1;
                 continue;
+            }
             if (some_witness_holds(m, ta, tb, witness))
                 return -1;
         }
-        int hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
+        hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
         if (!hit)
             continue;
         if (hit == 2)

@@ -91,6 +91,11 @@ class _Model(ctypes.Structure):
         ("tri_budget", ctypes.c_int32),
         ("body_levers", _P),
         ("pair_levers", _P),
+        ("pair_residual_start", _P),
+        ("pair_residual_count", _P),
+        ("pair_residual_in_b", _P),
+        ("pair_residual_reach", _P),
+        ("residual_node", _P),
     ]
 
 
@@ -184,6 +189,9 @@ class KernelModel:
     tri_budget: int = TRI_BUDGET
     body_levers: np.ndarray | None = None  # (B, dof) m per rad a joint's turn can move each body
     pair_levers: np.ndarray | None = None  # (pairs, dof) ... each pair relative to each other
+    # per pair: nodes of the outer body left out of its table's sweep, whether that body is pair_b,
+    # and how far (m) those nodes reach beyond the sweep
+    pair_residual: list[tuple[np.ndarray, bool, float]] | None = None
     _keep: list = field(default_factory=list, repr=False)
     _struct: _Model | None = field(default=None, repr=False)
     _scratch: dict | None = field(default=None, repr=False)  # check_edge's buffers, reused
@@ -254,6 +262,13 @@ class KernelModel:
         no_levers = np.zeros((len(self.body_joint), dof)), np.zeros((len(self.pair_a), dof))
         m.body_levers = arr(no_levers[0] if self.body_levers is None else self.body_levers, f64)
         m.pair_levers = arr(no_levers[1] if self.pair_levers is None else self.pair_levers, f64)
+        residual = self.pair_residual or [(np.zeros(0), False, 0.0)] * pairs
+        counts = [len(nodes) for nodes, _, _ in residual]
+        m.pair_residual_start = arr(np.cumsum([0, *counts[:-1]]), i32)
+        m.pair_residual_count = arr(counts, i32)
+        m.pair_residual_in_b = arr([in_b for _, in_b, _ in residual], i32)
+        m.pair_residual_reach = arr([reach for _, _, reach in residual], f64)
+        m.residual_node = arr(np.concatenate([nodes for nodes, _, _ in residual] + [[0]]), i32)
         self._struct = m
         return m
 

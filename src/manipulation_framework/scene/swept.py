@@ -28,9 +28,23 @@ SIDES = 32
 CENTRED = 0.25
 
 
+#: angular bins in which a body's radius "all around" its axis is judged, per slab
+BINS = 16
+#: a mesh leaf reaching this far (m) beyond its slabs' all-around radius is an outlier (a
+#: connector on the UR wrist 3): it stays out of the solid and is checked by its sphere ...
+OUTLIER_REACH = 0.001
+#: ... unless the outliers are more than this share of the leaves (the body is not round at all)
+OUTLIER_SHARE = 0.25
+#: outliers are left out of the solid when they are this many leaves at most (each costs a
+#: sphere test where the solid's table clears the pair) and it shrinks the solid by this much (m)
+MAX_OUTLIERS = 32
+MIN_GAIN = 0.002
+
+
 @dataclass(frozen=True)
 class SweptSolid:
-    """A staircase solid of revolution about an axis through the origin of its frame."""
+    """A staircase solid of revolution about an axis through the origin of its frame, holding
+    what the body's leaves other than `outliers` sweep."""
 
     axis: np.ndarray  # (3,) unit, in the body's joint frame
     edges: np.ndarray  # (K + 1,) slab boundaries along the axis (m)
@@ -38,6 +52,8 @@ class SweptSolid:
     vertices: np.ndarray  # (V, 3) closed surface (polygons circumscribing the circles)
     triangles: np.ndarray  # (T, 3) int
     centre_offset: float  # distance of the body's leaf centroid from the axis (m)
+    outliers: np.ndarray  # (L,) tree nodes: mesh leaves left out of the solid (reaching out of it)
+    outlier_reach: float  # m: no point of the outliers' spheres is farther from the solid (inf: unknown)
 
     @property
     def tight(self) -> bool:
@@ -56,19 +72,99 @@ class SweptSolid:
 
 
 def swept_solid(tree: SphereTree, axis: np.ndarray) -> SweptSolid:
-    """The solid the tree's geometry (its mesh triangles and its solid leaves) sweeps turning about `axis`."""
+    """The solid the tree's geometry (its mesh triangles and its solid leaves) sweeps turning about
+    `axis`, but for outlying mesh leaves that would make it much larger than the body (see
+    `outlying_leaves`)."""
     return _swept(tree, tuple(float(x) for x in axis))
+
+
+def _leaf_of_triangle(tree: SphereTree) -> np.ndarray:
+    """The leaf node holding each row of tree.triangles."""
+    owner = np.full(len(tree.triangles), -1)
+    for leaf in tree.leaves:
+        count = int(tree.tri_count[leaf])
+        if count:
+            owner[tree.tri_start[leaf] : tree.tri_start[leaf] + count] = leaf
+    return owner
+
+
+def outlying_leaves(tree: SphereTree, axis: np.ndarray, low: float) -> np.ndarray:
+    """Mesh leaves that reach more than OUTLIER_REACH beyond the radius the body has all around the
+    axis in their slabs (none when they are more than OUTLIER_SHARE of the leaves)."""
+    triangles = tree.triangles
+    if triangles is None or not len(triangles):
+        return np.zeros(0, dtype=np.int64)
+    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    # corners, edge midpoints and centroids: the radius in each (slab, angular bin)
+    mids = 0.5 * (triangles + np.roll(triangles, -1, axis=1))
+    points = np.concatenate([triangles, mids, triangles.mean(axis=1, keepdims=True)], axis=1)  # (T, 7, 3)
+    along, x, y = points @ axis, points @ u, points @ v
+    off = np.hypot(x, y)
+    slab = np.floor((along - low) / SLAB).astype(int)
+    slab -= slab.min()
+    bins = ((np.arctan2(y, x) + math.pi) / (2 * math.pi) * BINS).astype(int) % BINS
+    most = np.zeros((int(slab.max()) + 1, BINS))
+    np.maximum.at(most, (slab, bins), off)
+    around = most.min(axis=1)  # 0 where some direction has nothing
+    excess = np.max(off - around[slab], axis=1)  # per triangle
+    owner = _leaf_of_triangle(tree)
+    out = np.unique(owner[excess > OUTLIER_REACH])
+    mesh_leaves = int(np.count_nonzero(tree.tri_count[tree.leaves]))
+    if len(out) > OUTLIER_SHARE * mesh_leaves:
+        return np.zeros(0, dtype=np.int64)
+    return out.astype(np.int64)
 
 
 @functools.lru_cache(maxsize=256)  # every checker of a robot asks again (trees are shared)
 def _swept(tree: SphereTree, axis: tuple[float, ...]) -> SweptSolid:
     axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    outliers, outlier_reach = np.zeros(0, dtype=np.int64), 0.0
+    edges, radius = _profile(tree, axis, outliers)
+    if tree.triangles is not None and len(tree.triangles):
+        candidates = outlying_leaves(tree, axis, float((tree.triangles @ axis).min()))
+        if 0 < len(candidates) <= MAX_OUTLIERS:
+            core_edges, core_radius = _profile(tree, axis, candidates)
+            if float(radius.max() - core_radius.max()) >= MIN_GAIN:
+                outliers, edges, radius = candidates, core_edges, core_radius
+                outlier_reach = _reach_beyond(tree, axis, outliers, edges, radius)
+    vertices, triangles = _revolve(axis, edges, radius)
+    centroid = tree.centers[tree.leaves].mean(axis=0)
+    centre_offset = float(np.linalg.norm(centroid - (centroid @ axis) * axis))
+    for shared in (axis, edges, radius, vertices, triangles, outliers):
+        shared.setflags(write=False)
+    return SweptSolid(axis, edges, radius, vertices, triangles, centre_offset, outliers, outlier_reach)
+
+
+def _reach_beyond(
+    tree: SphereTree, axis: np.ndarray, leaves: np.ndarray, edges: np.ndarray, radius: np.ndarray
+) -> float:
+    """How far the leaves' spheres reach beyond the solid of the profile: a point at height z and
+    distance rho from the axis is within max(0, rho - radius(z)) of the solid's disc there."""
+    c, r = tree.centers[leaves], tree.radii[leaves]
+    along = c @ axis
+    off = np.linalg.norm(c - np.outer(along, axis), axis=1)
+    first = np.searchsorted(edges, along - r, side="right") - 1
+    last = np.searchsorted(edges, along + r, side="right") - 1
+    if np.any(first < 0) or np.any(last >= len(radius)):
+        return math.inf  # beyond the solid's ends
+    lowest = np.array([radius[a : b + 1].min() for a, b in zip(first, last)])
+    if np.any(lowest <= 0):
+        return math.inf
+    return float(np.max(np.maximum(off + r - lowest, 0.0)))
+
+
+def _profile(tree: SphereTree, axis: np.ndarray, left_out: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Slab boundaries along the axis and each slab's largest distance from it, of the tree's
+    geometry but the leaves `left_out`."""
     # intervals along the axis and the largest distance from it: a triangle's distance from the
     # axis is convex over it, so its corners bound it; a solid leaf is bounded by its sphere
     spans, reach = [], []
     if tree.triangles is not None and len(tree.triangles):
-        along = tree.triangles @ axis  # (T, 3)
-        off = np.linalg.norm(tree.triangles - along[..., None] * axis, axis=2)
+        kept = tree.triangles[~np.isin(_leaf_of_triangle(tree), left_out)]
+        along = kept @ axis  # (T, 3)
+        off = np.linalg.norm(kept - along[..., None] * axis, axis=2)
         spans.append(np.stack([along.min(axis=1), along.max(axis=1)], axis=1))
         reach.append(off.max(axis=1))
     solid = tree.leaves if tree.tri_count is None else tree.leaves[tree.tri_count[tree.leaves] == 0]
@@ -88,12 +184,7 @@ def _swept(tree: SphereTree, axis: tuple[float, ...]) -> SweptSolid:
     for k in range(int(np.max(last - first)) + 1):  # each span marks every slab it crosses
         covered = first + k <= last
         np.maximum.at(radius, first[covered] + k, reach[covered])
-    vertices, triangles = _revolve(axis, edges, radius)
-    centroid = tree.centers[tree.leaves].mean(axis=0)
-    centre_offset = float(np.linalg.norm(centroid - (centroid @ axis) * axis))
-    for shared in (axis, edges, radius, vertices, triangles):
-        shared.setflags(write=False)
-    return SweptSolid(axis, edges, radius, vertices, triangles, centre_offset)
+    return edges, radius
 
 
 def _revolve(axis: np.ndarray, edges: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
