@@ -16,7 +16,7 @@ from ompl import util as ou
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..scene.collision import CollisionChecker
-from .compiled_planners import COMPILED_PLANNERS, PlannerError
+from .compiled_planners import COMPILED_PLANNERS, CompiledRRTConnect, PlannerError
 from .params import PlanningParams
 from .paths import path_length
 from .planners import NEEDS_LAST_VALID, PLANNERS, make_planner, planner_name
@@ -168,6 +168,11 @@ class MotionPlanner:
         """The shortest path over the attempts (simplified when asked), the time spent, and its simplifying part."""
         p = self.params
         _seed_once(p.random_seed)
+        name = planner_name(p.planner_id)
+        compiled = self._compiled_planner(name) if name in COMPILED_PLANNERS else None
+        if compiled is None and name not in PLANNERS:
+            known = ", ".join(sorted([*PLANNERS.names(), *COMPILED_PLANNERS.names()]))
+            raise UnknownNameError(f"unknown planner {p.planner_id!r} (known: {known})")
         t0 = time.perf_counter()
         simplify_time = 0.0
         # trivial: the start already is a goal
@@ -182,12 +187,8 @@ class MotionPlanner:
         if edges(start, goals[0]):
             return np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0
         space, limits = self._space(start, goals)
-        name = planner_name(p.planner_id)
-        if name not in COMPILED_PLANNERS and name not in PLANNERS:
-            known = ", ".join(sorted([*PLANNERS.names(), *COMPILED_PLANNERS.names()]))
-            raise UnknownNameError(f"unknown planner {p.planner_id!r} (known: {known})")
-        if name in COMPILED_PLANNERS:
-            search, done = self._compiled_search(name, edges, start, goals, limits)
+        if compiled is not None:
+            search, done = self._compiled_search(compiled, edges, start, goals, limits)
         else:
             search, done = self._ompl_search(space, edges, start, goals, limits), lambda: None
         best = None
@@ -214,7 +215,12 @@ class MotionPlanner:
         return best, time.perf_counter() - t0, simplify_time
 
     def _ompl_search(
-        self, space: ob.RealVectorStateSpace, edges: RememberedEdges, start: np.ndarray, goals: np.ndarray, limits
+        self,
+        space: ob.RealVectorStateSpace,
+        edges: RememberedEdges,
+        start: np.ndarray,
+        goals: np.ndarray,
+        limits: np.ndarray,
     ) -> Callable[[], np.ndarray | None]:
         """One OMPL planner attempt per call: its path (N, dof), or None."""
         p, dof = self.params, self.chain.dof
@@ -253,14 +259,23 @@ class MotionPlanner:
 
         return attempt
 
-    def _compiled_search(
-        self, name: str, edges: RememberedEdges, start: np.ndarray, goals: np.ndarray, limits: np.ndarray
-    ) -> tuple[Callable[[], np.ndarray | None], Callable[[], None]]:
-        """One compiled planner attempt per call (its path or None), and what frees its edge check."""
+    def _compiled_planner(self, name: str) -> CompiledRRTConnect:
+        """The compiled planner of the parameters (ConfigError naming what it cannot take)."""
         p = self.params
         if p.continuous_motion_check is not None:
             raise ConfigError(f"{p.planner_id} checks sampled edges only: set continuous_motion_check to null")
-        planner = COMPILED_PLANNERS.get(name).from_settings(p.planner_settings)
+        return COMPILED_PLANNERS.get(name).from_settings(p.planner_settings)
+
+    def _compiled_search(
+        self,
+        planner: CompiledRRTConnect,
+        edges: RememberedEdges,
+        start: np.ndarray,
+        goals: np.ndarray,
+        limits: np.ndarray,
+    ) -> tuple[Callable[[], np.ndarray | None], Callable[[], None]]:
+        """One compiled planner attempt per call (its path or None), and what frees its edge check."""
+        p = self.params
         check = self.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement)
 
         def attempt() -> np.ndarray | None:

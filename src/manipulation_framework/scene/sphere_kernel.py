@@ -403,6 +403,8 @@ class EdgeCheck:
     ) -> None:
         dof = len(kernel.prismatic)
         self.errors: list[BaseException] = []
+        lib = library()
+        self.pointer, self._free = None, lib.mf_edge_check_free  # kept: close() may run at interpreter exit
 
         def decide(frames: int, n_states: int, rows: int, n_rows: int) -> int:
             try:
@@ -414,7 +416,6 @@ class EdgeCheck:
                 return -1
 
         self._kernel, self._callback = kernel, CONTACT_FN(decide)  # both must outlive the C context
-        lib = library()
         model = kernel.struct()
         self.pointer = lib.mf_edge_check_new(
             ctypes.byref(model), resolution, refine, split_from, self._callback, int(parallel)
@@ -425,13 +426,15 @@ class EdgeCheck:
 
     def stats(self) -> dict[str, int]:
         """Edges and states checked so far, and how often suspects went to FCL."""
+        if not self.pointer:
+            raise ValueError("the edge check is closed")
         head = _EdgeCheckHead.from_address(self.pointer)
         return {"edges": head.edges, "states": head.states, "contact_calls": head.contact_calls}
 
     def close(self) -> None:
         """Frees the C context (idempotent)."""
         if self.pointer:
-            library().mf_edge_check_free(self.pointer)
+            self._free(self.pointer)
             self.pointer = None
 
     def __del__(self) -> None:
