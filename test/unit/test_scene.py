@@ -205,14 +205,19 @@ def ur5_mbm():
     return model, body, default_allowed(body, urdf, samples=300), KinematicChain(model, "base_link", "tool0")
 
 
+def mbm_checker(ur5_mbm, scene_file: str) -> CollisionChecker:
+    """The checker of the UR5 in one MotionBenchMaker scene file."""
+    model, body, allowed, chain = ur5_mbm
+    scene = PlanningScene(body, allowed)
+    for obj in load_planning_scene(MBM / scene_file).objects:
+        scene.add_object(obj)
+    return CollisionChecker(body, scene.snapshot(), chain)
+
+
 @pytest.mark.parametrize("name", ["table_pick", "box", "bookshelf_small"])
 def test_fast_checker_never_calls_a_colliding_state_free(ur5_mbm, name):
-    model, body, allowed, chain = ur5_mbm
-    doc = load_planning_scene(MBM / f"{name}_scene0001.yaml")
-    scene = PlanningScene(body, allowed)
-    for obj in doc.objects:
-        scene.add_object(obj)
-    check = CollisionChecker(body, scene.snapshot(), chain)
+    chain = ur5_mbm[3]
+    check = mbm_checker(ur5_mbm, f"{name}_scene0001.yaml")
     states = chain.random_configurations(3334, np.random.default_rng(7))
     fast = check.valid_states(states)
     exact = np.array([not check.contacts(q) for q in states])
@@ -364,12 +369,8 @@ def test_kernel_triangle_witness_agrees_with_fcl_contact(ur5_mbm):
 
 
 def test_edge_rounds_in_the_kernel_agree_with_state_batches(ur5_mbm):
-    model, body, allowed, chain = ur5_mbm
-    doc = load_planning_scene(MBM / "bookshelf_small_scene0001.yaml")
-    scene = PlanningScene(body, allowed)
-    for obj in doc.objects:
-        scene.add_object(obj)
-    check = CollisionChecker(body, scene.snapshot(), chain)
+    chain = ur5_mbm[3]
+    check = mbm_checker(ur5_mbm, "bookshelf_small_scene0001.yaml")
     q = chain.random_configurations(600, np.random.default_rng(3))
     q = q[check.valid_states(q)]
     edges = [(x, x + 0.3 * (y - x)) for x, y in zip(q[::2], q[1::2])]
@@ -383,12 +384,8 @@ def test_edge_rounds_in_the_kernel_agree_with_state_batches(ur5_mbm):
 def test_compiled_edge_check_agrees_with_motion_valid(ur5_mbm):
     # the C whole-edge check of compiled planners (its own buffers, growth, FCL callback) answers
     # every edge as motion_valid does, including edges long enough to need bigger buffers
-    model, body, allowed, chain = ur5_mbm
-    doc = load_planning_scene(MBM / "bookshelf_small_scene0001.yaml")
-    scene = PlanningScene(body, allowed)
-    for obj in doc.objects:
-        scene.add_object(obj)
-    check = CollisionChecker(body, scene.snapshot(), chain)
+    chain = ur5_mbm[3]
+    check = mbm_checker(ur5_mbm, "bookshelf_small_scene0001.yaml")
     q = chain.random_configurations(800, np.random.default_rng(4))
     edges = [(x, x + f * (y - x)) for (x, y), f in zip(zip(q[::2], q[1::2]), np.tile([0.1, 0.3, 1.0], 200))]
     compiled = check.edge_check(0.005, refine=4)
