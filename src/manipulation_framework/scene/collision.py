@@ -238,7 +238,8 @@ class CollisionChecker:
         self._tables: list[PairTable] = []
         self._table_tri: list[tuple[int, int]] = []  # per table: first triangle of its two trees
         self._pair_table = np.full(len(self._body_pairs), -1, dtype=np.int32)
-        # per pair: kernel nodes of the outer body that its table's sweep leaves out, and whether it is the second
+        # per pair: kernel nodes of the outer body that its table's sweep leaves out, whether that
+        # body is the pair's second, and how far (m) those nodes reach beyond the sweep
         self._pair_residual = [(np.zeros(0, dtype=np.int64), False, 0.0)] * len(self._body_pairs)
         self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
         self._kernel = self._kernel_model()
@@ -392,7 +393,7 @@ class CollisionChecker:
                 self._pair_table[p] = tabulate((i, j, True), deps[:2], levers, geometry, relative, measure)
                 if self._pair_table[p] >= 0 and len(solid.outliers):
                     nodes = self._tree_offset[outer] + solid.outliers
-                    self._pair_residual[p] = (nodes, outer == j, min(solid.outlier_reach, 1e300))
+                    self._pair_residual[p] = (nodes, outer == j, solid.outlier_reach)
         origin = ref_frames[0][:3, 3]
         for o, obs in enumerate(self.obstacles):
             if not obs.robot_link:

@@ -721,10 +721,6 @@ static inline int clear_enough(double clear, double margin, const double *near_m
     return 1;
 }
 
-/* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
- * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact.
- * *near is set when a pair passed close: a leaf touched (its triangles or FCL cleared it) or a
- * table's clearance was within the near margin. */
 /* Do the outlying leaves of pair p's outer body (left out of its table's sweep) touch the inner body's tree? */
 static int residual_touches(const Model *m, int p, const double *ta, const double *tb, double margin)
 {
@@ -742,6 +738,10 @@ static int residual_touches(const Model *m, int p, const double *ta, const doubl
     return 0;
 }
 
+/* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
+ * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact.
+ * *near is set when a pair passed close: a leaf touched (its triangles or FCL cleared it) or a
+ * table's clearance was within the near margin. */
 static int check_state(const Model *m, const double *q, const Margins *g, double *f, int32_t *rows, uint8_t *near)
 {
     int count = 0;
@@ -843,7 +843,6 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
                            margin))
             continue;
-        int hit;
         if (m->pair_table[p] >= 0) {
             int64_t witness[TABLE_LEVELS];
             double clear = table_clearance(m, m->pair_table[p], q, witness);
@@ -858,7 +857,7 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             if (some_witness_holds(m, ta, tb, witness))
                 return -1;
         }
-        hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
+        int hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
         if (!hit)
             continue;
         if (hit == 2)

@@ -4,7 +4,9 @@ A link pair whose relative pose depends on three joints cannot have a pair table
 three (decision 40), but when the outer link turns about its own joint (the UR wrist 3 and the
 tool flange behind it), the solid it sweeps about that axis depends on the other two joints
 only; its distance to the inner link is a lower bound of the pair's distance at any angle of
-the third joint, and that can be tabulated over two joints like any other pair.
+the third joint, and that can be tabulated over two joints like any other pair. A few mesh
+leaves that stick out of an otherwise round body (the wrist 3 connector) are left out of the
+solid: the collision kernel tests their spheres itself (decision 47).
 """
 
 from __future__ import annotations
@@ -88,7 +90,7 @@ def _leaf_of_triangle(tree: SphereTree) -> np.ndarray:
     return owner
 
 
-def outlying_leaves(tree: SphereTree, axis: np.ndarray, low: float) -> np.ndarray:
+def outlying_leaves(tree: SphereTree, axis: np.ndarray) -> np.ndarray:
     """Mesh leaves that reach more than OUTLIER_REACH beyond the radius the body has all around the
     axis in their slabs (none when they are more than OUTLIER_SHARE of the leaves)."""
     triangles = tree.triangles
@@ -102,8 +104,7 @@ def outlying_leaves(tree: SphereTree, axis: np.ndarray, low: float) -> np.ndarra
     points = np.concatenate([triangles, mids, triangles.mean(axis=1, keepdims=True)], axis=1)  # (T, 7, 3)
     along, x, y = points @ axis, points @ u, points @ v
     off = np.hypot(x, y)
-    slab = np.floor((along - low) / SLAB).astype(int)
-    slab -= slab.min()
+    slab = np.floor((along - along.min()) / SLAB).astype(int)
     bins = ((np.arctan2(y, x) + math.pi) / (2 * math.pi) * BINS).astype(int) % BINS
     most = np.zeros((int(slab.max()) + 1, BINS))
     np.maximum.at(most, (slab, bins), off)
@@ -123,7 +124,7 @@ def _swept(tree: SphereTree, axis: tuple[float, ...]) -> SweptSolid:
     outliers, outlier_reach = np.zeros(0, dtype=np.int64), 0.0
     edges, radius = _profile(tree, axis, outliers)
     if tree.triangles is not None and len(tree.triangles):
-        candidates = outlying_leaves(tree, axis, float((tree.triangles @ axis).min()))
+        candidates = outlying_leaves(tree, axis)
         if 0 < len(candidates) <= MAX_OUTLIERS:
             core_edges, core_radius = _profile(tree, axis, candidates)
             if float(radius.max() - core_radius.max()) >= MIN_GAIN:
