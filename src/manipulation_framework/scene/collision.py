@@ -232,6 +232,7 @@ class CollisionChecker:
             and self._checked(self.bodies[j], self.bodies[i].name, allowed)
         ]
         self._pair_index = {pair: p for p, pair in enumerate(self._body_pairs)}
+        self._edge_checks: dict[tuple[float, int], EdgeCheck] = {}  # motion_valid's, by resolution and refinement
         self._lever_arms()
         self._fcl_bodies = [[fcl.CollisionObject(g, fcl.Transform()) for g, _ in b.shapes] for b in self.bodies]
         self._fcl_hulls = [[h and fcl.CollisionObject(h, fcl.Transform()) for h in b.hulls] for b in self.bodies]
@@ -254,7 +255,6 @@ class CollisionChecker:
                 table_tri=np.array(self._table_tri, dtype=np.int64).reshape(-1, 2),
                 _keep=[],
                 _struct=None,
-                _scratch=None,
             )
         self._kernel.struct()  # built here, not in the first check
 
@@ -611,11 +611,13 @@ class CollisionChecker:
         pairs += [(i, j, True) for i, j in self._body_pairs]
         return [self._name(p) for p in pairs if self._exact_pair(p, frames)]
 
-    def _edge_in_rounds(self, a: np.ndarray, b: np.ndarray, steps: int, refine: int) -> bool | None:
-        """motion_valid's samples and refinement in kernel rounds, FCL on each round's suspects;
-        None when the edge needs more states than the kernel's buffers hold."""
-        split = steps >= SPLIT_EDGES_FROM
-        return self._kernel.check_edge(a, b, steps, split, refine, self._any_contact)  # margins: from the levers
+    def _edge_in_rounds(self, a: np.ndarray, b: np.ndarray, resolution: float, refine: int) -> bool | None:
+        """motion_valid's samples and refinement in kernel rounds, FCL on each round's suspects
+        (one compiled edge check per resolution and refinement, kept)."""
+        check = self._edge_checks.get((resolution, refine))
+        if check is None:
+            check = self._edge_checks[(resolution, refine)] = self.edge_check(resolution, refine)
+        return check(a, b)
 
     def edge_check(self, resolution: float, refine: int = REFINE_NEAR_CONTACT, parallel: bool = True) -> EdgeCheck:
         """motion_valid (sampled, without max_displacement) as a C function for compiled planners;
@@ -652,14 +654,14 @@ class CollisionChecker:
         them. The end and every eighth sample go first: most blocked edges fail there, at a
         fraction of the cost of the batch.
         """
+        if max_displacement is None:
+            done = self._edge_in_rounds(a, b, resolution, refine)
+            if done is not None:
+                return done
         delta = np.abs(b - a)
         steps = max(1, math.ceil(float(np.max(delta)) / resolution))
         if max_displacement is not None and len(self.bodies):
             steps = max(steps, math.ceil(float(np.max(self._levers @ delta)) / max_displacement))
-        if max_displacement is None:
-            done = self._edge_in_rounds(a, b, steps, refine)
-            if done is not None:
-                return done
         t = np.arange(steps + 1) / steps
         step = (b - a) / steps if max_displacement is not None else None
         if steps < SPLIT_EDGES_FROM:

@@ -142,6 +142,8 @@ def library() -> ctypes.CDLL:
         lib.mf_edge_check_new.restype = _P
         lib.mf_edge_check_new.argtypes = [ctypes.POINTER(_Model), ctypes.c_double, ctypes.c_int, ctypes.c_int]
         lib.mf_edge_check_new.argtypes += [CONTACT_FN, ctypes.c_int]
+        lib.mf_motion_free.restype = ctypes.c_int
+        lib.mf_motion_free.argtypes = [_P, _P, _P]
         lib.mf_edge_check_free.restype = None
         lib.mf_edge_check_free.argtypes = [_P]
         lib.mf_witness.restype = ctypes.c_int64
@@ -194,7 +196,6 @@ class KernelModel:
     pair_residual: list[tuple[np.ndarray, bool, float]] | None = None
     _keep: list = field(default_factory=list, repr=False)
     _struct: _Model | None = field(default=None, repr=False)
-    _scratch: dict | None = field(default=None, repr=False)  # check_edge's buffers, reused
 
     def struct(self) -> _Model:
         """The ctypes view (built once)."""
@@ -320,76 +321,20 @@ class KernelModel:
         counts[colliding] = 0
         return frames, _suspects(out, counts), colliding, near
 
-    def check_edge(
-        self,
-        a: np.ndarray,
-        b: np.ndarray,
-        steps: int,
-        split: bool,
-        refine: int,
-        contact: Callable[[np.ndarray, np.ndarray], bool],
-    ) -> bool | None:
-        """motion_valid's samples of the edge a -> b and their refinement, in rounds (see mf_edge):
-        False when a state is in collision for certain or `contact(frames, suspects)` finds one
-        among a round's suspect rows (state, body, other, is_body), True when the edge is free,
-        None when it needs more states than the buffers hold (check it batch by batch instead)."""
-        capacity = 2 * (steps + 1) + 256
-        if self._scratch is None or len(self._scratch["t"]) < capacity:
-            self._scratch = self._edge_buffers(max(capacity, 1024))
-        buf = self._scratch
-        buf["a"][:], buf["b"][:] = a, b  # into buffers whose addresses are known
-        resume = buf["resume"]
-        resume[:] = 0
-        args = (buf["model"], buf["ends"][0], buf["ends"][1], steps, int(split), refine, *buf["pointers"])
-        decided = 0
-        while True:
-            n = buf["edge"](*args)
-            if n == -2:
-                return None
-            if n == -1:
-                return False
-            if buf["counts"][decided:n].any():
-                suspects = _suspects(buf["out"][decided:n], buf["counts"][decided:n])
-                suspects[:, 0] += decided
-                if contact(buf["frames"], suspects):
-                    return False
-            decided = n
-            if not resume[3]:
-                return True
-
     def edge_check(
         self, resolution: float, refine: int, split_from: int, contact: Callable, parallel: bool = True
     ) -> EdgeCheck:
-        """check_edge's semantics as a C function for compiled planners (see EdgeCheck)."""
+        """A whole-edge check: mf_edge's rounds, FCL on suspects through `contact` (see EdgeCheck)."""
         return EdgeCheck(self, resolution, refine, split_from, contact, parallel)
-
-    def _edge_buffers(self, size: int) -> dict:
-        """check_edge's buffers for `size` states, and the call's fixed arguments."""
-        model = self.struct()
-        per_state = max(model.n_bodies * model.n_obstacles + model.n_pairs, 1)
-        buf = {
-            "t": np.empty(size),
-            "frames": np.empty((size, len(self.prismatic), 3, 4)),
-            "out": np.empty((size, per_state, 3), dtype=np.int32),
-            "counts": np.empty(size, dtype=np.int32),
-            "near": np.empty(size, dtype=np.uint8),
-            "resume": np.zeros(4, dtype=np.int32),
-            "a": np.empty(len(self.prismatic)),
-            "b": np.empty(len(self.prismatic)),
-        }
-        buf["pointers"] = tuple(buf[k].ctypes.data for k in ("t", "frames", "out", "counts", "near"))
-        buf["pointers"] += (per_state, size, buf["resume"].ctypes.data, 1)  # rounds on all cores
-        buf["ends"] = (buf["a"].ctypes.data, buf["b"].ctypes.data)
-        buf["model"], buf["edge"] = ctypes.byref(model), library().mf_edge
-        return buf
 
 
 class EdgeCheck:
-    """A compiled whole-edge check (motion_valid's samples and refinement) for compiled planners.
+    """A compiled whole-edge check (motion_valid's samples and refinement rounds, mf_edge).
 
-    `function` and `pointer` are handed to C code, which calls `function(pointer, a, b)`: 1 when
-    the edge is free, 0 when not, -1 on an error. Suspects go back to `contact(frames, rows)`
-    in Python under the GIL. Not to be shared between threads; `close()` frees it.
+    Called from Python (`check(a, b)`), or from C: compiled planners get `function` and `pointer`
+    and call `function(pointer, a, b)`: 1 when the edge is free, 0 when not, -1 on an error.
+    Suspects go back to `contact(frames, rows)` in Python under the GIL. Not to be shared between
+    threads; `close()` frees it.
     """
 
     def __init__(
@@ -423,6 +368,19 @@ class EdgeCheck:
         if not self.pointer:
             raise MemoryError("no memory for a compiled edge check")
         self.function = ctypes.cast(lib.mf_motion_free, ctypes.c_void_p).value
+        self._ends = np.empty((2, dof))  # the edge's ends go here: their addresses are known
+        self._call = (lib.mf_motion_free, self.pointer, self._ends[0].ctypes.data, self._ends[1].ctypes.data)
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Is the straight joint-space edge a -> b free?"""
+        self._ends[0], self._ends[1] = a, b
+        motion_free, *args = self._call
+        free = motion_free(*args)
+        if free < 0:
+            if self.errors:
+                raise self.errors.pop()
+            raise MemoryError("no memory for the edge check's buffers")
+        return bool(free)
 
     def stats(self) -> dict[str, int]:
         """Edges and states checked so far, and how often suspects went to FCL."""
