@@ -8,7 +8,8 @@
  * suspect when two leaf spheres (or a leaf and a primitive) touch; a pair whose trees stay
  * apart is free for certain, since the trees enclose the exact geometry. Mesh leaves against
  * boxes and spheres are decided by their triangles. Suspects are answered exactly by FCL in
- * Python. mf_edge runs motion_valid's samples and refinement rounds of one edge.
+ * Python. mf_edge runs motion_valid's samples and refinement rounds of one edge, and
+ * mf_motion_free a whole edge with them (FCL through a callback).
  */
 #include <math.h>
 #include <stdint.h>
@@ -944,9 +945,9 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
  * states checked so far; resume[3] is 1 when it paused and 0 when the edge is done. t[],
  * frames, suspect rows and counts are kept per state, as mf_check writes them. A round's
  * states are checked by several threads when `parallel` is set. */
-int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, double *t,
-            double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state, int capacity,
-            int32_t *resume, int parallel)
+static int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, double *t,
+                   double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state, int capacity,
+                   int32_t *resume, int parallel)
 {
     if (m->dof > 64 || steps + 1 > capacity)
         return -2;

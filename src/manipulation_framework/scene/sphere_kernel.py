@@ -136,9 +136,6 @@ def library() -> ctypes.CDLL:
         lib.mf_check.restype = None
         lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, ctypes.POINTER(_Margins)]
         lib.mf_check.argtypes += [_P, _P, _P, _P, ctypes.c_int]
-        lib.mf_edge.restype = ctypes.c_int
-        lib.mf_edge.argtypes = [ctypes.POINTER(_Model), _P, _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
-        lib.mf_edge.argtypes += [_P] * 5 + [ctypes.c_int, ctypes.c_int, _P, ctypes.c_int]
         lib.mf_edge_check_new.restype = _P
         lib.mf_edge_check_new.argtypes = [ctypes.POINTER(_Model), ctypes.c_double, ctypes.c_int, ctypes.c_int]
         lib.mf_edge_check_new.argtypes += [CONTACT_FN, ctypes.c_int]
