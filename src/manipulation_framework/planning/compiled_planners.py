@@ -3,8 +3,7 @@
 `CompiledRRTConnect` is OMPL's RRT-Connect (same algorithm, same `range` parameter) with its
 loop, nearest neighbours and edge checks in C: on the MotionBenchMaker shelves one search
 checks thousands of edges, and the Python and OMPL callback around each edge cost a quarter of
-its time (decision 46). Its C function releases the GIL, so several searches can run at once
-(each with its own edge check).
+its time (decision 46). Its C function releases the GIL while it searches.
 """
 
 from __future__ import annotations
@@ -38,7 +37,6 @@ class _Config(ctypes.Structure):
         ("range", ctypes.c_double),
         ("budget", ctypes.c_double),
         ("seed", ctypes.c_uint64),
-        ("stop", _P),
         ("max_states", ctypes.c_int32),
     ]
 
@@ -104,10 +102,9 @@ class CompiledRRTConnect:
         limits: np.ndarray,
         budget: float,
         seed: int,
-        stop: np.ndarray | None = None,
     ) -> tuple[np.ndarray | None, SearchStats]:
         """A path (N, dof) from start to one of goals (G, dof) within limits (2, dof), or None
-        when none was found in `budget` s (or `stop[0]` was set by another thread)."""
+        when none was found in `budget` s (or a tree filled up)."""
         start = np.ascontiguousarray(start, dtype=np.float64)
         goals = np.ascontiguousarray(goals, dtype=np.float64).reshape(-1, len(start))
         lower = np.ascontiguousarray(limits[0], dtype=np.float64)
@@ -115,7 +112,6 @@ class CompiledRRTConnect:
         reach = self.range if self.range is not None else default_range(limits)
         config = _Config(len(start), lower.ctypes.data, upper.ctypes.data, reach, max(budget, 0.0))
         config.seed = seed & 0xFFFFFFFFFFFFFFFF
-        config.stop = None if stop is None else stop.ctypes.data
         config.max_states = min(self.max_states, 2**31 - 1)
         out = ctypes.c_void_p()
         counts = np.zeros(3, dtype=np.int64)
@@ -133,9 +129,8 @@ class CompiledRRTConnect:
         stats = SearchStats(*(int(x) for x in counts))
         if n < 0:
             if edges.errors:
-                raise PlannerError(
-                    f"CompiledRRTConnect: the edge check failed: {edges.errors[-1]!r}"
-                ) from edges.errors[-1]
+                cause = edges.errors.pop()
+                raise PlannerError(f"CompiledRRTConnect: the edge check failed: {cause!r}") from cause
             raise PlannerError("CompiledRRTConnect: out of memory")
         if n == 0:
             return None, stats

@@ -147,22 +147,14 @@ class MotionPlanner:
             reasons.append(f"{len(colliding) - 3} more goals in collision")
         return np.array(keep[:MAX_GOALS], dtype=int), reasons
 
-    def _space(self, start: np.ndarray, goals: np.ndarray) -> tuple[ob.RealVectorStateSpace, np.ndarray]:
-        """The state space over the joint limits, and its bounds (2, dof)."""
-        dof = self.chain.dof
-        limits = np.zeros((2, dof))
-        space = ob.RealVectorStateSpace(dof)
-        bounds = ob.RealVectorBounds(dof)
-        for i in range(dof):
-            lo, hi = self.chain.lower[i], self.chain.upper[i]
-            if not math.isfinite(lo - hi):  # continuous: a turn around the start and the goals
-                lo = min(start[i], goals[:, i].min()) - math.pi
-                hi = max(start[i], goals[:, i].max()) + math.pi
-            bounds.setLow(i, float(lo))
-            bounds.setHigh(i, float(hi))
-            limits[:, i] = (lo, hi)
-        space.setBounds(bounds)
-        return space, limits
+    def _limits(self, start: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """The planning bounds (2, dof): the joint limits, and a turn around the start and the
+        goals for continuous joints."""
+        limits = np.stack([self.chain.lower, self.chain.upper]).astype(float)
+        for i in np.nonzero(~np.isfinite(limits[0] - limits[1]))[0]:
+            limits[0, i] = min(start[i], goals[:, i].min()) - math.pi
+            limits[1, i] = max(start[i], goals[:, i].max()) + math.pi
+        return limits
 
     def _solve(self, start: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray | None, float, float]:
         """The shortest path over the attempts (simplified when asked), the time spent, and its simplifying part."""
@@ -186,11 +178,11 @@ class MotionPlanner:
         # line is free it is the answer (goals come nearest first)
         if edges(start, goals[0]):
             return np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0
-        space, limits = self._space(start, goals)
+        limits = self._limits(start, goals)
         if compiled is not None:
             search, done = self._compiled_search(compiled, edges, start, goals, limits)
         else:
-            search, done = self._ompl_search(space, edges, start, goals, limits), lambda: None
+            search, done = self._ompl_search(edges, start, goals, limits), lambda: None
         best = None
         try:
             for _ in range(p.num_planning_attempts):
@@ -216,7 +208,6 @@ class MotionPlanner:
 
     def _ompl_search(
         self,
-        space: ob.RealVectorStateSpace,
         edges: RememberedEdges,
         start: np.ndarray,
         goals: np.ndarray,
@@ -224,6 +215,12 @@ class MotionPlanner:
     ) -> Callable[[], np.ndarray | None]:
         """One OMPL planner attempt per call: its path (N, dof), or None."""
         p, dof = self.params, self.chain.dof
+        space = ob.RealVectorStateSpace(dof)
+        bounds = ob.RealVectorBounds(dof)
+        for i in range(dof):
+            bounds.setLow(i, float(limits[0, i]))
+            bounds.setHigh(i, float(limits[1, i]))
+        space.setBounds(bounds)
         ss = og.SimpleSetup(space)
         si = ss.getSpaceInformation()
         if planner_name(p.planner_id) in NEEDS_LAST_VALID:

@@ -21,8 +21,7 @@ typedef struct {
     double range;                /* longest edge (Euclidean, rad) */
     double budget;               /* s */
     uint64_t seed;
-    const volatile int32_t *stop; /* another thread sets *stop to end the search; may be NULL */
-    int32_t max_states;           /* per tree */
+    int32_t max_states; /* per tree */
 } Config;
 
 typedef struct {
@@ -130,7 +129,7 @@ static int write_path(const Tree *start, int a, const Tree *goal, int b, double 
 
 /* Searches a path from `start` to any of the n_goals goals (n_goals x dof). Returns its number of
  * states, in a new array *path (the caller frees it with mf_free), 0 when none was found in the
- * budget (or it was stopped, or a tree filled up), -1 on an error of the motion check or of
+ * budget (or a tree filled up), -1 on an error of the motion check or of
  * memory. stats: iterations, start tree size, goal tree size. */
 int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double *start, const double *goals,
                    int n_goals, double **path, int64_t *stats)
@@ -149,7 +148,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
     int64_t iterations = 0;
     int from_start = 1; /* the tree that grows towards the sample: start and goal in turn */
     while (!result) {
-        if ((c->stop && *c->stop) || seconds() >= end) /* the clock costs ~25 ns (vDSO) */
+        if (seconds() >= end) /* the clock costs ~25 ns (vDSO) */
             break;
         ++iterations;
         Tree *tree = &trees[from_start ? 0 : 1], *other = &trees[from_start ? 1 : 0];
@@ -167,7 +166,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
             const double *reached = tree->q + (long)dof * added;
             memcpy(target, reached, sizeof(double) * dof);
             int joined, pulled = ADVANCED;
-            while (pulled == ADVANCED && !(c->stop && *c->stop)) /* a long pull must not delay a stop */
+            while (pulled == ADVANCED)
                 pulled = grow(other, !from_start, target, c->range, motion, context, &joined);
             if (pulled == FAILED) {
                 result = -1;

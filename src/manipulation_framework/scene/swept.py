@@ -80,6 +80,13 @@ def swept_solid(tree: SphereTree, axis: np.ndarray) -> SweptSolid:
     return _swept(tree, tuple(float(x) for x in axis))
 
 
+def _ring_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors that span the plane normal to the axis."""
+    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    return u, np.cross(axis, u)
+
+
 def _leaf_of_triangle(tree: SphereTree) -> np.ndarray:
     """The leaf node holding each row of tree.triangles."""
     owner = np.full(len(tree.triangles), -1)
@@ -96,9 +103,7 @@ def outlying_leaves(tree: SphereTree, axis: np.ndarray) -> np.ndarray:
     triangles = tree.triangles
     if triangles is None or not len(triangles):
         return np.zeros(0, dtype=np.int64)
-    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    v = np.cross(axis, u)
+    u, v = _ring_basis(axis)
     # corners, edge midpoints and centroids: the radius in each (slab, angular bin)
     mids = 0.5 * (triangles + np.roll(triangles, -1, axis=1))
     points = np.concatenate([triangles, mids, triangles.mean(axis=1, keepdims=True)], axis=1)  # (T, 7, 3)
@@ -190,9 +195,7 @@ def _profile(tree: SphereTree, axis: np.ndarray, left_out: np.ndarray) -> tuple[
 
 def _revolve(axis: np.ndarray, edges: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The closed surface of the staircase profile turned about the axis, polygons outside the circles."""
-    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    v = np.cross(axis, u)
+    u, v = _ring_basis(axis)
     grown = radius / math.cos(math.pi / SIDES)
     # the profile: from the axis out to each slab's radius and back, slab after slab
     profile = [(edges[0], 0.0)]
