@@ -8,6 +8,7 @@ from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import (
     DuplicateNameError,
     InvalidNameError,
+    InvalidRequestError,
     InvalidPoseError,
     TransformError,
     UnknownGroupError,
@@ -168,10 +169,11 @@ def test_plan_bad_input_gets_codes(manager):
         manager.plan_to("left_arm", ["a"])
     with pytest.raises(UnknownNameError, match="ghost"):
         manager.plan_to("manipulator", ["a", "ghost"])
-    with pytest.raises(InvalidNameError):
+    with pytest.raises(InvalidRequestError, match="at least one candidate"):
         manager.plan_to("manipulator", [])
-    with pytest.raises(ValueError):
+    with pytest.raises(InvalidRequestError, match=r"unknown phase 'sideways' \(valid: approach, pose, leave\)"):
         manager.plan_to("manipulator", ["a"], phase="sideways")
+    assert manager.plan_to("manipulator", ["a"], phase="APPROACH", start=HOME)  # any case
 
 
 def test_approach_then_straight_line_to_the_pose_and_out(manager):

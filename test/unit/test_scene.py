@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
+from manipulation_framework.model.errors import InvalidNameError
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
 from manipulation_framework.model.shapes import Box, Cylinder, Sphere
 from manipulation_framework.robot.cell import compose_cell, parse_cell
@@ -82,7 +83,7 @@ def test_bad_requests_change_nothing(scene):
         scene.move_object("a", bad)
     with pytest.raises(SceneError, match="positive"):
         make_object("c", [(Box((0.1, -1, 0.1)), np.eye(4))], np.eye(4))
-    with pytest.raises(SceneError, match="non-empty"):
+    with pytest.raises(InvalidNameError, match="non-empty"):
         make_object(" ", [(Sphere(0.1), np.eye(4))], np.eye(4))
     with pytest.raises(SceneError, match="'no_link' is not in robot"):
         scene.attach("a", "no_link")
@@ -118,7 +119,7 @@ def test_attach_moves_with_robot_and_detach_restores(ur10, scene):
     assert any(c.a == "part" and c.b == "table" for c in contacts)
     scene.detach("part")
     assert np.allclose(scene.get_object("part").pose, tcp, atol=1e-9)
-    with pytest.raises(UnknownObjectError, match="no attached object"):
+    with pytest.raises(UnknownObjectError, match="is not attached: it is a world object"):
         scene.detach("part")
     del cell
 

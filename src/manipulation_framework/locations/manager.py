@@ -19,11 +19,12 @@ import numpy as np
 from ..model.codes import Code
 from ..model.errors import (
     DuplicateNameError,
-    InvalidNameError,
+    InvalidRequestError,
     UnknownGroupError,
     UnknownNameError,
     UnreachableError,
 )
+from ..model.names import capped, check_name, check_names, listed, shown
 from ..model.world import Location, Phase
 from ..planning.context import PlanningContext
 from ..planning.motion_planner import MotionPlanner
@@ -118,8 +119,9 @@ class LocationsManager:
         """The stored location `name`; raises UnknownNameError."""
         try:
             return self._locations[name]
-        except KeyError:
-            raise UnknownNameError(f"no location {name!r} (known: {len(self._locations)})") from None
+        except (KeyError, TypeError):
+            check_name(name, "location name")
+            raise UnknownNameError(f"no location {shown(name)} ({len(self._locations)} locations stored)") from None
 
     def ik(self, name: str, group: str) -> LocationIk:
         """The cached IK of location `name` for `group`."""
@@ -127,7 +129,7 @@ class LocationsManager:
         stored = self.get(name)
         if group not in stored.ik:
             raise UnknownNameError(
-                f"location {name!r} was not solved for group {group!r} (solved: {sorted(stored.ik)})"
+                f"location {shown(name)} was not solved for group {shown(group)} (solved: {listed(sorted(stored.ik))})"
             )
         return stored.ik[group]
 
@@ -135,8 +137,11 @@ class LocationsManager:
         """The move group `name`; raises UnknownGroupError."""
         try:
             return self.groups[name]
-        except KeyError:
-            raise UnknownGroupError(f"unknown move group {name!r} (managed: {sorted(self.groups)})") from None
+        except (KeyError, TypeError):
+            check_name(name, "group name")
+            raise UnknownGroupError(
+                f"unknown move group {shown(name)} (managed: {listed(sorted(self.groups))})"
+            ) from None
 
     def context(self, group: str) -> PlanningContext:
         """The planning context of `group` (on the shared scene, with the manager's parameters)."""
@@ -146,17 +151,12 @@ class LocationsManager:
     # ---- adding and removing ---------------------------------------------------------------
     def add_locations(self, locations: Sequence[Location], groups: Iterable[str] | None = None) -> list[str]:
         """Resolve, solve and store all `locations`, or none of them (the error names the one that failed)."""
-        group_names = list(self.groups) if groups is None else list(groups)
+        if not locations:
+            raise InvalidRequestError("no locations given: nothing added")
+        group_names = list(self.groups) if groups is None else check_names(groups, "group name")
         for g in group_names:
             self.group(g)
-        names = [loc.name for loc in locations]
-        seen: set[str] = set()
-        for name in names:
-            if not isinstance(name, str) or not name.strip():
-                raise InvalidNameError("a location needs a non-empty name")
-            if name in seen:
-                raise DuplicateNameError(f"location {name!r} appears twice in the request")
-            seen.add(name)
+        names = check_names([loc.name for loc in locations], "location name")
         targets = [self._targets(loc) for loc in locations]
         solved = {g: self._solve(self.groups[g], locations, targets) for g in group_names}
         stored = {
@@ -166,7 +166,7 @@ class LocationsManager:
         with self._lock:
             taken = [n for n in names if n in self._locations]
             if taken:
-                raise DuplicateNameError(f"location {taken[0]!r} already exists")
+                raise DuplicateNameError(f"location {shown(taken[0])} already exists: nothing added")
             self._locations = MappingProxyType({**self._locations, **stored})
         log.info("added %d locations for groups %s", len(stored), group_names)
         return names
@@ -176,11 +176,15 @@ class LocationsManager:
         self.add_locations([location], groups)
 
     def remove_locations(self, names: Sequence[str]) -> None:
-        """Remove all `names`, or none when one is unknown."""
+        """Remove all `names`, or none when one is unknown or named twice."""
+        if not names:
+            raise InvalidRequestError("no location names given: nothing removed")
+        check_names(names, "location name")
         with self._lock:
             unknown = [n for n in names if n not in self._locations]
             if unknown:
-                raise UnknownNameError(f"no location {unknown[0]!r}: nothing removed")
+                more = f" (and {len(unknown) - 1} more unknown)" if len(unknown) > 1 else ""
+                raise UnknownNameError(f"no location {shown(unknown[0])}{more}: nothing removed")
             self._locations = MappingProxyType({k: v for k, v in self._locations.items() if k not in set(names)})
 
     def _targets(self, location: Location) -> dict[Phase, np.ndarray]:
@@ -199,7 +203,9 @@ class LocationsManager:
         for i, loc in enumerate(locations):
             pose, approach, leave = results[3 * i : 3 * i + 3]
             if not pose:
-                raise UnreachableError(f"location {loc.name!r}: no IK solution of its pose for group {group.name!r}")
+                raise UnreachableError(
+                    f"location {shown(loc.name)}: no IK solution of its pose for group {group.name!r}: nothing added"
+                )
             rows = []
             for k, q in enumerate(pose.solutions):
                 a = self._paired(group, approach.solutions, q, stacked[3 * i + 1])
@@ -209,7 +215,8 @@ class LocationsManager:
             if not rows:
                 missing = "approach" if not approach else "leave"
                 raise UnreachableError(
-                    f"location {loc.name!r}: no {missing} solution pairs with a pose solution for group {group.name!r}"
+                    f"location {shown(loc.name)}: no {missing} solution pairs with a pose solution for group "
+                    f"{group.name!r}: nothing added"
                 )
             q, a, b, c = (np.array(x) for x in zip(*rows))
             for arr in (q, a, b, c):
@@ -247,13 +254,13 @@ class LocationsManager:
         """
         t0 = time.perf_counter()
         move_group = self.group(group)
-        phase = Phase(phase)
+        phase = Phase.parse(phase)
         if not names:
-            raise InvalidNameError("plan_to needs at least one candidate location")
-        stored = [self.get(n) for n in names]
+            raise InvalidRequestError("plan_to needs at least one candidate location")
+        stored = [self.get(n) for n in check_names(names, "location name")]
         for s in stored:
             if group not in s.ik:
-                raise UnknownNameError(f"location {s.location.name!r} was not solved for group {group!r}")
+                raise UnknownNameError(f"location {shown(s.location.name)} was not solved for group {shown(group)}")
         context = self._contexts[group]
         if cartesian:
             return self._plan_cartesian(context, move_group, stored, phase, start, solution, t0)
@@ -265,7 +272,9 @@ class LocationsManager:
                 goals.append(sols[k])
                 owners.append((s.location.name, k))
         if not goals:
-            return LocationPlan(PlanResult(Code.INVALID_GOAL_CONSTRAINTS, f"no solution {solution} at {list(names)}"))
+            return LocationPlan(
+                PlanResult(Code.INVALID_GOAL_CONSTRAINTS, f"no IK solution with index {solution} at {listed(names)}")
+            )
         checker = context.checker()
         begin = context.current_configuration() if start is None else np.asarray(start, dtype=float)
         result = MotionPlanner(checker, self.params).plan(begin, np.array(goals))
@@ -298,7 +307,7 @@ class LocationsManager:
                 best = LocationPlan(result, s.location.name, k, cost)
         if best is None:
             return LocationPlan(
-                PlanResult(Code.PLANNING_FAILED, "no straight line completes: " + "; ".join(reasons)),
+                PlanResult(Code.PLANNING_FAILED, "no straight line completes: " + "; ".join(capped(reasons))),
                 total_time=time.perf_counter() - t0,
             )
         trajectory = context.parameterize(best.result.path, checker)

@@ -31,6 +31,9 @@ class Code(IntEnum):
     UNKNOWN_NAME = -101
     INVALID_NAME = -102
     SHUTTING_DOWN = -103
+    INVALID_OBJECT = -104
+    OBJECT_ATTACHED = -105
+    INVALID_REQUEST = -106
 
 
 # Most specific first: the first matching class gives the code.
@@ -41,6 +44,9 @@ _ERROR_CODES: list[tuple[type[Exception], Code]] = [
     (errors.UnreachableError, Code.NO_IK_SOLUTION),
     (errors.ShuttingDownError, Code.SHUTTING_DOWN),
     (errors.InvalidNameError, Code.INVALID_NAME),
+    (errors.InvalidObjectError, Code.INVALID_OBJECT),
+    (errors.ObjectAttachedError, Code.OBJECT_ATTACHED),
+    (errors.InvalidRequestError, Code.INVALID_REQUEST),
     (errors.UnknownLinkError, Code.INVALID_LINK_NAME),
     (errors.ChainError, Code.FRAME_TRANSFORM_FAILURE),
     (errors.InvalidPoseError, Code.INVALID_GOAL_CONSTRAINTS),

@@ -58,3 +58,15 @@ class ShuttingDownError(ManipulationError):
 
 class InvalidNameError(ManipulationError, ValueError):
     """A name is empty or malformed."""
+
+
+class InvalidObjectError(ManipulationError, ValueError):
+    """A collision object's shapes, sizes, meshes or poses are invalid."""
+
+
+class ObjectAttachedError(ManipulationError):
+    """A request treats an object attached to the robot as a world object."""
+
+
+class InvalidRequestError(ManipulationError, ValueError):
+    """A request is malformed: an empty list, an unknown option, a field out of range."""

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InvalidPoseError
+from .names import number
 
 _QUAT_EPS = 1e-12
 
@@ -56,17 +57,20 @@ def _finite_vector(values: Sequence[float], size: int, what: str) -> np.ndarray:
     if vec.shape != (size,):
         raise InvalidPoseError(f"{what} needs {size} values, got {vec.size}")
     if not np.all(np.isfinite(vec)):
-        raise InvalidPoseError(f"{what} has NaN or inf: {vec.tolist()}")
+        raise InvalidPoseError(f"{what} has NaN or inf: [{', '.join(number(v) for v in vec.tolist())}]")
     return vec
 
 
 def normalized_quaternion(quat: Sequence[float]) -> np.ndarray:
     """The unit quaternion (x, y, z, w) of `quat`; zero or non-finite quaternions are rejected."""
     q = _finite_vector(quat, 4, "quaternion")
-    norm = math.sqrt(float(q @ q))
-    if norm < _QUAT_EPS:
-        raise InvalidPoseError("quaternion is zero (x = y = z = w = 0): no orientation")
-    return q / norm
+    largest = float(np.max(np.abs(q)))
+    if largest < _QUAT_EPS:
+        raise InvalidPoseError(
+            f"quaternion is zero (every component below {_QUAT_EPS:g} in size): it gives no orientation"
+        )
+    q = q / largest  # scaled first: the squares of components near 1e300 (or 1e-300) stay finite
+    return q / math.sqrt(float(q @ q))
 
 
 def quaternion_to_matrix(quat: Sequence[float]) -> np.ndarray:

@@ -7,8 +7,9 @@ from enum import StrEnum
 
 import numpy as np
 
-from .errors import InvalidNameError, InvalidPoseError
+from .errors import InvalidPoseError, InvalidRequestError
 from .geometry import Pose
+from .names import check_name, shown
 
 
 class Phase(StrEnum):
@@ -17,6 +18,19 @@ class Phase(StrEnum):
     APPROACH = "approach"
     POSE = "pose"
     LEAVE = "leave"
+
+    @classmethod
+    def parse(cls, text: Phase | str, default: Phase | None = None) -> Phase:
+        """The phase named by `text`, in any case ('' is `default` when given); raises InvalidRequestError."""
+        if isinstance(text, Phase):
+            return text
+        if isinstance(text, str) and not text.strip() and default is not None:
+            return default
+        try:
+            return cls(str(text).strip().lower())
+        except ValueError:
+            valid = ", ".join(p.value for p in cls)
+            raise InvalidRequestError(f"unknown phase {shown(text)} (valid: {valid})") from None
 
 
 @dataclass(frozen=True)
@@ -31,8 +45,7 @@ class Location:
 
     def matrices(self) -> dict[Phase, np.ndarray]:
         """frame -> pose, approach and leave (validated: NaN and zero quaternions are rejected)."""
-        if not self.name or not self.name.strip():
-            raise InvalidNameError("a location needs a non-empty name")
+        check_name(self.name, "location name")
         try:
             pose = self.pose.matrix()
             return {
@@ -41,7 +54,7 @@ class Location:
                 Phase.LEAVE: pose @ self.leave.matrix(),
             }
         except InvalidPoseError as exc:
-            raise InvalidPoseError(f"location {self.name!r}: {exc}") from None
+            raise InvalidPoseError(f"location {shown(self.name)}: {exc}") from None
 
 
 @dataclass(frozen=True)

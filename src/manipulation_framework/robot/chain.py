@@ -8,9 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.errors import ChainError, InvalidJointStateError
+from ..model.names import number
 from .urdf_model import Joint, RobotModel
 
 TWO_PI = 2.0 * math.pi
+#: rad (m): a larger joint value is not a joint position, even of a continuous joint
+MAX_JOINT_VALUE = 1e6
 _INV_TWO_PI = 1.0 / TWO_PI
 
 
@@ -108,8 +111,31 @@ class KinematicChain:
                 f"expected {self.dof} joint values for {self.joint_names}, got shape {arr.shape}"
             )
         if not np.all(np.isfinite(arr)):
-            raise InvalidJointStateError(f"joint values have NaN or inf: {arr.tolist()}")
+            bad = ~np.all(np.isfinite(arr.reshape(-1, self.dof)), axis=0)
+            raise InvalidJointStateError(
+                f"joint values have NaN or inf: joint(s) {[n for n, b in zip(self.joint_names, bad) if b]}"
+            )
         return arr
+
+    def check_seed(self, q: np.ndarray) -> np.ndarray:
+        """`q` as an IK seed: finite, each joint within its limits or one whole turn from them (then
+        turned into them); raises InvalidJointStateError naming the first joint that is not."""
+        arr = self.check_configuration(q)
+        if arr.shape != (self.dof,):
+            raise InvalidJointStateError(f"a seed is one configuration of {self.dof} joint values, got {arr.shape}")
+        out = arr.copy()
+        for i, (value, (lo, hi, revolute)) in enumerate(zip(arr.tolist(), self._limit_rows)):
+            turned = value
+            if revolute and not lo <= value <= hi:
+                turned = next((v for v in (value - TWO_PI, value + TWO_PI) if lo <= v <= hi), value)
+            if not lo - 1e-9 <= turned <= hi + 1e-9 or abs(turned) > MAX_JOINT_VALUE:
+                turn = " even after a whole turn" if revolute and math.isfinite(hi - lo) else ""
+                raise InvalidJointStateError(
+                    f"seed joint {self.joint_names[i]!r} = {number(value)} is outside its limits "
+                    f"[{number(lo)}, {number(hi)}]{turn}"
+                )
+            out[i] = turned
+        return out
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Base->tip transform (4, 4) for one configuration, or (N, 4, 4) for N configurations."""

@@ -9,13 +9,16 @@ from typing import Any
 
 import numpy as np
 
-from ..model.errors import ConfigError, InvalidPoseError
+from ..model.errors import ConfigError, InvalidPoseError, InvalidRequestError
 from ..model.geometry import Pose
+from ..model.names import frame_name, number
 from .chain import KinematicChain
 from .ik import select_solver
 from .urdf_model import RobotModel
 
 log = logging.getLogger(__name__)
+#: s: the longest IK solve a request may ask for
+MAX_IK_TIMEOUT = 10.0
 
 
 @dataclass(frozen=True)
@@ -99,7 +102,9 @@ class MoveGroup:
         return self.chain.jacobian(q)
 
     def frame_transform(self, frame: str) -> np.ndarray:
-        """The constant base->`frame` transform, for a frame rigidly connected to the group base."""
+        """The constant base->`frame` transform, for a frame rigidly connected to the group base
+        (a leading slash is ignored: '/world' is 'world')."""
+        frame = frame_name(frame)
         if not frame or frame == self.config.base_link:
             return np.eye(4)
         if frame not in self._frames:  # constant: found once (errors are raised, not cached)
@@ -138,7 +143,9 @@ class MoveGroup:
     ) -> IkResult:
         """Distinct solutions for a target pose, nearest the preferred configuration first."""
         target = self.target_matrix(pose, frame)
-        start = self.preferred if seed is None else self.chain.check_configuration(seed)
+        start = self.preferred if seed is None else self.chain.check_seed(seed)
+        if timeout is not None and not 0 < timeout <= MAX_IK_TIMEOUT:
+            raise InvalidRequestError(f"IK timeout must be in (0, {MAX_IK_TIMEOUT:g}] s, got {number(float(timeout))}")
         count = max_solutions or self.config.max_ik_solutions
         t0 = time.perf_counter()
         raw = self.solver.solve(target, start, count, self.config.ik_timeout if timeout is None else timeout)

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import math
 import threading
-from collections.abc import Callable
+import time
 
 import numpy as np
 import rospy
@@ -41,9 +42,10 @@ from manipulation_framework.srv import (
 )
 
 from ..locations.manager import LocationPlan, LocationsManager
-from ..model.codes import Code, code_for
-from ..model.errors import InvalidPoseError, ManipulationError, ShuttingDownError, TransformError
+from ..model.codes import Code
+from ..model.errors import InvalidPoseError, ShuttingDownError, TransformError
 from ..model.geometry import pose_to_matrix
+from ..model.names import frame_name, listed, shown
 from ..model.world import Phase
 from ..scene.scene_yaml import collision_object_from_msg
 from .conversions import (
@@ -54,6 +56,7 @@ from .conversions import (
     pose_from_msg,
     trajectory_msg,
 )
+from .handlers import guarded, respond
 from .scene_markers import SceneMarkers
 
 
@@ -67,14 +70,16 @@ class TfFrames:
         self.listener = tf2_ros.TransformListener(self.buffer)
 
     def in_planning_frame(self, frame: str) -> np.ndarray:
-        """Planning frame -> `frame` (a robot link, else from TF); raises TransformError."""
+        """Planning frame -> `frame` (a robot link, else from TF; '/world' is 'world'); raises TransformError."""
+        frame = frame_name(frame)
         if not frame or frame in self.scene.body.model.links:
             return self.scene.frame_pose(frame)
         try:
             tf = self.buffer.lookup_transform(self.scene.frame, frame, rospy.Time(0), rospy.Duration(self.timeout))
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
             raise TransformError(
-                f"frame {frame!r}: no transform to {self.scene.frame!r} within {self.timeout} s ({exc})"
+                f"frame {shown(frame)}: no transform to {self.scene.frame!r} within {self.timeout} s "
+                f"({shown(str(exc))})"
             ) from None
         t, q = tf.transform.translation, tf.transform.rotation
         return pose_to_matrix((t.x, t.y, t.z), (q.x, q.y, q.z, q.w))
@@ -84,16 +89,49 @@ class TfFrames:
         return np.linalg.inv(self.in_planning_frame(target)) @ self.in_planning_frame(source)
 
 
-def _respond(response, action: Callable[[], str]):
-    """Run `action`; fill code and message (typed errors become their codes)."""
-    try:
-        response.message = action()
-        response.code = ErrorCodes(int(Code.SUCCESS))
-    except ManipulationError as exc:
-        response.code = ErrorCodes(int(code_for(exc)))
-        response.message = str(exc)
-        rospy.logwarn("%s", response.message)
-    return response
+class JointStateMonitor:
+    """The robot's joints from /joint_states into the scene; a NaN keeps that joint's last valid
+    value (warned once per joint), and `describe()` says what a plan's start came from."""
+
+    def __init__(self, scene) -> None:
+        self.scene = scene
+        self._known = set(scene.body.tree.defaults)
+        self._lock = threading.Lock()
+        self._received: float | None = None  # monotonic time of the last message with a valid value
+        self._stale: set[str] = set()  # joints whose last message value was NaN or inf
+        self._warned: set[str] = set()
+
+    def on_message(self, msg: JointState) -> None:
+        """One /joint_states message: its finite values of known joints go into the scene."""
+        values, bad = {}, []
+        for name, position in zip(msg.name, msg.position):
+            if name not in self._known:
+                continue
+            if math.isfinite(position):
+                values[name] = float(position)
+            else:
+                bad.append(name)
+        for name in bad:
+            if name not in self._warned:
+                self._warned.add(name)
+                rospy.logwarn("/joint_states: %s is NaN or inf; its last valid value is kept (warned once)", name)
+        if values:
+            self.scene.set_robot_state(values)
+        with self._lock:
+            self._stale = (self._stale - set(values)) | set(bad)
+            if values:
+                self._received = time.monotonic()
+
+    def describe(self) -> str:
+        """Where the current state (a plan's default start) comes from."""
+        with self._lock:
+            received, stale = self._received, sorted(self._stale)
+        if received is None:
+            return "the cell's default joint values (no /joint_states received yet)"
+        text = f"/joint_states ({time.monotonic() - received:.2f} s old)"
+        if stale:
+            text += f"; NaN or inf received for {listed(stale)}: their last valid (or default) values were used"
+        return text
 
 
 class PlanningService:
@@ -107,8 +145,8 @@ class PlanningService:
         self.markers = SceneMarkers(manager)
         self._stopping = threading.Event()
         rospy.on_shutdown(self._stopping.set)
-        self._joint_names = set(self.scene.body.tree.defaults)
-        self._subscriber = rospy.Subscriber("joint_states", JointState, self._on_joint_state, queue_size=1)
+        self.joint_states = JointStateMonitor(self.scene)
+        self._subscriber = rospy.Subscriber("joint_states", JointState, self.joint_states.on_message, queue_size=1)
         services = [
             ("add_locations", AddLocations, self.add_locations),
             ("remove_locations", RemoveLocations, self.remove_locations),
@@ -124,13 +162,11 @@ class PlanningService:
             ("get_scene", GetScene, self.get_scene),
             ("plan", Plan, self.plan),
         ]
-        self._services = [rospy.Service("~" + name, kind, handler) for name, kind, handler in services]
+        self._services = [
+            rospy.Service("~" + name, kind, guarded(name, handler, kind._response_class))
+            for name, kind, handler in services
+        ]
         self.markers.publish()
-
-    def _on_joint_state(self, msg: JointState) -> None:
-        values = {n: float(p) for n, p in zip(msg.name, msg.position) if n in self._joint_names}
-        if values and all(np.isfinite(list(values.values()))):
-            self.scene.set_robot_state(values)
 
     def _changed(self, message: str) -> str:
         self.markers.publish()
@@ -145,9 +181,9 @@ class PlanningService:
             locations = [location_from_msg(m) for m in req.locations]
             names = self.manager.add_locations(locations, list(req.groups) or None)
             response.added = names
-            return self._changed(f"added {len(names)} locations")
+            return self._changed(f"added {len(names)} location(s): {listed(names)}")
 
-        return _respond(response, run)
+        return respond(response, run)
 
     def remove_locations(self, req) -> RemoveLocationsResponse:
         """All named locations, or none."""
@@ -155,9 +191,9 @@ class PlanningService:
 
         def run() -> str:
             self.manager.remove_locations(list(req.names))
-            return self._changed(f"removed {len(req.names)} locations")
+            return self._changed(f"removed {len(req.names)} location(s): {listed(req.names)}")
 
-        return _respond(response, run)
+        return respond(response, run)
 
     def list_locations(self, req) -> ListLocationsResponse:
         """Every stored location as it was added."""
@@ -181,7 +217,7 @@ class PlanningService:
             )
             return f"{len(ik.pose)} solutions"
 
-        return _respond(response, run)
+        return respond(response, run)
 
     # ---- scene -----------------------------------------------------------------------------
     def _frame(self, frame: str) -> np.ndarray:
@@ -194,12 +230,12 @@ class PlanningService:
         def run() -> str:
             objects = []
             for i, msg in enumerate(req.objects):
-                obj = collision_object_from_msg(collision_object_dict(msg), f"objects[{i}] ({msg.id!r})")
+                obj = collision_object_from_msg(collision_object_dict(msg), f"objects[{i}] ({shown(msg.id)})")
                 objects.append(obj.moved(self._frame(msg.frame_id) @ obj.pose))
             self.scene.add_objects(objects)
-            return self._changed(f"added {[o.id for o in objects]}")
+            return self._changed(f"added {len(objects)} object(s): {listed(o.id for o in objects)}")
 
-        return _respond(response, run)
+        return respond(response, run)
 
     def remove_objects(self, req) -> RemoveCollisionObjectsResponse:
         """All ids or none."""
@@ -207,9 +243,9 @@ class PlanningService:
 
         def run() -> str:
             self.scene.remove_objects(list(req.ids))
-            return self._changed(f"removed {list(req.ids)}")
+            return self._changed(f"removed {len(req.ids)} object(s): {listed(req.ids)}")
 
-        return _respond(response, run)
+        return respond(response, run)
 
     def move_object(self, req) -> MoveCollisionObjectResponse:
         """A new pose for one world object."""
@@ -218,9 +254,9 @@ class PlanningService:
         def run() -> str:
             pose = pose_from_msg(req.pose)
             self.scene.move_object(req.id, self._frame(pose.frame) @ pose.matrix())
-            return self._changed(f"moved {req.id!r}")
+            return self._changed(f"moved {shown(req.id)}")
 
-        return _respond(response, run)
+        return respond(response, run)
 
     def list_objects(self, req) -> ListCollisionObjectsResponse:
         """World and attached object ids."""
@@ -233,9 +269,9 @@ class PlanningService:
 
         def run() -> str:
             self.scene.attach(req.id, req.link, list(req.touch_links))
-            return self._changed(f"attached {req.id!r} to {req.link!r}")
+            return self._changed(f"attached {shown(req.id)} to {shown(req.link)}")
 
-        return _respond(response, run)
+        return respond(response, run)
 
     def detach(self, req) -> DetachObjectResponse:
         """Put an attached object back into the world where it is."""
@@ -243,9 +279,9 @@ class PlanningService:
 
         def run() -> str:
             self.scene.detach(req.id)
-            return self._changed(f"detached {req.id!r}")
+            return self._changed(f"detached {shown(req.id)}")
 
-        return _respond(response, run)
+        return respond(response, run)
 
     def clear_octomap(self, req) -> TriggerResponse:
         """Empty the OctoMap layer."""
@@ -272,11 +308,16 @@ class PlanningService:
             if self._stopping.is_set() or rospy.is_shutdown():
                 raise ShuttingDownError("the planning server is shutting down: no new plans")
             start = np.array(req.start, dtype=float) if len(req.start) else None
+            phase = Phase.parse(req.phase, default=Phase.POSE)
+            origin = "the request" if start is not None else self.joint_states.describe()
+            if start is None:
+                start = self.manager.context(req.group).current_configuration()
+            response.start = start.tolist()
             if req.locations:
                 outcome = self.manager.plan_to(
                     req.group,
                     list(req.locations),
-                    Phase(req.phase or "pose"),
+                    phase,
                     start,
                     cartesian=req.cartesian,
                     solution=None if req.solution < 0 else int(req.solution),
@@ -287,15 +328,15 @@ class PlanningService:
             response.planning_time = result.planning_time
             response.total_time = outcome.total_time
             if not result:
-                raise _PlanFailure(result.code, result.message)
+                raise _PlanFailure(result.code, f"{result.message} (start: {origin})")
             response.trajectory = trajectory_msg(result.trajectory)
             response.location, response.solution = outcome.location, outcome.solution
             response.cost = result.length
             self.markers.set_path(self.manager.group(req.group), result.path)
-            return result.message
+            return f"{result.message} (start: {origin})"
 
         try:
-            return _respond(response, run)
+            return respond(response, run)
         except _PlanFailure as failure:
             response.code, response.message = ErrorCodes(int(failure.code)), failure.message
             rospy.logwarn("plan failed: %s", failure.message)

@@ -6,8 +6,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.errors import DuplicateNameError, ManipulationError, UnknownNameError
+from ..model.errors import (
+    DuplicateNameError,
+    InvalidObjectError,
+    ManipulationError,
+    ObjectAttachedError,
+    UnknownNameError,
+)
+from ..model.names import check_name, number, shown
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from .meshes import MeshLoadError, load_mesh
+
+#: sizes (box sides, radii, lengths, mesh extents) an object's shape may have, in metres
+MIN_SIZE, MAX_SIZE = 1e-5, 100.0
+#: how far from the planning frame's origin (m, per axis) an object's shapes may be: a shape
+#: beyond it is a typo or an overflow, not a part of the robot's workspace
+WORKSPACE_EXTENT = 100.0
+#: mesh scale factors, per axis
+MIN_SCALE, MAX_SCALE = 1e-6, 1e3
 
 
 class SceneError(ManipulationError):
@@ -16,6 +32,14 @@ class SceneError(ManipulationError):
 
 class DuplicateObjectError(SceneError, DuplicateNameError):
     """An object id is already taken."""
+
+
+class InvalidShapeError(SceneError, InvalidObjectError):
+    """An object's shapes, sizes, meshes or poses are invalid (nothing was changed)."""
+
+
+class AttachedObjectError(SceneError, ObjectAttachedError):
+    """The object is attached to a robot link: it must be detached first."""
 
 
 class UnknownObjectError(SceneError, UnknownNameError):
@@ -40,7 +64,10 @@ class CollisionObject:
 
     def moved(self, pose: np.ndarray) -> CollisionObject:
         """The same object at another pose."""
-        return CollisionObject(self.id, self.shapes, validated_pose(pose, f"object {self.id!r}"))
+        moved = CollisionObject(self.id, self.shapes, validated_pose(pose, f"object {shown(self.id)}"))
+        for i, shape_pose in enumerate(moved.shape_poses()):
+            validated_pose(shape_pose, f"object {shown(self.id)} shape {i} (in the planning frame)")
+        return moved
 
 
 @dataclass(frozen=True)
@@ -52,43 +79,70 @@ class AttachedObject:
     touch_links: frozenset[str] = frozenset()
 
 
-def validated_pose(pose: np.ndarray, what: str) -> np.ndarray:
-    """`pose` as a finite rigid 4x4 transform; raises SceneError naming `what`."""
+def validated_pose(pose: np.ndarray, what: str, extent: float = WORKSPACE_EXTENT) -> np.ndarray:
+    """`pose` as a finite rigid 4x4 transform within `extent` of the origin; raises InvalidShapeError naming `what`."""
     m = np.asarray(pose, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise SceneError(f"{what}: pose must be a finite 4x4 transform")
+        raise InvalidShapeError(f"{what}: pose must be a finite 4x4 transform")
     if np.max(np.abs(m[:3, :3] @ m[:3, :3].T - np.eye(3))) > 1e-6 or np.max(np.abs(m[3] - [0, 0, 0, 1])) > 0:
-        raise SceneError(f"{what}: pose rotation is not orthonormal")
+        raise InvalidShapeError(f"{what}: pose rotation is not orthonormal")
+    far = np.abs(m[:3, 3]) > extent
+    if far.any():
+        axis = int(np.argmax(far))
+        raise InvalidShapeError(
+            f"{what}: position {'xyz'[axis]} = {number(float(m[axis, 3]))} m is beyond the workspace "
+            f"(at most {number(extent)} m from the origin per axis)"
+        )
     m = m.copy()
     m.setflags(write=False)
     return m
 
 
-def validated_shape(shape: Geometry, what: str) -> Geometry:
-    """`shape` with positive, finite dimensions; raises SceneError naming `what`."""
+def _sizes(shape: Geometry, what: str) -> dict[str, float]:
+    """The sizes of a shape by name (m), meshes loaded to measure them."""
     if isinstance(shape, Box):
-        dims = shape.size
-    elif isinstance(shape, Cylinder):
-        dims = (shape.radius, shape.length)
-    elif isinstance(shape, Sphere):
-        dims = (shape.radius,)
-    elif isinstance(shape, Mesh):
-        dims = shape.scale
-    else:
-        raise SceneError(f"{what}: unknown shape type {type(shape).__name__}")
-    if not all(np.isfinite(d) and d > 0 for d in dims):
-        raise SceneError(f"{what}: shape dimensions must be positive and finite, got {dims}")
+        return dict(zip(("x", "y", "z"), shape.size))
+    if isinstance(shape, Cylinder):
+        return {"radius": shape.radius, "length": shape.length}
+    if isinstance(shape, Sphere):
+        return {"radius": shape.radius}
+    if isinstance(shape, Mesh):
+        bad = [s for s in shape.scale if not (np.isfinite(s) and MIN_SCALE <= s <= MAX_SCALE)]
+        if bad:
+            raise InvalidShapeError(
+                f"{what}: mesh scale {[number(float(s)) for s in shape.scale]} must be within "
+                f"[{number(MIN_SCALE)}, {number(MAX_SCALE)}] per axis"
+            )
+        try:
+            vertices = load_mesh(shape.filename, tuple(float(s) for s in shape.scale)).vertices
+        except MeshLoadError as exc:
+            raise InvalidShapeError(f"{what}: {exc}") from None
+        extent = vertices.max(axis=0) - vertices.min(axis=0)
+        return {"mesh extent": float(extent.max())}
+    raise InvalidShapeError(f"{what}: unknown shape type {type(shape).__name__}")
+
+
+def validated_shape(shape: Geometry, what: str) -> Geometry:
+    """`shape` with finite sizes within [MIN_SIZE, MAX_SIZE] (meshes loaded); raises InvalidShapeError naming `what`."""
+    for name, size in _sizes(shape, what).items():
+        if not (isinstance(size, int | float) and np.isfinite(size) and size > 0):
+            raise InvalidShapeError(f"{what}: {name} must be positive and finite, got {number(size)}")
+        if not MIN_SIZE <= size <= MAX_SIZE:
+            raise InvalidShapeError(
+                f"{what}: {name} = {number(float(size))} m is outside [{number(MIN_SIZE)}, {number(MAX_SIZE)}] m"
+            )
     return shape
 
 
 def make_object(object_id: str, shapes: list[tuple[Geometry, np.ndarray]], pose: np.ndarray) -> CollisionObject:
-    """A validated CollisionObject (non-empty id, at least one valid shape, rigid poses)."""
-    if not isinstance(object_id, str) or not object_id.strip():
-        raise SceneError("object id must be a non-empty string")
+    """A validated CollisionObject (a valid id, at least one valid shape, rigid poses, all within the workspace)."""
+    check_name(object_id, "object id")
+    where = f"object {shown(object_id)}"
     if not shapes:
-        raise SceneError(f"object {object_id!r} has no shapes")
-    checked = tuple(
-        (validated_shape(s, f"object {object_id!r} shape {i}"), validated_pose(p, f"object {object_id!r} shape {i}"))
-        for i, (s, p) in enumerate(shapes)
-    )
-    return CollisionObject(object_id, checked, validated_pose(pose, f"object {object_id!r}"))
+        raise InvalidShapeError(f"{where} has no shapes")
+    origin = validated_pose(pose, where)
+    checked = []
+    for i, (shape, local) in enumerate(shapes):
+        checked.append((validated_shape(shape, f"{where} shape {i}"), validated_pose(local, f"{where} shape {i}")))
+        validated_pose(origin @ local, f"{where} shape {i} (in the planning frame)")
+    return CollisionObject(object_id, tuple(checked), origin)

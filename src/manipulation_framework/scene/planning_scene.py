@@ -11,10 +11,12 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..model.errors import InvalidJointStateError, UnknownLinkError
+from ..model.errors import DuplicateNameError, InvalidJointStateError, InvalidRequestError, UnknownLinkError
+from ..model.names import check_name, check_names, frame_name, listed, number, shown
 from .acm import AllowedCollisions
 from .objects import (
     AttachedObject,
+    AttachedObjectError,
     CollisionObject,
     DuplicateObjectError,
     SceneError,
@@ -80,14 +82,13 @@ class PlanningScene:
         return sorted(self._state.world)
 
     def get_object(self, object_id: str) -> CollisionObject:
-        """The world object `object_id`; raises UnknownObjectError."""
-        try:
-            return self._state.world[object_id]
-        except KeyError:
-            raise UnknownObjectError(f"no object {object_id!r} in the scene (objects: {self.object_ids()})") from None
+        """The world object `object_id`; raises UnknownObjectError (AttachedObjectError when it is attached)."""
+        return self._world_object(self._state, object_id)
 
     def frame_pose(self, frame: str, state: SceneState | None = None) -> np.ndarray:
-        """Planning frame -> `frame` for a robot link at the scene's robot state (identity for '')."""
+        """Planning frame -> `frame` for a robot link at the scene's robot state (identity for '';
+        a leading slash is ignored: '/world' is 'world')."""
+        frame = frame_name(frame)
         if not frame or frame == self.frame:
             return np.eye(4)
         self.body.model.link(frame)
@@ -108,14 +109,23 @@ class PlanningScene:
     def add_objects(self, objects: Iterable[CollisionObject], frame: str = "") -> None:
         """Add all objects (poses in `frame`) or none: a duplicate id is an error naming it."""
         objects = list(objects)
+        if not objects:
+            raise InvalidRequestError("no objects given: nothing added")
+        try:
+            check_names([obj.id for obj in objects], "object id")
+        except DuplicateNameError as exc:  # twice in this request
+            raise DuplicateObjectError(f"{exc}: nothing added") from None
 
         def change(state: SceneState) -> SceneState:
             world = dict(state.world)
             for obj in objects:
-                if not obj.id:
-                    raise SceneError("an object needs a non-empty id")
-                if obj.id in world or obj.id in state.attached:
-                    raise DuplicateObjectError(f"object {obj.id!r} already exists: nothing added")
+                if obj.id in world:
+                    raise DuplicateObjectError(f"object {shown(obj.id)} already exists in the scene: nothing added")
+                if obj.id in state.attached:
+                    raise DuplicateObjectError(
+                        f"object {shown(obj.id)} already exists, attached to link "
+                        f"{shown(state.attached[obj.id].link)}: nothing added"
+                    )
                 world[obj.id] = obj.moved(self.frame_pose(frame, state) @ obj.pose)
             return replace(state, world=MappingProxyType(world))
 
@@ -136,26 +146,36 @@ class PlanningScene:
         self.remove_objects([object_id])
 
     def remove_objects(self, object_ids: Iterable[str]) -> None:
-        """Remove all the world objects, or none when one is unknown."""
+        """Remove all the world objects, or none when one is unknown (or attached, or named twice)."""
         ids = list(object_ids)
+        if not ids:
+            raise InvalidRequestError("no object ids given: nothing removed")
+        check_names(ids, "object id")
 
         def change(state: SceneState) -> SceneState:
             for oid in ids:
-                self._world_object(state, oid)
+                self._world_object(state, oid, "nothing removed")
             return replace(state, world=MappingProxyType({k: v for k, v in state.world.items() if k not in set(ids)}))
 
         self._update(change)
 
     def attach(self, object_id: str, link: str, touch_links: Iterable[str] = ()) -> None:
         """Move a world object onto `link` (it then moves with the robot); touch links may touch it."""
-        touch = frozenset(touch_links)
-        for name in touch | {link}:
+        check_name(object_id, "object id")
+        link = frame_name(link, "link")
+        touch = frozenset(frame_name(name, "touch link") for name in touch_links)
+        for name in sorted(touch | {link}):
             try:
                 self.body.model.link(name)
             except UnknownLinkError as exc:
-                raise SceneError(f"attach {object_id!r}: {exc}") from None
+                raise SceneError(f"attach {shown(object_id)}: {exc}") from None
 
         def change(state: SceneState) -> SceneState:
+            if object_id in state.attached:
+                raise AttachedObjectError(
+                    f"object {shown(object_id)} is already attached to link {shown(state.attached[object_id].link)}:"
+                    " detach it first"
+                )
             obj = self._world_object(state, object_id)
             in_link = np.linalg.inv(self.frame_pose(link, state)) @ obj.pose
             attached = AttachedObject(obj.moved(in_link), link, touch)
@@ -170,9 +190,15 @@ class PlanningScene:
     def detach(self, object_id: str) -> None:
         """Put an attached object back into the world at its current pose."""
 
+        check_name(object_id, "object id")
+
         def change(state: SceneState) -> SceneState:
+            if object_id in state.world:
+                raise UnknownObjectError(f"object {shown(object_id)} is not attached: it is a world object")
             if object_id not in state.attached:
-                raise UnknownObjectError(f"no attached object {object_id!r} (attached: {sorted(state.attached)})")
+                raise UnknownObjectError(
+                    f"no attached object {shown(object_id)} (attached: {listed(sorted(state.attached))})"
+                )
             att = state.attached[object_id]
             world_pose = self.frame_pose(att.link, state) @ att.object.pose
             return replace(
@@ -206,9 +232,12 @@ class PlanningScene:
         """Update joint values (all or some); unknown joints or non-finite values are errors."""
         unknown = set(values) - set(self.body.tree.defaults)
         if unknown:
-            raise InvalidJointStateError(f"unknown joint(s) {sorted(unknown)}")
-        if not all(np.isfinite(float(v)) for v in values.values()):
-            raise InvalidJointStateError(f"joint values must be finite: {dict(values)}")
+            raise InvalidJointStateError(f"unknown joint(s) {listed(sorted(unknown))}")
+        bad = [name for name, v in values.items() if not np.isfinite(float(v))]
+        if bad:
+            raise InvalidJointStateError(
+                f"joint values must be finite: {listed(f'{n} = {number(float(values[n]))}' for n in bad)}"
+            )
 
         def change(state: SceneState) -> SceneState:
             merged = dict(state.robot_state)
@@ -223,8 +252,16 @@ class PlanningScene:
         self._update(lambda state: replace(state, allowed=state.allowed.with_pairs(pairs)))
 
     @staticmethod
-    def _world_object(state: SceneState, object_id: str) -> CollisionObject:
-        try:
+    def _world_object(state: SceneState, object_id: str, consequence: str = "nothing changed") -> CollisionObject:
+        """The world object `object_id`, or an error saying where it is instead."""
+        if object_id in state.world:
             return state.world[object_id]
-        except KeyError:
-            raise UnknownObjectError(f"no object {object_id!r} in the scene (objects: {sorted(state.world)})") from None
+        if object_id in state.attached:
+            raise AttachedObjectError(
+                f"object {shown(object_id)} is attached to link {shown(state.attached[object_id].link)}, not in the "
+                f"world: detach it first ({consequence})"
+            )
+        check_name(object_id, "object id")
+        raise UnknownObjectError(
+            f"no object {shown(object_id)} in the scene ({consequence}; objects: {listed(sorted(state.world))})"
+        )

@@ -8,54 +8,102 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.errors import ConfigError
+from ..model.errors import ConfigError, ManipulationError
 from ..model.geometry import pose_to_matrix
+from ..model.names import check_name, shown
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 from ..model.yaml_file import read_yaml
 from ..robot.resources import resolve_uri
-from .objects import CollisionObject, make_object
+from .objects import CollisionObject, InvalidShapeError, make_object
 
 
 def _pose(data: Mapping, where: str) -> np.ndarray:
     try:
         return pose_to_matrix(data.get("position", [0, 0, 0]), data.get("orientation", [0, 0, 0, 1]))
-    except (AttributeError, ValueError) as exc:
-        raise ConfigError(f"{where}: invalid pose {data!r}: {exc}") from None
+    except (AttributeError, TypeError, ValueError) as exc:
+        raise InvalidShapeError(f"{where}: invalid pose: {exc}") from None
 
 
 def _primitive(data: Mapping, where: str) -> Geometry:
-    kind, dims = str(data.get("type", "")).lower(), list(data.get("dimensions", []))
+    if not isinstance(data, Mapping):
+        raise InvalidShapeError(f"{where}: a primitive is a mapping with type and dimensions")
+    kind, dims = str(data.get("type", "")).lower(), data.get("dimensions", [])
     # shape_msgs/SolidPrimitive: box [x, y, z], sphere [r], cylinder [height, radius]
     expected = {"box": 3, "sphere": 1, "cylinder": 2}
     if kind not in expected:
-        raise ConfigError(f"{where}: unknown primitive type {kind!r} (known: {sorted(expected)})")
+        raise InvalidShapeError(f"{where}: unknown primitive type {shown(kind)} (known: {sorted(expected)})")
+    try:
+        dims = [float(d) for d in dims]
+    except (TypeError, ValueError):
+        raise InvalidShapeError(f"{where}: dimensions must be numbers, got {shown(str(dims))}") from None
     if len(dims) != expected[kind]:
-        raise ConfigError(f"{where}: a {kind} needs {expected[kind]} dimensions, got {dims}")
+        raise InvalidShapeError(f"{where}: a {kind} needs {expected[kind]} dimensions, got {len(dims)}")
     if kind == "box":
-        return Box(tuple(float(d) for d in dims))
+        return Box(tuple(dims))
     if kind == "sphere":
-        return Sphere(float(dims[0]))
-    return Cylinder(radius=float(dims[1]), length=float(dims[0]))
+        return Sphere(dims[0])
+    return Cylinder(radius=dims[1], length=dims[0])
+
+
+def _paired(data: Mapping, shapes: str, poses: str, where: str) -> list[tuple[object, object]]:
+    """The entries of two lists that must have one pose per shape; a short list is refused by name."""
+    first, second = list(data.get(shapes) or []), list(data.get(poses) or [])
+    if len(first) != len(second):
+        short = poses if len(second) < len(first) else shapes
+        raise InvalidShapeError(
+            f"{where}: {len(first)} {shapes} but {len(second)} {poses}: one pose per shape is needed "
+            f"({short} is short by {abs(len(first) - len(second))})"
+        )
+    return list(zip(first, second))
+
+
+def _mesh(data: Mapping, where: str, base_dir: Path | None) -> Mesh:
+    if not isinstance(data, Mapping) or not isinstance(data.get("filename"), str):
+        raise InvalidShapeError(f"{where}: a mesh needs a filename")
+    uri = data["filename"]
+    try:
+        path = resolve_uri(uri, base_dir)
+    except ManipulationError as exc:
+        raise InvalidShapeError(f"{where}: {exc}") from None
+    if not path.is_absolute():
+        raise InvalidShapeError(
+            f"{where}: mesh {shown(uri)} is a relative path: give an absolute path, a file:// or a package:// URI"
+        )
+    try:
+        scale = tuple(float(v) for v in data.get("scale", [1, 1, 1]))
+    except (TypeError, ValueError):
+        raise InvalidShapeError(f"{where}: mesh scale must be 3 numbers") from None
+    if len(scale) != 3:
+        raise InvalidShapeError(f"{where}: mesh scale must be 3 numbers, got {len(scale)}")
+    return Mesh(str(path), scale)
 
 
 def collision_object_from_msg(data: Mapping, where: str, base_dir: Path | None = None) -> CollisionObject:
-    """A CollisionObject from a moveit_msgs/CollisionObject mapping (primitives and mesh files)."""
+    """A validated CollisionObject from a moveit_msgs/CollisionObject mapping (primitives and mesh files).
+
+    Meshes are loaded here, so an object that is accepted can be planned with; every problem
+    raises InvalidShapeError naming the entry (`where`) and what is wrong.
+    """
+    if not isinstance(data, Mapping):
+        raise InvalidShapeError(f"{where}: an object is a mapping, got {type(data).__name__}")
     oid = data.get("id")
+    check_name(oid, f"{where}: object id")
     parts: list[tuple[Geometry, np.ndarray]] = []
-    for i, (prim, pose) in enumerate(zip(data.get("primitives") or [], data.get("primitive_poses") or [])):
+    for i, (prim, pose) in enumerate(_paired(data, "primitives", "primitive_poses", where)):
         parts.append((_primitive(prim, f"{where}.primitives[{i}]"), _pose(pose, f"{where}.primitive_poses[{i}]")))
-    for i, (mesh, pose) in enumerate(zip(data.get("mesh_files") or [], data.get("mesh_poses") or [])):
-        path = resolve_uri(mesh["filename"], base_dir)
-        scale = tuple(float(s) for s in mesh.get("scale", [1, 1, 1]))
-        parts.append((Mesh(str(path), scale), _pose(pose, f"{where}.mesh_poses[{i}]")))
+    for i, (mesh, pose) in enumerate(_paired(data, "mesh_files", "mesh_poses", where)):
+        parts.append((_mesh(mesh, f"{where}.mesh_files[{i}]", base_dir), _pose(pose, f"{where}.mesh_poses[{i}]")))
     if not parts:
-        raise ConfigError(f"{where}: object {oid!r} has no primitives or meshes")
+        raise InvalidShapeError(f"{where}: object {shown(oid)} has no primitives or meshes")
     # the object frame: its `pose` if given (newer MoveIt), else the first part's pose
-    if "pose" in data:  # part poses are relative to it
-        return make_object(str(oid), parts, _pose(data["pose"], f"{where}.pose"))
-    origin = parts[0][1]
-    inverse = np.linalg.inv(origin)
-    return make_object(str(oid), [(g, inverse @ p) for g, p in parts], origin)
+    try:
+        if "pose" in data:  # part poses are relative to it
+            return make_object(oid, parts, _pose(data["pose"], f"{where}.pose"))
+        origin = parts[0][1]
+        inverse = np.linalg.inv(origin)
+        return make_object(oid, [(g, inverse @ p) for g, p in parts], origin)
+    except InvalidShapeError as exc:
+        raise InvalidShapeError(f"{where}: {exc}") from None
 
 
 @dataclass
