@@ -1,4 +1,15 @@
-"""C sources shipped with the package, compiled once per machine into the cache and loaded with ctypes."""
+"""C sources shipped with the package, compiled once per machine into the cache and loaded with ctypes.
+
+A library is cached as `<source stem>_<key>_<token>.so` in `cache_dir("native")`: the key hashes
+the source, the flags, the compiler's identity (first line of `cc --version`) and the source's
+ABI version; the token is new for every build, so a rebuild never writes over a file that a
+running process may have mapped. Before dlopen, a library must match the checksum stored with
+it (`cache.py`; a truncated file is never mapped), after it its `mf_abi_version()` must return
+the ABI version its Python bindings know. A library failing either is logged with its path,
+removed, and built again once under a new name. What `load` found is kept for the process: a
+source that cannot be built (no compiler, a failed build) is reported once, in one WARNING line
+with the fix, and `load` raises NativeBuildError for it from then on without trying again.
+"""
 
 from __future__ import annotations
 
@@ -6,40 +17,169 @@ import ctypes
 import hashlib
 import logging
 import os
+import secrets
+import shlex
 import subprocess
 import tempfile
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
-from .cache import cache_dir
+from .cache import DamagedEntryError, cache_dir, discard, install_file, verify
 from .errors import ManipulationError
 
 log = logging.getLogger(__name__)
+FIX = "apt install build-essential"
 
 
 class NativeBuildError(ManipulationError):
-    """The C compiler could not build a shipped C source."""
+    """A shipped C source could not be built or loaded on this machine (no compiler, a failed build)."""
 
 
-def compiled_path(source: Path, flags: list[str]) -> Path:
-    """The shared library built from `source` with `flags` (built now when the cache has none)."""
-    digest = hashlib.sha256(source.read_bytes() + " ".join(flags).encode()).hexdigest()[:16]
-    path = cache_dir("native") / f"{source.stem}_{digest}.so"
-    if path.exists():
-        return path
-    path.parent.mkdir(parents=True, exist_ok=True)
-    compiler = os.environ.get("CC", "cc")
-    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
-        built = Path(tmp) / path.name
-        proc = subprocess.run(
-            [compiler, *flags, "-o", str(built), str(source), "-lm"], capture_output=True, text=True, check=False
-        )
-        if proc.returncode != 0:
-            raise NativeBuildError(f"{compiler} failed to build {source.name}: {proc.stderr.strip()}")
-        os.replace(built, path)  # atomic: concurrent builders each install a complete file
+@dataclass(frozen=True)
+class NativeStatus:
+    """Whether compiled code is available, with a one-line message saying so or why not."""
+
+    available: bool
+    message: str
+
+
+@dataclass(frozen=True)
+class Compiler:
+    """The C compiler command and its identity (first line of its --version)."""
+
+    command: tuple[str, ...]
+    identity: str
+
+
+_LOCK = threading.RLock()
+_COMPILER: list[Compiler | NativeBuildError] = []
+_LOADED: dict[tuple, tuple[ctypes.CDLL, Path] | NativeBuildError] = {}  # by (source, flags, abi)
+_REPORTED: set[str] = set()  # failure messages already logged
+
+
+def compiler() -> Compiler:
+    """The C compiler ($CC, else cc), found once per process; NativeBuildError when there is none."""
+    with _LOCK:
+        if not _COMPILER:
+            _COMPILER.append(_find_compiler())
+        found = _COMPILER[0]
+    if isinstance(found, NativeBuildError):
+        raise NativeBuildError(str(found))
+    return found
+
+
+def _find_compiler() -> Compiler | NativeBuildError:
+    given = os.environ.get("CC", "").strip()
+    command = tuple(shlex.split(given)) if given else ("cc",)
+    try:
+        proc = subprocess.run([*command, "--version"], capture_output=True, text=True, timeout=60, check=False)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        where = f"CC={given!r}: {getattr(exc, 'strerror', None) or exc}" if given else "CC is unset, no cc on PATH"
+        return NativeBuildError(f"no C compiler ({where}): compiled code is off (slower planning); fix: {FIX}")
+    lines = (proc.stdout.strip() or proc.stderr.strip()).splitlines()
+    return Compiler(command, lines[0] if lines else " ".join(command))
+
+
+def library_key(source: Path, flags: Sequence[str], abi: int, cc: Compiler) -> str:
+    """The cache key of a library: its source, flags, ABI version and compiler."""
+    digest = hashlib.sha256(source.read_bytes())
+    digest.update(f"\0{' '.join(flags)}\0abi {abi}\0{cc.identity}".encode())
+    return digest.hexdigest()[:16]
+
+
+def load(source: Path, flags: Sequence[str], abi: int) -> ctypes.CDLL:
+    """The checked library of `source` (built now when the cache has no good one); NativeBuildError
+    when it cannot be had (decided once per process)."""
+    key = (str(source), tuple(flags), abi)
+    with _LOCK:
+        found = _LOADED.get(key)
+        if found is None:
+            try:
+                found = _find_or_build(source, tuple(flags), abi)
+            except NativeBuildError as exc:
+                found = exc
+                if str(exc) not in _REPORTED:  # one line per cause (no compiler: one for all sources)
+                    _REPORTED.add(str(exc))
+                    log.warning("%s", exc)
+            _LOADED[key] = found
+    if isinstance(found, NativeBuildError):
+        raise NativeBuildError(str(found))
+    return found[0]
+
+
+def status(source: Path, flags: Sequence[str], abi: int) -> NativeStatus:
+    """Whether the library of `source` is available (loaded now if not tried yet), and which file or why not."""
+    try:
+        load(source, flags, abi)
+    except NativeBuildError as exc:
+        return NativeStatus(False, str(exc))
+    return NativeStatus(True, f"{source.name}: {_LOADED[(str(source), tuple(flags), abi)][1]}")
+
+
+def _find_or_build(source: Path, flags: tuple[str, ...], abi: int) -> tuple[ctypes.CDLL, Path]:
+    """The newest good cached library (damaged ones are discarded), else a new build."""
+    cc = compiler()
+    directory = cache_dir("native")
+    prefix = f"{source.stem}_{library_key(source, flags, abi, cc)}_"
+    for path in sorted(directory.glob(f"{prefix}*.so"), key=_age):
+        try:
+            return _open(path, abi), path
+        except DamagedEntryError as exc:
+            discard(path, str(exc))
+    path = directory / f"{prefix}{secrets.token_hex(4)}.so"
+    _build(cc, source, flags, path)
+    try:
+        return _open(path, abi), path
+    except DamagedEntryError as exc:
+        raise NativeBuildError(f"{path} was just built from {source.name} but does not load: {exc}") from exc
+
+
+def _age(path: Path) -> float:
+    """Newest first (a file removed meanwhile last)."""
+    try:
+        return -path.stat().st_mtime
+    except OSError:
+        return 0.0
+
+
+def _open(path: Path, abi: int) -> ctypes.CDLL:
+    """The library at `path` after its checksum (before dlopen) and its ABI version (after); DamagedEntryError."""
+    verify(path)
+    try:
+        lib = ctypes.CDLL(str(path))
+    except OSError as exc:
+        raise DamagedEntryError(f"dlopen failed: {exc}") from exc
+    try:
+        version = lib.mf_abi_version
+    except AttributeError:
+        raise DamagedEntryError("it has no mf_abi_version()") from None
+    version.restype, version.argtypes = ctypes.c_int, []
+    if version() != abi:
+        raise DamagedEntryError(f"mf_abi_version() is {version()}, expected {abi}")
+    return lib
+
+
+def _build(cc: Compiler, source: Path, flags: tuple[str, ...], path: Path) -> None:
+    """Compiles `source` into the new file `path` (built aside, then renamed with its checksum)."""
+    name = " ".join(cc.command)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
+            built = Path(tmp) / path.name
+            proc = subprocess.run(
+                [*cc.command, *flags, "-o", str(built), str(source), "-lm"], capture_output=True, text=True, check=False
+            )
+            if proc.returncode != 0:
+                log.debug("%s on %s:\n%s", name, source.name, proc.stderr)
+                lines = [line for line in proc.stderr.splitlines() if line.strip()]
+                first = next((line for line in lines if "error" in line), lines[-1] if lines else "no output")
+                raise NativeBuildError(
+                    f"{name} failed to build {source.name} ({first.strip()}): compiled code is off (slower planning);"
+                    f" fix: {FIX}"
+                )
+            install_file(built, path)
+    except OSError as exc:
+        raise NativeBuildError(f"cannot build {source.name} into {path.parent}: {exc}") from exc
     log.info("built %s", path)
-    return path
-
-
-def load(source: Path, flags: list[str]) -> ctypes.CDLL:
-    """The loaded library of `source` (ctypes releases the GIL during its calls)."""
-    return ctypes.CDLL(str(compiled_path(source, flags)))

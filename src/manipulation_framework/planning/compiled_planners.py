@@ -4,24 +4,36 @@
 loop, nearest neighbours and edge checks in C: on the MotionBenchMaker shelves one search
 checks thousands of edges, and the Python and OMPL callback around each edge cost a quarter of
 its time (decision 46). Its C function releases the GIL while it searches.
+
+Without the compiled engine (no C compiler, a failed build: `prepare_native` says which) the
+collision checker has no compiled edge check, and a compiled planner is replaced by the OMPL
+planner it reimplements (`fallback`, `fallback_settings`); motion_planner.py does that.
 """
 
 from __future__ import annotations
 
 import ctypes
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
 from ..model import native
 from ..model.errors import ConfigError, ManipulationError
+from ..model.native import NativeStatus
 from ..model.registry import Registry
+from ..scene import sphere_kernel
+from ..scene.collision import CollisionChecker
 from ..scene.sphere_kernel import EdgeCheck
 
+log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
+#: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
+ABI_VERSION = 1
 _P = ctypes.c_void_p
 
 
@@ -47,13 +59,33 @@ _LIB: ctypes.CDLL | None = None
 def _library() -> ctypes.CDLL:
     global _LIB
     if _LIB is None:
-        lib = native.load(SOURCE, FLAGS)
+        lib = native.load(SOURCE, FLAGS, ABI_VERSION)
         lib.mf_rrt_connect.restype = ctypes.c_int
         lib.mf_rrt_connect.argtypes = [ctypes.POINTER(_Config), _P, _P, _P, _P, ctypes.c_int, _P, _P]
         lib.mf_free.restype = None
         lib.mf_free.argtypes = [_P]
         _LIB = lib
     return _LIB
+
+
+def prepare_native() -> NativeStatus:
+    """Builds or loads the compiled collision kernel and planner now (call once at start), and says
+    in one line whether planning can use them; never raises (failures are logged where found)."""
+    kernel = sphere_kernel.status()
+    try:
+        _library()
+    except native.NativeBuildError:
+        pass
+    planner = native.status(SOURCE, FLAGS, ABI_VERSION)
+    if kernel.available and planner.available:
+        status = NativeStatus(True, f"compiled engine ready ({kernel.message}; {planner.message})")
+        log.info("%s", status.message)
+        return status
+    causes = "; ".join(dict.fromkeys(s.message for s in (kernel, planner) if not s.available))
+    effect = "CompiledRRTConnect falls back to OMPL's RRTConnect"
+    if not kernel.available:
+        effect = "collision checks use exact FCL only (slower) and " + effect
+    return NativeStatus(False, f"compiled engine unavailable ({causes}): {effect}")
 
 
 @dataclass
@@ -75,6 +107,8 @@ class CompiledRRTConnect:
 
     range: float | None = None  # rad, longest edge (Euclidean in joint space)
     max_states: int = 1_000_000  # per tree: the search ends when a tree holds this many
+    #: the OMPL planner that plans instead when the compiled engine is unavailable
+    fallback: ClassVar[str] = "RRTConnect"
 
     def __post_init__(self) -> None:
         if self.range is not None and not self.range > 0:
@@ -93,6 +127,16 @@ class CompiledRRTConnect:
                 f"planner 'CompiledRRTConnect' has no parameter(s) {sorted(unknown)} (known: {sorted(known)})"
             )
         return cls(**settings)
+
+    def edge_check(self, checker: CollisionChecker, resolution: float, refine: int) -> EdgeCheck:
+        """The checker's compiled edge check to search over; NativeBuildError when the compiled
+        engine (the checker's kernel or this planner's library) is unavailable on this machine."""
+        _library()
+        return checker.edge_check(resolution, refine)
+
+    def fallback_settings(self) -> dict:
+        """The settings of the `fallback` planner: the same range (OMPL's default is ours)."""
+        return {} if self.range is None else {"range": self.range}
 
     def solve(
         self,

@@ -7,6 +7,7 @@ import math
 import random
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from ompl import base as ob
@@ -15,6 +16,8 @@ from ompl import util as ou
 
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
+from ..model.names import capped, number
+from ..model.native import NativeBuildError
 from ..scene.collision import CollisionChecker
 from .compiled_planners import COMPILED_PLANNERS, CompiledRRTConnect, PlannerError
 from .params import PlanningParams
@@ -56,7 +59,10 @@ def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
         if value < lo - 1e-9 or value > hi + 1e-9:
             excess = lo - value if value < lo else value - hi
             near = "slightly " if excess <= tolerance else ""
-            return f"joint {name!r} = {value:.6f} is {near}outside its limits [{lo:.6f}, {hi:.6f}] by {excess:.2e}"
+            return (
+                f"joint {name!r} = {number(value)} is {near}outside its limits [{number(lo)}, {number(hi)}]"
+                f" by {excess:.2e}"
+            )
     return None
 
 
@@ -75,9 +81,8 @@ class MotionPlanner:
         start = np.asarray(start, dtype=float)
         goals = np.asarray(goals, dtype=float).reshape(-1, dof) if np.size(goals) else np.zeros((0, dof))
         if start.shape != (dof,) or not np.all(np.isfinite(start)):
-            return PlanResult(
-                Code.INVALID_ROBOT_STATE, f"start must be {dof} finite joint values, got {start.tolist()}"
-            )
+            shown = "[" + ", ".join(number(v) for v in start.reshape(-1)[: dof + 1].tolist()) + "]"
+            return PlanResult(Code.INVALID_ROBOT_STATE, f"start must be {dof} finite joint values, got {shown}")
         problem = _limits_problem(chain, start, p.start_state_max_bounds_error)
         if problem:
             return PlanResult(Code.INVALID_ROBOT_STATE, f"start state: {problem} (it is not moved silently)")
@@ -87,7 +92,7 @@ class MotionPlanner:
         usable, reasons = self._usable_goals(goals, start)
         if len(usable) == 0:
             code = Code.GOAL_IN_COLLISION if any("collision" in r for r in reasons) else Code.INVALID_GOAL_CONSTRAINTS
-            return PlanResult(code, "no usable goal: " + ("; ".join(reasons) or "none given"))
+            return PlanResult(code, "no usable goal: " + ("; ".join(capped(reasons)) or "none given"))
         try:
             path, attempts_time, simplify_time = self._solve(start, goals[usable])
         except (UnknownNameError, ConfigError, PlannerError) as exc:
@@ -95,9 +100,9 @@ class MotionPlanner:
         if path is None:
             return PlanResult(
                 Code.PLANNING_FAILED if attempts_time < p.planning_time * p.num_planning_attempts else Code.TIMED_OUT,
-                f"{p.planner_id} found no path in {attempts_time:.3f} s",
+                f"{self.params.planner_id} found no path in {attempts_time:.3f} s",
                 planning_time=attempts_time,
-                planner=p.planner_id,
+                planner=self.params.planner_id,  # what planned (a fallback's name)
             )
         goal_index = int(usable[np.argmin(np.linalg.norm(goals[usable] - path[-1], axis=1))])
         path[-1] = goals[goal_index]
@@ -108,7 +113,7 @@ class MotionPlanner:
             goal_index=goal_index,
             planning_time=time.perf_counter() - t0 - simplify_time,
             simplify_time=simplify_time,
-            planner=p.planner_id,
+            planner=self.params.planner_id,
         )
 
     def _edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
@@ -180,7 +185,10 @@ class MotionPlanner:
             return np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0
         limits = self._limits(start, goals)
         if compiled is not None:
-            search, done = self._compiled_search(compiled, edges, start, goals, limits)
+            try:
+                search, done = self._compiled_search(compiled, edges, start, goals, limits)
+            except NativeBuildError:  # no compiled engine here (logged where found): the OMPL planner instead
+                search, done = self._fallback_search(compiled, edges, start, goals, limits), lambda: None
         else:
             search, done = self._ompl_search(edges, start, goals, limits), lambda: None
         best = None
@@ -256,6 +264,20 @@ class MotionPlanner:
 
         return attempt
 
+    def _fallback_search(
+        self,
+        planner: CompiledRRTConnect,
+        edges: RememberedEdges,
+        start: np.ndarray,
+        goals: np.ndarray,
+        limits: np.ndarray,
+    ) -> Callable[[], np.ndarray | None]:
+        """The OMPL planner a compiled one reimplements, from now on for this planner (the result names it)."""
+        name, fallback = self.params.planner_id, planner.fallback
+        log.warning("%s needs the compiled engine, unavailable here: planning with OMPL's %s instead", name, fallback)
+        self.params = replace(self.params, planner_id=planner.fallback, planner_settings=planner.fallback_settings())
+        return self._ompl_search(edges, start, goals, limits)
+
     def _compiled_planner(self, name: str) -> CompiledRRTConnect:
         """The compiled planner of the parameters (ConfigError naming what it cannot take)."""
         p = self.params
@@ -273,7 +295,7 @@ class MotionPlanner:
     ) -> tuple[Callable[[], np.ndarray | None], Callable[[], None]]:
         """One compiled planner attempt per call (its path or None), and what frees its edge check."""
         p = self.params
-        check = self.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement)
+        check = planner.edge_check(self.checker, p.longest_valid_segment, p.near_contact_refinement)
 
         def attempt() -> np.ndarray | None:
             path, stats = planner.solve(check, start, goals, limits, p.planning_time, _next_seed(p.random_seed))

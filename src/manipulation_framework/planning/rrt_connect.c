@@ -12,6 +12,12 @@
 #include <string.h>
 #include <time.h>
 
+/* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
+ * compiled_planners.py) are written for: change both together; the loader checks it after dlopen */
+#define MF_ABI_VERSION 1
+
+int mf_abi_version(void) { return MF_ABI_VERSION; }
+
 /* 1 when the edge a -> b is free, 0 when not, < 0 on an error */
 typedef int (*MotionFn)(void *context, const double *a, const double *b);
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import fcl
 import numpy as np
 
-from ..model.cache import cache_dir
+from ..model.cache import cache_dir, cached
 from .robot_body import RobotBody
 
 log = logging.getLogger(__name__)
@@ -79,29 +79,43 @@ def sampled_pairs(body: RobotBody, samples: int, seed: int = 0) -> set[tuple[str
 
 
 def default_allowed(
-    body: RobotBody, urdf_text: str, srdf: str | Path | None = None, samples: int = 2000
+    body: RobotBody,
+    urdf_text: str,
+    srdf: str | Path | Iterable[tuple[str, str]] | None = None,
+    samples: int = 2000,
 ) -> AllowedCollisions:
     """Adjacent links + the SRDF's disabled pairs + sampled never/always-in-collision pairs.
 
-    The sampled set is cached on disk by a hash of the URDF, the padding and the sample count.
+    `srdf` is an SRDF file or its pairs already read (`Robot.disabled_collisions`); pairs
+    naming a link the body does not have are left out with a warning.
+
+    The sampled set is cached on disk by a hash of the URDF, the padding and the sample count
+    (checksum and load test, `model/cache.py`: a damaged file is logged and rebuilt once).
     """
     pairs = adjacent_pairs(body)
     if srdf is not None:
-        pairs |= srdf_pairs(srdf)
+        disabled = srdf_pairs(srdf) if isinstance(srdf, (str, Path)) else {(a, b) for a, b in srdf}
+        absent = sorted(p for p in disabled if not set(p) <= body.model.links.keys())
+        if absent:
+            log.warning("%d SRDF pair(s) name links robot %r lacks, ignored: %s", len(absent), body.model.name, absent)
+        pairs |= disabled - set(absent)
     if samples > 0:
         pads = sorted((n, b.padding) for n, b in body.links.items())
-        key = hashlib.sha256(f"{urdf_text}\n{pads}\n{samples}".encode()).hexdigest()[:32]
-        cache = cache_dir("acm") / f"{key}.json"
-        try:
-            sampled = {tuple(p) for p in json.loads(cache.read_text())}
-        except (OSError, ValueError):
-            sampled = sampled_pairs(body, samples)
-            try:
-                cache.parent.mkdir(parents=True, exist_ok=True)
-                tmp = cache.with_suffix(".tmp")
-                tmp.write_text(json.dumps(sorted(sampled)))
-                tmp.replace(cache)
-            except OSError as exc:  # a read-only home only costs the sampling next time
-                log.warning("cannot cache the allowed-collision matrix in %s: %s", cache, exc)
-        pairs |= sampled
+        key = hashlib.sha256(f"acm v2\n{urdf_text}\n{pads}\n{samples}".encode()).hexdigest()[:32]
+
+        def load(data: bytes) -> set[tuple[str, str]]:  # the load test: a list of pairs of link names
+            loaded = json.loads(data.decode())
+            if not isinstance(loaded, list) or not all(_is_link_pair(p, body) for p in loaded):
+                raise ValueError("not a list of pairs of link names of this robot")
+            return {tuple(p) for p in loaded}
+
+        def dump(sampled: set[tuple[str, str]]) -> bytes:
+            return json.dumps(sorted(sampled)).encode()
+
+        pairs |= cached(cache_dir("acm") / f"{key}.json", load, lambda: sampled_pairs(body, samples), dump)
     return AllowedCollisions(frozenset(frozenset(p) for p in pairs))
+
+
+def _is_link_pair(pair: object, body: RobotBody) -> bool:
+    """Is `pair` a list of two link names of the body?"""
+    return isinstance(pair, list) and len(pair) == 2 and all(isinstance(n, str) and n in body.links for n in pair)

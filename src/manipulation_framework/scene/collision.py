@@ -6,6 +6,19 @@ millimetres) against the obstacles' exact primitives, the sphere trees of static
 OctoMap's distance grid, and each other, with pair tables for near link pairs and exact
 triangle tests where they settle a pair. Pairs whose trees stay apart are free for certain;
 only the pairs whose leaves touch are asked of FCL.
+
+FCL alone: when the kernel library is unavailable (no C compiler, a failed build: see
+`sphere_kernel.status()`), the checker gives the same answers from python-fcl, only slower, and
+without pair tables (their contact witnesses come from the kernel). A pair whose bounding
+spheres (a body's tree root; a sphere around an obstacle's parts) stay apart by more than the
+margin is clear; every other checked pair is decided by FCL as the kernel's suspects are
+(`_exact_pair`; with a margin, FCL distances, after those of the pair's convex stand-ins: the
+hull of a mesh, a primitive itself). motion_valid keeps its samples and refinement rounds; a
+sample is near contact when some pair is at most half of what the step to the next sample can
+move it apart (lever arms) by FCL distance, stand-ins first (GJK on hulls costs microseconds and
+settles most pairs). Two neighbouring samples neither of which is near keep every pair apart all
+the way between them; near ones are refined as with the kernel. `edge_check()` raises
+NativeBuildError then: compiled planners need the kernel.
 """
 
 from __future__ import annotations
@@ -18,8 +31,10 @@ from dataclasses import dataclass, field
 import fcl
 import numpy as np
 
+from ..model.native import NativeBuildError
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
 from ..robot.chain import KinematicChain
+from . import sphere_kernel
 from .distance_grid import DistanceGrid
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .pair_tables import SAMPLES, PairTable, pair_table, table_key
@@ -243,6 +258,13 @@ class CollisionChecker:
         # body is the pair's second, and how far (m) those nodes reach beyond the sweep
         self._pair_residual = [(np.zeros(0, dtype=np.int64), False, 0.0)] * len(self._body_pairs)
         self._bo_table = np.full((len(self.bodies), len(self.obstacles)), -1, dtype=np.int32)
+        # every checked pair: (body, obstacle, False) and (body, body, True)
+        self._pairs = [(int(i), int(o), False) for i, o in zip(*np.nonzero(self._check))]
+        self._pairs += [(i, j, True) for i, j in self._body_pairs]
+        self._kernel: KernelModel | None = None
+        if not sphere_kernel.status().available:
+            self._bounds = self._bounding_spheres()  # FCL alone (module docstring)
+            return
         self._kernel = self._kernel_model()
         self._build_pair_tables(ref_frames)  # the kernel finds their contact witnesses
         if self._tables:
@@ -257,6 +279,11 @@ class CollisionChecker:
                 _struct=None,
             )
         self._kernel.struct()  # built here, not in the first check
+
+    @property
+    def uses_kernel(self) -> bool:
+        """True when the compiled pre-check runs; False: FCL alone (the kernel library is unavailable)."""
+        return self._kernel is not None
 
     def _kernel_model(self) -> KernelModel:
         """The flat arrays of the compiled pre-check: chain, all sphere trees, obstacle parts, pairs."""
@@ -500,18 +527,28 @@ class CollisionChecker:
         return self._root_base @ np.stack(frames, axis=-3)
 
     # ---- exact answers: FCL -------------------------------------------------------------------
-    def _body_objects(self, index: int, frames: np.ndarray, hulls: bool = False) -> list:
-        """FCL objects (or convex hulls, None for primitives) of body `index`, moved to the state `frames`."""
+    def _body_objects(self, index: int, frames: np.ndarray | None, hulls: bool = False) -> list:
+        """FCL objects (or convex hulls, None for primitives) of body `index`, moved to the state
+        `frames` (None: where `_place_bodies` put them)."""
         body = self.bodies[index]
-        frame = frames[body.joint]
         objects = self._fcl_hulls[index] if hulls else self._fcl_bodies[index]
+        if frames is None:
+            return objects
+        frame = frames[body.joint]
         for obj, (_, offset) in zip(objects, body.shapes):
             if obj is not None:
                 obj.setTransform(fcl_transform(frame @ offset))
         return objects
 
-    def _exact_pair(self, pair: tuple[int, int, bool], frames: np.ndarray, margin: float = 0.0) -> bool:
-        """FCL: True when the pair is in contact (or, with a margin, closer than it).
+    def _place_bodies(self, frames: np.ndarray) -> None:
+        """Moves every body's FCL objects and hulls to the state `frames` (FCL alone, once per state)."""
+        for index in range(len(self.bodies)):
+            self._body_objects(index, frames)
+            self._body_objects(index, frames, hulls=True)
+
+    def _exact_pair(self, pair: tuple[int, int, bool], frames: np.ndarray | None, margin: float = 0.0) -> bool:
+        """FCL: True when the pair is in contact (or, with a margin, closer than it); `frames` None:
+        the bodies are placed already.
 
         Against obstacles, convex hulls (which contain their meshes) are tried first: shape pairs
         whose hulls are apart are apart; only the others are asked of the meshes. Two moving
@@ -566,6 +603,8 @@ class CollisionChecker:
         neighbours with clearances c1 and c2 keep the pair apart all the way between them when
         c1 + c2 exceeds that motion: the distance changes at most linearly with it.)"""
         states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
+        if self._kernel is None:
+            return self._classify_by_fcl(states, stop_at_first, step, spacing)
         body_margin, pair_margin = self._margins(step)
         near_body, near_pair = self._margins(spacing)
         frames, suspects, colliding, near = self._kernel.check_states(
@@ -591,6 +630,81 @@ class CollisionChecker:
                     break
         return valid, near
 
+    # ---- FCL alone (no kernel library) ----------------------------------------------------------
+    def _bounding_spheres(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Centre (joint frame) and radius of each body's tree root; centre and radius of a sphere
+        around each obstacle's parts (infinite for the OctoMap, whose part the kernel model makes)."""
+        body_c = np.array([b.tree.centers[b.tree.root] for b in self.bodies]).reshape(-1, 3)
+        body_r = np.array([b.tree.radii[b.tree.root] for b in self.bodies])
+        obs_c, obs_r = np.zeros((len(self.obstacles), 3)), np.full(len(self.obstacles), np.inf)
+        for o, obs in enumerate(self.obstacles):
+            if obs.parts:
+                bounds = np.array([part.bound for part in obs.parts])
+                obs_c[o] = bounds[:, :3].mean(axis=0)
+                obs_r[o] = float(np.max(np.linalg.norm(bounds[:, :3] - obs_c[o], axis=1) + bounds[:, 3]))
+        return body_c, body_r, obs_c, obs_r
+
+    def _pair_values(self, per_body: np.ndarray | None, per_pair: np.ndarray | None) -> np.ndarray:
+        """Per checked pair, the body's value (against obstacles) or the body pair's; zeros without."""
+        if per_body is None:
+            return np.zeros(len(self._pairs))
+        return np.array([per_pair[self._pair_index[(i, j)]] if b else per_body[i] for i, j, b in self._pairs])
+
+    def _classify_by_fcl(
+        self, states: np.ndarray, stop_at_first: bool, step: np.ndarray | None, spacing: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """_classify by FCL alone: each pair within reach of its bounding spheres is decided by FCL;
+        near contact: some pair is within the near margin (module docstring)."""
+        valid, near = np.ones(len(states), dtype=bool), np.zeros(len(states), dtype=bool)
+        if not len(states) or not self._pairs:
+            return valid, near
+        margin = self._pair_values(*self._margins(step))
+        near_margin = self._pair_values(*self._margins(spacing))
+        frames = self.joint_frames(states)
+        body_c, body_r, obs_c, obs_r = self._bounds
+        at = frames[:, [b.joint for b in self.bodies]]  # (S, B, 4, 4)
+        centres = np.einsum("sbij,bj->sbi", at[..., :3, :3], body_c) + at[..., :3, 3]
+        i, j, is_body = (np.array(column) for column in zip(*self._pairs))
+        other_c, other_r = np.empty((len(states), len(self._pairs), 3)), np.empty(len(self._pairs))
+        other_c[:, ~is_body], other_r[~is_body] = obs_c[j[~is_body]], obs_r[j[~is_body]]
+        other_c[:, is_body], other_r[is_body] = centres[:, j[is_body]], body_r[j[is_body]]
+        gap = np.linalg.norm(centres[:, i] - other_c, axis=2) - body_r[i] - other_r  # (S, P), at most the distance
+        for s in range(len(states)):
+            reach = np.nonzero(gap[s] <= np.maximum(margin, near_margin))[0].tolist()
+            if reach:
+                self._place_bodies(frames[s])
+            for p in reach:
+                pair = self._pairs[p]
+                if gap[s, p] <= margin[p]:
+                    # in contact, or with a margin within it (as _exact_pair, stand-ins first)
+                    if self._within(pair, float(margin[p])) if margin[p] > 0 else self._exact_pair(pair, None):
+                        valid[s] = False
+                        break
+                if not near[s] and gap[s, p] <= near_margin[p] and near_margin[p] > 0:
+                    near[s] = self._within(pair, float(near_margin[p]))
+            if stop_at_first and not valid[s]:
+                valid[s + 1 :] = False  # not examined: the caller only needs the first failure
+                break
+        return valid, near
+
+    def _within(self, pair: tuple[int, int, bool], distance: float) -> bool:
+        """Is the pair (bodies placed) at most `distance` apart (FCL distance)? Shape pairs whose convex
+        stand-ins (hulls of meshes, primitives themselves) are farther are not; only the others are
+        asked of the shapes."""
+        i, j, other_is_body = pair
+        mine = zip(self._fcl_bodies[i], self._fcl_hulls[i])
+        if other_is_body:
+            others = list(zip(self._fcl_bodies[j], self._fcl_hulls[j]))
+        else:
+            others = list(zip(self.obstacles[j].objects, self.obstacles[j].hulls))
+        for a, ha in mine:
+            for b, hb in others:
+                if fcl.distance(ha or a, hb or b, _DISTANCE, fcl.DistanceResult()) > distance:
+                    continue
+                if (ha is None and hb is None) or fcl.distance(a, b, _DISTANCE, fcl.DistanceResult()) <= distance:
+                    return True
+        return False
+
     def _margins(self, step: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Half the largest relative displacement a joint step causes, per body (vs obstacles) and pair."""
         if step is None:
@@ -605,15 +719,13 @@ class CollisionChecker:
     def contacts(self, q: np.ndarray) -> list[Contact]:
         """Every contact at configuration q, from FCL on all checked pairs (no sphere shortcut)."""
         frames = self.joint_frames(np.asarray(q, dtype=float).reshape(1, -1))[0]
-        pairs = [
-            (i, o, False) for i in range(len(self.bodies)) for o in range(len(self.obstacles)) if self._check[i, o]
-        ]
-        pairs += [(i, j, True) for i, j in self._body_pairs]
-        return [self._name(p) for p in pairs if self._exact_pair(p, frames)]
+        return [self._name(p) for p in self._pairs if self._exact_pair(p, frames)]
 
     def _edge_in_rounds(self, a: np.ndarray, b: np.ndarray, resolution: float, refine: int) -> bool | None:
         """motion_valid's samples and refinement in kernel rounds, FCL on each round's suspects
-        (one compiled edge check per resolution and refinement, kept)."""
+        (one compiled edge check per resolution and refinement, kept); None without the kernel."""
+        if self._kernel is None:
+            return None
         check = self._edge_checks.get((resolution, refine))
         if check is None:
             check = self._edge_checks[(resolution, refine)] = self.edge_check(resolution, refine)
@@ -621,7 +733,10 @@ class CollisionChecker:
 
     def edge_check(self, resolution: float, refine: int = REFINE_NEAR_CONTACT, parallel: bool = True) -> EdgeCheck:
         """motion_valid (sampled, without max_displacement) as a C function for compiled planners;
-        `parallel`: each edge's rounds of states are checked on all cores."""
+        `parallel`: each edge's rounds of states are checked on all cores. NativeBuildError when the
+        kernel library is unavailable on this machine (the checker then answers with FCL alone)."""
+        if self._kernel is None:
+            raise NativeBuildError(f"no compiled edge check: {sphere_kernel.status().message}")
         return self._kernel.edge_check(resolution, refine, SPLIT_EDGES_FROM, self._any_contact, parallel)
 
     def _any_contact(self, frames: np.ndarray, suspects: np.ndarray) -> bool:

@@ -17,6 +17,7 @@ third (`swept.py`).
 from __future__ import annotations
 
 import hashlib
+import io
 import logging
 import math
 from collections.abc import Callable
@@ -24,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.cache import cache_dir
+from ..model.cache import cache_dir, cached
 
 log = logging.getLogger(__name__)
 
@@ -43,7 +44,7 @@ LEVELS = 3
 #: better); deeper, only free cells are: free states near contact there are what FCL is asked
 REFINE_CONTACT_BELOW = 1
 SAMPLES = 24
-VERSION = 6
+VERSION = 7  # 7: entries carry checksums (model/cache.py)
 _LOADED: dict[str, PairTable | None] = {}  # tables (or "not near") by key, for this process
 
 
@@ -127,32 +128,34 @@ def pair_table(
     (<= 0 in contact) and, in contact, two intersecting triangles (else -1); `samples`
     are the states its nearness is judged on: the pair is near when at least `near_share`
     of them are closer than NEAR (and the pair is not in contact in as many). Both outcomes
-    are cached under `key`, so this runs once per robot.
+    are cached under `key` (checksum and load test, `model/cache.py`: a damaged file is logged
+    and rebuilt once), so this runs once per robot.
     """
     if key in _LOADED:  # every checker of a robot asks again: answer from memory
         return _LOADED[key]
-    path = cache_dir("pair_tables") / f"{key}.npz"
-    if path.exists():
-        try:
-            with np.load(path) as data:
-                arrays = {name: data[name] for name in data.files}
-            _LOADED[key] = _table(joints, levers, arrays)
-            return _LOADED[key]
-        except (OSError, ValueError, KeyError) as exc:
-            log.warning("unreadable pair table %s (%s): building it again", path, exc)
-    typical = float(np.quantile(measure(samples)[0], near_share))
-    arrays = {"near": np.zeros(0)}  # "not near": no levels
-    if 0.0 < typical < NEAR:
-        arrays = _tabulate(measure, joints, levers, samples.shape[1], grid_size(joints, levers, typical))
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez(tmp, **arrays)
-        tmp.replace(path)
-    except OSError as exc:
-        log.warning("cannot cache a pair table in %s: %s", path, exc)
+
+    def build() -> dict[str, np.ndarray]:
+        typical = float(np.quantile(measure(samples)[0], near_share))
+        if 0.0 < typical < NEAR:
+            return _tabulate(measure, joints, levers, samples.shape[1], grid_size(joints, levers, typical))
+        return {"near": np.zeros(0)}  # "not near": no levels
+
+    def load(data: bytes) -> dict[str, np.ndarray]:  # the load test: the arrays make a table
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            arrays = {name: npz[name] for name in npz.files}
+        _table(joints, levers, arrays)
+        return arrays
+
+    arrays = cached(cache_dir("pair_tables") / f"{key}.npz", load, build, _npz_bytes)
     _LOADED[key] = _table(joints, levers, arrays)
     return _LOADED[key]
+
+
+def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """The arrays as an .npz file's bytes."""
+    out = io.BytesIO()
+    np.savez(out, **arrays)
+    return out.getvalue()
 
 
 def _tabulate(

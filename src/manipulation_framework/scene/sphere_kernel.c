@@ -16,6 +16,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
+ * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
+#define MF_ABI_VERSION 1
+
+int mf_abi_version(void) { return MF_ABI_VERSION; }
+
 typedef struct {
     int32_t dof;
     const double *root;       /* 12: planning frame <- chain base, 3x4 row-major */

@@ -1,7 +1,9 @@
-"""The compiled sphere-tree pre-check (sphere_kernel.c), built on first use and cached.
+"""The compiled sphere-tree pre-check (sphere_kernel.c), built once per machine and cached.
 
-The C source ships with the package; it is compiled once per machine with the system C
-compiler into the user's cache (keyed by the source's hash) and loaded with ctypes.
+The C source ships with the package; it is compiled with the system C compiler into the user's
+cache and loaded with ctypes, checked by its checksum and ABI version (`model/native.py`).
+Without a compiler (or when the build fails) `library()` raises NativeBuildError and `status()`
+says why; the collision checker then answers with FCL alone.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from .pair_tables import SUB as TABLE_SUB
 
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
+#: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
+ABI_VERSION = 1
 # the pair tables' layout is defined in pair_tables.py
 FLAGS = [
     "-O3",
@@ -129,10 +133,11 @@ _LIB: ctypes.CDLL | None = None
 
 
 def library() -> ctypes.CDLL:
-    """The loaded kernel (built on the first call of the process if the cache has none)."""
+    """The loaded kernel (built on the first call of the process if the cache has none);
+    NativeBuildError when this machine cannot have it."""
     global _LIB
     if _LIB is None:
-        lib = native.load(SOURCE, FLAGS)
+        lib = native.load(SOURCE, FLAGS, ABI_VERSION)
         lib.mf_check.restype = None
         lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, ctypes.POINTER(_Margins)]
         lib.mf_check.argtypes += [_P, _P, _P, _P, ctypes.c_int]
@@ -147,6 +152,15 @@ def library() -> ctypes.CDLL:
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         _LIB = lib
     return _LIB
+
+
+def status() -> native.NativeStatus:
+    """Whether the kernel is available (built or loaded now if not tried yet), and which file or why not."""
+    try:
+        library()
+    except native.NativeBuildError:
+        pass
+    return native.status(SOURCE, FLAGS, ABI_VERSION)
 
 
 def _affine(m: np.ndarray) -> np.ndarray:
