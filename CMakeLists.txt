@@ -51,6 +51,7 @@ catkin_install_python(PROGRAMS
   scripts/kinematics_server
   scripts/kinematics_demo
   scripts/planning_server
+  scripts/cell_urdf
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

@@ -4,12 +4,19 @@
        doc="cell YAML: cell + move_groups sections"/>
   <arg name="world" default="$(find manipulation_framework)/config/worlds/empty.yaml"
        doc="locations and scene objects loaded at start"/>
-  <arg name="rviz" default="false" doc="open RViz with config/planning_server.rviz"/>
-  <node name="planning_server" pkg="manipulation_framework" type="planning_server" output="screen" required="true">
+  <arg name="rviz" default="false"
+       doc="open RViz with config/planning_server.rviz (Debian package rviz, in config/apt-packages.txt: make setup installs it)"/>
+  <!-- The composed cell URDF, set before any node starts (as xacro would): robot_state_publisher
+       reads it once at start. planning_server composes the same text and sets it again. -->
+  <param name="robot_description" command="rosrun manipulation_framework cell_urdf '$(arg cell)'"/>
+  <!-- clear_params: nothing an earlier launch left under /planning_server/ is reused -->
+  <node name="planning_server" pkg="manipulation_framework" type="planning_server" output="screen" required="true"
+        clear_params="true">
     <rosparam command="load" file="$(arg cell)"/>
     <rosparam command="load" file="$(arg world)" ns="world"/>
+    <param name="cell_file" value="$(arg cell)"/>
+    <param name="world_file" value="$(arg world)"/>
   </node>
-  <!-- planning_server sets /robot_description from the cell before it serves -->
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">
     <param name="publish_frequency" value="50"/>
   </node>

@@ -3,6 +3,9 @@ cell:
   name: panda_cell
   robot:
     urdf: package://example-robot-data/robots/panda_description/urdf/panda.urdf
+    # its <disable_collisions> pairs join the allowed-collision matrix: the fingers of the
+    # closed hand touch by design (without a key, <pkg>/srdf/<urdf stem>.srdf is used when it exists)
+    srdf: package://example-robot-data/robots/panda_description/srdf/panda.srdf
     parent: world
 
 move_groups:

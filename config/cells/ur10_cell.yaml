@@ -5,6 +5,7 @@ cell:
   fixtures:
     - {name: table, parent: world, xyz: [0.0, 0.0, 0.4], box: [1.6, 1.2, 0.8]}
   robot:
+    # no SRDF: example-robot-data ships none for the UR10 (ur_description/srdf/ur10_robot.srdf)
     urdf: package://example-robot-data/robots/ur_description/urdf/ur10_robot.urdf
     parent: world
     xyz: [0.0, 0.0, 0.8]

@@ -1,6 +1,9 @@
 """Cell composition and cell YAML: placement of parts, and configuration errors naming the key."""
 
 import copy
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from urllib.parse import unquote, urlparse
 
 import numpy as np
 import pytest
@@ -103,3 +106,138 @@ def test_part_without_world_link_gets_a_mount_joint(tmp_path):
     model = parse_urdf(compose_cell(config))
     T = model.rigid_transform("world", "t_tip")
     assert np.allclose(T[:3, 3], [1, 2, 3.1])
+
+
+# ---- SRDF of a part: the `srdf:` key, the <pkg>/srdf/<urdf stem>.srdf convention, `srdf: false` ----------
+
+
+def _arm_urdf(root: str = "r_base") -> str:
+    """A two-link arm with collision boxes; `root` 'world' gives it its own world link."""
+    box = '<collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>'
+    world = '<link name="world"/><joint name="r_fix" type="fixed"><parent link="world"/><child link="r_base"/></joint>'
+    return (
+        '<robot name="r">'
+        + (world if root == "world" else "")
+        + f'<link name="r_base">{box}</link><link name="r_link1">{box}</link><link name="r_link2">{box}</link>'
+        '<joint name="r_j1" type="revolute"><parent link="r_base"/><child link="r_link1"/><origin xyz="0 0 0.2"/>'
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>'
+        '<joint name="r_j2" type="revolute"><parent link="r_link1"/><child link="r_link2"/><origin xyz="0 0 0.2"/>'
+        '<axis xyz="0 1 0"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint></robot>'
+    )
+
+
+def _srdf(*pairs: tuple[str, str]) -> str:
+    body = "".join(f'<disable_collisions link1="{a}" link2="{b}" reason="Never"/>' for a, b in pairs)
+    return f'<?xml version="1.0"?><robot name="r">{body}</robot>'
+
+
+@pytest.fixture
+def arm_package(tmp_path):
+    """tmp/r_description/{urdf/r.urdf, srdf/r.srdf} (the convention's layout) and a cell YAML next to it."""
+    package = tmp_path / "r_description"
+    (package / "urdf").mkdir(parents=True)
+    (package / "srdf").mkdir()
+    (package / "urdf" / "r.urdf").write_text(_arm_urdf())
+    (package / "srdf" / "r.srdf").write_text(_srdf(("r_base", "r_link2")))
+    return package
+
+
+def _cell_file(folder, robot: dict, **extra) -> object:
+    doc = {
+        "cell": {"name": "rc", "robot": {"parent": "world", **robot}, **extra},
+        "move_groups": {"arm": {"base_link": "r_base", "tip_link": "r_link2"}},
+    }
+    path = folder / "rc.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_srdf_found_next_to_the_urdf_by_convention(arm_package, caplog):
+    caplog.set_level("INFO", logger="manipulation_framework.robot.cell")
+    robot = load_robot(_cell_file(arm_package.parent, {"urdf": "r_description/urdf/r.urdf"}))
+    assert [(s.path, s.explicit) for s in robot.srdfs] == [(arm_package / "srdf" / "r.srdf", False)]
+    assert robot.disabled_collisions == {("r_base", "r_link2")}
+    assert "found next to the URDF" in caplog.text and "r.srdf" in caplog.text
+
+
+def test_srdf_key_relative_to_the_cell_file_overrides_the_convention(arm_package):
+    (arm_package.parent / "mine.srdf").write_text(_srdf(("r_link1", "r_link2"), ("r_base", "r_link1")))
+    robot = load_robot(_cell_file(arm_package.parent, {"urdf": "r_description/urdf/r.urdf", "srdf": "mine.srdf"}))
+    assert [(s.path.name, s.explicit) for s in robot.srdfs] == [("mine.srdf", True)]
+    assert robot.disabled_collisions == {("r_link1", "r_link2"), ("r_base", "r_link1")}
+
+
+def test_srdf_false_ignores_the_conventional_one(arm_package):
+    robot = load_robot(_cell_file(arm_package.parent, {"urdf": "r_description/urdf/r.urdf", "srdf": False}))
+    assert robot.srdfs == () and robot.disabled_collisions == frozenset()
+
+
+def test_no_srdf_anywhere_is_not_an_error(tmp_path, caplog):
+    caplog.set_level("INFO", logger="manipulation_framework.robot.cell")
+    (tmp_path / "r.urdf").write_text(_arm_urdf())
+    robot = load_robot(_cell_file(tmp_path, {"urdf": "r.urdf"}))
+    assert robot.srdfs == ()
+    assert "no SRDF" in caplog.text
+
+
+def test_tool_srdf_key_and_file_uri(arm_package, tmp_path):
+    tool = tmp_path / "tool.urdf"
+    box = '<collision><geometry><box size="0.05 0.05 0.05"/></geometry></collision>'
+    tool.write_text(f'<robot name="t"><link name="t_base">{box}</link></robot>')
+    (tmp_path / "tool.srdf").write_text(_srdf(("t_base", "r_link1")))
+    tools = [{"urdf": str(tool), "parent": "r_link2", "srdf": (tmp_path / "tool.srdf").as_uri()}]
+    robot = load_robot(_cell_file(arm_package.parent, {"urdf": "r_description/urdf/r.urdf"}, tools=tools))
+    assert [s.path.name for s in robot.srdfs] == ["r.srdf", "tool.srdf"]
+    assert robot.disabled_collisions == {("r_base", "r_link2"), ("t_base", "r_link1")}
+
+
+def test_srdf_of_a_part_with_its_own_world_is_renamed_to_the_mount(tmp_path):
+    (tmp_path / "r.urdf").write_text(_arm_urdf(root="world"))
+    (tmp_path / "r.srdf").write_text(_srdf(("world", "r_link1")))
+    fixtures = [{"name": "table", "parent": "world", "box": [1.0, 1.0, 0.1]}]
+    path = _cell_file(tmp_path, {"urdf": "r.urdf", "srdf": "r.srdf", "parent": "table"}, fixtures=fixtures)
+    robot = load_robot(path)
+    assert robot.model.parent_joint("r_base").parent == "table"
+    assert robot.disabled_collisions == {("table", "r_link1")}
+
+
+def test_srdf_pair_naming_an_absent_link_is_warned_and_dropped(tmp_path, caplog):
+    (tmp_path / "r.urdf").write_text(_arm_urdf())
+    (tmp_path / "r.srdf").write_text(_srdf(("r_base", "r_link2"), ("r_link1", "ghost")))
+    robot = load_robot(_cell_file(tmp_path, {"urdf": "r.urdf", "srdf": "r.srdf"}))
+    assert robot.disabled_collisions == {("r_base", "r_link2")}
+    warnings = [r for r in caplog.records if r.levelname == "WARNING"]
+    assert len(warnings) == 1 and "r_link1-ghost" in warnings[0].getMessage()
+
+
+@pytest.mark.parametrize(
+    "srdf, content, fragment",
+    [
+        ("missing.srdf", None, r"rc\.yaml: cell\.robot\.srdf: 'missing\.srdf' \(.*missing\.srdf\): cannot read"),
+        ("bad.srdf", "<robot><disable_collisions", r"cell\.robot\.srdf: 'bad\.srdf'.*malformed SRDF XML"),
+        ("half.srdf", '<robot><disable_collisions link1="r_base"/></robot>', r"#0: link1 and link2 are required"),
+        ("package://no_such_pkg/r.srdf", None, r"cell\.robot\.srdf: .*package 'no_such_pkg' not found"),
+        (3, None, r"cell\.robot\.srdf: expected an SRDF path.*got 3"),
+        ("", None, r"cell\.robot\.srdf: expected an SRDF path"),
+        (None, None, r"cell\.robot: unknown key\(s\) \['srfd'\]"),
+    ],
+)
+def test_bad_srdf_key_names_file_key_and_reason(tmp_path, srdf, content, fragment):
+    (tmp_path / "r.urdf").write_text(_arm_urdf())
+    if content is not None:
+        (tmp_path / srdf).write_text(content)
+    part = {"urdf": "r.urdf", "srdf": srdf} if srdf is not None else {"urdf": "r.urdf", "srfd": "r.srdf"}
+    with pytest.raises(ConfigError, match=fragment):
+        load_robot(_cell_file(tmp_path, part))
+
+
+def test_malformed_conventional_srdf_says_where_it_was_found(arm_package):
+    (arm_package / "srdf" / "r.srdf").write_text("<robot>")
+    with pytest.raises(ConfigError, match=r"cell\.robot \(SRDF found next to the URDF; srdf: false ignores it\)"):
+        load_robot(_cell_file(arm_package.parent, {"urdf": "r_description/urdf/r.urdf"}))
+
+
+def test_composed_meshes_are_file_uris(ur10_cell):
+    meshes = [m.get("filename") for m in ET.fromstring(ur10_cell.urdf).iter("mesh")]
+    assert meshes and all(m.startswith("file:///") for m in meshes)
+    assert all(Path(unquote(urlparse(m).path)).is_file() for m in meshes)

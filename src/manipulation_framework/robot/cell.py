@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import logging
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,11 +14,15 @@ import numpy as np
 
 from ..model.errors import ConfigError, RobotModelError
 from ..model.geometry import matrix_to_rpy, rpy_to_matrix, transform
-from .resources import resolve_uri
+from .resources import conventional_srdf, resolve_uri
 from .urdf_model import RobotModel, parse_urdf
+
+log = logging.getLogger(__name__)
 
 #: primitive fixture shapes and how many dimensions each takes
 _SHAPES = {"box": 3, "cylinder": 2, "sphere": 1}
+#: the keys of a robot or tool part
+_PART_KEYS = {"urdf", "srdf", "parent", "xyz", "rpy"}
 
 
 @dataclass(frozen=True)
@@ -43,10 +50,26 @@ class Fixture:
 
 @dataclass(frozen=True)
 class Part:
-    """A URDF (robot or tool) attached to the cell at `mount`."""
+    """A URDF (robot or tool) attached to the cell at `mount`, with its SRDF.
+
+    `srdf` is a path or URI, False for none, or None for the one found next to the URDF
+    (`<pkg>/srdf/<urdf stem>.srdf`) when there is one. `where` names the part in errors.
+    """
 
     urdf: str
     mount: Mount
+    srdf: str | bool | None = None
+    where: str = field(default="", compare=False)
+
+
+@dataclass(frozen=True)
+class PartSrdf:
+    """The SRDF read for one part: its file, whether the cell named it, its disabled pairs in cell link names."""
+
+    urdf: str
+    path: Path
+    explicit: bool
+    disabled: frozenset[tuple[str, str]]
 
 
 @dataclass
@@ -81,7 +104,13 @@ def _mount(data: dict, where: str, default_parent: str | None = None) -> Mount:
 def _part(data: Any, where: str, world: str) -> Part:
     if not isinstance(data, dict) or not isinstance(data.get("urdf"), str):
         raise ConfigError(f"{where}.urdf: a URDF path or package:// URI is required")
-    return Part(data["urdf"], _mount(data, where, world))
+    unknown = set(data) - _PART_KEYS
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(_PART_KEYS)})")
+    srdf = data.get("srdf")
+    if not (srdf is None or srdf is False or (isinstance(srdf, str) and srdf)):
+        raise ConfigError(f"{where}.srdf: expected an SRDF path, package:// or file:// URI, or false; got {srdf!r}")
+    return Part(data["urdf"], _mount(data, where, world), srdf, where)
 
 
 def _fixture(data: Any, where: str, world: str) -> Fixture:
@@ -152,14 +181,16 @@ def _read_part(part: Part, base_dir: Path | None) -> tuple[ET.Element, Path]:
 
 
 def _absolute_meshes(root: ET.Element, base_dir: Path) -> None:
-    """Relative mesh paths of a part are made absolute so they survive composition."""
+    """Relative and package:// mesh paths become absolute file:// URIs, which survive composition and
+    load in RViz even when the package is not on ROS_PACKAGE_PATH (example-robot-data from PyPI)."""
     for mesh in root.iter("mesh"):
         uri = mesh.get("filename", "")
-        if uri and "://" not in uri and not uri.startswith("/"):
-            mesh.set("filename", str(base_dir / uri))
+        if uri and (uri.startswith("package://") or ("://" not in uri and not uri.startswith("/"))):
+            mesh.set("filename", Path(os.path.abspath(resolve_uri(uri, base_dir))).as_uri())
 
 
-def _merge(cell: ET.Element, names: set[str], part: ET.Element, mount: Mount, world: str, source: str) -> None:
+def _merge(cell: ET.Element, names: set[str], part: ET.Element, mount: Mount, world: str, source: str) -> str:
+    """Appends the part's links and joints to `cell`; returns the part's root link."""
     links = [e for e in part if e.tag == "link"]
     joints = [e for e in part if e.tag == "joint"]
     children = {j.find("child").get("link") for j in joints if j.find("child") is not None}
@@ -192,10 +223,11 @@ def _merge(cell: ET.Element, names: set[str], part: ET.Element, mount: Mount, wo
         name = f"{mount.parent}_to_{root}"
         names.add(("joint", name))
         cell.append(_fixed_joint(name, mount.parent, root, mount.matrix()))
+    return root
 
 
-def compose_cell(config: CellConfig) -> str:
-    """The URDF text of the whole cell."""
+def _compose(config: CellConfig) -> tuple[str, list[tuple[Part, Path, str]]]:
+    """The cell's URDF text, and each part with its URDF file and root link."""
     cell = ET.Element("robot", name=config.name)
     ET.SubElement(cell, "link", name=config.world_link)
     names: set[tuple[str, str]] = {("link", config.world_link)}
@@ -203,15 +235,90 @@ def compose_cell(config: CellConfig) -> str:
         names |= {("link", fixture.name), ("joint", f"{fixture.name}_joint")}
         cell.append(_fixture_link(fixture))
         cell.append(_fixed_joint(f"{fixture.name}_joint", fixture.mount.parent, fixture.name, fixture.mount.matrix()))
+    parts = []
     for part in [config.robot, *config.tools]:
         root, path = _read_part(part, config.base_dir)
         _absolute_meshes(root, path.parent)
-        _merge(cell, names, root, part.mount, config.world_link, str(path))
+        parts.append((part, path, _merge(cell, names, root, part.mount, config.world_link, str(path))))
     ET.indent(cell)
-    return ET.tostring(cell, encoding="unicode")
+    return ET.tostring(cell, encoding="unicode"), parts
 
 
-def load_cell_model(config: CellConfig) -> tuple[RobotModel, str]:
-    """The robot model of the composed cell and its URDF text (for robot_description)."""
-    xml = compose_cell(config)
-    return parse_urdf(xml, config.base_dir, source=f"cell {config.name!r}"), xml
+def compose_cell(config: CellConfig) -> str:
+    """The URDF text of the whole cell."""
+    return _compose(config)[0]
+
+
+def _srdf_file(part: Part, urdf_path: Path, base_dir: Path | None) -> tuple[Path, str] | None:
+    """The part's SRDF file and the key errors about it name; None when it has none."""
+    if part.srdf is False:
+        log.info("%s: no SRDF (srdf: false)", part.where or part.urdf)
+        return None
+    if part.srdf is None:
+        path = conventional_srdf(urdf_path)
+        if not path.is_file():
+            log.info("%s: no SRDF for %s (none at %s; set srdf: to give one)", part.where or part.urdf, part.urdf, path)
+            return None
+        log.info("%s: SRDF %s found next to the URDF (srdf: false to ignore it)", part.where or part.urdf, path)
+        return path, f"{part.where} (SRDF found next to the URDF; srdf: false ignores it): {path}"
+    try:
+        path = resolve_uri(part.srdf, base_dir)
+    except RobotModelError as exc:
+        raise ConfigError(f"{part.where}.srdf: {exc}") from None
+    return path, f"{part.where}.srdf: {part.srdf!r} ({path})"
+
+
+def _read_srdf(part: Part, urdf_path: Path, root: str, config: CellConfig) -> PartSrdf | None:
+    """The part's SRDF and its disabled pairs, a re-rooted `world` renamed to the mount's parent."""
+    found = _srdf_file(part, urdf_path, config.base_dir)
+    if found is None:
+        return None
+    path, key = found
+    try:
+        srdf = ET.fromstring(path.read_text())
+    except OSError as exc:
+        raise ConfigError(f"{key}: cannot read the SRDF: {exc.strerror}") from None
+    except ET.ParseError as exc:
+        raise ConfigError(f"{key}: malformed SRDF XML: {exc}") from None
+    # compose_cell drops a part's own world link and hangs its children on the mount's parent
+    renamed = {config.world_link: part.mount.parent} if root == config.world_link else {}
+    pairs = set()
+    for i, element in enumerate(srdf.iter("disable_collisions")):
+        a, b = element.get("link1"), element.get("link2")
+        if not a or not b:
+            raise ConfigError(f"{key}: disable_collisions #{i}: link1 and link2 are required")
+        pairs.add((renamed.get(a, a), renamed.get(b, b)))
+    return PartSrdf(part.urdf, path, part.srdf is not None, frozenset(pairs))
+
+
+@dataclass(frozen=True)
+class ComposedCell:
+    """A composed cell: its configuration, robot model, URDF text and the SRDFs of its parts."""
+
+    config: CellConfig
+    model: RobotModel
+    urdf: str
+    srdfs: tuple[PartSrdf, ...] = ()
+
+
+def load_cell(config: CellConfig) -> ComposedCell:
+    """The composed cell with its parts' SRDFs; SRDF pairs naming links the cell lacks are dropped, warned."""
+    xml, parts = _compose(config)
+    model = parse_urdf(xml, config.base_dir, source=f"cell {config.name!r}")
+    srdfs = []
+    for part, urdf_path, root in parts:
+        srdf = _read_srdf(part, urdf_path, root, config)
+        if srdf is None:
+            continue
+        absent = sorted(p for p in srdf.disabled if p[0] not in model.links or p[1] not in model.links)
+        if absent:
+            log.warning(
+                "SRDF %s: %d disabled pair(s) name links the cell %r does not have, ignored: %s",
+                srdf.path,
+                len(absent),
+                config.name,
+                ", ".join(f"{a}-{b}" for a, b in absent),
+            )
+            srdf = dataclasses.replace(srdf, disabled=srdf.disabled - set(absent))
+        srdfs.append(srdf)
+    return ComposedCell(config, model, xml, tuple(srdfs))

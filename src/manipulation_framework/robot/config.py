@@ -8,8 +8,9 @@ from pathlib import Path
 from typing import Any
 
 from ..model.errors import ConfigError, ManipulationError, UnknownGroupError
+from ..model.names import check_name, shown
 from ..model.yaml_file import read_yaml
-from .cell import load_cell_model, parse_cell
+from .cell import CellConfig, PartSrdf, load_cell, parse_cell
 from .move_group import MoveGroup, MoveGroupConfig
 from .urdf_model import RobotModel
 
@@ -18,18 +19,26 @@ _GROUP_KEYS = {f.name for f in dataclasses.fields(MoveGroupConfig)} - {"name"}
 
 @dataclass
 class Robot:
-    """A composed cell: its model, its URDF text and its move groups by name."""
+    """A composed cell: its model, its URDF text, its move groups by name, the SRDFs of its parts."""
 
     model: RobotModel
     urdf: str
     groups: dict[str, MoveGroup]
+    cell: CellConfig | None = None
+    srdfs: tuple[PartSrdf, ...] = ()
+
+    @property
+    def disabled_collisions(self) -> frozenset[tuple[str, str]]:
+        """Every link pair the SRDFs of the cell's parts disable (for `default_allowed(srdf=...)`)."""
+        return frozenset(p for srdf in self.srdfs for p in srdf.disabled)
 
     def group(self, name: str) -> MoveGroup:
         """The move group called `name`; raises UnknownGroupError listing the configured ones."""
         try:
             return self.groups[name]
-        except KeyError:
-            raise UnknownGroupError(f"unknown move group {name!r} (configured: {sorted(self.groups)})") from None
+        except (KeyError, TypeError):
+            check_name(name, "group name")
+            raise UnknownGroupError(f"unknown move group {shown(name)} (configured: {sorted(self.groups)})") from None
 
 
 def parse_group(name: str, data: Any, where: str) -> MoveGroupConfig:
@@ -53,7 +62,8 @@ def build_robot(data: dict, base_dir: Path | None, source: str) -> Robot:
     """A Robot from a parsed cell document (`cell:` and `move_groups:` sections)."""
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping at the top level")
-    model, urdf = load_cell_model(parse_cell(data.get("cell"), base_dir, where=f"{source}: cell"))
+    cell = load_cell(parse_cell(data.get("cell"), base_dir, where=f"{source}: cell"))
+    model = cell.model
     groups_data = data.get("move_groups")
     if not isinstance(groups_data, dict) or not groups_data:
         raise ConfigError(f"{source}: move_groups: at least one move group is required")
@@ -66,7 +76,7 @@ def build_robot(data: dict, base_dir: Path | None, source: str) -> Robot:
             raise
         except ManipulationError as exc:
             raise ConfigError(f"{where}: {exc}") from exc
-    return Robot(model, urdf, groups)
+    return Robot(model, cell.urdf, groups, cell.config, cell.srdfs)
 
 
 def load_robot(path: str | Path) -> Robot:

@@ -56,3 +56,8 @@ def resolve_uri(uri: str, base_dir: Path | None = None, packages: dict[str, str]
         raise RobotModelError(f"unsupported URI scheme {parsed.scheme!r} in {uri!r}")
     path = Path(uri)
     return path if path.is_absolute() or base_dir is None else base_dir / path
+
+
+def conventional_srdf(urdf: Path) -> Path:
+    """Where the ROS / example-robot-data convention puts a URDF's SRDF: `<pkg>/srdf/<urdf stem>.srdf`."""
+    return urdf.parent.parent / "srdf" / f"{urdf.stem}.srdf"

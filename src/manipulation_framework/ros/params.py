@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import rospy
 
 from ..model.errors import ConfigError
@@ -9,10 +11,48 @@ from ..robot.config import Robot, build_robot
 
 
 def robot_from_params(namespace: str = "~") -> Robot:
-    """The Robot described by `<namespace>cell` and `<namespace>move_groups`; publishes robot_description."""
+    """The Robot described by `<namespace>cell` and `<namespace>move_groups`; publishes robot_description.
+
+    `<namespace>cell_file`, when set (the launch files set it), is the YAML file the cell was
+    loaded from: relative paths in the cell are resolved from its folder, as `load_robot` does.
+    """
     data = {key: rospy.get_param(namespace + key, None) for key in ("cell", "move_groups")}
     if data["cell"] is None:
         raise ConfigError(f"parameter {rospy.resolve_name(namespace + 'cell')} is not set (load a cell YAML)")
-    robot = build_robot(data, None, f"rosparam {rospy.resolve_name(namespace)}")
-    rospy.set_param("robot_description", robot.urdf)
+    cell_file = rospy.get_param(namespace + "cell_file", "")
+    base_dir = Path(cell_file).parent if cell_file else None
+    robot = build_robot(data, base_dir, f"rosparam {rospy.resolve_name(namespace)}")
+    publish_description(robot.urdf)
     return robot
+
+
+def publish_description(urdf: str) -> None:
+    """Sets robot_description to `urdf`, warning when it replaces a different description."""
+    name = rospy.resolve_name("robot_description")
+    previous = rospy.get_param(name, None)
+    if previous is not None and previous != urdf:
+        rospy.logwarn(
+            "%s held a different description (%d characters; the composed cell has %d): replaced; "
+            "a robot_state_publisher or RViz started before now shows the old one",
+            name,
+            len(previous) if isinstance(previous, str) else 0,
+            len(urdf),
+        )
+    rospy.set_param(name, urdf)
+
+
+def cell_summary(robot: Robot, namespace: str = "~") -> str:
+    """One line naming the cell loaded, its URDF and SRDF sources and the rosparam namespace."""
+    where = f"rosparam {rospy.resolve_name(namespace)}"
+    cell_file = rospy.get_param(namespace + "cell_file", "")
+    if cell_file:
+        where += f" (cell_file {cell_file})"
+    cell = robot.cell
+    if cell is None:
+        return f"cell {robot.model.name!r} from {where}"
+    tools = ", ".join(t.urdf for t in cell.tools) or "none"
+    srdfs = "; ".join(
+        f"{s.path} ({'srdf: key' if s.explicit else 'found next to ' + s.urdf}, {len(s.disabled)} disabled pairs)"
+        for s in robot.srdfs
+    )
+    return f"cell {cell.name!r} from {where}: robot URDF {cell.robot.urdf}, tools {tools}, SRDF {srdfs or 'none'}"

@@ -2,37 +2,47 @@
 
 Parameters (private): `cell`, `move_groups` (the cell YAML), `planning` (PlanningParams
 keys), `world` (locations and scene objects to load at start, see locations/world_yaml.py),
-`tf_timeout` (s), `acm_samples`.
+`tf_timeout` (s), `acm_samples`, `padding` (m), and `cell_file`, `world_file` (the YAML files
+those came from, set by the launch file: named in the start-up log, relative paths resolved
+from their folders).
 """
 
 from __future__ import annotations
 
 import sys
+import time
+from pathlib import Path
 
 import rospy
 
 from ..locations.manager import LocationsManager
 from ..locations.world_yaml import world_from_dict
 from ..model.errors import ManipulationError
+from ..planning.compiled_planners import prepare_native
 from ..planning.params import PlanningParams
 from ..scene.acm import default_allowed
 from ..scene.planning_scene import PlanningScene
 from ..scene.robot_body import RobotBody
 from .logging_bridge import forward_core_logging
-from .params import robot_from_params
+from .params import cell_summary, robot_from_params
 from .planning_service import PlanningService
 
 
 def build(namespace: str = "~") -> PlanningService:
     """Everything the node serves, from rosparam; raises ManipulationError on bad configuration."""
     robot = robot_from_params(namespace)
+    rospy.loginfo("planning_server: %s", cell_summary(robot, namespace))
     body = RobotBody(robot.model, rospy.get_param(namespace + "padding", 0.0))
-    allowed = default_allowed(body, robot.urdf, samples=int(rospy.get_param(namespace + "acm_samples", 2000)))
+    samples = int(rospy.get_param(namespace + "acm_samples", 2000))
+    allowed = default_allowed(body, robot.urdf, srdf=robot.disabled_collisions, samples=samples)
     scene = PlanningScene(body, allowed)
     params = PlanningParams.from_dict(rospy.get_param(namespace + "planning", {}), "~planning")
     manager = LocationsManager(scene, robot.groups, params)
     service = PlanningService(manager, float(rospy.get_param(namespace + "tf_timeout", 0.5)))
-    locations, objects = world_from_dict(rospy.get_param(namespace + "world", {}))
+    world_file = rospy.get_param(namespace + "world_file", "")
+    world = rospy.get_param(namespace + "world", None)
+    locations, objects = world_from_dict(world, Path(world_file).parent if world_file else None)
+    rospy.loginfo("planning_server: %s", world_summary(world, len(locations), len(objects), namespace, world_file))
     for obj, frame in objects:
         scene.add_object(obj, frame)
     if locations:
@@ -41,21 +51,36 @@ def build(namespace: str = "~") -> PlanningService:
     return service
 
 
+def world_summary(world: object, locations: int, objects: int, namespace: str, world_file: str) -> str:
+    """One line naming the world loaded: its counts, rosparam namespace and file."""
+    name = rospy.resolve_name(namespace + "world")
+    if world is None:
+        return f"no world: parameter {name} is not set (0 locations, 0 objects)"
+    source = f"rosparam {name}" + (f" (world_file {world_file})" if world_file else "")
+    return f"world from {source}: {locations} locations, {objects} objects"
+
+
 def main() -> int:
     """Run until shutdown; exit 1 with a clear message on an invalid configuration."""
     rospy.init_node("planning_server")
     forward_core_logging()
+    engine = prepare_native()  # built or loaded and checked now, never inside a plan (a failure is logged)
     try:
         service = build()
     except ManipulationError as exc:
         rospy.logfatal("planning_server: invalid configuration: %s", exc)
         return 1
     manager = service.manager
+    t0 = time.perf_counter()
+    for name in sorted(manager.groups):
+        manager.context(name).checker()  # pair tables built (or loaded) now: the first plan does not wait
     rospy.loginfo(
-        "planning_server ready: groups %s, %d locations, %d objects",
+        "planning_server ready: groups %s, %d locations, %d objects; %s; collision checkers warmed up in %.1f s",
         sorted(manager.groups),
         len(manager.names()),
         len(service.scene.object_ids()),
+        engine.message,
+        time.perf_counter() - t0,
     )
     rospy.spin()
     return 0
