@@ -5,6 +5,14 @@ set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 passed=0 failed=0 status=0
+# The suite's own cache (compiled kernels, ACM, pair tables), new for every run: results must not
+# depend on what this machine has cached, nor may tests touch the user's cache.
+if [ -z "${MANIPULATION_FRAMEWORK_CACHE:-}" ]; then
+  MANIPULATION_FRAMEWORK_CACHE="$(mktemp -d -t mf-test-cache.XXXXXX)"
+  trap 'rm -rf "$MANIPULATION_FRAMEWORK_CACHE"' EXIT
+fi
+export MANIPULATION_FRAMEWORK_CACHE
+echo "test cache: $MANIPULATION_FRAMEWORK_CACHE"
 
 if [ "${1:-}" != "--rostest-only" ]; then
   echo "=== ruff"
@@ -31,7 +39,8 @@ for launch in test/ros/*.test; do
   [ -e "$launch" ] || continue
   name=$(basename "$launch")
   echo "=== rostest $name"
-  out=$(rostest --text manipulation_framework "$name" 2>&1)
+  # rostest's time-limit bounds each test node; this bounds the whole launch file (a hung node)
+  out=$(timeout --kill-after=30 1200 rostest --text manipulation_framework "$name" 2>&1)
   rc=$?
   echo "$out" | grep -E 'SUMMARY|RESULT|\* TESTS|\* ERRORS|\* FAILURES|FAILURE|ERROR' | head -n 20
   t=$(echo "$out" | sed -n 's/^ \* TESTS: \([0-9]*\).*/\1/p' | tail -n1)

@@ -109,6 +109,39 @@ class KinematicsServiceTest(unittest.TestCase):
         # the server is still healthy after every rejection
         self.assertEqual(self.solve(good).code.val, ErrorCodes.SUCCESS)
 
+    def test_a_huge_quaternion_is_solved_as_its_rotation_not_the_identity(self):
+        q = [0.7, -1.1, 1.3, -1.6, -1.2, 0.4]
+        pose = self.target(q)
+        o = pose.pose.orientation
+        largest = max(abs(o.x), abs(o.y), abs(o.z), abs(o.w))
+        o.x, o.y, o.z, o.w = (1e300 * v / largest for v in (o.x, o.y, o.z, o.w))
+        res = self.solve(pose)
+        self.assertEqual(res.code.val, ErrorCodes.SUCCESS, res.message)
+        self.assertTrue(any(max(abs(a - b) for a, b in zip(s.positions, q)) < 1e-6 for s in res.solutions))
+
+    def test_seeds_outside_the_limits_are_refused_naming_the_joint(self):
+        pose = self.target(HOME)
+        for value in (100.0, 1e10, 1e300):
+            res = self.solve(pose, seed=[value] * 6)
+            self.assertEqual(res.code.val, ErrorCodes.INVALID_ROBOT_STATE, res.message)
+            self.assertIn("seed joint 'shoulder_pan_joint'", res.message)
+            self.assertLess(len(res.message), 200)
+        self.assertEqual(self.solve(pose, seed=HOME).code.val, ErrorCodes.SUCCESS)
+
+    def test_frames_with_a_leading_slash_and_long_names(self):
+        world = self.fk(group=GROUP, positions=HOME, frame_id="world")
+        slash = self.fk(group=GROUP, positions=HOME, frame_id="/world")
+        self.assertEqual(slash.code.val, ErrorCodes.SUCCESS, slash.message)
+        self.assertAlmostEqual(slash.pose.pose.position.z, world.pose.pose.position.z, places=9)
+        pose = self.target(HOME)
+        pose.header.frame_id = "/world"
+        self.assertEqual(self.solve(pose).code.val, ErrorCodes.SUCCESS)
+        res = self.solve(pose, group="g" * 10_000)
+        self.assertEqual(res.code.val, ErrorCodes.INVALID_NAME, res.message)
+        self.assertLess(len(res.message), 300)
+        res = self.ik(group=GROUP, pose=pose, max_solutions=0, seed=[], timeout=-1.0)
+        self.assertEqual(res.code.val, ErrorCodes.INVALID_REQUEST, res.message)
+
 
 if __name__ == "__main__":
     rostest.rosrun("manipulation_framework", "kinematics_service", KinematicsServiceTest)

@@ -1,6 +1,12 @@
 """Shared fixtures: the default cells and bare UR10 / Panda chains from example-robot-data."""
 
+import atexit
+import os
+import random
+import shutil
 import sys
+import tempfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +15,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT / "src") not in sys.path:
     sys.path.insert(0, str(ROOT / "src"))
+
+# The tests' own cache, new for every run unless one is given (tools/run_tests.sh makes one per
+# suite run): results must not depend on what a machine has cached, nor touch the user's cache.
+if not os.environ.get("MANIPULATION_FRAMEWORK_CACHE"):
+    _cache = tempfile.mkdtemp(prefix="mf-test-cache-")
+    os.environ["MANIPULATION_FRAMEWORK_CACHE"] = _cache
+    atexit.register(shutil.rmtree, _cache, ignore_errors=True)
 
 from manipulation_framework.robot.chain import KinematicChain  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402
@@ -51,3 +64,12 @@ def panda_cell():
 @pytest.fixture
 def rng():
     return np.random.default_rng(42)
+
+
+@pytest.fixture(autouse=True)
+def seeded(request):
+    """Each test's own seeds, from its name: a test's outcome does not depend on the tests before it."""
+    seed = zlib.crc32(request.node.nodeid.encode())
+    random.seed(seed)
+    np.random.seed(seed)
+    return seed

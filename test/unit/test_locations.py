@@ -8,8 +8,8 @@ from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import (
     DuplicateNameError,
     InvalidNameError,
-    InvalidRequestError,
     InvalidPoseError,
+    InvalidRequestError,
     TransformError,
     UnknownGroupError,
     UnknownNameError,

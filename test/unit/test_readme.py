@@ -1,5 +1,6 @@
 """The README's Python tour runs as written."""
 
+import os
 import re
 import subprocess
 import sys
@@ -7,13 +8,22 @@ import sys
 from conftest import ROOT
 
 
+def _env() -> dict:
+    """A clean environment with the tests' own cache."""
+    return {
+        "PYTHONPATH": str(ROOT / "src"),
+        "PATH": "/usr/bin:/bin",
+        "HOME": str(ROOT / ".cache"),
+        "MANIPULATION_FRAMEWORK_CACHE": os.environ["MANIPULATION_FRAMEWORK_CACHE"],
+    }
+
+
 def _run_block(index: int) -> list[str]:
     """Run the README's python block `index` in a clean interpreter; its output lines."""
     blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
     assert len(blocks) > index, "README lacks the python example"
-    env = {"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "HOME": str(ROOT / ".cache")}
     out = subprocess.run(
-        [sys.executable, "-c", blocks[index]], cwd=ROOT, capture_output=True, text=True, timeout=300, env=env
+        [sys.executable, "-c", blocks[index]], cwd=ROOT, capture_output=True, text=True, timeout=300, env=_env()
     )
     assert out.returncode == 0, out.stderr
     return out.stdout.strip().splitlines()
@@ -32,8 +42,9 @@ def test_readme_planning_example_runs():
 
 def test_readme_locations_example_runs():
     block = "\n".join(re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)[1:3])
-    env = {"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "HOME": str(ROOT / ".cache")}
-    proc = subprocess.run([sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    proc = subprocess.run(
+        [sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=300, env=_env()
+    )
     assert proc.returncode == 0, proc.stderr
     last = proc.stdout.strip().splitlines()[-1].split()
     assert last[0] in ("bin_a", "bin_b") and float(last[1]) > 0 and "straight line" in proc.stdout

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from manipulation_framework.model.errors import InvalidNameError
+from manipulation_framework.model.errors import InvalidNameError, UnknownLinkError
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
 from manipulation_framework.model.shapes import Box, Cylinder, Sphere
 from manipulation_framework.robot.cell import compose_cell, parse_cell
@@ -85,7 +85,7 @@ def test_bad_requests_change_nothing(scene):
         make_object("c", [(Box((0.1, -1, 0.1)), np.eye(4))], np.eye(4))
     with pytest.raises(InvalidNameError, match="non-empty"):
         make_object(" ", [(Sphere(0.1), np.eye(4))], np.eye(4))
-    with pytest.raises(SceneError, match="'no_link' is not in robot"):
+    with pytest.raises(UnknownLinkError, match="'no_link' is not in robot"):
         scene.attach("a", "no_link")
     assert scene.snapshot() is before
 

@@ -168,7 +168,7 @@ class PlanningScene:
             try:
                 self.body.model.link(name)
             except UnknownLinkError as exc:
-                raise SceneError(f"attach {shown(object_id)}: {exc}") from None
+                raise UnknownLinkError(f"attach {shown(object_id)}: {exc}") from None
 
         def change(state: SceneState) -> SceneState:
             if object_id in state.attached:
