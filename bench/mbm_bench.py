@@ -2,15 +2,19 @@
 """Motion planning on MotionBenchMaker UR5 problems (BENCHMARKS.md section 3).
 
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
-and planning + simplification; re-check the final path densely (0.0025 rad) with the exact
-checker and count a success only when that passes. Ours: MotionPlanner (CompiledRRTConnect,
-RRT-Connect in C over the kernel's edge check, with a 0.6 rad range; edges sampled every
-0.01 rad and refined 4 times near contact; shortcutting). Baseline in the same run: OMPL
-RRTConnect with a plain python-fcl per-state checker and OMPL's own motion validator (0.02
-rad) and simplifier. Writes one OMPL
-benchmark log per set to bench/results/mbm_<set>.log.
+and planning + simplification; re-check the final path densely (0.001 rad) with the exact
+checker and count a success only when that passes (a return that fails it is counted apart).
+Ours: MotionPlanner with the framework's defaults, `PlanningParams()` (CompiledRRTConnect,
+RRT-Connect in C over the kernel's edge check, 0.6 rad range; edges sampled every 0.01 rad
+and refined 4 times near contact; shortcutting), then what PlanningContext adds before it
+returns a trajectory: time-optimal timing and the re-check of the timed states every 0.0025
+rad (timed apart: "timing" and "re-check"). In the same run: the defaults before issue 11
+("old_defaults": OMPL RRTConnect, 0.02 rad, 3 halvings) and the baseline, OMPL RRTConnect
+with a plain python-fcl per-state checker and OMPL's own motion validator (0.02 rad) and
+simplifier. Writes one OMPL benchmark log per set to bench/results/mbm_<set>.log.
 
 Usage:  python bench/mbm_bench.py [--problems 100] [--sets table_pick box bookshelf_small]
+                                  [--configs ours old_defaults] [--no-baseline]
 """
 
 from __future__ import annotations
@@ -30,14 +34,18 @@ from ompl_log import PlannerRuns, write_log
 from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
+from manipulation_framework.planning.time_parameterization import time_optimal
 from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
-PLANNER = "CompiledRRTConnect"  # decision 46
-RANGE = 0.6  # rad: our RRTConnect extension length (OMPL derives ~5.8 rad; decisions 18, 31, 42, 46)
-RESOLUTION = 0.01  # rad: our edge samples (docs/decisions.md #25, #34) ...
-REFINEMENT = 4  # ... halved 4 times around samples near contact (to 0.000625 rad)
-DENSE_CHECK = 0.0025  # rad: the exact re-check that decides success, twice as dense as our edges
+#: the configurations compared (decision 48: the defaults are the configuration this bench proved)
+CONFIGS = {
+    "ours": PlanningParams(planning_time=BUDGET),
+    "old_defaults": PlanningParams(
+        planner_id="RRTConnect", planning_time=BUDGET, longest_valid_segment=0.02, near_contact_refinement=3
+    ),
+}
+DENSE_CHECK = 0.001  # rad: the exact re-check that decides success (BENCHMARKS.md: <= 0.001 rad)
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
@@ -83,35 +91,48 @@ def length(path) -> float:
     return path_length(path) if path is not None else float("nan")
 
 
-def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
-    ours, base = PlannerRuns(f"{PLANNER}_ours"), PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
-    params = PlanningParams(
-        planner_id=PLANNER,
-        planning_time=BUDGET,
-        planner_settings={"range": RANGE},
-        longest_valid_segment=RESOLUTION,
-        near_contact_refinement=REFINEMENT,
-    )
+def trajectory_check(robot, checker: CollisionChecker, params: PlanningParams, path: np.ndarray) -> tuple[float, float]:
+    """Seconds PlanningContext spends after the path: time-optimal timing, and the re-check of its states."""
+    t0 = time.perf_counter()
+    vmax = np.where(np.isfinite(robot.chain.velocity_limits), robot.chain.velocity_limits, 1.0)
+    amax = np.full(robot.chain.dof, params.default_acceleration_limit)
+    timed = time_optimal(path, robot.chain.joint_names, vmax, amax, params.trajectory_sample_time)
+    t1 = time.perf_counter()
+    if timed is not None:
+        resolution = min(params.trajectory_check_resolution, params.longest_valid_segment)
+        checker.valid_states(densify(timed.positions, resolution), stop_at_first=True)
+    return t1 - t0, time.perf_counter() - t1
+
+
+def run_set(robot, name: str, count: int, configs: list[str], with_baseline: bool) -> dict:
+    runs = {key: PlannerRuns(f"{CONFIGS[key].planner_id}_{key}") for key in configs}
+    base = PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
     t_start = time.perf_counter()
     for index in range(1, count + 1):
         scene, request = problem(robot, name, index)
         start, goal = joints(robot, request.start), joints(robot, request.goal)
-        checker = CollisionChecker(robot.body, scene.snapshot(), robot.chain)
-        t0 = time.perf_counter()
-        result = MotionPlanner(checker, params).plan(start, goal[None])
-        total = time.perf_counter() - t0
-        solved = bool(result)
-        correct = solved and densely_free(CollisionChecker(robot.body, scene.snapshot(), robot.chain), result.path)
-        ours.runs.append(
-            {
-                "time": total - result.simplify_time,
-                "solved": solved,
-                "simplification time": result.simplify_time,
-                "solution length": result.length if solved else float("nan"),
-                "correct solution": correct,
-                "status": 0 if solved else 1,
-            }
-        )
+        for key in configs:
+            params = CONFIGS[key]
+            checker = CollisionChecker(robot.body, scene.snapshot(), robot.chain)
+            t0 = time.perf_counter()
+            result = MotionPlanner(checker, params).plan(start, goal[None])
+            total = time.perf_counter() - t0
+            solved = bool(result)
+            timing, check = trajectory_check(robot, checker, params, result.path) if solved else (np.nan, np.nan)
+            verifier = CollisionChecker(robot.body, scene.snapshot(), robot.chain)
+            correct = solved and densely_free(verifier, result.path)
+            runs[key].runs.append(
+                {
+                    "time": total - result.simplify_time,
+                    "solved": solved,
+                    "simplification time": result.simplify_time,
+                    "timing time": timing,
+                    "trajectory check time": check,
+                    "solution length": result.length if solved else float("nan"),
+                    "correct solution": correct,
+                    "status": 0 if solved else 1,
+                }
+            )
         if with_baseline:
             ok, plan_time, simp, path = baseline_plan(robot, scene, start, goal)
             correct_b = ok and densely_free(CollisionChecker(robot.body, scene.snapshot(), robot.chain), path)
@@ -125,7 +146,7 @@ def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
                     "status": 0 if ok else 1,
                 }
             )
-    planners = [ours] + ([base] if with_baseline else [])
+    planners = list(runs.values()) + ([base] if with_baseline else [])
     RESULTS.mkdir(exist_ok=True)
     write_log(
         RESULTS / f"mbm_{name}.log",
@@ -136,16 +157,19 @@ def run_set(robot, name: str, count: int, with_baseline: bool) -> dict:
         time.perf_counter() - t_start,
     )
     out = {"set": name, "problems": count}
-    for planner in planners:
-        runs = planner.runs
-        ok = [r for r in runs if r["correct solution"]]
-        key = "ours" if planner is ours else "baseline"
+    labelled = [(key, runs[key]) for key in configs] + ([("baseline", base)] if with_baseline else [])
+    for key, planner in labelled:
+        ok = [r for r in planner.runs if r["correct solution"]]
+        checks = [r["trajectory check time"] for r in ok if "trajectory check time" in r]
+        timings = [r["timing time"] for r in ok if "timing time" in r]
         out[key] = {
-            "success_pct": 100.0 * len(ok) / len(runs),
-            "unsolved": sum(not r["solved"] for r in runs),
-            "failed_recheck": sum(r["solved"] and not r["correct solution"] for r in runs),
+            "success_pct": 100.0 * len(ok) / len(planner.runs),
+            "unsolved": sum(not r["solved"] for r in planner.runs),
+            "failed_recheck": sum(r["solved"] and not r["correct solution"] for r in planner.runs),
             "plan_s": summary([r["time"] for r in ok]) if ok else None,
             "plan_simplify_s": summary([r["time"] + r["simplification time"] for r in ok]) if ok else None,
+            "timing_s": summary(timings) if timings else None,
+            "trajectory_check_s": summary(checks) if checks else None,
             "length": summary([r["solution length"] for r in ok]) if ok else None,
         }
     return out
@@ -155,26 +179,35 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=100)
     parser.add_argument("--sets", nargs="*", default=SETS)
+    parser.add_argument("--configs", nargs="*", default=list(CONFIGS), choices=list(CONFIGS))
     parser.add_argument("--no-baseline", action="store_true")
     args = parser.parse_args()
     robot = load_ur5()
     rows = []
     for name in args.sets:
-        row = run_set(robot, name, args.problems, not args.no_baseline)
+        row = run_set(robot, name, args.problems, args.configs, not args.no_baseline)
         rows.append(row)
-        for key in ("ours", "baseline"):
+        for key in [*args.configs, "baseline"]:
             r = row.get(key)
             if not r:
                 continue
             failures = f"(unsolved {r['unsolved']}, failed re-check {r['failed_recheck']})"
             if r["plan_s"] is None:
-                print(f"  {name:16s} {key:8s} success {r['success_pct']:5.1f}% {failures}")
+                print(f"  {name:16s} {key:12s} success {r['success_pct']:5.1f}% {failures}")
                 continue
             ps, pss, ln = r["plan_s"], r["plan_simplify_s"], r["length"]
+            tc, tt = r["trajectory_check_s"], r["timing_s"]
+            check = (
+                f"  timing median {1e3 * tt['median']:5.1f}, re-check median {1e3 * tc['median']:5.1f} p95 "
+                f"{1e3 * tc['p95']:5.1f}"
+                if tc
+                else ""
+            )
             print(
-                f"  {name:16s} {key:8s} success {r['success_pct']:5.1f}%  plan median {1e3 * ps['median']:7.1f} ms "
+                f"  {name:16s} {key:12s} success {r['success_pct']:5.1f}%  plan median {1e3 * ps['median']:7.1f} ms "
                 f"mean {1e3 * ps['mean']:7.1f} p95 {1e3 * ps['p95']:7.1f}  plan+simplify median "
-                f"{1e3 * pss['median']:7.1f} p95 {1e3 * pss['p95']:7.1f}  length median {ln['median']:.2f}  {failures}"
+                f"{1e3 * pss['median']:7.1f} p95 {1e3 * pss['p95']:7.1f}{check}  length median {ln['median']:.2f}  "
+                f"{failures}"
             )
     print("JSON " + json.dumps({"bench": "mbm", "rows": rows}))
     return 0

@@ -8,9 +8,9 @@ from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.planning.context import PlanningContext
-from manipulation_framework.planning.motion_planner import MotionPlanner
+from manipulation_framework.planning.motion_planner import START_IS_GOAL, STRAIGHT_LINE, MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
-from manipulation_framework.planning.paths import path_length
+from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
 from manipulation_framework.planning.shortcut import RememberedEdges, _on_samples, shorten
 from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
@@ -41,8 +41,14 @@ def context(cell):
     scene = PlanningScene(body, allowed)
     wall = make_object("wall", [(Box((0.1, 0.1, 0.6)), np.eye(4))], transform(None, world_tcp(cell, MID)[:3, 3]))
     scene.add_object(wall)
-    params = PlanningParams(planning_time=2.0, random_seed=3, continuous_motion_check=0.02)
+    params = PlanningParams(planner_id="RRTConnect", planning_time=2.0, random_seed=3, continuous_motion_check=0.02)
     return PlanningContext(scene, robot.group("manipulator"), params)
+
+
+def trajectory_free(context, trajectory, resolution=0.001):
+    """What executes is free: every state of the timed trajectory, sampled every `resolution` rad
+    (denser than the planner's edges and its own re-check)."""
+    return bool(np.all(context.checker().valid_states(densify(trajectory.positions, resolution))))
 
 
 def densely_free(context, path, resolution=0.004):
@@ -130,20 +136,37 @@ def test_plan_to_pose_and_unreachable_pose(context):
 
 
 @pytest.mark.parametrize("planner", PLANNERS.names())
-def test_every_planner_by_name(cell, planner):
-    robot, body, allowed = cell
-    scene = PlanningScene(body, allowed)
-    params = PlanningParams(planner_id=planner, planning_time=6.0, random_seed=3)
-    ctx = PlanningContext(scene, robot.group("manipulator"), params)
-    near_goal = HOME + np.array([0.6, 0.2, -0.2, 0.1, 0.3, 0.0])
-    result = ctx.plan_to_joints(near_goal[None], start=HOME)
+def test_every_planner_by_name_plans_past_a_block(context, cell, planner):
+    # the straight line is blocked, so the path comes from a search by the planner named
+    settings = {"range": 0.6} if hasattr(PLANNERS.get(planner), "setRange") else {}  # OMPL's ~6 rad is slow here
+    # one tree in 6 joints of 4 pi each: RRT and RRT* find the way round in about 3 of 4 one-second
+    # attempts (the optimising ones always use the whole second); the best of six is kept
+    attempts = 6 if planner in ("RRT", "RRTstar", "InformedRRTstar") else 1
+    context.params = PlanningParams(
+        planner_id=planner, planner_settings=settings, planning_time=1.0, num_planning_attempts=attempts, random_seed=3
+    )
+    context.scene.remove_object("wall")  # a block at the TCP halfway: a detour the one-tree planners find
+    block = make_object("block", [(Box((0.08, 0.08, 0.08)), np.eye(4))], transform(None, world_tcp(cell, MID)[:3, 3]))
+    context.scene.add_object(block)
+    assert not context.checker().motion_valid(HOME, GOAL, 0.01)
+    result = context.plan_to_joints(GOAL[None], start=HOME)
     if planner in NEEDS_LAST_VALID and not result:
         # these check state by state through Python (see planners.NEEDS_LAST_VALID): they may run
         # out of time, and must then say so
         assert result.code == Code.TIMED_OUT and planner in result.message
         return
     assert result, f"{planner}: {result.message}"
-    assert densely_free(ctx, result.path)
+    assert result.planner == planner and planner in result.message
+    assert len(result.path) > 2 and np.array_equal(result.path[-1], GOAL)
+    assert trajectory_free(context, result.trajectory)
+
+
+def test_the_result_names_who_planned(context):
+    context.params = PlanningParams(random_seed=3)
+    assert context.plan_to_joints(GOAL[None], start=HOME).planner == "CompiledRRTConnect"  # the default
+    near = HOME + np.array([0.2, 0, 0, 0, 0, 0])
+    assert context.plan_to_joints(near[None], start=HOME).planner == STRAIGHT_LINE
+    assert context.plan_to_joints(HOME[None], start=HOME).planner == START_IS_GOAL
 
 
 def test_unknown_planner(context):
@@ -305,12 +328,13 @@ def test_compiled_rrt_connect_plans_around_the_wall(context):
 
 
 def test_compiled_rrt_connect_reaches_one_of_several_goals(context, cell):
-    # all goals root the goal tree at once; the path ends exactly at one of them
-    other = HOME.copy()
-    other[0] = -1.0
-    goals = np.stack([GOAL, other, GOAL + np.array([0.0, 0.2, 0.0, 0.0, 0.0, 0.0])])
-    result = MotionPlanner(context.checker(), compiled_params()).plan(HOME, goals)
+    # all goals root the goal tree at once, all behind the wall; the path ends exactly at one of them
+    goals = np.stack([GOAL + np.array([0.0, d, -d, 0.0, 0.0, 0.0]) for d in (0.0, 0.1, 0.2)])
+    checker = context.checker()
+    assert not any(checker.motion_valid(HOME, g, 0.01) for g in goals)
+    result = MotionPlanner(checker, compiled_params()).plan(HOME, goals)
     assert result, result.message
+    assert result.planner == "CompiledRRTConnect" and len(result.path) > 2
     assert np.array_equal(result.path[-1], goals[result.goal_index])
 
 

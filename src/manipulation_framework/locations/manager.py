@@ -27,7 +27,6 @@ from ..model.errors import (
 from ..model.names import capped, check_name, check_names, listed, shown
 from ..model.world import Location, Phase
 from ..planning.context import PlanningContext
-from ..planning.motion_planner import MotionPlanner
 from ..planning.params import PlanningParams
 from ..planning.paths import path_length
 from ..planning.result import PlanResult
@@ -275,17 +274,9 @@ class LocationsManager:
             return LocationPlan(
                 PlanResult(Code.INVALID_GOAL_CONSTRAINTS, f"no IK solution with index {solution} at {listed(names)}")
             )
-        checker = context.checker()
-        begin = context.current_configuration() if start is None else np.asarray(start, dtype=float)
-        result = MotionPlanner(checker, self.params).plan(begin, np.array(goals))
+        result = context.plan_to_joints(np.array(goals), start)
         if not result:
             return LocationPlan(result, total_time=time.perf_counter() - t0)
-        t1 = time.perf_counter()
-        result = replace(
-            result,
-            trajectory=context.parameterize(result.path, checker),
-            parameterization_time=time.perf_counter() - t1,
-        )
         name, k = owners[result.goal_index]
         return LocationPlan(result, name, k, result.length, time.perf_counter() - t0)
 
@@ -311,4 +302,10 @@ class LocationsManager:
                 total_time=time.perf_counter() - t0,
             )
         trajectory = context.parameterize(best.result.path, checker)
+        if trajectory is None:
+            failed = PlanResult(
+                Code.INVALID_MOTION_PLAN,
+                f"the straight line to {shown(best.location)} touches an obstacle between its checked steps",
+            )
+            return LocationPlan(failed, total_time=time.perf_counter() - t0)
         return replace(best, result=replace(best.result, trajectory=trajectory), total_time=time.perf_counter() - t0)

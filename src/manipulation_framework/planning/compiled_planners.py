@@ -37,6 +37,10 @@ ABI_VERSION = 1
 _P = ctypes.c_void_p
 
 
+#: rad: CompiledRRTConnect's default range (decision 46)
+DEFAULT_RANGE = 0.6
+
+
 class PlannerError(ManipulationError):
     """A compiled planner stopped on an error (of its edge check, or out of memory)."""
 
@@ -103,9 +107,11 @@ COMPILED_PLANNERS: Registry[type] = Registry("compiled planner")
 @COMPILED_PLANNERS.register("CompiledRRTConnect")
 @dataclass
 class CompiledRRTConnect:
-    """RRT-Connect in C; `range` as OMPL's (default: a fifth of the space's diagonal)."""
+    """RRT-Connect in C; `range` as OMPL's (None: OMPL's default, a fifth of the space's diagonal)."""
 
-    range: float | None = None  # rad, longest edge (Euclidean in joint space)
+    # rad, longest edge (Euclidean in joint space): measured best on the MotionBenchMaker shelves
+    # (decision 46); OMPL's fifth of the diagonal is ~6 rad on an arm with +-2 pi joints
+    range: float | None = DEFAULT_RANGE
     max_states: int = 1_000_000  # per tree: the search ends when a tree holds this many
     #: the OMPL planner that plans instead when the compiled engine is unavailable
     fallback: ClassVar[str] = "RRTConnect"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass, replace
@@ -19,6 +20,10 @@ from .params import PlanningParams
 from .paths import densify
 from .result import PlanResult, Trajectory
 from .time_parameterization import rest_to_rest, time_optimal
+
+log = logging.getLogger(__name__)
+#: a path whose timed trajectory fails the final re-check is planned again this many times
+PLAN_RETRIES = 2
 
 
 @dataclass(frozen=True)
@@ -60,14 +65,32 @@ class PlanningContext:
     # ---- goals -----------------------------------------------------------------------------
     def plan_to_joints(self, goals: np.ndarray, start: np.ndarray | None = None) -> PlanResult:
         """A timed, collision-free trajectory to the cheapest reachable of `goals` (G, dof)."""
-        checker = self.checker()
         start = self.current_configuration() if start is None else np.asarray(start, dtype=float)
-        result = MotionPlanner(checker, self.params).plan(start, goals)
-        if not result:
-            return result
-        t0 = time.perf_counter()
-        trajectory = self.parameterize(result.path, checker)
-        return replace(result, trajectory=trajectory, parameterization_time=time.perf_counter() - t0)
+        return self.plan_with(self.checker(), start, goals)
+
+    def plan_with(self, checker: CollisionChecker, start: np.ndarray, goals: np.ndarray) -> PlanResult:
+        """plan_to_joints on a given checker (one snapshot for several plans): a path, then its
+        timing re-checked state by state; a path that fails that re-check is planned again (with
+        another seed) up to PLAN_RETRIES times."""
+        params = self.params
+        reasons = []
+        for attempt in range(1 + PLAN_RETRIES):
+            result = MotionPlanner(checker, params).plan(start, goals)
+            if not result:
+                return result
+            t0 = time.perf_counter()
+            trajectory = self.parameterize(result.path, checker)
+            if trajectory is not None:
+                return replace(result, trajectory=trajectory, parameterization_time=time.perf_counter() - t0)
+            reasons.append(f"path {attempt + 1} touches an obstacle between its edge samples")
+            log.warning("%s; planning again", reasons[-1])
+            seed = None if params.random_seed is None else params.random_seed + attempt + 1
+            params = replace(params, random_seed=seed)
+        return PlanResult(
+            Code.INVALID_MOTION_PLAN,
+            f"every path found failed the re-check at {self._check_resolution():g} rad: " + "; ".join(reasons),
+            planner=result.planner,
+        )
 
     def plan_to_pose(self, pose: Pose | np.ndarray, start: np.ndarray | None = None, frame: str = "") -> PlanResult:
         """Plan to every IK solution of the end-link pose at once; the planner picks the reachable one."""
@@ -80,8 +103,10 @@ class PlanningContext:
         return self.plan_to_joints(ik.solutions, start)
 
     # ---- timing ----------------------------------------------------------------------------
-    def parameterize(self, path: np.ndarray, checker: CollisionChecker) -> Trajectory:
-        """Time-optimal timing when its spline stays collision-free, else rest-to-rest on the checked path."""
+    def parameterize(self, path: np.ndarray, checker: CollisionChecker) -> Trajectory | None:
+        """The timed trajectory of `path` whose states, sampled every trajectory_check_resolution, are
+        all free: time-optimal, else rest-to-rest on the path; None when neither is (the path itself
+        touches something between the samples its edges were checked at)."""
         p = self.params
         vmax = self._vmax * p.max_velocity_scaling_factor
         amax = self._amax * p.max_acceleration_scaling_factor
@@ -89,10 +114,14 @@ class PlanningContext:
         timed = time_optimal(path, names, vmax, amax, p.trajectory_sample_time)
         if timed is not None and self._stays_free(timed.positions, checker):
             return timed
-        return rest_to_rest(path, names, vmax, amax, p.trajectory_sample_time)
+        fallback = rest_to_rest(path, names, vmax, amax, p.trajectory_sample_time)
+        return fallback if self._stays_free(fallback.positions, checker) else None
+
+    def _check_resolution(self) -> float:
+        return min(self.params.trajectory_check_resolution, self.params.longest_valid_segment)
 
     def _stays_free(self, positions: np.ndarray, checker: CollisionChecker) -> bool:
-        dense = densify(positions, self.params.longest_valid_segment)
+        dense = densify(positions, self._check_resolution())
         return bool(np.all(checker.valid_states(dense, stop_at_first=True)))
 
     # ---- Cartesian straight lines ------------------------------------------------------------

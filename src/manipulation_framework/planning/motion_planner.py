@@ -7,7 +7,7 @@ import math
 import random
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass
 
 import numpy as np
 from ompl import base as ob
@@ -30,6 +30,9 @@ log = logging.getLogger(__name__)
 #: goals planned to at once (the nearest usable ones), and how many are checked per batch
 MAX_GOALS = 64
 GOAL_CHUNK = 256
+#: PlanResult.planner when no search ran
+START_IS_GOAL = "none (the start is a goal)"
+STRAIGHT_LINE = "straight line (no search)"
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
 
@@ -94,26 +97,27 @@ class MotionPlanner:
             code = Code.GOAL_IN_COLLISION if any("collision" in r for r in reasons) else Code.INVALID_GOAL_CONSTRAINTS
             return PlanResult(code, "no usable goal: " + ("; ".join(capped(reasons)) or "none given"))
         try:
-            path, attempts_time, simplify_time = self._solve(start, goals[usable])
+            search = self._solve(start, goals[usable])
         except (UnknownNameError, ConfigError, PlannerError) as exc:
             return PlanResult(Code.FAILURE, str(exc))
+        path = search.path
         if path is None:
             return PlanResult(
-                Code.PLANNING_FAILED if attempts_time < p.planning_time * p.num_planning_attempts else Code.TIMED_OUT,
-                f"{self.params.planner_id} found no path in {attempts_time:.3f} s",
-                planning_time=attempts_time,
-                planner=self.params.planner_id,  # what planned (a fallback's name)
+                Code.PLANNING_FAILED if search.time < p.planning_time * p.num_planning_attempts else Code.TIMED_OUT,
+                f"{search.planner} found no path in {search.time:.3f} s",
+                planning_time=search.time,
+                planner=search.planner,
             )
         goal_index = int(usable[np.argmin(np.linalg.norm(goals[usable] - path[-1], axis=1))])
         path[-1] = goals[goal_index]
         return PlanResult(
             Code.SUCCESS,
-            f"path of {len(path)} waypoints to goal {goal_index}",
+            f"path of {len(path)} waypoints to goal {goal_index} ({search.planner})",
             path=path,
             goal_index=goal_index,
-            planning_time=time.perf_counter() - t0 - simplify_time,
-            simplify_time=simplify_time,
-            planner=self.params.planner_id,
+            planning_time=time.perf_counter() - t0 - search.simplify_time,
+            simplify_time=search.simplify_time,
+            planner=search.planner,
         )
 
     def _edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
@@ -161,10 +165,11 @@ class MotionPlanner:
             limits[1, i] = max(start[i], goals[:, i].max()) + math.pi
         return limits
 
-    def _solve(self, start: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray | None, float, float]:
-        """The shortest path over the attempts (simplified when asked), the time spent, and its simplifying part."""
+    def _solve(self, start: np.ndarray, goals: np.ndarray) -> _Search:
+        """The shortest path over the attempts (simplified when asked), the times spent, and who found it."""
         p = self.params
-        _seed_once(p.random_seed)
+        _seed_ompl_once(p.random_seed)
+        rng = random.Random(p.random_seed)  # this plan's own: random_seed makes it reproducible
         name = planner_name(p.planner_id)
         compiled = self._compiled_planner(name) if name in COMPILED_PLANNERS else None
         if compiled is None and name not in PLANNERS:
@@ -175,22 +180,32 @@ class MotionPlanner:
         # trivial: the start already is a goal
         near = np.max(np.abs(goals - start), axis=1) <= p.goal_joint_tolerance
         if np.any(near):
-            return np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0, 0.0
+            return _Search(np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0, 0.0, START_IS_GOAL)
         # one memory of checked edges for the planner, the shortcuts and the final check: the
         # path's edges were all checked on the way (unless the planner used OMPL's own check)
         edges = RememberedEdges(self._edge_free)
         # direct: no path is shorter than the straight line to the nearest goal, so when that
         # line is free it is the answer (goals come nearest first)
         if edges(start, goals[0]):
-            return np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0
+            return _Search(np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0, STRAIGHT_LINE)
         limits = self._limits(start, goals)
+        planner_id = p.planner_id
         if compiled is not None:
             try:
-                search, done = self._compiled_search(compiled, edges, start, goals, limits)
+                search, done = self._compiled_search(compiled, edges, start, goals, limits, rng)
             except NativeBuildError:  # no compiled engine here (logged where found): the OMPL planner instead
-                search, done = self._fallback_search(compiled, edges, start, goals, limits), lambda: None
+                planner_id = compiled.fallback
+                if p.planner_id not in _FALLBACK_WARNED:
+                    _FALLBACK_WARNED.add(p.planner_id)
+                    log.warning(
+                        "%s needs the compiled engine, unavailable here: planning with OMPL's %s instead",
+                        p.planner_id,
+                        planner_id,
+                    )
+                search = self._ompl_search(edges, start, goals, limits, planner_id, compiled.fallback_settings())
+                done = _nothing
         else:
-            search, done = self._ompl_search(edges, start, goals, limits), lambda: None
+            search, done = self._ompl_search(edges, start, goals, limits, planner_id, p.planner_settings), _nothing
         best = None
         try:
             for _ in range(p.num_planning_attempts):
@@ -202,17 +217,17 @@ class MotionPlanner:
                     # shortcut points on segment samples; the continuous check also spaces its
                     # samples by the displacement bound, so there they cannot be predicted
                     resolution = None if p.continuous_motion_check else p.longest_valid_segment
-                    states = shorten(states, edges, p.simplify_time, p.random_seed, resolution)
+                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), resolution)
                     simplify_time += time.perf_counter() - t_s
                 # the returned path must pass the edge check itself, whatever the planner did
                 if not all(edges(a, b) for a, b in zip(states[:-1], states[1:])):
-                    log.warning("%s returned a path that fails the edge check; attempt dropped", p.planner_id)
+                    log.warning("%s returned a path that fails the edge check; attempt dropped", planner_id)
                     continue
                 if best is None or path_length(states) < path_length(best):
                     best = states
         finally:
             done()
-        return best, time.perf_counter() - t0, simplify_time
+        return _Search(best, time.perf_counter() - t0, simplify_time, planner_id)
 
     def _ompl_search(
         self,
@@ -220,8 +235,10 @@ class MotionPlanner:
         start: np.ndarray,
         goals: np.ndarray,
         limits: np.ndarray,
+        planner_id: str,
+        settings: dict,
     ) -> Callable[[], np.ndarray | None]:
-        """One OMPL planner attempt per call: its path (N, dof), or None."""
+        """One attempt of OMPL's planner `planner_id` per call: its path (N, dof), or None."""
         p, dof = self.params, self.chain.dof
         space = ob.RealVectorStateSpace(dof)
         bounds = ob.RealVectorBounds(dof)
@@ -231,7 +248,7 @@ class MotionPlanner:
         space.setBounds(bounds)
         ss = og.SimpleSetup(space)
         si = ss.getSpaceInformation()
-        if planner_name(p.planner_id) in NEEDS_LAST_VALID:
+        if planner_name(planner_id) in NEEDS_LAST_VALID:
             checker = self.checker
             ss.setStateValidityChecker(lambda s: checker.is_valid(np.array([s[i] for i in range(dof)])))
             extent = float(np.linalg.norm(np.diff(limits, axis=0)))
@@ -256,7 +273,7 @@ class MotionPlanner:
 
         def attempt() -> np.ndarray | None:
             ss.clear()
-            ss.setPlanner(make_planner(p.planner_id, si, p.planner_settings))
+            ss.setPlanner(make_planner(planner_id, si, settings))
             if not ss.solve(p.planning_time) or not ss.haveExactSolutionPath():
                 return None
             path = ss.getSolutionPath()
@@ -264,25 +281,14 @@ class MotionPlanner:
 
         return attempt
 
-    def _fallback_search(
-        self,
-        planner: CompiledRRTConnect,
-        edges: RememberedEdges,
-        start: np.ndarray,
-        goals: np.ndarray,
-        limits: np.ndarray,
-    ) -> Callable[[], np.ndarray | None]:
-        """The OMPL planner a compiled one reimplements, from now on for this planner (the result names it)."""
-        name, fallback = self.params.planner_id, planner.fallback
-        log.warning("%s needs the compiled engine, unavailable here: planning with OMPL's %s instead", name, fallback)
-        self.params = replace(self.params, planner_id=planner.fallback, planner_settings=planner.fallback_settings())
-        return self._ompl_search(edges, start, goals, limits)
-
     def _compiled_planner(self, name: str) -> CompiledRRTConnect:
         """The compiled planner of the parameters (ConfigError naming what it cannot take)."""
         p = self.params
         if p.continuous_motion_check is not None:
-            raise ConfigError(f"{p.planner_id} checks sampled edges only: set continuous_motion_check to null")
+            raise ConfigError(
+                f"{p.planner_id} checks sampled edges only: set continuous_motion_check to null, or plan with an "
+                "OMPL planner (planner_id: RRTConnect)"
+            )
         return COMPILED_PLANNERS.get(name).from_settings(p.planner_settings)
 
     def _compiled_search(
@@ -292,13 +298,14 @@ class MotionPlanner:
         start: np.ndarray,
         goals: np.ndarray,
         limits: np.ndarray,
+        rng: random.Random,
     ) -> tuple[Callable[[], np.ndarray | None], Callable[[], None]]:
         """One compiled planner attempt per call (its path or None), and what frees its edge check."""
         p = self.params
         check = planner.edge_check(self.checker, p.longest_valid_segment, p.near_contact_refinement)
 
         def attempt() -> np.ndarray | None:
-            path, stats = planner.solve(check, start, goals, limits, p.planning_time, _next_seed(p.random_seed))
+            path, stats = planner.solve(check, start, goals, limits, p.planning_time, rng.getrandbits(64))
             log.debug("%s: %s", p.planner_id, stats)
             if path is not None:
                 for a, b in zip(path[:-1], path[1:]):
@@ -308,19 +315,28 @@ class MotionPlanner:
         return attempt, check.close
 
 
-_SEEDED: list[int] = []
-_SEEDS: list[random.Random] = []
+@dataclass(frozen=True)
+class _Search:
+    """What `_solve` found: the path (None: none), the time it took, its shortcutting part, who found it."""
+
+    path: np.ndarray | None
+    time: float
+    simplify_time: float
+    planner: str
 
 
-def _next_seed(seed: int | None) -> int:
-    """A seed per compiled search, from one generator per process (seeded by the first plan's random_seed)."""
-    if not _SEEDS:
-        _SEEDS.append(random.Random(seed))
-    return _SEEDS[0].getrandbits(64)
+def _nothing() -> None:
+    """Nothing to free."""
 
 
-def _seed_once(seed: int | None) -> None:
-    """OMPL's generator can be seeded only before its first use in the process."""
-    if seed is not None and not _SEEDED:
-        ou.RNG.setSeed(seed)
-        _SEEDED.append(seed)
+_FALLBACK_WARNED: set[str] = set()  # compiled planners already reported as unavailable (warn once)
+_OMPL_SEEDED: list[int] = []
+
+
+def _seed_ompl_once(seed: int | None) -> None:
+    """OMPL's generator is the process's own and can be seeded only before its first use: OMPL
+    planners are reproducible only in a process whose first plan sets random_seed (the compiled
+    ones are, in every plan)."""
+    if seed is not None and not _OMPL_SEEDED:
+        ou.RNG.setSeed(seed or 1)  # OMPL refuses 0 (and says so)
+        _OMPL_SEEDED.append(seed)

@@ -14,16 +14,21 @@ from ..scene.collision import REFINE_NEAR_CONTACT
 class PlanningParams:
     """How one plan is made (YAML `planning:` section; see README)."""
 
-    planner_id: str = "RRTConnect"
+    # the fastest configuration the benches prove safe (decision 48); OMPL's planners by name
+    planner_id: str = "CompiledRRTConnect"
     planner_settings: dict = field(default_factory=dict)  # the planner's own, e.g. {range: 1.0}
     planning_time: float = 1.0  # s, per attempt
     num_planning_attempts: int = 1  # the shortest of the solved attempts is kept
-    longest_valid_segment: float = 0.02  # rad (m for prismatic joints): edge check resolution
+    longest_valid_segment: float = 0.01  # rad (m for prismatic joints): edge check resolution
     # m: with a value, edges are checked as whole motions (no robot point moves more than this
     # between samples, and samples keep a margin of half of it); None: the samples only
     continuous_motion_check: float | None = None
     # halvings of longest_valid_segment around edge samples that pass near contact
     near_contact_refinement: int = REFINE_NEAR_CONTACT
+    # rad: the returned trajectory, timing included, is re-checked state by state this densely
+    # (or at longest_valid_segment when that is finer): a path whose edges pass at
+    # longest_valid_segment can still graze between their samples (decision 48)
+    trajectory_check_resolution: float = 0.0025
     goal_joint_tolerance: float = 1e-4  # rad
     start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
     simplify: bool = True
@@ -35,10 +40,17 @@ class PlanningParams:
     random_seed: int | None = None
 
     def __post_init__(self) -> None:
+        try:
+            self._check()
+        except TypeError as exc:  # a value of the wrong type (a string for a number, ...)
+            raise ConfigError(f"planning parameters: a value has the wrong type ({exc})") from None
+
+    def _check(self) -> None:
         checks = [
             (self.planning_time > 0, "planning_time must be > 0"),
             (self.num_planning_attempts >= 1, "num_planning_attempts must be >= 1"),
             (self.longest_valid_segment > 0, "longest_valid_segment must be > 0"),
+            (self.trajectory_check_resolution > 0, "trajectory_check_resolution must be > 0"),
             (0 <= self.near_contact_refinement <= 8, "near_contact_refinement must be in [0, 8]"),
             (0 < self.max_velocity_scaling_factor <= 1, "max_velocity_scaling_factor must be in (0, 1]"),
             (0 < self.max_acceleration_scaling_factor <= 1, "max_acceleration_scaling_factor must be in (0, 1]"),

@@ -46,7 +46,7 @@ from .swept import SweptSolid, surface_pieces, swept_solid
 
 OCTOMAP = "<octomap>"
 #: halvings of the edge resolution around samples that pass near contact
-REFINE_NEAR_CONTACT = 3
+REFINE_NEAR_CONTACT = 4
 #: edges of at least this many steps check the end and every eighth sample first
 SPLIT_EDGES_FROM = 24
 #: a link pair over three joints gets the table of its outer link's sweep when this share of
