@@ -12,6 +12,7 @@ planner it reimplements (`fallback`, `fallback_settings`); motion_planner.py doe
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import logging
 import math
@@ -76,10 +77,8 @@ def prepare_native() -> NativeStatus:
     """Builds or loads the compiled collision kernel and planner now (call once at start), and says
     in one line whether planning can use them; never raises (failures are logged where found)."""
     kernel = sphere_kernel.status()
-    try:
+    with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         _library()
-    except native.NativeBuildError:
-        pass
     planner = native.status(SOURCE, FLAGS, ABI_VERSION)
     if kernel.available and planner.available:
         status = NativeStatus(True, f"compiled engine ready ({kernel.message}; {planner.message})")

@@ -15,6 +15,7 @@ import numpy as np
 from ..model.errors import ConfigError, RobotModelError
 from ..model.geometry import matrix_to_rpy, rpy_to_matrix, transform
 from .resources import conventional_srdf, resolve_uri
+from .srdf import disabled_pairs
 from .urdf_model import RobotModel, parse_urdf
 
 log = logging.getLogger(__name__)
@@ -274,20 +275,9 @@ def _read_srdf(part: Part, urdf_path: Path, root: str, config: CellConfig) -> Pa
     if found is None:
         return None
     path, key = found
-    try:
-        srdf = ET.fromstring(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"{key}: cannot read the SRDF: {exc.strerror}") from None
-    except ET.ParseError as exc:
-        raise ConfigError(f"{key}: malformed SRDF XML: {exc}") from None
     # compose_cell drops a part's own world link and hangs its children on the mount's parent
     renamed = {config.world_link: part.mount.parent} if root == config.world_link else {}
-    pairs = set()
-    for i, element in enumerate(srdf.iter("disable_collisions")):
-        a, b = element.get("link1"), element.get("link2")
-        if not a or not b:
-            raise ConfigError(f"{key}: disable_collisions #{i}: link1 and link2 are required")
-        pairs.add((renamed.get(a, a), renamed.get(b, b)))
+    pairs = {(renamed.get(a, a), renamed.get(b, b)) for a, b in disabled_pairs(path, key)}
     return PartSrdf(part.urdf, path, part.srdf is not None, frozenset(pairs))
 
 

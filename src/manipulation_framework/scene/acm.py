@@ -6,7 +6,6 @@ import hashlib
 import itertools
 import json
 import logging
-import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +14,7 @@ import fcl
 import numpy as np
 
 from ..model.cache import cache_dir, cached
+from ..robot.srdf import disabled_pairs
 from .robot_body import RobotBody
 
 log = logging.getLogger(__name__)
@@ -47,12 +47,6 @@ def adjacent_pairs(body: RobotBody) -> set[tuple[str, str]]:
                 out.add((name, link))
                 break
     return out
-
-
-def srdf_pairs(path: str | Path) -> set[tuple[str, str]]:
-    """The <disable_collisions link1 link2> pairs of an SRDF file."""
-    root = ET.parse(path).getroot()
-    return {(e.get("link1"), e.get("link2")) for e in root.iter("disable_collisions")}
 
 
 def _in_collision(a: list[fcl.CollisionObject], b: list[fcl.CollisionObject]) -> bool:
@@ -94,7 +88,7 @@ def default_allowed(
     """
     pairs = adjacent_pairs(body)
     if srdf is not None:
-        disabled = srdf_pairs(srdf) if isinstance(srdf, (str, Path)) else {(a, b) for a, b in srdf}
+        disabled = disabled_pairs(srdf) if isinstance(srdf, (str, Path)) else {(a, b) for a, b in srdf}
         absent = sorted(p for p in disabled if not set(p) <= body.model.links.keys())
         if absent:
             log.warning("%d SRDF pair(s) name links robot %r lacks, ignored: %s", len(absent), body.model.name, absent)

@@ -8,6 +8,7 @@ says why; the collision checker then answers with FCL alone.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import logging
 from collections.abc import Callable
@@ -156,10 +157,8 @@ def library() -> ctypes.CDLL:
 
 def status() -> native.NativeStatus:
     """Whether the kernel is available (built or loaded now if not tried yet), and which file or why not."""
-    try:
+    with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         library()
-    except native.NativeBuildError:
-        pass
     return native.status(SOURCE, FLAGS, ABI_VERSION)
 
 
