@@ -10,11 +10,14 @@ STAMPS := $(ROOT)/.stamps
 export PATH := $(VENV)/bin:/usr/bin:/bin:$(PATH)
 RUN := source $(ROOT)/tools/env.sh &&
 PKG_SOURCES := CMakeLists.txt package.xml setup.py $(wildcard msg/*.msg srv/*.srv action/*.action)
+# Interface-only packages (interfaces/<pkg>/) built beside ours when the system lacks them;
+# every file under interfaces/ is a prerequisite of the workspace.
+IFACE_SOURCES := $(shell find interfaces -type f 2>/dev/null)
 # The workspace sees the package through per-item links: linking the repository root itself
 # would put .ws inside its own source space (a loop rospack and rosrun walk forever).
 PKG_ITEMS := CMakeLists.txt package.xml setup.py msg srv action src scripts launch config test bench docs
 
-.PHONY: help setup apt demo test unit rostest bench lint clean
+.PHONY: help setup apt demo test unit rostest bench lint clean FORCE
 help:
 	@echo "make demo   - set up (apt, venv, catkin workspace), start the cell, run the main job"
 	@echo "make test   - set up, then pytest unit tests and rostest integration tests"
@@ -35,10 +38,27 @@ $(STAMPS)/bench-deps: requirements-bench.txt $(STAMPS)/venv
 	$(VENV)/bin/python -m pip install -q --disable-pip-version-check -r requirements-bench.txt
 	@touch $@
 
-$(STAMPS)/workspace: $(PKG_SOURCES) $(STAMPS)/venv
+# Which interface packages the system lacks (tools/interface_packages.sh), checked on every run;
+# the file changes only when the answer does. A package dropped from the list (the system now
+# has it) takes the build and devel spaces with it: its stale generated modules would shadow
+# the system's.
+$(STAMPS)/interfaces: FORCE
+	@mkdir -p $(STAMPS)
+	@bash tools/interface_packages.sh > $@.new
+	@if ! cmp -s $@.new $@; then \
+	  if [ -f $@ ] && [ -n "$$(comm -23 <(sort $@) <(sort $@.new))" ]; then rm -rf $(WS)/build $(WS)/devel; fi; \
+	  mv $@.new $@; \
+	else rm -f $@.new; fi
+FORCE:
+
+$(STAMPS)/workspace: $(PKG_SOURCES) $(IFACE_SOURCES) $(STAMPS)/interfaces $(STAMPS)/venv
 	@rm -f $(WS)/src/manipulation_framework 2>/dev/null || true
 	@mkdir -p $(WS)/src/manipulation_framework
 	@for item in $(PKG_ITEMS); do ln -sfn $(ROOT)/$$item $(WS)/src/manipulation_framework/$$item; done
+	@for link in $(WS)/src/*; do \
+	  if [ -L "$$link" ] && [[ "$$(readlink "$$link")" == $(ROOT)/interfaces/* ]]; then rm -f "$$link"; fi; \
+	done
+	@for pkg in $$(cat $(STAMPS)/interfaces); do ln -sfn $(ROOT)/interfaces/$$pkg $(WS)/src/$$pkg; done
 	cd $(WS) && catkin_make -DPYTHON_EXECUTABLE=$(VENV)/bin/python3 -DCATKIN_ENABLE_TESTING=OFF \
 	  -DCMAKE_BUILD_TYPE=Release > $(WS)/build.log 2>&1 || { tail -n 40 $(WS)/build.log; exit 1; }
 	@touch $@

@@ -30,6 +30,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-lxml</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
+  <!-- Interface packages the cell's drivers speak; built from interfaces/ when the system lacks them. -->
+  <exec_depend>control_msgs</exec_depend>
+  <exec_depend>controller_manager_msgs</exec_depend>
+  <exec_depend>configuration_msgs</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -1,0 +1,6 @@
+# What a joint trajectory controller wants, measures, and their difference.
+Header header
+string[] joint_names
+trajectory_msgs/JointTrajectoryPoint desired
+trajectory_msgs/JointTrajectoryPoint actual
+trajectory_msgs/JointTrajectoryPoint error

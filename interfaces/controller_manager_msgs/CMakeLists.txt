@@ -1,0 +1,25 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(controller_manager_msgs)
+
+# Interface only: messages and services, no code.
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs)
+
+add_message_files(DIRECTORY msg FILES
+  ControllerState.msg
+  ControllerStatistics.msg
+  ControllersStatistics.msg
+  HardwareInterfaceResources.msg
+)
+
+add_service_files(DIRECTORY srv FILES
+  ListControllerTypes.srv
+  ListControllers.srv
+  LoadController.srv
+  ReloadControllerLibraries.srv
+  SwitchController.srv
+  UnloadController.srv
+)
+
+generate_messages(DEPENDENCIES std_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs)

@@ -1,0 +1,3 @@
+# Statistics of every controller of a controller manager.
+Header header
+ControllerStatistics[] controller

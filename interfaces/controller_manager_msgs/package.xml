@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>controller_manager_msgs</name>
+  <version>0.20.0</version>
+  <description>
+    Interface-only build of controller_manager_msgs (ros_control 0.20, Noetic) for systems that
+    do not ship it: the upstream package, type and field names, so MD5 sums match. The
+    upstream Python helpers (controller_manager_msgs.utils) are not included.
+  </description>
+  <maintainer email="dev@manipulation-framework.invalid">Manipulation framework team</maintainer>
+  <license>BSD</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
+  <depend>std_msgs</depend>
+</package>
