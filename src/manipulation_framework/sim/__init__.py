@@ -1,0 +1,1 @@
+"""The simulated cell: joints, controllers, controller and configuration managers, gripper, tool, world."""

@@ -1,0 +1,212 @@
+"""The simulated cell: hardware, controller manager, gripper, tools, faults and world, stepped at a
+fixed rate. It stands in for a robot and its driver only; what it offers is what a real driver
+offers (at the ROS edge: control_msgs actions, controller_manager services, /joint_states).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.errors import ConfigError
+from ..robot.config import Robot
+from ..scene.acm import default_allowed
+from ..scene.collision import CollisionChecker
+from ..scene.objects import make_object
+from ..scene.planning_scene import PlanningScene
+from ..scene.robot_body import RobotBody
+from .controller_manager import STRICT, ControllerManager
+from .controllers import SimContext
+from .faults import Faults
+from .hardware import SimHardware, joint_specs
+from .tool import ToolBox, parse_tools
+from .world import SimWorld
+
+log = logging.getLogger(__name__)
+_KEYS = {
+    "rate",
+    "group",
+    "initial_positions",
+    "world",
+    "controllers",
+    "start_controllers",
+    "tools",
+    "faults",
+    "time_constant",
+}
+
+
+@dataclass
+class SimConfig:
+    """The `sim:` section of a simulated cell's YAML (see config/sim/ur10_sim.yaml)."""
+
+    rate: float = 500.0  # Hz of the control loop
+    group: str = "manipulator"  # the move group whose end link carries the gripper
+    initial_positions: dict[str, float] = field(default_factory=dict)
+    world: Mapping[str, Any] = field(default_factory=dict)
+    controllers: dict[str, dict[str, Any]] = field(default_factory=dict)
+    start_controllers: list[str] = field(default_factory=list)
+    tools: dict[str, Any] = field(default_factory=dict)
+    faults: dict[str, Any] = field(default_factory=dict)
+    time_constant: float = 0.004  # s: how stiffly the joints track their commands
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any] | None, where: str = "sim", base_dir: Path | None = None) -> SimConfig:
+        """The configuration of a mapping; ConfigError names unknown keys and bad values."""
+        data = dict(data or {})
+        unknown = set(data) - _KEYS
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(_KEYS)})")
+        world = data.get("world") or {}
+        if isinstance(world, str):  # a file, relative to the configuration's folder
+            from ..model.yaml_file import read_yaml
+
+            path = Path(world) if Path(world).is_absolute() or base_dir is None else base_dir / world
+            world = read_yaml(path, "simulated world") or {}
+        config = cls(
+            rate=float(data.get("rate", 500.0)),
+            group=str(data.get("group", "manipulator")),
+            initial_positions={str(k): float(v) for k, v in (data.get("initial_positions") or {}).items()},
+            world=world,
+            controllers={str(k): dict(v or {}) for k, v in (data.get("controllers") or {}).items()},
+            start_controllers=[str(c) for c in data.get("start_controllers") or []],
+            tools=dict(data.get("tools") or {}),
+            faults=dict(data.get("faults") or {}),
+            time_constant=float(data.get("time_constant", 0.004)),
+        )
+        if not config.rate >= 250.0:
+            raise ConfigError(f"{where}.rate: the control loop runs at 250 Hz or more, got {config.rate}")
+        return config
+
+
+class SimCell:
+    """The simulated robot of a cell, stepped by `step()` (tests) or its own thread (`start()`)."""
+
+    def __init__(self, robot: Robot, config: SimConfig, clock: Callable[[], float] = time.monotonic) -> None:
+        self.robot = robot
+        self.config = config
+        self.clock = clock
+        self.group = robot.group(config.group)
+        self.hardware = SimHardware(joint_specs(robot.model), config.initial_positions, config.time_constant)
+        self.faults = Faults(config.faults)
+        self.world = SimWorld.from_dict(config.world)
+        self.tools = ToolBox(parse_tools(config.tools), self.faults)
+        self._arm = self.hardware.indices(self.group.joint_names)
+        self._base = robot.model.rigid_transform(robot.model.root, self.group.config.base_link)
+        self._mimic = [j for j in robot.model.joints.values() if j.mimic is not None]
+        self._body = RobotBody(robot.model)
+        self._allowed = default_allowed(self._body, robot.urdf, srdf=robot.disabled_collisions, samples=300)
+        self._checker: tuple[tuple, CollisionChecker] | None = None
+        context = SimContext(self.hardware, clock, self.faults, self._touching, self._between_fingers, self._grasped)
+        self.controllers = ControllerManager(config.controllers, context)
+        for name in config.start_controllers:
+            ok, message = self.controllers.load(name)
+            if not ok:
+                raise ConfigError(f"sim.start_controllers: {message}")
+        ok, message = self.controllers.switch(config.start_controllers, [], STRICT)
+        if not ok:
+            raise ConfigError(f"sim.start_controllers: {message}")
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._last = clock()
+        self.steps = 0
+
+    # ---- stepping --------------------------------------------------------------------------
+    def step(self, dt: float | None = None) -> None:
+        """One control cycle: controllers, then the hardware, then the held object follows."""
+        now = self.clock()
+        dt = (now - self._last) if dt is None else dt
+        self._last = now
+        dt = min(max(dt, 0.0), 0.05)
+        self.controllers.update(now, dt)
+        self.hardware.step(dt)
+        if self.world.held() is not None:
+            self.world.follow(self.tcp_pose(self.hardware.state()[0]))
+        self.steps += 1
+
+    def start(self) -> None:
+        """Steps in a thread of its own at the configured rate."""
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name="sim_cell", daemon=True)
+        self._thread.start()
+
+    def close(self) -> None:
+        """Stops the stepping thread."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    def _run(self) -> None:
+        period = 1.0 / self.config.rate
+        deadline = time.monotonic()
+        while not self._stop.is_set():
+            self.step()
+            deadline += period
+            delay = deadline - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                deadline = time.monotonic()  # late: do not try to catch up in a burst
+
+    # ---- reading ---------------------------------------------------------------------------
+    def joint_state(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """Names, positions and velocities of every joint, mimic joints included."""
+        q, v = self.hardware.state()
+        names = list(self.hardware.names)
+        positions, velocities = list(q), list(v)
+        for joint in self._mimic:
+            lead = self.hardware.index(joint.mimic.joint)
+            names.append(joint.name)
+            positions.append(joint.mimic.multiplier * q[lead] + joint.mimic.offset)
+            velocities.append(joint.mimic.multiplier * v[lead])
+        return names, np.array(positions), np.array(velocities)
+
+    def tcp_pose(self, q: np.ndarray) -> np.ndarray:
+        """World -> the group's end link at hardware positions q."""
+        return self._base @ self.group.fk(q[self._arm])
+
+    # ---- probes the controllers use --------------------------------------------------------
+    def _between_fingers(self, q: np.ndarray, opening: float) -> tuple[str, float] | None:
+        obj = self.world.between_fingers(self.tcp_pose(q), opening)
+        if obj is None or obj.held:
+            return None
+        return obj.name, obj.extent_along(self.tcp_pose(q)[:3, 0])
+
+    def _grasped(self, name: str | None) -> None:
+        if name is None:
+            released = self.world.release()
+            if released is not None:
+                log.info("gripper released %r", released.name)
+            return
+        self.world.grasp(name, self.tcp_pose(self.hardware.state()[0]))
+        log.info("gripper holds %r", name)
+
+    def _touching(self, q: np.ndarray) -> str | None:
+        """The first world object (not held) or fixture the robot touches at q, if any."""
+        checker = self._contact_checker(q)
+        arm = q[self._arm]
+        if checker.is_valid(arm):
+            return None
+        contacts = checker.contacts(arm)
+        return contacts[0].b if contacts else "something"
+
+    def _contact_checker(self, q: np.ndarray) -> CollisionChecker:
+        """A checker of the world's free objects with the non-arm joints at q (rebuilt when those change)."""
+        others = {n: round(float(q[i]), 3) for i, n in enumerate(self.hardware.names) if i not in self._arm}
+        free = tuple((o.name, o.pose.tobytes()) for o in self.world.objects() if not o.held)
+        key = (tuple(sorted(others.items())), free)
+        if self._checker is None or self._checker[0] != key:
+            scene = PlanningScene(self._body, self._allowed)
+            scene.set_robot_state(others)
+            objects = [make_object(o.name, [(o.shape, np.eye(4))], o.pose) for o in self.world.objects() if not o.held]
+            if objects:
+                scene.add_objects(objects)
+            self._checker = (key, CollisionChecker(self._body, scene.snapshot(), self.group.chain))
+        return self._checker[1]

@@ -1,0 +1,185 @@
+"""The simulated cell's own world: objects the gripper can close on and the compliant controller
+can touch. It is the ground truth of the simulation, loaded from YAML; the planning server's scene
+is the framework's belief and is never read here (a real robot does not read it either)."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.errors import ConfigError, ManipulationError
+from ..model.geometry import Pose, invert
+from ..model.names import check_name
+from ..model.shapes import Box, Cylinder, Geometry, Sphere
+from ..model.yaml_file import read_yaml
+
+
+@dataclass(frozen=True)
+class SimObject:
+    """A rigid object of the simulated world: a primitive at a pose in the world frame."""
+
+    name: str
+    shape: Geometry
+    pose: np.ndarray  # world -> object
+    held: bool = False  # carried by the gripper (its pose then follows the TCP)
+
+    def extent_along(self, axis: np.ndarray) -> float:
+        """The object's width along a unit direction given in the world frame (m)."""
+        local = self.pose[:3, :3].T @ axis
+        if isinstance(self.shape, Box):
+            return float(np.sum(np.abs(local) * np.asarray(self.shape.size)))
+        if isinstance(self.shape, Sphere):
+            return 2.0 * self.shape.radius
+        if isinstance(self.shape, Cylinder):  # axis z: radius across, length along
+            along = abs(float(local[2]))
+            across = float(np.sqrt(max(0.0, 1.0 - along * along)))
+            return 2.0 * self.shape.radius * across + self.shape.length * along
+        raise TypeError(f"no extent for {type(self.shape).__name__}")
+
+    def half_extents(self) -> np.ndarray:
+        """Half sizes along the object's own axes (a bounding box)."""
+        if isinstance(self.shape, Box):
+            return 0.5 * np.asarray(self.shape.size, dtype=float)
+        if isinstance(self.shape, Sphere):
+            return np.full(3, self.shape.radius)
+        return np.array([self.shape.radius, self.shape.radius, 0.5 * self.shape.length])
+
+
+@dataclass(frozen=True)
+class GraspRegion:
+    """Where an object must be, in the TCP frame, to lie between the fingers: the fingers close
+    along x, are `depth` wide along y and reach from `z_min` to `z_max` along z."""
+
+    depth: float = 0.03
+    z_min: float = -0.07
+    z_max: float = 0.01
+
+
+class SimWorld:
+    """The objects of the simulated world; thread-safe (the stepping thread and the node's services)."""
+
+    def __init__(self, objects: list[SimObject] | None = None, frame: str = "world") -> None:
+        self.frame = frame
+        self._lock = threading.Lock()
+        self._objects: dict[str, SimObject] = {}
+        self._held_offset: np.ndarray | None = None  # TCP -> held object
+        for obj in objects or []:
+            if obj.name in self._objects:
+                raise ConfigError(f"simulated world: object {obj.name!r} is declared twice")
+            self._objects[obj.name] = obj
+
+    @classmethod
+    def from_dict(cls, data: Mapping | None, where: str = "sim world") -> SimWorld:
+        """A world from `{frame, objects: [{name, box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}]}`."""
+        data = dict(data or {})
+        unknown = set(data) - {"frame", "objects"}
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+        objects = [_object(entry, f"{where}.objects[{i}]") for i, entry in enumerate(data.get("objects") or [])]
+        return cls(objects, str(data.get("frame", "world")))
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> SimWorld:
+        """A world from a YAML file (see from_dict)."""
+        return cls.from_dict(read_yaml(path, "simulated world"), str(path))
+
+    # ---- reading -------------------------------------------------------------------------
+    def objects(self) -> list[SimObject]:
+        """Every object, held ones at their current pose."""
+        with self._lock:
+            return list(self._objects.values())
+
+    def get(self, name: str) -> SimObject:
+        """The object called `name`; KeyError naming the known ones."""
+        with self._lock:
+            try:
+                return self._objects[name]
+            except KeyError:
+                raise KeyError(f"no object {name!r} in the simulated world ({sorted(self._objects)})") from None
+
+    def held(self) -> SimObject | None:
+        """The object the gripper holds, if any."""
+        with self._lock:
+            return next((o for o in self._objects.values() if o.held), None)
+
+    def between_fingers(self, tcp: np.ndarray, opening: float, region: GraspRegion = GraspRegion()) -> SimObject | None:
+        """The object lying between the fingers of a gripper at `tcp` (world -> TCP) opened to
+        `opening` (m between the finger faces): its centre within the closing region, nearest first."""
+        inverse = invert(tcp)
+        best, best_distance = None, np.inf
+        with self._lock:
+            candidates = list(self._objects.values())
+        for obj in candidates:
+            centre = inverse[:3, :3] @ obj.pose[:3, 3] + inverse[:3, 3]
+            if abs(centre[0]) > 0.5 * opening:  # its centre lies between the finger faces
+                continue
+            if abs(centre[1]) > 0.5 * region.depth + obj.extent_along(tcp[:3, 1]) * 0.5:
+                continue
+            reach = 0.5 * obj.extent_along(tcp[:3, 2])
+            if centre[2] + reach < region.z_min or centre[2] - reach > region.z_max:
+                continue
+            distance = float(np.linalg.norm(centre))
+            if distance < best_distance:
+                best, best_distance = obj, distance
+        return best
+
+    # ---- the gripper carries objects -----------------------------------------------------
+    def grasp(self, name: str, tcp: np.ndarray) -> None:
+        """The gripper at `tcp` holds `name` from now on (it moves with the TCP)."""
+        with self._lock:
+            obj = self._objects[name]
+            self._held_offset = invert(tcp) @ obj.pose
+            self._objects[name] = replace(obj, held=True)
+
+    def follow(self, tcp: np.ndarray) -> None:
+        """Moves the held object with the TCP (called every step)."""
+        with self._lock:
+            for name, obj in self._objects.items():
+                if obj.held and self._held_offset is not None:
+                    self._objects[name] = replace(obj, pose=tcp @ self._held_offset)
+
+    def release(self) -> SimObject | None:
+        """The gripper lets go: the held object stays where it is now."""
+        with self._lock:
+            for name, obj in self._objects.items():
+                if obj.held:
+                    self._objects[name] = replace(obj, held=False)
+                    self._held_offset = None
+                    return self._objects[name]
+        return None
+
+
+def _object(data: Any, where: str) -> SimObject:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where}: an object is a mapping")
+    unknown = set(data) - {"name", "box", "cylinder", "sphere", "pose"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+    try:
+        name = check_name(data.get("name"), "object name")
+    except ManipulationError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    shapes = [k for k in ("box", "cylinder", "sphere") if k in data]
+    if len(shapes) != 1:
+        raise ConfigError(f"{where}: give exactly one of box, cylinder, sphere")
+    try:
+        if shapes[0] == "box":
+            shape: Geometry = Box(tuple(float(v) for v in data["box"]))
+            ok = len(shape.size) == 3 and min(shape.size) > 0
+        elif shapes[0] == "cylinder":
+            radius, length = (float(v) for v in data["cylinder"])
+            shape, ok = Cylinder(radius, length), radius > 0 and length > 0
+        else:
+            shape = Sphere(float(data["sphere"]))
+            ok = shape.radius > 0
+        pose = Pose.from_list([float(v) for v in data.get("pose", [0, 0, 0, 0, 0, 0, 1])]).matrix()
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    if not ok:
+        raise ConfigError(f"{where}: {shapes[0]} sizes must be positive")
+    return SimObject(name, shape, pose)
