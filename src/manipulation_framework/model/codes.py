@@ -14,17 +14,20 @@ class Code(IntEnum):
     FAILURE = 99999
     PLANNING_FAILED = -1
     INVALID_MOTION_PLAN = -2
+    CONTROL_FAILED = -4
     TIMED_OUT = -6
     PREEMPTED = -7
     START_STATE_IN_COLLISION = -10
     START_STATE_VIOLATES_PATH_CONSTRAINTS = -11
     GOAL_IN_COLLISION = -12
+    GOAL_CONSTRAINTS_VIOLATED = -14
     INVALID_GROUP_NAME = -15
     INVALID_GOAL_CONSTRAINTS = -16
     INVALID_ROBOT_STATE = -17
     INVALID_LINK_NAME = -18
     INVALID_OBJECT_NAME = -19
     FRAME_TRANSFORM_FAILURE = -21
+    START_STATE_INVALID = -26
     NO_IK_SOLUTION = -31
     # the framework's own (no MoveIt equivalent)
     DUPLICATE_NAME = -100
@@ -34,10 +37,26 @@ class Code(IntEnum):
     INVALID_OBJECT = -104
     OBJECT_ATTACHED = -105
     INVALID_REQUEST = -106
+    UNKNOWN_SKILL = -107
+    UNKNOWN_CONFIGURATION = -108
+    UNKNOWN_CONTROLLER = -109
+    UNKNOWN_JOINT = -110
+    UNKNOWN_TOOL = -111
+    JOINTS_MISMATCH = -112
+    INVALID_GRIPPER_COMMAND = -113
+    GRIPPER_FAILED = -114
+    TOOL_FAILED = -115
 
 
 # Most specific first: the first matching class gives the code.
 _ERROR_CODES: list[tuple[type[Exception], Code]] = [
+    (errors.UnknownSkillError, Code.UNKNOWN_SKILL),
+    (errors.UnknownConfigurationError, Code.UNKNOWN_CONFIGURATION),
+    (errors.UnknownControllerError, Code.UNKNOWN_CONTROLLER),
+    (errors.UnknownJointError, Code.UNKNOWN_JOINT),
+    (errors.UnknownToolError, Code.UNKNOWN_TOOL),
+    (errors.JointsMismatchError, Code.JOINTS_MISMATCH),
+    (errors.GripperCommandError, Code.INVALID_GRIPPER_COMMAND),
     (errors.UnknownGroupError, Code.INVALID_GROUP_NAME),
     (errors.TransformError, Code.FRAME_TRANSFORM_FAILURE),
     (errors.DuplicateNameError, Code.DUPLICATE_NAME),
@@ -57,7 +76,11 @@ _ERROR_CODES: list[tuple[type[Exception], Code]] = [
 
 
 def code_for(exc: Exception) -> Code:
-    """The result code that reports `exc` (FAILURE when no specific code applies)."""
+    """The result code that reports `exc`: its own `code` when it carries one, else by its class
+    (FAILURE when no specific code applies)."""
+    own = getattr(exc, "code", None)
+    if isinstance(own, Code):
+        return own
     for cls, code in _ERROR_CODES:
         if isinstance(exc, cls):
             return code

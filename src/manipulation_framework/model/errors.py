@@ -70,3 +70,31 @@ class ObjectAttachedError(ManipulationError):
 
 class InvalidRequestError(ManipulationError, ValueError):
     """A request is malformed: an empty list, an unknown option, a field out of range."""
+
+
+class UnknownSkillError(UnknownNameError):
+    """No skill is registered under this name."""
+
+
+class UnknownConfigurationError(UnknownNameError):
+    """No controller configuration has this name."""
+
+
+class UnknownControllerError(UnknownNameError):
+    """No controller of this name can be reached."""
+
+
+class UnknownJointError(UnknownNameError):
+    """A joint name is not one of the robot's or the controller's."""
+
+
+class UnknownToolError(UnknownNameError):
+    """No tool has this id."""
+
+
+class JointsMismatchError(ManipulationError, ValueError):
+    """A trajectory's joints are not those of the controller it is for."""
+
+
+class GripperCommandError(ManipulationError, ValueError):
+    """A gripper opening or effort is out of the gripper's range."""

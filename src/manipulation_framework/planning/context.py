@@ -103,12 +103,17 @@ class PlanningContext:
         return self.plan_to_joints(ik.solutions, start)
 
     # ---- timing ----------------------------------------------------------------------------
-    def parameterize(self, path: np.ndarray, checker: CollisionChecker) -> Trajectory | None:
+    def parameterize(
+        self, path: np.ndarray, checker: CollisionChecker, max_velocity: float | None = None
+    ) -> Trajectory | None:
         """The timed trajectory of `path` whose states, sampled every trajectory_check_resolution, are
         all free: time-optimal, else rest-to-rest on the path; None when neither is (the path itself
-        touches something between the samples its edges were checked at)."""
+        touches something between the samples its edges were checked at). `max_velocity` (rad/s)
+        caps every joint's speed further (a controller that follows no faster)."""
         p = self.params
         vmax = self._vmax * p.max_velocity_scaling_factor
+        if max_velocity is not None:
+            vmax = np.minimum(vmax, max_velocity)
         amax = self._amax * p.max_acceleration_scaling_factor
         names = self.group.joint_names
         timed = time_optimal(path, names, vmax, amax, p.trajectory_sample_time)

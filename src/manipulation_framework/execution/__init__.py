@@ -1,0 +1,1 @@
+"""The execution layer: protocols toward the robot and MoveIt-style execution monitoring."""
