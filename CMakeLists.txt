@@ -9,6 +9,7 @@ find_package(catkin REQUIRED COMPONENTS
   trajectory_msgs
   shape_msgs
   visualization_msgs
+  actionlib_msgs
 )
 
 catkin_python_setup()
@@ -41,17 +42,27 @@ add_service_files(FILES
   DetachObject.srv
   GetScene.srv
   Plan.srv
+  ToolCommand.srv
+  SetFault.srv
 )
 
-generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs)
+add_action_files(FILES
+  RunSkill.action
+)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs visualization_msgs)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs actionlib_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs
+  visualization_msgs actionlib_msgs)
 
 catkin_install_python(PROGRAMS
   scripts/kinematics_server
   scripts/kinematics_demo
   scripts/planning_server
   scripts/cell_urdf
+  scripts/sim_cell
+  scripts/configuration_manager
+  scripts/skills_demo
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

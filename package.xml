@@ -21,6 +21,8 @@
   <depend>trajectory_msgs</depend>
   <depend>shape_msgs</depend>
   <depend>visualization_msgs</depend>
+  <depend>actionlib_msgs</depend>
+  <exec_depend>actionlib</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
 

@@ -4,6 +4,7 @@
        doc="cell YAML: cell + move_groups sections"/>
   <arg name="world" default="$(find manipulation_framework)/config/worlds/empty.yaml"
        doc="locations and scene objects loaded at start"/>
+  <arg name="skills" default="" doc="skills YAML (config/skills/*.yaml): serve ~run_skill on the robot (empty: plan only)"/>
   <arg name="rviz" default="false"
        doc="open RViz with config/planning_server.rviz (Debian package rviz, in config/apt-packages.txt: make setup installs it)"/>
   <!-- The composed cell URDF, set before any node starts (as xacro would): robot_state_publisher
@@ -16,6 +17,7 @@
     <rosparam command="load" file="$(arg world)" ns="world"/>
     <param name="cell_file" value="$(arg cell)"/>
     <param name="world_file" value="$(arg world)"/>
+    <rosparam if="$(eval skills != '')" command="load" file="$(arg skills)"/>
   </node>
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">
     <param name="publish_frequency" value="50"/>

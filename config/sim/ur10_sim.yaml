@@ -52,7 +52,7 @@ control_configurations:
   - name: gripper
     hidden: true
     components:
-      - {hardware_interface: gripper_hw, controller: gripper_controller, description: the gripper, in every configuration}
+      - {hardware_interface: gripper_hw, controller: gripper_controller, description: "the gripper, in every configuration"}
   - name: trajectory_tracking
     depends: [gripper]
     components:
@@ -60,4 +60,4 @@ control_configurations:
   - name: compliant
     depends: [gripper]
     components:
-      - {hardware_interface: ur10_hw, controller: compliant_traj_controller, description: slow, stops on contact}
+      - {hardware_interface: ur10_hw, controller: compliant_traj_controller, description: "slow, stops on contact"}

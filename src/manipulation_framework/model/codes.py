@@ -57,6 +57,7 @@ _ERROR_CODES: list[tuple[type[Exception], Code]] = [
     (errors.UnknownToolError, Code.UNKNOWN_TOOL),
     (errors.JointsMismatchError, Code.JOINTS_MISMATCH),
     (errors.GripperCommandError, Code.INVALID_GRIPPER_COMMAND),
+    (errors.ControlError, Code.CONTROL_FAILED),
     (errors.UnknownGroupError, Code.INVALID_GROUP_NAME),
     (errors.TransformError, Code.FRAME_TRANSFORM_FAILURE),
     (errors.DuplicateNameError, Code.DUPLICATE_NAME),

@@ -98,3 +98,7 @@ class JointsMismatchError(ManipulationError, ValueError):
 
 class GripperCommandError(ManipulationError, ValueError):
     """A gripper opening or effort is out of the gripper's range."""
+
+
+class ControlError(ManipulationError):
+    """The robot's controllers or their managers did not answer, or refused."""

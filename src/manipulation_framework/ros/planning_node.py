@@ -2,7 +2,9 @@
 
 Parameters (private): `cell`, `move_groups` (the cell YAML), `planning` (PlanningParams
 keys), `world` (locations and scene objects to load at start, see locations/world_yaml.py),
-`tf_timeout` (s), `acm_samples`, `padding` (m), and `cell_file`, `world_file` (the YAML files
+`tf_timeout` (s), `acm_samples`, `padding` (m), `skills` (config/skills/*.yaml: when set, the
+`~run_skill` action runs skills on the robot through `robot_interfaces`: {controller_manager,
+configuration_manager, tool_service, action_timeout}), and `cell_file`, `world_file` (the YAML files
 those came from, set by the launch file: named in the start-up log, relative paths resolved
 from their folders).
 """
@@ -23,9 +25,11 @@ from ..planning.params import PlanningParams
 from ..scene.acm import default_allowed
 from ..scene.planning_scene import PlanningScene
 from ..scene.robot_body import RobotBody
+from ..skills.context import SkillsConfig
 from .logging_bridge import forward_core_logging
 from .params import cell_summary, robot_from_params
 from .planning_service import PlanningService
+from .skills_service import SkillsService, skills_manager
 
 
 def build(namespace: str = "~") -> PlanningService:
@@ -48,6 +52,14 @@ def build(namespace: str = "~") -> PlanningService:
     if locations:
         manager.add_locations(locations)
     service.markers.publish()
+    skills = rospy.get_param(namespace + "skills", None)
+    if skills is not None:  # the Skills Manager, over ROS clients of the robot
+        config = SkillsConfig.from_dict(skills, rospy.resolve_name(namespace + "skills"))
+        clients = rospy.get_param(namespace + "robot_interfaces", {})
+        service.skills = SkillsService(skills_manager(config, manager, service.joint_states, clients))
+        rospy.loginfo(
+            "planning_server: skills %s on group %s", ", ".join(service.skills.manager.skills()), config.group
+        )
     return service
 
 

@@ -91,7 +91,8 @@ class TfFrames:
 
 class JointStateMonitor:
     """The robot's joints from /joint_states into the scene; a NaN keeps that joint's last valid
-    value (warned once per joint), and `describe()` says what a plan's start came from."""
+    value (warned once per joint), and `describe()` says what a plan's start came from. It is also
+    the skills' JointStates (execution/interfaces.py): the latest valid values by joint."""
 
     def __init__(self, scene) -> None:
         self.scene = scene
@@ -100,10 +101,13 @@ class JointStateMonitor:
         self._received: float | None = None  # monotonic time of the last message with a valid value
         self._stale: set[str] = set()  # joints whose last message value was NaN or inf
         self._warned: set[str] = set()
+        self._positions: dict[str, float] = {}
+        self._velocities: dict[str, float] = {}
 
     def on_message(self, msg: JointState) -> None:
         """One /joint_states message: its finite values of known joints go into the scene."""
         values, bad = {}, []
+        velocities = dict(zip(msg.name, msg.velocity)) if len(msg.velocity) == len(msg.name) else {}
         for name, position in zip(msg.name, msg.position):
             if name not in self._known:
                 continue
@@ -121,6 +125,22 @@ class JointStateMonitor:
             self._stale = (self._stale - set(values)) | set(bad)
             if values:
                 self._received = time.monotonic()
+            self._positions.update(values)
+            self._velocities.update({n: float(v) for n, v in velocities.items() if n in values and math.isfinite(v)})
+
+    def positions(self, names) -> np.ndarray | None:
+        """The latest valid positions of `names` (None: some never received)."""
+        with self._lock:
+            if any(n not in self._positions for n in names):
+                return None
+            return np.array([self._positions[n] for n in names])
+
+    def velocities(self, names) -> np.ndarray | None:
+        """The latest valid velocities of `names` (None: some never received)."""
+        with self._lock:
+            if any(n not in self._velocities for n in names):
+                return None
+            return np.array([self._velocities[n] for n in names])
 
     def describe(self) -> str:
         """Where the current state (a plan's default start) comes from."""

@@ -113,6 +113,7 @@ class SimCell:
         ok, message = self.controllers.switch(config.start_controllers, [], STRICT)
         if not ok:
             raise ConfigError(f"sim.start_controllers: {message}")
+        self._contact_checker(self.hardware.state()[0])  # built now, not in the first control cycle
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._last = clock()

@@ -1,0 +1,19 @@
+<launch>
+  <!-- The simulated cell (the robot and its driver): sim_cell (joints, controller manager,
+       control_msgs action servers, gripper, tool) and the cnr-style configuration manager.
+       A real robot's bringup replaces this file; nothing else changes. -->
+  <arg name="cell" default="$(find manipulation_framework)/config/cells/ur10_cell.yaml"
+       doc="cell YAML: the robot model the simulation moves"/>
+  <arg name="sim" default="$(find manipulation_framework)/config/sim/ur10_sim.yaml"
+       doc="sim YAML: controllers, world, tools, faults; control_configurations"/>
+  <node name="sim_cell" pkg="manipulation_framework" type="sim_cell" output="screen" required="true" clear_params="true">
+    <rosparam command="load" file="$(arg cell)"/>
+    <rosparam command="load" file="$(arg sim)"/>
+    <param name="cell_file" value="$(arg cell)"/>
+    <param name="sim_file" value="$(arg sim)"/>
+  </node>
+  <node name="configuration_manager" pkg="manipulation_framework" type="configuration_manager" output="screen"
+        required="true" clear_params="true">
+    <rosparam command="load" file="$(arg sim)"/>
+  </node>
+</launch>

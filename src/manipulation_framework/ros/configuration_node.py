@@ -1,0 +1,97 @@
+"""Node `configuration_manager`: cnr_ros_control-style controller configurations over a controller
+manager's services (the simulated cell's, or a real robot's).
+
+Parameters: `~control_configurations` (else `control_configurations`; a list of {name, components: [{hardware_interface,
+controller}], depends, hidden}), `~controller_manager` (namespace, /controller_manager),
+`~initial_configuration` (started at start, with BEST_EFFORT). Services:
+`~start_configuration`, `~stop_configuration`, `~list_configurations` (configuration_msgs).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import rospy
+from configuration_msgs.msg import ConfigurationComponent
+from configuration_msgs.srv import (
+    ListConfigurations,
+    ListConfigurationsResponse,
+    StartConfiguration,
+    StartConfigurationResponse,
+    StopConfiguration,
+    StopConfigurationResponse,
+)
+
+from ..model.errors import ManipulationError
+from ..sim.configuration_manager import BEST_EFFORT, ConfigurationManager, parse_configurations
+from .controller_clients import ControllerManagerClient
+from .handlers import guarded
+from .logging_bridge import forward_core_logging
+
+
+class ConfigurationService:
+    """The configuration_msgs services of a ConfigurationManager."""
+
+    def __init__(self, manager: ConfigurationManager) -> None:
+        self.manager = manager
+        services = [
+            ("~start_configuration", StartConfiguration, self.start),
+            ("~stop_configuration", StopConfiguration, self.stop),
+            ("~list_configurations", ListConfigurations, self.list),
+        ]
+        self._services = [rospy.Service(n, k, guarded(n, h, k._response_class)) for n, k, h in services]
+
+    def start(self, req) -> StartConfigurationResponse:
+        ok, message = self.manager.start(req.start_configuration, req.strictness)
+        (rospy.loginfo if ok else rospy.logwarn)("start_configuration: %s", message)
+        return StartConfigurationResponse(ok)
+
+    def stop(self, req) -> StopConfigurationResponse:
+        ok, message = self.manager.stop(req.strictness)
+        (rospy.loginfo if ok else rospy.logwarn)("stop_configuration: %s", message)
+        return StopConfigurationResponse(ok)
+
+    def list(self, req) -> ListConfigurationsResponse:
+        return ListConfigurationsResponse(
+            [
+                ConfigurationComponent(
+                    name=c.name,
+                    state=c.state,
+                    type="configuration",
+                    hardware_interfaces=list(c.hardware_interfaces),
+                    controllers=list(c.controllers),
+                    hidden=c.hidden,
+                )
+                for c in self.manager.list()
+            ]
+        )
+
+
+def main() -> int:
+    """Serve until shutdown; exit 1 on an invalid configuration or no controller manager."""
+    rospy.init_node("configuration_manager")
+    forward_core_logging()
+    controllers = ControllerManagerClient(rospy.get_param("~controller_manager", "/controller_manager"), 30.0)
+    try:
+        name = "~control_configurations" if rospy.has_param("~control_configurations") else "control_configurations"
+        configurations = parse_configurations(rospy.get_param(name, None), rospy.resolve_name(name))
+        controllers.wait()
+        manager = ConfigurationManager(configurations, controllers)
+    except ManipulationError as exc:
+        rospy.logfatal("configuration_manager: invalid configuration: %s", exc)
+        return 1
+    except rospy.ROSException as exc:
+        rospy.logfatal("configuration_manager: no controller manager at %s: %s", controllers.namespace, exc)
+        return 1
+    ConfigurationService(manager)
+    initial = rospy.get_param("~initial_configuration", "")
+    if initial:
+        ok, message = manager.start(initial, BEST_EFFORT)
+        (rospy.loginfo if ok else rospy.logerr)("configuration_manager: initial configuration: %s", message)
+    rospy.loginfo("configuration_manager ready: %s", sorted(manager.configurations))
+    rospy.spin()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
