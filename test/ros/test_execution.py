@@ -107,7 +107,12 @@ class ExecutionTest(unittest.TestCase):
         q, v = self.arm()
         self.assertLess(float(np.max(np.abs(q - final))), 1e-3)
         dp, dr = pose_error(self.tcp(q), target)
-        rospy.loginfo("reached bin_left: TCP %.3g mm, %.3g deg from the target; joints %.3g rad", 1000 * dp, math.degrees(dr), float(np.max(np.abs(q - final))))
+        rospy.loginfo(
+            "reached bin_left: TCP %.3g mm, %.3g deg from the target; joints %.3g rad",
+            1000 * dp,
+            math.degrees(dr),
+            float(np.max(np.abs(q - final))),
+        )
         self.assertLess(dp, 1e-4)  # 0.1 mm
         self.assertLess(math.degrees(dr), 0.01)
         goal = self.group.ik(np.linalg.inv(self.robot.model.rigid_transform("world", "base_link")) @ target)
