@@ -83,6 +83,8 @@ bench: setup $(STAMPS)/bench-deps
 	$(RUN) python bench/collision_bench.py
 	$(RUN) python bench/mbm_bench.py
 	$(RUN) python bench/locations_bench.py
+	$(RUN) python bench/execution_bench.py
+	$(RUN) python bench/concurrent_plans.py
 
 lint: setup
 	$(RUN) ruff check src scripts bench test tools

@@ -254,6 +254,7 @@ def test_unknown_and_mismatched_controllers_are_refused(ur10_cell):
 class Handle:
     def __init__(self, result=None):
         self.sent_at = time.monotonic()
+        self.done_at = None
         self._result = result
         self.canceled = False
 

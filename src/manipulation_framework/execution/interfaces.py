@@ -38,7 +38,8 @@ class GoalResult:
 class GoalHandle(Protocol):
     """A goal a controller took (or refused)."""
 
-    sent_at: float  # monotonic time the first point left for the controller
+    sent_at: float  # monotonic time the goal (its first point) left for the controller
+    done_at: float | None  # monotonic time its result arrived (None: not yet)
 
     def wait(self, timeout: float) -> bool:
         """Waits up to `timeout` s; True when the goal has ended."""

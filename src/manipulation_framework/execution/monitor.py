@@ -127,7 +127,7 @@ def execute(
                 f"{params.allowed_execution_duration_scaling:g} + {params.allowed_goal_duration_margin:g}): stopped",
                 planned,
             )
-    result_at = time.monotonic()
+    result_at = handle.done_at or time.monotonic()
     result = handle.result()
     actual = result_at - handle.sent_at
     if result.state is not GoalState.SUCCEEDED:

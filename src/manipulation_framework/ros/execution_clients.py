@@ -45,11 +45,13 @@ class ActionGoalHandle:
         self._done = threading.Event()
         self._state = None
         self._result = None
-        self.sent_at = time.monotonic()
+        self.done_at: float | None = None
         client.send_goal(goal, done_cb=self._on_done)
+        self.sent_at = time.monotonic()
 
     def _on_done(self, state, result) -> None:
         self._state, self._result = state, result
+        self.done_at = time.monotonic()
         self._done.set()
 
     def wait(self, timeout: float) -> bool:

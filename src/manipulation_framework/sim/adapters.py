@@ -32,6 +32,10 @@ class SimGoalHandle:
         self.execution = execution
         self.sent_at = time.monotonic()
 
+    @property
+    def done_at(self) -> float | None:
+        return self.execution.finished_at
+
     def wait(self, timeout: float) -> bool:
         return self.execution.done.wait(timeout)
 

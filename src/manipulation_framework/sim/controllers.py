@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from enum import Enum
@@ -53,6 +54,7 @@ class Execution:
         self.result: dict[str, Any] = {}
         self.feedback: dict[str, Any] = {}
         self.done = threading.Event()
+        self.finished_at: float | None = None  # monotonic time it ended
         self.cancel_requested = threading.Event()
         self.accepted_at: float | None = None  # controller clock when it began
 
@@ -62,6 +64,7 @@ class Execution:
             return
         self.status, self.error_code, self.message = status, error_code, message
         self.result.update(result)
+        self.finished_at = time.monotonic()
         self.done.set()
 
     def cancel(self) -> None:

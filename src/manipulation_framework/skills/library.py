@@ -248,7 +248,7 @@ class Gripper(Skill):
                 return Step(Code.PREEMPTED, "gripper: canceled")
             if time.monotonic() > deadline:
                 return Step(Code.TIMED_OUT, f"gripper: {g.controller} did not finish within {self.params.timeout:g} s")
-        self.result_at = time.monotonic()
+        self.result_at = handle.done_at or time.monotonic()
         result = handle.result()
         if result.state is not GoalState.SUCCEEDED:
             return Step(Code.GRIPPER_FAILED, f"gripper: {g.controller} {result.state.value}: {result.message}")
