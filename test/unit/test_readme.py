@@ -48,3 +48,24 @@ def test_readme_locations_example_runs():
     assert proc.returncode == 0, proc.stderr
     last = proc.stdout.strip().splitlines()[-1].split()
     assert last[0] in ("bin_a", "bin_b") and float(last[1]) > 0 and "straight line" in proc.stdout
+
+
+def test_readme_skills_example_runs_on_the_simulated_cell():
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    proc = subprocess.run(
+        [sys.executable, "-c", "\n".join(blocks[1:4])],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=_env(),
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()[-4:]
+    assert [line.split()[:2] for line in lines] == [
+        ["SUCCESS", "move_to"],
+        ["SUCCESS", "gripper"],
+        ["SUCCESS", "move_joints"],
+        ["SUCCESS", "tool"],
+    ], proc.stdout
+    assert float(lines[2].split()[3]) > 2.0  # the compliant configuration moves slowly
