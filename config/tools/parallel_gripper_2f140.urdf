@@ -3,17 +3,17 @@
      Mount its root link on the robot flange (tool0); gripper_tcp is the tool centre point. -->
 <robot name="parallel_gripper_2f140">
   <link name="gripper_base_link">
-    <visual><origin xyz="0 0 0.035"/><geometry><cylinder radius="0.045" length="0.07"/></geometry></visual>
+    <visual><origin xyz="0 0 0.035"/><geometry><cylinder radius="0.045" length="0.07"/></geometry><material name="gripper_dark"><color rgba="0.2 0.2 0.22 1"/></material></visual>
     <collision><origin xyz="0 0 0.035"/><geometry><cylinder radius="0.045" length="0.07"/></geometry></collision>
-    <visual><origin xyz="0 0 0.1"/><geometry><box size="0.17 0.07 0.06"/></geometry></visual>
+    <visual><origin xyz="0 0 0.1"/><geometry><box size="0.17 0.07 0.06"/></geometry><material name="gripper_dark"/></visual>
     <collision><origin xyz="0 0 0.1"/><geometry><box size="0.17 0.07 0.06"/></geometry></collision>
   </link>
   <link name="gripper_left_finger">
-    <visual><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.03 0.08"/></geometry></visual>
+    <visual><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.03 0.08"/></geometry><material name="gripper_dark"/></visual>
     <collision><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.03 0.08"/></geometry></collision>
   </link>
   <link name="gripper_right_finger">
-    <visual><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.03 0.08"/></geometry></visual>
+    <visual><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.03 0.08"/></geometry><material name="gripper_dark"/></visual>
     <collision><origin xyz="0 0 0.04"/><geometry><box size="0.02 0.03 0.08"/></geometry></collision>
   </link>
   <link name="gripper_tcp"/>

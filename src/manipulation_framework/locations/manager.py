@@ -294,7 +294,9 @@ class LocationsManager:
             cost = path_length(line.path)
             if best is None or cost < best.cost:
                 k = solution if solution is not None else -1
-                result = PlanResult(Code.SUCCESS, f"straight line to {s.location.name}", path=line.path)
+                result = PlanResult(
+                    Code.SUCCESS, f"straight line to {s.location.name}", path=line.path, planner="straight line"
+                )
                 best = LocationPlan(result, s.location.name, k, cost)
         if best is None:
             return LocationPlan(

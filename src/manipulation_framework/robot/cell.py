@@ -167,6 +167,9 @@ def _fixture_link(fixture: Fixture) -> ET.Element:
             ET.SubElement(geometry, "cylinder", radius=repr(fixture.dimensions[0]), length=repr(fixture.dimensions[1]))
         else:
             ET.SubElement(geometry, "sphere", radius=repr(fixture.dimensions[0]))
+        if tag == "visual":  # a neutral colour (RViz draws links without a material red)
+            material = ET.SubElement(body, "material", name="fixture_grey")
+            ET.SubElement(material, "color", rgba="0.55 0.55 0.58 1")
     return link
 
 
