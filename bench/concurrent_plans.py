@@ -16,20 +16,16 @@ Prints a table and one JSON line (prefix "JSON "); exits 1 on any colliding retu
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
-import os
-import signal
-import socket
-import subprocess
 import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
+from ros_launch import ROOT, launched, summary
 
-ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT / "src"))  # after the catkin devel space, which adds the messages
 
 from manipulation_framework.model.geometry import transform  # noqa: E402
@@ -47,12 +43,6 @@ GROUP = "manipulator"
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 WALL = (0.02, 0.35, 0.35)  # m: thin walls, where a graze shows
 CHECK_RESOLUTION = 0.0005  # rad between checked states
-
-
-def summary(values: list[float]) -> dict[str, float]:
-    """Median, mean and p95 of a sample (as bench/mbm_common.py, which puts src/ first on the path)."""
-    arr = np.asarray(values, dtype=float)
-    return {"median": float(np.median(arr)), "mean": float(arr.mean()), "p95": float(np.percentile(arr, 95))}
 
 
 @dataclass
@@ -258,12 +248,6 @@ def table(report: Report, duration: float, clients: int) -> dict:
     return figures
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0)
@@ -271,17 +255,12 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--running-master", action="store_true", help="use the planning_server already running")
     args = parser.parse_args()
-    launch = None
-    if not args.running_master:
-        os.environ["ROS_MASTER_URI"] = f"http://127.0.0.1:{_free_port()}"
-        log = open(ROOT / ".cache" / "concurrent_plans_roslaunch.log", "w")  # noqa: SIM115
-        launch = subprocess.Popen(
-            ["roslaunch", "manipulation_framework", "planning_server.launch"],
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-    try:
+    own = (
+        contextlib.nullcontext()
+        if args.running_master
+        else launched("planning_server.launch", "concurrent_plans_roslaunch.log")
+    )
+    with own:
         import rospy
 
         rospy.init_node("concurrent_plans_bench", disable_signals=True)
@@ -289,13 +268,6 @@ def main() -> int:
         figures = table(report, args.duration, args.clients)
         print("JSON " + json.dumps(figures))
         return 1 if report.colliding else 0
-    finally:
-        if launch is not None:
-            os.killpg(launch.pid, signal.SIGINT)
-            try:
-                launch.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                os.killpg(launch.pid, signal.SIGKILL)
 
 
 if __name__ == "__main__":

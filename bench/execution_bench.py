@@ -20,17 +20,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import signal
-import socket
-import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
+from ros_launch import ROOT, launched, summary
 
-ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT / "src"))  # after the catkin devel space, which adds the messages
 
 from manipulation_framework.locations.manager import LocationsManager  # noqa: E402
@@ -46,12 +41,6 @@ from manipulation_framework.skills.context import SkillsConfig  # noqa: E402
 CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
 A = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 B = A + np.array([0.4, 0.15, -0.2, 0.1, 0.2, 0.3])
-
-
-def summary(values: list[float]) -> dict[str, float]:
-    """Median, mean and p95 (as bench/mbm_common.py, which puts src/ first on the path)."""
-    arr = np.asarray(values, dtype=float)
-    return {"median": float(np.median(arr)), "mean": float(arr.mean()), "p95": float(np.percentile(arr, 95))}
 
 
 def run(count: int) -> dict:
@@ -148,39 +137,18 @@ def table(figures: dict) -> None:
     print(f"final pose, FK of the reached joints vs the goal's: worst {p['max_mm']:.2e} mm, {p['max_deg']:.2e} deg")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skills", type=int, default=100)
     args = parser.parse_args()
-    os.environ["ROS_MASTER_URI"] = f"http://127.0.0.1:{_free_port()}"
-    (ROOT / ".cache").mkdir(exist_ok=True)
-    log = open(ROOT / ".cache" / "execution_bench_roslaunch.log", "w")  # noqa: SIM115
-    launch = subprocess.Popen(
-        ["roslaunch", "manipulation_framework", "sim_cell.launch"],
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-    try:
+    with launched("sim_cell.launch", "execution_bench_roslaunch.log"):
         import rospy
 
         rospy.init_node("execution_bench", disable_signals=True)
         figures = run(args.skills)
         table(figures)
         print("JSON " + json.dumps(figures))
-        return 0
-    finally:
-        os.killpg(launch.pid, signal.SIGINT)
-        try:
-            launch.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(launch.pid, signal.SIGKILL)
+    return 0
 
 
 if __name__ == "__main__":

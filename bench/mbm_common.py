@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from ros_launch import summary  # noqa: F401  (the benches' one summary)
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
@@ -60,9 +61,3 @@ def problem(robot: Ur5, name: str, index: int) -> tuple[PlanningScene, JointGoal
 def joints(robot: Ur5, values: dict[str, float]) -> np.ndarray:
     """The arm's joint vector from a name -> value mapping."""
     return np.array([values[name] for name in robot.chain.joint_names])
-
-
-def summary(values: list[float] | np.ndarray) -> dict[str, float]:
-    """Median, mean and p95 of a sample."""
-    arr = np.asarray(values, dtype=float)
-    return {"median": float(np.median(arr)), "mean": float(arr.mean()), "p95": float(np.percentile(arr, 95))}
