@@ -148,8 +148,12 @@ class LocationsManager:
         return self._contexts[group]
 
     # ---- adding and removing ---------------------------------------------------------------
-    def add_locations(self, locations: Sequence[Location], groups: Iterable[str] | None = None) -> list[str]:
-        """Resolve, solve and store all `locations`, or none of them (the error names the one that failed)."""
+    def add_locations(
+        self, locations: Sequence[Location], groups: Iterable[str] | None = None, skip_unreachable: bool = False
+    ) -> list[str]:
+        """Resolve, solve and store all `locations`, or none of them (the error names the one that failed).
+        With `skip_unreachable`, locations with no IK solution for a group are left out instead (the
+        names returned are those stored)."""
         if not locations:
             raise InvalidRequestError("no locations given: nothing added")
         group_names = list(self.groups) if groups is None else check_names(groups, "group name")
@@ -157,11 +161,13 @@ class LocationsManager:
             self.group(g)
         names = check_names([loc.name for loc in locations], "location name")
         targets = [self._targets(loc) for loc in locations]
-        solved = {g: self._solve(self.groups[g], locations, targets) for g in group_names}
+        solved = {g: self._solve(self.groups[g], locations, targets, skip_unreachable) for g in group_names}
         stored = {
             loc.name: StoredLocation(loc, MappingProxyType(t), MappingProxyType({g: solved[g][i] for g in group_names}))
             for i, (loc, t) in enumerate(zip(locations, targets))
+            if all(solved[g][i] is not None for g in group_names)
         }
+        names = [n for n in names if n in stored]
         with self._lock:
             taken = [n for n in names if n in self._locations]
             if taken:
@@ -192,8 +198,11 @@ class LocationsManager:
         frame = self.transforms.transform(self.scene.frame, location.frame)
         return {phase: frame @ m for phase, m in matrices.items()}
 
-    def _solve(self, group: MoveGroup, locations: Sequence[Location], targets: list[dict]) -> list[LocationIk]:
-        """IK of every location's pose, approach and leave for `group`, index-paired; raises UnreachableError."""
+    def _solve(
+        self, group: MoveGroup, locations: Sequence[Location], targets: list[dict], skip: bool = False
+    ) -> list[LocationIk | None]:
+        """IK of every location's pose, approach and leave for `group`, index-paired; raises UnreachableError
+        (with `skip`, an unreachable location's entry is None)."""
         base = np.linalg.inv(self.scene.frame_pose(group.config.base_link))
         phases = (Phase.POSE, Phase.APPROACH, Phase.LEAVE)
         stacked = np.array([base @ t[p] for t in targets for p in phases])
@@ -201,6 +210,9 @@ class LocationsManager:
         out = []
         for i, loc in enumerate(locations):
             pose, approach, leave = results[3 * i : 3 * i + 3]
+            if not pose and skip:
+                out.append(None)
+                continue
             if not pose:
                 raise UnreachableError(
                     f"location {shown(loc.name)}: no IK solution of its pose for group {group.name!r}: nothing added"
@@ -211,6 +223,9 @@ class LocationsManager:
                 b = self._paired(group, leave.solutions, q, stacked[3 * i + 2])
                 if a is not None and b is not None:
                     rows.append((q, a, b, pose.costs[k]))
+            if not rows and skip:
+                out.append(None)
+                continue
             if not rows:
                 missing = "approach" if not approach else "leave"
                 raise UnreachableError(

@@ -48,7 +48,7 @@ def file_digest(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _replace_with(path: Path, data: bytes) -> None:
+def atomic_write(path: Path, data: bytes) -> None:
     """Puts `data` at `path` in one step: a temp file in the same directory, synced, then os.replace."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -58,6 +58,11 @@ def _replace_with(path: Path, data: bytes) -> None:
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)  # as an ordinary file (mkstemp makes it private)
         os.replace(tmp, path)
+        directory = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(directory)  # the rename itself survives a crash of the machine, not only of the process
+        finally:
+            os.close(directory)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -66,13 +71,13 @@ def _replace_with(path: Path, data: bytes) -> None:
 def write_entry(path: Path, data: bytes) -> None:
     """Writes `data` to `path` atomically, its checksum first (OSError when the cache is not writable)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    _replace_with(checksum_path(path), (hashlib.sha256(data).hexdigest() + "\n").encode())
-    _replace_with(path, data)
+    atomic_write(checksum_path(path), (hashlib.sha256(data).hexdigest() + "\n").encode())
+    atomic_write(path, data)
 
 
 def install_file(built: Path, path: Path) -> None:
     """Moves the finished file `built` (in the same directory) to the new name `path`, its checksum first."""
-    _replace_with(checksum_path(path), (file_digest(built) + "\n").encode())
+    atomic_write(checksum_path(path), (file_digest(built) + "\n").encode())
     os.replace(built, path)
 
 

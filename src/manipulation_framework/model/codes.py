@@ -46,6 +46,16 @@ class Code(IntEnum):
     INVALID_GRIPPER_COMMAND = -113
     GRIPPER_FAILED = -114
     TOOL_FAILED = -115
+    NO_OBJECTS_FOUND = -116
+    UNKNOWN_BOX = -117
+    UNKNOWN_SLOT = -118
+    ALREADY_HOLDING = -119
+    NOTHING_HELD = -120
+    FULL = -121
+    GRASP_FAILED = -122
+    NO_REACHABLE_GRASP = -123
+    UNKNOWN_ACTION = -124
+    BOX_NOT_EMPTY = -125
 
 
 # Most specific first: the first matching class gives the code.

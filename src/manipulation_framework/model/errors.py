@@ -102,3 +102,11 @@ class GripperCommandError(ManipulationError, ValueError):
 
 class ControlError(ManipulationError):
     """The robot's controllers or their managers did not answer, or refused."""
+
+
+class WorldModelError(ManipulationError):
+    """A request does not fit the world model (it is left as it was); `code` says how."""
+
+    def __init__(self, code, message: str) -> None:
+        super().__init__(message)
+        self.code = code

@@ -67,11 +67,13 @@ class Grasp:
 
 @dataclass(frozen=True)
 class WorldObject:
-    """An object to manipulate (the paper's Object), grasped at any of its grasps."""
+    """An object to manipulate (the paper's Object), grasped at any of its grasps (their locations
+    are relative to the object) and shaped by `shapes` (geometry and pose in the object's frame)."""
 
     name: str
     type: str
     grasps: tuple[Grasp, ...] = ()
+    shapes: tuple = ()  # ((Geometry, 4x4), ...)
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,10 @@ class AllowedCollisions:
         """A copy that also allows `pairs`."""
         return AllowedCollisions(self.pairs | {frozenset(p) for p in pairs})
 
+    def without_pairs(self, pairs: Iterable[tuple[str, str]]) -> AllowedCollisions:
+        """A copy that checks `pairs` again."""
+        return AllowedCollisions(self.pairs - {frozenset(p) for p in pairs})
+
 
 def adjacent_pairs(body: RobotBody) -> set[tuple[str, str]]:
     """Each link with geometry and its nearest ancestor with geometry."""

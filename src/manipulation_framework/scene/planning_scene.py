@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import functools
 import logging
 import threading
 from collections.abc import Callable, Iterable, Mapping
@@ -41,6 +42,10 @@ class SceneState:
     allowed: AllowedCollisions = field(default_factory=AllowedCollisions)
     robot_state: Mapping[str, float] = field(default_factory=lambda: _EMPTY)
     version: int = 0
+
+
+#: one change of the scene's state (PlanningScene.adding, removing, ...), applied by `edit`
+Change = Callable[[SceneState], SceneState]
 
 
 def _with(mapping: Mapping, key: str, value=None, remove: bool = False) -> Mapping:
@@ -108,6 +113,10 @@ class PlanningScene:
 
     def add_objects(self, objects: Iterable[CollisionObject], frame: str = "") -> None:
         """Add all objects (poses in `frame`) or none: a duplicate id is an error naming it."""
+        self._update(self.adding(objects, frame))
+
+    def adding(self, objects: Iterable[CollisionObject], frame: str = "") -> Change:
+        """The change of add_objects (for `edit`)."""
         objects = list(objects)
         if not objects:
             raise InvalidRequestError("no objects given: nothing added")
@@ -129,17 +138,21 @@ class PlanningScene:
                 world[obj.id] = obj.moved(self.frame_pose(frame, state) @ obj.pose)
             return replace(state, world=MappingProxyType(world))
 
-        self._update(change)
+        return change
 
     def move_object(self, object_id: str, pose: np.ndarray, frame: str = "") -> None:
         """Put a world object at `pose` (in `frame`)."""
+        self._update(self.moving(object_id, pose, frame))
+
+    def moving(self, object_id: str, pose: np.ndarray, frame: str = "") -> Change:
+        """The change of move_object (for `edit`)."""
         pose = validated_pose(pose, f"object {object_id!r}")
 
         def change(state: SceneState) -> SceneState:
             obj = self._world_object(state, object_id)
             return replace(state, world=_with(state.world, object_id, obj.moved(self.frame_pose(frame, state) @ pose)))
 
-        self._update(change)
+        return change
 
     def remove_object(self, object_id: str) -> None:
         """Remove a world object."""
@@ -147,6 +160,10 @@ class PlanningScene:
 
     def remove_objects(self, object_ids: Iterable[str]) -> None:
         """Remove all the world objects, or none when one is unknown (or attached, or named twice)."""
+        self._update(self.removing(object_ids))
+
+    def removing(self, object_ids: Iterable[str]) -> Change:
+        """The change of remove_objects (for `edit`)."""
         ids = list(object_ids)
         if not ids:
             raise InvalidRequestError("no object ids given: nothing removed")
@@ -157,10 +174,14 @@ class PlanningScene:
                 self._world_object(state, oid, "nothing removed")
             return replace(state, world=MappingProxyType({k: v for k, v in state.world.items() if k not in set(ids)}))
 
-        self._update(change)
+        return change
 
     def attach(self, object_id: str, link: str, touch_links: Iterable[str] = ()) -> None:
         """Move a world object onto `link` (it then moves with the robot); touch links may touch it."""
+        self._update(self.attaching(object_id, link, touch_links))
+
+    def attaching(self, object_id: str, link: str, touch_links: Iterable[str] = ()) -> Change:
+        """The change of attach (for `edit`)."""
         check_name(object_id, "object id")
         link = frame_name(link, "link")
         touch = frozenset(frame_name(name, "touch link") for name in touch_links)
@@ -185,11 +206,14 @@ class PlanningScene:
                 attached=_with(state.attached, object_id, attached),
             )
 
-        self._update(change)
+        return change
 
     def detach(self, object_id: str) -> None:
         """Put an attached object back into the world at its current pose."""
+        self._update(self.detaching(object_id))
 
+    def detaching(self, object_id: str) -> Change:
+        """The change of detach (for `edit`)."""
         check_name(object_id, "object id")
 
         def change(state: SceneState) -> SceneState:
@@ -207,7 +231,13 @@ class PlanningScene:
                 world=_with(state.world, object_id, att.object.moved(world_pose)),
             )
 
-        self._update(change)
+        return change
+
+    def edit(self, changes: Iterable[Change]) -> SceneState:
+        """Several changes (adding, removing, moving, attaching, detaching, allowing) in one update:
+        all of them, in order, or none."""
+        changes = list(changes)
+        return self._update(lambda state: functools.reduce(lambda s, change: change(s), changes, state))
 
     def insert_point_cloud(self, points: np.ndarray, origin: np.ndarray, frame: str = "") -> None:
         """Ray-cast a point cloud (N, 3) seen from `origin` (both in `frame`) into the OctoMap."""
@@ -248,8 +278,14 @@ class PlanningScene:
 
     def allow(self, pairs: Iterable[tuple[str, str]]) -> None:
         """Allow contact between the named pairs (links or object ids)."""
+        self._update(self.allowing(pairs))
+
+    def allowing(self, pairs: Iterable[tuple[str, str]], allowed: bool = True) -> Change:
+        """The change that allows contact between the pairs (or, `allowed` False, checks them again)."""
         pairs = list(pairs)
-        self._update(lambda state: replace(state, allowed=state.allowed.with_pairs(pairs)))
+        if allowed:
+            return lambda state: replace(state, allowed=state.allowed.with_pairs(pairs))
+        return lambda state: replace(state, allowed=state.allowed.without_pairs(pairs))
 
     @staticmethod
     def _world_object(state: SceneState, object_id: str, consequence: str = "nothing changed") -> CollisionObject:

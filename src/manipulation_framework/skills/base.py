@@ -182,19 +182,20 @@ class _Canceled(Exception):
 SKILLS: Registry[type[Skill]] = Registry("skill")
 
 
-def parse_params(cls: type, data: Mapping[str, Any] | None, skill: str) -> Any:
-    """A skill's parameter dataclass from a mapping: unknown names and wrong types refused, naming them."""
+def parse_params(cls: type, data: Mapping[str, Any] | None, skill: str, kind: str = "skill") -> Any:
+    """A skill's (or an action's) parameter dataclass from a mapping: unknown names and wrong types
+    refused, naming them."""
     data = dict(data or {})
     known = {f.name: f for f in fields(cls)}
     unknown = sorted(set(data) - set(known))
     if unknown:
         raise InvalidRequestError(
-            f"skill {shown(skill)}: unknown parameter(s) {unknown} (known: {', '.join(sorted(known))})"
+            f"{kind} {shown(skill)}: unknown parameter(s) {unknown} (known: {', '.join(sorted(known))})"
         )
     missing = [n for n, f in known.items() if n not in data and f.default is MISSING and f.default_factory is MISSING]
     if missing:
-        raise InvalidRequestError(f"skill {shown(skill)}: missing parameter(s) {missing}")
+        raise InvalidRequestError(f"{kind} {shown(skill)}: missing parameter(s) {missing}")
     try:
         return cls(**data)
     except (TypeError, ValueError) as exc:
-        raise InvalidRequestError(f"skill {shown(skill)}: {exc}") from None
+        raise InvalidRequestError(f"{kind} {shown(skill)}: {exc}") from None

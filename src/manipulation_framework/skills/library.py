@@ -83,7 +83,12 @@ class MotionSkill(Skill):
             self.track,
         )
         self.result_at = report.result_at
-        data = {"controller": self.controller, "planner": self.result.planner, "waypoints": len(self.result.path)}
+        data = {
+            "controller": self.controller,
+            "planner": self.result.planner,
+            "waypoints": len(self.result.path),
+            "length": self.result.length,
+        }
         if report.final is not None:
             data["final"] = report.final.tolist()
         return Step(report.code, f"{self.describe()}: {report.message}", data)

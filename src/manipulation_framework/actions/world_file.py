@@ -1,0 +1,259 @@
+"""The world model as YAML: the mission's initial world and the server's persisted state (same form).
+
+boxes:        [{name, location: {frame, pose, approach, leave}, shapes: [...]}]
+types:        {<type>: {shapes: [...], grasps: [...]}}     # defaults for the objects of a type
+objects:      [{name, type, box | slot | held: true, pose: [x, y, z, qx, qy, qz, qw] (world),
+                shapes: [{box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}],   # object frame
+                grasps: [{tool, pose: [7], approach: [7], leave: [7]}]}]               # object frame
+slots_groups: [{name, slots: [{name, size, location: {frame, pose, approach, leave}}]}]
+placed:       {<slot>: <count>}                            # written by the server
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from ..model.errors import ConfigError, ManipulationError
+from ..model.geometry import Pose, matrix_to_pose
+from ..model.shapes import Box, Cylinder, Geometry, Sphere
+from ..model.world import Grasp, Location, Slot, WorldObject
+from ..model.yaml_file import read_yaml
+from .world_model import BoxState, ObjectState, SlotState, WorldState, check
+
+IDENTITY = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+
+
+def _list(values: Any, where: str) -> list:
+    if values is None:
+        return []
+    if not isinstance(values, list):
+        raise ConfigError(f"{where}: a list is expected, got {type(values).__name__}")
+    return values
+
+
+def _pose(values: Any, where: str) -> Pose:
+    try:
+        pose = Pose.from_list([float(v) for v in values])
+        pose.matrix()
+        return pose
+    except (TypeError, ValueError, ManipulationError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _location(data: Any, name: str, where: str) -> Location:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where}: a location is a mapping {{frame, pose, approach, leave}}")
+    unknown = set(data) - {"frame", "pose", "approach", "leave"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+    return Location(
+        name,
+        str(data.get("frame", "world")),
+        _pose(data.get("pose", IDENTITY), f"{where}.pose"),
+        _pose(data.get("approach", IDENTITY), f"{where}.approach"),
+        _pose(data.get("leave", IDENTITY), f"{where}.leave"),
+    )
+
+
+def _shapes(data: Any, where: str) -> tuple[tuple[Geometry, np.ndarray], ...]:
+    out = []
+    for i, entry in enumerate(_list(data, where)):
+        at = f"{where}[{i}]"
+        if not isinstance(entry, Mapping):
+            raise ConfigError(f"{at}: a shape is a mapping")
+        kinds = [k for k in ("box", "cylinder", "sphere") if k in entry]
+        if len(kinds) != 1 or set(entry) - {"box", "cylinder", "sphere", "pose"}:
+            raise ConfigError(f"{at}: one of box, cylinder, sphere, and an optional pose")
+        try:
+            if kinds[0] == "box":
+                shape: Geometry = Box(tuple(float(v) for v in entry["box"]))
+                ok = len(shape.size) == 3 and min(shape.size) > 0
+            elif kinds[0] == "cylinder":
+                radius, length = (float(v) for v in entry["cylinder"])
+                shape, ok = Cylinder(radius, length), radius > 0 and length > 0
+            else:
+                shape = Sphere(float(entry["sphere"]))
+                ok = shape.radius > 0
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{at}: {exc}") from None
+        if not ok:
+            raise ConfigError(f"{at}: sizes must be positive")
+        out.append((shape, _pose(entry.get("pose", IDENTITY), f"{at}.pose").matrix()))
+    return tuple(out)
+
+
+def _grasps(data: Any, obj: str, where: str) -> tuple[Grasp, ...]:
+    out = []
+    for i, entry in enumerate(_list(data, where)):
+        at = f"{where}[{i}]"
+        if not isinstance(entry, Mapping) or "tool" not in entry:
+            raise ConfigError(f"{at}: a grasp is a mapping with a tool")
+        unknown = set(entry) - {"tool", "pose", "approach", "leave"}
+        if unknown:
+            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
+        location = _location({k: v for k, v in entry.items() if k != "tool"} | {"frame": obj}, f"{obj}/g{i}", at)
+        out.append(Grasp(str(entry["tool"]), location))
+    return tuple(out)
+
+
+def world_state_from_dict(data: Mapping | None, where: str = "world model") -> WorldState:
+    """A WorldState from its YAML form; ConfigError names the entry and key."""
+    data = dict(data or {})
+    unknown = set(data) - {"boxes", "types", "objects", "slots_groups", "placed"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+    boxes = {}
+    for i, entry in enumerate(_list(data.get("boxes"), f"{where}.boxes")):
+        at = f"{where}.boxes[{i}]"
+        if not isinstance(entry, Mapping) or not entry.get("name"):
+            raise ConfigError(f"{at}: a box needs a name")
+        name = str(entry["name"])
+        if name in boxes:
+            raise ConfigError(f"{at}: box {name!r} is declared twice")
+        boxes[name] = BoxState(
+            name,
+            _location(entry.get("location", {}), name, f"{at}.location"),
+            _shapes(entry.get("shapes"), f"{at}.shapes"),
+        )
+    types = data.get("types") or {}
+    if not isinstance(types, Mapping):
+        raise ConfigError(f"{where}.types: a mapping of type -> {{shapes, grasps}} is expected")
+    groups, slots = {}, {}
+    for i, entry in enumerate(_list(data.get("slots_groups"), f"{where}.slots_groups")):
+        at = f"{where}.slots_groups[{i}]"
+        if not isinstance(entry, Mapping) or not entry.get("name"):
+            raise ConfigError(f"{at}: a slots group needs a name")
+        group = str(entry["name"])
+        names = []
+        for k, slot in enumerate(_list(entry.get("slots"), f"{at}.slots")):
+            sat = f"{at}.slots[{k}]"
+            if not isinstance(slot, Mapping) or not slot.get("name") or "size" not in slot:
+                raise ConfigError(f"{sat}: a slot needs a name and a size")
+            sname = str(slot["name"])
+            if sname in slots:
+                raise ConfigError(f"{sat}: slot {sname!r} is declared twice")
+            size = int(slot["size"])
+            if size == 0:
+                raise ConfigError(f"{sat}: size must be < 0 (infinite), 1 or more")
+            slots[sname] = SlotState(
+                Slot(sname, size, _location(slot.get("location", {}), sname, f"{sat}.location")), group
+            )
+            names.append(sname)
+        groups[group] = tuple(names)
+    objects = {}
+    for i, entry in enumerate(_list(data.get("objects"), f"{where}.objects")):
+        at = f"{where}.objects[{i}]"
+        if not isinstance(entry, Mapping) or not entry.get("name") or not entry.get("type"):
+            raise ConfigError(f"{at}: an object needs a name and a type")
+        unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "shapes", "grasps"}
+        if unknown:
+            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
+        name, kind = str(entry["name"]), str(entry["type"])
+        if name in objects:
+            raise ConfigError(f"{at}: object {name!r} is declared twice")
+        defaults = types.get(kind) or {}
+        shapes = _shapes(entry.get("shapes", defaults.get("shapes")), f"{at}.shapes")
+        if not shapes:
+            raise ConfigError(f"{at}: an object needs shapes (its own, or its type's)")
+        grasps = _grasps(entry.get("grasps", defaults.get("grasps")), name, f"{at}.grasps")
+        box, slot, held = str(entry.get("box", "")), str(entry.get("slot", "")), bool(entry.get("held", False))
+        if int(bool(box)) + int(bool(slot)) + int(held) != 1:
+            raise ConfigError(f"{at}: an object is in one place: box, slot or held: true")
+        if box and box not in boxes:
+            raise ConfigError(f"{at}.box: unknown box {box!r} (boxes: {sorted(boxes)})")
+        if slot and slot not in slots:
+            raise ConfigError(f"{at}.slot: unknown slot {slot!r}")
+        pose = _pose(entry.get("pose", IDENTITY), f"{at}.pose").matrix()
+        pose.setflags(write=False)
+        objects[name] = ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held)
+        if slot:
+            slots[slot] = SlotState(
+                slots[slot].slot, slots[slot].group, (*slots[slot].objects, name), slots[slot].placed
+            )
+    for sname, count in (data.get("placed") or {}).items():
+        if sname not in slots:
+            raise ConfigError(f"{where}.placed: unknown slot {sname!r}")
+        s = slots[sname]
+        slots[sname] = SlotState(s.slot, s.group, s.objects, max(int(count), len(s.objects)))
+    state = WorldState(
+        MappingProxyType(boxes), MappingProxyType(objects), MappingProxyType(slots), MappingProxyType(groups)
+    )
+    try:
+        check(state)
+    except ManipulationError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    return state
+
+
+def load_world_state(path: str | Path) -> WorldState:
+    """A WorldState from a YAML file."""
+    return world_state_from_dict(read_yaml(path, "world model"), str(path))
+
+
+def _pose_list(matrix: np.ndarray) -> list[float]:
+    position, quat = matrix_to_pose(matrix)
+    return [float(v) for v in (*position, *quat)]
+
+
+def _location_dict(location: Location) -> dict:
+    return {
+        "frame": location.frame,
+        "pose": _pose_list(location.pose.matrix()),
+        "approach": _pose_list(location.approach.matrix()),
+        "leave": _pose_list(location.leave.matrix()),
+    }
+
+
+def _shape_dicts(shapes) -> list[dict]:
+    out = []
+    for shape, pose in shapes:
+        if isinstance(shape, Box):
+            entry: dict = {"box": list(shape.size)}
+        elif isinstance(shape, Cylinder):
+            entry = {"cylinder": [shape.radius, shape.length]}
+        else:
+            entry = {"sphere": shape.radius}
+        out.append({**entry, "pose": _pose_list(pose)})
+    return out
+
+
+def world_state_to_dict(state: WorldState) -> dict:
+    """The YAML form of a WorldState (objects with their own shapes and grasps; no types)."""
+    objects = []
+    for name, o in sorted(state.objects.items()):
+        entry = {"name": name, "type": o.object.type}
+        entry.update({"box": o.box} if o.box else {"slot": o.slot} if o.slot else {"held": True})
+        entry["pose"] = _pose_list(o.pose)
+        entry["shapes"] = _shape_dicts(o.object.shapes)
+        entry["grasps"] = [
+            {"tool": g.tool_name, **{k: v for k, v in _location_dict(g.location).items() if k != "frame"}}
+            for g in o.object.grasps
+        ]
+        objects.append(entry)
+    return {
+        "boxes": [
+            {"name": n, "location": _location_dict(b.location), "shapes": _shape_dicts(b.shapes)}
+            for n, b in sorted(state.boxes.items())
+        ],
+        "objects": objects,
+        "slots_groups": [
+            {
+                "name": g,
+                "slots": [
+                    {
+                        "name": s,
+                        "size": state.slots[s].slot.size,
+                        "location": _location_dict(state.slots[s].slot.location),
+                    }
+                    for s in slots
+                ],
+            }
+            for g, slots in sorted(state.groups.items())
+        ],
+        "placed": {name: s.placed for name, s in sorted(state.slots.items()) if s.placed},
+    }

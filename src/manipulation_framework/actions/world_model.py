@@ -1,0 +1,406 @@
+"""The Action Manager's world model (first paper, II-A): boxes with their objects, slots groups with
+their slots and what they hold, and the object the gripper holds.
+
+Every object is in exactly one place: a box, a slot, or the gripper. Each change builds a new
+immutable WorldState under a lock, checked before it replaces the old one (a refused change
+changes nothing), and is handed to `on_change` (which persists it and updates the planning
+scene); a failing `on_change` leaves the old state in place.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+
+import numpy as np
+
+from ..model.codes import Code
+from ..model.errors import WorldModelError
+from ..model.names import check_name, check_names, listed, shown
+from ..model.world import Location, Slot, WorldObject
+
+_EMPTY: Mapping = MappingProxyType({})
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    """An object and where it is: in `box`, in `slot`, or `held` (exactly one)."""
+
+    object: WorldObject
+    pose: np.ndarray  # world -> object (held: where the gripper took it)
+    box: str = ""
+    slot: str = ""
+    held: bool = False
+
+    @property
+    def place(self) -> str:
+        """Where it is, for people."""
+        return f"box {self.box!r}" if self.box else f"slot {self.slot!r}" if self.slot else "the gripper"
+
+
+@dataclass(frozen=True)
+class BoxState:
+    """A container objects are picked from, at a location, with optional shapes (its walls)."""
+
+    name: str
+    location: Location
+    shapes: tuple = ()
+
+
+@dataclass(frozen=True)
+class SlotState:
+    """A slot, its group, the objects in it now, and how many were placed in all."""
+
+    slot: Slot
+    group: str
+    objects: tuple[str, ...] = ()
+    placed: int = 0
+
+    @property
+    def free(self) -> bool:
+        """True while it can take one more object (size < 0: infinite)."""
+        return self.slot.size < 0 or len(self.objects) < self.slot.size
+
+
+@dataclass(frozen=True)
+class WorldState:
+    """One consistent view of the world model."""
+
+    boxes: Mapping[str, BoxState] = field(default_factory=lambda: _EMPTY)
+    objects: Mapping[str, ObjectState] = field(default_factory=lambda: _EMPTY)
+    slots: Mapping[str, SlotState] = field(default_factory=lambda: _EMPTY)
+    groups: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: _EMPTY)
+    version: int = 0
+
+    def held(self) -> ObjectState | None:
+        """The object the gripper holds, if any."""
+        return next((o for o in self.objects.values() if o.held), None)
+
+    def in_box(self, box: str) -> list[ObjectState]:
+        """The objects in a box, by name."""
+        return [o for _, o in sorted(self.objects.items()) if o.box == box]
+
+
+def _error(code: Code, message: str) -> WorldModelError:
+    return WorldModelError(code, message)
+
+
+class WorldModel:
+    """Boxes, objects, slots groups and the held object; thread-safe, all-or-nothing updates."""
+
+    def __init__(
+        self, state: WorldState | None = None, on_change: Callable[[WorldState, WorldState], None] | None = None
+    ):
+        self._state = state or WorldState()
+        self._on_change = on_change
+        self._lock = threading.RLock()
+
+    def snapshot(self) -> WorldState:
+        """The current state (immutable)."""
+        return self._state
+
+    def _commit(self, change: Callable[[WorldState], WorldState]) -> WorldState:
+        with self._lock:
+            old = self._state
+            new = change(old)
+            new = replace(new, version=old.version + 1)
+            check(new)
+            if self._on_change is not None:
+                self._on_change(old, new)  # may raise: then nothing changed
+            self._state = new
+            return new
+
+    # ---- boxes and objects ----------------------------------------------------------------
+    def add_boxes(self, boxes: Iterable[BoxState]) -> WorldState:
+        """Adds boxes (names new and unique)."""
+        boxes = list(boxes)
+        if not boxes:
+            raise _error(Code.INVALID_REQUEST, "no boxes given: nothing added")
+        check_names([b.name for b in boxes], "box name")
+
+        def change(s: WorldState) -> WorldState:
+            taken = [b.name for b in boxes if b.name in s.boxes]
+            if taken:
+                raise _error(Code.DUPLICATE_NAME, f"box {shown(taken[0])} already exists: nothing added")
+            return replace(s, boxes=MappingProxyType({**s.boxes, **{b.name: b for b in boxes}}))
+
+        return self._commit(change)
+
+    def remove_boxes(self, names: Iterable[str]) -> WorldState:
+        """Removes empty boxes (a box that holds objects is refused: remove or reset them first)."""
+        names = check_names(list(names), "box name")
+
+        def change(s: WorldState) -> WorldState:
+            for name in names:
+                self._box(s, name)
+                inside = s.in_box(name)
+                if inside:
+                    raise _error(
+                        Code.BOX_NOT_EMPTY,
+                        f"box {shown(name)} holds {listed(o.object.name for o in inside)}: remove them first",
+                    )
+            return replace(s, boxes=MappingProxyType({k: v for k, v in s.boxes.items() if k not in names}))
+
+        return self._commit(change)
+
+    def add_objects(self, box: str, objects: Iterable[tuple[WorldObject, np.ndarray]]) -> WorldState:
+        """Puts new objects (each with its world pose) into `box`."""
+        objects = list(objects)
+        if not objects:
+            raise _error(Code.INVALID_REQUEST, "no objects given: nothing added")
+        check_names([o.name for o, _ in objects], "object name")
+        for obj, _ in objects:
+            check_name(obj.type, f"object {shown(obj.name)} type")
+            if not obj.shapes:
+                raise _error(Code.INVALID_OBJECT, f"object {shown(obj.name)} has no shapes: nothing added")
+
+        def change(s: WorldState) -> WorldState:
+            self._box(s, box)
+            taken = [o.name for o, _ in objects if o.name in s.objects]
+            if taken:
+                raise _error(Code.DUPLICATE_NAME, f"object {shown(taken[0])} already exists: nothing added")
+            added = {o.name: ObjectState(o, _pose(p, o.name), box=box) for o, p in objects}
+            return replace(s, objects=MappingProxyType({**s.objects, **added}))
+
+        return self._commit(change)
+
+    def remove_objects(self, names: Iterable[str]) -> WorldState:
+        """Removes objects from the world (from their box or slot; a held one is refused)."""
+        names = check_names(list(names), "object name")
+
+        def change(s: WorldState) -> WorldState:
+            slots = dict(s.slots)
+            for name in names:
+                state = self._object(s, name)
+                if state.held:
+                    raise _error(Code.OBJECT_ATTACHED, f"object {shown(name)} is in the gripper: place it first")
+                if state.slot:
+                    slot = slots[state.slot]
+                    slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
+            objects = {k: v for k, v in s.objects.items() if k not in names}
+            return replace(s, objects=MappingProxyType(objects), slots=MappingProxyType(slots))
+
+        return self._commit(change)
+
+    def reset_boxes(self) -> WorldState:
+        """Empties every box (their objects leave the world); the held object and slots stay."""
+        return self._commit(
+            lambda s: replace(s, objects=MappingProxyType({k: v for k, v in s.objects.items() if not v.box}))
+        )
+
+    # ---- slots ----------------------------------------------------------------------------
+    def add_slots_groups(self, groups: Mapping[str, Iterable[Slot]]) -> WorldState:
+        """Adds groups of slots (group and slot names new and unique)."""
+        groups = {g: list(slots) for g, slots in groups.items()}
+        if not groups:
+            raise _error(Code.INVALID_REQUEST, "no slots groups given: nothing added")
+        check_names(list(groups), "slots group name")
+        check_names([slot.name for slots in groups.values() for slot in slots], "slot name")
+
+        def change(s: WorldState) -> WorldState:
+            taken = [g for g in groups if g in s.groups]
+            if taken:
+                raise _error(Code.DUPLICATE_NAME, f"slots group {shown(taken[0])} already exists: nothing added")
+            return self._with_slots(s, groups)
+
+        return self._commit(change)
+
+    def add_slots(self, group: str, slots: Iterable[Slot]) -> WorldState:
+        """Adds slots to an existing group."""
+        slots = list(slots)
+        if not slots:
+            raise _error(Code.INVALID_REQUEST, "no slots given: nothing added")
+        check_names([slot.name for slot in slots], "slot name")
+
+        def change(s: WorldState) -> WorldState:
+            self._group(s, group)
+            return self._with_slots(s, {group: slots})
+
+        return self._commit(change)
+
+    def _with_slots(self, s: WorldState, groups: Mapping[str, list[Slot]]) -> WorldState:
+        taken = [slot.name for slots in groups.values() for slot in slots if slot.name in s.slots]
+        if taken:
+            raise _error(Code.DUPLICATE_NAME, f"slot {shown(taken[0])} already exists: nothing added")
+        new_slots = dict(s.slots)
+        new_groups = dict(s.groups)
+        for group, slots in groups.items():
+            for slot in slots:
+                if not isinstance(slot.size, int) or slot.size == 0:
+                    raise _error(
+                        Code.INVALID_REQUEST, f"slot {shown(slot.name)}: size must be < 0 (infinite), 1 or more"
+                    )
+                new_slots[slot.name] = SlotState(slot, group)
+            new_groups[group] = (*new_groups.get(group, ()), *(slot.name for slot in slots))
+        return replace(s, slots=MappingProxyType(new_slots), groups=MappingProxyType(new_groups))
+
+    def remove_slots_groups(self, names: Iterable[str]) -> WorldState:
+        """Removes groups and their slots (objects in them leave the world)."""
+        names = check_names(list(names), "slots group name")
+
+        def change(s: WorldState) -> WorldState:
+            for name in names:
+                self._group(s, name)
+            gone = {slot for g in names for slot in s.groups[g]}
+            objects = {k: v for k, v in s.objects.items() if v.slot not in gone}
+            return replace(
+                s,
+                groups=MappingProxyType({k: v for k, v in s.groups.items() if k not in names}),
+                slots=MappingProxyType({k: v for k, v in s.slots.items() if k not in gone}),
+                objects=MappingProxyType(objects),
+            )
+
+        return self._commit(change)
+
+    def remove_slots(self, names: Iterable[str]) -> WorldState:
+        """Removes slots (objects in them leave the world)."""
+        names = check_names(list(names), "slot name")
+
+        def change(s: WorldState) -> WorldState:
+            for name in names:
+                self._slot(s, name)
+            groups = {g: tuple(x for x in slots if x not in names) for g, slots in s.groups.items()}
+            objects = {k: v for k, v in s.objects.items() if v.slot not in names}
+            slots = {k: v for k, v in s.slots.items() if k not in names}
+            return replace(
+                s, groups=MappingProxyType(groups), slots=MappingProxyType(slots), objects=MappingProxyType(objects)
+            )
+
+        return self._commit(change)
+
+    def reset_slots(self) -> WorldState:
+        """Empties every slot (their objects leave the world) and zeroes their counts."""
+
+        def change(s: WorldState) -> WorldState:
+            slots = {k: replace(v, objects=(), placed=0) for k, v in s.slots.items()}
+            objects = {k: v for k, v in s.objects.items() if not v.slot}
+            return replace(s, slots=MappingProxyType(slots), objects=MappingProxyType(objects))
+
+        return self._commit(change)
+
+    def remove_object_from_slot(self, name: str) -> WorldState:
+        """An object taken out of its slot (by an operator): it leaves the world, the slot has room."""
+        check_name(name, "object name")
+
+        def change(s: WorldState) -> WorldState:
+            state = self._object(s, name)
+            if not state.slot:
+                raise _error(Code.UNKNOWN_SLOT, f"object {shown(name)} is not in a slot (it is in {state.place})")
+            slot = s.slots[state.slot]
+            slots = {**s.slots, state.slot: replace(slot, objects=tuple(o for o in slot.objects if o != name))}
+            objects = {k: v for k, v in s.objects.items() if k != name}
+            return replace(s, slots=MappingProxyType(slots), objects=MappingProxyType(objects))
+
+        return self._commit(change)
+
+    # ---- what actions do ------------------------------------------------------------------
+    def take(self, name: str) -> WorldState:
+        """The gripper took `name` out of its box."""
+
+        def change(s: WorldState) -> WorldState:
+            state = self._object(s, name)
+            held = s.held()
+            if held is not None:
+                raise _error(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
+            if not state.box:
+                raise _error(Code.NO_OBJECTS_FOUND, f"object {shown(name)} is not in a box (it is in {state.place})")
+            return replace(s, objects=MappingProxyType({**s.objects, name: replace(state, box="", held=True)}))
+
+        return self._commit(change)
+
+    def put(self, name: str, slot: str, pose: np.ndarray) -> WorldState:
+        """The held object `name` was released into `slot` at `pose` (an infinite slot lets it go)."""
+
+        def change(s: WorldState) -> WorldState:
+            state = self._object(s, name)
+            if not state.held:
+                raise _error(Code.NOTHING_HELD, f"object {shown(name)} is not in the gripper")
+            target = self._slot(s, slot)
+            if not target.free:
+                raise _error(Code.FULL, f"slot {shown(slot)} is full ({target.slot.size})")
+            if target.slot.size < 0:  # a conveyor: the object leaves the world, the count goes on
+                objects = {k: v for k, v in s.objects.items() if k != name}
+                slots = {**s.slots, slot: replace(target, placed=target.placed + 1)}
+            else:
+                objects = {**s.objects, name: replace(state, held=False, slot=slot, pose=_pose(pose, name))}
+                slots = {**s.slots, slot: replace(target, objects=(*target.objects, name), placed=target.placed + 1)}
+            return replace(s, objects=MappingProxyType(objects), slots=MappingProxyType(slots))
+
+        return self._commit(change)
+
+    def give_back(self, name: str, box: str, pose: np.ndarray) -> WorldState:
+        """The held object went back into a box (a pick undone)."""
+
+        def change(s: WorldState) -> WorldState:
+            state = self._object(s, name)
+            self._box(s, box)
+            if not state.held:
+                raise _error(Code.NOTHING_HELD, f"object {shown(name)} is not in the gripper")
+            return replace(
+                s,
+                objects=MappingProxyType(
+                    {**s.objects, name: replace(state, held=False, box=box, pose=_pose(pose, name))}
+                ),
+            )
+
+        return self._commit(change)
+
+    # ---- lookups ------------------------------------------------------------------------------
+    @staticmethod
+    def _box(s: WorldState, name: str) -> BoxState:
+        if name not in s.boxes:
+            check_name(name, "box name")
+            raise _error(Code.UNKNOWN_BOX, f"unknown box {shown(name)} (boxes: {listed(sorted(s.boxes))})")
+        return s.boxes[name]
+
+    @staticmethod
+    def _object(s: WorldState, name: str) -> ObjectState:
+        if name not in s.objects:
+            check_name(name, "object name")
+            raise _error(
+                Code.INVALID_OBJECT_NAME, f"unknown object {shown(name)} (objects: {listed(sorted(s.objects))})"
+            )
+        return s.objects[name]
+
+    @staticmethod
+    def _group(s: WorldState, name: str) -> tuple[str, ...]:
+        if name not in s.groups:
+            check_name(name, "slots group name")
+            raise _error(Code.UNKNOWN_SLOT, f"unknown slots group {shown(name)} (groups: {listed(sorted(s.groups))})")
+        return s.groups[name]
+
+    @staticmethod
+    def _slot(s: WorldState, name: str) -> SlotState:
+        if name not in s.slots:
+            check_name(name, "slot name")
+            raise _error(Code.UNKNOWN_SLOT, f"unknown slot {shown(name)} (slots: {listed(sorted(s.slots))})")
+        return s.slots[name]
+
+
+def _pose(pose: np.ndarray, name: str) -> np.ndarray:
+    m = np.asarray(pose, dtype=float)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise _error(Code.INVALID_GOAL_CONSTRAINTS, f"object {shown(name)}: pose must be a finite 4x4 transform")
+    m = m.copy()
+    m.setflags(write=False)
+    return m
+
+
+def check(s: WorldState) -> None:
+    """The invariants: every object in exactly one place that exists; a slot's objects are in it."""
+    held = [o.object.name for o in s.objects.values() if o.held]
+    if len(held) > 1:
+        raise _error(Code.ALREADY_HOLDING, f"the gripper would hold {held}")
+    for name, o in s.objects.items():
+        places = int(bool(o.box)) + int(bool(o.slot)) + int(o.held)
+        if places != 1:
+            raise _error(Code.FAILURE, f"object {shown(name)} would be in {places} places")
+        if o.box and o.box not in s.boxes:
+            raise _error(Code.UNKNOWN_BOX, f"object {shown(name)} is in box {shown(o.box)}, which does not exist")
+        if o.slot and (o.slot not in s.slots or name not in s.slots[o.slot].objects):
+            raise _error(Code.UNKNOWN_SLOT, f"object {shown(name)} is in slot {shown(o.slot)}, which does not list it")
+    for slot in s.slots.values():
+        if slot.slot.size > 0 and len(slot.objects) > slot.slot.size:
+            raise _error(Code.FULL, f"slot {shown(slot.slot.name)} would hold more than {slot.slot.size}")

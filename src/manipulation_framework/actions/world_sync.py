@@ -1,0 +1,171 @@
+"""The world model in the planning scene and the Locations Manager, and on disk.
+
+Objects in boxes and in finite slots are scene objects (id: the object's name) with their shapes;
+the held object is attached to the gripper's link; boxes' shapes are scene objects `box/<name>`.
+Grasps of the objects in boxes are locations `<object>/grasp<k>` (world frame; unreachable ones
+left out), slots are locations `slot/<name>`. `WorldSync` applies what changed between two world
+states in one scene edit and one add and one remove of locations, then writes the new state to
+disk atomically; if anything fails, what was applied is undone and the error raised (the world
+model then keeps its old state).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..locations.manager import LocationsManager
+from ..model.cache import atomic_write
+from ..model.geometry import Pose
+from ..model.world import Location
+from ..scene.objects import make_object
+from ..scene.planning_scene import Change, PlanningScene
+from .world_file import world_state_from_dict, world_state_to_dict
+from .world_model import ObjectState, WorldState
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class GripperLinks:
+    """Where a held object hangs (a robot link) and which links may touch it."""
+
+    link: str = "gripper_tcp"
+    touch: tuple[str, ...] = ("gripper_left_finger", "gripper_right_finger")
+
+
+def grasp_name(obj: str, k: int) -> str:
+    """The location name of grasp k of an object."""
+    return f"{obj}/grasp{k}"
+
+
+def slot_name(slot: str) -> str:
+    """The location name of a slot."""
+    return f"slot/{slot}"
+
+
+def box_object(box: str) -> str:
+    """The scene object id of a box's shapes."""
+    return f"box/{box}"
+
+
+def _locations(state: WorldState) -> dict[str, Location]:
+    """The locations a world state implies: grasps of the objects in boxes, and slots."""
+    out = {}
+    for name, o in state.objects.items():
+        if not o.box:
+            continue
+        for k, grasp in enumerate(o.object.grasps):
+            loc = grasp.location
+            out[grasp_name(name, k)] = Location(
+                grasp_name(name, k), "", Pose.from_matrix(o.pose @ loc.pose.matrix()), loc.approach, loc.leave
+            )
+    for name, s in state.slots.items():
+        loc = s.slot.location
+        out[slot_name(name)] = Location(slot_name(name), loc.frame, loc.pose, loc.approach, loc.leave)
+    return out
+
+
+def _key(location: Location) -> tuple:
+    return (
+        location.frame,
+        tuple(np.round(location.pose.matrix(), 9).ravel()),
+        location.approach.position,
+        location.approach.orientation,
+        location.leave.position,
+        location.leave.orientation,
+    )
+
+
+def _in_scene(o: ObjectState, state: WorldState) -> bool:
+    """Is the object a world object of the scene (in a box, or in a slot that keeps it)?"""
+    return bool(o.box) or (bool(o.slot) and state.slots[o.slot].slot.size > 0)
+
+
+class WorldSync:
+    """Keeps the scene, the locations and the file in step with the world model (its on_change)."""
+
+    def __init__(
+        self, scene: PlanningScene, locations: LocationsManager, links: GripperLinks, path: Path | None = None
+    ) -> None:
+        self.scene, self.locations, self.links, self.path = scene, locations, links, path
+
+    def __call__(self, old: WorldState, new: WorldState) -> None:
+        self.apply(old, new)
+        if self.path is not None:
+            try:
+                save_world(self.path, new)
+            except OSError as exc:
+                self.apply(new, old)  # undo: the world model keeps its old state
+                raise OSError(f"cannot save the world model to {self.path}: {exc}") from exc
+
+    def apply(self, old: WorldState, new: WorldState) -> None:
+        """The scene and locations of `old` turned into those of `new`."""
+        before, after = _locations(old), _locations(new)
+        gone = [n for n in before if n not in after or _key(after[n]) != _key(before[n])]
+        added = [after[n] for n in after if n not in before or _key(after[n]) != _key(before[n])]
+        stored = self.locations.add_locations(added, skip_unreachable=True) if added else []
+        try:
+            self.scene.edit(self._changes(old, new))
+        except Exception:
+            if stored:
+                self.locations.remove_locations(stored)
+            raise
+        present = [n for n in gone if n in self.locations.names()]
+        if present:
+            self.locations.remove_locations(present)
+        skipped = len(added) - len(stored)
+        if skipped:
+            log.info("world model: %d of %d new locations are out of reach and left out", skipped, len(added))
+
+    def _changes(self, old: WorldState, new: WorldState) -> list[Change]:
+        scene, changes = self.scene, []
+        for name in sorted(set(old.boxes) | set(new.boxes)):
+            had = name in old.boxes and old.boxes[name].shapes
+            has = name in new.boxes and new.boxes[name].shapes
+            if had and (not has or old.boxes[name] != new.boxes[name]):
+                changes.append(scene.removing([box_object(name)]))
+            if has and (not had or old.boxes[name] != new.boxes[name]):
+                box = new.boxes[name]
+                frame = scene.frame_pose(box.location.frame) @ box.location.pose.matrix()
+                changes.append(scene.adding([make_object(box_object(name), list(box.shapes), frame)]))
+        for name in sorted(set(old.objects) | set(new.objects)):
+            a, b = old.objects.get(name), new.objects.get(name)
+            was_world = a is not None and _in_scene(a, old)
+            was_held = a is not None and a.held
+            is_world = b is not None and _in_scene(b, new)
+            is_held = b is not None and b.held
+            if was_held and not is_held:
+                changes.append(scene.detaching(name))
+                if is_world:
+                    changes.append(scene.moving(name, b.pose))
+                else:
+                    changes.append(scene.removing([name]))
+            elif was_world and is_held:
+                changes.append(scene.attaching(name, self.links.link, self.links.touch))
+            elif was_world and not is_world:
+                changes.append(scene.removing([name]))
+            elif not was_world and not was_held and (is_world or is_held):
+                changes.append(scene.adding([make_object(name, list(b.object.shapes), b.pose)]))
+                if is_held:
+                    changes.append(scene.attaching(name, self.links.link, self.links.touch))
+            elif was_world and is_world and not np.allclose(a.pose, b.pose):
+                changes.append(scene.moving(name, b.pose))
+        return changes
+
+
+def save_world(path: Path, state: WorldState) -> None:
+    """Writes the world model to `path` atomically (a crash leaves the old file or the new one)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, yaml.safe_dump(world_state_to_dict(state), sort_keys=False).encode())
+
+
+def load_world(path: Path) -> WorldState | None:
+    """The world model saved at `path`, or None when there is none."""
+    if not path.exists():
+        return None
+    return world_state_from_dict(yaml.safe_load(path.read_text()) or {}, str(path))
