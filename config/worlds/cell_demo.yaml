@@ -6,10 +6,12 @@ locations:
      approach: [0, 0, -0.12, 0, 0, 0, 1], leave: [0, 0, -0.15, 0, 0, 0, 1]}
   - {name: bin_right, frame: world, pose: [0.6, -0.45, 1.0, 1.0, 0.0, 0.0, 0.0],
      approach: [0, 0, -0.12, 0, 0, 0, 1], leave: [0, 0, -0.15, 0, 0, 0, 1]}
-  - {name: part_a, frame: world, pose: [0.6, 0.45, 0.83, 1.0, 0.0, 0.0, 0.0],
+  - {name: part_a, frame: world, pose: [0.40, 0.60, 0.83, 1.0, 0.0, 0.0, 0.0],
      approach: [0, 0, -0.12, 0, 0, 0, 1], leave: [0, 0, -0.15, 0, 0, 0, 1]}
-  - {name: drop_right, frame: world, pose: [0.6, -0.45, 0.85, 1.0, 0.0, 0.0, 0.0],
+  - {name: drop_right, frame: world, pose: [0.40, -0.60, 0.85, 1.0, 0.0, 0.0, 0.0],
      approach: [0, 0, -0.12, 0, 0, 0, 1], leave: [0, 0, -0.15, 0, 0, 0, 1]}
+  - {name: screw_spot, frame: world, pose: [0.45, -0.15, 0.9, 1.0, 0.0, 0.0, 0.0],
+     approach: [0, 0, -0.1, 0, 0, 0, 1], leave: [0, 0, -0.12, 0, 0, 0, 1]}
 scene_objects:
   - id: crate
     header: {frame_id: world}

@@ -44,12 +44,15 @@ class ActionsConfig:
     )
     links: GripperLinks = field(default_factory=GripperLinks)
     home: tuple[float, ...] | None = None  # joints of the home configuration (go_to "home")
+    support: str = ""  # what objects rest on where a box or slot names nothing (a link or scene object)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None, where: str = "actions") -> ActionsConfig:
         """The configuration of a mapping; ConfigError names unknown keys."""
         data = dict(data or {})
-        known = {"group", "tool_id", "configurations", "gripper_properties", "links", "home", "custom", "python"}
+        known = {
+            "group", "tool_id", "configurations", "gripper_properties", "links", "home", "support", "custom", "python"
+        }
         unknown = set(data) - known
         if unknown:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(known)})")
@@ -72,6 +75,7 @@ class ActionsConfig:
             properties,
             gripper_links,
             None if home is None else tuple(float(v) for v in home),
+            str(data.get("support") or ""),
         )
 
 
@@ -141,7 +145,7 @@ class Action(abc.ABC):
     def cleanup(self, status: SkillStatus) -> None:  # noqa: B027  (a hook: most actions have nothing to undo)
         """Called once at the end, whatever happened (the world model must stay consistent)."""
 
-    def skill(self, phase: str, name: str, **params: Any) -> SkillOutcome:
+    def skill(self, phase: str, name: str, /, **params: Any) -> SkillOutcome:
         """Runs one skill in `phase` (published as feedback); a failure stops the action."""
         self.phase = phase
         self.feedback(phase)

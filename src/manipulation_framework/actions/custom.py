@@ -109,6 +109,8 @@ def python_actions(data: Mapping[str, str] | None, where: str = "actions.python"
     out = {}
     for name, target in (data or {}).items():
         at = f"{where}.{name}"
+        if name in ACTIONS:
+            raise ConfigError(f"{at}: {name!r} is a built-in action")
         module, _, cls = str(target).partition(":")
         try:
             action = getattr(importlib.import_module(module), cls)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from ..model.codes import Code
@@ -26,6 +28,25 @@ def _gripper(action: Action, property_id: str, default: str) -> dict:
             Code.INVALID_REQUEST, f"unknown gripper property {shown(pid)} (known: {listed(sorted(properties))})"
         )
     return dict(properties[pid])
+
+
+@contextmanager
+def _allowed(action: Action, pairs: Iterable[tuple[str, str]]) -> Iterator[None]:
+    """Contact between the pairs allowed in the scene while the block runs (checked again after)."""
+    scene, pairs = action.context.scene, list(pairs)
+    scene.edit([scene.allowing(pairs)])
+    try:
+        yield
+    finally:
+        scene.edit([scene.allowing(pairs, allowed=False)])
+
+
+def _contact_pairs(action: Action, obj: str, support: str) -> list[tuple[str, str]]:
+    """The gripper's links and the object, and the object and what it rests on (as MoveIt's
+    support surface): the contacts a grasp or a release makes on purpose."""
+    links = action.context.config.links
+    support = support or action.context.config.support
+    return [(link, obj) for link in (*links.touch, links.link)] + ([(obj, support)] if support else [])
 
 
 @ACTIONS.register("pick")
@@ -115,10 +136,8 @@ class Pick(Action):
         obj = chosen.rsplit("/grasp", 1)[0]
         state = ctx.world.snapshot().objects[obj]
         self.fields.update(object=obj, object_type=state.object.type, box=state.box, grasp=chosen)
-        links = ctx.config.links
-        touching = [(link, obj) for link in (*links.touch, links.link)]
-        ctx.scene.edit([ctx.scene.allowing(touching)])  # the fingers close around it
-        try:
+        support = ctx.world.snapshot().boxes[state.box].support
+        with _allowed(self, _contact_pairs(self, obj, support)):  # the fingers close around it; it rests on its support
             self.skill(
                 "approaching the grasp",
                 "move_to",
@@ -138,17 +157,15 @@ class Pick(Action):
                     "has it (the world model is unchanged)",
                 )
             ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
-        finally:
-            ctx.scene.edit([ctx.scene.allowing(touching, allowed=False)])
-        self.skill(
-            "returning to the approach",
-            "move_to",
-            location=chosen,
-            phase="leave",
-            cartesian=True,
-            solution=k,
-            configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
-        )
+            self.skill(
+                "returning to the approach",
+                "move_to",
+                location=chosen,
+                phase="leave",
+                cartesian=True,
+                solution=k,
+                configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
+            )
         if p.property_post_exec_id:
             self.skill("after the pick", "gripper", **_gripper(self, p.property_post_exec_id, ""))
         return f"picked {obj!r} from box {self.fields['box']!r} at {chosen!r}"
@@ -230,28 +247,30 @@ class Place(Action):
         chosen, k = approach.data["location"], approach.data["solution"]
         slot = chosen.removeprefix("slot/")
         self.fields["slot"] = slot
-        self.skill(
-            "going to the release",
-            "move_to",
-            location=chosen,
-            phase="pose",
-            cartesian=True,
-            solution=k,
-            configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
-        )
-        self.skill("releasing", "gripper", **_gripper(self, p.property_exec_id, "open"))
-        attached = ctx.scene.snapshot().attached[obj]
-        pose = ctx.scene.frame_pose(attached.link) @ attached.object.pose
-        ctx.world.put(obj, slot, pose)  # in the slot from now on (counted; an infinite slot lets it go)
-        self.skill(
-            "returning to the approach",
-            "move_to",
-            location=chosen,
-            phase="leave",
-            cartesian=True,
-            solution=k,
-            configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
-        )
+        support = ctx.world.snapshot().slots[slot].slot.support
+        with _allowed(self, _contact_pairs(self, obj, support)):
+            self.skill(
+                "going to the release",
+                "move_to",
+                location=chosen,
+                phase="pose",
+                cartesian=True,
+                solution=k,
+                configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
+            )
+            self.skill("releasing", "gripper", **_gripper(self, p.property_exec_id, "open"))
+            attached = ctx.scene.snapshot().attached[obj]
+            pose = ctx.scene.frame_pose(attached.link) @ attached.object.pose
+            ctx.world.put(obj, slot, pose)  # in the slot from now on (counted; an infinite slot lets it go)
+            self.skill(
+                "returning to the approach",
+                "move_to",
+                location=chosen,
+                phase="leave",
+                cartesian=True,
+                solution=k,
+                configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
+            )
         return f"placed {obj!r} in slot {slot!r}"
 
 

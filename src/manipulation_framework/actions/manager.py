@@ -10,12 +10,12 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from ..model.codes import Code, code_for
-from ..model.errors import ManipulationError
+from ..model.errors import ConfigError, ManipulationError, WorldModelError
 from ..model.names import shown
 from ..skills.base import SkillStatus, parse_params
 from . import library  # noqa: F401  (registers pick, place, go_to)
-from .base import ACTIONS, Action, ActionContext, ActionResult
-from .custom import SequenceAction, SequenceSpec
+from .base import ACTIONS, Action, ActionContext, ActionResult, ActionsConfig
+from .custom import SequenceAction, SequenceSpec, parse_sequences, python_actions
 
 log = logging.getLogger(__name__)
 
@@ -40,8 +40,6 @@ class ActionManager:
 
     def make(self, name: str, params: Mapping[str, Any] | None) -> Action:
         """The action `name` with its parameters checked (typed errors name what is wrong)."""
-        from ..model.errors import WorldModelError
-
         if name in self.sequences:
             return SequenceAction(self.sequences[name], dict(params or {}), self.context)
         cls = self.python.get(name) or (ACTIONS.get(name) if name in ACTIONS else None)
@@ -70,3 +68,17 @@ class ActionManager:
             result = action.run(cancel, feedback)
         log.info("action %s: %s %s", name, result.code.name, result.message)
         return result
+
+
+def load_actions(
+    data: Mapping[str, Any] | None, where: str = "actions"
+) -> tuple[ActionsConfig, dict[str, SequenceSpec], dict[str, type[Action]]]:
+    """The `actions:` section: the defaults, the YAML-declared and the Python actions (all checked now)."""
+    data = dict(data or {})
+    config = ActionsConfig.from_dict(data, where)
+    sequences = parse_sequences(data.get("custom"), f"{where}.custom")
+    python = python_actions(data.get("python"), f"{where}.python")
+    clash = sorted(set(sequences) & set(python))
+    if clash:
+        raise ConfigError(f"{where}: {clash[0]!r} is declared both in custom and in python")
+    return config, sequences, python

@@ -1,17 +1,18 @@
 """The world model as YAML: the mission's initial world and the server's persisted state (same form).
 
-boxes:        [{name, location: {frame, pose, approach, leave}, shapes: [...]}]
+boxes:        [{name, location: {frame, pose, approach, leave}, shapes: [...], support: <link or object>}]
 types:        {<type>: {shapes: [...], grasps: [...]}}     # defaults for the objects of a type
 objects:      [{name, type, box | slot | held: true, pose: [x, y, z, qx, qy, qz, qw] (world),
                 shapes: [{box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}],   # object frame
                 grasps: [{tool, pose: [7], approach: [7], leave: [7]}]}]               # object frame
-slots_groups: [{name, slots: [{name, size, location: {frame, pose, approach, leave}}]}]
+slots_groups: [{name, slots: [{name, size, location: {frame, pose, approach, leave}, support}]}]
 placed:       {<slot>: <count>}                            # written by the server
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -115,10 +116,14 @@ def world_state_from_dict(data: Mapping | None, where: str = "world model") -> W
         name = str(entry["name"])
         if name in boxes:
             raise ConfigError(f"{at}: box {name!r} is declared twice")
+        unknown = set(entry) - {"name", "location", "shapes", "support"}
+        if unknown:
+            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
         boxes[name] = BoxState(
             name,
             _location(entry.get("location", {}), name, f"{at}.location"),
             _shapes(entry.get("shapes"), f"{at}.shapes"),
+            str(entry.get("support") or ""),
         )
     types = data.get("types") or {}
     if not isinstance(types, Mapping):
@@ -134,6 +139,9 @@ def world_state_from_dict(data: Mapping | None, where: str = "world model") -> W
             sat = f"{at}.slots[{k}]"
             if not isinstance(slot, Mapping) or not slot.get("name") or "size" not in slot:
                 raise ConfigError(f"{sat}: a slot needs a name and a size")
+            unknown = set(slot) - {"name", "size", "location", "support"}
+            if unknown:
+                raise ConfigError(f"{sat}: unknown key(s) {sorted(unknown)}")
             sname = str(slot["name"])
             if sname in slots:
                 raise ConfigError(f"{sat}: slot {sname!r} is declared twice")
@@ -141,7 +149,13 @@ def world_state_from_dict(data: Mapping | None, where: str = "world model") -> W
             if size == 0:
                 raise ConfigError(f"{sat}: size must be < 0 (infinite), 1 or more")
             slots[sname] = SlotState(
-                Slot(sname, size, _location(slot.get("location", {}), sname, f"{sat}.location")), group
+                Slot(
+                    sname,
+                    size,
+                    _location(slot.get("location", {}), sname, f"{sat}.location"),
+                    str(slot.get("support") or ""),
+                ),
+                group,
             )
             names.append(sname)
         groups[group] = tuple(names)
@@ -172,14 +186,12 @@ def world_state_from_dict(data: Mapping | None, where: str = "world model") -> W
         pose.setflags(write=False)
         objects[name] = ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held)
         if slot:
-            slots[slot] = SlotState(
-                slots[slot].slot, slots[slot].group, (*slots[slot].objects, name), slots[slot].placed
-            )
+            slots[slot] = replace(slots[slot], objects=(*slots[slot].objects, name))
     for sname, count in (data.get("placed") or {}).items():
         if sname not in slots:
             raise ConfigError(f"{where}.placed: unknown slot {sname!r}")
         s = slots[sname]
-        slots[sname] = SlotState(s.slot, s.group, s.objects, max(int(count), len(s.objects)))
+        slots[sname] = replace(s, placed=max(int(count), len(s.objects)))
     state = WorldState(
         MappingProxyType(boxes), MappingProxyType(objects), MappingProxyType(slots), MappingProxyType(groups)
     )
@@ -237,7 +249,7 @@ def world_state_to_dict(state: WorldState) -> dict:
         objects.append(entry)
     return {
         "boxes": [
-            {"name": n, "location": _location_dict(b.location), "shapes": _shape_dicts(b.shapes)}
+            {"name": n, "location": _location_dict(b.location), "shapes": _shape_dicts(b.shapes), "support": b.support}
             for n, b in sorted(state.boxes.items())
         ],
         "objects": objects,
@@ -249,6 +261,7 @@ def world_state_to_dict(state: WorldState) -> dict:
                         "name": s,
                         "size": state.slots[s].slot.size,
                         "location": _location_dict(state.slots[s].slot.location),
+                        "support": state.slots[s].slot.support,
                     }
                     for s in slots
                 ],

@@ -47,6 +47,7 @@ class BoxState:
     name: str
     location: Location
     shapes: tuple = ()
+    support: str = ""  # the link or scene object its objects rest on (contact allowed while picking)
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from ..model.world import Location
 from ..scene.objects import make_object
 from ..scene.planning_scene import Change, PlanningScene
 from .world_file import world_state_from_dict, world_state_to_dict
-from .world_model import ObjectState, WorldState
+from .world_model import ObjectState, WorldModel, WorldState
 
 log = logging.getLogger(__name__)
 
@@ -54,10 +54,11 @@ def box_object(box: str) -> str:
 
 
 def _locations(state: WorldState) -> dict[str, Location]:
-    """The locations a world state implies: grasps of the objects in boxes, and slots."""
+    """The locations a world state implies: grasps of the objects in boxes and of the held one (where it
+    was taken: the pick leaves along them), and slots."""
     out = {}
     for name, o in state.objects.items():
-        if not o.box:
+        if o.slot:
             continue
         for k, grasp in enumerate(o.object.grasps):
             loc = grasp.location
@@ -169,3 +170,12 @@ def load_world(path: Path) -> WorldState | None:
     if not path.exists():
         return None
     return world_state_from_dict(yaml.safe_load(path.read_text()) or {}, str(path))
+
+
+def open_world_model(sync: WorldSync, initial: WorldState, resume: bool = True) -> tuple[WorldModel, str]:
+    """The world model over `sync`: the one saved at sync.path when there is one and `resume`, else
+    `initial`; its scene objects and locations applied, written back. Returns it and where it came from."""
+    saved = load_world(sync.path) if resume and sync.path is not None else None
+    state, source = (saved, f"resumed from {sync.path}") if saved is not None else (initial, "initial world")
+    sync(WorldState(), state)
+    return WorldModel(state, on_change=sync), source

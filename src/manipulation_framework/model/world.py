@@ -92,6 +92,7 @@ class Slot:
     name: str
     size: int
     location: Location
+    support: str = ""  # the link or scene object objects are released onto (contact allowed while placing)
 
 
 @dataclass(frozen=True)

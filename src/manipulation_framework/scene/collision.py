@@ -157,29 +157,41 @@ def capsule(tree: SphereTree) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _merged_triangles(trees: tuple[SphereTree, ...]) -> np.ndarray:
+    """The triangles of trees that hold some, in one (T, 9) array; cached on its own: the robot's mesh
+    triangles (most of them) are the same whatever objects a scene holds or the robot carries."""
+    out = np.ascontiguousarray(np.concatenate([t.triangles for t in trees]).reshape(-1, 9), dtype=np.float64)
+    out.setflags(write=False)
+    return out
+
+
 @functools.lru_cache(maxsize=64)
 def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
     """All trees' nodes in one set of arrays (child and triangle indices shifted), as the kernel
     reads them; cached, since the robot's trees are the same for every checker of a scene."""
     offsets = np.cumsum([0] + [len(t.radii) for t in trees[:-1]])
+    meshed = tuple(t for t in trees if t.triangles is not None and len(t.triangles))
+    tri_offsets, start = {}, 0
+    for t in meshed:
+        tri_offsets[id(t)] = start
+        start += len(t.triangles)
     no_tri = [np.zeros(len(t.radii), np.int32) for t in trees]
-    triangles = [t.triangles if t.triangles is not None else np.zeros((0, 3, 3)) for t in trees]
-    tri_offsets = np.cumsum([0] + [len(x) for x in triangles[:-1]])
     out = {
         "node_c": np.concatenate([t.centers for t in trees]),
         "node_r": np.concatenate([t.radii for t in trees]),
         "node_l": np.concatenate([np.where(t.left >= 0, t.left + o, -1) for t, o in zip(trees, offsets)]),
         "node_rt": np.concatenate([np.where(t.right >= 0, t.right + o, -1) for t, o in zip(trees, offsets)]),
         "node_tri_start": np.concatenate(
-            [(z if t.tri_start is None else t.tri_start) + o for t, z, o in zip(trees, no_tri, tri_offsets)]
+            [z if t.tri_start is None else t.tri_start + tri_offsets.get(id(t), 0) for t, z in zip(trees, no_tri)]
         ),
         "node_tri_count": np.concatenate([z if t.tri_count is None else t.tri_count for t, z in zip(trees, no_tri)]),
-        "tri": np.concatenate(triangles).reshape(-1, 9),
     }
-    dtypes = {"node_c": np.float64, "node_r": np.float64, "tri": np.float64}
+    dtypes = {"node_c": np.float64, "node_r": np.float64}
     for key, value in out.items():
         out[key] = np.ascontiguousarray(value, dtype=dtypes.get(key, np.int32))
         out[key].setflags(write=False)
+    out["tri"] = _merged_triangles(meshed) if meshed else np.zeros((0, 9))
     return out
 
 

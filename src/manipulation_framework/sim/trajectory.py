@@ -112,7 +112,9 @@ def _segment(a, b) -> _Segment:
     T = t1 - t0
     n = len(q1)
     c = np.zeros((6, n))
-    if v0 is None or v1 is None:  # linear
+    if T <= 1e-9:  # a point at the segment's own start (time_from_start 0): jump to it, as ros_control does
+        c[0] = q1
+    elif v0 is None or v1 is None:  # linear
         c[0], c[1] = q0, (q1 - q0) / T
     elif a0 is None or a1 is None:  # cubic
         c[0], c[1] = q0, v0

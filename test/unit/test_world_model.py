@@ -1,0 +1,151 @@
+"""The world model: one place per object, all-or-nothing changes with their own codes, its YAML form,
+its images in the planning scene and the Locations Manager, and its atomic file."""
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+from manipulation_framework.actions.world_file import world_state_from_dict, world_state_to_dict
+from manipulation_framework.actions.world_model import BoxState, WorldModel
+from manipulation_framework.actions.world_sync import GripperLinks, WorldSync, grasp_name, load_world, slot_name
+from manipulation_framework.locations.manager import LocationsManager
+from manipulation_framework.model.codes import Code, code_for
+from manipulation_framework.model.errors import ConfigError, ManipulationError
+from manipulation_framework.model.geometry import Pose, transform
+from manipulation_framework.model.shapes import Box
+from manipulation_framework.model.world import Location, Slot, WorldObject
+from manipulation_framework.model.yaml_file import read_yaml
+from manipulation_framework.scene.acm import default_allowed
+from manipulation_framework.scene.planning_scene import PlanningScene
+from manipulation_framework.scene.robot_body import RobotBody
+
+MISSION = ROOT / "config" / "missions" / "ur10_mission.yaml"
+
+
+def world():
+    return world_state_from_dict(read_yaml(MISSION)["world"], str(MISSION))
+
+
+def refused(call, code, *words):
+    with pytest.raises(ManipulationError) as info:
+        call()
+    assert code_for(info.value) == code, f"{code_for(info.value).name}: {info.value}"
+    for word in words:
+        assert word.lower() in str(info.value).lower(), str(info.value)
+
+
+def cube(name):
+    return WorldObject(name, "cube", (), ((Box((0.04, 0.04, 0.04)), np.eye(4)),))
+
+
+def test_the_mission_world_loads_with_one_place_per_object():
+    state = world()
+    assert sorted(state.boxes) == ["box_a", "box_b"] and len(state.objects) == 6
+    assert [o.object.name for o in state.in_box("box_a")] == ["bolt_1", "cube_1", "cube_2"]
+    assert state.slots["conveyor"].slot.size < 0 and state.groups["tray"] == ("tray_0", "tray_1", "tray_2")
+    assert all(len(o.object.grasps) == 4 and o.object.shapes for o in state.objects.values())
+    # the form it is saved in reads back to the same world
+    again = world_state_from_dict(world_state_to_dict(state))
+    assert sorted(again.objects) == sorted(state.objects)
+    assert np.allclose(again.objects["cube_1"].pose, state.objects["cube_1"].pose)
+
+
+def test_bad_world_files_name_the_entry():
+    data = read_yaml(MISSION)["world"]
+    bad = dict(data, objects=[{**data["objects"][0], "box": "box_z"}])
+    with pytest.raises(ConfigError, match=r"objects\[0\]\.box: unknown box 'box_z'"):
+        world_state_from_dict(bad)
+    bad = dict(data, objects=[{**data["objects"][0], "slot": "tray_0"}])
+    with pytest.raises(ConfigError, match="one place"):
+        world_state_from_dict(bad)
+    with pytest.raises(ConfigError, match="unknown key"):
+        world_state_from_dict({"bins": []})
+
+
+def test_changes_are_all_or_nothing_with_their_own_codes():
+    model = WorldModel(world())
+    before = model.snapshot()
+    refused(lambda: model.add_objects("box_z", [(cube("c9"), np.eye(4))]), Code.UNKNOWN_BOX, "box_z")
+    refused(lambda: model.add_objects("box_a", [(cube("cube_1"), np.eye(4))]), Code.DUPLICATE_NAME, "cube_1")
+    refused(lambda: model.add_objects("box_a", [(cube("c9"), np.eye(4)), (cube("c9"), np.eye(4))]),
+            Code.DUPLICATE_NAME, "twice")
+    refused(lambda: model.add_objects("box_a", [(WorldObject("flat", "cube"), np.eye(4))]), Code.INVALID_OBJECT,
+            "no shapes")
+    refused(lambda: model.remove_boxes(["box_a"]), Code.BOX_NOT_EMPTY, "cube_1")
+    refused(lambda: model.put("cube_1", "tray_0", np.eye(4)), Code.NOTHING_HELD)
+    refused(lambda: model.remove_object_from_slot("cube_1"), Code.UNKNOWN_SLOT, "not in a slot")
+    assert model.snapshot() is before
+    model.take("cube_1")
+    refused(lambda: model.take("cube_2"), Code.ALREADY_HOLDING, "cube_1")
+    refused(lambda: model.remove_objects(["cube_1"]), Code.OBJECT_ATTACHED, "gripper")
+    model.put("cube_1", "tray_0", transform(None, (0.3, -0.45, 0.82)))
+    state = model.snapshot()
+    assert state.objects["cube_1"].slot == "tray_0" and not state.slots["tray_0"].free
+    model.take("cube_2")
+    refused(lambda: model.put("cube_2", "tray_0", np.eye(4)), Code.FULL, "full")
+    model.put("cube_2", "conveyor", np.eye(4))  # infinite: it leaves the world, counted
+    state = model.snapshot()
+    assert "cube_2" not in state.objects and state.slots["conveyor"].placed == 1 and state.slots["conveyor"].free
+    model.remove_object_from_slot("cube_1")
+    assert state.slots["tray_0"].objects == ("cube_1",) and model.snapshot().slots["tray_0"].free
+
+
+def test_a_failing_on_change_leaves_the_old_state():
+    def broken(old, new):
+        raise OSError("disk full")
+
+    model = WorldModel(world(), broken)
+    before = model.snapshot()
+    with pytest.raises(OSError):
+        model.take("cube_1")
+    assert model.snapshot() is before
+
+
+@pytest.fixture
+def synced(ur10_cell, tmp_path):
+    body = RobotBody(ur10_cell.model)
+    scene = PlanningScene(body, default_allowed(body, ur10_cell.urdf, srdf=ur10_cell.disabled_collisions, samples=300))
+    locations = LocationsManager(scene, ur10_cell.groups)
+    path = tmp_path / "world_model.yaml"
+    sync = WorldSync(scene, locations, GripperLinks(), path)
+    state = world()
+    sync(world_state_from_dict({}), state)
+    return WorldModel(state, sync), scene, locations, path
+
+
+def test_the_world_model_is_mirrored_in_the_scene_the_locations_and_the_file(synced):
+    model, scene, locations, path = synced
+    assert sorted(scene.object_ids()) == sorted(model.snapshot().objects)
+    names = locations.names()
+    assert grasp_name("cube_1", 0) in names and slot_name("tray_0") in names and slot_name("conveyor") in names
+    # taken: attached to the gripper link, its grasps kept where it was taken (the pick leaves along
+    # them), the file says so
+    model.take("cube_1")
+    assert "cube_1" in scene.snapshot().attached and "cube_1" not in scene.object_ids()
+    assert grasp_name("cube_1", 0) in locations.names()
+    assert load_world(path).objects["cube_1"].held
+    model.put("cube_1", "tray_0", transform(None, (0.3, -0.45, 0.822)))
+    assert "cube_1" in scene.object_ids() and not scene.snapshot().attached
+    assert grasp_name("cube_1", 0) not in locations.names()  # placed: no longer picked from a box
+    assert np.allclose(scene.get_object("cube_1").pose[:3, 3], [0.3, -0.45, 0.822])
+    saved = load_world(path)
+    assert saved.objects["cube_1"].slot == "tray_0" and saved.slots["tray_0"].placed == 1
+    # a box with walls appears as a scene object; an unreachable grasp is left out, not an error
+    far = transform(None, (3.0, 0.0, 0.82))
+    model.add_boxes([BoxState("far_box", Location("far_box", "world", Pose((3.0, 0, 0.8))),
+                              ((Box((0.2, 0.2, 0.02)), np.eye(4)),))])
+    far_cube = WorldObject("far_cube", "cube", world().objects["cube_3"].object.grasps,
+                           ((Box((0.04, 0.04, 0.04)), np.eye(4)),))
+    model.add_objects("far_box", [(far_cube, far)])
+    assert "box/far_box" in scene.object_ids() and "far_cube" in scene.object_ids()
+    assert not any(n.startswith("far_cube/") for n in locations.names())
+
+
+def test_a_slot_location_and_group_can_be_added_and_removed(synced):
+    model, scene, locations, _ = synced
+    slot = Slot("shelf_0", 2, Location("shelf_0", "world", Pose((0.35, 0.3, 0.9), (1.0, 0, 0, 0))))
+    model.add_slots_groups({"shelf": [slot]})
+    assert slot_name("shelf_0") in locations.names()
+    refused(lambda: model.add_slots("ghost", [slot]), Code.UNKNOWN_SLOT, "ghost")
+    model.remove_slots_groups(["shelf"])
+    assert slot_name("shelf_0") not in locations.names() and "shelf" not in model.snapshot().groups
