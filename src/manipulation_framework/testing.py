@@ -107,7 +107,9 @@ class SimStack:
         world_model, _ = open_world_model(sync, initial)
         context = ActionContext(config, skills_manager, world_model, locations, scene)
         sim_cell.start()
-        return cls(robot, sim_cell, scene, locations, skills_manager, world_model, ActionManager(context, sequences, python))
+        return cls(
+            robot, sim_cell, scene, locations, skills_manager, world_model, ActionManager(context, sequences, python)
+        )
 
     def close(self) -> None:
         """Stops the simulated cell's thread."""

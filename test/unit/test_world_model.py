@@ -67,10 +67,14 @@ def test_changes_are_all_or_nothing_with_their_own_codes():
     before = model.snapshot()
     refused(lambda: model.add_objects("box_z", [(cube("c9"), np.eye(4))]), Code.UNKNOWN_BOX, "box_z")
     refused(lambda: model.add_objects("box_a", [(cube("cube_1"), np.eye(4))]), Code.DUPLICATE_NAME, "cube_1")
-    refused(lambda: model.add_objects("box_a", [(cube("c9"), np.eye(4)), (cube("c9"), np.eye(4))]),
-            Code.DUPLICATE_NAME, "twice")
-    refused(lambda: model.add_objects("box_a", [(WorldObject("flat", "cube"), np.eye(4))]), Code.INVALID_OBJECT,
-            "no shapes")
+    refused(
+        lambda: model.add_objects("box_a", [(cube("c9"), np.eye(4)), (cube("c9"), np.eye(4))]),
+        Code.DUPLICATE_NAME,
+        "twice",
+    )
+    refused(
+        lambda: model.add_objects("box_a", [(WorldObject("flat", "cube"), np.eye(4))]), Code.INVALID_OBJECT, "no shapes"
+    )
     refused(lambda: model.remove_boxes(["box_a"]), Code.BOX_NOT_EMPTY, "cube_1")
     refused(lambda: model.put("cube_1", "tray_0", np.eye(4)), Code.NOTHING_HELD)
     refused(lambda: model.remove_object_from_slot("cube_1"), Code.UNKNOWN_SLOT, "not in a slot")
@@ -132,10 +136,12 @@ def test_the_world_model_is_mirrored_in_the_scene_the_locations_and_the_file(syn
     assert saved.objects["cube_1"].slot == "tray_0" and saved.slots["tray_0"].placed == 1
     # a box with walls appears as a scene object; an unreachable grasp is left out, not an error
     far = transform(None, (3.0, 0.0, 0.82))
-    model.add_boxes([BoxState("far_box", Location("far_box", "world", Pose((3.0, 0, 0.8))),
-                              ((Box((0.2, 0.2, 0.02)), np.eye(4)),))])
-    far_cube = WorldObject("far_cube", "cube", world().objects["cube_3"].object.grasps,
-                           ((Box((0.04, 0.04, 0.04)), np.eye(4)),))
+    model.add_boxes(
+        [BoxState("far_box", Location("far_box", "world", Pose((3.0, 0, 0.8))), ((Box((0.2, 0.2, 0.02)), np.eye(4)),))]
+    )
+    far_cube = WorldObject(
+        "far_cube", "cube", world().objects["cube_3"].object.grasps, ((Box((0.04, 0.04, 0.04)), np.eye(4)),)
+    )
     model.add_objects("far_box", [(far_cube, far)])
     assert "box/far_box" in scene.object_ids() and "far_cube" in scene.object_ids()
     assert not any(n.startswith("far_cube/") for n in locations.names())

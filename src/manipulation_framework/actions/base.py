@@ -51,7 +51,15 @@ class ActionsConfig:
         """The configuration of a mapping; ConfigError names unknown keys."""
         data = dict(data or {})
         known = {
-            "group", "tool_id", "configurations", "gripper_properties", "links", "home", "support", "custom", "python"
+            "group",
+            "tool_id",
+            "configurations",
+            "gripper_properties",
+            "links",
+            "home",
+            "support",
+            "custom",
+            "python",
         }
         unknown = set(data) - known
         if unknown:
