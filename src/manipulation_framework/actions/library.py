@@ -156,6 +156,7 @@ class Pick(Action):
                     f"the gripper closed on nothing at {shown(chosen)}: {shown(obj)} is not where the world model "
                     "has it (the world model is unchanged)",
                 )
+            ctx.skills.context.sync_scene()  # attached where the robot holds it now
             ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
             self.skill(
                 "returning to the approach",
@@ -259,6 +260,7 @@ class Place(Action):
                 configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
             )
             self.skill("releasing", "gripper", **_gripper(self, p.property_exec_id, "open"))
+            ctx.skills.context.sync_scene()  # released where the robot holds it now
             attached = ctx.scene.snapshot().attached[obj]
             pose = ctx.scene.frame_pose(attached.link) @ attached.object.pose
             ctx.world.put(obj, slot, pose)  # in the slot from now on (counted; an infinite slot lets it go)

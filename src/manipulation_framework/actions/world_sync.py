@@ -1,6 +1,7 @@
 """The world model in the planning scene and the Locations Manager, and on disk.
 
-Objects in boxes and in finite slots are scene objects (id: the object's name) with their shapes;
+Objects in boxes and in single slots are scene objects (id: the object's name) with their shapes
+(objects in a bin, a slot of size > 1, are counted but not obstacles: where they lie is unknown);
 the held object is attached to the gripper's link; boxes' shapes are scene objects `box/<name>`.
 Grasps of the objects in boxes are locations `<object>/grasp<k>` (world frame; unreachable ones
 left out), slots are locations `slot/<name>`. `WorldSync` applies what changed between two world
@@ -83,8 +84,9 @@ def _key(location: Location) -> tuple:
 
 
 def _in_scene(o: ObjectState, state: WorldState) -> bool:
-    """Is the object a world object of the scene (in a box, or in a slot that keeps it)?"""
-    return bool(o.box) or (bool(o.slot) and state.slots[o.slot].slot.size > 0)
+    """Is the object a world object of the scene: in a box, or in a single slot (it stays where it was
+    released)? In a bin (size > 1) it lies somewhere among the others: counted, not an obstacle."""
+    return bool(o.box) or (bool(o.slot) and state.slots[o.slot].slot.size == 1)
 
 
 class WorldSync:
