@@ -25,6 +25,7 @@ add_message_files(FILES
   SlotsGroup.msg
   CollisionObject.msg
   LocationIk.msg
+  ActionOutcome.msg
 )
 
 add_service_files(FILES
@@ -44,10 +45,22 @@ add_service_files(FILES
   Plan.srv
   ToolCommand.srv
   SetFault.srv
+  AddBoxes.srv
+  AddObjects.srv
+  AddSlotsGroups.srv
+  AddSlots.srv
+  RemoveNames.srv
+  ListBoxes.srv
+  ListObjects.srv
+  ListSlotsGroups.srv
 )
 
 add_action_files(FILES
   RunSkill.action
+  PickObjects.action
+  PlaceObjects.action
+  GoTo.action
+  ExecuteAction.action
 )
 
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs actionlib_msgs)

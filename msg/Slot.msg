@@ -2,3 +2,6 @@
 string name
 int32 slot_size
 Location location
+string support                          # the link or scene object objects are released onto
+string[] objects                        # in lists: the objects in it now
+int32 placed                            # in lists: how many were placed in it since the last reset

@@ -7,7 +7,14 @@ from conftest import ROOT
 
 from manipulation_framework.actions.world_file import world_state_from_dict, world_state_to_dict
 from manipulation_framework.actions.world_model import BoxState, WorldModel
-from manipulation_framework.actions.world_sync import GripperLinks, WorldSync, grasp_name, load_world, slot_name
+from manipulation_framework.actions.world_sync import (
+    GripperLinks,
+    WorldSync,
+    grasp_name,
+    load_world,
+    open_world_model,
+    slot_name,
+)
 from manipulation_framework.locations.manager import LocationsManager
 from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import ConfigError, ManipulationError
@@ -127,12 +134,12 @@ def test_the_world_model_is_mirrored_in_the_scene_the_locations_and_the_file(syn
     model.take("cube_1")
     assert "cube_1" in scene.snapshot().attached and "cube_1" not in scene.object_ids()
     assert grasp_name("cube_1", 0) in locations.names()
-    assert load_world(path).objects["cube_1"].held
+    assert load_world(path).state.objects["cube_1"].held
     model.put("cube_1", "tray_0", transform(None, (0.3, -0.45, 0.822)))
     assert "cube_1" in scene.object_ids() and not scene.snapshot().attached
     assert grasp_name("cube_1", 0) not in locations.names()  # placed: no longer picked from a box
     assert np.allclose(scene.get_object("cube_1").pose[:3, 3], [0.3, -0.45, 0.822])
-    saved = load_world(path)
+    saved = load_world(path).state
     assert saved.objects["cube_1"].slot == "tray_0" and saved.slots["tray_0"].placed == 1
     # a box with walls appears as a scene object; an unreachable grasp is left out, not an error
     far = transform(None, (3.0, 0.0, 0.82))
@@ -155,3 +162,34 @@ def test_a_slot_location_and_group_can_be_added_and_removed(synced):
     refused(lambda: model.add_slots("ghost", [slot]), Code.UNKNOWN_SLOT, "ghost")
     model.remove_slots_groups(["shelf"])
     assert slot_name("shelf_0") not in locations.names() and "shelf" not in model.snapshot().groups
+
+
+def test_a_file_of_another_configuration_or_damaged_is_set_aside_and_the_initial_world_used(tmp_path, ur10_cell):
+    body = RobotBody(ur10_cell.model)
+    allowed = default_allowed(body, ur10_cell.urdf, srdf=ur10_cell.disabled_collisions, samples=300)
+    path = tmp_path / "world_model.yaml"
+
+    def opened(fingerprint):
+        scene = PlanningScene(body, allowed)
+        sync = WorldSync(scene, LocationsManager(scene, ur10_cell.groups), GripperLinks(), path)
+        model, source = open_world_model(sync, world(), fingerprint=fingerprint)
+        return sync, model, source
+
+    sync, model, source = opened("a")
+    assert source == "initial world"
+    model.take("cube_1")
+    sync.user = {"locations": [{"name": "extra", "frame": "world", "pose": [0.5, 0, 1, 0, 0, 0, 1]}]}
+    sync.save()
+    # the same configuration: resumed, with the user's additions
+    sync, model, source = opened("a")
+    assert source.startswith("resumed") and model.snapshot().held().object.name == "cube_1"
+    assert sync.user["locations"][0]["name"] == "extra"
+    # another configuration: the configuration wins, the old file is kept beside it
+    sync, model, source = opened("b")
+    assert "configuration changed" in source and model.snapshot().held() is None and not sync.user
+    assert [p.name for p in tmp_path.iterdir() if "old-config" in p.name]
+    # damaged: set aside too
+    path.write_text("boxes: [unclosed")
+    sync, model, source = opened("b")
+    assert "damaged" in source and model.snapshot().objects["cube_1"].box == "box_a"
+    assert [p.name for p in tmp_path.iterdir() if "damaged" in p.name]

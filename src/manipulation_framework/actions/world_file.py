@@ -11,6 +11,7 @@ placed:       {<slot>: <count>}                            # written by the serv
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -18,6 +19,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+import yaml
 
 from ..model.errors import ConfigError, ManipulationError
 from ..model.geometry import Pose, matrix_to_pose
@@ -102,15 +104,11 @@ def _grasps(data: Any, obj: str, where: str) -> tuple[Grasp, ...]:
     return tuple(out)
 
 
-def world_state_from_dict(data: Mapping | None, where: str = "world model") -> WorldState:
-    """A WorldState from its YAML form; ConfigError names the entry and key."""
-    data = dict(data or {})
-    unknown = set(data) - {"boxes", "types", "objects", "slots_groups", "placed"}
-    if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+def boxes_from_list(entries: Any, where: str) -> dict[str, BoxState]:
+    """Boxes of their YAML form (names unique); ConfigError names the entry and key."""
     boxes = {}
-    for i, entry in enumerate(_list(data.get("boxes"), f"{where}.boxes")):
-        at = f"{where}.boxes[{i}]"
+    for i, entry in enumerate(_list(entries, where)):
+        at = f"{where}[{i}]"
         if not isinstance(entry, Mapping) or not entry.get("name"):
             raise ConfigError(f"{at}: a box needs a name")
         name = str(entry["name"])
@@ -125,68 +123,99 @@ def world_state_from_dict(data: Mapping | None, where: str = "world model") -> W
             _shapes(entry.get("shapes"), f"{at}.shapes"),
             str(entry.get("support") or ""),
         )
+    return boxes
+
+
+def slots_groups_from_list(entries: Any, where: str) -> tuple[dict[str, tuple[str, ...]], dict[str, SlotState]]:
+    """Slots groups of their YAML form: the groups' slot names, and the slots (empty)."""
+    groups, slots = {}, {}
+    for i, entry in enumerate(_list(entries, where)):
+        at = f"{where}[{i}]"
+        if not isinstance(entry, Mapping) or not entry.get("name"):
+            raise ConfigError(f"{at}: a slots group needs a name")
+        unknown = set(entry) - {"name", "slots"}
+        if unknown:
+            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
+        group = str(entry["name"])
+        if group in groups:
+            raise ConfigError(f"{at}: slots group {group!r} is declared twice")
+        names = []
+        for slot in slots_from_list(entry.get("slots"), f"{at}.slots"):
+            if slot.name in slots:
+                raise ConfigError(f"{at}.slots: slot {slot.name!r} is declared twice")
+            slots[slot.name] = SlotState(slot, group)
+            names.append(slot.name)
+        groups[group] = tuple(names)
+    return groups, slots
+
+
+def slots_from_list(entries: Any, where: str) -> list[Slot]:
+    """Slots of their YAML form."""
+    out: list[Slot] = []
+    for k, slot in enumerate(_list(entries, where)):
+        at = f"{where}[{k}]"
+        if not isinstance(slot, Mapping) or not slot.get("name") or "size" not in slot:
+            raise ConfigError(f"{at}: a slot needs a name and a size")
+        unknown = set(slot) - {"name", "size", "location", "support"}
+        if unknown:
+            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
+        name = str(slot["name"])
+        try:
+            size = int(slot["size"])
+        except (TypeError, ValueError):
+            raise ConfigError(f"{at}.size: an integer is expected, got {slot['size']!r}") from None
+        if size == 0:
+            raise ConfigError(f"{at}: size must be < 0 (infinite), 1 or more")
+        location = _location(slot.get("location", {}), name, f"{at}.location")
+        out.append(Slot(name, size, location, str(slot.get("support") or "")))
+    return out
+
+
+def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
+    """One object of its YAML form (shapes and grasps its own or its type's), in one place."""
+    if not isinstance(entry, Mapping) or not entry.get("name") or not entry.get("type"):
+        raise ConfigError(f"{where}: an object needs a name and a type")
+    unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "shapes", "grasps"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+    name, kind = str(entry["name"]), str(entry["type"])
+    defaults = types.get(kind) or {}
+    shapes = _shapes(entry.get("shapes", defaults.get("shapes")), f"{where}.shapes")
+    if not shapes:
+        raise ConfigError(f"{where}: an object needs shapes (its own, or its type's)")
+    grasps = _grasps(entry.get("grasps", defaults.get("grasps")), name, f"{where}.grasps")
+    box, slot, held = str(entry.get("box", "")), str(entry.get("slot", "")), bool(entry.get("held", False))
+    if int(bool(box)) + int(bool(slot)) + int(held) != 1:
+        raise ConfigError(f"{where}: an object is in one place: box, slot or held: true")
+    pose = _pose(entry.get("pose", IDENTITY), f"{where}.pose").matrix()
+    pose.setflags(write=False)
+    return ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held)
+
+
+def world_state_from_dict(data: Mapping | None, where: str = "world model") -> WorldState:
+    """A WorldState from its YAML form; ConfigError names the entry and key."""
+    data = dict(data or {})
+    unknown = set(data) - {"boxes", "types", "objects", "slots_groups", "placed"}
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
+    boxes = boxes_from_list(data.get("boxes"), f"{where}.boxes")
     types = data.get("types") or {}
     if not isinstance(types, Mapping):
         raise ConfigError(f"{where}.types: a mapping of type -> {{shapes, grasps}} is expected")
-    groups, slots = {}, {}
-    for i, entry in enumerate(_list(data.get("slots_groups"), f"{where}.slots_groups")):
-        at = f"{where}.slots_groups[{i}]"
-        if not isinstance(entry, Mapping) or not entry.get("name"):
-            raise ConfigError(f"{at}: a slots group needs a name")
-        group = str(entry["name"])
-        names = []
-        for k, slot in enumerate(_list(entry.get("slots"), f"{at}.slots")):
-            sat = f"{at}.slots[{k}]"
-            if not isinstance(slot, Mapping) or not slot.get("name") or "size" not in slot:
-                raise ConfigError(f"{sat}: a slot needs a name and a size")
-            unknown = set(slot) - {"name", "size", "location", "support"}
-            if unknown:
-                raise ConfigError(f"{sat}: unknown key(s) {sorted(unknown)}")
-            sname = str(slot["name"])
-            if sname in slots:
-                raise ConfigError(f"{sat}: slot {sname!r} is declared twice")
-            size = int(slot["size"])
-            if size == 0:
-                raise ConfigError(f"{sat}: size must be < 0 (infinite), 1 or more")
-            slots[sname] = SlotState(
-                Slot(
-                    sname,
-                    size,
-                    _location(slot.get("location", {}), sname, f"{sat}.location"),
-                    str(slot.get("support") or ""),
-                ),
-                group,
-            )
-            names.append(sname)
-        groups[group] = tuple(names)
+    groups, slots = slots_groups_from_list(data.get("slots_groups"), f"{where}.slots_groups")
     objects = {}
     for i, entry in enumerate(_list(data.get("objects"), f"{where}.objects")):
         at = f"{where}.objects[{i}]"
-        if not isinstance(entry, Mapping) or not entry.get("name") or not entry.get("type"):
-            raise ConfigError(f"{at}: an object needs a name and a type")
-        unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "shapes", "grasps"}
-        if unknown:
-            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
-        name, kind = str(entry["name"]), str(entry["type"])
-        if name in objects:
-            raise ConfigError(f"{at}: object {name!r} is declared twice")
-        defaults = types.get(kind) or {}
-        shapes = _shapes(entry.get("shapes", defaults.get("shapes")), f"{at}.shapes")
-        if not shapes:
-            raise ConfigError(f"{at}: an object needs shapes (its own, or its type's)")
-        grasps = _grasps(entry.get("grasps", defaults.get("grasps")), name, f"{at}.grasps")
-        box, slot, held = str(entry.get("box", "")), str(entry.get("slot", "")), bool(entry.get("held", False))
-        if int(bool(box)) + int(bool(slot)) + int(held) != 1:
-            raise ConfigError(f"{at}: an object is in one place: box, slot or held: true")
-        if box and box not in boxes:
-            raise ConfigError(f"{at}.box: unknown box {box!r} (boxes: {sorted(boxes)})")
-        if slot and slot not in slots:
-            raise ConfigError(f"{at}.slot: unknown slot {slot!r}")
-        pose = _pose(entry.get("pose", IDENTITY), f"{at}.pose").matrix()
-        pose.setflags(write=False)
-        objects[name] = ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held)
-        if slot:
-            slots[slot] = replace(slots[slot], objects=(*slots[slot].objects, name))
+        o = object_from_dict(entry, types, at)
+        if o.object.name in objects:
+            raise ConfigError(f"{at}: object {o.object.name!r} is declared twice")
+        if o.box and o.box not in boxes:
+            raise ConfigError(f"{at}.box: unknown box {o.box!r} (boxes: {sorted(boxes)})")
+        if o.slot and o.slot not in slots:
+            raise ConfigError(f"{at}.slot: unknown slot {o.slot!r}")
+        objects[o.object.name] = o
+        if o.slot:
+            slots[o.slot] = replace(slots[o.slot], objects=(*slots[o.slot].objects, o.object.name))
     for sname, count in (data.get("placed") or {}).items():
         if sname not in slots:
             raise ConfigError(f"{where}.placed: unknown slot {sname!r}")
@@ -270,3 +299,9 @@ def world_state_to_dict(state: WorldState) -> dict:
         ],
         "placed": {name: s.placed for name, s in sorted(state.slots.items()) if s.placed},
     }
+
+
+def fingerprint(data: Any) -> str:
+    """A short digest of a configuration (the initial world): a saved world model remembers it."""
+    text = yaml.safe_dump(data, sort_keys=True).encode()
+    return hashlib.sha256(text).hexdigest()[:16]

@@ -283,18 +283,30 @@ class WorldModel:
 
     def remove_object_from_slot(self, name: str) -> WorldState:
         """An object taken out of its slot (by an operator): it leaves the world, the slot has room."""
-        check_name(name, "object name")
+        return self.remove_objects_from_slots([name])
+
+    def remove_objects_from_slots(self, names: Iterable[str]) -> WorldState:
+        """Objects taken out of their slots (by an operator): all or none; the slots have room again."""
+        names = check_names(list(names), "object name")
+        if not names:
+            raise _error(Code.INVALID_REQUEST, "no object names given: nothing removed")
 
         def change(s: WorldState) -> WorldState:
-            state = self._object(s, name)
-            if not state.slot:
-                raise _error(Code.UNKNOWN_SLOT, f"object {shown(name)} is not in a slot (it is in {state.place})")
-            slot = s.slots[state.slot]
-            slots = {**s.slots, state.slot: replace(slot, objects=tuple(o for o in slot.objects if o != name))}
-            objects = {k: v for k, v in s.objects.items() if k != name}
+            slots = dict(s.slots)
+            for name in names:
+                state = self._object(s, name)
+                if not state.slot:
+                    raise _error(Code.UNKNOWN_SLOT, f"object {shown(name)} is not in a slot (it is in {state.place})")
+                slot = slots[state.slot]
+                slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
+            objects = {k: v for k, v in s.objects.items() if k not in names}
             return replace(s, slots=MappingProxyType(slots), objects=MappingProxyType(objects))
 
         return self._commit(change)
+
+    def reset(self, state: WorldState) -> WorldState:
+        """The whole world model replaced by `state` (the configured initial world, for example)."""
+        return self._commit(lambda s: state)
 
     # ---- what actions do ------------------------------------------------------------------
     def take(self, name: str) -> WorldState:

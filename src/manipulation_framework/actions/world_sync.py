@@ -13,6 +13,8 @@ model then keeps its old state).
 from __future__ import annotations
 
 import logging
+import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +23,9 @@ import yaml
 
 from ..locations.manager import LocationsManager
 from ..model.cache import atomic_write
+from ..model.errors import ConfigError
 from ..model.geometry import Pose
+from ..model.names import shown
 from ..model.world import Location
 from ..scene.objects import make_object
 from ..scene.planning_scene import Change, PlanningScene
@@ -90,21 +94,36 @@ def _in_scene(o: ObjectState, state: WorldState) -> bool:
 
 
 class WorldSync:
-    """Keeps the scene, the locations and the file in step with the world model (its on_change)."""
+    """Keeps the scene, the locations and the file in step with the world model (its on_change).
+
+    The file also keeps `user`: what users added to the scene and the Locations Manager outside the
+    world model (the world-YAML form, `locations` and `scene_objects`), written by `save`, and
+    `fingerprint`: of the configuration the world model started from."""
 
     def __init__(
         self, scene: PlanningScene, locations: LocationsManager, links: GripperLinks, path: Path | None = None
     ) -> None:
         self.scene, self.locations, self.links, self.path = scene, locations, links, path
+        self.fingerprint = ""
+        self.user: dict = {}
+        self._state = WorldState()
 
     def __call__(self, old: WorldState, new: WorldState) -> None:
         self.apply(old, new)
+        try:
+            self._write(new)
+        except OSError as exc:
+            self.apply(new, old)  # undo: the world model keeps its old state
+            raise OSError(f"cannot save the world model to {self.path}: {exc}") from exc
+        self._state = new
+
+    def save(self) -> None:
+        """Writes the file again (after `user` changed); raises OSError."""
+        self._write(self._state)
+
+    def _write(self, state: WorldState) -> None:
         if self.path is not None:
-            try:
-                save_world(self.path, new)
-            except OSError as exc:
-                self.apply(new, old)  # undo: the world model keeps its old state
-                raise OSError(f"cannot save the world model to {self.path}: {exc}") from exc
+            save_world(self.path, state, self.fingerprint, self.user)
 
     def apply(self, old: WorldState, new: WorldState) -> None:
         """The scene and locations of `old` turned into those of `new`."""
@@ -161,23 +180,69 @@ class WorldSync:
         return changes
 
 
-def save_world(path: Path, state: WorldState) -> None:
-    """Writes the world model to `path` atomically (a crash leaves the old file or the new one)."""
+def save_world(path: Path, state: WorldState, fingerprint: str = "", user: Mapping | None = None) -> None:
+    """Writes the world model (and what users added) to `path` atomically: a crash leaves the old file or
+    the new one."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, yaml.safe_dump(world_state_to_dict(state), sort_keys=False).encode())
+    document = {"fingerprint": fingerprint, **world_state_to_dict(state), "user": dict(user or {})}
+    atomic_write(path, yaml.safe_dump(document, sort_keys=False).encode())
 
 
-def load_world(path: Path) -> WorldState | None:
-    """The world model saved at `path`, or None when there is none."""
+@dataclass(frozen=True)
+class SavedWorld:
+    """What a world model file holds."""
+
+    state: WorldState
+    fingerprint: str
+    user: Mapping
+
+
+def load_world(path: Path) -> SavedWorld | None:
+    """The world model saved at `path`, or None when there is none; ConfigError when it is damaged."""
     if not path.exists():
         return None
-    return world_state_from_dict(yaml.safe_load(path.read_text()) or {}, str(path))
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not YAML ({shown(str(exc))})") from None
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path}: a mapping is expected")
+    data = dict(data)
+    fingerprint, user = str(data.pop("fingerprint", "")), data.pop("user", None) or {}
+    if not isinstance(user, Mapping):
+        raise ConfigError(f"{path}: user: a mapping is expected")
+    return SavedWorld(world_state_from_dict(data, str(path)), fingerprint, user)
 
 
-def open_world_model(sync: WorldSync, initial: WorldState, resume: bool = True) -> tuple[WorldModel, str]:
-    """The world model over `sync`: the one saved at sync.path when there is one and `resume`, else
-    `initial`; its scene objects and locations applied, written back. Returns it and where it came from."""
-    saved = load_world(sync.path) if resume and sync.path is not None else None
-    state, source = (saved, f"resumed from {sync.path}") if saved is not None else (initial, "initial world")
+def _set_aside(path: Path, why: str) -> Path:
+    aside = path.with_name(f"{path.name}.{time.strftime('%Y%m%d-%H%M%S')}.{why}")
+    path.replace(aside)
+    return aside
+
+
+def open_world_model(
+    sync: WorldSync, initial: WorldState, resume: bool = True, fingerprint: str = ""
+) -> tuple[WorldModel, str]:
+    """The world model over `sync`: the one saved at sync.path when there is one, `resume` is set and it
+    started from the same configuration (`fingerprint`), else `initial` (a file that is damaged or of
+    another configuration is set aside, never deleted); its scene objects and locations applied, written
+    back; `sync.user` holds the user's additions saved with it. Returns it and where it came from."""
+    saved, source = None, "initial world"
+    if resume and sync.path is not None:
+        try:
+            saved = load_world(sync.path)
+        except ConfigError as exc:
+            source = f"initial world ({sync.path} is damaged, set aside as {_set_aside(sync.path, 'damaged')}: {exc})"
+        if saved is not None and fingerprint and saved.fingerprint != fingerprint:
+            aside = _set_aside(sync.path, "old-config")
+            source = f"initial world (the configuration changed since {sync.path} was written: set aside as {aside})"
+            saved = None
+    state = initial
+    if saved is not None:
+        state, source = saved.state, f"resumed from {sync.path}"
+        sync.user = dict(saved.user)
+    sync.fingerprint = fingerprint
+    if source != f"resumed from {sync.path}" and source != "initial world":
+        log.warning("world model: %s", source)
     sync(WorldState(), state)
     return WorldModel(state, on_change=sync), source

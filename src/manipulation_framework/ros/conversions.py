@@ -42,7 +42,7 @@ def pose_from_pose_msg(msg: PoseMsg, frame: str = "") -> Pose:
     return Pose((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), frame)
 
 
-def _identity_if_unset(msg: PoseMsg) -> PoseMsg:
+def identity_if_unset(msg: PoseMsg) -> PoseMsg:
     """An all-zero relative pose (a message left at its defaults) means 'no offset'."""
     o = msg.orientation
     if (o.x, o.y, o.z, o.w) == (0.0, 0.0, 0.0, 0.0) and (msg.position.x, msg.position.y, msg.position.z) == (0, 0, 0):
@@ -58,8 +58,8 @@ def location_from_msg(msg) -> Location:
         msg.name,
         msg.frame,
         pose_from_pose_msg(msg.pose),
-        pose_from_pose_msg(_identity_if_unset(msg.approach_pose)),
-        pose_from_pose_msg(_identity_if_unset(msg.leave_pose)),
+        pose_from_pose_msg(identity_if_unset(msg.approach_pose)),
+        pose_from_pose_msg(identity_if_unset(msg.leave_pose)),
     )
 
 

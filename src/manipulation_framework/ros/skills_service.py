@@ -3,8 +3,6 @@ robot (control_msgs actions, controller and configuration managers, a tool servi
 
 from __future__ import annotations
 
-import threading
-
 import actionlib
 import rospy
 import yaml
@@ -18,6 +16,7 @@ from ..skills.context import SkillContext, SkillsConfig
 from ..skills.manager import SkillsManager
 from .controller_clients import ConfigurationClient, ControllerManagerClient
 from .execution_clients import RosConfigurationSwitcher, RosGripperDriver, RosToolDriver, RosTrajectoryExecutor
+from .handlers import cancel_on_preempt, finish, yaml_mapping
 
 
 def skills_manager(config: SkillsConfig, locations: LocationsManager, joint_states, params: dict) -> SkillsManager:
@@ -59,17 +58,11 @@ class SkillsService:
 
     def execute(self, goal) -> None:
         """Runs the goal's skill; succeeded, preempted or aborted with the outcome in the result."""
-        cancel = threading.Event()
-        watcher = threading.Thread(target=self._watch, args=(cancel,), daemon=True)
-        watcher.start()
         result = RunSkillResult()
-        try:
+        with cancel_on_preempt(self.server) as cancel:
             self.server.publish_feedback(RunSkillFeedback(skill=goal.skill, state="running"))
-            try:
-                params = yaml.safe_load(goal.parameters) if goal.parameters.strip() else {}
-            except yaml.YAMLError as exc:
-                params = exc
-            if not isinstance(params, dict):
+            params = yaml_mapping(goal.parameters)
+            if params is None:
                 result.code = ErrorCodes(int(Code.INVALID_REQUEST))
                 result.message = f"run_skill: parameters must be a YAML mapping, got {goal.parameters[:80]!r}"
                 result.status = SkillStatus.FAILED.value
@@ -84,19 +77,6 @@ class SkillsService:
             result.planning_time = outcome.planning_time
             result.configuration = outcome.configuration
             result.data = yaml.safe_dump(_data(dict(outcome.data)), default_flow_style=True).strip()
-            if outcome:
-                self.server.set_succeeded(result, outcome.message)
-            elif outcome.status is SkillStatus.PREEMPTED:
-                self.server.set_preempted(result, outcome.message)
-            else:
-                self.server.set_aborted(result, outcome.message)
+            finish(self.server, outcome.status.value, result, outcome.message)
+            if not outcome and outcome.status is not SkillStatus.PREEMPTED:
                 rospy.logwarn("run_skill %s: %s", goal.skill, outcome.message)
-        finally:
-            cancel.set()  # ends the watcher (the skill has ended)
-
-    def _watch(self, cancel: threading.Event) -> None:
-        while not cancel.is_set():
-            if self.server.is_preempt_requested() or rospy.is_shutdown():
-                cancel.set()
-                return
-            cancel.wait(0.005)

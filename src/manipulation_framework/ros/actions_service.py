@@ -1,0 +1,255 @@
+"""The Action Manager on ROS: the pick, place, go_to and execute_action servers of one move group
+(`~<group>/...`), and the world model's services (`~add_boxes`, `~list_objects`, ...)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+
+import actionlib
+import rospy
+from std_srvs.srv import Trigger, TriggerResponse
+
+from manipulation_framework.msg import (
+    ActionOutcome,
+    ErrorCodes,
+    ExecuteActionAction,
+    ExecuteActionFeedback,
+    ExecuteActionResult,
+    GoToAction,
+    GoToFeedback,
+    GoToResult,
+    PickObjectsAction,
+    PickObjectsFeedback,
+    PickObjectsResult,
+    PlaceObjectsAction,
+    PlaceObjectsFeedback,
+    PlaceObjectsResult,
+)
+from manipulation_framework.srv import (
+    AddBoxes,
+    AddBoxesResponse,
+    AddObjects,
+    AddObjectsResponse,
+    AddSlots,
+    AddSlotsGroups,
+    AddSlotsGroupsResponse,
+    AddSlotsResponse,
+    ListBoxes,
+    ListBoxesResponse,
+    ListObjects,
+    ListObjectsResponse,
+    ListSlotsGroups,
+    ListSlotsGroupsResponse,
+    RemoveNames,
+    RemoveNamesResponse,
+)
+
+from ..actions.base import ActionResult
+from ..actions.manager import ActionManager
+from ..actions.world_file import boxes_from_list, object_from_dict, slots_from_list, slots_groups_from_list
+from ..actions.world_model import WorldModel, WorldState
+from ..model.codes import Code
+from ..model.errors import ManipulationError
+from ..model.names import listed, shown
+from .handlers import cancel_on_preempt, finish, guarded, respond, yaml_mapping
+from .world_conversions import Frames, box_entry, box_msg, object_entry, object_msg, slot_entry, slots_group_msgs
+
+# action name -> (action type, feedback, result); pick, place and go_to goals carry the action's parameters
+SERVERS = {
+    "pick": (PickObjectsAction, PickObjectsFeedback, PickObjectsResult),
+    "place": (PlaceObjectsAction, PlaceObjectsFeedback, PlaceObjectsResult),
+    "go_to": (GoToAction, GoToFeedback, GoToResult),
+    "execute_action": (ExecuteActionAction, ExecuteActionFeedback, ExecuteActionResult),
+}
+
+
+def outcome_msg(result: ActionResult) -> ActionOutcome:
+    """The ActionOutcome message of an ActionResult."""
+    return ActionOutcome(
+        code=ErrorCodes(int(result.code)),
+        message=result.message,
+        status=result.status.value,
+        object=result.object,
+        object_type=result.object_type,
+        box=result.box,
+        grasp=result.grasp,
+        slot=result.slot,
+        location=result.location,
+        planning_time=result.planning_time,
+        expected_duration=result.expected_duration,
+        execution_time=result.actual_duration,
+        path_length=result.path_length,
+        cost=result.cost,
+        skills=[o.skill for o in result.skills],
+    )
+
+
+def goal_params(goal) -> dict:
+    """A typed goal's fields as the action's parameters (lists as lists)."""
+    return {
+        name: list(v) if isinstance(v, list | tuple) else v for name in goal.__slots__ for v in [getattr(goal, name)]
+    }
+
+
+class ActionsService:
+    """One robot's actions and world model on ROS; one goal runs at a time (the Action Manager's lock)."""
+
+    def __init__(
+        self,
+        manager: ActionManager,
+        initial: WorldState,
+        types: Mapping,
+        frames: Frames,
+        frame: str,
+    ) -> None:
+        self.manager = manager
+        self.world: WorldModel = manager.context.world
+        self.initial, self.types, self.frames, self.frame = initial, dict(types), frames, frame
+        group = manager.context.config.group
+        self.servers = {}
+        for name, (kind, _, _) in SERVERS.items():
+            holder: list = []  # the server, for its own execute callback
+            server = actionlib.SimpleActionServer(
+                f"~{group}/{name}", kind, lambda goal, h=holder, n=name: self._execute(n, h[0], goal), auto_start=False
+            )
+            holder.append(server)
+            self.servers[name] = server
+            server.start()
+        services = [
+            ("add_boxes", AddBoxes, self.add_boxes),
+            ("remove_boxes", RemoveNames, self._remove("box", self.world.remove_boxes)),
+            ("list_boxes", ListBoxes, self.list_boxes),
+            ("reset_boxes", Trigger, self._reset("every box emptied", self.world.reset_boxes)),
+            ("add_objects", AddObjects, self.add_objects),
+            ("remove_objects", RemoveNames, self._remove("object", self.world.remove_objects)),
+            ("list_objects", ListObjects, self.list_objects),
+            ("add_slots_groups", AddSlotsGroups, self.add_slots_groups),
+            ("remove_slots_groups", RemoveNames, self._remove("slots group", self.world.remove_slots_groups)),
+            ("list_slots_groups", ListSlotsGroups, self.list_slots_groups),
+            ("add_slots", AddSlots, self.add_slots),
+            ("remove_slots", RemoveNames, self._remove("slot", self.world.remove_slots)),
+            ("reset_slots", Trigger, self._reset("every slot emptied", self.world.reset_slots)),
+            (
+                "remove_object_from_slot",
+                RemoveNames,
+                self._remove("object taken from its slot", self.world.remove_objects_from_slots),
+            ),
+            (
+                "reset_world_model",
+                Trigger,
+                self._reset("the configured initial world model restored", lambda: self.world.reset(self.initial)),
+            ),
+        ]
+        self._services = [
+            rospy.Service("~" + name, kind, guarded(name, handler, kind._response_class))
+            for name, kind, handler in services
+        ]
+
+    # ---- actions ---------------------------------------------------------------------------
+    def _execute(self, name: str, server, goal) -> None:
+        """One goal: the action run to its one result (preempt cancels it), feedback per phase."""
+        _, feedback_type, result_type = SERVERS[name]
+        with cancel_on_preempt(server) as cancel:
+            if name == "execute_action":
+                action, params = goal.name, yaml_mapping(goal.parameters)
+            else:
+                action, params = name, goal_params(goal)
+            if params is None:
+                message = (
+                    f"execute_action {shown(goal.name)}: parameters must be a YAML mapping, "
+                    f"got {shown(goal.parameters)}"
+                )
+                outcome = ActionOutcome(code=ErrorCodes(int(Code.INVALID_REQUEST)), message=message, status="failed")
+                server.set_aborted(result_type(outcome), message)
+                return
+            result = self.manager.run(
+                action, params, cancel, lambda phase: server.publish_feedback(feedback_type(action, phase))
+            )
+            if not result and result.code is not Code.PREEMPTED:
+                rospy.logwarn("%s: %s", action, result.message)
+            finish(server, result.status.value, result_type(outcome_msg(result)), result.message)
+
+    # ---- world model -----------------------------------------------------------------------
+    def _remove(self, what: str, remove: Callable[[list[str]], WorldState]) -> Callable:
+        def handler(req) -> RemoveNamesResponse:
+            def run() -> str:
+                remove(list(req.names))
+                return f"{what}: {listed(req.names)}"
+
+            return respond(RemoveNamesResponse(), run)
+
+        return handler
+
+    def _reset(self, message: str, reset: Callable[[], WorldState]) -> Callable:
+        def handler(req) -> TriggerResponse:
+            try:
+                reset()
+            except ManipulationError as exc:
+                return TriggerResponse(False, str(exc))
+            return TriggerResponse(True, message)
+
+        return handler
+
+    def add_boxes(self, req) -> AddBoxesResponse:
+        """All boxes or none (empty; objects come with add_objects)."""
+
+        def run() -> str:
+            entries = [box_entry(b, f"boxes[{i}] ({shown(b.name)})") for i, b in enumerate(req.boxes)]
+            boxes = boxes_from_list(entries, "boxes")
+            self.world.add_boxes(boxes.values())
+            return f"added {len(boxes)} box(es): {listed(boxes)}"
+
+        return respond(AddBoxesResponse(), run)
+
+    def add_objects(self, req) -> AddObjectsResponse:
+        """All objects into the box, or none; shapes and grasps left empty come from their type."""
+
+        def run() -> str:
+            states = []
+            for i, o in enumerate(req.objects):
+                where = f"objects[{i}] ({shown(o.name)})"
+                states.append(object_from_dict(object_entry(o, req.box_name, self.frames, where), self.types, where))
+            self.world.add_objects(req.box_name, [(s.object, s.pose) for s in states])
+            return (
+                f"added {len(states)} object(s) to box {shown(req.box_name)}: {listed(s.object.name for s in states)}"
+            )
+
+        return respond(AddObjectsResponse(), run)
+
+    def add_slots_groups(self, req) -> AddSlotsGroupsResponse:
+        """All groups with their slots, or none."""
+
+        def run() -> str:
+            entries = [
+                {"name": g.name, "slots": [slot_entry(s, f"groups[{i}].slots[{k}]") for k, s in enumerate(g.slots)]}
+                for i, g in enumerate(req.groups)
+            ]
+            groups, slots = slots_groups_from_list(entries, "groups")
+            self.world.add_slots_groups({g: [slots[s].slot for s in names] for g, names in groups.items()})
+            return f"added {len(groups)} slots group(s): {listed(groups)}"
+
+        return respond(AddSlotsGroupsResponse(), run)
+
+    def add_slots(self, req) -> AddSlotsResponse:
+        """All slots into the group, or none."""
+
+        def run() -> str:
+            slots = slots_from_list([slot_entry(s, f"slots[{i}]") for i, s in enumerate(req.slots)], "slots")
+            self.world.add_slots(req.group_name, slots)
+            return f"added {len(slots)} slot(s) to {shown(req.group_name)}: {listed(s.name for s in slots)}"
+
+        return respond(AddSlotsResponse(), run)
+
+    def list_boxes(self, req) -> ListBoxesResponse:
+        """Every box with the objects in it now."""
+        state = self.world.snapshot()
+        return ListBoxesResponse([box_msg(b, state, self.frame) for _, b in sorted(state.boxes.items())])
+
+    def list_objects(self, req) -> ListObjectsResponse:
+        """Every object of the world model and where it is (its `place`)."""
+        state = self.world.snapshot()
+        return ListObjectsResponse([object_msg(o, self.frame) for _, o in sorted(state.objects.items())])
+
+    def list_slots_groups(self, req) -> ListSlotsGroupsResponse:
+        """Every slots group, its slots and what they hold."""
+        return ListSlotsGroupsResponse(slots_group_msgs(self.world.snapshot()))
