@@ -76,6 +76,7 @@ catkin_install_python(PROGRAMS
   scripts/sim_cell
   scripts/configuration_manager
   scripts/skills_demo
+  scripts/run_mission
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

@@ -5,6 +5,9 @@
   <arg name="world" default="$(find manipulation_framework)/config/worlds/empty.yaml"
        doc="locations and scene objects loaded at start"/>
   <arg name="skills" default="" doc="skills YAML (config/skills/*.yaml): serve ~run_skill on the robot (empty: plan only)"/>
+  <arg name="actions" default="" doc="actions YAML (config/actions/*.yaml): serve pick, place, go_to, execute_action and the world model (needs skills)"/>
+  <arg name="mission" default="" doc="mission YAML (config/missions/*.yaml): its world section is the initial world model"/>
+  <arg name="world_model_file" default="" doc="where the world model and what users added are kept across restarts (empty: not kept)"/>
   <arg name="rviz" default="false"
        doc="open RViz with config/planning_server.rviz (Debian package rviz, in config/apt-packages.txt: make setup installs it)"/>
   <!-- The composed cell URDF, set before any node starts (as xacro would): robot_state_publisher
@@ -18,6 +21,10 @@
     <param name="cell_file" value="$(arg cell)"/>
     <param name="world_file" value="$(arg world)"/>
     <rosparam if="$(eval skills != '')" command="load" file="$(arg skills)"/>
+    <rosparam if="$(eval actions != '')" command="load" file="$(arg actions)"/>
+    <rosparam if="$(eval mission != '')" command="load" file="$(arg mission)" ns="mission"/>
+    <param name="mission_file" value="$(arg mission)"/>
+    <param name="world_model_file" value="$(arg world_model_file)"/>
   </node>
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">
     <param name="publish_frequency" value="50"/>

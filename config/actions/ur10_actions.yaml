@@ -14,7 +14,7 @@ actions:
   custom:
     screw:                             # the first paper's screw example
       description: approach, compliant configuration, screwdriver on, press down, off, leave
-      parameters: {location: null, property: M4, depth: 0.02}
+      parameters: {location: required, property: M4, depth: 0.02}
       steps:
         - {phase: going to the approach, skill: move_to, params: {location: $location, phase: approach}}
         - {phase: switching to compliant, skill: start_configuration, params: {name: compliant}}

@@ -3,7 +3,7 @@
 actions:
   custom:
     screw:
-      parameters: {location: null, property: M4, depth: 0.02}   # null: required
+      parameters: {location: required, property: M4, depth: 0.02}   # required: no default
       steps:
         - {phase: approaching, skill: move_to, params: {location: $location, phase: approach}}
         - {phase: screwing, skill: tool, params: {tool_id: screwdriver, action: start, property_id: $property}}
@@ -39,12 +39,15 @@ class Step:
     params: Mapping[str, Any]
 
 
+REQUIRED = "required"  # a parameter without default (a string: the ROS parameter server has no null)
+
+
 @dataclass(frozen=True)
 class SequenceSpec:
     """A custom action declared in YAML."""
 
     name: str
-    parameters: Mapping[str, Any]  # name -> default (None: required)
+    parameters: Mapping[str, Any]  # name -> default (REQUIRED: none)
     steps: tuple[Step, ...]
 
 
@@ -80,7 +83,7 @@ def parse_sequences(data: Mapping[str, Any] | None, where: str = "actions.custom
         unknown = set(spec) - {"parameters", "steps", "description"}
         if unknown:
             raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
-        parameters = dict(spec.get("parameters") or {})
+        parameters = {k: REQUIRED if v is None else v for k, v in dict(spec.get("parameters") or {}).items()}
         steps = []
         for i, step in enumerate(spec.get("steps") or []):
             sat = f"{at}.steps[{i}]"
@@ -137,7 +140,7 @@ class SequenceAction(Action):
                 f"(parameters: {listed(sorted(spec.parameters))})",
             )
         self.values = {**spec.parameters, **values}
-        missing = sorted(k for k, v in self.values.items() if v is None)
+        missing = sorted(k for k, v in self.values.items() if v is None or v == REQUIRED)
         if missing:
             raise WorldModelError(Code.INVALID_REQUEST, f"action {shown(spec.name)} needs {listed(missing)}")
 

@@ -48,6 +48,17 @@ def location_from_dict(data: Mapping, where: str) -> Location:
     )
 
 
+def location_dict(location: Location) -> dict:
+    """The YAML form of a location (location_from_dict reads it back)."""
+    return {
+        "name": location.name,
+        "frame": location.frame,
+        "pose": location.pose.to_list(),
+        "approach": location.approach.to_list(),
+        "leave": location.leave.to_list(),
+    }
+
+
 def world_from_dict(
     data: Mapping | None, base_dir: Path | None = None
 ) -> tuple[list[Location], list[tuple[CollisionObject, str]]]:

@@ -39,6 +39,10 @@ class Pose:
             raise InvalidPoseError(f"pose list needs 7 values [x, y, z, qx, qy, qz, qw], got {len(values)}")
         return cls(tuple(values[:3]), tuple(values[3:]), frame)
 
+    def to_list(self) -> list[float]:
+        """[x, y, z, qx, qy, qz, qw] (from_list reads it back)."""
+        return [float(v) for v in (*self.position, *self.orientation)]
+
 
 @dataclass(frozen=True)
 class Transform:

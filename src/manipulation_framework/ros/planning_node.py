@@ -4,7 +4,11 @@ Parameters (private): `cell`, `move_groups` (the cell YAML), `planning` (Plannin
 keys), `world` (locations and scene objects to load at start, see locations/world_yaml.py),
 `tf_timeout` (s), `acm_samples`, `padding` (m), `skills` (config/skills/*.yaml: when set, the
 `~run_skill` action runs skills on the robot through `robot_interfaces`: {controller_manager,
-configuration_manager, tool_service, action_timeout}), and `cell_file`, `world_file` (the YAML files
+configuration_manager, tool_service, action_timeout}), `actions` (config/actions/*.yaml: the
+pick, place, go_to and execute_action servers at `~<group>/...` and the world model's services),
+`world_model` (the initial world model; else the `world` section of `mission`, a mission file),
+`world_model_file` (where the world model and what users added are kept and resumed from), and
+`cell_file`, `world_file` (the YAML files
 those came from, set by the launch file: named in the start-up log, relative paths resolved
 from their folders).
 """
@@ -17,15 +21,20 @@ from pathlib import Path
 
 import rospy
 
+from ..actions.base import ActionContext
+from ..actions.manager import ActionManager, load_actions
+from ..actions.world_file import fingerprint, world_state_from_dict
+from ..actions.world_sync import WorldSync, open_world_model
 from ..locations.manager import LocationsManager
 from ..locations.world_yaml import world_from_dict
-from ..model.errors import ManipulationError
+from ..model.errors import ConfigError, ManipulationError
 from ..planning.compiled_planners import prepare_native
 from ..planning.params import PlanningParams
 from ..scene.acm import default_allowed
 from ..scene.planning_scene import PlanningScene
 from ..scene.robot_body import RobotBody
 from ..skills.context import SkillsConfig
+from .actions_service import ActionsService
 from .logging_bridge import forward_core_logging
 from .params import cell_summary, robot_from_params
 from .planning_service import PlanningService
@@ -60,7 +69,52 @@ def build(namespace: str = "~") -> PlanningService:
         rospy.loginfo(
             "planning_server: skills %s on group %s", ", ".join(service.skills.manager.skills()), config.group
         )
+    actions = rospy.get_param(namespace + "actions", None)
+    if actions is not None:
+        service.actions = actions_service(service, actions, world, namespace)
     return service
+
+
+def actions_service(service: PlanningService, actions: dict, world: object, namespace: str) -> ActionsService:
+    """The Action Manager and the world model on ROS (`~actions`, `~world_model` or `~mission/world`,
+    `~world_model_file`); what users added before a restart is restored."""
+    if service.skills is None:
+        raise ConfigError(f"{rospy.resolve_name(namespace + 'actions')} needs the skills (set {namespace}skills)")
+    config, sequences, python = load_actions(actions, rospy.resolve_name(namespace + "actions"))
+    key = "world_model" if rospy.has_param(namespace + "world_model") else "mission/world"
+    initial_doc = rospy.get_param(namespace + key, None)
+    initial = world_state_from_dict(initial_doc, rospy.resolve_name(namespace + key))
+    path = rospy.get_param(namespace + "world_model_file", "")
+    manager = service.manager
+    sync = WorldSync(service.scene, manager, config.links, Path(path).expanduser() if path else None)
+    model, source = open_world_model(
+        sync, initial, fingerprint=fingerprint({"world_model": initial_doc, "world": world})
+    )
+    if sync.user:
+        rospy.loginfo("planning_server: %s", service.restore(sync.user))
+
+    def persist(user: dict) -> None:
+        sync.user = user
+        sync.save()
+
+    service.persist = persist
+    context = ActionContext(config, service.skills.manager, model, manager, service.scene)
+    types = (initial_doc or {}).get("types") or {}
+    actions_ = ActionsService(
+        ActionManager(context, sequences, python), initial, types, service.frames.in_planning_frame, service.scene.frame
+    )
+    state = model.snapshot()
+    rospy.loginfo(
+        "planning_server: actions %s on group %s; world model %s (%d boxes, %d objects, %d slots)%s",
+        ", ".join(actions_.manager.actions()),
+        config.group,
+        source,
+        len(state.boxes),
+        len(state.objects),
+        len(state.slots),
+        f", kept in {path}" if path else " (not kept: ~world_model_file is not set)",
+    )
+    return actions_
 
 
 def world_summary(world: object, locations: int, objects: int, namespace: str, world_file: str) -> str:

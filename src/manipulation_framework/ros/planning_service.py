@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import rospy
@@ -42,6 +43,7 @@ from manipulation_framework.srv import (
 )
 
 from ..locations.manager import LocationPlan, LocationsManager
+from ..locations.world_yaml import location_dict, world_from_dict
 from ..model.codes import Code
 from ..model.errors import InvalidPoseError, ShuttingDownError, TransformError
 from ..model.geometry import pose_to_matrix
@@ -163,6 +165,10 @@ class PlanningService:
         self.frames = TfFrames(self.scene, tf_timeout)
         manager.transforms = self.frames
         self.markers = SceneMarkers(manager)
+        self.skills = None  # SkillsService, when ~skills is set
+        self.actions = None  # ActionsService, when ~actions is set
+        self.user: dict[str, dict] = {}  # what users added through the services, by kind and name
+        self.persist: Callable[[dict], None] | None = None  # keeps `user` (the world model file's writer)
         self._stopping = threading.Event()
         rospy.on_shutdown(self._stopping.set)
         self.joint_states = JointStateMonitor(self.scene)
@@ -192,6 +198,39 @@ class PlanningService:
         self.markers.publish()
         return message
 
+    # ---- what users added, kept across restarts (in the world model file, when there is one) ----
+    def _keep(self, kind: str, entries: dict | None = None, gone: list[str] | None = None) -> None:
+        """Records user additions (`entries` by name) or removals under `kind` (locations or
+        scene_objects) and hands the whole record to `persist`."""
+        self.user.setdefault(kind, {}).update(entries or {})
+        for name in gone or []:
+            self.user[kind].pop(name, None)
+        if self.persist is not None:
+            try:
+                self.persist({k: list(v.values()) for k, v in self.user.items() if v})
+            except OSError as exc:
+                rospy.logerr("cannot keep what was added (it holds until a restart): %s", exc)
+
+    def restore(self, user: dict) -> str:
+        """Adds back what users had added before a restart (the world-YAML form); says what."""
+        locations, objects = world_from_dict(user)
+        for obj, frame in objects:
+            self.scene.add_object(obj, frame)
+        if locations:
+            self.manager.add_locations(locations)
+        self.user = {
+            "locations": {loc.name: location_dict(loc) for loc in locations},
+            "scene_objects": {obj.id: self._object_dict(obj) for obj, _ in objects},
+        }
+        self.markers.publish()
+        return f"{len(locations)} location(s) and {len(objects)} scene object(s) added by users restored"
+
+    def _object_dict(self, obj) -> dict:
+        return {
+            **collision_object_dict(collision_object_msg(obj, self.scene.frame)),
+            "header": {"frame_id": self.scene.frame},
+        }
+
     # ---- locations -------------------------------------------------------------------------
     def add_locations(self, req) -> AddLocationsResponse:
         """All or none of the locations, solved for the groups asked for."""
@@ -201,6 +240,7 @@ class PlanningService:
             locations = [location_from_msg(m) for m in req.locations]
             names = self.manager.add_locations(locations, list(req.groups) or None)
             response.added = names
+            self._keep("locations", {loc.name: location_dict(loc) for loc in locations})
             return self._changed(f"added {len(names)} location(s): {listed(names)}")
 
         return respond(response, run)
@@ -211,6 +251,7 @@ class PlanningService:
 
         def run() -> str:
             self.manager.remove_locations(list(req.names))
+            self._keep("locations", gone=list(req.names))
             return self._changed(f"removed {len(req.names)} location(s): {listed(req.names)}")
 
         return respond(response, run)
@@ -253,6 +294,7 @@ class PlanningService:
                 obj = collision_object_from_msg(collision_object_dict(msg), f"objects[{i}] ({shown(msg.id)})")
                 objects.append(obj.moved(self._frame(msg.frame_id) @ obj.pose))
             self.scene.add_objects(objects)
+            self._keep("scene_objects", {o.id: self._object_dict(o) for o in objects})
             return self._changed(f"added {len(objects)} object(s): {listed(o.id for o in objects)}")
 
         return respond(response, run)
@@ -263,6 +305,7 @@ class PlanningService:
 
         def run() -> str:
             self.scene.remove_objects(list(req.ids))
+            self._keep("scene_objects", gone=list(req.ids))
             return self._changed(f"removed {len(req.ids)} object(s): {listed(req.ids)}")
 
         return respond(response, run)
