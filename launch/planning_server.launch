@@ -8,13 +8,15 @@
   <arg name="actions" default="" doc="actions YAML (config/actions/*.yaml): serve pick, place, go_to, execute_action and the world model (needs skills)"/>
   <arg name="mission" default="" doc="mission YAML (config/missions/*.yaml): its world section is the initial world model"/>
   <arg name="world_model_file" default="" doc="where the world model and what users added are kept across restarts (empty: not kept)"/>
+  <arg name="respawn" default="false" doc="restart the node when it dies (else it is required: the launch ends with it)"/>
   <arg name="rviz" default="false"
        doc="open RViz with config/planning_server.rviz (Debian package rviz, in config/apt-packages.txt: make setup installs it)"/>
   <!-- The composed cell URDF, set before any node starts (as xacro would): robot_state_publisher
        reads it once at start. planning_server composes the same text and sets it again. -->
   <param name="robot_description" command="rosrun manipulation_framework cell_urdf '$(arg cell)'"/>
   <!-- clear_params: nothing an earlier launch left under /planning_server/ is reused -->
-  <node name="planning_server" pkg="manipulation_framework" type="planning_server" output="screen" required="true"
+  <node name="planning_server" pkg="manipulation_framework" type="planning_server" output="screen"
+        required="$(eval not respawn)" respawn="$(arg respawn)"
         clear_params="true">
     <rosparam command="load" file="$(arg cell)"/>
     <rosparam command="load" file="$(arg world)" ns="world"/>

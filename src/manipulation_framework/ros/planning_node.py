@@ -98,6 +98,7 @@ def actions_service(service: PlanningService, actions: dict, world: object, name
         sync.save()
 
     service.persist = persist
+    warm_up(manager)  # before the servers start: a first goal does not wait for it
     context = ActionContext(config, service.skills.manager, model, manager, service.scene)
     types = (initial_doc or {}).get("types") or {}
     actions_ = ActionsService(
@@ -126,6 +127,14 @@ def world_summary(world: object, locations: int, objects: int, namespace: str, w
     return f"world from {source}: {locations} locations, {objects} objects"
 
 
+def warm_up(manager: LocationsManager) -> float:
+    """Builds (or loads) every group's collision checker for the current scene; returns the seconds."""
+    t0 = time.perf_counter()
+    for name in sorted(manager.groups):
+        manager.context(name).checker()  # pair tables built (or loaded) now: the first plan does not wait
+    return time.perf_counter() - t0
+
+
 def main() -> int:
     """Run until shutdown; exit 1 with a clear message on an invalid configuration."""
     rospy.init_node("planning_server")
@@ -137,16 +146,14 @@ def main() -> int:
         rospy.logfatal("planning_server: invalid configuration: %s", exc)
         return 1
     manager = service.manager
-    t0 = time.perf_counter()
-    for name in sorted(manager.groups):
-        manager.context(name).checker()  # pair tables built (or loaded) now: the first plan does not wait
+    warmed = warm_up(manager)
     rospy.loginfo(
         "planning_server ready: groups %s, %d locations, %d objects; %s; collision checkers warmed up in %.1f s",
         sorted(manager.groups),
         len(manager.names()),
         len(service.scene.object_ids()),
         engine.message,
-        time.perf_counter() - t0,
+        warmed,
     )
     rospy.spin()
     return 0

@@ -43,6 +43,7 @@ from controller_manager_msgs.srv import (
     UnloadControllerResponse,
 )
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
 from manipulation_framework.srv import SetFault, SetFaultResponse, ToolCommand, ToolCommandResponse
@@ -109,6 +110,7 @@ class SimCellNode:
             (cm + "list_controller_types", ListControllerTypes, self.list_types),
             ("~tool_command", ToolCommand, self.tool_command),
             ("~set_fault", SetFault, self.set_fault),
+            ("~reset_world", Trigger, self.reset_world),
         ]
         self._services = [rospy.Service(n, k, guarded(n, h, k._response_class)) for n, k, h in services]
         self._servers = []
@@ -173,6 +175,13 @@ class SimCellNode:
             return SetFaultResponse(False, str(exc))
         rospy.logwarn("fault injected: %s %s %g", req.target, req.kind, req.value)
         return SetFaultResponse(True, f"{req.kind} on {req.target!r}")
+
+    def reset_world(self, req) -> TriggerResponse:
+        """Every simulated object back where it started (an operator refilling the cell)."""
+        self.cell.world.reset()
+        self.publish_world()
+        rospy.loginfo("simulated world reset: %d objects where they started", len(self.cell.world.objects()))
+        return TriggerResponse(True, f"{len(self.cell.world.objects())} objects where they started")
 
     # ---- action servers ---------------------------------------------------------------------
     def _on_goal(self, name: str, gh) -> None:

@@ -72,6 +72,13 @@ class SimWorld:
             if obj.name in self._objects:
                 raise ConfigError(f"simulated world: object {obj.name!r} is declared twice")
             self._objects[obj.name] = obj
+        self._initial = dict(self._objects)
+
+    def reset(self) -> None:
+        """Every object back where the world started (an operator refilling the cell); nothing held."""
+        with self._lock:
+            self._objects = dict(self._initial)
+            self._held_offset = None
 
     @classmethod
     def from_dict(cls, data: Mapping | None, where: str = "sim world") -> SimWorld:
