@@ -274,7 +274,7 @@ class ActionsTest(unittest.TestCase):
         self.assertEqual(self.places(), before)  # killed mid-place: the bolt is still held, the cube in the tray
         self.assert_consistent()
         self.assertIn("user_spot", [loc.name for loc in self.list_locations().locations])
-        self.assertIn("user_post", self.list_collision().world_ids)
+        self.assertIn("user_post", self.list_collision().ids)
         self.assertTrue(self.run_action("place", slots_group_names=["conveyor"]))  # the job goes on
         self.assert_consistent()
 

@@ -193,3 +193,23 @@ def test_a_file_of_another_configuration_or_damaged_is_set_aside_and_the_initial
     sync, model, source = opened("b")
     assert "damaged" in source and model.snapshot().objects["cube_1"].box == "box_a"
     assert [p.name for p in tmp_path.iterdir() if "damaged" in p.name]
+
+
+def test_a_held_object_is_restored_where_the_gripper_holds_it_whatever_the_robot_state(tmp_path, ur10_cell):
+    body = RobotBody(ur10_cell.model)
+    allowed = default_allowed(body, ur10_cell.urdf, srdf=ur10_cell.disabled_collisions, samples=300)
+    path = tmp_path / "world_model.yaml"
+
+    def opened(joints):
+        scene = PlanningScene(body, allowed)
+        scene.set_robot_state(joints)
+        sync = WorldSync(scene, LocationsManager(scene, ur10_cell.groups), GripperLinks(), path)
+        return scene, open_world_model(sync, world())[0]
+
+    scene, model = opened({"shoulder_pan_joint": 0.3, "wrist_3_joint": 0.2})
+    model.take("cube_1")
+    held_at = scene.snapshot().attached["cube_1"].object.pose  # link -> object
+    # restarted with the robot elsewhere (the node has no /joint_states yet): the same grip
+    scene, model = opened({"shoulder_pan_joint": -1.0})
+    assert model.snapshot().held().object.name == "cube_1"
+    assert np.allclose(scene.snapshot().attached["cube_1"].object.pose, held_at, atol=1e-9)

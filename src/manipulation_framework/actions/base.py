@@ -45,6 +45,7 @@ class ActionsConfig:
     links: GripperLinks = field(default_factory=GripperLinks)
     home: tuple[float, ...] | None = None  # joints of the home configuration (go_to "home")
     support: str = ""  # what objects rest on where a box or slot names nothing (a link or scene object)
+    grasp_selection: str = "best"  # pick: "best" (cheapest plan over all grasps) or "first" (first that plans)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None, where: str = "actions") -> ActionsConfig:
@@ -58,6 +59,7 @@ class ActionsConfig:
             "links",
             "home",
             "support",
+            "grasp_selection",
             "custom",
             "python",
         }
@@ -76,6 +78,9 @@ class ActionsConfig:
             if not isinstance(value, Mapping) or value.get("action") not in ("open", "close"):
                 raise ConfigError(f"{where}.gripper_properties.{pid}: a mapping with action open or close")
         home = data.get("home")
+        selection = str(data.get("grasp_selection", "best"))
+        if selection not in ("best", "first"):
+            raise ConfigError(f"{where}.grasp_selection: {selection!r} (best or first)")
         return cls(
             str(data.get("group", "manipulator")),
             str(data.get("tool_id", "gripper")),
@@ -84,6 +89,7 @@ class ActionsConfig:
             gripper_links,
             None if home is None else tuple(float(v) for v in home),
             str(data.get("support") or ""),
+            selection,
         )
 
 
@@ -123,7 +129,7 @@ class ActionResult:
         return self.status is SkillStatus.SUCCEEDED
 
 
-class _Stop(Exception):
+class SkillFailed(Exception):
     """A skill of the action did not succeed (its outcome carries why)."""
 
     def __init__(self, phase: str, outcome: SkillOutcome) -> None:
@@ -162,7 +168,7 @@ class Action(abc.ABC):
         outcome = self.context.skills.run(name, params, self.cancel)
         self.outcomes.append(outcome)
         if not outcome:
-            raise _Stop(phase, outcome)
+            raise SkillFailed(phase, outcome)
         return outcome
 
     def run(self, cancel: threading.Event | None = None, feedback: Callable[[str], None] | None = None) -> ActionResult:
@@ -177,7 +183,7 @@ class Action(abc.ABC):
             status, code = SkillStatus.SUCCEEDED, Code.SUCCESS
         except _Canceled:
             status, code, message = SkillStatus.PREEMPTED, Code.PREEMPTED, f"canceled while {self.phase or 'starting'}"
-        except _Stop as stop:
+        except SkillFailed as stop:
             o = stop.outcome
             status = SkillStatus.PREEMPTED if o.status is SkillStatus.PREEMPTED else SkillStatus.FAILED
             code, message = o.code, f"{stop.phase}: {o.message}"

@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 from ..model.codes import Code
 from ..model.errors import WorldModelError
 from ..model.names import check_names, listed, shown
-from ..skills.base import SkillStatus
-from .base import ACTIONS, Action
+from ..skills.base import SkillOutcome, SkillStatus
+from .base import ACTIONS, Action, SkillFailed
 from .world_sync import grasp_name, slot_name
 
 
@@ -125,12 +125,8 @@ class Pick(Action):
         p, ctx = self.params, self.context
         grasps = self.candidates()
         self.skill("opening the gripper", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
-        approach = self.skill(
-            "going to the approach",
-            "move_to",
-            location=grasps,
-            phase="approach",
-            configuration=_configuration(self, p.approach_loc_ctrl_id, "approach"),
+        approach = SELECTIONS[ctx.config.grasp_selection](
+            self, grasps, _configuration(self, p.approach_loc_ctrl_id, "approach")
         )
         chosen, k = approach.data["location"], approach.data["solution"]
         obj = chosen.rsplit("/grasp", 1)[0]
@@ -176,6 +172,29 @@ class Pick(Action):
             held = self.context.world.snapshot().held()
             if held is None:  # not taken: open again, so the next pick starts open
                 self.context.skills.run("gripper", {"action": "open"})
+
+
+def _best_grasp(action: Action, grasps: list[str], configuration: str | None) -> SkillOutcome:
+    """To the approach of the cheapest of all grasps (the Locations Manager plans to all at once)."""
+    return action.skill(
+        "going to the approach", "move_to", location=grasps, phase="approach", configuration=configuration
+    )
+
+
+def _first_grasp(action: Action, grasps: list[str], configuration: str | None) -> SkillOutcome:
+    """To the approach of the first grasp, in order, that a plan reaches (the common baseline)."""
+    for i, name in enumerate(grasps):
+        try:
+            return action.skill(
+                "going to the approach", "move_to", location=[name], phase="approach", configuration=configuration
+            )
+        except SkillFailed as failed:
+            if failed.outcome.planned_duration > 0 or i == len(grasps) - 1:  # it moved, or none is left
+                raise
+    raise AssertionError("unreachable: grasps is not empty")
+
+
+SELECTIONS = {"best": _best_grasp, "first": _first_grasp}  # ActionsConfig.grasp_selection
 
 
 @ACTIONS.register("place")

@@ -3,6 +3,7 @@
 boxes:        [{name, location: {frame, pose, approach, leave}, shapes: [...], support: <link or object>}]
 types:        {<type>: {shapes: [...], grasps: [...]}}     # defaults for the objects of a type
 objects:      [{name, type, box | slot | held: true, pose: [x, y, z, qx, qy, qz, qw] (world),
+                grip: [7] (held: gripper link -> object, written by the server),
                 shapes: [{box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}],   # object frame
                 grasps: [{tool, pose: [7], approach: [7], leave: [7]}]}]               # object frame
 slots_groups: [{name, slots: [{name, size, location: {frame, pose, approach, leave}, support}]}]
@@ -175,7 +176,7 @@ def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
     """One object of its YAML form (shapes and grasps its own or its type's), in one place."""
     if not isinstance(entry, Mapping) or not entry.get("name") or not entry.get("type"):
         raise ConfigError(f"{where}: an object needs a name and a type")
-    unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "shapes", "grasps"}
+    unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "grip", "shapes", "grasps"}
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
     name, kind = str(entry["name"]), str(entry["type"])
@@ -189,7 +190,13 @@ def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
         raise ConfigError(f"{where}: an object is in one place: box, slot or held: true")
     pose = _pose(entry.get("pose", IDENTITY), f"{where}.pose").matrix()
     pose.setflags(write=False)
-    return ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held)
+    grip = None
+    if "grip" in entry:
+        if not held:
+            raise ConfigError(f"{where}.grip: only a held object has a grip")
+        grip = _pose(entry["grip"], f"{where}.grip").matrix()
+        grip.setflags(write=False)
+    return ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held, grip)
 
 
 def world_state_from_dict(data: Mapping | None, where: str = "world model") -> WorldState:
@@ -270,6 +277,8 @@ def world_state_to_dict(state: WorldState) -> dict:
         entry = {"name": name, "type": o.object.type}
         entry.update({"box": o.box} if o.box else {"slot": o.slot} if o.slot else {"held": True})
         entry["pose"] = _pose_list(o.pose)
+        if o.held and o.grip is not None:
+            entry["grip"] = _pose_list(o.grip)
         entry["shapes"] = _shape_dicts(o.object.shapes)
         entry["grasps"] = [
             {"tool": g.tool_name, **{k: v for k, v in _location_dict(g.location).items() if k != "frame"}}

@@ -33,6 +33,7 @@ class ObjectState:
     box: str = ""
     slot: str = ""
     held: bool = False
+    grip: np.ndarray | None = None  # held: gripper link -> object, as attached (kept for a restart)
 
     @property
     def place(self) -> str:

@@ -15,8 +15,9 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import yaml
@@ -122,8 +123,15 @@ class WorldSync:
         self._write(self._state)
 
     def _write(self, state: WorldState) -> None:
-        if self.path is not None:
-            save_world(self.path, state, self.fingerprint, self.user)
+        if self.path is None:
+            return
+        held = state.held()
+        if held is not None and held.grip is None:  # where the gripper holds it, for a restart
+            attached = self.scene.snapshot().attached.get(held.object.name)
+            if attached is not None:
+                objects = {**state.objects, held.object.name: replace(held, grip=attached.object.pose)}
+                state = replace(state, objects=MappingProxyType(objects))
+        save_world(self.path, state, self.fingerprint, self.user)
 
     def apply(self, old: WorldState, new: WorldState) -> None:
         """The scene and locations of `old` turned into those of `new`."""
@@ -172,7 +180,9 @@ class WorldSync:
             elif was_world and not is_world:
                 changes.append(scene.removing([name]))
             elif not was_world and not was_held and (is_world or is_held):
-                changes.append(scene.adding([make_object(name, list(b.object.shapes), b.pose)]))
+                # restored in the gripper: where the gripper holds it now, whatever the robot's state
+                pose = b.pose if not is_held or b.grip is None else scene.frame_pose(self.links.link) @ b.grip
+                changes.append(scene.adding([make_object(name, list(b.object.shapes), pose)]))
                 if is_held:
                     changes.append(scene.attaching(name, self.links.link, self.links.touch))
             elif was_world and is_world and not np.allclose(a.pose, b.pose):
