@@ -76,7 +76,8 @@ def worlds(objects: int, grasp_count: int) -> tuple[dict, dict]:
     """The world model (boxes, types, objects, slots) and the simulated world holding the same objects."""
     mission = read_yaml(CONFIG / "missions" / "ur10_mission.yaml")["world"]
     sim = read_yaml(CONFIG / "sim" / "ur10_world.yaml")
-    spots = [(x, y) for y in (0.34, 0.46, -0.34, -0.46) for x in (0.40, 0.50, 0.60, 0.70, 0.80)]
+    # 13 cm x 15 cm apart: the open fingers (14 cm) clear the neighbours at every yaw
+    spots = [(x, y) for y in (0.30, 0.45, -0.30, -0.45) for x in (0.36, 0.49, 0.62, 0.75, 0.88)]
     if objects > len(spots):
         raise SystemExit(f"at most {len(spots)} objects")
     entries, sim_objects = [], [o for o in sim["objects"] if o["name"] == "crate"]
