@@ -85,6 +85,7 @@ bench: setup $(STAMPS)/bench-deps
 	$(RUN) python bench/locations_bench.py
 	$(RUN) python bench/execution_bench.py
 	$(RUN) python bench/concurrent_plans.py
+	$(RUN) python bench/pick_bench.py
 
 lint: setup
 	$(RUN) ruff check src scripts bench test tools

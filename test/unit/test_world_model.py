@@ -164,52 +164,52 @@ def test_a_slot_location_and_group_can_be_added_and_removed(synced):
     assert slot_name("shelf_0") not in locations.names() and "shelf" not in model.snapshot().groups
 
 
-def test_a_file_of_another_configuration_or_damaged_is_set_aside_and_the_initial_world_used(tmp_path, ur10_cell):
+@pytest.fixture
+def reopen(ur10_cell, tmp_path):
+    """Opens the world model of tmp_path/world_model.yaml on a new scene, as a restarted node does."""
     body = RobotBody(ur10_cell.model)
     allowed = default_allowed(body, ur10_cell.urdf, srdf=ur10_cell.disabled_collisions, samples=300)
     path = tmp_path / "world_model.yaml"
 
-    def opened(fingerprint):
+    def opened(fingerprint="", joints=None):
         scene = PlanningScene(body, allowed)
+        if joints:
+            scene.set_robot_state(joints)
         sync = WorldSync(scene, LocationsManager(scene, ur10_cell.groups), GripperLinks(), path)
         model, source = open_world_model(sync, world(), fingerprint=fingerprint)
-        return sync, model, source
+        return scene, sync, model, source
 
-    sync, model, source = opened("a")
+    return opened, path
+
+
+def test_a_file_of_another_configuration_or_damaged_is_set_aside_and_the_initial_world_used(reopen, tmp_path):
+    opened, path = reopen
+    _, sync, model, source = opened("a")
     assert source == "initial world"
     model.take("cube_1")
     sync.user = {"locations": [{"name": "extra", "frame": "world", "pose": [0.5, 0, 1, 0, 0, 0, 1]}]}
     sync.save()
     # the same configuration: resumed, with the user's additions
-    sync, model, source = opened("a")
+    _, sync, model, source = opened("a")
     assert source.startswith("resumed") and model.snapshot().held().object.name == "cube_1"
     assert sync.user["locations"][0]["name"] == "extra"
     # another configuration: the configuration wins, the old file is kept beside it
-    sync, model, source = opened("b")
+    _, sync, model, source = opened("b")
     assert "configuration changed" in source and model.snapshot().held() is None and not sync.user
     assert [p.name for p in tmp_path.iterdir() if "old-config" in p.name]
     # damaged: set aside too
     path.write_text("boxes: [unclosed")
-    sync, model, source = opened("b")
+    _, sync, model, source = opened("b")
     assert "damaged" in source and model.snapshot().objects["cube_1"].box == "box_a"
     assert [p.name for p in tmp_path.iterdir() if "damaged" in p.name]
 
 
-def test_a_held_object_is_restored_where_the_gripper_holds_it_whatever_the_robot_state(tmp_path, ur10_cell):
-    body = RobotBody(ur10_cell.model)
-    allowed = default_allowed(body, ur10_cell.urdf, srdf=ur10_cell.disabled_collisions, samples=300)
-    path = tmp_path / "world_model.yaml"
-
-    def opened(joints):
-        scene = PlanningScene(body, allowed)
-        scene.set_robot_state(joints)
-        sync = WorldSync(scene, LocationsManager(scene, ur10_cell.groups), GripperLinks(), path)
-        return scene, open_world_model(sync, world())[0]
-
-    scene, model = opened({"shoulder_pan_joint": 0.3, "wrist_3_joint": 0.2})
+def test_a_held_object_is_restored_where_the_gripper_holds_it_whatever_the_robot_state(reopen):
+    opened, _ = reopen
+    scene, _, model, _ = opened(joints={"shoulder_pan_joint": 0.3, "wrist_3_joint": 0.2})
     model.take("cube_1")
     held_at = scene.snapshot().attached["cube_1"].object.pose  # link -> object
     # restarted with the robot elsewhere (the node has no /joint_states yet): the same grip
-    scene, model = opened({"shoulder_pan_joint": -1.0})
+    scene, _, model, _ = opened(joints={"shoulder_pan_joint": -1.0})
     assert model.snapshot().held().object.name == "cube_1"
     assert np.allclose(scene.snapshot().attached["cube_1"].object.pose, held_at, atol=1e-9)
