@@ -15,8 +15,10 @@ from manipulation_framework.actions.world_model import BoxState
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
+from manipulation_framework.model.shapes import Box
 from manipulation_framework.model.world import Location, WorldObject
 from manipulation_framework.model.yaml_file import read_yaml
+from manipulation_framework.scene.objects import make_object
 from manipulation_framework.skills.base import SkillStatus
 from manipulation_framework.testing import SimStack
 
@@ -230,6 +232,27 @@ def test_a_grasp_that_closes_on_nothing_is_GRASP_FAILED_and_nothing_is_taken(sta
     )  # open again (70 mm a finger)
     assert [o.skill for o in result.skills][-2:] == ["gripper", "move_to"]  # opened, backed out
     assert arm_speed(stack) < 0.01
+
+
+def test_a_grasp_whose_straight_line_in_is_blocked_gives_way_to_the_next_one(ur10_cell, tmp_path):
+    actions = {**read_yaml(ACTIONS)["actions"], "grasp_selection": "first"}  # grasp 0 is tried first
+    stack = make_stack(ur10_cell, tmp_path, actions=actions)
+    try:
+        # two posts beside cube_1 along x: the fingers of grasp 0 (closing along x) come down on them,
+        # those of grasp 1 (turned 90 degrees) clear them; the approaches above are free
+        posts = [
+            make_object(f"post_{i}", [(Box((0.01, 0.01, 0.06)), np.eye(4))], transform(None, (x, 0.36, 0.83)))
+            for i, x in enumerate((0.425, 0.575))
+        ]
+        stack.scene.add_objects(posts)
+        picked = stack.actions.run("pick", {"object_names": ["cube_1"]})
+        assert picked, picked.message
+        assert picked.grasp == "cube_1/grasp1", picked.grasp
+        lines = [o for o in picked.skills if o.skill == "move_to" and not o]
+        assert len(lines) == 1 and "cube_1/grasp0" in lines[0].message  # grasp 0's line, refused, not moved
+        assert stack.world.snapshot().held().object.name == "cube_1"
+    finally:
+        stack.close()
 
 
 def test_the_mission_world_survives_a_restart_with_the_object_in_the_gripper(ur10_cell, tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -12,6 +13,8 @@ from ..model.names import check_names, listed, shown
 from ..skills.base import SkillOutcome, SkillStatus
 from .base import ACTIONS, Action, SkillFailed
 from .world_sync import grasp_name, slot_name
+
+log = logging.getLogger(__name__)
 
 
 def _configuration(action: Action, given: str, phase: str) -> str | None:
@@ -125,44 +128,59 @@ class Pick(Action):
         p, ctx = self.params, self.context
         grasps = self.candidates()
         self.skill("opening the gripper", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
-        approach = SELECTIONS[ctx.config.grasp_selection](
-            self, grasps, _configuration(self, p.approach_loc_ctrl_id, "approach")
-        )
-        chosen, k = approach.data["location"], approach.data["solution"]
-        obj = chosen.rsplit("/grasp", 1)[0]
-        state = ctx.world.snapshot().objects[obj]
-        self.fields.update(object=obj, object_type=state.object.type, box=state.box, grasp=chosen)
-        support = ctx.world.snapshot().boxes[state.box].support
-        with _allowed(self, _contact_pairs(self, obj, support)):  # the fingers close around it; it rests on its support
-            self.skill(
-                "approaching the grasp",
-                "move_to",
-                location=chosen,
-                phase="pose",
-                cartesian=True,
-                solution=k,
-                configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
+        tried: list[str] = []  # grasps whose straight line in failed
+        while True:
+            approach = SELECTIONS[ctx.config.grasp_selection](
+                self, [g for g in grasps if g not in tried], _configuration(self, p.approach_loc_ctrl_id, "approach")
             )
-            closed = self.skill("grasping", "gripper", **_gripper(self, p.property_exec_id, "close"))
-            if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
-                self.skill("opening after a missed grasp", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
-                self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
-                raise WorldModelError(
-                    Code.GRASP_FAILED,
-                    f"the gripper closed on nothing at {shown(chosen)}: {shown(obj)} is not where the world model "
-                    "has it (the world model is unchanged)",
+            chosen, k = approach.data["location"], approach.data["solution"]
+            obj = chosen.rsplit("/grasp", 1)[0]
+            state = ctx.world.snapshot().objects[obj]
+            self.fields.update(object=obj, object_type=state.object.type, box=state.box, grasp=chosen)
+            support = ctx.world.snapshot().boxes[state.box].support
+            # the fingers close around it; it rests on its support
+            with _allowed(self, _contact_pairs(self, obj, support)):
+                try:
+                    self.skill(
+                        "approaching the grasp",
+                        "move_to",
+                        location=chosen,
+                        phase="pose",
+                        cartesian=True,
+                        solution=k,
+                        configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
+                    )
+                except SkillFailed as failed:  # no straight line in from this approach: the next best grasp
+                    tried.append(chosen)
+                    if failed.outcome.planned_duration > 0 or len(tried) >= min(GRASPS_TRIED, len(grasps)):
+                        raise
+                    log.info(
+                        "pick: no straight line into %s (%s); trying the next grasp", chosen, failed.outcome.message
+                    )
+                    continue
+                closed = self.skill("grasping", "gripper", **_gripper(self, p.property_exec_id, "close"))
+                if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
+                    self.skill(
+                        "opening after a missed grasp", "gripper", **_gripper(self, p.property_pre_exec_id, "open")
+                    )
+                    self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
+                    raise WorldModelError(
+                        Code.GRASP_FAILED,
+                        f"the gripper closed on nothing at {shown(chosen)}: {shown(obj)} is not where the world model "
+                        "has it (the world model is unchanged)",
+                    )
+                ctx.skills.context.sync_scene()  # attached where the robot holds it now
+                ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
+                self.skill(
+                    "returning to the approach",
+                    "move_to",
+                    location=chosen,
+                    phase="leave",
+                    cartesian=True,
+                    solution=k,
+                    configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
                 )
-            ctx.skills.context.sync_scene()  # attached where the robot holds it now
-            ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
-            self.skill(
-                "returning to the approach",
-                "move_to",
-                location=chosen,
-                phase="leave",
-                cartesian=True,
-                solution=k,
-                configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
-            )
+            break
         if p.property_post_exec_id:
             self.skill("after the pick", "gripper", **_gripper(self, p.property_post_exec_id, ""))
         return f"picked {obj!r} from box {self.fields['box']!r} at {chosen!r}"
@@ -172,6 +190,9 @@ class Pick(Action):
             held = self.context.world.snapshot().held()
             if held is None:  # not taken: open again, so the next pick starts open
                 self.context.skills.run("gripper", {"action": "open"})
+
+
+GRASPS_TRIED = 3  # grasps a pick tries when the straight line into the chosen one fails
 
 
 def _best_grasp(action: Action, grasps: list[str], configuration: str | None) -> SkillOutcome:
