@@ -48,12 +48,19 @@ TYPED = {
 }
 
 
+def _code(value: int) -> Code:
+    try:
+        return Code(value)
+    except ValueError:  # a code of a newer server
+        return Code.FAILURE
+
+
 def result_of(name: str, outcome) -> ActionResult:
     """The core ActionResult of an ActionOutcome message."""
     return ActionResult(
         name,
         SkillStatus(outcome.status or "failed"),
-        Code(outcome.code.val) if outcome.code.val in Code._value2member_map_ else Code.FAILURE,
+        _code(outcome.code.val),
         outcome.message,
         object=outcome.object,
         object_type=outcome.object_type,
