@@ -7,7 +7,7 @@
   <arg name="mission" default="$(find manipulation_framework)/config/missions/ur10_mission.yaml"/>
   <arg name="world_model_file" default="" doc="keep the world model there across restarts (empty: not kept)"/>
   <arg name="run_mission" default="true" doc="run the mission, then shut down (false: serve only)"/>
-  <arg name="out" default="$(env PWD)/demo_output" doc="where run_mission writes report.json and mission.png"/>
+  <arg name="out" default="$(optenv PWD /tmp)/demo_output" doc="where run_mission writes report.json and mission.png"/>
   <include file="$(find manipulation_framework)/launch/sim_cell.launch">
     <arg name="cell" value="$(arg cell)"/>
   </include>

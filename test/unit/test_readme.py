@@ -69,3 +69,10 @@ def test_readme_skills_example_runs_on_the_simulated_cell():
         ["SUCCESS", "tool"],
     ], proc.stdout
     assert float(lines[2].split()[3]) > 2.0  # the compliant configuration moves slowly
+
+
+def test_readme_actions_example_runs_in_process():
+    lines = _run_block(4)
+    assert lines[0].startswith("SUCCESS bolt_") and "/grasp" in lines[0]
+    assert lines[1] == "SUCCESS conveyor 1"
+    assert lines[2].startswith("screw:") and lines[3] == "NOTHING_HELD"
