@@ -166,10 +166,13 @@ def _merged_triangles(trees: tuple[SphereTree, ...]) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=4)
 def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
     """All trees' nodes in one set of arrays (child and triangle indices shifted), as the kernel
-    reads them; cached, since the robot's trees are the same for every checker of a scene."""
+    reads them; cached, since the robot's trees are the same for every checker of a scene. Only a
+    few: an entry holds every robot node (3.4 MB for the UR10 cell) and a merge costs about 1 ms,
+    while every object attached with a new grip makes a new tuple (64 entries grew a pick/place
+    soak by 100 MB)."""
     offsets = np.cumsum([0] + [len(t.radii) for t in trees[:-1]])
     meshed = tuple(t for t in trees if t.triangles is not None and len(t.triangles))
     tri_offsets, start = {}, 0
