@@ -16,7 +16,7 @@ from manipulation_framework.msg import Slot as SlotMsg
 from manipulation_framework.msg import SlotsGroup as SlotsGroupMsg
 
 from ..actions.world_model import BoxState, ObjectState, SlotState, WorldState
-from ..model.errors import ConfigError
+from ..model.errors import ConfigError, InvalidPoseError
 from ..model.geometry import matrix_to_pose
 from ..model.shapes import Box, Cylinder, Sphere
 from ..model.world import Location
@@ -25,10 +25,17 @@ from .conversions import identity_if_unset, location_msg, pose_from_pose_msg, po
 Frames = Callable[[str], np.ndarray]  # planning frame <- frame (TfFrames.in_planning_frame)
 
 
+def _matrix(msg: PoseMsg, where: str) -> np.ndarray:
+    """The 4x4 of a Pose, checked (the error names `where`)."""
+    try:
+        return pose_from_pose_msg(msg).matrix()
+    except InvalidPoseError as exc:  # a zero or non-finite quaternion, a non-finite position
+        raise InvalidPoseError(f"{where}: {exc}") from None
+
+
 def _seven(msg: PoseMsg, where: str) -> list[float]:
-    """[x, y, z, qx, qy, qz, qw] of a Pose (its quaternion checked)."""
-    matrix = pose_from_pose_msg(msg).matrix()  # InvalidPoseError names a zero or non-finite quaternion
-    position, quat = matrix_to_pose(matrix)
+    """[x, y, z, qx, qy, qz, qw] of a Pose (checked)."""
+    position, quat = matrix_to_pose(_matrix(msg, where))
     return [float(v) for v in (*position, *quat)]
 
 
@@ -77,7 +84,7 @@ def box_entry(msg: BoxMsg, where: str) -> dict:
 def object_entry(msg: ObjectMsg, box: str, frames: Frames, where: str) -> dict:
     """The YAML form of an Object message put into `box` (pose to the planning frame; shapes and grasps
     left out when empty, so that its type's apply)."""
-    pose = frames(msg.frame_id) @ pose_from_pose_msg(msg.pose).matrix()
+    pose = frames(msg.frame_id) @ _matrix(msg.pose, f"{where}.pose")
     entry: dict = {"name": msg.name, "type": msg.type, "box": box, "pose": _seven(pose_msg_from_matrix(pose), where)}
     if msg.primitives:
         entry["shapes"] = _shapes(msg.primitives, msg.primitive_poses, where)
