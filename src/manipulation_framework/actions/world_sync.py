@@ -237,22 +237,23 @@ def open_world_model(
     started from the same configuration (`fingerprint`), else `initial` (a file that is damaged or of
     another configuration is set aside, never deleted); its scene objects and locations applied, written
     back; `sync.user` holds the user's additions saved with it. Returns it and where it came from."""
-    saved, source = None, "initial world"
+    saved, source, aside = None, "initial world", ""
     if resume and sync.path is not None:
         try:
             saved = load_world(sync.path)
         except ConfigError as exc:
-            source = f"initial world ({sync.path} is damaged, set aside as {_set_aside(sync.path, 'damaged')}: {exc})"
+            aside = f"{sync.path} is damaged, set aside as {_set_aside(sync.path, 'damaged')}: {exc}"
         if saved is not None and fingerprint and saved.fingerprint != fingerprint:
-            aside = _set_aside(sync.path, "old-config")
-            source = f"initial world (the configuration changed since {sync.path} was written: set aside as {aside})"
+            aside = f"the configuration changed since {sync.path} was written: set aside as "
+            aside += str(_set_aside(sync.path, "old-config"))
             saved = None
     state = initial
     if saved is not None:
         state, source = saved.state, f"resumed from {sync.path}"
         sync.user = dict(saved.user)
-    sync.fingerprint = fingerprint
-    if source != f"resumed from {sync.path}" and source != "initial world":
+    elif aside:
+        source = f"initial world ({aside})"
         log.warning("world model: %s", source)
+    sync.fingerprint = fingerprint
     sync(WorldState(), state)
     return WorldModel(state, on_change=sync), source
