@@ -45,7 +45,7 @@ from manipulation_framework.srv import (
 from ..locations.manager import LocationPlan, LocationsManager
 from ..locations.world_yaml import location_dict, world_from_dict
 from ..model.codes import Code
-from ..model.errors import InvalidPoseError, ShuttingDownError, TransformError
+from ..model.errors import InvalidPoseError, ManipulationError, ShuttingDownError, TransformError
 from ..model.geometry import pose_to_matrix
 from ..model.names import frame_name, listed, shown
 from ..model.world import Phase
@@ -212,18 +212,30 @@ class PlanningService:
                 rospy.logerr("cannot keep what was added (it holds until a restart): %s", exc)
 
     def restore(self, user: dict) -> str:
-        """Adds back what users had added before a restart (the world-YAML form); says what."""
+        """Adds back what users had added before a restart (the world-YAML form); says what. An entry
+        that no longer fits (a name now taken, out of reach) is logged and kept in the record."""
         locations, objects = world_from_dict(user)
+        restored = 0
         for obj, frame in objects:
-            self.scene.add_object(obj, frame)
-        if locations:
-            self.manager.add_locations(locations)
+            try:
+                self.scene.add_object(obj, frame)
+                restored += 1
+            except ManipulationError as exc:
+                rospy.logerr("user object %s not restored: %s", obj.id, exc)
+        try:
+            stored = self.manager.add_locations(locations, skip_unreachable=True) if locations else []
+        except ManipulationError as exc:  # a name the configuration now uses, for example
+            rospy.logerr("user locations not restored: %s", exc)
+            stored = []
+        for loc in locations:
+            if loc.name not in stored:
+                rospy.logerr("user location %s not restored: out of reach now", loc.name)
         self.user = {
             "locations": {loc.name: location_dict(loc) for loc in locations},
             "scene_objects": {obj.id: self._object_dict(obj) for obj, _ in objects},
         }
         self.markers.publish()
-        return f"{len(locations)} location(s) and {len(objects)} scene object(s) added by users restored"
+        return f"{len(stored)} location(s) and {restored} scene object(s) added by users restored"
 
     def _object_dict(self, obj) -> dict:
         return {
