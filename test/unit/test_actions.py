@@ -162,7 +162,11 @@ def test_preemption_mid_pick_and_mid_place_stops_the_arm_and_keeps_the_world_con
     before = stack.world.snapshot()
     result, phases = cancel_when(stack, "pick", {"object_names": ["cube_1"]}, "going to the approach")
     assert result.status is SkillStatus.PREEMPTED and result.code == Code.PREEMPTED, result.message
-    assert "going to the approach" in result.message and phases[:2] == ["opening the gripper", "going to the approach"]
+    assert "going to the approach" in result.message and phases[:3] == [
+        "opening the gripper",
+        "choosing the grasp",
+        "going to the approach",
+    ]
     time.sleep(0.3)
     assert arm_speed(stack) < 0.01
     state = stack.world.snapshot()
@@ -234,7 +238,7 @@ def test_a_grasp_that_closes_on_nothing_is_GRASP_FAILED_and_nothing_is_taken(sta
     assert arm_speed(stack) < 0.01
 
 
-def test_a_grasp_whose_straight_line_in_is_blocked_gives_way_to_the_next_one(ur10_cell, tmp_path):
+def test_a_grasp_whose_straight_line_in_is_blocked_is_not_chosen(ur10_cell, tmp_path):
     actions = {**read_yaml(ACTIONS)["actions"], "grasp_selection": "first"}  # grasp 0 is tried first
     stack = make_stack(ur10_cell, tmp_path, actions=actions)
     try:
@@ -247,9 +251,9 @@ def test_a_grasp_whose_straight_line_in_is_blocked_gives_way_to_the_next_one(ur1
         stack.scene.add_objects(posts)
         picked = stack.actions.run("pick", {"object_names": ["cube_1"]})
         assert picked, picked.message
-        assert picked.grasp == "cube_1/grasp1", picked.grasp
-        lines = [o for o in picked.skills if o.skill == "move_to" and not o]
-        assert len(lines) == 1 and "cube_1/grasp0" in lines[0].message  # grasp 0's line, refused, not moved
+        assert picked.grasp == "cube_1/grasp1", picked.grasp  # grasp 0's lines were checked, not tried
+        assert all(picked.skills), [o.message for o in picked.skills if not o]
+        assert picked.planning_time > sum(o.planning_time for o in picked.skills)  # the checks count
         assert stack.world.snapshot().held().object.name == "cube_1"
     finally:
         stack.close()

@@ -151,6 +151,7 @@ class Action(abc.ABC):
         self.cancel = threading.Event()
         self.feedback: Callable[[str], None] = lambda phase: None
         self.phase = ""
+        self.planning_time = 0.0  # s the action planned outside its skills (checks before it moves)
 
     @abc.abstractmethod
     def execute(self) -> str:
@@ -205,7 +206,7 @@ class Action(abc.ABC):
             status,
             code,
             message,
-            planning_time=sum(o.planning_time for o in self.outcomes),
+            planning_time=self.planning_time + sum(o.planning_time for o in self.outcomes),
             expected_duration=sum(o.planned_duration for o in moved),
             actual_duration=time.monotonic() - started,
             path_length=sum(float(o.data.get("length", 0.0)) for o in self.outcomes),

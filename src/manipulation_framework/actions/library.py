@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -10,8 +11,9 @@ from dataclasses import dataclass, field
 from ..model.codes import Code
 from ..model.errors import WorldModelError
 from ..model.names import check_names, listed, shown
-from ..skills.base import SkillOutcome, SkillStatus
-from .base import ACTIONS, Action, SkillFailed
+from ..model.world import Phase
+from ..skills.base import SkillStatus
+from .base import ACTIONS, Action
 from .world_sync import grasp_name, slot_name
 
 log = logging.getLogger(__name__)
@@ -128,62 +130,90 @@ class Pick(Action):
         p, ctx = self.params, self.context
         grasps = self.candidates()
         self.skill("opening the gripper", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
-        tried: list[str] = []  # grasps whose straight line in failed
-        while True:
-            approach = SELECTIONS[ctx.config.grasp_selection](
-                self, [g for g in grasps if g not in tried], _configuration(self, p.approach_loc_ctrl_id, "approach")
+        chosen, k = SELECTIONS[ctx.config.grasp_selection](self, grasps)
+        obj = chosen.rsplit("/grasp", 1)[0]
+        state = ctx.world.snapshot().objects[obj]
+        self.fields.update(object=obj, object_type=state.object.type, box=state.box, grasp=chosen)
+        self.skill(
+            "going to the approach",
+            "move_to",
+            location=[chosen],
+            phase="approach",
+            solution=k,
+            configuration=_configuration(self, p.approach_loc_ctrl_id, "approach"),
+        )
+        # the fingers close around it; it rests on its support
+        with _allowed(self, _contact_pairs(self, obj, self._support(obj))):
+            self.skill(
+                "approaching the grasp",
+                "move_to",
+                location=chosen,
+                phase="pose",
+                cartesian=True,
+                solution=k,
+                configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
             )
-            chosen, k = approach.data["location"], approach.data["solution"]
-            obj = chosen.rsplit("/grasp", 1)[0]
-            state = ctx.world.snapshot().objects[obj]
-            self.fields.update(object=obj, object_type=state.object.type, box=state.box, grasp=chosen)
-            support = ctx.world.snapshot().boxes[state.box].support
-            # the fingers close around it; it rests on its support
-            with _allowed(self, _contact_pairs(self, obj, support)):
-                try:
-                    self.skill(
-                        "approaching the grasp",
-                        "move_to",
-                        location=chosen,
-                        phase="pose",
-                        cartesian=True,
-                        solution=k,
-                        configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
-                    )
-                except SkillFailed as failed:  # no straight line in from this approach: the next best grasp
-                    tried.append(chosen)
-                    if failed.outcome.planned_duration > 0 or len(tried) >= min(GRASPS_TRIED, len(grasps)):
-                        raise
-                    log.info(
-                        "pick: no straight line into %s (%s); trying the next grasp", chosen, failed.outcome.message
-                    )
-                    continue
-                closed = self.skill("grasping", "gripper", **_gripper(self, p.property_exec_id, "close"))
-                if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
-                    self.skill(
-                        "opening after a missed grasp", "gripper", **_gripper(self, p.property_pre_exec_id, "open")
-                    )
-                    self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
-                    raise WorldModelError(
-                        Code.GRASP_FAILED,
-                        f"the gripper closed on nothing at {shown(chosen)}: {shown(obj)} is not where the world model "
-                        "has it (the world model is unchanged)",
-                    )
-                ctx.skills.context.sync_scene()  # attached where the robot holds it now
-                ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
-                self.skill(
-                    "returning to the approach",
-                    "move_to",
-                    location=chosen,
-                    phase="leave",
-                    cartesian=True,
-                    solution=k,
-                    configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
+            closed = self.skill("grasping", "gripper", **_gripper(self, p.property_exec_id, "close"))
+            if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
+                self.skill("opening after a missed grasp", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
+                self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
+                raise WorldModelError(
+                    Code.GRASP_FAILED,
+                    f"the gripper closed on nothing at {shown(chosen)}: {shown(obj)} is not where the world model "
+                    "has it (the world model is unchanged)",
                 )
-            break
+            ctx.skills.context.sync_scene()  # attached where the robot holds it now
+            ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
+            self.skill(
+                "returning to the approach",
+                "move_to",
+                location=chosen,
+                phase="leave",
+                cartesian=True,
+                solution=k,
+                configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
+            )
         if p.property_post_exec_id:
             self.skill("after the pick", "gripper", **_gripper(self, p.property_post_exec_id, ""))
         return f"picked {obj!r} from box {self.fields['box']!r} at {chosen!r}"
+
+    def _support(self, obj: str) -> str:
+        world = self.context.world.snapshot()
+        return world.boxes[world.objects[obj].box].support
+
+    def usable(self, candidates: list[str], tried: set[tuple[str, int]]) -> tuple[str, int] | None:
+        """The grasp and IK solution of the cheapest plan to the candidates' approaches whose straight
+        line in is free (checked before the arm moves: from some IK branches the line hits the arm or
+        the table), or None; planning only."""
+        ctx = self.context
+        group = ctx.config.group
+        self.phase = "choosing the grasp"
+        self.feedback(self.phase)
+        ctx.skills.context.sync_scene()  # plans start where the robot is
+        for _ in range(LINE_CHECKS):
+            t0 = time.perf_counter()
+            plan = ctx.locations.plan_to(group, candidates, Phase.APPROACH, exclude=tried)
+            if not plan.result:
+                self.planning_time += time.perf_counter() - t0
+                log.info("pick: no plan to the approaches of %s: %s", listed(candidates), plan.result.message)
+                return None
+            obj = plan.location.rsplit("/grasp", 1)[0]
+            with _allowed(self, _contact_pairs(self, obj, self._support(obj))):
+                end = plan.result.path[-1]
+                line = ctx.locations.plan_to(
+                    group, [plan.location], Phase.POSE, end, cartesian=True, solution=plan.solution
+                )
+            self.planning_time += time.perf_counter() - t0
+            if line.result:
+                return plan.location, plan.solution
+            tried.add((plan.location, plan.solution))
+            log.info(
+                "pick: no straight line into %s from solution %d (%s); excluded",
+                plan.location,
+                plan.solution,
+                line.result.message,
+            )
+        return None
 
     def cleanup(self, status: SkillStatus) -> None:
         if status is not SkillStatus.SUCCEEDED and self.fields.get("object"):
@@ -192,27 +222,25 @@ class Pick(Action):
                 self.context.skills.run("gripper", {"action": "open"})
 
 
-GRASPS_TRIED = 3  # grasps a pick tries when the straight line into the chosen one fails
+LINE_CHECKS = 12  # approaches a pick plans (and straight lines in it checks) before it gives up
 
 
-def _best_grasp(action: Action, grasps: list[str], configuration: str | None) -> SkillOutcome:
-    """To the approach of the cheapest of all grasps (the Locations Manager plans to all at once)."""
-    return action.skill(
-        "going to the approach", "move_to", location=grasps, phase="approach", configuration=configuration
-    )
+def _best_grasp(action: Pick, grasps: list[str]) -> tuple[str, int]:
+    """The cheapest of all grasps of all candidates (the Locations Manager plans to all at once)."""
+    found = action.usable(grasps, set())
+    if found is None:
+        raise WorldModelError(Code.NO_REACHABLE_GRASP, f"no grasp of {listed(grasps)} has a plan and a free line in")
+    return found
 
 
-def _first_grasp(action: Action, grasps: list[str], configuration: str | None) -> SkillOutcome:
-    """To the approach of the first grasp, in order, that a plan reaches (the common baseline)."""
-    for i, name in enumerate(grasps):
-        try:
-            return action.skill(
-                "going to the approach", "move_to", location=[name], phase="approach", configuration=configuration
-            )
-        except SkillFailed as failed:
-            if failed.outcome.planned_duration > 0 or i == len(grasps) - 1:  # it moved, or none is left
-                raise
-    raise AssertionError("unreachable: grasps is not empty")
+def _first_grasp(action: Pick, grasps: list[str]) -> tuple[str, int]:
+    """The first grasp, in order, that a plan reaches with a free line in (the common baseline)."""
+    tried: set[tuple[str, int]] = set()
+    for name in grasps:
+        found = action.usable([name], tried)
+        if found is not None:
+            return found
+    raise WorldModelError(Code.NO_REACHABLE_GRASP, f"no grasp of {listed(grasps)} has a plan and a free line in")
 
 
 SELECTIONS = {"best": _best_grasp, "first": _first_grasp}  # ActionsConfig.grasp_selection

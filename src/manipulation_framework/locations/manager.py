@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from types import MappingProxyType
 
@@ -258,13 +258,15 @@ class LocationsManager:
         start: np.ndarray | None = None,
         cartesian: bool = False,
         solution: int | None = None,
+        exclude: Collection[tuple[str, int]] = (),
     ) -> LocationPlan:
         """A trajectory to the cheapest reachable of the candidate locations' `phase` poses.
 
         The scene is read once (a snapshot); candidate goals in collision there are dropped and
         the planner goes to all remaining IK solutions at once. With `cartesian`, the end link
         moves on a straight line instead (approach -> pose, pose -> leave). `solution` keeps
-        only that solution index of each candidate (the one an approach reached, for example).
+        only that solution index of each candidate (the one an approach reached, for example);
+        `exclude` drops (location, solution) goals (ones found unusable).
         """
         t0 = time.perf_counter()
         move_group = self.group(group)
@@ -283,6 +285,8 @@ class LocationsManager:
             sols = s.ik[group].phase(phase)
             indices = range(len(sols)) if solution is None else [solution] if solution < len(sols) else []
             for k in indices:
+                if (s.location.name, k) in exclude:
+                    continue
                 goals.append(sols[k])
                 owners.append((s.location.name, k))
         if not goals:
