@@ -36,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT / "src"))
 
 from manipulation_framework.model.geometry import matrix_to_pose, rpy_to_matrix, transform  # noqa: E402
+from manipulation_framework.model.memory import return_large_blocks  # noqa: E402
 from manipulation_framework.model.yaml_file import read_yaml  # noqa: E402
 from manipulation_framework.testing import SimStack  # noqa: E402
 
@@ -207,6 +208,7 @@ def main() -> int:
     parser.add_argument("--grasps", type=int, default=8)
     parser.add_argument("--soak", type=int, default=0, help="run N pick/place cycles instead")
     args = parser.parse_args()
+    return_large_blocks()  # as the planning node does
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         if args.soak:

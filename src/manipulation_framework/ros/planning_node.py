@@ -28,6 +28,7 @@ from ..actions.world_sync import WorldSync, open_world_model
 from ..locations.manager import LocationsManager
 from ..locations.world_yaml import world_from_dict
 from ..model.errors import ConfigError, ManipulationError
+from ..model.memory import return_large_blocks
 from ..planning.compiled_planners import prepare_native
 from ..planning.params import PlanningParams
 from ..scene.acm import default_allowed
@@ -138,6 +139,7 @@ def warm_up(manager: LocationsManager) -> float:
 def main() -> int:
     """Run until shutdown; exit 1 with a clear message on an invalid configuration."""
     rospy.init_node("planning_server")
+    return_large_blocks()  # a long-running process: checker arrays go back to the system
     forward_core_logging()
     engine = prepare_native()  # built or loaded and checked now, never inside a plan (a failure is logged)
     try:

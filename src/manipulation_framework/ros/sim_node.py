@@ -49,6 +49,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from manipulation_framework.srv import SetFault, SetFaultResponse, ToolCommand, ToolCommandResponse
 
 from ..model.errors import ConfigError, ManipulationError
+from ..model.memory import return_large_blocks
 from ..model.shapes import Box, Cylinder
 from ..robot.config import build_robot
 from ..sim.cell import SimCell, SimConfig
@@ -309,6 +310,7 @@ class SimCellNode:
 def main() -> int:
     """Run the simulated cell until shutdown; exit 1 on an invalid configuration."""
     rospy.init_node("sim_cell")
+    return_large_blocks()  # a long-running process: checker arrays go back to the system
     forward_core_logging()
     try:
         data = {key: rospy.get_param("~" + key, None) for key in ("cell", "move_groups")}
