@@ -71,7 +71,10 @@ def main() -> int:
     """Serve until shutdown; exit 1 on an invalid configuration or no controller manager."""
     rospy.init_node("configuration_manager")
     forward_core_logging()
-    controllers = ControllerManagerClient(rospy.get_param("~controller_manager", "/controller_manager"), 30.0)
+    # the robot's driver may take minutes to come up (the simulated cell builds its pair tables on a
+    # machine's first run): wait for it as a driver's spawner would
+    wait = float(rospy.get_param("~controller_manager_timeout", 300.0))
+    controllers = ControllerManagerClient(rospy.get_param("~controller_manager", "/controller_manager"), wait)
     try:
         name = "~control_configurations" if rospy.has_param("~control_configurations") else "control_configurations"
         configurations = parse_configurations(rospy.get_param(name, None), rospy.resolve_name(name))

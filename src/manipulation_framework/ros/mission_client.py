@@ -80,7 +80,7 @@ class ActionsClient:
     """The actions of one move group on the planning node: typed goals for pick, place and go_to,
     execute_action for the others (and for parameters a typed goal does not have)."""
 
-    def __init__(self, server: str, group: str, wait: float = 120.0) -> None:
+    def __init__(self, server: str, group: str, wait: float = 300.0) -> None:
         self.clients = {}
         for name, (kind, _) in {**TYPED, "execute_action": (ExecuteActionAction, None)}.items():
             client = actionlib.SimpleActionClient(f"{server}/{group}/{name}", kind)
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     client = ActionsClient(args.server, group)
     call = lambda name, kind: rospy.ServiceProxy(f"{args.server}/{name}", kind)  # noqa: E731
     for name in ("reset_world_model", "list_objects", "list_slots_groups", "get_scene"):
-        rospy.wait_for_service(f"{args.server}/{name}", timeout=60.0)
+        rospy.wait_for_service(f"{args.server}/{name}", timeout=300.0)
     if args.reset:
         answer = call("reset_world_model", Trigger)()
         if not answer.success:
