@@ -96,6 +96,15 @@ def collision_object_dict(msg) -> dict:
 _PRIMITIVE_NAMES = {1: "box", 2: "sphere", 3: "cylinder"}  # shape_msgs/SolidPrimitive constants
 
 
+def primitive_msg(shape) -> SolidPrimitive:
+    """The shape_msgs/SolidPrimitive of a Box, Sphere or Cylinder (cylinder: [height, radius])."""
+    if isinstance(shape, Box):
+        return SolidPrimitive(type=SolidPrimitive.BOX, dimensions=list(shape.size))
+    if isinstance(shape, Sphere):
+        return SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[shape.radius])
+    return SolidPrimitive(type=SolidPrimitive.CYLINDER, dimensions=[shape.length, shape.radius])
+
+
 def collision_object_msg(obj: CollisionObject, frame: str):
     """A manipulation_framework/CollisionObject of a scene object (pose in `frame`)."""
     msg = ObjectMsg(id=obj.id, frame_id=frame, pose=pose_msg_from_matrix(obj.pose))
@@ -104,13 +113,7 @@ def collision_object_msg(obj: CollisionObject, frame: str):
             msg.mesh_files.append(Path(shape.filename).resolve().as_uri())
             msg.mesh_poses.append(pose_msg_from_matrix(local))
             continue
-        if isinstance(shape, Box):
-            prim = SolidPrimitive(type=SolidPrimitive.BOX, dimensions=list(shape.size))
-        elif isinstance(shape, Sphere):
-            prim = SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[shape.radius])
-        else:
-            prim = SolidPrimitive(type=SolidPrimitive.CYLINDER, dimensions=[shape.length, shape.radius])
-        msg.primitives.append(prim)
+        msg.primitives.append(primitive_msg(shape))
         msg.primitive_poses.append(pose_msg_from_matrix(local))
     return msg
 

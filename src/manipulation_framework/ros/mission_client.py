@@ -127,11 +127,11 @@ class ToolPath:
         while not self._stop.is_set() and not rospy.is_shutdown():
             try:
                 tf = self.buffer.lookup_transform(self.frame, self.tool, rospy.Time(0))
-                t = tf.transform.translation
-                if self.paths:
-                    self.paths[-1][1].append((t.x, t.y, t.z))
             except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
-                pass
+                tf = None  # no transform yet (TF still filling): this sample is skipped
+            if tf is not None and self.paths:
+                t = tf.transform.translation
+                self.paths[-1][1].append((t.x, t.y, t.z))
             self._stop.wait(1.0 / self.rate)
 
     def stop(self) -> None:

@@ -12,16 +12,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from shape_msgs.msg import SolidPrimitive  # noqa: E402
 
-from ..model.geometry import pose_to_matrix  # noqa: E402
+from .conversions import identity_if_unset, pose_from_pose_msg  # noqa: E402
 
 COLOURS = {"pick": "tab:blue", "place": "tab:green", "go_to": "tab:gray"}
 
 
 def _matrix(pose) -> np.ndarray:
-    p, q = pose.position, pose.orientation
-    if (q.x, q.y, q.z, q.w) == (0, 0, 0, 0):
-        q = type(q)(0, 0, 0, 1)
-    return pose_to_matrix((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+    return pose_from_pose_msg(identity_if_unset(pose)).matrix()
 
 
 def _corners(prim, pose: np.ndarray) -> np.ndarray | None:

@@ -18,9 +18,8 @@ from manipulation_framework.msg import SlotsGroup as SlotsGroupMsg
 from ..actions.world_model import BoxState, ObjectState, SlotState, WorldState
 from ..model.errors import ConfigError, InvalidPoseError
 from ..model.geometry import matrix_to_pose
-from ..model.shapes import Box, Cylinder, Sphere
 from ..model.world import Location
-from .conversions import identity_if_unset, location_msg, pose_from_pose_msg, pose_msg_from_matrix
+from .conversions import identity_if_unset, location_msg, pose_from_pose_msg, pose_msg_from_matrix, primitive_msg
 
 Frames = Callable[[str], np.ndarray]  # planning frame <- frame (TfFrames.in_planning_frame)
 
@@ -111,15 +110,8 @@ def slot_entry(msg: SlotMsg, where: str) -> dict:
 
 def _shape_msgs(shapes) -> tuple[list, list]:
     primitives, poses = [], []
-    for shape, local in shapes:
-        if isinstance(shape, Box):
-            primitives.append(SolidPrimitive(type=SolidPrimitive.BOX, dimensions=list(shape.size)))
-        elif isinstance(shape, Sphere):
-            primitives.append(SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[shape.radius]))
-        elif isinstance(shape, Cylinder):
-            primitives.append(SolidPrimitive(type=SolidPrimitive.CYLINDER, dimensions=[shape.length, shape.radius]))
-        else:
-            continue
+    for shape, local in shapes:  # world-model shapes are primitives (world_file.py)
+        primitives.append(primitive_msg(shape))
         poses.append(pose_msg_from_matrix(local))
     return primitives, poses
 
