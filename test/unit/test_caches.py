@@ -6,6 +6,7 @@ the user's cache. Native libraries and pair tables are damaged for subprocesses:
 library mapped by pytest would kill it, and pair tables are remembered per process.
 """
 
+import ctypes
 import json
 import logging
 import os
@@ -310,3 +311,20 @@ def test_fcl_alone_answers_as_the_kernel_does(warm, tmp_path):
     assert alone["free"] == with_kernel["free"] and 0.2 < np.mean(alone["free"]) < 0.95
     assert alone["edges"] == with_kernel["edges"] and 0.1 < np.mean(alone["edges"]) < 0.9
     assert alone["motions"] == with_kernel["motions"]
+
+
+def test_array_at_views_c_memory_without_making_ctypes_types():
+    # ctypes keeps every array and pointer type it makes for the life of the process: one per
+    # shape seen made a long-running server grow
+    import gc
+
+    buffer = (ctypes.c_double * 24)(*range(24))
+    native.array_at(ctypes.addressof(buffer), (2, 3, 4), np.float64)  # warm numpy's paths
+    gc.collect()
+    before = sum(isinstance(o, type) for o in gc.get_objects())
+    views = [native.array_at(ctypes.addressof(buffer), (n, 24 // n), np.float64) for n in (1, 2, 3, 4, 6, 8, 12)]
+    gc.collect()
+    assert sum(isinstance(o, type) for o in gc.get_objects()) == before
+    assert views[2].shape == (3, 8) and views[2][1, 0] == 8.0
+    buffer[9] = -1.0  # a view, not a copy
+    assert views[2][1, 1] == -1.0

@@ -1,5 +1,7 @@
 """Planning: OMPL planners by name, goal sets, start checks, dense re-check, timing limits, Cartesian lines."""
 
+import logging
+
 import numpy as np
 import pytest
 
@@ -86,6 +88,20 @@ def test_trajectory_stays_within_velocity_and_acceleration_limits(context):
         fd = np.diff(traj.positions, axis=0) / np.diff(traj.times)[:, None]
         mid = 0.5 * (traj.velocities[1:] + traj.velocities[:-1])
         assert np.max(np.abs(fd - mid)) < 0.05
+
+
+def test_timing_many_paths_adds_no_log_handlers(context):
+    # a soak found toppra's setup_logging() called per path: one more handler (and copy of each
+    # warning) every time, for the life of the process
+    result = context.plan_to_joints(GOAL[None], start=HOME)
+    chain = context.group.chain
+    vmax, amax = chain.velocity_limits, np.full(chain.dof, context.params.default_acceleration_limit)
+    toppra_log = logging.getLogger("toppra")
+    time_optimal(result.path, chain.joint_names, vmax, amax, 0.01)
+    before = (list(toppra_log.handlers), list(logging.getLogger().handlers))
+    for _ in range(3):
+        time_optimal(result.path, chain.joint_names, vmax, amax, 0.01)
+    assert (list(toppra_log.handlers), list(logging.getLogger().handlers)) == before
 
 
 def test_velocity_scaling_slows_the_trajectory(context):

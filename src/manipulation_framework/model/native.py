@@ -26,11 +26,29 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .cache import DamagedEntryError, cache_dir, discard, install_file, verify
 from .errors import ManipulationError
 
 log = logging.getLogger(__name__)
 FIX = "apt install build-essential"
+
+
+class _Memory:
+    """Memory at an address, described to numpy by the array interface."""
+
+    def __init__(self, address: int, shape: tuple[int, ...], dtype: np.dtype) -> None:
+        self.__array_interface__ = {"data": (address, False), "shape": shape, "typestr": dtype.str, "version": 3}
+
+
+def array_at(address: int, shape: tuple[int, ...], dtype: type | str) -> np.ndarray:
+    """A numpy view of C memory at `address` (no copy; valid while the memory is).
+
+    Unlike `np.ctypeslib.as_array` or `ctypes.c_double * n`, it makes no ctypes type: those are
+    cached by ctypes for the life of the process, one per distinct shape, and so grow without bound.
+    """
+    return np.asarray(_Memory(address, tuple(int(n) for n in shape), np.dtype(dtype)))
 
 
 class NativeBuildError(ManipulationError):

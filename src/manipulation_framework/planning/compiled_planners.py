@@ -184,8 +184,7 @@ class CompiledRRTConnect:
         if n == 0:
             return None, stats
         try:
-            buffer = (ctypes.c_double * (n * len(start))).from_address(out.value)
-            path = np.array(buffer, dtype=float).reshape(n, len(start))
+            path = native.array_at(out.value, (n, len(start)), np.float64).copy()
         finally:
             lib.mf_free(out)
         return path, stats

@@ -76,7 +76,9 @@ def time_optimal(
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
-    ta.setup_logging("WARNING")
+    # toppra's own warnings (an uncontrollable instance) are expected here: the margins below
+    # and the caller's fallback handle them. Not ta.setup_logging(): it adds a handler per call.
+    logging.getLogger("toppra").setLevel(logging.ERROR)
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     keep = np.concatenate([[True], seg > 1e-9])
     path = path[keep]

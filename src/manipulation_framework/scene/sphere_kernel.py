@@ -363,8 +363,8 @@ class EdgeCheck:
 
         def decide(frames: int, n_states: int, rows: int, n_rows: int) -> int:
             try:
-                f = np.ctypeslib.as_array(ctypes.cast(frames, ctypes.POINTER(ctypes.c_double)), (n_states, dof, 3, 4))
-                r = np.ctypeslib.as_array(ctypes.cast(rows, ctypes.POINTER(ctypes.c_int32)), (n_rows, 4))
+                f = native.array_at(frames, (n_states, dof, 3, 4), np.float64)
+                r = native.array_at(rows, (n_rows, 4), np.int32)
                 return int(bool(contact(f, r)))
             except Exception as exc:  # an exception cannot cross C: the edge fails and the caller re-raises
                 self.errors.append(exc)
