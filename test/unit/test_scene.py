@@ -2,6 +2,7 @@
 
 import ctypes
 import dataclasses
+import gc
 import threading
 
 import fcl
@@ -122,6 +123,29 @@ def test_attach_moves_with_robot_and_detach_restores(ur10, scene):
     with pytest.raises(UnknownObjectError, match="is not attached: it is a world object"):
         scene.detach("part")
     del cell
+
+
+def test_grasps_at_ever_new_grips_keep_a_bounded_number_of_sphere_trees(ur10, scene):
+    # every grasp holds the object at a new grip and the fingers at a new opening: a soak of 200
+    # pick/place cycles found a sphere tree and a swept solid kept for each, for the process's life
+    def live_trees() -> int:
+        gc.collect()
+        return sum(type(o).__name__ == "SphereTree" for o in gc.get_objects())
+
+    fingers = ["gripper_left_finger", "gripper_right_finger", "gripper_base_link"]
+    checker(ur10, scene).is_valid(HOME)
+    before = live_trees()
+    for k in range(40):
+        grip = tcp_world(ur10) @ transform(None, (0.0, 0.0, 1e-4 * k))
+        scene.add_object(make_object("part", [(Cylinder(0.03, 0.1), np.eye(4))], grip))
+        scene.attach("part", "gripper_tcp", touch_links=fingers)
+        scene.set_robot_state({"gripper_finger_joint": 0.03 + 1e-4 * k})
+        check = checker(ur10, scene)
+        assert check.is_valid(HOME)
+        scene.detach("part")
+        scene.remove_object("part")
+    del check
+    assert live_trees() <= before + 20
 
 
 def test_clone_is_isolated_from_later_changes(scene):

@@ -68,6 +68,7 @@ class _Body:
     ignores: frozenset[str]  # names it may touch (its link and touch links, for attached objects)
     hulls: list[fcl.CollisionGeometry | None]  # convex hull per shape (None: a primitive)
     tree: SphereTree  # in the joint frame
+    transient: bool = False  # at a pose that changes with every grasp (a finger, a held object)
 
 
 @dataclass
@@ -101,7 +102,7 @@ class Contact:
     b: str
 
 
-def _part(shape: Geometry, pose: np.ndarray, padding: float) -> _Part:
+def _part(shape: Geometry, pose: np.ndarray, padding: float, transient: bool) -> _Part:
     grown = padded(shape, padding)
     center = pose[:3, 3]
     if isinstance(grown, Box):
@@ -112,7 +113,7 @@ def _part(shape: Geometry, pose: np.ndarray, padding: float) -> _Part:
         return _Part(_CYLINDER, pose, size, np.append(center, math.hypot(size[0], size[1])))
     if isinstance(grown, Sphere):
         return _Part(_SPHERE, pose, np.array([grown.radius, 0.0, 0.0]), np.append(center, grown.radius))
-    tree = shapes_tree([(shape, pose)], padding)
+    tree = shapes_tree([(shape, pose)], padding, transient)
     bound = np.append(tree.centers[tree.root], tree.radii[tree.root])
     return _Part(_TREE, np.eye(4), np.zeros(3), bound, tree=tree)
 
@@ -122,14 +123,17 @@ def _grid_part(grid: DistanceGrid, pose: np.ndarray) -> _Part:
     return _Part(_GRID, pose, np.zeros(3), np.append(pose[:3, :3] @ center + pose[:3, 3], radius), grid=grid)
 
 
-def _obstacle(name: str, parts: list[tuple[Geometry, np.ndarray]], padding: float) -> _Obstacle:
-    """An obstacle from shapes posed in the planning frame."""
+def _obstacle(
+    name: str, parts: list[tuple[Geometry, np.ndarray]], padding: float, transient: bool = False
+) -> _Obstacle:
+    """An obstacle from shapes posed in the planning frame (`transient`: at a pose that will not
+    come back, as a held object's or a finger's)."""
     obs = _Obstacle(name)
     for shape, pose in parts:
         obs.objects.append(fcl.CollisionObject(fcl_geometry(shape, padding), fcl_transform(pose)))
         hull = fcl_hull(shape, padding)
         obs.hulls.append(None if hull is None else fcl.CollisionObject(hull, fcl_transform(pose)))
-        obs.parts.append(_part(shape, pose, padding))
+        obs.parts.append(_part(shape, pose, padding, transient))
     return obs
 
 
@@ -141,9 +145,12 @@ def _homogeneous(frames: np.ndarray) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=256)
 def capsule(tree: SphereTree) -> np.ndarray:
     """A capsule holding every leaf of the tree: segment ends along its main axis and a radius (7,)."""
+    return tree.derived("capsule", _capsule)
+
+
+def _capsule(tree: SphereTree) -> np.ndarray:
     leaves = tree.leaves
     centers, radii = tree.centers[leaves], tree.radii[leaves]
     mean = centers.mean(axis=0)
@@ -213,7 +220,9 @@ class CollisionChecker:
         self.bodies: list[_Body] = []
         self.obstacles: list[_Obstacle] = []
 
-        def add_moving(name, joint, offset, shapes, padding, ignores):
+        loose = self._loose_links(body, chain)
+
+        def add_moving(name, joint, offset, shapes, padding, ignores, transient):
             placed = [(g, offset @ o) for g, o in shapes]
             self.bodies.append(
                 _Body(
@@ -222,27 +231,28 @@ class CollisionChecker:
                     [(fcl_geometry(g, padding), pose) for g, pose in placed],
                     ignores,
                     [fcl_hull(g, padding) for g, _ in shapes],
-                    shapes_tree(placed, padding),
+                    shapes_tree(placed, padding, transient),
+                    transient,
                 )
             )
 
         for name, link in body.links.items():
             k = depends.get(name, -1)
             if k >= 0:
-                add_moving(name, k, np.linalg.inv(ref_frames[k]) @ poses[name], link.shapes, link.padding, frozenset())
+                offset = np.linalg.inv(ref_frames[k]) @ poses[name]
+                add_moving(name, k, offset, link.shapes, link.padding, frozenset(), name in loose)
             else:
-                static = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding)
+                static = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding, name in loose)
                 static.robot_link = True
                 self.obstacles.append(static)
         for oid, att in state.attached.items():
             k = depends.get(att.link, -1)
             at = poses[att.link] @ att.object.pose
             if k >= 0:
-                add_moving(
-                    oid, k, np.linalg.inv(ref_frames[k]) @ at, att.object.shapes, 0.0, att.touch_links | {att.link}
-                )
+                offset = np.linalg.inv(ref_frames[k]) @ at
+                add_moving(oid, k, offset, att.object.shapes, 0.0, att.touch_links | {att.link}, True)
             else:
-                self.obstacles.append(_obstacle(oid, [(g, at @ o) for g, o in att.object.shapes], 0.0))
+                self.obstacles.append(_obstacle(oid, [(g, at @ o) for g, o in att.object.shapes], 0.0, True))
         for oid, obj in state.world.items():
             self.obstacles.append(_obstacle(oid, [(g, obj.pose @ o) for g, o in obj.shapes], 0.0))
         self._octomap_index = -1
@@ -451,8 +461,9 @@ class CollisionChecker:
                 self._bo_table[b, o] = tabulate((b, o, False), deps, levers, geometry, probe_frames[:, body.joint])
 
     def _is_link(self, index: int) -> bool:
-        """Body `index` is a robot link (not an attached object, whose geometry changes)."""
-        return not self.bodies[index].ignores
+        """Body `index` is a robot link at a lasting pose: not an attached object or a finger, whose
+        poses change with every grasp (a table for each would be built, and kept, per grasp)."""
+        return not self.bodies[index].ignores and not self.bodies[index].transient
 
     def _tri_offsets(self, pair: tuple[int, int, bool]) -> tuple[int, int]:
         """First kernel triangle of the pair's two trees (witnesses are stored relative to them)."""
@@ -529,6 +540,21 @@ class CollisionChecker:
                 joint = body.model.parent_joint(joint.parent)
             if last >= 0:
                 out[link] = last
+        return out
+
+    @staticmethod
+    def _loose_links(body: RobotBody, chain: KinematicChain) -> set[str]:
+        """Links that joints outside the group move (fingers, another arm): their poses in the
+        group's frames change with every grasp."""
+        group = set(chain.joint_names)
+        out = set()
+        for link in body.model.links:
+            joint = body.model.parent_joint(link)
+            while joint is not None:
+                if joint.type != "fixed" and joint.name not in group:
+                    out.add(link)
+                    break
+                joint = body.model.parent_joint(joint.parent)
         return out
 
     @staticmethod

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import functools
 import hashlib
-from dataclasses import dataclass
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -39,11 +41,19 @@ class SphereTree:
     tri_start: np.ndarray | None = None
     tri_count: np.ndarray | None = None
     triangles: np.ndarray | None = None
+    _derived: dict = field(default_factory=dict, init=False, repr=False)
 
     @property
     def leaves(self) -> np.ndarray:
         """Indices of the leaf nodes."""
         return np.nonzero(self.left < 0)[0]
+
+    def derived(self, key: Hashable, compute: Callable[[SphereTree], Any]) -> Any:
+        """`compute(self)`, computed once per key and kept with the tree (freed with it, unlike a
+        module-level cache keyed by the tree, which would keep every tree it has seen alive)."""
+        if key not in self._derived:
+            self._derived[key] = compute(self)
+        return self._derived[key]
 
 
 def _enclose(points: np.ndarray, radii: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -171,8 +181,7 @@ def shape_leaves(shape: Geometry, padding: float = 0.0) -> tuple[np.ndarray, np.
     return shape_cover(shape, padding)[:2]
 
 
-@functools.lru_cache(maxsize=1024)
-def _cached_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> SphereTree:
+def _build_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> SphereTree:
     centers, radii, triangles, counts, firsts = [], [], [], [], []
     offset = 0
     for shape, pose_bytes in parts:
@@ -202,16 +211,27 @@ def _cached_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> S
     )
 
 
-def shapes_tree(shapes: list[tuple[Geometry, np.ndarray]], padding: float = 0.0) -> SphereTree:
-    """One tree over the shapes, each posed in a common frame (cached per shapes and poses)."""
+#: trees of shapes at poses that stay (robot links, world objects), and of shapes at poses that
+#: change with every grasp (fingers, held objects): the second kind is kept only a little while,
+#: or a long-running server would keep a tree for every grip it ever made
+_lasting_tree = functools.lru_cache(maxsize=1024)(_build_tree)
+_recent_tree = functools.lru_cache(maxsize=16)(_build_tree)
+
+
+def shapes_tree(shapes: list[tuple[Geometry, np.ndarray]], padding: float = 0.0, transient: bool = False) -> SphereTree:
+    """One tree over the shapes, each posed in a common frame (cached per shapes and poses;
+    `transient`: poses that will not come back, such as a grip's)."""
     key = tuple((shape, np.ascontiguousarray(pose, dtype=float).tobytes()) for shape, pose in shapes)
-    return _cached_tree(key, float(padding))
+    return (_recent_tree if transient else _lasting_tree)(key, float(padding))
 
 
-@functools.lru_cache(maxsize=1024)
-def tree_digest(tree: SphereTree) -> bytes:
-    """A content hash of a tree's leaves (and triangles), for cache keys."""
+def _digest(tree: SphereTree) -> bytes:
     digest = hashlib.sha256(tree.centers.tobytes() + tree.radii.tobytes())
     if tree.triangles is not None:
         digest.update(tree.triangles.tobytes())
     return digest.digest()
+
+
+def tree_digest(tree: SphereTree) -> bytes:
+    """A content hash of a tree's leaves (and triangles), for cache keys."""
+    return tree.derived("digest", _digest)

@@ -11,7 +11,6 @@ solid: the collision kernel tests their spheres itself (decision 47).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -77,7 +76,8 @@ def swept_solid(tree: SphereTree, axis: np.ndarray) -> SweptSolid:
     """The solid the tree's geometry (its mesh triangles and its solid leaves) sweeps turning about
     `axis`, but for outlying mesh leaves that would make it much larger than the body (see
     `outlying_leaves`)."""
-    return _swept(tree, tuple(float(x) for x in axis))
+    axis_key = tuple(float(x) for x in axis)
+    return tree.derived(("swept", axis_key), lambda t: _swept(t, axis_key))
 
 
 def _ring_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -123,7 +123,6 @@ def outlying_leaves(tree: SphereTree, axis: np.ndarray) -> np.ndarray:
     return out.astype(np.int64)
 
 
-@functools.lru_cache(maxsize=256)  # every checker of a robot asks again (trees are shared)
 def _swept(tree: SphereTree, axis: tuple[float, ...]) -> SweptSolid:
     axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     outliers, outlier_reach = np.zeros(0, dtype=np.int64), 0.0
