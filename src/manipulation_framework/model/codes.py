@@ -56,10 +56,22 @@ class Code(IntEnum):
     NO_REACHABLE_GRASP = -123
     UNKNOWN_ACTION = -124
     BOX_NOT_EMPTY = -125
+    POINT_CLOUD_TIMEOUT = -126
+    UNKNOWN_CLOUD_FRAME = -127
+    EMPTY_POINT_CLOUD = -128
+    UNKNOWN_MOVE = -129
+    UNKNOWN_HEURISTIC = -130
+    INVALID_PIPELINE = -131
 
 
 # Most specific first: the first matching class gives the code.
 _ERROR_CODES: list[tuple[type[Exception], Code]] = [
+    (errors.PointCloudTimeoutError, Code.POINT_CLOUD_TIMEOUT),
+    (errors.UnknownCloudFrameError, Code.UNKNOWN_CLOUD_FRAME),
+    (errors.EmptyPointCloudError, Code.EMPTY_POINT_CLOUD),
+    (errors.UnknownMoveError, Code.UNKNOWN_MOVE),
+    (errors.UnknownHeuristicError, Code.UNKNOWN_HEURISTIC),
+    (errors.PipelineConfigError, Code.INVALID_PIPELINE),
     (errors.UnknownSkillError, Code.UNKNOWN_SKILL),
     (errors.UnknownConfigurationError, Code.UNKNOWN_CONFIGURATION),
     (errors.UnknownControllerError, Code.UNKNOWN_CONTROLLER),

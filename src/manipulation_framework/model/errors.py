@@ -110,3 +110,27 @@ class WorldModelError(ManipulationError):
     def __init__(self, code, message: str) -> None:
         super().__init__(message)
         self.code = code
+
+
+class PointCloudTimeoutError(ManipulationError):
+    """No point cloud arrived on a topic within the timeout."""
+
+
+class UnknownCloudFrameError(TransformError):
+    """A point cloud's frame cannot be transformed to the planning frame."""
+
+
+class EmptyPointCloudError(ManipulationError):
+    """A point cloud has no points left (after filtering, or from the start)."""
+
+
+class UnknownMoveError(UnknownNameError):
+    """A named move is not in the pipeline's moves."""
+
+
+class UnknownHeuristicError(UnknownNameError):
+    """A heuristic name is not registered."""
+
+
+class PipelineConfigError(ConfigError):
+    """A pipeline file is malformed: names the file, the key and the reason."""

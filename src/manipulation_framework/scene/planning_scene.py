@@ -239,8 +239,9 @@ class PlanningScene:
         changes = list(changes)
         return self._update(lambda state: functools.reduce(lambda s, change: change(s), changes, state))
 
-    def insert_point_cloud(self, points: np.ndarray, origin: np.ndarray, frame: str = "") -> None:
-        """Ray-cast a point cloud (N, 3) seen from `origin` (both in `frame`) into the OctoMap."""
+    def insert_point_cloud(self, points: np.ndarray, origin: np.ndarray, frame: str = "", clear: bool = False) -> None:
+        """Ray-cast a point cloud (N, 3) seen from `origin` (both in `frame`) into the OctoMap
+        (`clear`: into an empty one, replacing what was there in the same update)."""
 
         def change(state: SceneState) -> SceneState:
             pose = self.frame_pose(frame, state)
@@ -249,7 +250,7 @@ class PlanningScene:
                 raise SceneError(f"point cloud must have shape (N, 3), got {pts.shape}")
             world_pts = pts @ pose[:3, :3].T + pose[:3, 3]
             world_origin = pose[:3, :3] @ np.asarray(origin, dtype=float) + pose[:3, 3]
-            layer = state.octomap or OctomapLayer(self._octomap_resolution)
+            layer = (None if clear else state.octomap) or OctomapLayer(self._octomap_resolution)
             return replace(state, octomap=layer.inserted(world_pts, world_origin))
 
         self._update(change)

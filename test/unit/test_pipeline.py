@@ -1,0 +1,286 @@
+"""The motion-planning pipeline (second paper): filters, the YAML file, named moves in any frames,
+NPC and WPC runs on the UR10 cell with a simulated depth camera, and every refusal."""
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+from conftest import ROOT
+
+from manipulation_framework.model.codes import Code
+from manipulation_framework.model.errors import PipelineConfigError, PointCloudTimeoutError
+from manipulation_framework.model.geometry import Pose, pose_error, transform
+from manipulation_framework.model.point_cloud import PointCloud
+from manipulation_framework.model.shapes import Box
+from manipulation_framework.pipeline.cloud import statistical_inliers, voxel_downsample
+from manipulation_framework.pipeline.config import load_pipeline, pipeline_from_dict
+from manipulation_framework.pipeline.frames import SceneFrames
+from manipulation_framework.pipeline.heuristic import PipelineEnv
+from manipulation_framework.pipeline.moves import MoveSpec, resolve
+from manipulation_framework.pipeline.runner import MotionPipeline, MoveRequest
+from manipulation_framework.planning.context import PlanningContext
+from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.planning.paths import densify
+from manipulation_framework.scene.acm import default_allowed
+from manipulation_framework.scene.collision import CollisionChecker
+from manipulation_framework.scene.objects import make_object
+from manipulation_framework.scene.planning_scene import PlanningScene
+from manipulation_framework.scene.robot_body import RobotBody
+from manipulation_framework.scene.self_filter import on_robot
+from manipulation_framework.scene.sphere_trees import shapes_tree
+from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera
+from manipulation_framework.sim.world import SimObject, SimWorld
+
+PIPELINE = ROOT / "config" / "pipeline" / "ur10_pipeline.yaml"
+HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+#: the barrier only the camera sees: a wall across the way from `scan` to `goal`
+BARRIER = SimObject("barrier", Box((0.7, 0.04, 0.6)), transform(None, (0.55, 0.0, 1.1)))
+CRATE = SimObject("crate", Box((0.2, 0.2, 0.3)), transform(None, (0.7, 0.0, 0.95)))
+
+
+def look_at(eye, target) -> np.ndarray:
+    """world <- optical frame of a camera at `eye` looking at `target` (z forward, y down)."""
+    z = np.asarray(target, float) - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    out = np.eye(4)
+    out[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+    out[:3, 3] = eye
+    return out
+
+
+CAMERA = CameraConfig(pose=look_at(np.array([1.3, 1.5, 1.9]), (0.55, 0.0, 1.05)), width=320, height=240, seed=1)
+
+
+class CameraSource:
+    """The simulated camera behind a topic, as the ROS edge's subscriber would deliver it."""
+
+    def __init__(self, camera: DepthCamera | None, topic: str = "/sim_camera/points") -> None:
+        self.camera, self.topic, self.asked = camera, topic, 0
+
+    def wait(self, topic: str, timeout: float) -> PointCloud:
+        self.asked += 1
+        if topic != self.topic or self.camera is None:
+            raise PointCloudTimeoutError(f"no point cloud on {topic!r} within {timeout} s")
+        return self.camera.capture()
+
+
+@pytest.fixture(scope="module")
+def cell(ur10_cell):
+    body = RobotBody(ur10_cell.model)
+    return ur10_cell, body, default_allowed(body, ur10_cell.urdf, samples=300)
+
+
+@pytest.fixture
+def env(cell):
+    robot, body, allowed = cell
+    scene = PlanningScene(body, allowed)
+    scene.set_robot_state(dict(zip(robot.group("manipulator").joint_names, HOME)))
+    scene.add_object(make_object("crate", [(CRATE.shape, np.eye(4))], CRATE.pose))  # the known obstacle
+    planning = PlanningContext(scene, robot.group("manipulator"), PlanningParams(random_seed=7))
+    frames = SceneFrames(scene, {CAMERA.frame: ("world", CAMERA.pose)})
+    camera = DepthCamera(CAMERA, SimWorld([CRATE, BARRIER]))
+    return PipelineEnv(scene, planning, frames, CameraSource(camera))
+
+
+def truth_checker(cell, env, objects=(CRATE, BARRIER)) -> CollisionChecker:
+    """A checker of the simulated world's ground truth (the barrier as it is, not as seen)."""
+    robot, body, allowed = cell
+    truth = PlanningScene(body, allowed)
+    for obj in objects:
+        truth.add_object(make_object(obj.name, [(obj.shape, np.eye(4))], obj.pose))
+    return CollisionChecker(body, truth.snapshot(), robot.group("manipulator").chain)
+
+
+def clears(checker: CollisionChecker, positions: np.ndarray) -> bool:
+    return bool(np.all(checker.valid_states(densify(positions, 0.002))))
+
+
+# ---- filters -------------------------------------------------------------------------------------
+def test_voxel_grid_averages_the_points_of_each_leaf():
+    points = np.array([[0.001, 0.001, 0.001], [0.003, 0.005, 0.007], [0.012, 0.0, 0.0], [-0.004, 0.0, 0.0]])
+    out = voxel_downsample(points, 0.01)
+    assert len(out) == 3
+    assert any(np.allclose(p, [0.002, 0.003, 0.004]) for p in out)
+    assert any(np.allclose(p, [-0.004, 0.0, 0.0]) for p in out)
+
+
+def test_statistical_outliers_go_and_the_surface_stays(rng):
+    plane = np.column_stack([rng.uniform(0, 1, 4000), rng.uniform(0, 1, 4000), rng.normal(0, 0.001, 4000)])
+    strays = np.column_stack([rng.uniform(0, 1, (40, 2)), rng.uniform(0.3, 1.0, 40)])  # off the plane
+    keep = statistical_inliers(np.vstack([plane, strays]), 20, 2.0)
+    assert keep[:4000].mean() > 0.97
+    assert keep[4000:].mean() < 0.05
+
+
+def test_the_camera_sees_a_box_where_it_is():
+    box = SimObject("b", Box((0.2, 0.2, 0.2)), transform(None, (0.0, 0.0, 2.0)))
+    config = CameraConfig(width=64, height=48, noise=0.0, outliers=0.0, horizontal_fov=0.6)
+    cloud = DepthCamera(config, SimWorld([box])).capture()
+    assert len(cloud) > 50
+    assert np.allclose(cloud.points[:, 2], 1.9, atol=1e-9)  # the near face, camera looking along +z
+    assert np.all(np.abs(cloud.points[:, :2]) <= 0.1 + 1e-9)
+
+
+def test_points_on_the_robot_are_found(cell):
+    robot, body, _ = cell
+    state = dict(zip(robot.group("manipulator").joint_names, HOME))
+    tree = shapes_tree(list(body.links["forearm_link"].shapes))
+    pose = body.tree.link_poses(state)["forearm_link"]
+    on_forearm = pose[:3, :3] @ tree.centers[tree.leaves[0]] + pose[:3, 3]  # on the link's surface
+    points = np.array([on_forearm, on_forearm + [0.0, 0.0, 2.0]])
+    assert on_robot(body, state, points, 0.02).tolist() == [True, False]
+
+
+# ---- the file ------------------------------------------------------------------------------------
+def test_the_shipped_pipeline_loads():
+    config = load_pipeline(PIPELINE)
+    assert [s.name for s in config.steps][:2] == ["PointCloudRetrieval", "PointCloudDownsamplingFilter"]
+    assert {"scan", "goal"} <= set(config.moves)
+
+
+@pytest.mark.parametrize(
+    "doc, words",
+    [
+        ({"pipeline": [{"NoSuchHeuristic": {}}]}, ["pipeline[0]", "unknown heuristic 'NoSuchHeuristic'"]),
+        ({"pipeline": [{"Planning": {"planing_time": 1}}]}, ["pipeline[0] (Planning)", "planing_time"]),
+        ({"pipeline": [{"Planning": {"planning_time": "fast"}}]}, ["planning_time", "expected float"]),
+        ({"pipeline": [{"PointCloudDownsamplingFilter": {"leaf_size": -1}}]}, ["leaf_size must be > 0"]),
+        ({"pipeline": []}, ["non-empty list"]),
+        ({"pipeline": [{"Planning": {}}], "moves": {"m": {"BaseFrameIdTF": "world", "Goal": [1]}}}, ["moves.m"]),
+        (
+            {
+                "pipeline": [{"Planning": {}}],
+                "moves": {"m": {"BaseFrameIdTF": "w", "ToolFrameIdTF": "t", "Goal": [0] * 7}},
+            },
+            ["moves.m.Goal", "quaternion"],
+        ),
+        ({"pipline": []}, ["unknown key", "pipline"]),
+    ],
+)
+def test_a_malformed_file_is_refused_naming_the_key_and_reason(doc, words):
+    with pytest.raises(PipelineConfigError) as err:
+        pipeline_from_dict(doc, "my_pipeline.yaml")
+    assert "my_pipeline.yaml" in str(err.value)
+    for word in words:
+        assert word in str(err.value)
+
+
+def test_reload_serves_the_new_file_and_keeps_the_old_one_on_error(tmp_path, env):
+    server = MotionPipeline.from_file(PIPELINE)
+    new = tmp_path / "p.yaml"
+    new.write_text(
+        yaml.safe_dump(
+            {
+                "pipeline": [{"Planning": {}}],
+                "moves": {
+                    "only": {
+                        "BaseFrameIdTF": "world",
+                        "ToolFrameIdTF": "gripper_tcp",
+                        "Goal": [0.55, 0.45, 1.15, 1, 0, 0, 0],
+                    }
+                },
+            }
+        )
+    )
+    server.reload(new)
+    assert list(server.config.moves) == ["only"]
+    new.write_text("pipeline: [ {Planning: {planning_time: 0}} ]")
+    with pytest.raises(PipelineConfigError, match="planning_time must be > 0"):
+        server.reload(new)
+    assert list(server.config.moves) == ["only"]  # the old pipeline still serves
+    result = server.run(MoveRequest(move="only", execute=False), env)
+    assert result, result.message
+
+
+# ---- goals in any frames -------------------------------------------------------------------------
+def test_a_goal_in_other_frames_is_the_same_end_link_pose(cell, env):
+    robot = cell[0]
+    group = robot.group("manipulator")
+    in_world = MoveSpec("world", "gripper_tcp", (0.55, 0.45, 1.15, 1.0, 0.0, 0.0, 0.0))
+    target = resolve(in_world, group, env.frames)
+    # the same goal, given as tool0 in the camera's frame
+    tool0 = (
+        robot.model.rigid_transform("world", "base_link")
+        @ target.pose
+        @ robot.model.rigid_transform("gripper_tcp", "tool0")
+    )
+    in_camera = np.linalg.inv(CAMERA.pose) @ tool0
+    spec = MoveSpec(CAMERA.frame, "tool0", tuple(Pose.from_matrix(in_camera).to_list()))
+    again = resolve(spec, group, env.frames)
+    position, angle = pose_error(target.pose, again.pose)
+    assert position < 1e-9 and angle < 1e-9
+
+
+# ---- runs ----------------------------------------------------------------------------------------
+def test_npc_plans_around_the_known_obstacle_and_ends_on_the_goal(cell, env):
+    server = MotionPipeline.from_file(PIPELINE)
+    stored = {}
+    env.store = stored.__setitem__
+    feedback = []
+    result = server.run(MoveRequest(mode="NPC", move="goal", execute=False), env, feedback.append)
+    assert result, result.message
+    assert "PointCloudRetrieval" not in feedback and feedback[0] == "Planning"
+    assert [t.name for t in result.timings if t.skipped][:1] == ["PointCloudRetrieval"]
+    assert env.clouds.asked == 0 and env.scene.snapshot().octomap is None
+    traj = result.trajectory
+    assert clears(truth_checker(cell, env, [CRATE]), traj.positions)
+    final = env.planning.group.fk(traj.positions[-1])
+    position, angle = pose_error(final, result.target)
+    assert position < 1e-4 and math.degrees(angle) < 0.01
+    assert stored["~last_trajectory"]["points"][-1]["positions"] == traj.positions[-1].tolist()
+
+
+def test_wpc_sees_the_barrier_and_clears_it_where_npc_does_not(cell, env):
+    server = MotionPipeline.from_file(PIPELINE)
+    start = env.planning.group.ik(resolve(server.config.moves["scan"], env.planning.group, env.frames).pose).solutions[
+        0
+    ]
+    env.scene.set_robot_state(dict(zip(env.planning.group.joint_names, start)))
+    truth = truth_checker(cell, env)
+    blind = server.run(MoveRequest(mode="NPC", move="goal", execute=False), env)
+    assert blind, blind.message
+    assert not clears(truth, blind.trajectory.positions)  # the barrier is in the way, unseen
+    seen = server.run(MoveRequest(mode="WPC", move="goal", execute=False), env)
+    assert seen, seen.message
+    assert seen.notes["octomap_voxels"] > 100 and seen.notes["points_inliers"] < seen.notes["points_received"]
+    assert clears(truth, seen.trajectory.positions)
+
+
+@pytest.mark.parametrize(
+    "request_, code",
+    [
+        (MoveRequest(mode="WPC", move="nowhere"), Code.UNKNOWN_MOVE),
+        (MoveRequest(mode="XPC", move="goal"), Code.INVALID_REQUEST),
+        (
+            MoveRequest(target=MoveSpec("world", "gripper_tcp", (0.5, 0.0, math.nan, 1, 0, 0, 0))),
+            Code.INVALID_GOAL_CONSTRAINTS,
+        ),
+        (
+            MoveRequest(target=MoveSpec("no_frame", "gripper_tcp", (0.5, 0.0, 1.2, 1, 0, 0, 0))),
+            Code.FRAME_TRANSFORM_FAILURE,
+        ),
+        (MoveRequest(target=MoveSpec("world", "table", (0.5, 0.0, 1.2, 1, 0, 0, 0))), Code.FRAME_TRANSFORM_FAILURE),
+    ],
+)
+def test_bad_goals_are_refused_before_anything_runs(env, request_, code):
+    server = MotionPipeline.from_file(PIPELINE)
+    result = server.run(request_, env)
+    assert result.code == code, result.message
+    assert result.timings == [] and env.clouds.asked == 0 and env.scene.snapshot().octomap is None
+
+
+def test_cloud_problems_have_their_own_codes_and_leave_the_scene_alone(env, tmp_path):
+    server = MotionPipeline.from_file(PIPELINE)
+    before = env.scene.snapshot()
+    env.clouds = CameraSource(None)  # nothing publishes
+    assert server.run(MoveRequest(mode="WPC", move="goal"), env).code == Code.POINT_CLOUD_TIMEOUT
+    env.clouds = CameraSource(DepthCamera(CameraConfig(frame="unknown_optical"), SimWorld([BARRIER])))
+    assert server.run(MoveRequest(mode="WPC", move="goal"), env).code == Code.UNKNOWN_CLOUD_FRAME
+    empty = DepthCamera(CAMERA, SimWorld([]))  # looks at nothing: every ray misses
+    env.clouds = CameraSource(empty)
+    result = server.run(MoveRequest(mode="WPC", move="goal"), env)
+    assert result.code == Code.EMPTY_POINT_CLOUD and "PointCloudRetrieval" in result.message
+    assert env.scene.snapshot() is before
