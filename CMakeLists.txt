@@ -61,6 +61,7 @@ add_action_files(FILES
   PlaceObjects.action
   GoTo.action
   ExecuteAction.action
+  PlanAndMove.action
 )
 
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs shape_msgs actionlib_msgs)

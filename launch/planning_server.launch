@@ -8,6 +8,7 @@
   <arg name="actions" default="" doc="actions YAML (config/actions/*.yaml): serve pick, place, go_to, execute_action and the world model (needs skills)"/>
   <arg name="mission" default="" doc="mission YAML (config/missions/*.yaml): its world section is the initial world model"/>
   <arg name="world_model_file" default="" doc="where the world model and what users added are kept across restarts (empty: not kept)"/>
+  <arg name="pipeline" default="" doc="pipeline YAML (config/pipeline/*.yaml): serve ~manipulator/plan_and_move and ~reload_pipeline (empty: not served)"/>
   <arg name="respawn" default="false" doc="restart the node when it dies (else it is required: the launch ends with it)"/>
   <arg name="rviz" default="false"
        doc="open RViz with config/planning_server.rviz (Debian package rviz, in config/apt-packages.txt: make setup installs it)"/>
@@ -27,6 +28,7 @@
     <rosparam if="$(eval mission != '')" command="load" file="$(arg mission)" ns="mission"/>
     <param name="mission_file" value="$(arg mission)"/>
     <param name="world_model_file" value="$(arg world_model_file)"/>
+    <param if="$(eval pipeline != '')" name="pipeline_file" value="$(arg pipeline)"/>
   </node>
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">
     <param name="publish_frequency" value="50"/>

@@ -28,6 +28,6 @@ class SceneFrames:
         except Exception:
             raise TransformError(f"frame {frame!r} is neither a robot link nor a known fixed frame") from None
 
-    def lookup(self, target: str, source: str, timeout: float = 0.0) -> np.ndarray:
+    def transform(self, target: str, source: str) -> np.ndarray:
         """target <- source."""
         return np.linalg.inv(self._from_root(target)) @ self._from_root(source)

@@ -37,7 +37,7 @@ class CloudSource(Protocol):
 class FrameSource(Protocol):
     """Transforms between frames (tf2 at the ROS edge)."""
 
-    def lookup(self, target: str, source: str, timeout: float) -> np.ndarray:
+    def transform(self, target: str, source: str) -> np.ndarray:
         """target <- source (4x4); raises TransformError when it is not known."""
 
 

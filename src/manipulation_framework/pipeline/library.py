@@ -71,7 +71,7 @@ class PointCloudRetrieval(Heuristic):
         cloud = env.clouds.wait(p.topic, p.timeout)
         target = p.target_frame or env.scene.frame
         try:
-            matrix = env.frames.lookup(target, cloud.frame, p.timeout)
+            matrix = env.frames.transform(target, cloud.frame)
         except TransformError as exc:
             raise UnknownCloudFrameError(f"point cloud on {p.topic!r} is in frame {cloud.frame!r}: {exc}") from None
         points = _left(finite_points(cloud.points), self.name, len(cloud))

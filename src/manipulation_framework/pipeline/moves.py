@@ -13,9 +13,6 @@ from ..model.geometry import normalized_quaternion, pose_to_matrix
 from ..robot.move_group import MoveGroup
 from .heuristic import FrameSource, Target
 
-#: s to wait for a transform of a goal's frame
-FRAME_TIMEOUT = 1.0
-
 
 @dataclass(frozen=True)
 class MoveSpec:
@@ -79,6 +76,6 @@ def _base_from(frame: str, group: MoveGroup, frames: FrameSource) -> np.ndarray:
     except ManipulationError:
         pass  # not on the robot model, or not rigid on the base: TF knows
     try:
-        return frames.lookup(group.config.base_link, frame, FRAME_TIMEOUT)
+        return frames.transform(group.config.base_link, frame)
     except TransformError as exc:
         raise TransformError(f"goal frame {frame!r} is unknown: {exc}") from None

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import rospy
 from geometry_msgs.msg import Pose as PoseMsg
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped
 from shape_msgs.msg import SolidPrimitive
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -25,6 +25,18 @@ def pose_from_msg(msg: PoseStamped) -> Pose:
     """The core Pose of a PoseStamped (validated later, when it is used)."""
     p, o = msg.pose.position, msg.pose.orientation
     return Pose((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), msg.header.frame_id)
+
+
+def transform_stamped(matrix: np.ndarray, parent: str, child: str, stamp=None) -> TransformStamped:
+    """A geometry_msgs/TransformStamped parent <- child of a 4x4 matrix (for tf2 broadcasters)."""
+    msg = TransformStamped()
+    msg.header.frame_id, msg.child_frame_id = parent, child
+    msg.header.stamp = stamp if stamp is not None else rospy.Time.now()
+    position, quaternion = matrix_to_pose(matrix)
+    t, q = msg.transform.translation, msg.transform.rotation
+    t.x, t.y, t.z = (float(v) for v in position)
+    q.x, q.y, q.z, q.w = (float(v) for v in quaternion)
+    return msg
 
 
 def pose_msg_from_matrix(matrix: np.ndarray) -> PoseMsg:

@@ -8,6 +8,8 @@ configuration_manager, tool_service, action_timeout}), `actions` (config/actions
 pick, place, go_to and execute_action servers at `~<group>/...` and the world model's services),
 `world_model` (the initial world model; else the `world` section of `mission`, a mission file),
 `world_model_file` (where the world model and what users added are kept and resumed from), and
+`pipeline_file` (config/pipeline/*.yaml: the `~<pipeline_group>/plan_and_move` action and
+`~reload_pipeline`; `pipeline_controller` executes when there are no skills), and
 `cell_file`, `world_file` (the YAML files
 those came from, set by the launch file: named in the start-up log, relative paths resolved
 from their folders).
@@ -38,6 +40,7 @@ from ..skills.context import SkillsConfig
 from .actions_service import ActionsService
 from .logging_bridge import forward_core_logging
 from .params import cell_summary, robot_from_params
+from .pipeline_service import PipelineService
 from .planning_service import PlanningService
 from .skills_service import SkillsService, skills_manager
 
@@ -73,6 +76,20 @@ def build(namespace: str = "~") -> PlanningService:
     actions = rospy.get_param(namespace + "actions", None)
     if actions is not None:
         service.actions = actions_service(service, actions, world, namespace)
+    pipeline_file = rospy.get_param(namespace + "pipeline_file", "")
+    if pipeline_file:  # the second paper's plan_and_move server
+        group = rospy.get_param(namespace + "pipeline_group", sorted(manager.groups)[0])
+        controller = rospy.get_param(namespace + "pipeline_controller", "")
+        warm_up(manager)  # before the server starts: a first goal does not wait for it
+        service.pipeline = PipelineService(service, group, Path(pipeline_file).expanduser(), controller)
+        config = service.pipeline.pipeline.config
+        rospy.loginfo(
+            "planning_server: %s/plan_and_move from %s: %s; moves %s",
+            group,
+            pipeline_file,
+            ", ".join(s.name for s in config.steps),
+            sorted(config.moves),
+        )
     return service
 
 

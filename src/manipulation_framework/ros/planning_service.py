@@ -167,6 +167,7 @@ class PlanningService:
         self.markers = SceneMarkers(manager)
         self.skills = None  # SkillsService, when ~skills is set
         self.actions = None  # ActionsService, when ~actions is set
+        self.pipeline = None  # PipelineService, when ~pipeline_file is set
         self.user: dict[str, dict] = {}  # what users added through the services, by kind and name
         self.persist: Callable[[dict], None] | None = None  # keeps `user` (the world model file's writer)
         self._stopping = threading.Event()

@@ -21,6 +21,7 @@ from pathlib import Path
 import actionlib
 import numpy as np
 import rospy
+import tf2_ros
 from control_msgs.msg import (
     FollowJointTrajectoryAction,
     FollowJointTrajectoryFeedback,
@@ -42,7 +43,7 @@ from controller_manager_msgs.srv import (
     UnloadController,
     UnloadControllerResponse,
 )
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, PointCloud2
 from std_srvs.srv import Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -61,9 +62,10 @@ from ..sim.controllers import (
     JointTrajectoryController,
 )
 from ..sim.trajectory import TrajectoryGoal, TrajectoryPoint
-from .conversions import pose_msg_from_matrix
+from .conversions import pose_msg_from_matrix, transform_stamped
 from .handlers import guarded
 from .logging_bridge import forward_core_logging
+from .point_cloud import cloud_msg
 
 #: Hz at which goals' feedback is published and their ends are reported
 MONITOR_RATE = 50.0
@@ -132,6 +134,12 @@ class SimCellNode:
             threading.Thread(target=self._monitor, name="sim_goals", daemon=True),
             threading.Thread(target=self._publish, name="sim_joint_states", daemon=True),
         ]
+        if cell.camera is not None:
+            camera = cell.camera.config
+            self.cloud = rospy.Publisher(camera.topic, PointCloud2, queue_size=1)
+            self._static_tf = tf2_ros.StaticTransformBroadcaster()
+            self._static_tf.sendTransform(transform_stamped(camera.pose, camera.parent_frame, camera.frame))
+            self._threads.append(threading.Thread(target=self._publish_clouds, name="sim_camera", daemon=True))
         for thread in self._threads:
             thread.start()
         self.publish_world()
@@ -284,6 +292,18 @@ class SimCellNode:
                 except rospy.ROSException:  # shutting down
                     return
             time.sleep(1.0 / rate)
+
+    def _publish_clouds(self) -> None:
+        """The depth camera's cloud of the simulated world at its rate."""
+        camera = self.cell.camera
+        while not rospy.is_shutdown():
+            started = time.monotonic()
+            cloud = camera.capture()
+            try:
+                self.cloud.publish(cloud_msg(cloud.points, cloud.frame, rospy.Time.now()))
+            except rospy.ROSException:  # shutting down
+                return
+            time.sleep(max(0.0, 1.0 / camera.config.rate - (time.monotonic() - started)))
 
     def publish_world(self) -> None:
         """The simulated world as markers (namespace sim_world), held objects where they are now."""

@@ -24,6 +24,7 @@ from ..scene.planning_scene import PlanningScene
 from ..scene.robot_body import RobotBody
 from .controller_manager import STRICT, ControllerManager
 from .controllers import SimContext
+from .depth_camera import CameraConfig, DepthCamera
 from .faults import Faults
 from .hardware import SimHardware, joint_specs
 from .tool import ToolBox, parse_tools
@@ -40,6 +41,7 @@ _KEYS = {
     "tools",
     "faults",
     "time_constant",
+    "camera",
 }
 
 
@@ -56,6 +58,7 @@ class SimConfig:
     tools: dict[str, Any] = field(default_factory=dict)
     faults: dict[str, Any] = field(default_factory=dict)
     time_constant: float = 0.004  # s: how stiffly the joints track their commands
+    camera: CameraConfig | None = None  # a depth camera looking at the simulated world
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None, where: str = "sim", base_dir: Path | None = None) -> SimConfig:
@@ -80,6 +83,7 @@ class SimConfig:
             tools=dict(data.get("tools") or {}),
             faults=dict(data.get("faults") or {}),
             time_constant=float(data.get("time_constant", 0.004)),
+            camera=CameraConfig.from_dict(data["camera"], f"{where}.camera") if data.get("camera") else None,
         )
         if not config.rate >= 250.0:
             raise ConfigError(f"{where}.rate: the control loop runs at 250 Hz or more, got {config.rate}")
@@ -97,6 +101,7 @@ class SimCell:
         self.hardware = SimHardware(joint_specs(robot.model), config.initial_positions, config.time_constant)
         self.faults = Faults(config.faults)
         self.world = SimWorld.from_dict(config.world)
+        self.camera = DepthCamera(config.camera, self.world) if config.camera is not None else None
         self.tools = ToolBox(parse_tools(config.tools), self.faults)
         self._arm = self.hardware.indices(self.group.joint_names)
         self._base = robot.model.rigid_transform(robot.model.root, self.group.config.base_link)

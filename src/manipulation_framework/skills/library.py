@@ -26,7 +26,7 @@ from ..model.errors import (
 from ..model.geometry import transform
 from ..model.names import check_name, check_names, listed, number
 from ..model.world import Phase
-from ..planning.result import PlanResult
+from ..planning.result import PlanResult, Trajectory
 from .base import SKILLS, Skill, Step
 
 #: the tool driver's codes (sim/tool.py, srv/ToolCommand.srv)
@@ -172,6 +172,27 @@ class MoveJoints(MotionSkill):
         if not np.all(np.isfinite(goal)):
             raise InvalidPoseError("move_joints: the goal has NaN or inf")
         return self.context.planning().plan_to_joints(goal[None], start)
+
+
+@SKILLS.register("follow_trajectory")
+class FollowTrajectory(MotionSkill):
+    """Runs a trajectory planned elsewhere (the motion-planning pipeline's), under the same monitoring."""
+
+    name = "follow_trajectory"
+
+    @dataclass(frozen=True)
+    class Params:
+        trajectory: Trajectory
+        configuration: str | None = None
+
+    def plan(self, start: np.ndarray) -> PlanResult:
+        traj = self.params.trajectory
+        if not isinstance(traj, Trajectory) or not len(traj.times):
+            raise InvalidRequestError("follow_trajectory: a timed trajectory is needed (it comes from a planner)")
+        names = list(self.context.group.joint_names)
+        if list(traj.joint_names) != names:
+            raise InvalidRequestError(f"follow_trajectory: joints {list(traj.joint_names)} are not the group's {names}")
+        return PlanResult(Code.SUCCESS, "given", path=traj.positions, trajectory=traj, planner="given")
 
 
 @SKILLS.register("move_linear")
