@@ -194,6 +194,31 @@ def test_octomap_insert_collide_and_clear(ur10, scene):
     assert checker(ur10, scene).is_valid(HOME)
 
 
+def test_a_cloud_into_an_empty_octomap_marks_what_ray_casting_marks(rng):
+    import octomap
+
+    from manipulation_framework.scene.octomap_layer import OctomapLayer
+
+    points = np.column_stack([rng.uniform(0.2, 0.9, 5000), rng.normal(0, 0.01, 5000), rng.uniform(0.8, 1.4, 5000)])
+    origin = np.array([1.3, 1.5, 1.9])
+    reference = octomap.OcTree(0.02)
+    reference.insertPointCloud(points, origin, maxrange=2.5)
+    expected = {
+        tuple(np.round(leaf.getCoordinate(), 6)) for leaf in reference.begin_leafs() if reference.isNodeOccupied(leaf)
+    }
+    layer = OctomapLayer(0.02).inserted(points, origin, max_range=2.5)
+    centers, _ = layer.occupied_voxels
+    assert {tuple(np.round(c, 6)) for c in centers} == expected
+    # into a layer that holds something, beams clear what they cross: seen through often enough
+    # (a hit weighs more than a miss in OctoMap), a voxel in the way goes
+    layer = OctomapLayer(0.02).inserted(np.array([[1.01, 0.85, 1.51]]), origin)
+    beam_end = origin + 2.0 * (np.array([1.01, 0.85, 1.51]) - origin)
+    for _ in range(3):
+        layer = layer.inserted(beam_end[None], origin)
+    centers, _ = layer.occupied_voxels
+    assert len(centers) == 1 and np.linalg.norm(centers[0] - beam_end) < 0.02
+
+
 def test_padding_makes_near_misses_collide(ur10):
     cell, _, _ = ur10
     tcp = tcp_world(ur10)
