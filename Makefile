@@ -86,6 +86,7 @@ bench: setup $(STAMPS)/bench-deps
 	$(RUN) python bench/execution_bench.py
 	$(RUN) python bench/concurrent_plans.py
 	$(RUN) python bench/pick_bench.py
+	$(RUN) python bench/pipeline_bench.py
 
 lint: setup
 	$(RUN) ruff check src scripts bench test tools

@@ -128,6 +128,12 @@ def pick_and_place(s: SimStack) -> tuple:
     return picked, placed
 
 
+def failed_message(picked, placed) -> str:
+    """What failed in a cycle: the pick, else the place."""
+    failed = picked if not picked else placed
+    return f"{failed.code.name}: {failed.message}"
+
+
 def mission(s: SimStack, objects: int) -> dict:
     """Every object picked and placed; planning times, path lengths, failures."""
     picks, places, lengths, failures = [], [], [], []
@@ -136,7 +142,7 @@ def mission(s: SimStack, objects: int) -> dict:
     for _ in range(objects):
         picked, placed = pick_and_place(s)
         if not picked or not placed:
-            failures.append((picked or placed).message if placed is not None else picked.message)
+            failures.append(failed_message(picked, placed))
             break
         picks.append(1000 * picked.planning_time)
         places.append(1000 * placed.planning_time)
@@ -172,7 +178,7 @@ def soak(folder: Path, cycles: int, objects: int, grasp_count: int) -> dict:
                 s.world.reset(initial)
             picked, placed = pick_and_place(s)
             if not picked or not placed:
-                failures.append(f"cycle {cycle}: {(placed or picked).message}")
+                failures.append(f"cycle {cycle}: {failed_message(picked, placed)}")
                 s.world.reset(initial)
                 s.cell.world.reset()
                 continue

@@ -186,9 +186,15 @@ class PipelineServerTest(unittest.TestCase):
             threading.Timer(0.5, lambda p=points, f=frame: self.publisher.publish(cloud_msg(p, f))).start()
             result = self.send(mode="WPC", move_name="goal")
             self.assertEqual(result.code.val, code, result.message)
-        bad = self.reload("pipeline: [ {Planning: {planning_time: -1}} ]")
-        self.assertFalse(bad.success)
-        self.assertIn("planning_time must be > 0", bad.message)
+        for text, words in [
+            ("pipeline: [ {Planning: {planning_time: -1}} ]", "INVALID_PIPELINE -131"),
+            ("pipeline: [ {Planning", "INVALID_PIPELINE -131"),  # not YAML
+            ("pipeline: [ {Planing: {}} ]", "UNKNOWN_HEURISTIC -130"),
+        ]:
+            bad = self.reload(text)
+            self.assertFalse(bad.success)
+            self.assertIn(words, bad.message)
+            self.assertIn("pipeline.yaml", bad.message)
         result = self.send(mode="NPC", move_name="goal", execute=False)  # the previous pipeline still serves
         self.assertEqual(result.code.val, Code.SUCCESS, result.message)
 

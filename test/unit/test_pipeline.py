@@ -2,21 +2,24 @@
 NPC and WPC runs on the UR10 cell with a simulated depth camera, and every refusal."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 import yaml
 from conftest import ROOT
 
-from manipulation_framework.model.codes import Code
+from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import PipelineConfigError, PointCloudTimeoutError
 from manipulation_framework.model.geometry import Pose, pose_error, transform
 from manipulation_framework.model.point_cloud import PointCloud
 from manipulation_framework.model.shapes import Box
+from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.pipeline.cloud import statistical_inliers, voxel_downsample
 from manipulation_framework.pipeline.config import load_pipeline, pipeline_from_dict
 from manipulation_framework.pipeline.frames import SceneFrames
 from manipulation_framework.pipeline.heuristic import PipelineEnv
+from manipulation_framework.pipeline.movers import direct_mover
 from manipulation_framework.pipeline.moves import MoveSpec, resolve
 from manipulation_framework.pipeline.runner import MotionPipeline, MoveRequest
 from manipulation_framework.planning.context import PlanningContext
@@ -29,6 +32,8 @@ from manipulation_framework.scene.planning_scene import PlanningScene
 from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.self_filter import on_robot
 from manipulation_framework.scene.sphere_trees import shapes_tree
+from manipulation_framework.sim.adapters import SimJointStates, SimTrajectoryExecutor
+from manipulation_framework.sim.cell import SimCell, SimConfig
 from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera
 from manipulation_framework.sim.world import SimObject, SimWorld
 
@@ -158,12 +163,15 @@ def test_the_shipped_pipeline_loads():
             ["moves.m.Goal", "quaternion"],
         ),
         ({"pipline": []}, ["unknown key", "pipline"]),
+        ({"pipeline": [{"Planning": {"planner_id": "NoSuchPlanner"}}]}, ["unknown planner 'NoSuchPlanner'"]),
     ],
 )
 def test_a_malformed_file_is_refused_naming_the_key_and_reason(doc, words):
     with pytest.raises(PipelineConfigError) as err:
         pipeline_from_dict(doc, "my_pipeline.yaml")
     assert "my_pipeline.yaml" in str(err.value)
+    unknown = "unknown heuristic" in str(err.value)
+    assert code_for(err.value) == (Code.UNKNOWN_HEURISTIC if unknown else Code.INVALID_PIPELINE)
     for word in words:
         assert word in str(err.value)
 
@@ -263,6 +271,8 @@ def test_wpc_sees_the_barrier_and_clears_it_where_npc_does_not(cell, env):
             Code.FRAME_TRANSFORM_FAILURE,
         ),
         (MoveRequest(target=MoveSpec("world", "table", (0.5, 0.0, 1.2, 1, 0, 0, 0))), Code.FRAME_TRANSFORM_FAILURE),
+        (MoveRequest(mode="WPC", move="goal", planner_id="NoSuchPlanner"), Code.UNKNOWN_NAME),
+        (MoveRequest(mode="WPC"), Code.INVALID_REQUEST),
     ],
 )
 def test_bad_goals_are_refused_before_anything_runs(env, request_, code):
@@ -284,3 +294,41 @@ def test_cloud_problems_have_their_own_codes_and_leave_the_scene_alone(env, tmp_
     result = server.run(MoveRequest(mode="WPC", move="goal"), env)
     assert result.code == Code.EMPTY_POINT_CLOUD and "PointCloudRetrieval" in result.message
     assert env.scene.snapshot() is before
+
+
+def test_a_cloud_filtered_to_nothing_is_its_own_error(env, tmp_path):
+    far = SimObject("far_wall", Box((0.05, 6.0, 6.0)), transform(None, (-2.5, 0.0, 1.0)))  # beyond max_range
+    env.clouds = CameraSource(
+        DepthCamera(replace(CAMERA, pose=look_at(np.array([1.3, 0.0, 1.2]), (-2.5, 0, 1.0))), SimWorld([far]))
+    )
+    server = MotionPipeline.from_file(PIPELINE)
+    before = env.scene.snapshot()
+    result = server.run(MoveRequest(mode="WPC", move="goal"), env)
+    assert result.code == Code.EMPTY_POINT_CLOUD and result.message.startswith("PointCloudOctomap")
+    assert env.scene.snapshot() is before
+
+
+def test_the_goal_names_the_planner(env):
+    server = MotionPipeline.from_file(PIPELINE)
+    group = env.planning.group
+    start = group.ik(resolve(server.config.moves["scan"], group, env.frames).pose).solutions[0]
+    env.scene.set_robot_state(dict(zip(group.joint_names, start)))
+    env.scene.add_object(make_object("wall", [(BARRIER.shape, np.eye(4))], BARRIER.pose))  # a search is needed
+    result = server.run(MoveRequest(move="goal", execute=False, planner_id="RRTConnect"), env)
+    assert result and result.notes["planner"] == "RRTConnect"
+
+
+def test_move_robot_straight_to_the_controller_on_the_simulated_cell(cell, env):
+    robot = cell[0]
+    sim_doc = read_yaml(ROOT / "config" / "sim" / "ur10_sim.yaml")
+    sim = SimCell(robot, SimConfig.from_dict(sim_doc["sim"], base_dir=ROOT / "config" / "sim"))
+    sim.start()
+    try:
+        env.move = direct_mover(SimTrajectoryExecutor(sim), SimJointStates(sim), "pos_joint_traj_controller")
+        result = MotionPipeline.from_file(PIPELINE).run(MoveRequest(move="scan"), env)
+        assert result and result.executed, result.message
+        reached = SimJointStates(sim).positions(env.planning.group.joint_names)
+        position, angle = pose_error(env.planning.group.fk(reached), result.target)
+        assert position < 1e-4 and math.degrees(angle) < 0.01
+    finally:
+        sim.close()

@@ -76,3 +76,9 @@ def test_readme_actions_example_runs_in_process():
     assert lines[0].startswith("SUCCESS bolt_") and "/grasp" in lines[0]
     assert lines[1] == "SUCCESS conveyor 1"
     assert lines[2].startswith("screw:") and lines[3] == "NOTHING_HELD"
+
+
+def test_readme_pipeline_example_sees_the_barrier():
+    lines = _run_block(5)
+    assert lines[0].startswith("SUCCESS planned") and int(lines[0].split()[-2]) > 100
+    assert any("PointCloudOctomap" in line and "skipped" not in line for line in lines[1:])

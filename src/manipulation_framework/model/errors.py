@@ -128,9 +128,9 @@ class UnknownMoveError(UnknownNameError):
     """A named move is not in the pipeline's moves."""
 
 
-class UnknownHeuristicError(UnknownNameError):
-    """A heuristic name is not registered."""
-
-
 class PipelineConfigError(ConfigError):
     """A pipeline file is malformed: names the file, the key and the reason."""
+
+
+class UnknownHeuristicError(PipelineConfigError, UnknownNameError):
+    """A pipeline file names a heuristic that is not registered."""

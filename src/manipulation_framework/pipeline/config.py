@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 
-from ..model.errors import PipelineConfigError, UnknownNameError
+from ..model.errors import PipelineConfigError, UnknownHeuristicError, UnknownNameError
 from ..model.yaml_file import read_yaml
 from . import library  # noqa: F401  (registers the shipped heuristics)
 from .heuristic import HEURISTICS, Heuristic
@@ -75,7 +75,7 @@ def _step(entry: object, where: str) -> Heuristic:
     try:
         cls = HEURISTICS.get(str(name))
     except UnknownNameError as exc:
-        raise PipelineConfigError(f"{where}: {exc}") from None
+        raise UnknownHeuristicError(f"{where}: {exc}") from None
     return cls(_params(cls, params, f"{where} ({name})"))
 
 

@@ -14,9 +14,11 @@ from ..model.errors import (
     PointCloudTimeoutError,
     TransformError,
     UnknownCloudFrameError,
+    UnknownNameError,
 )
 from ..model.geometry import transform
 from ..planning.context import PlanningContext
+from ..planning.motion_planner import check_planner
 from ..planning.result import PlanResult
 from ..scene.self_filter import on_robot
 from .cloud import finite_points, statistical_inliers, voxel_downsample
@@ -223,6 +225,11 @@ class Planning(Heuristic):
         num_planning_attempts: int = 1
 
         def __post_init__(self) -> None:
+            if self.planner_id:
+                try:
+                    check_planner(self.planner_id)
+                except UnknownNameError as exc:
+                    raise ValueError(str(exc)) from None
             _positive(self.planning_time, "planning_time")
             if self.num_planning_attempts < 1:
                 raise ValueError(f"num_planning_attempts must be >= 1, got {self.num_planning_attempts}")
@@ -245,6 +252,7 @@ class Planning(Heuristic):
         if not result:
             raise StepError(result.code, f"planning failed: {result.message}")
         state.plan, state.trajectory = result, result.trajectory
+        state.notes["planner"] = result.planner
 
     @staticmethod
     def _straight(planning: PlanningContext, result: PlanResult, poses: list[np.ndarray]) -> PlanResult:

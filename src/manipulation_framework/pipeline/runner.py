@@ -17,6 +17,7 @@ import numpy as np
 
 from ..model.codes import Code, code_for
 from ..model.errors import InvalidRequestError, ManipulationError, UnknownMoveError
+from ..planning.motion_planner import check_planner
 from ..planning.result import Trajectory
 from .config import PipelineConfig, load_pipeline
 from .heuristic import Mode, PipelineEnv, RunState, Target
@@ -145,6 +146,8 @@ def _mode(value: str) -> Mode:
 
 
 def _target(request: MoveRequest, config: PipelineConfig, env: PipelineEnv) -> Target:
+    if request.planner_id:
+        check_planner(request.planner_id)
     if bool(request.move) == (request.target is not None):
         raise InvalidRequestError("give either a named move or an explicit target, not both or neither")
     if request.move:

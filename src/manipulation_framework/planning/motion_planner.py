@@ -69,6 +69,15 @@ def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
     return None
 
 
+def check_planner(planner_id: str) -> str:
+    """The registry name of a planner id; raises UnknownNameError naming the known planners."""
+    name = planner_name(planner_id)
+    if name not in COMPILED_PLANNERS and name not in PLANNERS:
+        known = ", ".join(sorted([*PLANNERS.names(), *COMPILED_PLANNERS.names()]))
+        raise UnknownNameError(f"unknown planner {planner_id!r} (known: {known})")
+    return name
+
+
 class MotionPlanner:
     """Plans from a start configuration to any of several goal configurations."""
 
@@ -170,11 +179,8 @@ class MotionPlanner:
         p = self.params
         _seed_ompl_once(p.random_seed)
         rng = random.Random(p.random_seed)  # this plan's own: random_seed makes it reproducible
-        name = planner_name(p.planner_id)
+        name = check_planner(p.planner_id)
         compiled = self._compiled_planner(name) if name in COMPILED_PLANNERS else None
-        if compiled is None and name not in PLANNERS:
-            known = ", ".join(sorted([*PLANNERS.names(), *COMPILED_PLANNERS.names()]))
-            raise UnknownNameError(f"unknown planner {p.planner_id!r} (known: {known})")
         t0 = time.perf_counter()
         simplify_time = 0.0
         # trivial: the start already is a goal

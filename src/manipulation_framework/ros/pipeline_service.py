@@ -16,14 +16,13 @@ from std_srvs.srv import Trigger, TriggerResponse
 
 from manipulation_framework.msg import ErrorCodes, PlanAndMoveAction, PlanAndMoveFeedback, PlanAndMoveResult
 
-from ..execution.monitor import ExecutionParams, execute
-from ..model.codes import Code
+from ..model.codes import Code, code_for
 from ..model.errors import ManipulationError, PointCloudTimeoutError
 from ..model.point_cloud import PointCloud
 from ..pipeline.heuristic import PipelineEnv
+from ..pipeline.movers import direct_mover, skills_mover
 from ..pipeline.moves import MoveSpec
 from ..pipeline.runner import MotionPipeline, MoveRequest, PipelineResult
-from ..planning.result import Trajectory
 from .controller_clients import ControllerManagerClient
 from .conversions import trajectory_msg
 from .execution_clients import RosTrajectoryExecutor
@@ -90,22 +89,11 @@ class PipelineService:
     def _mover(service, controller: str):
         """Through the Skills Manager when the server has one, else straight to `controller`."""
         if service.skills is not None:
-            manager = service.skills.manager
-
-            def by_skill(trajectory: Trajectory, cancel: threading.Event) -> tuple[Code, str]:
-                outcome = manager.run("follow_trajectory", {"trajectory": trajectory}, cancel)
-                return outcome.code, outcome.message
-
-            return by_skill
+            return skills_mover(service.skills.manager)
         if not controller:
             return None
         executor = RosTrajectoryExecutor(ControllerManagerClient("/controller_manager", 5.0), 5.0)
-
-        def direct(trajectory: Trajectory, cancel: threading.Event) -> tuple[Code, str]:
-            report = execute(executor, service.joint_states, controller, trajectory, ExecutionParams(), cancel)
-            return report.code, report.message
-
-        return direct
+        return direct_mover(executor, service.joint_states, controller)
 
     def reload(self, _req) -> TriggerResponse:
         """Re-reads the pipeline file (the `~pipeline_file` parameter, which may name a new one)."""
@@ -113,8 +101,10 @@ class PipelineService:
         try:
             config = self.pipeline.reload(path)
         except ManipulationError as exc:
-            rospy.logwarn("reload_pipeline refused, the previous pipeline keeps serving: %s", exc)
-            return TriggerResponse(False, f"refused, the previous pipeline keeps serving: {exc}")
+            code = code_for(exc)
+            message = f"refused ({code.name} {int(code)}), the previous pipeline keeps serving: {exc}"
+            rospy.logwarn("reload_pipeline %s", message)
+            return TriggerResponse(False, message)
         self.path = path
         steps = ", ".join(s.name for s in config.steps)
         return TriggerResponse(True, f"pipeline from {path}: {steps}; moves {sorted(config.moves)}")
