@@ -135,8 +135,10 @@ def test_points_on_the_robot_are_found(cell):
     tree = shapes_tree(list(body.links["forearm_link"].shapes))
     pose = body.tree.link_poses(state)["forearm_link"]
     on_forearm = pose[:3, :3] @ tree.centers[tree.leaves[0]] + pose[:3, 3]  # on the link's surface
-    points = np.array([on_forearm, on_forearm + [0.0, 0.0, 2.0]])
-    assert on_robot(body, state, points, 0.02).tolist() == [True, False]
+    # the table (a fixture box, top at z = 0.8) is tested exactly: a part resting on it is seen
+    on_table, above_table = [0.6, 0.3, 0.81], [0.6, 0.3, 0.86]
+    points = np.array([on_forearm, on_forearm + [0.0, 0.0, 2.0], on_table, above_table])
+    assert on_robot(body, state, points, 0.02).tolist() == [True, False, True, False]
 
 
 # ---- the file ------------------------------------------------------------------------------------

@@ -61,7 +61,7 @@ class PointCloudRetrieval(Heuristic):
     class Params:
         topic: str = "/camera/depth/points"  # a sensor_msgs/PointCloud2 topic
         timeout: float = 2.0  # s to wait for a cloud
-        target_frame: str = ""  # the frame to bring it into ('' : the planning frame)
+        target_frame: str = ""  # a frame to transform it through, as TF has it ('' : straight to the planning frame)
 
         def __post_init__(self) -> None:
             _positive(self.timeout, "timeout")
@@ -71,16 +71,16 @@ class PointCloudRetrieval(Heuristic):
         if env.clouds is None:
             raise PointCloudTimeoutError(f"no point-cloud source in this server: cannot read {p.topic!r}")
         cloud = env.clouds.wait(p.topic, p.timeout)
-        target = p.target_frame or env.scene.frame
-        try:
-            matrix = env.frames.transform(target, cloud.frame)
+        planning = env.scene.frame
+        via = p.target_frame.lstrip("/") or planning
+        try:  # through the target frame (as TF has it at the cloud's time), then into the scene's frame
+            matrix = env.frames.transform(via, cloud.frame)
+            if via != planning:
+                matrix = env.frames.transform(planning, via) @ matrix
         except TransformError as exc:
             raise UnknownCloudFrameError(f"point cloud on {p.topic!r} is in frame {cloud.frame!r}: {exc}") from None
         points = _left(finite_points(cloud.points), self.name, len(cloud))
-        cloud = cloud.with_points(points).transformed(matrix, target)
-        if target != env.scene.frame:  # the scene takes clouds in its own frame
-            cloud = cloud.transformed(env.scene.frame_pose(target), env.scene.frame)
-        state.cloud = cloud
+        state.cloud = cloud.with_points(points).transformed(matrix, planning)
         state.notes["points_received"] = len(points)
 
 
