@@ -2,7 +2,7 @@
 """Perception pipeline (BENCHMARKS.md section 5): a 300,000-point cloud through every heuristic.
 
 The simulated depth camera (640 x 480, noise 2 mm, 1 % outliers) looks at the UR10 cell: a barrier
-in front of a back wall and over a floor, so nearly every ray hits. The cloud goes out as a
+in front of two walls beyond the arm's reach, so nearly every ray hits. The cloud goes out as a
 sensor_msgs/PointCloud2 and back (what the server decodes), then through the shipped pipeline's
 heuristics (retrieval, voxel grid, statistical outliers, centroid, self filter and OctoMap), then a
 plan from `scan` to `goal` in the resulting scene. Baselines in the same run: the raw cloud
@@ -58,14 +58,17 @@ def summary(values) -> dict:
 
 
 class MessageSource:
-    """The camera's cloud through a PointCloud2's bytes, as the server's subscriber gets it."""
+    """The camera's cloud as a PointCloud2, rendered before each run (the sensor's time is not the
+    pipeline's); `wait` decodes it, as the server's subscriber does."""
 
     def __init__(self, camera: DepthCamera) -> None:
-        self.camera, self.last = camera, None
+        self.camera, self.msg, self.last = camera, None, None
+
+    def render(self) -> None:
+        self.msg = cloud_msg(self.camera.capture().points, self.camera.config.frame)
 
     def wait(self, topic: str, timeout: float) -> PointCloud:
-        msg = cloud_msg(self.camera.capture().points, self.camera.config.frame)
-        self.last = PointCloud(cloud_points(msg), msg.header.frame_id)
+        self.last = PointCloud(cloud_points(self.msg), self.msg.header.frame_id)
         return self.last
 
 
@@ -85,9 +88,9 @@ def setup():
         [
             crate,
             SimObject("barrier", Box((0.7, 0.04, 0.6)), transform(None, (0.55, 0.0, 1.1))),
-            SimObject("back_wall", Box((0.05, 4.0, 3.0)), transform(None, (-0.9, 0.0, 1.5))),
-            SimObject("side_wall", Box((4.0, 0.05, 3.0)), transform(None, (0.0, -1.5, 1.5))),
-            SimObject("floor", Box((4.0, 4.0, 0.02)), transform(None, (0.0, 0.0, 0.79))),
+            # walls beyond the arm's reach fill the rest of the view (no floor: see docs/status.md)
+            SimObject("back_wall", Box((0.05, 12.0, 8.0)), transform(None, (-1.6, 0.0, 1.5))),
+            SimObject("side_wall", Box((12.0, 0.05, 8.0)), transform(None, (0.0, -1.8, 1.5))),
         ]
     )
     source = MessageSource(DepthCamera(camera, world))
@@ -108,10 +111,12 @@ def main() -> int:
     args = parser.parse_args()
     env, pipeline, source = setup()
     request = MoveRequest(mode="WPC", move="goal", execute=False)
+    source.render()
     pipeline.run(request, env)  # warm: pair tables, caches
     stages = {name: [] for name in [*CLOUD_STAGES, "Planning"]}
     latency, voxels, counts = [], [], {}
     for _ in range(args.runs):
+        source.render()
         result = pipeline.run(request, env)
         assert result, result.message
         times = {t.name: t.seconds for t in result.timings}
