@@ -26,12 +26,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT / "src"))
 
+from manipulation_framework.locations.transforms import SceneFrames  # noqa: E402
 from manipulation_framework.model.geometry import transform  # noqa: E402
 from manipulation_framework.model.point_cloud import PointCloud  # noqa: E402
 from manipulation_framework.model.shapes import Box  # noqa: E402
 from manipulation_framework.model.yaml_file import read_yaml  # noqa: E402
 from manipulation_framework.pipeline.config import pipeline_from_dict  # noqa: E402
-from manipulation_framework.pipeline.frames import SceneFrames  # noqa: E402
 from manipulation_framework.pipeline.heuristic import PipelineEnv  # noqa: E402
 from manipulation_framework.pipeline.moves import resolve  # noqa: E402
 from manipulation_framework.pipeline.runner import MotionPipeline, MoveRequest  # noqa: E402

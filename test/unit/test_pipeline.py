@@ -9,6 +9,7 @@ import pytest
 import yaml
 from conftest import ROOT
 
+from manipulation_framework.locations.transforms import SceneFrames
 from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import PipelineConfigError, PointCloudTimeoutError
 from manipulation_framework.model.geometry import Pose, pose_error, transform
@@ -17,7 +18,6 @@ from manipulation_framework.model.shapes import Box
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.pipeline.cloud import statistical_inliers, voxel_downsample
 from manipulation_framework.pipeline.config import load_pipeline, pipeline_from_dict
-from manipulation_framework.pipeline.frames import SceneFrames
 from manipulation_framework.pipeline.heuristic import PipelineEnv
 from manipulation_framework.pipeline.movers import direct_mover
 from manipulation_framework.pipeline.moves import MoveSpec, resolve

@@ -19,6 +19,19 @@ from .world_sync import grasp_name, slot_name
 log = logging.getLogger(__name__)
 
 
+def _leave(action: Action, location: str, solution: int, controller_id: str) -> None:
+    """The straight line out to `location`'s leave pose, from the IK solution the action went in by."""
+    action.skill(
+        "returning to the approach",
+        "move_to",
+        location=location,
+        phase="leave",
+        cartesian=True,
+        solution=solution,
+        configuration=_configuration(action, controller_id, "leave"),
+    )
+
+
 def _configuration(action: Action, given: str, phase: str) -> str | None:
     """The configuration of a phase: the goal's, else the actions config's, else the skill's default."""
     return given or action.context.config.configurations.get(phase) or None
@@ -164,15 +177,7 @@ class Pick(Action):
                 )
             ctx.skills.context.sync_scene()  # attached where the robot holds it now
             ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
-            self.skill(
-                "returning to the approach",
-                "move_to",
-                location=chosen,
-                phase="leave",
-                cartesian=True,
-                solution=k,
-                configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
-            )
+            _leave(self, chosen, k, p.leave_loc_ctrl_id)
         if p.property_post_exec_id:
             self.skill("after the pick", "gripper", **_gripper(self, p.property_post_exec_id, ""))
         return f"picked {obj!r} from box {self.fields['box']!r} at {chosen!r}"
@@ -332,15 +337,7 @@ class Place(Action):
             attached = ctx.scene.snapshot().attached[obj]
             pose = ctx.scene.frame_pose(attached.link) @ attached.object.pose
             ctx.world.put(obj, slot, pose)  # in the slot from now on (counted; an infinite slot lets it go)
-            self.skill(
-                "returning to the approach",
-                "move_to",
-                location=chosen,
-                phase="leave",
-                cartesian=True,
-                solution=k,
-                configuration=_configuration(self, p.leave_loc_ctrl_id, "leave"),
-            )
+            _leave(self, chosen, k, p.leave_loc_ctrl_id)
         return f"placed {obj!r} in slot {slot!r}"
 
 

@@ -1,13 +1,9 @@
-"""Point clouds as numpy arrays, and the filters of PCL on them (voxel grid, statistical outliers)."""
+"""PCL's point-cloud filters on numpy arrays: the voxel grid and the statistical outlier removal."""
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
-
-from ..model.point_cloud import PointCloud
-
-__all__ = ["PointCloud", "finite_points", "statistical_inliers", "voxel_downsample"]
 
 
 def finite_points(points: np.ndarray) -> np.ndarray:

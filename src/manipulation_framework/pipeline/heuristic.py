@@ -1,5 +1,5 @@
 """The pipeline's parts: heuristics registered by name, what they share (the run's state) and what
-they use (the environment's protocols: clouds, frames, the scene, planning, motion)."""
+they use (clouds, frames, the scene, planning, motion)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from ..locations.transforms import TransformProvider
 from ..model.codes import Code
 from ..model.point_cloud import PointCloud
 from ..model.registry import Registry
@@ -34,13 +35,6 @@ class CloudSource(Protocol):
         """The next cloud on `topic`; raises PointCloudTimeoutError after `timeout` seconds."""
 
 
-class FrameSource(Protocol):
-    """Transforms between frames (tf2 at the ROS edge)."""
-
-    def transform(self, target: str, source: str) -> np.ndarray:
-        """target <- source (4x4); raises TransformError when it is not known."""
-
-
 #: runs a timed trajectory on the arm under monitoring: (code, message)
 MoveFunction = Callable[[Trajectory, threading.Event], tuple[Code, str]]
 #: keeps a converted trajectory where others can read it (the parameter server at the ROS edge)
@@ -53,7 +47,7 @@ class PipelineEnv:
 
     scene: PlanningScene
     planning: PlanningContext
-    frames: FrameSource
+    frames: TransformProvider  # robot links and fixed frames, tf2 at the ROS edge
     clouds: CloudSource | None = None
     move: MoveFunction | None = None
     store: StoreFunction | None = None
@@ -96,7 +90,7 @@ class Heuristic(abc.ABC):
 
     @dataclass(frozen=True)
     class Params:
-        pass
+        """No parameters (a heuristic with some declares its own)."""
 
     def __init__(self, params: Any) -> None:
         self.params = params

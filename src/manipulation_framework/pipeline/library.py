@@ -156,7 +156,7 @@ class PointCloudCentroid(Heuristic):
         centroid = cloud.points.mean(axis=0)
         state.centroid = centroid
         if self.params.goal_at_centroid:
-            base_from_planning = np.linalg.inv(env.scene.frame_pose(env.planning.group.config.base_link))
+            base_from_planning = env.frames.transform(env.planning.group.config.base_link, env.scene.frame)
             state.target.pose = state.target.pose.copy()
             state.target.pose[:3, 3] = base_from_planning[:3, :3] @ centroid + base_from_planning[:3, 3]
         p = self.params

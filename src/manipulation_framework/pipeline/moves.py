@@ -8,10 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..locations.transforms import TransformProvider
 from ..model.errors import InvalidPoseError, ManipulationError, RobotModelError, TransformError
 from ..model.geometry import normalized_quaternion, pose_to_matrix
 from ..robot.move_group import MoveGroup
-from .heuristic import FrameSource, Target
+from .heuristic import Target
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,7 @@ def move_from_dict(data: object, where: str) -> MoveSpec:
     return spec
 
 
-def resolve(spec: MoveSpec, group: MoveGroup, frames: FrameSource, name: str = "") -> Target:
+def resolve(spec: MoveSpec, group: MoveGroup, frames: TransformProvider, name: str = "") -> Target:
     """The group's end-link pose in its base frame for `spec`: base_T_end = base_T_B * B_T_C * C_T_end,
     base_T_B from the robot model when B is rigid on the base, else from TF; C must be rigid on the
     end link (a tool frame moves with the tool)."""
@@ -70,12 +71,11 @@ def resolve(spec: MoveSpec, group: MoveGroup, frames: FrameSource, name: str = "
     return Target(base_from_b @ goal @ c_from_end, name)
 
 
-def _base_from(frame: str, group: MoveGroup, frames: FrameSource) -> np.ndarray:
+def _base_from(frame: str, group: MoveGroup, frames: TransformProvider) -> np.ndarray:
     try:
         return group.frame_transform(frame)
-    except ManipulationError:
-        pass  # not on the robot model, or not rigid on the base: TF knows
-    try:
-        return frames.transform(group.config.base_link, frame)
-    except TransformError as exc:
-        raise TransformError(f"goal frame {frame!r} is unknown: {exc}") from None
+    except ManipulationError:  # not on the robot model, or not rigid on the base: TF knows
+        try:
+            return frames.transform(group.config.base_link, frame)
+        except TransformError as exc:
+            raise TransformError(f"goal frame {frame!r} is unknown: {exc}") from None
