@@ -129,6 +129,21 @@ def test_the_camera_sees_a_box_where_it_is():
     assert np.all(np.abs(cloud.points[:, :2]) <= 0.1 + 1e-9)
 
 
+def test_the_cameras_outliers_fly_at_edges_and_stay_near_surfaces():
+    box = SimObject("b", Box((0.4, 0.4, 0.2)), transform(None, (0.0, 0.0, 1.5)))  # near face at z = 1.4
+    wall = SimObject("w", Box((6.0, 6.0, 0.05)), transform(None, (0.0, 0.0, 3.0)))  # at z = 2.975
+    config = CameraConfig(width=80, height=60, noise=0.0, outliers=0.02, horizontal_fov=0.6)
+    cloud = DepthCamera(config, SimWorld([box, wall])).capture().points
+    z = cloud[:, 2]
+    on_surface = np.isclose(z, 1.4, atol=1e-6) | np.isclose(z, 2.975, atol=1e-6)
+    off = cloud[~on_surface]
+    assert 0.5 * 0.02 * len(cloud) <= len(off) <= 1.5 * 0.02 * len(cloud)
+    # all are flying pixels at the box's outline (between its face and the wall) or speckle
+    # within a few per cent of a surface: none in the empty space before the nearest surface
+    assert np.all(z > 1.4 * 0.75) and np.all(z < 2.975 * 1.25)
+    outline = np.abs(np.abs(off[:, :2] / off[:, 2:3] * 1.4) - 0.2).min(axis=1) < 0.02  # rays beside its edges
+    assert outline.mean() > 0.5
+
 def test_points_on_the_robot_are_found(cell):
     robot, body, _ = cell
     state = dict(zip(robot.group("manipulator").joint_names, HOME))

@@ -113,7 +113,7 @@ class PointCloudOutliersFilter(Heuristic):
 
     @dataclass(frozen=True)
     class Params:
-        neighbours: int = 20  # points whose mean distance is measured
+        neighbours: int = 8  # points whose mean distance is measured
         std_multiplier: float = 2.0  # kept within mean + this many standard deviations
 
         def __post_init__(self) -> None:

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import fcl
 import numpy as np
 
+from ..model.forked import map_rows
 from ..model.native import NativeBuildError
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
 from ..robot.chain import KinematicChain
@@ -474,7 +475,7 @@ class CollisionChecker:
         """Per state, the pair's distance (-1 in contact) and two intersecting triangles (relative to
         its trees) or -1: distances by FCL, the triangles of the contacts by the kernel (whose
         exhaustive search costs more than FCL where the pair is apart)."""
-        distance = self._pair_distances(pair, states)
+        distance = map_rows(functools.partial(self._pair_distances, pair), states)  # FCL only: no OpenMP
         touching = distance <= 0
         distance[touching] = -1.0
         local = np.full(len(states), -1, dtype=np.int64)
@@ -505,15 +506,20 @@ class CollisionChecker:
         points = [surface_pieces(body.tree.triangles)] if body.tree.triangles is not None else []
         points += [offset[None, :3, 3] for g, offset in body.shapes if not isinstance(g, fcl.BVHModel)]  # centres
         points = np.concatenate(points)
-        distance = np.empty(len(states))
-        for s, frames in enumerate(self.joint_frames(states)):
-            to_outer = np.linalg.inv(frames[self.bodies[outer].joint]) @ frames[body.joint]
-            if solid.holds(points @ to_outer[:3, :3].T + to_outer[:3, 3]).any():
-                distance[s] = -1.0
-                continue
-            swept.setTransform(fcl_transform(frames[self.bodies[outer].joint]))
-            mine = self._body_objects(inner, frames)
-            distance[s] = min(fcl.distance(a, swept, _DISTANCE, fcl.DistanceResult()) for a in mine)
+
+        def distances(states: np.ndarray) -> np.ndarray:
+            out = np.empty(len(states))
+            for s, frames in enumerate(self.joint_frames(states)):
+                to_outer = np.linalg.inv(frames[self.bodies[outer].joint]) @ frames[body.joint]
+                if solid.holds(points @ to_outer[:3, :3].T + to_outer[:3, 3]).any():
+                    out[s] = -1.0
+                    continue
+                swept.setTransform(fcl_transform(frames[self.bodies[outer].joint]))
+                mine = self._body_objects(inner, frames)
+                out[s] = min(fcl.distance(a, swept, _DISTANCE, fcl.DistanceResult()) for a in mine)
+            return out
+
+        distance = map_rows(distances, states)
         distance[distance <= 0] = -1.0
         return distance, np.full(len(states), -1, dtype=np.int64)
 
