@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Perception pipeline (BENCHMARKS.md section 5): a 300,000-point cloud through every heuristic.
 
-The simulated depth camera (640 x 480, noise 2 mm, 1 % outliers) looks at the UR10 cell: a barrier
-in front of two walls beyond the arm's reach, so nearly every ray hits. The cloud goes out as a
+The simulated depth camera (680 x 480, noise 2 mm, 1 % outliers) looks at the UR10 cell: the table,
+a crate and a barrier on it, the floor and two walls, so that 300,000 rays hit. The cloud goes out as a
 sensor_msgs/PointCloud2 and back (what the server decodes), then through the shipped pipeline's
 heuristics (retrieval, voxel grid, statistical outliers, centroid, self filter and OctoMap), then a
 plan from `scan` to `goal` in the resulting scene. Baselines in the same run: the raw cloud
@@ -81,14 +81,16 @@ def setup():
     group = robot.group("manipulator")
     planning = PlanningContext(scene, group, PlanningParams(random_seed=1))
     camera_doc = read_yaml(CAMERA_FILE)
-    camera_doc.update(width=640, height=480)
+    camera_doc.update(width=680, height=480)  # 326,400 rays: 300,000 of them hit
     camera = CameraConfig.from_dict(camera_doc)
     frames = SceneFrames(scene, {camera.frame: (camera.parent_frame, camera.pose)})
     world = SimWorld(
         [
             crate,
             SimObject("barrier", Box((0.7, 0.04, 0.6)), transform(None, (0.55, 0.0, 1.1))),
-            # walls beyond the arm's reach fill the rest of the view (no floor: see docs/status.md)
+            # the cell's table (a fixture: the self filter takes it out), the floor and two walls
+            SimObject("table", Box((1.6, 1.2, 0.8)), transform(None, (0.0, 0.0, 0.4))),
+            SimObject("floor", Box((12.0, 12.0, 0.02)), transform(None, (0.0, 0.0, -0.01))),
             SimObject("back_wall", Box((0.05, 12.0, 8.0)), transform(None, (-1.6, 0.0, 1.5))),
             SimObject("side_wall", Box((12.0, 0.05, 8.0)), transform(None, (0.0, -1.8, 1.5))),
         ]
@@ -114,12 +116,14 @@ def main() -> int:
     source.render()
     pipeline.run(request, env)  # warm: pair tables, caches
     stages = {name: [] for name in [*CLOUD_STAGES, "Planning"]}
-    latency, voxels, counts = [], [], {}
+    latency, voxels, counts, planned = [], [], {}, 0
     for _ in range(args.runs):
         source.render()
         result = pipeline.run(request, env)
-        assert result, result.message
         times = {t.name: t.seconds for t in result.timings}
+        if "Planning" not in times:  # the cloud stages failed: nothing to time
+            raise SystemExit(f"run failed before planning: {result.message}")
+        planned += bool(result)
         for name in stages:
             stages[name].append(times[name])
         latency.append(sum(times[n] for n in CLOUD_STAGES))
@@ -151,6 +155,7 @@ def main() -> int:
         "stages": {name: summary(v) for name, v in stages.items()},
         "cloud_to_scene": summary(latency),
         "voxels": int(np.median(voxels)),
+        "planned": f"{planned} of {args.runs}",
         "baselines": baselines,
         "ratio_cloud_to_scene_vs_raw_ray_cast": float(np.median(latency))
         / (baselines["raw, ray-cast"]["insert"]["median_ms"] / 1000.0),
@@ -161,6 +166,7 @@ def main() -> int:
         print(f"{name:<30} {s['median_ms']:10.1f} {s['p95_ms']:8.1f}")
     c = out["cloud_to_scene"]
     print(f"{'cloud -> scene (filtered)':<30} {c['median_ms']:10.1f} {c['p95_ms']:8.1f}   voxels {out['voxels']}")
+    print(f"planned {out['planned']} (Planning: the distance grid of the new map, the search, timing)")
     for name, b in baselines.items():
         print(
             f"{'baseline ' + name:<30} {b['insert']['median_ms']:10.1f} {b['insert']['p95_ms']:8.1f}   "

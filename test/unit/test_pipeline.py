@@ -129,20 +129,17 @@ def test_the_camera_sees_a_box_where_it_is():
     assert np.all(np.abs(cloud.points[:, :2]) <= 0.1 + 1e-9)
 
 
-def test_the_cameras_outliers_fly_at_edges_and_stay_near_surfaces():
-    box = SimObject("b", Box((0.4, 0.4, 0.2)), transform(None, (0.0, 0.0, 1.5)))  # near face at z = 1.4
-    wall = SimObject("w", Box((6.0, 6.0, 0.05)), transform(None, (0.0, 0.0, 3.0)))  # at z = 2.975
-    config = CameraConfig(width=80, height=60, noise=0.0, outliers=0.02, horizontal_fov=0.6)
-    cloud = DepthCamera(config, SimWorld([box, wall])).capture().points
-    z = cloud[:, 2]
-    on_surface = np.isclose(z, 1.4, atol=1e-6) | np.isclose(z, 2.975, atol=1e-6)
-    off = cloud[~on_surface]
-    assert 0.5 * 0.02 * len(cloud) <= len(off) <= 1.5 * 0.02 * len(cloud)
-    # all are flying pixels at the box's outline (between its face and the wall) or speckle
-    # within a few per cent of a surface: none in the empty space before the nearest surface
-    assert np.all(z > 1.4 * 0.75) and np.all(z < 2.975 * 1.25)
-    outline = np.abs(np.abs(off[:, :2] / off[:, 2:3] * 1.4) - 0.2).min(axis=1) < 0.02  # rays beside its edges
-    assert outline.mean() > 0.5
+def test_the_cameras_outliers_fill_the_views_volume_not_its_apex():
+    wall = SimObject("w", Box((20.0, 20.0, 0.05)), transform(None, (0.0, 0.0, 3.0)))  # fills the view
+    config = CameraConfig(width=160, height=120, noise=0.0, outliers=0.05, max_range=4.0)
+    cloud = DepthCamera(config, SimWorld([wall])).capture().points
+    off = cloud[~np.isclose(cloud[:, 2], 2.975, atol=1e-6)]
+    assert 0.9 * 0.05 * len(cloud) <= len(off) <= 0.05 * len(cloud)
+    # uniform in volume: an eighth lies within half the range (uniform along rays put half there,
+    # crowded at the apex where a filter with few neighbours keeps them)
+    near = np.linalg.norm(off, axis=1) < 0.5 * config.max_range
+    assert 0.06 < near.mean() < 0.2
+
 
 def test_points_on_the_robot_are_found(cell):
     robot, body, _ = cell

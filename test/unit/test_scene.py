@@ -207,8 +207,11 @@ def test_a_cloud_into_an_empty_octomap_marks_what_ray_casting_marks(rng):
         tuple(np.round(leaf.getCoordinate(), 6)) for leaf in reference.begin_leafs() if reference.isNodeOccupied(leaf)
     }
     layer = OctomapLayer(0.02).inserted(points, origin, max_range=2.5)
-    centers, _ = layer.occupied_voxels
-    assert {tuple(np.round(c, 6)) for c in centers} == expected
+    centers, halves = layer.occupied_voxels
+    assert {tuple(np.round(c, 6)) for c in centers} == expected and np.all(halves == 0.01)
+    # and the layer's tree holds them (a copy of it, walked leaf by leaf: no new points)
+    walked, _ = layer.inserted(np.zeros((0, 3)), origin).occupied_voxels
+    assert {tuple(np.round(c, 6)) for c in walked} == expected
     # into a layer that holds something, beams clear what they cross: seen through often enough
     # (a hit weighs more than a miss in OctoMap), a voxel in the way goes
     layer = OctomapLayer(0.02).inserted(np.array([[1.01, 0.85, 1.51]]), origin)

@@ -44,7 +44,16 @@ class OctomapLayer:
         if len(pts) and empty:
             tree.updateNodes(pts, True, lazy_eval=True)
             tree.updateInnerOccupancy()
-        elif len(pts):
+            layer = OctomapLayer(self.resolution, tree)
+            # one hit makes a voxel occupied and nothing is pruned: the voxels are the points' keys
+            # (OctoMap's coordToKey: floor(coordinate * 1 / resolution)), without a walk over leaves
+            keys = _unique_rows(np.floor(pts * (1.0 / self.resolution)).astype(np.int64))
+            layer.__dict__["occupied_voxels"] = (
+                (keys + 0.5) * self.resolution,
+                np.full(len(keys), 0.5 * self.resolution),
+            )
+            return layer
+        if len(pts):
             tree.insertPointCloud(pts, org, maxrange=max_range)
             tree.updateInnerOccupancy()
         return OctomapLayer(self.resolution, tree)
@@ -92,3 +101,11 @@ class OctomapLayer:
         # python-fcl reads the binary body through a vector<char>: it wants signed bytes
         geometry = fcl.OcTree(self.resolution, np.frombuffer(body, dtype=np.int8).tolist())
         return fcl.CollisionObject(geometry, fcl.Transform())
+
+
+def _unique_rows(keys: np.ndarray) -> np.ndarray:
+    """The distinct rows of an (N, 3) integer array (one flat key per row: a 1-D sort, not a row sort)."""
+    low = keys.min(axis=0)
+    span = keys.max(axis=0) - low + 1
+    flat = np.unique(((keys[:, 0] - low[0]) * span[1] + keys[:, 1] - low[1]) * span[2] + keys[:, 2] - low[2])
+    return np.column_stack(np.unravel_index(flat, tuple(span))) + low

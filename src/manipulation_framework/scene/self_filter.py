@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 from .robot_body import RobotBody
-from .sphere_trees import shapes_tree
+from .sphere_trees import SphereTree, shapes_tree
 
 
 def on_robot(body: RobotBody, robot_state: Mapping[str, float], points: np.ndarray, padding: float) -> np.ndarray:
@@ -21,27 +21,50 @@ def on_robot(body: RobotBody, robot_state: Mapping[str, float], points: np.ndarr
     if not len(points):
         return inside
     poses = body.tree.link_poses(robot_state)
-    centers, radii = [], []
+    cloud = cKDTree(points, balanced_tree=False, compact_nodes=False)
     for name, link in body.links.items():
         grow = padding + link.padding
         for shape, origin in link.shapes:
             pose = poses[name] @ origin
             if isinstance(shape, Mesh):
                 tree = shapes_tree([(shape, np.eye(4))], link.padding)
-                leaves = tree.leaves
-                centers.append(tree.centers[leaves] @ pose[:3, :3].T + pose[:3, 3])
-                radii.append(tree.radii[leaves])
+                centre = pose[:3, :3] @ tree.centers[tree.root] + pose[:3, 3]
+                radius = tree.radii[tree.root] + padding  # the root holds every leaf
             else:
-                local = (points - pose[:3, 3]) @ pose[:3, :3]  # into the shape's frame
-                inside |= _within(shape, local, grow)
-    if centers:
-        centers, radii = np.concatenate(centers), np.concatenate(radii)
-        pairs = cKDTree(points).sparse_distance_matrix(
-            cKDTree(centers), float(radii.max()) + padding, output_type="ndarray"
-        )
-        close = pairs["v"] <= radii[pairs["j"]] + padding
-        inside[pairs["i"][close]] = True
+                centre, radius = pose[:3, 3], _bounding_radius(shape, grow)
+            # only the points in a sphere around the shape are tested (most of a view is not)
+            near = np.asarray(cloud.query_ball_point(centre, radius, return_sorted=False), dtype=np.int64)
+            if not len(near):
+                continue
+            if isinstance(shape, Mesh):
+                inside[near[_near_leaves(tree, pose, points[near], padding)]] = True
+            else:
+                local = (points[near] - pose[:3, 3]) @ pose[:3, :3]  # into the shape's frame
+                inside[near[_within(shape, local, grow)]] = True
     return inside
+
+
+def _near_leaves(tree: SphereTree, pose: np.ndarray, points: np.ndarray, padding: float) -> np.ndarray:
+    """Points within `padding` of a leaf of the tree placed at `pose`."""
+    leaves = tree.leaves
+    centers, radii = tree.centers[leaves] @ pose[:3, :3].T + pose[:3, 3], tree.radii[leaves]
+    pairs = cKDTree(points).sparse_distance_matrix(
+        cKDTree(centers), float(radii.max()) + padding, output_type="ndarray"
+    )
+    out = np.zeros(len(points), dtype=bool)
+    out[pairs["i"][pairs["v"] <= radii[pairs["j"]] + padding]] = True
+    return out
+
+
+def _bounding_radius(shape: Geometry, grow: float) -> float:
+    """Radius of a sphere about a primitive's centre that holds it grown by `grow` as `_within` does."""
+    if isinstance(shape, Box):
+        return float(np.linalg.norm(0.5 * np.asarray(shape.size) + grow))
+    if isinstance(shape, Cylinder):
+        return float(np.hypot(shape.radius + grow, 0.5 * shape.length + grow))
+    if isinstance(shape, Sphere):
+        return float(shape.radius + grow)
+    raise TypeError(f"no self filter for {type(shape).__name__}")
 
 
 def _within(shape: Geometry, local: np.ndarray, grow: float) -> np.ndarray:

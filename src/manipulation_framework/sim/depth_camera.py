@@ -1,11 +1,6 @@
 """A simulated depth camera: rays cast from a pinhole at the simulated world's objects, with noise
 along each ray and a share of outliers, as a point cloud in the camera's optical frame (z forward,
-x right, y down, as REP 103 has it for optical frames).
-
-Outliers are those of real time-of-flight and stereo sensors: flying pixels at depth edges (the
-depth of a pixel seeing both sides mixed: a point between them on its own ray) first, then
-speckle (a depth off by a few per cent). Both lie on their own pixel's ray, near real surfaces.
-"""
+x right, y down, as REP 103 has it for optical frames)."""
 
 from __future__ import annotations
 
@@ -22,10 +17,8 @@ from ..model.point_cloud import PointCloud
 from ..model.shapes import Box, Cylinder, Sphere
 from .world import SimObject, SimWorld
 
-#: a depth step between neighbouring pixels (m) above which a pixel can fly
-EDGE_JUMP = 0.05
-#: relative standard deviation of a speckle outlier's depth
-SPECKLE = 0.05
+#: nearest depth (m) an outlier can have
+NEAREST = 0.1
 
 
 @dataclass(frozen=True)
@@ -40,7 +33,7 @@ class CameraConfig:
     horizontal_fov: float = 1.2  # rad
     max_range: float = 4.0  # m
     noise: float = 0.002  # m, standard deviation along the ray
-    outliers: float = 0.01  # share of the points that are flying pixels at depth edges or speckle
+    outliers: float = 0.01  # share of the points replaced by points anywhere in the view's volume
     rate: float = 2.0  # Hz the node publishes at
     topic: str = "/sim_camera/points"
     seed: int = 0
@@ -102,33 +95,18 @@ class DepthCamera:
         for obj in self.world.objects():
             np.minimum(depth, ray_distances(obj, origin, dirs), out=depth)
         hit = depth <= c.max_range
+        rays, depth = self._rays[hit], depth[hit]
         if c.noise > 0:
-            depth[hit] += self._rng.normal(0.0, c.noise, int(hit.sum()))
-        count = int(round(c.outliers * hit.sum()))
-        if count:
-            depth = self._with_outliers(depth, hit, count)
-        kept = hit & (depth > 0) & (depth <= c.max_range)
-        return PointCloud(self._rays[kept] * depth[kept, None], c.frame, stamp)
-
-    def _with_outliers(self, depth: np.ndarray, hit: np.ndarray, count: int) -> np.ndarray:
-        """The depths with `count` hits moved along their rays: pixels on a depth edge (a miss
-        counts as the far end of the range) to between their depth and their neighbour's, then
-        others by speckle."""
-        c, rng = self.config, self._rng
-        image = np.minimum(depth, c.max_range).reshape(c.height, c.width)
-        around = np.pad(image, 1, mode="edge")
-        neighbours = np.stack([around[:-2, 1:-1], around[2:, 1:-1], around[1:-1, :-2], around[1:-1, 2:]])
-        farthest = np.take_along_axis(neighbours, np.argmax(np.abs(neighbours - image), axis=0)[None], 0)[0]
-        beside = farthest.ravel()
-        own = image.ravel()
-        on_edge = hit & (np.abs(beside - own) > EDGE_JUMP)
-        edges, plain = np.flatnonzero(on_edge), np.flatnonzero(hit & ~on_edge)
-        flying = rng.choice(edges, min(count, len(edges)), replace=False)
-        speckle = rng.choice(plain, min(count - len(flying), len(plain)), replace=False)
-        out = depth.copy()
-        out[flying] = own[flying] + rng.uniform(0.0, 1.0, len(flying)) * (beside[flying] - own[flying])
-        out[speckle] = own[speckle] * (1.0 + rng.normal(0.0, SPECKLE, len(speckle)))
-        return out
+            depth = depth + self._rng.normal(0.0, c.noise, len(depth))
+        points = rays * depth[:, None]
+        n_out = int(round(c.outliers * len(points)))
+        if n_out:
+            which = self._rng.choice(len(points), n_out, replace=False)
+            picked = self._rays[self._rng.integers(0, len(self._rays), n_out)]
+            # uniform in the view's volume (not along the ray, which crowds them at the apex)
+            reach = c.max_range * np.cbrt(self._rng.uniform((NEAREST / c.max_range) ** 3, 1.0, n_out))
+            points[which] = picked * reach[:, None]
+        return PointCloud(points, c.frame, stamp)
 
 
 def ray_distances(obj: SimObject, origin: np.ndarray, dirs: np.ndarray) -> np.ndarray:
