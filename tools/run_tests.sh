@@ -18,8 +18,10 @@ if [ "${1:-}" != "--rostest-only" ]; then
   echo "=== ruff"
   ruff check --quiet src scripts bench test tools && ruff format --check --quiet src scripts bench test tools || status=1
   echo "=== pytest"
+  start=$SECONDS
   python -m pytest -q test/unit -p no:cacheprovider --junitxml=.cache/pytest.xml
   rc=$?
+  echo "pytest: $((SECONDS - start)) s"
   if [ $rc -ne 0 ]; then status=1; fi
   read -r p f < <(python - <<'PY'
 import xml.etree.ElementTree as ET
@@ -40,8 +42,10 @@ for launch in test/ros/*.test; do
   name=$(basename "$launch")
   echo "=== rostest $name"
   # rostest's time-limit bounds each test node; this bounds the whole launch file (a hung node)
+  start=$SECONDS
   out=$(timeout --kill-after=30 1200 rostest --text manipulation_framework "$name" 2>&1)
   rc=$?
+  echo "rostest $name: $((SECONDS - start)) s"
   echo "$out" | grep -E 'SUMMARY|RESULT|\* TESTS|\* ERRORS|\* FAILURES|FAILURE|ERROR' | head -n 20
   t=$(echo "$out" | sed -n 's/^ \* TESTS: \([0-9]*\).*/\1/p' | tail -n1)
   e=$(echo "$out" | sed -n 's/^ \* ERRORS: \([0-9]*\).*/\1/p' | tail -n1)

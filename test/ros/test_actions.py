@@ -167,34 +167,26 @@ class ActionsTest(unittest.TestCase):
         self.assertEqual(slots["conveyor"].objects, [])
         self.assertEqual(self.get_scene().attached_ids, [])
 
-    def test_2_pick_by_name_and_by_type(self):
-        self.fresh()
-        by_name = self.run_action("pick", object_names=["bolt_3"])
-        self.assertTrue(by_name, by_name.message)
-        self.assertEqual((by_name.object, by_name.box), ("bolt_3", "box_b"))
-        self.assertTrue(by_name.grasp.startswith("bolt_3/grasp"))
-        self.assertGreater(by_name.planning_time, 0.0)
-        self.assertGreater(by_name.path_length, 0.0)
-        self.assertEqual(self.assert_consistent()["bolt_3"], "the gripper")
-        placed = self.run_action("place", slots_group_names=["conveyor"])
-        self.assertTrue(placed, placed.message)
-        self.assertEqual(placed.slot, "conveyor")
-        by_type = self.run_action("pick", object_types=["cube"], box_names=["box_a"])
-        self.assertTrue(by_type, by_type.message)
-        self.assertEqual((by_type.object_type, by_type.box), ("cube", "box_a"))
-        self.assertTrue(self.run_action("place", slots_group_names=["tray"]))
-        self.assert_consistent()
-
-    def test_3_single_bin_and_infinite_slots_and_FULL(self):
+    def test_3_pick_by_name_and_type_into_single_bin_and_infinite_slots_and_FULL(self):
         self.fresh()
         tray_2 = next(s for g in self.list_groups().groups for s in g.slots if s.name == "tray_2")
         bin_slot = Slot(name="bin", slot_size=2, location=tray_2.location)
         answer = self.add_groups([SlotsGroup("bin", [bin_slot])])
         self.assertEqual(answer.code.val, Code.SUCCESS, answer.message)
         self.assertTrue(self.remove_slots(["tray_2"]).code.val == Code.SUCCESS)  # the bin stands where it was
-        self.assertTrue(self.run_action("pick", object_names=["cube_1"]))
-        self.assertTrue(self.run_action("place", slot_names=["tray_0"]))
-        self.assertTrue(self.run_action("pick", object_names=["cube_2"]))
+        by_name = self.run_action("pick", object_names=["cube_1"])
+        self.assertTrue(by_name, by_name.message)
+        self.assertEqual((by_name.object, by_name.box), ("cube_1", "box_a"))
+        self.assertTrue(by_name.grasp.startswith("cube_1/grasp"))
+        self.assertGreater(by_name.planning_time, 0.0)
+        self.assertGreater(by_name.path_length, 0.0)
+        self.assertEqual(self.assert_consistent()["cube_1"], "the gripper")
+        placed = self.run_action("place", slot_names=["tray_0"])
+        self.assertTrue(placed, placed.message)
+        self.assertEqual(placed.slot, "tray_0")
+        by_type = self.run_action("pick", object_types=["cube"], box_names=["box_a"])  # cube_2: box_a's last
+        self.assertTrue(by_type, by_type.message)
+        self.assertEqual((by_type.object, by_type.object_type, by_type.box), ("cube_2", "cube", "box_a"))
         self.unchanged(lambda: self.run_action("place", slot_names=["tray_0"]), Code.FULL, "tray_0")  # single: 1
         self.assertTrue(self.run_action("place", slots_group_names=["bin"]))
         self.assertTrue(self.run_action("pick", object_names=["bolt_1"]))

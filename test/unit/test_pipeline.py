@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 import yaml
 from conftest import ROOT
+from scipy.spatial import cKDTree
 
 from manipulation_framework.locations.transforms import SceneFrames
 from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import PipelineConfigError, PointCloudTimeoutError
 from manipulation_framework.model.geometry import Pose, pose_error, transform
 from manipulation_framework.model.point_cloud import PointCloud
-from manipulation_framework.model.shapes import Box
+from manipulation_framework.model.shapes import Box, Cylinder, Mesh
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.pipeline.cloud import statistical_inliers, voxel_downsample
 from manipulation_framework.pipeline.config import load_pipeline, pipeline_from_dict
@@ -34,7 +35,7 @@ from manipulation_framework.scene.self_filter import on_robot
 from manipulation_framework.scene.sphere_trees import shapes_tree
 from manipulation_framework.sim.adapters import SimJointStates, SimTrajectoryExecutor
 from manipulation_framework.sim.cell import SimCell, SimConfig
-from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera
+from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera, look_at
 from manipulation_framework.sim.world import SimObject, SimWorld
 
 PIPELINE = ROOT / "config" / "pipeline" / "ur10_pipeline.yaml"
@@ -42,18 +43,6 @@ HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 #: the barrier only the camera sees: a wall across the way from `scan` to `goal`
 BARRIER = SimObject("barrier", Box((0.7, 0.04, 0.6)), transform(None, (0.55, 0.0, 1.1)))
 CRATE = SimObject("crate", Box((0.2, 0.2, 0.3)), transform(None, (0.7, 0.0, 0.95)))
-
-
-def look_at(eye, target) -> np.ndarray:
-    """world <- optical frame of a camera at `eye` looking at `target` (z forward, y down)."""
-    z = np.asarray(target, float) - eye
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    out = np.eye(4)
-    out[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
-    out[:3, 3] = eye
-    return out
 
 
 CAMERA = CameraConfig(pose=look_at(np.array([1.3, 1.5, 1.9]), (0.55, 0.0, 1.05)), width=320, height=240, seed=1)
@@ -151,6 +140,36 @@ def test_points_on_the_robot_are_found(cell):
     on_table, above_table = [0.6, 0.3, 0.81], [0.6, 0.3, 0.86]
     points = np.array([on_forearm, on_forearm + [0.0, 0.0, 2.0], on_table, above_table])
     assert on_robot(body, state, points, 0.02).tolist() == [True, False, True, False]
+
+
+def test_the_self_filter_finds_what_testing_every_point_finds(cell):
+    robot, body, _ = cell
+    state = dict(zip(robot.group("manipulator").joint_names, HOME))
+    poses = body.tree.link_poses(state)
+    rng = np.random.default_rng(5)
+    points = rng.uniform([-1.0, -1.0, 0.5], [1.0, 1.0, 2.0], (20000, 3))  # around the arm and the table
+    padding = 0.03
+    expected = np.zeros(len(points), dtype=bool)
+    cloud = cKDTree(points)
+    for name, link in body.links.items():  # every point against every leaf or primitive, no culling
+        for shape, origin in link.shapes:
+            pose = poses[name] @ origin
+            local = (points - pose[:3, 3]) @ pose[:3, :3]
+            grow = padding + link.padding
+            if isinstance(shape, Box):
+                expected |= np.all(np.abs(local) <= 0.5 * np.asarray(shape.size) + grow, axis=1)
+            elif isinstance(shape, Cylinder):
+                radial = np.hypot(local[:, 0], local[:, 1]) <= shape.radius + grow
+                expected |= radial & (np.abs(local[:, 2]) <= 0.5 * shape.length + grow)
+            else:
+                assert isinstance(shape, Mesh)
+                tree = shapes_tree([(shape, np.eye(4))], link.padding)
+                centers = tree.centers[tree.leaves] @ pose[:3, :3].T + pose[:3, 3]
+                radii = tree.radii[tree.leaves]
+                pairs = cloud.sparse_distance_matrix(cKDTree(centers), radii.max() + padding, output_type="ndarray")
+                expected[pairs["i"][pairs["v"] <= radii[pairs["j"]] + padding]] = True
+    found = on_robot(body, state, points, padding)
+    assert expected.sum() > 100 and np.array_equal(found, expected)
 
 
 # ---- the file ------------------------------------------------------------------------------------

@@ -226,8 +226,11 @@ def test_padding_makes_near_misses_collide(ur10):
     cell, _, _ = ur10
     tcp = tcp_world(ur10)
     near = box("near", (tcp @ np.array([0, 0, 0.09, 1]))[:3], (0.1, 0.1, 0.1))  # 3 cm beyond the fingertips
+    # the fingers' padding: a near miss for them alone (padding every link rebuilds every pair
+    # table of the arm, a minute of this suite, for the same behaviour)
+    fingers = ("gripper_left_finger", "gripper_right_finger")
     for padding, free in ((0.0, True), (0.05, False)):
-        body = RobotBody(cell.model, padding=padding)
+        body = RobotBody(cell.model, padding={name: padding for name in fingers})
         scene = PlanningScene(body, AllowedCollisions().with_pairs(adjacent_pairs(body)))
         scene.allow([("table", "base_link"), ("gripper_left_finger", "gripper_base_link")])
         scene.add_object(near)

@@ -72,6 +72,18 @@ class CameraConfig:
         return config
 
 
+def look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """parent <- optical frame of a camera at `eye` looking at `target` (z forward, y down, x level)."""
+    z = np.asarray(target, dtype=float) - np.asarray(eye, dtype=float)
+    z /= np.linalg.norm(z)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    out = np.eye(4)
+    out[:3, :3] = np.stack([x, np.cross(z, x), z], axis=1)
+    out[:3, 3] = eye
+    return out
+
+
 class DepthCamera:
     """Renders the simulated world's objects (all of them, including those the planning scene does
     not know) into point clouds."""
