@@ -16,12 +16,19 @@ from .objects import SceneError
 class OctomapLayer:
     """Occupied voxels of an octomap.OcTree, with its FCL twin and voxel centres for fast checks."""
 
-    def __init__(self, resolution: float, tree: octomap.OcTree | None = None) -> None:
+    def __init__(
+        self,
+        resolution: float,
+        tree: octomap.OcTree | None = None,
+        voxels: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
         if not (np.isfinite(resolution) and resolution > 0):
             raise SceneError(f"octomap resolution must be positive, got {resolution}")
         self.resolution = float(resolution)
         self._tree = tree if tree is not None else octomap.OcTree(self.resolution)
         self._grid: DistanceGrid | None = None
+        if voxels is not None:  # the tree's occupied leaves, known by whoever built it
+            self.__dict__["occupied_voxels"] = voxels
 
     def inserted(self, points: np.ndarray, origin: np.ndarray, max_range: float = -1.0) -> OctomapLayer:
         """A new layer with a point cloud (N, 3, planning frame) ray-cast in from `origin`: the
@@ -44,15 +51,11 @@ class OctomapLayer:
         if len(pts) and empty:
             tree.updateNodes(pts, True, lazy_eval=True)
             tree.updateInnerOccupancy()
-            layer = OctomapLayer(self.resolution, tree)
             # one hit makes a voxel occupied and nothing is pruned: the voxels are the points' keys
             # (OctoMap's coordToKey: floor(coordinate * 1 / resolution)), without a walk over leaves
             keys = _unique_rows(np.floor(pts * (1.0 / self.resolution)).astype(np.int64))
-            layer.__dict__["occupied_voxels"] = (
-                (keys + 0.5) * self.resolution,
-                np.full(len(keys), 0.5 * self.resolution),
-            )
-            return layer
+            voxels = ((keys + 0.5) * self.resolution, np.full(len(keys), 0.5 * self.resolution))
+            return OctomapLayer(self.resolution, tree, voxels)
         if len(pts):
             tree.insertPointCloud(pts, org, maxrange=max_range)
             tree.updateInnerOccupancy()
