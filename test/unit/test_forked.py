@@ -1,6 +1,7 @@
 """The forked row map: the same answer as in process, computed elsewhere when it pays."""
 
 import os
+import time
 
 import numpy as np
 
@@ -8,6 +9,7 @@ from manipulation_framework.model.forked import MIN_ROWS, free_cores, map_rows
 
 
 def _with_pid(rows: np.ndarray) -> np.ndarray:
+    time.sleep(0.05)  # long enough that one worker cannot take every chunk before the other starts
     return np.column_stack([rows.sum(axis=1), np.full(len(rows), os.getpid())])
 
 
