@@ -90,7 +90,9 @@ def test_panda_numeric_round_trip_1000(panda_chain, rng):
     seed = panda_chain.middle_configuration()
     found = 0
     for target in targets:
-        sols = np.array(solver.solve(target, seed, 1, 0.005)).reshape(-1, 7)
+        # a budget of 50 ms, not the 5 ms a group uses: what is asserted is what the solver finds,
+        # not how fast (a busy machine made 11 of 1000 miss 5 ms)
+        sols = np.array(solver.solve(target, seed, 1, 0.05)).reshape(-1, 7)
         _check_solutions(panda_chain, sols, target)
         found += len(sols) > 0
     assert found >= 990  # numeric: near-complete, and every answer exact and within limits
