@@ -204,6 +204,23 @@ def test_without_a_compiler_planning_runs_on_fcl_alone(tmp_path):
     assert "Traceback" not in log
 
 
+FILTERS = """
+from manipulation_framework.pipeline.cloud import neighbour_distances, voxel_downsample
+pts = np.random.default_rng(0).uniform(0, 1, (3000, 3))
+out = dict(leaves=len(voxel_downsample(pts, 0.05)), general=len(voxel_downsample(pts, 0.05, compiled=False)))
+out["same"] = bool(np.array_equal(neighbour_distances(pts, 8), neighbour_distances(pts, 8, compiled=False)))
+print(json.dumps(out))
+"""
+
+
+def test_without_a_compiler_the_point_cloud_filters_run_on_numpy_and_scipy(tmp_path):
+    out, log = run(tmp_path / "cache", FILTERS, CC="/nonexistent/cc")
+    assert out["same"] and out["leaves"] == out["general"] > 0
+    fixes = [line for line in log.splitlines() if "build-essential" in line]
+    assert len(fixes) == 1 and "no C compiler" in fixes[0], log
+    assert "Traceback" not in log
+
+
 # ---- pair tables -------------------------------------------------------------------------------
 def test_damaged_pair_tables_are_rebuilt_once_and_plans_succeed(warm, tmp_path):
     root = copy_of(warm[0], tmp_path)

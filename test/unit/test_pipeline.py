@@ -17,7 +17,7 @@ from manipulation_framework.model.geometry import Pose, pose_error, transform
 from manipulation_framework.model.point_cloud import PointCloud
 from manipulation_framework.model.shapes import Box, Cylinder, Mesh
 from manipulation_framework.model.yaml_file import read_yaml
-from manipulation_framework.pipeline.cloud import statistical_inliers, voxel_downsample
+from manipulation_framework.pipeline.cloud import neighbour_distances, statistical_inliers, voxel_downsample
 from manipulation_framework.pipeline.config import load_pipeline, pipeline_from_dict
 from manipulation_framework.pipeline.heuristic import PipelineEnv
 from manipulation_framework.pipeline.movers import direct_mover
@@ -99,6 +99,45 @@ def test_voxel_grid_averages_the_points_of_each_leaf():
     assert len(out) == 3
     assert any(np.allclose(p, [0.002, 0.003, 0.004]) for p in out)
     assert any(np.allclose(p, [-0.004, 0.0, 0.0]) for p in out)
+
+
+def _rows(points: np.ndarray) -> np.ndarray:
+    return points[np.lexsort(points.T[::-1])]
+
+
+def _clouds(rng) -> dict[str, np.ndarray]:
+    """Surfaces on and off a 2 cm lattice with strays, a volume, duplicates, and the smallest cloud."""
+    u, v = np.meshgrid(np.arange(0, 1.0, 0.02), np.arange(0, 0.6, 0.02))
+    wall = np.column_stack([u.ravel(), np.zeros(u.size), v.ravel()])
+    tilted = rng.uniform(-0.5, 0.5, (3000, 2)) @ np.array([[1.0, 0.3, 0.2], [0.0, 0.8, -0.6]]) + 2.0
+    strays = rng.uniform(-1.0, 3.0, (300, 3))
+    return {
+        "surfaces and strays": np.vstack([wall, tilted + rng.normal(0, 0.002, tilted.shape), strays]),
+        "volume": rng.uniform(-0.3, 0.3, (5000, 3)),
+        "large floor (threads)": np.column_stack([rng.uniform(0, 3, (30000, 2)), rng.normal(0, 0.003, 30000)]),
+        "duplicates": np.repeat(rng.uniform(0, 0.1, (400, 3)), 3, axis=0),
+        "nine points": rng.uniform(0, 1, (9, 3)),
+    }
+
+
+def test_the_compiled_voxel_grid_gives_the_leaves_of_the_general_one(rng):
+    image = DepthCamera(CameraConfig(width=160, height=120), SimWorld([SimObject(
+        "b", Box((1.0, 1.0, 0.2)), transform(None, (0.0, 0.0, 2.0)))])).capture().points  # fmt: skip
+    for name, points in {**_clouds(rng), "depth image": image}.items():
+        compiled, general = voxel_downsample(points, 0.02), voxel_downsample(points, 0.02, compiled=False)
+        assert compiled.shape == general.shape, name
+        assert np.array_equal(_rows(compiled), _rows(general)), name  # the same sums in the same order
+    far = np.array([[1e6, 0.0, 0.0], [1e6 + 0.001, 0.0, 0.0], [0.0, 0.0, 0.0]])  # past the compiled keys
+    assert len(voxel_downsample(far, 0.01)) == 2
+
+
+def test_the_compiled_neighbour_search_is_exact(rng):
+    for name, points in _clouds(rng).items():
+        distances, _ = cKDTree(points).query(points, k=9)
+        expected = distances[:, 1:].mean(axis=1)
+        assert np.allclose(neighbour_distances(points, 8), expected, rtol=0, atol=1e-12), name
+        assert np.allclose(neighbour_distances(points, 8, compiled=False), expected, rtol=0, atol=1e-12), name
+        assert np.array_equal(statistical_inliers(points, 8, 1.0), statistical_inliers(points, 8, 1.0, compiled=False))
 
 
 def test_statistical_outliers_go_and_the_surface_stays(rng):

@@ -6,6 +6,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+_ONES = np.ones(3)
+
+
+def finite_points(points: np.ndarray) -> np.ndarray:
+    """The rows of an (N, 3) array with three finite coordinates (depth sensors mark misses with NaN);
+    the array itself when all are."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    # a NaN or inf coordinate makes its row's sum non-finite: one product instead of 3N isfinite tests
+    finite = np.isfinite(pts @ _ONES)
+    if finite.all():
+        return pts
+    suspect = ~finite  # or a sum of finite coordinates overflowed: those rows are tested one by one
+    finite[suspect] = np.isfinite(pts[suspect]).all(axis=1)
+    return pts[finite]
+
 
 @dataclass(frozen=True)
 class PointCloud:

@@ -1,21 +1,76 @@
-"""PCL's point-cloud filters on numpy arrays: the voxel grid and the statistical outlier removal."""
+"""PCL's point-cloud filters on numpy arrays: the voxel grid and the statistical outlier removal.
+
+Both run compiled (cloud_filters.c, built and cached as the collision kernel is) when a C compiler
+is there, and on numpy and scipy's KD-tree otherwise; the two give the same leaves and the same
+neighbour distances (decision 91).
+"""
 
 from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..model import native
 
-def finite_points(points: np.ndarray) -> np.ndarray:
-    """The rows of an (N, 3) array with three finite coordinates (depth sensors mark misses with NaN)."""
-    pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    return pts[np.all(np.isfinite(pts), axis=1)]
+SOURCE = Path(__file__).with_name("cloud_filters.c")
+FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno", "-pthread"]
+#: the interface version of cloud_filters.c these bindings are written for (its mf_abi_version())
+ABI_VERSION = 1
+#: threads of the neighbour search (it joins them before it returns: nothing spins)
+THREADS = max(1, min(4, len(os.sched_getaffinity(0))))
+_P = ctypes.c_void_p
+_LIB: list[ctypes.CDLL | None] = []
 
 
-def voxel_downsample(points: np.ndarray, leaf: float) -> np.ndarray:
+def _library() -> ctypes.CDLL | None:
+    """The compiled filters, or None without a compiler (reported once by the loader)."""
+    if not _LIB:
+        lib = None
+        with contextlib.suppress(native.NativeBuildError):
+            lib = native.load(SOURCE, FLAGS, ABI_VERSION)
+            lib.mf_voxel_grid.restype = ctypes.c_int
+            lib.mf_voxel_grid.argtypes = [_P, ctypes.c_int64, ctypes.c_double, _P, _P]
+            lib.mf_knn_mean.restype = ctypes.c_int
+            lib.mf_knn_mean.argtypes = [_P, ctypes.c_int64, ctypes.c_int32, ctypes.c_double, ctypes.c_int32, _P, _P]
+        _LIB.append(lib)
+    return _LIB[0]
+
+
+def prepare() -> native.NativeStatus:
+    """Builds or loads the compiled filters now (call once at start, not inside a request) and says
+    in one line whether they run compiled; never raises."""
+    _library()
+    status = native.status(SOURCE, FLAGS, ABI_VERSION)
+    if status.available:
+        return status
+    return native.NativeStatus(False, f"{status.message}: point-cloud filters run on numpy and scipy")
+
+
+def _check(status: int, what: str) -> bool:
+    """True on success; False when the compiled path declines the input (the general path takes it)."""
+    if status == -1:
+        raise MemoryError(f"no memory for the compiled {what}")
+    return status == 0
+
+
+def voxel_downsample(points: np.ndarray, leaf: float, compiled: bool = True) -> np.ndarray:
     """PCL's VoxelGrid: the points of each cubic leaf of edge `leaf` replaced by their centroid."""
     if len(points) == 0:
         return points.reshape(0, 3)
+    lib = _library() if compiled else None
+    if lib is not None:
+        pts = np.ascontiguousarray(points, dtype=np.float64)
+        out = np.empty_like(pts)
+        count = ctypes.c_int64()
+        if _check(
+            lib.mf_voxel_grid(pts.ctypes.data, len(pts), leaf, out.ctypes.data, ctypes.byref(count)), "voxel grid"
+        ):
+            return out[: count.value].copy()
     keys = np.floor(points / leaf).astype(np.int64)
     keys -= keys.min(axis=0)
     span = keys.max(axis=0) + 1
@@ -25,13 +80,33 @@ def voxel_downsample(points: np.ndarray, leaf: float) -> np.ndarray:
     return sums / counts[:, None]
 
 
-def statistical_inliers(points: np.ndarray, neighbours: int, std_multiplier: float) -> np.ndarray:
+def neighbour_distances(points: np.ndarray, neighbours: int, compiled: bool = True) -> np.ndarray:
+    """The mean distance from each point to its `neighbours` nearest other points (len > neighbours)."""
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    mean = np.empty(len(pts))
+    todo = np.ones(len(pts), dtype=bool)
+    lib = _library() if compiled else None
+    if lib is not None:
+        resolved = np.zeros(len(pts), dtype=np.uint8)
+        status = lib.mf_knn_mean(
+            pts.ctypes.data, len(pts), neighbours, 0.0, THREADS, mean.ctypes.data, resolved.ctypes.data
+        )
+        if _check(status, "neighbour search"):
+            todo = resolved == 0
+    if todo.any():  # the strays far from everything (or everything, without a compiler)
+        # an unbalanced tree builds twice as fast and answers as fast on surface samples
+        tree = cKDTree(pts, balanced_tree=False, compact_nodes=False)
+        distances, _ = tree.query(pts[todo], k=neighbours + 1, workers=-1)
+        mean[todo] = distances[:, 1:].mean(axis=1)  # the first neighbour is the point itself
+    return mean
+
+
+def statistical_inliers(
+    points: np.ndarray, neighbours: int, std_multiplier: float, compiled: bool = True
+) -> np.ndarray:
     """PCL's StatisticalOutlierRemoval: True for points whose mean distance to their `neighbours`
     nearest points is within the mean of those distances plus `std_multiplier` standard deviations."""
     if len(points) <= neighbours:
         return np.ones(len(points), dtype=bool)
-    # an unbalanced tree builds twice as fast and answers as fast on surface samples
-    tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
-    distances, _ = tree.query(points, k=neighbours + 1, workers=-1)
-    mean = distances[:, 1:].mean(axis=1)  # the first neighbour is the point itself
+    mean = neighbour_distances(points, neighbours, compiled)
     return mean <= mean.mean() + std_multiplier * mean.std()

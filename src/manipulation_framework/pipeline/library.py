@@ -17,11 +17,12 @@ from ..model.errors import (
     UnknownNameError,
 )
 from ..model.geometry import transform
+from ..model.point_cloud import finite_points
 from ..planning.context import PlanningContext
 from ..planning.motion_planner import check_planner
 from ..planning.result import PlanResult
 from ..scene.self_filter import on_robot
-from .cloud import finite_points, statistical_inliers, voxel_downsample
+from .cloud import statistical_inliers, voxel_downsample
 from .heuristic import HEURISTICS, Heuristic, PipelineEnv, RunState
 
 

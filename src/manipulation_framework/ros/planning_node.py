@@ -31,6 +31,7 @@ from ..locations.manager import LocationsManager
 from ..locations.world_yaml import world_from_dict
 from ..model.errors import ConfigError, ManipulationError
 from ..model.memory import return_large_blocks
+from ..pipeline.cloud import prepare as prepare_filters
 from ..planning.compiled_planners import prepare_native
 from ..planning.params import PlanningParams
 from ..scene.acm import default_allowed
@@ -159,6 +160,7 @@ def main() -> int:
     return_large_blocks()  # a long-running process: checker arrays go back to the system
     forward_core_logging()
     engine = prepare_native()  # built or loaded and checked now, never inside a plan (a failure is logged)
+    filters = prepare_filters()  # the same for the point-cloud filters of the pipeline
     try:
         service = build()
     except ManipulationError as exc:
@@ -167,11 +169,12 @@ def main() -> int:
     manager = service.manager
     warmed = warm_up(manager)
     rospy.loginfo(
-        "planning_server ready: groups %s, %d locations, %d objects; %s; collision checkers warmed up in %.1f s",
+        "planning_server ready: groups %s, %d locations, %d objects; %s; %s; collision checkers warmed up in %.1f s",
         sorted(manager.groups),
         len(manager.names()),
         len(service.scene.object_ids()),
         engine.message,
+        filters.message,
         warmed,
     )
     rospy.spin()

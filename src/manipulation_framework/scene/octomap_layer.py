@@ -9,6 +9,7 @@ import fcl
 import numpy as np
 import octomap
 
+from ..model.point_cloud import finite_points
 from .distance_grid import DistanceGrid, marked_distance_grid
 from .objects import SceneError
 
@@ -37,7 +38,7 @@ class OctomapLayer:
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise SceneError(f"point cloud must have shape (N, 3), got {pts.shape}")
-        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        pts = finite_points(pts)
         org = np.asarray(origin, dtype=float)
         if org.shape != (3,) or not np.all(np.isfinite(org)):
             raise SceneError("point cloud origin must be 3 finite values")

@@ -22,25 +22,28 @@ def on_robot(body: RobotBody, robot_state: Mapping[str, float], points: np.ndarr
         return inside
     poses = body.tree.link_poses(robot_state)
     cloud = cKDTree(points, balanced_tree=False, compact_nodes=False)
-    for name, link in body.links.items():
+    shapes = [(name, link, shape, origin) for name, link in body.links.items() for shape, origin in link.shapes]
+    # primitives first: the points they hold (a fixture's many) are not tested again against mesh leaves
+    shapes.sort(key=lambda entry: isinstance(entry[2], Mesh))
+    for name, link, shape, origin in shapes:
         grow = padding + link.padding
-        for shape, origin in link.shapes:
-            pose = poses[name] @ origin
-            if isinstance(shape, Mesh):
-                tree = shapes_tree([(shape, np.eye(4))], link.padding)
-                centre = pose[:3, :3] @ tree.centers[tree.root] + pose[:3, 3]
-                radius = tree.radii[tree.root] + padding  # the root holds every leaf
-            else:
-                centre, radius = pose[:3, 3], _bounding_radius(shape, grow)
-            # only the points in a sphere around the shape are tested (most of a view is not)
-            near = np.asarray(cloud.query_ball_point(centre, radius, return_sorted=False), dtype=np.int64)
-            if not len(near):
-                continue
-            if isinstance(shape, Mesh):
-                inside[near[_near_leaves(tree, pose, points[near], padding)]] = True
-            else:
-                local = (points[near] - pose[:3, 3]) @ pose[:3, :3]  # into the shape's frame
-                inside[near[_within(shape, local, grow)]] = True
+        pose = poses[name] @ origin
+        if isinstance(shape, Mesh):
+            tree = shapes_tree([(shape, np.eye(4))], link.padding)
+            centre = pose[:3, :3] @ tree.centers[tree.root] + pose[:3, 3]
+            radius = tree.radii[tree.root] + padding  # the root holds every leaf
+        else:
+            centre, radius = pose[:3, 3], _bounding_radius(shape, grow)
+        # only the points in a sphere around the shape are tested (most of a view is not)
+        near = np.asarray(cloud.query_ball_point(centre, radius, return_sorted=False), dtype=np.int64)
+        near = near[~inside[near]]
+        if not len(near):
+            continue
+        if isinstance(shape, Mesh):
+            inside[near[_near_leaves(tree, pose, points[near], padding)]] = True
+        else:
+            local = (points[near] - pose[:3, 3]) @ pose[:3, :3]  # into the shape's frame
+            inside[near[_within(shape, local, grow)]] = True
     return inside
 
 
