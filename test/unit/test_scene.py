@@ -222,6 +222,52 @@ def test_a_cloud_into_an_empty_octomap_marks_what_ray_casting_marks(rng):
     assert len(centers) == 1 and np.linalg.norm(centers[0] - beam_end) < 0.02
 
 
+def test_the_compiled_distance_transform_is_scipys(rng):
+    from scipy import ndimage
+
+    from manipulation_framework.scene.sphere_kernel import distance_transform
+
+    for shape, marks in [((40, 30, 20), 200), ((60, 1, 9), 2), ((5, 5, 5), 1), ((1, 1, 1), 1), ((25, 25, 25), 9000)]:
+        marked = np.zeros(shape, dtype=bool)
+        marked[tuple(rng.integers(0, shape, (marks, 3)).T)] = True
+        expected = ndimage.distance_transform_edt(~marked, sampling=0.02).astype(np.float32)
+        assert np.allclose(distance_transform(marked, 0.02), expected, rtol=1e-6, atol=0), shape
+
+
+def test_the_octomap_distance_grid_is_on_the_voxels_and_cropped_to_the_workspace(rng):
+    from manipulation_framework.scene.octomap_layer import OctomapLayer
+
+    points = rng.uniform(-3.0, 3.0, (4000, 3))
+    layer = OctomapLayer(0.02).inserted(points, np.zeros(3))
+    centers, _ = layer.occupied_voxels
+    whole = layer.distance_grid(margin=0.05)
+    assert np.int64((whole.distance == 0).sum()) == len(centers)  # one cell per voxel: on its lattice
+    assert np.allclose(np.round(whole.origin / 0.02), whole.origin / 0.02)
+    centre, radius = np.array([0.5, 0.0, 0.2]), 1.0
+    cropped = layer.distance_grid(margin=0.05, within=(centre, radius))
+    near = np.all(np.abs(centers - centre) <= radius + 0.05 + 0.01, axis=1)
+    assert (cropped.distance == 0).sum() == near.sum() < len(centers)
+    assert np.all(np.prod(cropped.shape) < np.prod(whole.shape))
+
+
+def test_the_kernel_agrees_with_fcl_state_by_state_in_a_perceived_scene(ur10, scene, rng):
+    cell = ur10[0]
+    tcp = tcp_world(ur10)[:3, 3]
+    # a wall of points across the arm's reach, and a blob at the tool, seen from above
+    u, v = np.meshgrid(np.linspace(-0.8, 0.8, 120), np.linspace(0.0, 1.2, 90))
+    wall = np.column_stack([np.full(u.size, 0.45), u.ravel(), v.ravel() + 0.8]) + rng.normal(0, 0.003, (u.size, 3))
+    blob = tcp + rng.uniform(-0.06, 0.06, (800, 3)) + np.array([0.0, 0.0, 0.12])
+    scene.insert_point_cloud(np.vstack([wall, blob]), origin=np.array([0.0, 0.0, 3.0]))
+    check = checker(ur10, scene)
+    assert check.uses_kernel
+    group = cell.group("manipulator")
+    states = np.vstack([group.chain.random_configurations(250, rng), HOME + rng.normal(0, 0.15, (150, 6))])
+    kernel = check.valid_states(states)
+    exact = np.array([not check.contacts(q) for q in states])
+    assert np.array_equal(kernel, exact)
+    assert 0.1 < kernel.mean() < 0.9  # both answers occur
+
+
 def test_padding_makes_near_misses_collide(ur10):
     cell, _, _ = ur10
     tcp = tcp_world(ur10)

@@ -336,7 +336,7 @@ class CollisionChecker:
             # outside the grid a centre is at least its margin from every voxel: make that
             # margin exceed every leaf, so that leaves there are clear
             reach = max(float(b.tree.radii[b.tree.leaves].max()) for b in self.bodies)
-            grid = self.state.octomap.distance_grid(margin=reach + 0.01)
+            grid = self.state.octomap.distance_grid(margin=reach + 0.01, within=self._workspace())
             self.obstacles[self._octomap_index].parts = [_grid_part(grid, np.eye(4))]
         kinds, owners, poses, sizes, roots, bounds, grids = [], [], [], [], [], [], []
         for index, obs in enumerate(self.obstacles):
@@ -373,6 +373,23 @@ class CollisionChecker:
             pair_b=np.array([j for _, j in self._body_pairs]),
             grids=grids,
         )
+
+    def _workspace(self) -> tuple[np.ndarray, float] | None:
+        """A sphere (planning frame) holding every moving body at every configuration of the group: the
+        first joint's origin, and the segments after it, prismatic strokes and each body's reach;
+        None when a stroke is unbounded."""
+        joints = self.chain.joints
+        centre = (self._root_base @ joints[0].pre)[:3, 3]
+        stroke = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in joints]
+        radius = (
+            max(
+                sum(self._segments[: b.joint]) + sum(stroke[: b.joint + 1]) + reach
+                for b, reach in zip(self.bodies, self._reach)
+            )
+            if self.bodies
+            else 0.0
+        )
+        return (centre, radius) if np.isfinite(radius) else None
 
     def _lever_arms(self) -> None:
         """Bounds on how far a joint's unit motion moves each body (vs obstacles) and each pair apart."""

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from .sphere_kernel import distance_transform
+
 
 @dataclass(frozen=True)
 class DistanceGrid:
@@ -34,7 +36,9 @@ class DistanceGrid:
 def marked_distance_grid(marked: np.ndarray, origin: np.ndarray, cell: float, slack: float, margin: float):
     """The grid of distances to the `marked` cells (boolean array), with the given slack."""
     if marked.any():
-        distance = ndimage.distance_transform_edt(~marked, sampling=cell).astype(np.float32)
+        distance = distance_transform(marked, cell)  # compiled: several times faster
+        if distance is None:
+            distance = ndimage.distance_transform_edt(~marked, sampling=cell).astype(np.float32)
     else:
         distance = np.full(marked.shape, 1e6, dtype=np.float32)
     distance.setflags(write=False)

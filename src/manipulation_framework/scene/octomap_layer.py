@@ -27,7 +27,7 @@ class OctomapLayer:
             raise SceneError(f"octomap resolution must be positive, got {resolution}")
         self.resolution = float(resolution)
         self._tree = tree if tree is not None else octomap.OcTree(self.resolution)
-        self._grid: DistanceGrid | None = None
+        self._grids: dict[tuple, DistanceGrid] = {}  # by margin and workspace
         if voxels is not None:  # the tree's occupied leaves, known by whoever built it
             self.__dict__["occupied_voxels"] = voxels
 
@@ -77,23 +77,35 @@ class OctomapLayer:
         """Number of occupied leaves."""
         return len(self.occupied_voxels[1])
 
-    def distance_grid(self, margin: float = 0.5) -> DistanceGrid:
-        """The occupied voxels' distance grid (cached), covering them plus `margin` metres."""
-        if self._grid is not None and self._grid.margin >= margin:
-            return self._grid
+    def distance_grid(self, margin: float = 0.5, within: tuple[np.ndarray, float] | None = None) -> DistanceGrid:
+        """The occupied voxels' distance grid (cached), covering them plus `margin` metres; with
+        `within` (a centre and radius holding everything that will be tested against it, the robot's
+        workspace), only the voxels within that sphere's box grown by the margin count: no geometry
+        tested can come nearer than the margin to the others."""
+        key = (margin, None if within is None else (*np.round(within[0], 9), round(within[1], 9)))
+        if key in self._grids:
+            return self._grids[key]
         centers, halves = self.occupied_voxels
+        if within is not None and len(centers):
+            reach = within[1] + margin
+            keep = np.all(np.abs(centers - within[0]) <= reach + halves[:, None], axis=1)
+            centers, halves = centers[keep], halves[keep]
         res = self.resolution
-        lo = centers.min(axis=0) - halves.max() - margin if len(centers) else np.zeros(3)
-        hi = centers.max(axis=0) + halves.max() + margin if len(centers) else np.zeros(3)
-        shape = np.maximum(np.ceil((hi - lo) / res).astype(int), 1)
+        # on the voxels' lattice (corners at multiples of the resolution): each leaf voxel is one cell
+        pad = math.ceil(margin / res - 1e-9) * res
+        lo = centers.min(axis=0) - halves.max() - pad if len(centers) else np.zeros(3)
+        hi = centers.max(axis=0) + halves.max() + pad if len(centers) else np.zeros(3)
+        shape = np.maximum(np.round((hi - lo) / res).astype(int), 1)
         occupied = np.zeros(tuple(shape), dtype=bool)
-        for c, h in zip(centers, halves):  # pruned leaves fill all the cells they span
-            a = np.clip(np.floor((c - h - lo) / res + 1e-6).astype(int), 0, shape - 1)
-            b = np.clip(np.ceil((c + h - lo) / res - 1e-6).astype(int), 1, shape)
-            occupied[a[0] : b[0], a[1] : b[1], a[2] : b[2]] = True
+        a = np.clip(np.floor((centers - halves[:, None] - lo) / res + 1e-6).astype(int), 0, shape - 1)
+        b = np.clip(np.ceil((centers + halves[:, None] - lo) / res - 1e-6).astype(int), 1, shape)
+        single = np.all(b - a == 1, axis=1)  # leaf voxels: one cell each
+        occupied[tuple(a[single].T)] = True
+        for lo_cell, hi_cell in zip(a[~single], b[~single]):  # pruned leaves fill all the cells they span
+            occupied[lo_cell[0] : hi_cell[0], lo_cell[1] : hi_cell[1], lo_cell[2] : hi_cell[2]] = True
         # cell centre to point: res*sqrt(3)/2; voxel centre to its corner: res*sqrt(3)/2
-        self._grid = marked_distance_grid(occupied, lo, res, res * math.sqrt(3.0), margin)
-        return self._grid
+        self._grids[key] = marked_distance_grid(occupied, lo, res, res * math.sqrt(3.0), margin)
+        return self._grids[key]
 
     @functools.cached_property
     def fcl_object(self) -> fcl.CollisionObject | None:

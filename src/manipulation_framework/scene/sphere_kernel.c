@@ -347,6 +347,69 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
     return 0;
 }
 
+/* Does leaf n (placed by t; w its centre in the planning frame, r its radius grown by the margin)
+ * touch an occupied cell of grid part p, each cell taken as its box? 0: no; 1: its sphere touches
+ * one and it has no triangles to tell, or triangles=0 (FCL decides); 2: a triangle touches one
+ * (FCL decides: a cell holds its voxel but may be larger); 3: only its sphere touches (grazed).
+ * The distance grid's bound is loose by up to its slack; this makes the near misses certain. */
+static int leaf_touches_cells(const Model *m, const double *t, int n, int p, const double *w, double r, int triangles)
+{
+    enum { MAX_CELLS = 512 }; /* a leaf is millimetres to centimetres wide: more is left to FCL */
+    const int g = m->part_root[p];
+    const double *pose = m->part_pose + 12 * p; /* planning frame <- grid frame */
+    const double *origin = m->grid_origin + 3 * g;
+    const int32_t *shape = m->grid_shape + 3 * g;
+    const double cell = m->grid_cell[g], half = 0.5 * cell;
+    double d[3] = {w[0] - pose[3], w[1] - pose[7], w[2] - pose[11]}, local[3];
+    long lo[3], hi[3], cells = 1;
+    for (int a = 0; a < 3; ++a) {
+        local[a] = pose[a] * d[0] + pose[4 + a] * d[1] + pose[8 + a] * d[2];
+        double l = floor((local[a] - r - origin[a]) / cell), h = floor((local[a] + r - origin[a]) / cell);
+        lo[a] = l < 0.0 ? 0 : (long)l;
+        hi[a] = h >= (double)shape[a] ? shape[a] - 1 : (long)h;
+        if (hi[a] < lo[a])
+            return 0; /* beyond the grid: nothing is occupied there */
+        cells *= hi[a] - lo[a] + 1;
+    }
+    if (cells > MAX_CELLS)
+        return 1;
+    const int check_triangles = triangles && m->node_tri_count[n] > 0;
+    int grazed = 0;
+    for (long i = lo[0]; i <= hi[0]; ++i)
+        for (long j = lo[1]; j <= hi[1]; ++j)
+            for (long k = lo[2]; k <= hi[2]; ++k) {
+                if (m->grid_dist[g][(i * shape[1] + j) * shape[2] + k] != 0.0f)
+                    continue; /* not occupied */
+                const double c[3] = {origin[0] + ((double)i + 0.5) * cell, origin[1] + ((double)j + 0.5) * cell,
+                                     origin[2] + ((double)k + 0.5) * cell};
+                double out2 = 0.0;
+                for (int a = 0; a < 3; ++a) {
+                    double gap = fabs(local[a] - c[a]) - half;
+                    out2 += gap > 0.0 ? gap * gap : 0.0;
+                }
+                if (out2 > r * r)
+                    continue;
+                if (!check_triangles)
+                    return 1;
+                const double size[3] = {half, half, half};
+                const double *tri = m->tri + 9L * m->node_tri_start[n];
+                for (int q = 0; q < m->node_tri_count[n]; ++q, tri += 9) {
+                    double v[3][3];
+                    for (int e = 0; e < 3; ++e) { /* into the cell's frame: grid axes, centred */
+                        double x[3];
+                        place(t, tri + 3 * e, x);
+                        double dd[3] = {x[0] - pose[3], x[1] - pose[7], x[2] - pose[11]};
+                        for (int a = 0; a < 3; ++a)
+                            v[e][a] = pose[a] * dd[0] + pose[4 + a] * dd[1] + pose[8 + a] * dd[2] - c[a];
+                    }
+                    if (triangle_box(v, size))
+                        return 2;
+                }
+                grazed = 1;
+            }
+    return grazed ? 3 : 0;
+}
+
 /* Does the tree (placed by t) touch part p, by the node test `touches`? 0: no; 1: a leaf
  * touches (FCL decides); 2: a mesh leaf's triangle touches the primitive (a contact); 3: no,
  * but a leaf touched and only its triangles cleared the part (the body grazes it). */
@@ -364,6 +427,13 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
         if (!touches(m, p, w, m->node_r[n] + margin))
             continue;
         if (m->node_l[n] < 0) {
+            if (m->part_kind[p] == 4) { /* the grid's bound was loose: the occupied cells decide */
+                int hit = leaf_touches_cells(m, t, n, p, w, m->node_r[n] + margin, margin == 0.0);
+                if (hit == 1 || hit == 2)
+                    return 1;
+                grazed |= hit == 3;
+                continue;
+            }
             if (!exact || m->node_tri_count[n] == 0)
                 return 1;
             int hit = leaf_triangles_touch(m, t, n, p);
@@ -1170,4 +1240,69 @@ int mf_motion_free(void *context, const double *a, const double *b)
         c->states += n > 0 ? n : 0;
         return n == -1 ? 0 : 1;
     }
+}
+
+/* The squared distances (in cells) of a line of n values (0 at marks, DT_FAR elsewhere) to the
+ * nearest mark along it, in place: the lower envelope of the parabolas rooted at each finite value
+ * (Felzenszwalb and Huttenlocher 2012). v, z: scratch of n and n + 1. */
+#define DT_FAR 1e30f
+static void dt_line(float *f, long n, long stride, long *v, double *z, float *line)
+{
+    for (long i = 0; i < n; ++i)
+        line[i] = f[i * stride];
+    long k = -1;
+    for (long q = 0; q < n; ++q) {
+        if (line[q] >= DT_FAR)
+            continue;
+        double fq = (double)line[q] + (double)q * q, s = -INFINITY;
+        while (k >= 0) {
+            long p = v[k];
+            s = (fq - ((double)line[p] + (double)p * p)) / (2.0 * (double)(q - p));
+            if (s > z[k])
+                break;
+            --k;
+        }
+        ++k;
+        v[k] = q;
+        z[k] = k == 0 ? -INFINITY : s;
+        z[k + 1] = INFINITY;
+    }
+    if (k < 0)
+        return; /* nothing on this line: it stays far */
+    for (long q = 0, j = 0; q < n; ++q) {
+        while (z[j + 1] < (double)q)
+            ++j;
+        double d = (double)(q - v[j]);
+        f[q * stride] = (float)(d * d + (double)line[v[j]]);
+    }
+}
+
+/* out (nx*ny*nz, row-major x, y, z): the Euclidean distance from each cell centre to the nearest
+ * marked cell centre, times `cell`; DT_FAR's root where nothing is marked. 0 or -1 (no memory). */
+int mf_distance_transform(const uint8_t *marked, const int32_t *shape, double cell, float *out)
+{
+    const long nx = shape[0], ny = shape[1], nz = shape[2], total = nx * ny * nz;
+    long longest = nx > ny ? (nx > nz ? nx : nz) : (ny > nz ? ny : nz);
+    long *v = malloc(sizeof(long) * (size_t)longest);
+    double *z = malloc(sizeof(double) * (size_t)(longest + 1));
+    float *line = malloc(sizeof(float) * (size_t)longest);
+    if (!v || !z || !line) {
+        free(v), free(z), free(line);
+        return -1;
+    }
+    for (long i = 0; i < total; ++i)
+        out[i] = marked[i] ? 0.0f : DT_FAR;
+    for (long x = 0; x < nx; ++x) /* along z, then y, then x: squared distances add per axis */
+        for (long y = 0; y < ny; ++y)
+            dt_line(out + (x * ny + y) * nz, nz, 1, v, z, line);
+    for (long x = 0; x < nx; ++x)
+        for (long zz = 0; zz < nz; ++zz)
+            dt_line(out + x * ny * nz + zz, ny, nz, v, z, line);
+    for (long y = 0; y < ny; ++y)
+        for (long zz = 0; zz < nz; ++zz)
+            dt_line(out + y * nz + zz, nx, ny * nz, v, z, line);
+    for (long i = 0; i < total; ++i)
+        out[i] = out[i] >= DT_FAR ? (float)sqrt(DT_FAR) : (float)(sqrt((double)out[i]) * cell);
+    free(v), free(z), free(line);
+    return 0;
 }

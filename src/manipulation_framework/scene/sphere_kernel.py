@@ -151,6 +151,8 @@ def library() -> ctypes.CDLL:
         lib.mf_edge_check_free.argtypes = [_P]
         lib.mf_witness.restype = ctypes.c_int64
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
+        lib.mf_distance_transform.restype = ctypes.c_int
+        lib.mf_distance_transform.argtypes = [_P, _P, ctypes.c_double, _P]
         _LIB = lib
     return _LIB
 
@@ -160,6 +162,22 @@ def status() -> native.NativeStatus:
     with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         library()
     return native.status(SOURCE, FLAGS, ABI_VERSION)
+
+
+def distance_transform(marked: np.ndarray, cell: float) -> np.ndarray | None:
+    """The Euclidean distance (float32) from each cell centre of a 3-D boolean grid to the nearest
+    marked one, times `cell`, as scipy's distance_transform_edt of ~marked gives it (at least one cell
+    marked); None without the kernel."""
+    try:
+        lib = library()
+    except native.NativeBuildError:
+        return None
+    marks = np.ascontiguousarray(marked, dtype=np.uint8)
+    shape = np.asarray(marks.shape, dtype=np.int32)
+    out = np.empty(marks.shape, dtype=np.float32)
+    if lib.mf_distance_transform(marks.ctypes.data, shape.ctypes.data, cell, out.ctypes.data) != 0:
+        raise MemoryError("no memory for the distance transform")
+    return out
 
 
 def _affine(m: np.ndarray) -> np.ndarray:
