@@ -235,7 +235,7 @@ def test_the_compiled_distance_transform_is_scipys(rng):
 
 
 def test_the_octomap_distance_grid_is_on_the_voxels_and_cropped_to_the_workspace(rng):
-    from manipulation_framework.scene.octomap_layer import OctomapLayer
+    from manipulation_framework.scene.octomap_layer import CROP, OctomapLayer
 
     points = rng.uniform(-3.0, 3.0, (4000, 3))
     layer = OctomapLayer(0.02).inserted(points, np.zeros(3))
@@ -245,9 +245,11 @@ def test_the_octomap_distance_grid_is_on_the_voxels_and_cropped_to_the_workspace
     assert np.allclose(np.round(whole.origin / 0.02), whole.origin / 0.02)
     centre, radius = np.array([0.5, 0.0, 0.2]), 1.0
     cropped = layer.distance_grid(margin=0.05, within=(centre, radius))
-    near = np.all(np.abs(centers - centre) <= radius + 0.05 + 0.01, axis=1)
+    near = np.all(np.abs(centers - centre) <= radius + CROP + 0.01, axis=1)
     assert (cropped.distance == 0).sum() == near.sum() < len(centers)
-    assert np.all(np.prod(cropped.shape) < np.prod(whole.shape))
+    assert np.prod(cropped.shape) < np.prod(whole.shape)
+    # no clearance above the cap: voxels left out lie beyond it
+    assert cropped.distance.max() - cropped.slack <= CROP < whole.distance.max() - whole.slack
 
 
 def test_the_kernel_agrees_with_fcl_state_by_state_in_a_perceived_scene(ur10, scene, rng):

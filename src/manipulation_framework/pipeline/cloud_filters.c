@@ -174,7 +174,7 @@ static int sort_keys(uint64_t *key, int32_t *index, int64_t n) {
  * only moves forward */
 typedef struct {
     double cell;
-    int64_t n, cells;
+    int64_t cells;
     double *x, *y, *z;   /* n: the points in cell order */
     int32_t *index;      /* n: the original index of each */
     uint64_t *cell_key;  /* cells, ascending */
@@ -184,7 +184,7 @@ typedef struct {
 static void grid_free(Grid *g) { free(g->x), free(g->y), free(g->z), free(g->index), free(g->cell_key), free(g->cell_start); }
 
 static int grid_build(Grid *g, const double *pts, int64_t n, double cell) {
-    g->cell = cell, g->n = n;
+    g->cell = cell;
     uint64_t *key = malloc((size_t)n * sizeof *key);
     g->index = malloc((size_t)n * sizeof *g->index);
     g->x = malloc((size_t)n * sizeof *g->x);
@@ -233,12 +233,12 @@ static void offer(double *best, int k, int *found, double d2) {
     best[j] = d2;
 }
 
-/* the squared distance from p to the outside of the block of cells within `ring` of cell c */
-static double outside2(double cell, const double p[3], const int64_t c[3], int ring) {
+/* the squared distance from p to the outside of the block of 27 cells around cell c */
+static double outside2(double cell, const double p[3], const int64_t c[3]) {
     double near = INFINITY;
     for (int d = 0; d < 3; d++) {
-        double low = p[d] - (double)(c[d] - ring) * cell;
-        double high = (double)(c[d] + ring + 1) * cell - p[d];
+        double low = p[d] - (double)(c[d] - 1) * cell;
+        double high = (double)(c[d] + 2) * cell - p[d];
         near = fmin(near, fmin(low, high));
     }
     return near < 0 ? 0 : near * near;
@@ -319,7 +319,7 @@ static void *knn_cells(void *arg) {
             int found = 0;
             for (int col = 0; col < 9; col++) scan_run(g, lo[col], hi[col], p, s, best, k, &found);
             int32_t i = g->index[s];
-            job->resolved[i] = (uint8_t)(found == k && best[k - 1] <= outside2(g->cell, p, c, 1));
+            job->resolved[i] = (uint8_t)(found == k && best[k - 1] <= outside2(g->cell, p, c));
             if (job->resolved[i]) {
                 double sum = 0;
                 for (int j = 0; j < k; j++) sum += sqrt(best[j]);

@@ -33,14 +33,22 @@ class DistanceGrid:
         return np.asarray(self.origin, dtype=float) + half, float(np.linalg.norm(half))
 
 
-def marked_distance_grid(marked: np.ndarray, origin: np.ndarray, cell: float, slack: float, margin: float):
-    """The grid of distances to the `marked` cells (boolean array), with the given slack."""
+def marked_distance_grid(
+    marked: np.ndarray, origin: np.ndarray, cell: float, slack: float, margin: float, cap: float | None = None
+) -> DistanceGrid:
+    """The grid of distances to the `marked` cells (boolean array), with the given slack; with `cap`,
+    no clearance (distance - slack) above it."""
     if marked.any():
         distance = distance_transform(marked, cell)  # compiled: several times faster
         if distance is None:
             distance = ndimage.distance_transform_edt(~marked, sampling=cell).astype(np.float32)
     else:
         distance = np.full(marked.shape, 1e6, dtype=np.float32)
-    distance.setflags(write=False)
     # float32 rounds to nearest: 1e-6 more slack covers that at grid distances (< 10 m)
-    return DistanceGrid(np.asarray(origin, dtype=float), cell, np.array(marked.shape), distance, slack + 1e-6, margin)
+    slack += 1e-6
+    if cap is not None:
+        # the cap less the rounding headroom: a clearance never above it, after float32 rounding either
+        np.minimum(distance, np.float32(cap + slack - 1e-6), out=distance)
+        margin = min(margin, cap)
+    distance.setflags(write=False)
+    return DistanceGrid(np.asarray(origin, dtype=float), cell, np.array(marked.shape), distance, slack, margin)

@@ -13,6 +13,9 @@ from ..model.point_cloud import finite_points
 from .distance_grid import DistanceGrid, marked_distance_grid
 from .objects import SceneError
 
+#: m: how far beyond a workspace's box a cropped distance grid keeps voxels (its clearances' cap)
+CROP = 0.25
+
 
 class OctomapLayer:
     """Occupied voxels of an octomap.OcTree, with its FCL twin and voxel centres for fast checks."""
@@ -78,17 +81,20 @@ class OctomapLayer:
         return len(self.occupied_voxels[1])
 
     def distance_grid(self, margin: float = 0.5, within: tuple[np.ndarray, float] | None = None) -> DistanceGrid:
-        """The occupied voxels' distance grid (cached), covering them plus `margin` metres; with
-        `within` (a centre and radius holding everything that will be tested against it, the robot's
-        workspace), only the voxels within that sphere's box grown by the margin count: no geometry
-        tested can come nearer than the margin to the others."""
+        """The occupied voxels' distance grid (cached), covering them plus `margin` metres.
+
+        `within`: a centre and radius holding every sphere centre that will be tested against it
+        (the robot's workspace). Then only the voxels within CROP of that sphere's box are in the
+        grid, and its clearances are capped at CROP (>= margin): a test of a radius above the cap
+        never takes the grid's word that it is clear of the voxels left out."""
         key = (margin, None if within is None else (*np.round(within[0], 9), round(within[1], 9)))
         if key in self._grids:
             return self._grids[key]
         centers, halves = self.occupied_voxels
-        if within is not None and len(centers):
-            reach = within[1] + margin
-            keep = np.all(np.abs(centers - within[0]) <= reach + halves[:, None], axis=1)
+        cap = None
+        if within is not None:
+            cap = max(CROP, margin)
+            keep = np.all(np.abs(centers - within[0]) <= within[1] + cap + halves[:, None], axis=1)
             centers, halves = centers[keep], halves[keep]
         res = self.resolution
         # on the voxels' lattice (corners at multiples of the resolution): each leaf voxel is one cell
@@ -104,7 +110,7 @@ class OctomapLayer:
         for lo_cell, hi_cell in zip(a[~single], b[~single]):  # pruned leaves fill all the cells they span
             occupied[lo_cell[0] : hi_cell[0], lo_cell[1] : hi_cell[1], lo_cell[2] : hi_cell[2]] = True
         # cell centre to point: res*sqrt(3)/2; voxel centre to its corner: res*sqrt(3)/2
-        self._grids[key] = marked_distance_grid(occupied, lo, res, res * math.sqrt(3.0), margin)
+        self._grids[key] = marked_distance_grid(occupied, lo, res, res * math.sqrt(3.0), margin, cap)
         return self._grids[key]
 
     @functools.cached_property

@@ -351,7 +351,9 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
  * touch an occupied cell of grid part p, each cell taken as its box? 0: no; 1: its sphere touches
  * one and it has no triangles to tell, or triangles=0 (FCL decides); 2: a triangle touches one
  * (FCL decides: a cell holds its voxel but may be larger); 3: only its sphere touches (grazed).
- * The distance grid's bound is loose by up to its slack; this makes the near misses certain. */
+ * The distance grid's bound is loose by up to its slack; this makes the near misses certain. A
+ * sphere wider than the grid's margin is left to FCL: a grid cropped to the robot's workspace holds
+ * every voxel such a leaf can reach only up to that width. */
 static int leaf_touches_cells(const Model *m, const double *t, int n, int p, const double *w, double r, int triangles)
 {
     enum { MAX_CELLS = 512 }; /* a leaf is millimetres to centimetres wide: more is left to FCL */
@@ -360,6 +362,8 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
     const double *origin = m->grid_origin + 3 * g;
     const int32_t *shape = m->grid_shape + 3 * g;
     const double cell = m->grid_cell[g], half = 0.5 * cell;
+    if (r > m->grid_margin[g])
+        return 1; /* a grid cropped to the workspace may leave out voxels that reach */
     double d[3] = {w[0] - pose[3], w[1] - pose[7], w[2] - pose[11]}, local[3];
     long lo[3], hi[3], cells = 1;
     for (int a = 0; a < 3; ++a) {
