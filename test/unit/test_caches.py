@@ -204,6 +204,38 @@ def test_without_a_compiler_planning_runs_on_fcl_alone(tmp_path):
     assert "Traceback" not in log
 
 
+PAIR_SOURCE = r"""
+#include <stdint.h>
+typedef struct { int32_t a; double b; } Pair;
+int mf_abi_version(void) { return 7; }
+int mf_struct_sizes(int64_t *out, int n) { if (n > 0) out[0] = (int64_t)sizeof(Pair); return 1; }
+"""
+
+
+class _Pair(ctypes.Structure):
+    _fields_ = [("a", ctypes.c_int32), ("b", ctypes.c_double)]
+
+
+class _Short(ctypes.Structure):  # a mirror that forgot a field
+    _fields_ = [("a", ctypes.c_int32)]
+
+
+def test_a_library_whose_abi_differs_from_its_bindings_is_refused_with_why(tmp_path, monkeypatch):
+    monkeypatch.setenv("MANIPULATION_FRAMEWORK_CACHE", str(tmp_path / "cache"))
+    source = tmp_path / "pair.c"
+    source.write_text(PAIR_SOURCE)
+    flags = ["-O1", "-fPIC", "-shared"]
+    assert native.load(source, flags, 7, (_Pair,)).mf_abi_version() == 7  # the mirror matches: loaded
+    # (other flags each time: what a process found for a library is kept for the process)
+    with pytest.raises(native.NativeBuildError, match=r"struct Short is 16 bytes in C and 4 in its Python mirror"):
+        native.load(source, [*flags, "-DSHORT"], 7, (_Short,))
+    with pytest.raises(native.NativeBuildError, match=r"knows 1 structs, the bindings 2"):
+        native.load(source, [*flags, "-DTWO"], 7, (_Pair, _Pair))
+    with pytest.raises(native.NativeBuildError, match=r"mf_abi_version\(\) is 7, expected 8"):
+        native.load(source, [*flags, "-DNEWER"], 8, (_Pair,))
+    assert native.define_flags({"B": 2, "A": 1}) == ["-DA=1", "-DB=2"]  # shared constants: a stable key
+
+
 FILTERS = """
 from manipulation_framework.pipeline.cloud import neighbour_distances, voxel_downsample
 pts = np.random.default_rng(0).uniform(0, 1, (3000, 3))

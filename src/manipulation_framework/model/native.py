@@ -5,10 +5,14 @@ the source, the flags, the compiler's identity (first line of `cc --version`) an
 ABI version; the token is new for every build, so a rebuild never writes over a file that a
 running process may have mapped. Before dlopen, a library must match the checksum stored with
 it (`cache.py`; a truncated file is never mapped), after it its `mf_abi_version()` must return
-the ABI version its Python bindings know. A library failing either is logged with its path,
-removed, and built again once under a new name. What `load` found is kept for the process: a
-source that cannot be built (no compiler, a failed build) is reported once, in one WARNING line
-with the fix, and `load` raises NativeBuildError for it from then on without trying again.
+the ABI version its Python bindings know and, for bindings that mirror C structs, its
+`mf_struct_sizes()` the sizes of their ctypes mirrors (`structs`): a mismatch is refused with the
+struct's name and both sizes. Constants shared by C and Python are defined once in Python and
+passed to the compiler as -D flags (`define_flags`), so they are part of the cache key. A library
+failing a check is logged with its path, removed, and built again once under a new name. What
+`load` found is kept for the process: a source that cannot be built (no compiler, a failed build)
+is reported once, in one WARNING line with the fix, and `load` raises NativeBuildError for it
+from then on without trying again.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import shlex
 import subprocess
 import tempfile
 import threading
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -107,15 +111,21 @@ def library_key(source: Path, flags: Sequence[str], abi: int, cc: Compiler) -> s
     return digest.hexdigest()[:16]
 
 
-def load(source: Path, flags: Sequence[str], abi: int) -> ctypes.CDLL:
+def define_flags(defines: Mapping[str, int]) -> list[str]:
+    """-D flags of constants shared with the C side (sorted: the same constants, the same key)."""
+    return [f"-D{name}={int(value)}" for name, value in sorted(defines.items())]
+
+
+def load(source: Path, flags: Sequence[str], abi: int, structs: Sequence[type[ctypes.Structure]] = ()) -> ctypes.CDLL:
     """The checked library of `source` (built now when the cache has no good one); NativeBuildError
-    when it cannot be had (decided once per process)."""
+    when it cannot be had (decided once per process). `structs`: the ctypes mirrors of the C structs,
+    in the order of the library's mf_struct_sizes()."""
     key = (str(source), tuple(flags), abi)
     with _LOCK:
         found = _LOADED.get(key)
         if found is None:
             try:
-                found = _find_or_build(source, tuple(flags), abi)
+                found = _find_or_build(source, tuple(flags), abi, tuple(structs))
             except NativeBuildError as exc:
                 found = exc
                 if str(exc) not in _REPORTED:  # one line per cause (no compiler: one for all sources)
@@ -127,29 +137,33 @@ def load(source: Path, flags: Sequence[str], abi: int) -> ctypes.CDLL:
     return found[0]
 
 
-def status(source: Path, flags: Sequence[str], abi: int) -> NativeStatus:
+def status(
+    source: Path, flags: Sequence[str], abi: int, structs: Sequence[type[ctypes.Structure]] = ()
+) -> NativeStatus:
     """Whether the library of `source` is available (loaded now if not tried yet), and which file or why not."""
     try:
-        load(source, flags, abi)
+        load(source, flags, abi, structs)
     except NativeBuildError as exc:
         return NativeStatus(False, str(exc))
     return NativeStatus(True, f"{source.name}: {_LOADED[(str(source), tuple(flags), abi)][1]}")
 
 
-def _find_or_build(source: Path, flags: tuple[str, ...], abi: int) -> tuple[ctypes.CDLL, Path]:
+def _find_or_build(
+    source: Path, flags: tuple[str, ...], abi: int, structs: tuple[type[ctypes.Structure], ...]
+) -> tuple[ctypes.CDLL, Path]:
     """The newest good cached library (damaged ones are discarded), else a new build."""
     cc = compiler()
     directory = cache_dir("native")
     prefix = f"{source.stem}_{library_key(source, flags, abi, cc)}_"
     for path in sorted(directory.glob(f"{prefix}*.so"), key=_age):
         try:
-            return _open(path, abi), path
+            return _open(path, abi, structs), path
         except DamagedEntryError as exc:
             discard(path, str(exc))
     path = directory / f"{prefix}{secrets.token_hex(4)}.so"
     _build(cc, source, flags, path)
     try:
-        return _open(path, abi), path
+        return _open(path, abi, structs), path
     except DamagedEntryError as exc:
         raise NativeBuildError(f"{path} was just built from {source.name} but does not load: {exc}") from exc
 
@@ -162,8 +176,9 @@ def _age(path: Path) -> float:
         return 0.0
 
 
-def _open(path: Path, abi: int) -> ctypes.CDLL:
-    """The library at `path` after its checksum (before dlopen) and its ABI version (after); DamagedEntryError."""
+def _open(path: Path, abi: int, structs: tuple[type[ctypes.Structure], ...] = ()) -> ctypes.CDLL:
+    """The library at `path` after its checksum (before dlopen), its ABI version and struct sizes
+    (after); DamagedEntryError."""
     verify(path)
     try:
         lib = ctypes.CDLL(str(path))
@@ -176,7 +191,28 @@ def _open(path: Path, abi: int) -> ctypes.CDLL:
     version.restype, version.argtypes = ctypes.c_int, []
     if version() != abi:
         raise DamagedEntryError(f"mf_abi_version() is {version()}, expected {abi}")
+    if structs:
+        _check_struct_sizes(lib, structs)
     return lib
+
+
+def _check_struct_sizes(lib: ctypes.CDLL, structs: tuple[type[ctypes.Structure], ...]) -> None:
+    """Each C struct as large as its ctypes mirror, else DamagedEntryError naming it."""
+    try:
+        sizes_of = lib.mf_struct_sizes
+    except AttributeError:
+        raise DamagedEntryError("it has no mf_struct_sizes()") from None
+    sizes_of.restype, sizes_of.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_int]
+    sizes = (ctypes.c_int64 * len(structs))()
+    count = sizes_of(sizes, len(structs))
+    if count != len(structs):
+        raise DamagedEntryError(f"mf_struct_sizes() knows {count} structs, the bindings {len(structs)}")
+    for struct, size in zip(structs, sizes):
+        if ctypes.sizeof(struct) != size:
+            raise DamagedEntryError(
+                f"struct {struct.__name__.lstrip('_')} is {size} bytes in C and {ctypes.sizeof(struct)} in its "
+                "Python mirror: the bindings and the C source disagree"
+            )
 
 
 def _build(cc: Compiler, source: Path, flags: tuple[str, ...], path: Path) -> None:

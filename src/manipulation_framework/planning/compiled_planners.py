@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
 #: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 1
+ABI_VERSION = 2
 _P = ctypes.c_void_p
 
 
@@ -58,13 +58,15 @@ class _Config(ctypes.Structure):
     ]
 
 
+#: the ctypes mirrors of rrt_connect.c's structs, in the order of its mf_struct_sizes()
+STRUCTS = (_Config,)
 _LIB: ctypes.CDLL | None = None
 
 
 def _library() -> ctypes.CDLL:
     global _LIB
     if _LIB is None:
-        lib = native.load(SOURCE, FLAGS, ABI_VERSION)
+        lib = native.load(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
         lib.mf_rrt_connect.restype = ctypes.c_int
         lib.mf_rrt_connect.argtypes = [ctypes.POINTER(_Config), _P, _P, _P, _P, ctypes.c_int, _P, _P]
         lib.mf_free.restype = None
@@ -79,7 +81,7 @@ def prepare_native() -> NativeStatus:
     kernel = sphere_kernel.status()
     with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         _library()
-    planner = native.status(SOURCE, FLAGS, ABI_VERSION)
+    planner = native.status(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
     if kernel.available and planner.available:
         status = NativeStatus(True, f"compiled engine ready ({kernel.message}; {planner.message})")
         log.info("%s", status.message)

@@ -14,7 +14,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * compiled_planners.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 1
+#define MF_ABI_VERSION 2
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -29,6 +29,15 @@ typedef struct {
     uint64_t seed;
     int32_t max_states; /* per tree */
 } Config;
+
+/* the sizes of the structs the bindings mirror, in the order of STRUCTS in compiled_planners.py:
+ * writes at most n, returns how many there are */
+int mf_struct_sizes(int64_t *out, int n) {
+    const int64_t sizes[] = {(int64_t)sizeof(Config)};
+    const int count = (int)(sizeof sizes / sizeof sizes[0]);
+    for (int i = 0; i < n && i < count; ++i) out[i] = sizes[i];
+    return count;
+}
 
 typedef struct {
     int dof, size, capacity;

@@ -41,7 +41,7 @@ from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .pair_tables import SAMPLES, PairTable, pair_table, table_key
 from .planning_scene import SceneState
 from .robot_body import RobotBody
-from .sphere_kernel import EdgeCheck, KernelModel
+from .sphere_kernel import EdgeCheck, KernelModel, PartKind
 from .sphere_trees import SphereTree, shapes_tree, tree_digest
 from .swept import SweptSolid, surface_pieces, swept_solid
 
@@ -56,7 +56,6 @@ SWEPT_NEAR_SHARE = 0.1
 SWEPT_SAMPLES = 96
 _REQUEST = fcl.CollisionRequest()
 _DISTANCE = fcl.DistanceRequest()
-_BOX, _CYLINDER, _SPHERE, _TREE, _GRID = range(5)  # part kinds of sphere_kernel.c
 
 
 @dataclass
@@ -76,7 +75,7 @@ class _Body:
 class _Part:
     """One shape of an obstacle as the kernel sees it, in the planning frame."""
 
-    kind: int
+    kind: PartKind
     pose: np.ndarray
     size: np.ndarray  # box half extents; cylinder radius, half length; sphere radius
     bound: np.ndarray  # enclosing sphere: centre, radius
@@ -108,20 +107,20 @@ def _part(shape: Geometry, pose: np.ndarray, padding: float, transient: bool) ->
     center = pose[:3, 3]
     if isinstance(grown, Box):
         half = 0.5 * np.asarray(grown.size, dtype=float)
-        return _Part(_BOX, pose, half, np.append(center, np.linalg.norm(half)))
+        return _Part(PartKind.BOX, pose, half, np.append(center, np.linalg.norm(half)))
     if isinstance(grown, Cylinder):
         size = np.array([grown.radius, 0.5 * grown.length, 0.0])
-        return _Part(_CYLINDER, pose, size, np.append(center, math.hypot(size[0], size[1])))
+        return _Part(PartKind.CYLINDER, pose, size, np.append(center, math.hypot(size[0], size[1])))
     if isinstance(grown, Sphere):
-        return _Part(_SPHERE, pose, np.array([grown.radius, 0.0, 0.0]), np.append(center, grown.radius))
+        return _Part(PartKind.SPHERE, pose, np.array([grown.radius, 0.0, 0.0]), np.append(center, grown.radius))
     tree = shapes_tree([(shape, pose)], padding, transient)
     bound = np.append(tree.centers[tree.root], tree.radii[tree.root])
-    return _Part(_TREE, np.eye(4), np.zeros(3), bound, tree=tree)
+    return _Part(PartKind.TREE, np.eye(4), np.zeros(3), bound, tree=tree)
 
 
 def _grid_part(grid: DistanceGrid, pose: np.ndarray) -> _Part:
     center, radius = grid.bound()
-    return _Part(_GRID, pose, np.zeros(3), np.append(pose[:3, :3] @ center + pose[:3, 3], radius), grid=grid)
+    return _Part(PartKind.GRID, pose, np.zeros(3), np.append(pose[:3, :3] @ center + pose[:3, 3], radius), grid=grid)
 
 
 def _obstacle(

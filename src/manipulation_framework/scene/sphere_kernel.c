@@ -18,9 +18,16 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 1
+#define MF_ABI_VERSION 2
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
+
+/* the constants shared with Python are defined there (PartKind, the pair tables' layout) and
+ * passed as -D flags: building without them is an error, not a silent default */
+#if !defined(MF_PART_BOX) || !defined(MF_PART_CYLINDER) || !defined(MF_PART_SPHERE) || !defined(MF_PART_TREE) || \
+    !defined(MF_PART_GRID) || !defined(TABLE_SUB) || !defined(TABLE_LEVELS)
+#error "build through sphere_kernel.py: it passes the shared constants as -D flags"
+#endif
 
 typedef struct {
     int32_t dof;
@@ -49,7 +56,7 @@ typedef struct {
     int32_t n_obstacles;
     const uint8_t *check;      /* B x n_obstacles */
     int32_t n_parts;
-    const int32_t *part_kind;  /* 0 box, 1 cylinder, 2 sphere, 3 sphere tree, 4 distance grid */
+    const int32_t *part_kind;  /* MF_PART_BOX, _CYLINDER, _SPHERE, _TREE (a sphere tree), _GRID (distance grid) */
     const int32_t *part_owner; /* obstacle index */
     const double *part_pose;   /* P x 12 (planning frame) */
     const double *part_size;   /* P x 3: box half extents; cylinder radius, half length; sphere radius */
@@ -167,12 +174,12 @@ static inline int sphere_touches_part(const Model *m, int p, const double *w, do
     const double *t = m->part_pose + 12 * p;
     const double *size = m->part_size + 3 * p;
     double d[3] = {w[0] - t[3], w[1] - t[7], w[2] - t[11]};
-    if (m->part_kind[p] == 2)
+    if (m->part_kind[p] == MF_PART_SPHERE)
         return d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < (r + size[0]) * (r + size[0]);
     double l[3];
     for (int k = 0; k < 3; ++k)  /* R^T d */
         l[k] = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
-    if (m->part_kind[p] == 0) {
+    if (m->part_kind[p] == MF_PART_BOX) {
         double e2 = 0.0;
         for (int k = 0; k < 3; ++k) {
             double e = fabs(l[k]) - size[k];
@@ -326,7 +333,7 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
         for (int i = 0; i < 3; ++i) {
             double w[3];
             place(t, tri + 3 * i, w);
-            if (m->part_kind[p] == 2) {
+            if (m->part_kind[p] == MF_PART_SPHERE) {
                 v[i][0] = w[0], v[i][1] = w[1], v[i][2] = w[2];
                 continue;
             }
@@ -334,13 +341,13 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
             for (int a = 0; a < 3; ++a)  /* into the box frame: R^T d */
                 v[i][a] = pose[a] * d[0] + pose[4 + a] * d[1] + pose[8 + a] * d[2];
         }
-        if (m->part_kind[p] == 1) {
+        if (m->part_kind[p] == MF_PART_CYLINDER) {
             int hit = triangle_cylinder(v, size[0], size[1]);
             if (hit)
                 return hit; /* a contact, or undecided: FCL looks at the whole pair anyway */
             continue;
         }
-        if (m->part_kind[p] == 0 ? triangle_box(v, size)
+        if (m->part_kind[p] == MF_PART_BOX ? triangle_box(v, size)
                                  : triangle_point2(v, (const double[3]){pose[3], pose[7], pose[11]}) < size[0] * size[0])
             return 1;
     }
@@ -422,7 +429,7 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
 {
     int stack[STACK];
     int top = 0, grazed = 0;
-    int exact = margin == 0.0 && m->part_kind[p] <= 2; /* box, cylinder, sphere */
+    int exact = margin == 0.0 && m->part_kind[p] != MF_PART_TREE && m->part_kind[p] != MF_PART_GRID; /* primitives */
     stack[top++] = root;
     while (top) {
         int n = stack[--top];
@@ -431,7 +438,7 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
         if (!touches(m, p, w, m->node_r[n] + margin))
             continue;
         if (m->node_l[n] < 0) {
-            if (m->part_kind[p] == 4) { /* the grid's bound was loose: the occupied cells decide */
+            if (m->part_kind[p] == MF_PART_GRID) { /* the grid's bound was loose: the occupied cells decide */
                 int hit = leaf_touches_cells(m, t, n, p, w, m->node_r[n] + margin, margin == 0.0);
                 if (hit == 1 || hit == 2)
                     return 1;
@@ -890,9 +897,9 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                     return -1;
             }
             int kind = m->part_kind[p];
-            int hit = kind == 3   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget,
+            int hit = kind == MF_PART_TREE ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget,
                                                 &found)
-                      : kind == 4 ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
+                      : kind == MF_PART_GRID ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
                                   : tree_touches(m, t, root, margin, p, sphere_touches_part);
             if (!hit)
                 continue;
@@ -980,7 +987,7 @@ int64_t mf_witness(const Model *m, const double *q, int a, int other, int other_
         return hit == 2 ? w : -1;
     }
     for (int p = 0; p < m->n_parts; ++p)
-        if (m->part_owner[p] == other && m->part_kind[p] == 3 &&
+        if (m->part_owner[p] == other && m->part_kind[p] == MF_PART_TREE &&
             trees_touch(m, ta, m->body_root[a], IDENTITY, m->part_root[p], 0.0, 1 << 30, &w) == 2)
             return w;
     return -1;
@@ -1309,4 +1316,15 @@ int mf_distance_transform(const uint8_t *marked, const int32_t *shape, double ce
         out[i] = out[i] >= DT_FAR ? (float)sqrt(DT_FAR) : (float)(sqrt((double)out[i]) * cell);
     free(v), free(z), free(line);
     return 0;
+}
+
+/* the sizes of the structs the bindings mirror, in the order of STRUCTS in sphere_kernel.py: writes
+ * at most n, returns how many there are */
+int mf_struct_sizes(int64_t *out, int n)
+{
+    const int64_t sizes[] = {(int64_t)sizeof(Model), (int64_t)sizeof(Margins)};
+    const int count = (int)(sizeof sizes / sizeof sizes[0]);
+    for (int i = 0; i < n && i < count; ++i)
+        out[i] = sizes[i];
+    return count;
 }

@@ -13,6 +13,7 @@ import ctypes
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import IntEnum
 from pathlib import Path
 
 import numpy as np
@@ -24,17 +25,24 @@ from .pair_tables import SUB as TABLE_SUB
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 1
-# the pair tables' layout is defined in pair_tables.py
-FLAGS = [
-    "-O3",
-    "-fPIC",
-    "-shared",
-    "-fno-math-errno",
-    "-fopenmp",
-    f"-DTABLE_SUB={TABLE_SUB}",
-    f"-DTABLE_LEVELS={TABLE_LEVELS}",
-]
+ABI_VERSION = 2
+
+
+class PartKind(IntEnum):
+    """What an obstacle part is to the kernel (MF_PART_<NAME> in sphere_kernel.c)."""
+
+    BOX = 0
+    CYLINDER = 1
+    SPHERE = 2
+    TREE = 3  # a static sphere tree (a mesh)
+    GRID = 4  # the OctoMap's distance grid
+
+
+# the constants shared with the C side, defined here only: the pair tables' layout
+# (pair_tables.py) and the part kinds
+FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno", "-fopenmp"] + native.define_flags(
+    {"TABLE_SUB": TABLE_SUB, "TABLE_LEVELS": TABLE_LEVELS, **{f"MF_PART_{k.name}": k.value for k in PartKind}}
+)
 _P = ctypes.c_void_p
 #: triangle pairs the kernel tests per pair of touching mesh trees before leaving it to FCL
 TRI_BUDGET = 0
@@ -130,6 +138,8 @@ class _Margins(ctypes.Structure):
     _fields_ = [("body", _P), ("pair", _P), ("near_body", _P), ("near_pair", _P)]
 
 
+#: the ctypes mirrors of sphere_kernel.c's structs, in the order of its mf_struct_sizes()
+STRUCTS = (_Model, _Margins)
 _LIB: ctypes.CDLL | None = None
 
 
@@ -138,7 +148,7 @@ def library() -> ctypes.CDLL:
     NativeBuildError when this machine cannot have it."""
     global _LIB
     if _LIB is None:
-        lib = native.load(SOURCE, FLAGS, ABI_VERSION)
+        lib = native.load(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
         lib.mf_check.restype = None
         lib.mf_check.argtypes = [ctypes.POINTER(_Model), ctypes.c_int, _P, ctypes.POINTER(_Margins)]
         lib.mf_check.argtypes += [_P, _P, _P, _P, ctypes.c_int]
@@ -161,7 +171,7 @@ def status() -> native.NativeStatus:
     """Whether the kernel is available (built or loaded now if not tried yet), and which file or why not."""
     with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         library()
-    return native.status(SOURCE, FLAGS, ABI_VERSION)
+    return native.status(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
 
 
 def distance_transform(marked: np.ndarray, cell: float) -> np.ndarray | None:
