@@ -203,9 +203,9 @@ class LocationsManager:
     ) -> list[LocationIk | None]:
         """IK of every location's pose, approach and leave for `group`, index-paired; raises UnreachableError
         (with `skip`, an unreachable location's entry is None)."""
-        base = np.linalg.inv(self.scene.frame_pose(group.config.base_link))
+        planning2base = self.scene.planning2base(group.config.base_link)
         phases = (Phase.POSE, Phase.APPROACH, Phase.LEAVE)
-        stacked = np.array([base @ t[p] for t in targets for p in phases])
+        stacked = np.array([planning2base @ t[p] for t in targets for p in phases])
         results = group.ik_batch(stacked)
         out = []
         for i, loc in enumerate(locations):
@@ -301,12 +301,12 @@ class LocationsManager:
 
     def _plan_cartesian(self, context, group, stored, phase, start, solution, t0) -> LocationPlan:
         begin = context.current_configuration() if start is None else np.asarray(start, dtype=float)
-        base = np.linalg.inv(self.scene.frame_pose(group.config.base_link))
+        planning2base = self.scene.planning2base(group.config.base_link)
         best: LocationPlan | None = None
         reasons = []
         checker = context.checker()
         for s in stored:
-            line = context.cartesian_path(base @ s.targets[phase], begin, checker=checker)
+            line = context.cartesian_path(planning2base @ s.targets[phase], begin, checker=checker)
             if line.fraction < 1.0:
                 reasons.append(f"{s.location.name}: {line.message}")
                 continue

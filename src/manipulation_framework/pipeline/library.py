@@ -157,9 +157,9 @@ class PointCloudCentroid(Heuristic):
         centroid = cloud.points.mean(axis=0)
         state.centroid = centroid
         if self.params.goal_at_centroid:
-            base_from_planning = env.frames.transform(env.planning.group.config.base_link, env.scene.frame)
+            planning2base = env.frames.transform(env.planning.group.config.base_link, env.scene.frame)
             state.target.pose = state.target.pose.copy()
-            state.target.pose[:3, 3] = base_from_planning[:3, :3] @ centroid + base_from_planning[:3, 3]
+            state.target.pose[:3, 3] = planning2base[:3, :3] @ centroid + planning2base[:3, 3]
         p = self.params
         state.approach = [_backed_off(state.target.pose, k * p.spacing) for k in range(p.points, 0, -1)]
 

@@ -428,7 +428,7 @@ class PlanningService:
         q = req.pose_goal.pose.orientation
         if not pose.frame and (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 0.0):
             raise InvalidPoseError("plan: give candidate locations, a joint goal or a pose goal")
-        target = np.linalg.inv(self.scene.frame_pose(group.config.base_link)) @ self._frame(pose.frame) @ pose.matrix()
+        target = self.scene.planning2base(group.config.base_link) @ self._frame(pose.frame) @ pose.matrix()
         return context.plan_to_pose(target, start)
 
 

@@ -100,6 +100,15 @@ class PlanningScene:
         state = state or self._state
         return self.body.tree.link_poses(state.robot_state)[frame]
 
+    def planning2base(self, base: str, state: SceneState | None = None) -> np.ndarray:
+        """The transform of planning-frame coordinates into link `base`'s (the inverse of its
+        `frame_pose`): where a group's IK takes its targets."""
+        pose = self.frame_pose(base, state)
+        inverse = np.eye(4)
+        inverse[:3, :3] = pose[:3, :3].T
+        inverse[:3, 3] = -pose[:3, :3].T @ pose[:3, 3]
+        return inverse
+
     # ---- updates -------------------------------------------------------------------------
     def _update(self, change: Callable[[SceneState], SceneState]) -> SceneState:
         with self._lock:
