@@ -154,7 +154,7 @@ def test_plan_to_pose_and_unreachable_pose(context):
 @pytest.mark.parametrize("planner", PLANNERS.names())
 def test_every_planner_by_name_plans_past_a_block(context, cell, planner):
     # the straight line is blocked, so the path comes from a search by the planner named
-    settings = {"range": 0.6} if hasattr(PLANNERS.get(planner), "setRange") else {}  # OMPL's ~6 rad is slow here
+    settings = {"range": 0.6} if "range" in PLANNERS.get(planner).settings else {}  # OMPL's ~6 rad is slow here
     # one tree in 6 joints of 4 pi each: RRT and RRT* find the way round in about 3 of 4 one-second
     # attempts (the optimising ones always use the whole second); the best of six is kept
     attempts = 6 if planner in ("RRT", "RRTstar", "InformedRRTstar") else 1
@@ -175,6 +175,31 @@ def test_every_planner_by_name_plans_past_a_block(context, cell, planner):
     assert result.planner == planner and planner in result.message
     assert len(result.path) > 2 and np.array_equal(result.path[-1], GOAL)
     assert trajectory_free(context, result.trajectory)
+
+
+def test_a_plan_with_a_random_seed_is_reproducible(context):
+    # the default planner, its search and its shortcuts: a generator per plan, none per process
+    paths = []
+    for seed in (11, 11, 12):
+        context.params = PlanningParams(random_seed=seed)
+        result = context.plan_to_joints(GOAL[None], start=HOME)
+        assert result and result.planner == "CompiledRRTConnect", result.message
+        paths.append(result.path)
+    assert np.array_equal(paths[0], paths[1])
+    assert not (paths[2].shape == paths[0].shape and np.array_equal(paths[2], paths[0]))
+
+
+def test_importing_the_planning_layer_changes_nothing_of_ompl():
+    import subprocess
+    import sys
+
+    script = (
+        "from ompl import util as ou; before = ou.getLogLevel()\n"
+        "import manipulation_framework.planning.context, manipulation_framework.planning.planners\n"
+        "print(before == ou.getLogLevel())"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True", out.stderr
 
 
 def test_the_result_names_who_planned(context):

@@ -16,7 +16,7 @@ import contextlib
 import ctypes
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import ClassVar
 
@@ -25,10 +25,10 @@ import numpy as np
 from ..model import native
 from ..model.errors import ConfigError, ManipulationError
 from ..model.native import NativeStatus
-from ..model.registry import Registry
 from ..scene import sphere_kernel
 from ..scene.collision import CollisionChecker
 from ..scene.sphere_kernel import EdgeCheck
+from .planners import PLANNERS, Attempts, PlannerSpec, SearchProblem
 
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
@@ -102,10 +102,6 @@ class SearchStats:
     goal_tree: int = 0
 
 
-COMPILED_PLANNERS: Registry[type] = Registry("compiled planner")
-
-
-@COMPILED_PLANNERS.register("CompiledRRTConnect")
 @dataclass
 class CompiledRRTConnect:
     """RRT-Connect in C; `range` as OMPL's (None: OMPL's default, a fifth of the space's diagonal)."""
@@ -134,6 +130,30 @@ class CompiledRRTConnect:
                 f"planner 'CompiledRRTConnect' has no parameter(s) {sorted(unknown)} (known: {sorted(known)})"
             )
         return cls(**settings)
+
+    def attempts(self, problem: SearchProblem) -> Attempts:
+        """One search per call over the checker's compiled edge check (its path or None), and what
+        frees that check. NativeBuildError when the compiled engine is unavailable here; ConfigError
+        for a continuous motion check (this planner checks sampled edges only)."""
+        p = problem.params
+        if p.continuous_motion_check is not None:
+            raise ConfigError(
+                f"{p.planner_id} checks sampled edges only: set continuous_motion_check to null, or plan with an "
+                "OMPL planner (planner_id: RRTConnect)"
+            )
+        check = self.edge_check(problem.checker, p.longest_valid_segment, p.near_contact_refinement)
+
+        def attempt() -> np.ndarray | None:
+            path, stats = self.solve(
+                check, problem.start, problem.goals, problem.limits, p.planning_time, problem.rng.getrandbits(64)
+            )
+            log.debug("%s: %s", p.planner_id, stats)
+            if path is not None:
+                for a, b in zip(path[:-1], path[1:]):
+                    problem.edges.cover(a, b)  # checked by the compiled edge check, which is motion_valid's
+            return path
+
+        return attempt, check.close
 
     def edge_check(self, checker: CollisionChecker, resolution: float, refine: int) -> EdgeCheck:
         """The checker's compiled edge check to search over; NativeBuildError when the compiled
@@ -195,3 +215,8 @@ class CompiledRRTConnect:
 def default_range(limits: np.ndarray) -> float:
     """OMPL's default RRT range: a fifth of the state space's longest extent (its diagonal)."""
     return 0.2 * math.dist(limits[0], limits[1])
+
+
+PLANNERS.register("CompiledRRTConnect")(
+    PlannerSpec(CompiledRRTConnect.from_settings, frozenset(f.name for f in fields(CompiledRRTConnect)))
+)

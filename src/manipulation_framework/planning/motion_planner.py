@@ -6,23 +6,19 @@ import logging
 import math
 import random
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from ompl import base as ob
-from ompl import geometric as og
-from ompl import util as ou
 
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..model.names import capped, number
 from ..model.native import NativeBuildError
 from ..scene.collision import CollisionChecker
-from .compiled_planners import COMPILED_PLANNERS, CompiledRRTConnect, PlannerError
+from .compiled_planners import PlannerError  # and registers the compiled planners
 from .params import PlanningParams
 from .paths import path_length
-from .planners import NEEDS_LAST_VALID, PLANNERS, make_planner, planner_name
+from .planners import PLANNERS, SearchProblem, planner_name
 from .result import PlanResult
 from .shortcut import RememberedEdges, shorten
 
@@ -33,20 +29,6 @@ GOAL_CHUNK = 256
 #: PlanResult.planner when no search ran
 START_IS_GOAL = "none (the start is a goal)"
 STRAIGHT_LINE = "straight line (no search)"
-ou.setLogLevel(ou.LogLevel.LOG_WARN)
-
-
-class _BatchedMotionValidator(ob.MotionValidator):
-    """Edges checked as one batch of states at the configured resolution (not state by state)."""
-
-    def __init__(self, si, check: RememberedEdges, dof: int) -> None:
-        super().__init__(si)
-        self._check, self._dof = check, dof
-
-    def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802  (OMPL's name)
-        a = np.array([s1[i] for i in range(self._dof)])
-        b = np.array([s2[i] for i in range(self._dof)])
-        return self._check(a, b)
 
 
 def edge_free(checker: CollisionChecker, params: PlanningParams, a: np.ndarray, b: np.ndarray) -> bool:
@@ -72,9 +54,8 @@ def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
 def check_planner(planner_id: str) -> str:
     """The registry name of a planner id; raises UnknownNameError naming the known planners."""
     name = planner_name(planner_id)
-    if name not in COMPILED_PLANNERS and name not in PLANNERS:
-        known = ", ".join(sorted([*PLANNERS.names(), *COMPILED_PLANNERS.names()]))
-        raise UnknownNameError(f"unknown planner {planner_id!r} (known: {known})")
+    if name not in PLANNERS:
+        raise UnknownNameError(f"unknown planner {planner_id!r} (known: {', '.join(sorted(PLANNERS.names()))})")
     return name
 
 
@@ -177,10 +158,9 @@ class MotionPlanner:
     def _solve(self, start: np.ndarray, goals: np.ndarray) -> _Search:
         """The shortest path over the attempts (simplified when asked), the times spent, and who found it."""
         p = self.params
-        _seed_ompl_once(p.random_seed)
         rng = random.Random(p.random_seed)  # this plan's own: random_seed makes it reproducible
         name = check_planner(p.planner_id)
-        compiled = self._compiled_planner(name) if name in COMPILED_PLANNERS else None
+        planner = PLANNERS.get(name).create(p.planner_settings)
         t0 = time.perf_counter()
         simplify_time = 0.0
         # trivial: the start already is a goal
@@ -194,24 +174,20 @@ class MotionPlanner:
         # line is free it is the answer (goals come nearest first)
         if edges(start, goals[0]):
             return _Search(np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0, STRAIGHT_LINE)
-        limits = self._limits(start, goals)
+        problem = SearchProblem(self.checker, p, edges, start, goals, self._limits(start, goals), rng)
         planner_id = p.planner_id
-        if compiled is not None:
-            try:
-                search, done = self._compiled_search(compiled, edges, start, goals, limits, rng)
-            except NativeBuildError:  # no compiled engine here (logged where found): the OMPL planner instead
-                planner_id = compiled.fallback
-                if p.planner_id not in _FALLBACK_WARNED:
-                    _FALLBACK_WARNED.add(p.planner_id)
-                    log.warning(
-                        "%s needs the compiled engine, unavailable here: planning with OMPL's %s instead",
-                        p.planner_id,
-                        planner_id,
-                    )
-                search = self._ompl_search(edges, start, goals, limits, planner_id, compiled.fallback_settings())
-                done = _nothing
-        else:
-            search, done = self._ompl_search(edges, start, goals, limits, planner_id, p.planner_settings), _nothing
+        try:
+            search, done = planner.attempts(problem)
+        except NativeBuildError:  # no compiled engine here (logged where found): its OMPL twin instead
+            planner_id = planner.fallback
+            if p.planner_id not in _FALLBACK_WARNED:
+                _FALLBACK_WARNED.add(p.planner_id)
+                log.warning(
+                    "%s needs the compiled engine, unavailable here: planning with OMPL's %s instead",
+                    p.planner_id,
+                    planner_id,
+                )
+            search, done = PLANNERS.get(planner_id).create(planner.fallback_settings()).attempts(problem)
         best = None
         try:
             for _ in range(p.num_planning_attempts):
@@ -235,91 +211,6 @@ class MotionPlanner:
             done()
         return _Search(best, time.perf_counter() - t0, simplify_time, planner_id)
 
-    def _ompl_search(
-        self,
-        edges: RememberedEdges,
-        start: np.ndarray,
-        goals: np.ndarray,
-        limits: np.ndarray,
-        planner_id: str,
-        settings: dict,
-    ) -> Callable[[], np.ndarray | None]:
-        """One attempt of OMPL's planner `planner_id` per call: its path (N, dof), or None."""
-        p, dof = self.params, self.chain.dof
-        space = ob.RealVectorStateSpace(dof)
-        bounds = ob.RealVectorBounds(dof)
-        for i in range(dof):
-            bounds.setLow(i, float(limits[0, i]))
-            bounds.setHigh(i, float(limits[1, i]))
-        space.setBounds(bounds)
-        ss = og.SimpleSetup(space)
-        si = ss.getSpaceInformation()
-        if planner_name(planner_id) in NEEDS_LAST_VALID:
-            checker = self.checker
-            ss.setStateValidityChecker(lambda s: checker.is_valid(np.array([s[i] for i in range(dof)])))
-            extent = float(np.linalg.norm(np.diff(limits, axis=0)))
-            si.setStateValidityCheckingResolution(min(1.0, p.longest_valid_segment / max(extent, 1e-9)))
-        else:
-            # Every state OMPL keeps is the end of an edge, and edges are checked end first by the
-            # motion validator; a per-state check would only repeat that work one state at a time.
-            ss.setStateValidityChecker(lambda s: True)
-            si.setMotionValidator(_BatchedMotionValidator(si, edges, dof))
-        ompl_start = space.allocState()
-        for i in range(dof):
-            ompl_start[i] = float(start[i])
-        ss.setStartState(ompl_start)
-        goal = ob.GoalStates(si)
-        for g in goals:
-            state = space.allocState()
-            for i in range(dof):
-                state[i] = float(g[i])
-            goal.addState(state)  # OMPL keeps a copy
-        goal.setThreshold(p.goal_joint_tolerance)
-        ss.setGoal(goal)
-
-        def attempt() -> np.ndarray | None:
-            ss.clear()
-            ss.setPlanner(make_planner(planner_id, si, settings))
-            if not ss.solve(p.planning_time) or not ss.haveExactSolutionPath():
-                return None
-            path = ss.getSolutionPath()
-            return np.array([[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())])
-
-        return attempt
-
-    def _compiled_planner(self, name: str) -> CompiledRRTConnect:
-        """The compiled planner of the parameters (ConfigError naming what it cannot take)."""
-        p = self.params
-        if p.continuous_motion_check is not None:
-            raise ConfigError(
-                f"{p.planner_id} checks sampled edges only: set continuous_motion_check to null, or plan with an "
-                "OMPL planner (planner_id: RRTConnect)"
-            )
-        return COMPILED_PLANNERS.get(name).from_settings(p.planner_settings)
-
-    def _compiled_search(
-        self,
-        planner: CompiledRRTConnect,
-        edges: RememberedEdges,
-        start: np.ndarray,
-        goals: np.ndarray,
-        limits: np.ndarray,
-        rng: random.Random,
-    ) -> tuple[Callable[[], np.ndarray | None], Callable[[], None]]:
-        """One compiled planner attempt per call (its path or None), and what frees its edge check."""
-        p = self.params
-        check = planner.edge_check(self.checker, p.longest_valid_segment, p.near_contact_refinement)
-
-        def attempt() -> np.ndarray | None:
-            path, stats = planner.solve(check, start, goals, limits, p.planning_time, rng.getrandbits(64))
-            log.debug("%s: %s", p.planner_id, stats)
-            if path is not None:
-                for a, b in zip(path[:-1], path[1:]):
-                    edges.cover(a, b)  # checked by the compiled edge check, which is motion_valid's
-            return path
-
-        return attempt, check.close
-
 
 @dataclass(frozen=True)
 class _Search:
@@ -331,18 +222,4 @@ class _Search:
     planner: str
 
 
-def _nothing() -> None:
-    """Nothing to free."""
-
-
 _FALLBACK_WARNED: set[str] = set()  # compiled planners already reported as unavailable (warn once)
-_OMPL_SEEDED: list[int] = []
-
-
-def _seed_ompl_once(seed: int | None) -> None:
-    """OMPL's generator is the process's own and can be seeded only before its first use: OMPL
-    planners are reproducible only in a process whose first plan sets random_seed (the compiled
-    ones are, in every plan)."""
-    if seed is not None and not _OMPL_SEEDED:
-        ou.RNG.setSeed(seed or 1)  # OMPL refuses 0 (and says so)
-        _OMPL_SEEDED.append(seed)
