@@ -18,6 +18,7 @@ from manipulation_framework.robot.chain import KinematicChain, rotations
 from manipulation_framework.robot.urdf_model import parse_urdf
 from manipulation_framework.scene.acm import AllowedCollisions, adjacent_pairs, default_allowed
 from manipulation_framework.scene.collision import CollisionChecker
+from manipulation_framework.scene.fcl_reference import ReferenceChecker
 from manipulation_framework.scene.fcl_shapes import fcl_transform
 from manipulation_framework.scene.objects import SceneError, UnknownObjectError, make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
@@ -265,9 +266,35 @@ def test_the_kernel_agrees_with_fcl_state_by_state_in_a_perceived_scene(ur10, sc
     group = cell.group("manipulator")
     states = np.vstack([group.chain.random_configurations(250, rng), HOME + rng.normal(0, 0.15, (150, 6))])
     kernel = check.valid_states(states)
-    exact = np.array([not check.contacts(q) for q in states])
+    reference = ReferenceChecker(ur10[1], scene.snapshot(), group.chain)  # plain FCL, none of the checker's code
+    exact = np.array([reference.valid(q) for q in states])
     assert np.array_equal(kernel, exact)
     assert 0.1 < kernel.mean() < 0.9  # both answers occur
+
+
+def test_the_checker_agrees_with_plain_fcl_with_an_attached_object_an_octomap_and_padding(ur10, rng):
+    cell = ur10[0]
+    fingers = ("gripper_left_finger", "gripper_right_finger")
+    body = RobotBody(cell.model, padding={name: 0.01 for name in fingers})  # their own: no pair tables
+    scene = PlanningScene(body, ur10[2])
+    tcp = tcp_world(ur10)
+    scene.add_object(box("carried", (tcp @ np.array([0, 0, 0.05, 1]))[:3], (0.05, 0.05, 0.12)))
+    scene.attach("carried", "gripper_base_link", touch_links=fingers)
+    scene.add_object(box("post", (0.55, 0.35, 1.2), (0.08, 0.08, 0.8)))
+    u, v = np.meshgrid(np.linspace(-0.7, 0.7, 90), np.linspace(0.0, 1.0, 60))
+    wall = np.column_stack([np.full(u.size, -0.5), u.ravel(), v.ravel() + 0.85])
+    scene.insert_point_cloud(wall + rng.normal(0, 0.003, wall.shape), origin=np.array([1.5, 0.0, 2.5]))
+    chain = cell.group("manipulator").chain
+    check = CollisionChecker(body, scene.snapshot(), chain)
+    reference = ReferenceChecker(body, scene.snapshot(), chain)
+    states = np.vstack([chain.random_configurations(300, rng), HOME + rng.normal(0, 0.4, (200, 6))])
+    exact = np.array([reference.valid(q) for q in states])
+    assert np.array_equal(check.valid_states(states), exact)
+    assert 0.1 < exact.mean() < 0.9
+    # each kind of contact occurs: the carried box, the OctoMap, the padded fingers, a link
+    kinds = {pair for q in states[~exact][:120] for pair in reference.contacts(q)}
+    named = {name for pair in kinds for name in pair}
+    assert {"carried", "<octomap>", "post"} <= named, sorted(kinds)
 
 
 def test_padding_makes_near_misses_collide(ur10):
@@ -324,7 +351,9 @@ def test_fast_checker_never_calls_a_colliding_state_free(ur5_mbm, name):
     check = mbm_checker(ur5_mbm, f"{name}_scene0001.yaml")
     states = chain.random_configurations(3334, np.random.default_rng(7))
     fast = check.valid_states(states)
-    exact = np.array([not check.contacts(q) for q in states])
+    # the reference: plain python-fcl over the URDF's meshes, pair by pair (none of the checker's code)
+    reference = ReferenceChecker(ur5_mbm[1], check.state, chain)
+    exact = np.array([reference.valid(q) for q in states])
     assert np.sum(fast & ~exact) == 0, "fast path called a colliding state free"
     assert np.array_equal(fast, exact)  # and, being confirmed by FCL, it never rejects a free one
     assert 0.05 < exact.mean() < 0.95  # the scene is neither empty nor blocking everything
