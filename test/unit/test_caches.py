@@ -204,6 +204,20 @@ def test_without_a_compiler_planning_runs_on_fcl_alone(tmp_path):
     assert "Traceback" not in log
 
 
+def test_cache_keys_come_from_the_inputs_and_the_code_that_makes_the_entry(tmp_path):
+    from manipulation_framework.scene import pair_tables
+
+    maker, edited = tmp_path / "maker.py", tmp_path / "maker_edited.py"
+    maker.write_text("SIZE = 128\n")
+    edited.write_text("SIZE = 64\n")
+    key = cache.content_key("tables", "geometry", sources=[maker])
+    assert key == cache.content_key("tables", "geometry", sources=[maker])
+    assert key != cache.content_key("tables", "other geometry", sources=[maker])
+    assert key != cache.content_key("acm", "geometry", sources=[maker])
+    assert key != cache.content_key("tables", "geometry", sources=[edited])  # no version to bump by hand
+    assert all(path.is_file() for path in pair_tables.SOURCES)
+
+
 PAIR_SOURCE = r"""
 #include <stdint.h>
 typedef struct { int32_t a; double b; } Pair;

@@ -4,16 +4,19 @@ Every entry has a sidecar `<entry>.sha256` holding the sha256 of its bytes. Writ
 sidecar in place before the entry (each through a temp file in the same directory and
 os.replace), so an entry that is visible always has its checksum already. Readers verify the
 checksum, then run their own load test; an entry failing either is damaged: it is logged
-(WARNING, with its path and the reason), removed, and rebuilt once (`cached`).
+(WARNING, with its path and the reason), removed, and rebuilt once (`cached`). Keys come from
+content (`content_key`): what an entry is made from, and the bytes of the code that makes it, so
+an edit to that code is a new key and no version number has to be bumped by hand.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import logging
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TypeVar
 
@@ -32,6 +35,22 @@ def cache_dir(kind: str) -> Path:
     """`$MANIPULATION_FRAMEWORK_CACHE/<kind>` (default `~/.cache/manipulation_framework/<kind>`)."""
     root = os.environ.get("MANIPULATION_FRAMEWORK_CACHE", Path.home() / ".cache" / "manipulation_framework")
     return Path(root) / kind
+
+
+def content_key(kind: str, *parts: bytes | str, sources: Iterable[Path] = (), length: int = 32) -> str:
+    """A cache key of an entry of `kind`: its inputs (`parts`) and the code that makes it (`sources`)."""
+    digest = hashlib.sha256(kind.encode())
+    for source in sources:
+        digest.update(b"\0" + _source_digest(Path(source)))
+    for part in parts:
+        digest.update(b"\0" + (part if isinstance(part, bytes) else part.encode()))
+    return digest.hexdigest()[:length]
+
+
+@functools.lru_cache(maxsize=64)
+def _source_digest(path: Path) -> bytes:
+    """The sha256 of a source file (read once per process: the code a process runs is fixed)."""
+    return hashlib.sha256(path.read_bytes()).digest()
 
 
 def checksum_path(path: Path) -> Path:

@@ -18,7 +18,6 @@ from then on without trying again.
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import logging
 import os
 import secrets
@@ -32,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import cache
 from .cache import DamagedEntryError, cache_dir, discard, install_file, verify
 from .errors import ManipulationError
 
@@ -106,9 +106,7 @@ def _find_compiler() -> Compiler | NativeBuildError:
 
 def library_key(source: Path, flags: Sequence[str], abi: int, cc: Compiler) -> str:
     """The cache key of a library: its source, flags, ABI version and compiler."""
-    digest = hashlib.sha256(source.read_bytes())
-    digest.update(f"\0{' '.join(flags)}\0abi {abi}\0{cc.identity}".encode())
-    return digest.hexdigest()[:16]
+    return cache.content_key("native", " ".join(flags), f"abi {abi}", cc.identity, sources=[source], length=16)
 
 
 def define_flags(defines: Mapping[str, int]) -> list[str]:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
 import logging
@@ -13,7 +12,7 @@ from pathlib import Path
 import fcl
 import numpy as np
 
-from ..model.cache import cache_dir, cached
+from ..model.cache import cache_dir, cached, content_key
 from ..robot.srdf import disabled_pairs
 from .robot_body import RobotBody
 
@@ -99,7 +98,7 @@ def default_allowed(
         pairs |= disabled - set(absent)
     if samples > 0:
         pads = sorted((n, b.padding) for n, b in body.links.items())
-        key = hashlib.sha256(f"acm v2\n{urdf_text}\n{pads}\n{samples}".encode()).hexdigest()[:32]
+        key = content_key("acm", urdf_text, f"{pads}", f"{samples}", sources=[Path(__file__)])
 
         def load(data: bytes) -> set[tuple[str, str]]:  # the load test: a list of pairs of link names
             loaded = json.loads(data.decode())

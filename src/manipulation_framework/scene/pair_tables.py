@@ -16,16 +16,16 @@ third (`swept.py`).
 
 from __future__ import annotations
 
-import hashlib
 import io
 import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from ..model.cache import cache_dir, cached
+from ..model.cache import cache_dir, cached, content_key
 
 log = logging.getLogger(__name__)
 
@@ -44,7 +44,11 @@ LEVELS = 3
 #: better); deeper, only free cells are: free states near contact there are what FCL is asked
 REFINE_CONTACT_BELOW = 1
 SAMPLES = 24
-VERSION = 7  # 7: entries carry checksums (model/cache.py)
+#: the code a table's entries depend on: an edit to it is a new key (model/cache.content_key)
+SOURCES = tuple(
+    Path(__file__).with_name(name)
+    for name in ("pair_tables.py", "swept.py", "sphere_trees.py", "collision.py", "sphere_kernel.c")
+)
 _LOADED: dict[str, PairTable | None] = {}  # tables (or "not near") by key, for this process
 
 
@@ -231,8 +235,6 @@ def _table(joints: tuple[int, ...], levers: np.ndarray, arrays: dict[str, np.nda
 
 
 def table_key(*parts: bytes | str) -> str:
-    """A cache key from the pair's geometry, its relative poses and the grid."""
-    digest = hashlib.sha256(f"pair-table v{VERSION}".encode())
-    for part in parts:
-        digest.update(part if isinstance(part, bytes) else part.encode())
-    return digest.hexdigest()[:32]
+    """A cache key from the pair's geometry, its relative poses and the grid, and the code that
+    builds tables."""
+    return content_key("pair-table", *parts, sources=SOURCES)
