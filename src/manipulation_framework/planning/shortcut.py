@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 
 import numpy as np
+
+from ..scene.sphere_kernel import sample_steps
 
 MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
 
@@ -38,10 +39,10 @@ def _on_samples(p: np.ndarray, q: np.ndarray, u: float, resolution: float | None
     if resolution is None:
         return u, False, False
     longest = float(np.max(np.abs(q - p)))
-    steps = max(1, math.ceil(longest / resolution))
+    steps = sample_steps(longest, resolution)  # the edge check's own rule
     k = min(max(round(u * steps), 0), steps)
-    head = max(1, math.ceil(k / steps * longest / resolution)) == k
-    tail = max(1, math.ceil((steps - k) / steps * longest / resolution)) == steps - k
+    head = sample_steps(k / steps * longest, resolution) == k
+    tail = sample_steps((steps - k) / steps * longest, resolution) == steps - k
     return k / steps, head and k > 0, tail and k < steps
 
 

@@ -41,7 +41,7 @@ from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .pair_tables import SAMPLES, PairTable, pair_table, table_key
 from .planning_scene import SceneState
 from .robot_body import RobotBody
-from .sphere_kernel import EdgeCheck, KernelModel, PartKind
+from .sphere_kernel import EdgeCheck, KernelModel, PartKind, sample_steps
 from .sphere_trees import SphereTree, shapes_tree, tree_digest
 from .swept import SweptSolid, surface_pieces, swept_solid
 
@@ -837,7 +837,7 @@ class CollisionChecker:
             if done is not None:
                 return done
         delta = np.abs(b - a)
-        steps = max(1, math.ceil(float(np.max(delta)) / resolution))
+        steps = sample_steps(float(np.max(delta)), resolution)
         if max_displacement is not None and len(self.bodies):
             steps = max(steps, math.ceil(float(np.max(self._levers @ delta)) / max_displacement))
         t = np.arange(steps + 1) / steps

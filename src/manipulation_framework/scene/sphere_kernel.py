@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -172,6 +173,12 @@ def status() -> native.NativeStatus:
     with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         library()
     return native.status(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
+
+
+def sample_steps(longest: float, resolution: float) -> int:
+    """The intervals an edge is sampled in when its largest joint move is `longest` (rad or m), at
+    `resolution`: the rule of mf_edge's samples, for whoever must know where they fall."""
+    return max(1, math.ceil(longest / resolution))
 
 
 def distance_transform(marked: np.ndarray, cell: float) -> np.ndarray | None:
