@@ -13,6 +13,7 @@ import fcl
 import numpy as np
 
 from ..robot.chain import KinematicChain
+from .collision import OCTOMAP  # the name contacts with the OctoMap carry
 from .fcl_shapes import fcl_geometry, fcl_transform
 from .planning_scene import SceneState
 from .robot_body import RobotBody
@@ -42,23 +43,21 @@ class ReferenceChecker:
                 for (shape, _), pose in zip(obj.shapes, obj.shape_poses())
             ]
         if state.octomap is not None and state.octomap.fcl_object is not None:
-            self._fixed["<octomap>"] = [state.octomap.fcl_object]
-        self._place(still, {name for name in self._links if name not in self.moving}, fixed=True)
+            self._fixed[OCTOMAP] = [state.octomap.fcl_object]
+        static = set(self._links) - self.moving  # placed once, at the scene's robot state
+        self._place(still, static)
+        self._fixed.update({name: self._links[name] for name in static})
+        self._fixed.update({oid: self._attached[oid] for oid in self._carried_by(static)})
 
     def _carried_by(self, links: set[str]) -> list[str]:
         return [oid for oid, a in self.state.attached.items() if a.link in links]
 
-    def _place(self, poses: dict[str, np.ndarray], links: set[str], fixed: bool = False) -> None:
+    def _place(self, poses: dict[str, np.ndarray], links: set[str]) -> None:
         self.body.place({name: self._links[name] for name in links}, poses)
         for oid in self._carried_by(links):
             a = self.state.attached[oid]
             for obj, local in zip(self._attached[oid], a.object.shape_poses(poses[a.link] @ a.object.pose)):
                 obj.setTransform(fcl_transform(local))
-        if fixed:
-            for name in links:
-                self._fixed[name] = self._links[name]
-            for oid in self._carried_by(links):
-                self._fixed[oid] = self._attached[oid]
 
     def _allowed(self, a: str, b: str) -> bool:
         for one, other in ((a, b), (b, a)):
