@@ -7,5 +7,5 @@ setup(
     version="0.1.0",
     packages=find_packages("src"),
     package_dir={"": "src"},
-    package_data={"manipulation_framework": ["scene/*.c", "planning/*.c"]},  # compiled on first use
+    package_data={"manipulation_framework": ["collision/*.c", "planning/*.c", "pipeline/*.c"]},  # compiled on first use
 )

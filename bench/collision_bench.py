@@ -21,8 +21,8 @@ import fcl
 import numpy as np
 from mbm_common import SETS, load_ur5, problem, summary
 
-from manipulation_framework.scene.collision import CollisionChecker
-from manipulation_framework.scene.fcl_shapes import fcl_geometry, fcl_transform
+from manipulation_framework.collision.checker import CollisionChecker
+from manipulation_framework.collision.fcl_shapes import fcl_geometry, fcl_transform, link_objects, place_links
 
 
 class BroadphaseBaseline:
@@ -31,7 +31,7 @@ class BroadphaseBaseline:
     def __init__(self, robot, scene) -> None:
         state = scene.snapshot()
         self.robot = robot
-        self.objects = robot.body.fcl_objects()
+        self.objects = link_objects(robot.body)
         world = [
             fcl.CollisionObject(fcl_geometry(shape), fcl_transform(obj.pose @ pose))
             for obj in state.world.values()
@@ -49,7 +49,7 @@ class BroadphaseBaseline:
     def valid(self, q: np.ndarray) -> bool:
         values = dict(self.values)
         values.update(zip(self.robot.chain.joint_names, q.tolist()))
-        self.robot.body.place(self.objects, self.robot.body.tree.link_poses(values))
+        place_links(self.robot.body, self.objects, self.robot.body.tree.link_poses(values))
         for objs in self.objects.values():
             for obj in objs:
                 data = fcl.CollisionData()

@@ -28,15 +28,15 @@ from ros_launch import ROOT, launched, summary
 
 sys.path.append(str(ROOT / "src"))  # after the catkin devel space, which adds the messages
 
+from manipulation_framework.collision.checker import CollisionChecker  # noqa: E402
 from manipulation_framework.model.geometry import transform  # noqa: E402
 from manipulation_framework.model.shapes import Box  # noqa: E402
 from manipulation_framework.planning.paths import densify  # noqa: E402
+from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402
 from manipulation_framework.scene.acm import default_allowed  # noqa: E402
-from manipulation_framework.scene.collision import CollisionChecker  # noqa: E402
 from manipulation_framework.scene.objects import make_object  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
-from manipulation_framework.scene.robot_body import RobotBody  # noqa: E402
 
 CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
 GROUP = "manipulator"

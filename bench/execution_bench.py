@@ -32,10 +32,10 @@ from manipulation_framework.locations.manager import LocationsManager  # noqa: E
 from manipulation_framework.model.geometry import pose_error  # noqa: E402
 from manipulation_framework.model.yaml_file import read_yaml  # noqa: E402
 from manipulation_framework.planning.params import PlanningParams  # noqa: E402
+from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402
 from manipulation_framework.scene.acm import default_allowed  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
-from manipulation_framework.scene.robot_body import RobotBody  # noqa: E402
 from manipulation_framework.skills.context import SkillsConfig  # noqa: E402
 
 CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"

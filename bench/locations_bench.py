@@ -34,10 +34,10 @@ from manipulation_framework.locations.manager import LocationsManager  # noqa: E
 from manipulation_framework.model.geometry import Pose, matrix_to_pose, rpy_to_matrix, transform  # noqa: E402
 from manipulation_framework.model.world import Location, Phase  # noqa: E402
 from manipulation_framework.planning.params import PlanningParams  # noqa: E402
+from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402
 from manipulation_framework.scene.acm import default_allowed  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
-from manipulation_framework.scene.robot_body import RobotBody  # noqa: E402
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 GROUP = "manipulator"

@@ -31,11 +31,11 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl_log import PlannerRuns, write_log
 
+from manipulation_framework.collision.checker import CollisionChecker
 from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.planning.time_parameterization import time_optimal
-from manipulation_framework.scene.collision import CollisionChecker
 
 BUDGET = 1.0
 #: the configurations compared (decision 48: the defaults are the configuration this bench proved)

@@ -12,11 +12,11 @@ from ros_launch import summary  # noqa: F401  (the benches' one summary)
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.chain import KinematicChain  # noqa: E402
 from manipulation_framework.robot.urdf_model import RobotModel, load_urdf  # noqa: E402
 from manipulation_framework.scene.acm import AllowedCollisions, default_allowed  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
-from manipulation_framework.scene.robot_body import RobotBody  # noqa: E402
 from manipulation_framework.scene.scene_yaml import (  # noqa: E402
     JointGoalRequest,
     load_joint_goal_request,

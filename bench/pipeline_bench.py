@@ -37,12 +37,12 @@ from manipulation_framework.pipeline.moves import resolve  # noqa: E402
 from manipulation_framework.pipeline.runner import MotionPipeline, MoveRequest  # noqa: E402
 from manipulation_framework.planning.context import PlanningContext  # noqa: E402
 from manipulation_framework.planning.params import PlanningParams  # noqa: E402
+from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402
 from manipulation_framework.ros.point_cloud import cloud_msg, cloud_points  # noqa: E402
 from manipulation_framework.scene.acm import default_allowed  # noqa: E402
 from manipulation_framework.scene.objects import make_object  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
-from manipulation_framework.scene.robot_body import RobotBody  # noqa: E402
 from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera  # noqa: E402
 from manipulation_framework.sim.world import SimObject, SimWorld  # noqa: E402
 

@@ -26,10 +26,10 @@ from .locations.manager import LocationsManager
 from .locations.world_yaml import world_from_dict
 from .model.yaml_file import read_yaml
 from .planning.params import PlanningParams
+from .robot.body import RobotBody
 from .robot.config import Robot, load_robot
 from .scene.acm import default_allowed
 from .scene.planning_scene import PlanningScene
-from .scene.robot_body import RobotBody
 from .sim.adapters import (
     SimConfigurationSwitcher,
     SimGripperDriver,

@@ -20,18 +20,18 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from manipulation_framework.collision.checker import CollisionChecker
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.geometry import Pose, pose_error, pose_to_matrix
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.msg import PlanAndMoveAction, PlanAndMoveGoal
 from manipulation_framework.planning.paths import densify
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.config import load_robot
 from manipulation_framework.ros.point_cloud import cloud_msg
 from manipulation_framework.scene.acm import default_allowed
-from manipulation_framework.scene.collision import CollisionChecker
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.sim.world import SimWorld
 
 ROOT = Path(__file__).resolve().parents[2]

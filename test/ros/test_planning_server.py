@@ -179,10 +179,10 @@ class PlanningServerTest(unittest.TestCase):
     def test_a_plan_during_shutdown_is_refused_with_its_code(self):
         # the service object in this process (its shutdown flag set as rospy.on_shutdown sets it)
         from manipulation_framework.locations.manager import LocationsManager
+        from manipulation_framework.robot.body import RobotBody
         from manipulation_framework.ros.planning_service import PlanningService
         from manipulation_framework.scene.acm import default_allowed
         from manipulation_framework.scene.planning_scene import PlanningScene
-        from manipulation_framework.scene.robot_body import RobotBody
         from manipulation_framework.srv import PlanRequest
 
         body = RobotBody(self.robot.model)

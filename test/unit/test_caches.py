@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
+from manipulation_framework.collision import sphere_kernel
 from manipulation_framework.model import cache, native
 from manipulation_framework.planning import compiled_planners
-from manipulation_framework.scene import sphere_kernel
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
-from manipulation_framework.scene.robot_body import RobotBody
 
 KINDS = ("acm", "pair_tables", "native")
 CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
@@ -47,7 +47,7 @@ from manipulation_framework.robot.config import load_robot
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
+from manipulation_framework.robot.body import RobotBody
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 GOAL = np.array([1.5, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])

@@ -19,11 +19,11 @@ from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.model.world import Location, Phase
 from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.move_group import MoveGroup, MoveGroupConfig
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 APPROACH = Pose((0.0, 0.0, -0.1))  # 10 cm back along the tool axis

@@ -10,6 +10,8 @@ import yaml
 from conftest import ROOT
 from scipy.spatial import cKDTree
 
+from manipulation_framework.collision.checker import CollisionChecker
+from manipulation_framework.collision.sphere_trees import shapes_tree
 from manipulation_framework.locations.transforms import SceneFrames
 from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import PipelineConfigError, PointCloudTimeoutError
@@ -26,13 +28,11 @@ from manipulation_framework.pipeline.runner import MotionPipeline, MoveRequest
 from manipulation_framework.planning.context import PlanningContext
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
-from manipulation_framework.scene.collision import CollisionChecker
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.self_filter import on_robot
-from manipulation_framework.scene.sphere_trees import shapes_tree
 from manipulation_framework.sim.adapters import SimJointStates, SimTrajectoryExecutor
 from manipulation_framework.sim.cell import SimCell, SimConfig
 from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera, look_at

@@ -16,10 +16,10 @@ from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
 from manipulation_framework.planning.shortcut import RememberedEdges, _on_samples, shorten
 from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 GOAL = np.array([1.5, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])

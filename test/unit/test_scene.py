@@ -10,22 +10,22 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
+from manipulation_framework.collision.checker import CollisionChecker
+from manipulation_framework.collision.fcl_reference import ReferenceChecker
+from manipulation_framework.collision.fcl_shapes import fcl_transform
+from manipulation_framework.collision.sphere_kernel import GROUP_FROM, _groups
+from manipulation_framework.collision.swept import _leaf_of_triangle, swept_solid
 from manipulation_framework.model.errors import InvalidNameError, UnknownLinkError
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
 from manipulation_framework.model.shapes import Box, Cylinder, Sphere
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.cell import compose_cell, parse_cell
 from manipulation_framework.robot.chain import KinematicChain, rotations
 from manipulation_framework.robot.urdf_model import parse_urdf
 from manipulation_framework.scene.acm import AllowedCollisions, adjacent_pairs, default_allowed
-from manipulation_framework.scene.collision import CollisionChecker
-from manipulation_framework.scene.fcl_reference import ReferenceChecker
-from manipulation_framework.scene.fcl_shapes import fcl_transform
 from manipulation_framework.scene.objects import SceneError, UnknownObjectError, make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
-from manipulation_framework.scene.sphere_kernel import GROUP_FROM, _groups
-from manipulation_framework.scene.swept import _leaf_of_triangle, swept_solid
 
 MBM = ROOT / "test" / "data" / "mbm"
 
@@ -226,7 +226,7 @@ def test_a_cloud_into_an_empty_octomap_marks_what_ray_casting_marks(rng):
 def test_the_compiled_distance_transform_is_scipys(rng):
     from scipy import ndimage
 
-    from manipulation_framework.scene.sphere_kernel import distance_transform
+    from manipulation_framework.collision.sphere_kernel import distance_transform
 
     for shape, marks in [((40, 30, 20), 200), ((60, 1, 9), 2), ((5, 5, 5), 1), ((1, 1, 1), 1), ((25, 25, 25), 9000)]:
         marked = np.zeros(shape, dtype=bool)

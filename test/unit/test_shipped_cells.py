@@ -7,10 +7,10 @@ from conftest import ROOT
 from manipulation_framework.model.codes import Code
 from manipulation_framework.planning.context import PlanningContext
 from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.config import load_robot
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 
 #: cell file -> (group, the hand's driving finger joint (the other mimics it), closed, open)
 CELLS = {

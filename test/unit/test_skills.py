@@ -18,9 +18,9 @@ from manipulation_framework.model.geometry import Pose, pose_error
 from manipulation_framework.model.world import Location
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.sim.adapters import (
     SimConfigurationSwitcher,
     SimGripperDriver,

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from manipulation_framework.collision.sphere_trees import build_tree, shape_leaves, shapes_tree
 from manipulation_framework.model.shapes import Box, Cylinder, Mesh, Sphere
 from manipulation_framework.robot.resources import resolve_uri
-from manipulation_framework.scene.sphere_trees import build_tree, shape_leaves, shapes_tree
 
 MESH = resolve_uri("package://example-robot-data/robots/ur_description/meshes/ur5/collision/forearm.stl")
 

@@ -18,10 +18,10 @@ from manipulation_framework.model.names import MAX_NAME_LENGTH, check_name, fram
 from manipulation_framework.model.shapes import Box, Mesh
 from manipulation_framework.model.world import Location, Phase
 from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 from manipulation_framework.scene.scene_yaml import collision_object_from_msg
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])

@@ -22,9 +22,9 @@ from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.model.world import Location, Slot, WorldObject
 from manipulation_framework.model.yaml_file import read_yaml
+from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.robot_body import RobotBody
 
 MISSION = ROOT / "config" / "missions" / "ur10_mission.yaml"
 

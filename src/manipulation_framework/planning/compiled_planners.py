@@ -22,12 +22,12 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..collision import sphere_kernel
+from ..collision.checker import CollisionChecker
+from ..collision.sphere_kernel import EdgeCheck
 from ..model import native
 from ..model.errors import ConfigError, ManipulationError
 from ..model.native import NativeStatus
-from ..scene import sphere_kernel
-from ..scene.collision import CollisionChecker
-from ..scene.sphere_kernel import EdgeCheck
 from .planners import PLANNERS, Attempts, PlannerSpec, SearchProblem
 
 log = logging.getLogger(__name__)

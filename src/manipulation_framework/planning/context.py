@@ -9,11 +9,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..collision.checker import CollisionChecker
 from ..model.codes import Code
 from ..model.errors import ManipulationError
 from ..model.geometry import Pose, matrix_to_quaternion, quaternion_to_matrix
 from ..robot.move_group import MoveGroup
-from ..scene.collision import CollisionChecker
 from ..scene.planning_scene import PlanningScene
 from .motion_planner import MotionPlanner, edge_free
 from .params import PlanningParams

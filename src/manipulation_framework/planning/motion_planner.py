@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..collision.checker import CollisionChecker
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..model.names import capped, number
 from ..model.native import NativeBuildError
-from ..scene.collision import CollisionChecker
 from .compiled_planners import PlannerError  # and registers the compiled planners
 from .params import PlanningParams
 from .paths import path_length

@@ -6,8 +6,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..collision.checker import REFINE_NEAR_CONTACT
 from ..model.errors import ConfigError
-from ..scene.collision import REFINE_NEAR_CONTACT
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from ..collision.checker import CollisionChecker
 from ..model.errors import ConfigError
 from ..model.registry import Registry
-from ..scene.collision import CollisionChecker
 from .params import PlanningParams
 from .shortcut import RememberedEdges
 

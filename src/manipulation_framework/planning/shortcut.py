@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..scene.sphere_kernel import sample_steps
+from ..collision.sphere_kernel import sample_steps
 
 MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
 

@@ -34,9 +34,9 @@ from ..model.memory import return_large_blocks
 from ..pipeline.cloud import prepare as prepare_filters
 from ..planning.compiled_planners import prepare_native
 from ..planning.params import PlanningParams
+from ..robot.body import RobotBody
 from ..scene.acm import default_allowed
 from ..scene.planning_scene import PlanningScene
-from ..scene.robot_body import RobotBody
 from ..skills.context import SkillsConfig
 from .actions_service import ActionsService
 from .logging_bridge import forward_core_logging

@@ -12,9 +12,10 @@ from pathlib import Path
 import fcl
 import numpy as np
 
+from ..collision import link_objects, place_links
 from ..model.cache import cache_dir, cached, content_key
+from ..robot.body import RobotBody
 from ..robot.srdf import disabled_pairs
-from .robot_body import RobotBody
 
 log = logging.getLogger(__name__)
 
@@ -63,12 +64,12 @@ def sampled_pairs(body: RobotBody, samples: int, seed: int = 0) -> set[tuple[str
     names = sorted(body.links)
     pairs = list(itertools.combinations(names, 2))
     hits = dict.fromkeys(pairs, 0)
-    objects = body.fcl_objects()
+    objects = link_objects(body)
     joints = [body.model.joints[j] for j in body.tree.variable_joints]
     lo = np.array([j.limits.lower if np.isfinite(j.limits.lower) else -np.pi for j in joints])
     hi = np.array([j.limits.upper if np.isfinite(j.limits.upper) else np.pi for j in joints])
     for q in rng.uniform(lo, hi, size=(samples, len(joints))):
-        body.place(objects, body.tree.link_poses(dict(zip(body.tree.variable_joints, q))))
+        place_links(body, objects, body.tree.link_poses(dict(zip(body.tree.variable_joints, q))))
         for pair in pairs:
             if _in_collision(objects[pair[0]], objects[pair[1]]):
                 hits[pair] += 1

@@ -9,8 +9,8 @@ import fcl
 import numpy as np
 import octomap
 
+from ..collision import DistanceGrid, marked_distance_grid
 from ..model.point_cloud import finite_points
-from .distance_grid import DistanceGrid, marked_distance_grid
 from .objects import SceneError
 
 #: m: how far beyond a workspace's box a cropped distance grid keeps voxels (its clearances' cap)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..model.errors import DuplicateNameError, InvalidJointStateError, InvalidRequestError, UnknownLinkError
 from ..model.names import check_name, check_names, frame_name, listed, number, shown
+from ..robot.body import RobotBody
 from .acm import AllowedCollisions
 from .objects import (
     AttachedObject,
@@ -25,7 +26,6 @@ from .objects import (
     validated_pose,
 )
 from .octomap_layer import OctomapLayer
-from .robot_body import RobotBody
 
 log = logging.getLogger(__name__)
 

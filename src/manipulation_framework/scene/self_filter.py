@@ -7,9 +7,9 @@ from collections.abc import Mapping
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..collision import SphereTree, shapes_tree
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
-from .robot_body import RobotBody
-from .sphere_trees import SphereTree, shapes_tree
+from ..robot.body import RobotBody
 
 
 def on_robot(body: RobotBody, robot_state: Mapping[str, float], points: np.ndarray, padding: float) -> np.ndarray:

@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 
+from ..collision.checker import CollisionChecker
 from ..model.errors import ConfigError
+from ..robot.body import RobotBody
 from ..robot.config import Robot
 from ..scene.acm import default_allowed
-from ..scene.collision import CollisionChecker
 from ..scene.objects import make_object
 from ..scene.planning_scene import PlanningScene
-from ..scene.robot_body import RobotBody
 from .controller_manager import STRICT, ControllerManager
 from .controllers import SimContext
 from .depth_camera import CameraConfig, DepthCamera

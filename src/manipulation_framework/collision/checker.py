@@ -34,16 +34,16 @@ import numpy as np
 from ..model.forked import map_rows
 from ..model.native import NativeBuildError
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
+from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
 from . import sphere_kernel
 from .distance_grid import DistanceGrid
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .pair_tables import SAMPLES, PairTable, pair_table, table_key
-from .planning_scene import SceneState
-from .robot_body import RobotBody
 from .sphere_kernel import EdgeCheck, KernelModel, PartKind, sample_steps
 from .sphere_trees import SphereTree, shapes_tree, tree_digest
 from .swept import SweptSolid, surface_pieces, swept_solid
+from .world import World
 
 OCTOMAP = "<octomap>"
 #: halvings of the edge resolution around samples that pass near contact
@@ -208,7 +208,7 @@ def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
 class CollisionChecker:
     """Checks configurations of `chain` (the move group) in `state`; not shared between threads."""
 
-    def __init__(self, body: RobotBody, state: SceneState, chain: KinematicChain) -> None:
+    def __init__(self, body: RobotBody, state: World, chain: KinematicChain) -> None:
         self.chain = chain
         self.state = state
         values = dict(state.robot_state)

@@ -12,11 +12,11 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
+from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
-from .collision import OCTOMAP  # the name contacts with the OctoMap carry
-from .fcl_shapes import fcl_geometry, fcl_transform
-from .planning_scene import SceneState
-from .robot_body import RobotBody
+from .checker import OCTOMAP  # the name contacts with the OctoMap carry
+from .fcl_shapes import fcl_geometry, fcl_transform, link_objects, place_links
+from .world import World
 
 _REQUEST = fcl.CollisionRequest()
 
@@ -24,9 +24,9 @@ _REQUEST = fcl.CollisionRequest()
 class ReferenceChecker:
     """Exact, slow and simple: what a configuration's contacts are, by FCL alone."""
 
-    def __init__(self, body: RobotBody, state: SceneState, chain: KinematicChain) -> None:
+    def __init__(self, body: RobotBody, state: World, chain: KinematicChain) -> None:
         self.body, self.state, self.chain = body, state, chain
-        self._links = body.fcl_objects()
+        self._links = link_objects(body)
         rest = dict(state.robot_state)
         moved = {**rest, **{name: rest.get(name, 0.0) + 0.5 for name in chain.joint_names}}
         still, away = body.tree.link_poses(rest), body.tree.link_poses(moved)
@@ -53,7 +53,7 @@ class ReferenceChecker:
         return [oid for oid, a in self.state.attached.items() if a.link in links]
 
     def _place(self, poses: dict[str, np.ndarray], links: set[str]) -> None:
-        self.body.place({name: self._links[name] for name in links}, poses)
+        place_links(self.body, {name: self._links[name] for name in links}, poses)
         for oid in self._carried_by(links):
             a = self.state.attached[oid]
             for obj, local in zip(self._attached[oid], a.object.shape_poses(poses[a.link] @ a.object.pose)):

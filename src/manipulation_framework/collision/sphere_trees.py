@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from ..model.meshes import load_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 from .fcl_shapes import padded, vertex_normals
-from .meshes import load_mesh
 
 #: target leaf size on meshes (m): cell of the surface clustering
 MESH_LEAF = 0.006

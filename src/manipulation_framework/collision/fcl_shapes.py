@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 
 import fcl
 import numpy as np
 
+from ..model.meshes import load_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
-from .meshes import load_mesh
+from ..robot.body import RobotBody
 
 
 def padded(shape: Geometry, padding: float) -> Geometry:
@@ -73,3 +75,20 @@ def vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 def fcl_transform(matrix: np.ndarray) -> fcl.Transform:
     """An FCL transform of a 4x4 matrix."""
     return fcl.Transform(np.ascontiguousarray(matrix[:3, :3]), np.ascontiguousarray(matrix[:3, 3]))
+
+
+def link_objects(body: RobotBody) -> dict[str, list[fcl.CollisionObject]]:
+    """Fresh FCL objects per link of `body` (each user moves its own; the geometry is shared)."""
+    return {
+        name: [fcl.CollisionObject(fcl_geometry(g, link.padding), fcl_transform(o)) for g, o in link.shapes]
+        for name, link in body.links.items()
+    }
+
+
+def place_links(
+    body: RobotBody, objects: dict[str, list[fcl.CollisionObject]], poses: Mapping[str, np.ndarray]
+) -> None:
+    """Moves the FCL objects of the links in `objects` to `poses` (root -> link)."""
+    for name, objs in objects.items():
+        for obj, (_, origin) in zip(objs, body.links[name].shapes):
+            obj.setTransform(fcl_transform(poses[name] @ origin))

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.errors import InvalidObjectError
+from .errors import InvalidObjectError
 
 
 class MeshLoadError(InvalidObjectError):

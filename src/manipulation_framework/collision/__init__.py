@@ -1,0 +1,31 @@
+"""The collision engine: is a move group's state, or its straight edge, free in a world?
+
+The front is what the layers above use: `CollisionChecker` (states, edges, contacts and its
+inspection API), `EdgeCheck`, the OctoMap's `DistanceGrid`, sphere trees for the self filter,
+per-link FCL objects for the allowed-collision sampling, and `ReferenceChecker`, the plain
+python-fcl reference the tests compare with.
+"""
+
+from .checker import OCTOMAP, REFINE_NEAR_CONTACT, CollisionChecker, Contact
+from .distance_grid import DistanceGrid, marked_distance_grid
+from .fcl_reference import ReferenceChecker
+from .fcl_shapes import link_objects, place_links
+from .sphere_kernel import EdgeCheck
+from .sphere_trees import SphereTree, shapes_tree
+from .world import World
+
+__all__ = [
+    "OCTOMAP",
+    "REFINE_NEAR_CONTACT",
+    "CollisionChecker",
+    "Contact",
+    "DistanceGrid",
+    "EdgeCheck",
+    "ReferenceChecker",
+    "SphereTree",
+    "World",
+    "link_objects",
+    "marked_distance_grid",
+    "place_links",
+    "shapes_tree",
+]
