@@ -21,7 +21,7 @@ import fcl
 import numpy as np
 from mbm_common import SETS, load_ur5, problem, summary
 
-from manipulation_framework.collision.checker import CollisionChecker
+from manipulation_framework.collision import CollisionChecker
 from manipulation_framework.collision.fcl_shapes import fcl_geometry, fcl_transform, link_objects, place_links
 
 
@@ -75,7 +75,7 @@ def edges(checker, chain, count: int, rng) -> list[np.ndarray]:
     for a, b in zip(free[:count], free[count : 2 * count]):
         b = a + 0.4 * (b - a)  # planner-sized edges (RRTConnect's range is a fraction of the space)
         steps = max(1, int(np.ceil(np.max(np.abs(b - a)) / 0.02)))
-        out.append((a + np.linspace(0, 1, steps + 1)[:, None] * (b - a), (b - a) / steps))
+        out.append(a + np.linspace(0, 1, steps + 1)[:, None] * (b - a))
     return out
 
 
@@ -91,17 +91,13 @@ def main() -> int:
         checker = CollisionChecker(robot.body, scene.snapshot(), robot.chain)
         baseline = BroadphaseBaseline(robot, scene)
         batches = edges(checker, robot.chain, args.edges, np.random.default_rng(11))
-        states = np.concatenate([s for s, _ in batches])
-        ours_edges, ours_batched, ours_single, base = [], [], [], []
+        states = np.concatenate(batches)
+        ours_edges, ours_single, base = [], [], []
         for _ in range(args.repeats):
             t0 = time.perf_counter()
-            for s, _step in batches:
+            for s in batches:
                 checker.valid_states(s)
             ours_edges.append(len(states) / (time.perf_counter() - t0))
-            t0 = time.perf_counter()
-            for s, step in batches:
-                checker.valid_states(s, step=step)
-            ours_batched.append(len(states) / (time.perf_counter() - t0))
             t0 = time.perf_counter()
             mine = checker.valid_states(states)
             ours_single.append(len(states) / (time.perf_counter() - t0))
@@ -114,19 +110,18 @@ def main() -> int:
             "states": len(states),
             "agree": agree,
             "ours_edges_states_per_s": summary(ours_edges),
-            "ours_continuous_edges_states_per_s": summary(ours_batched),
             "ours_one_batch_states_per_s": summary(ours_single),
             "baseline_states_per_s": summary(base),
             "ratio_edges_median": float(np.median(ours_edges) / np.median(base)),
             "ratio_one_batch_median": float(np.median(ours_single) / np.median(base)),
         }
         rows.append(row)
-        keys = ("ours_edges_states_per_s", "ours_continuous_edges_states_per_s", "ours_one_batch_states_per_s")
+        keys = ("ours_edges_states_per_s", "ours_one_batch_states_per_s")
         rates = [row[k]["median"] for k in keys]
         base_rate = row["baseline_states_per_s"]["median"]
         print(
-            f"  {name:16s} {len(states):6d} states  ours: edges {rates[0]:7.0f}/s  continuous edges {rates[1]:7.0f}/s  "
-            f"one batch {rates[2]:7.0f}/s  baseline {base_rate:7.0f}/s  "
+            f"  {name:16s} {len(states):6d} states  ours: edges {rates[0]:7.0f}/s  "
+            f"one batch {rates[1]:7.0f}/s  baseline {base_rate:7.0f}/s  "
             f"edges/baseline x{row['ratio_edges_median']:.2f}  agree {agree}/{len(states)}"
         )
     print("JSON " + json.dumps({"bench": "collision", "rows": rows}))

@@ -28,7 +28,7 @@ from ros_launch import ROOT, launched, summary
 
 sys.path.append(str(ROOT / "src"))  # after the catkin devel space, which adds the messages
 
-from manipulation_framework.collision.checker import CollisionChecker  # noqa: E402
+from manipulation_framework.collision import CollisionChecker  # noqa: E402
 from manipulation_framework.model.geometry import transform  # noqa: E402
 from manipulation_framework.model.shapes import Box  # noqa: E402
 from manipulation_framework.planning.paths import densify  # noqa: E402

@@ -31,7 +31,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl_log import PlannerRuns, write_log
 
-from manipulation_framework.collision.checker import CollisionChecker
+from manipulation_framework.collision import CollisionChecker
 from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length

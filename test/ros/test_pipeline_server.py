@@ -18,9 +18,9 @@ import rostest
 import yaml
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
-from std_srvs.srv import Trigger
+from std_srvs.srv import Trigger, TriggerResponse
 
-from manipulation_framework.collision.checker import CollisionChecker
+from manipulation_framework.collision import CollisionChecker
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.geometry import Pose, pose_error, pose_to_matrix
 from manipulation_framework.model.yaml_file import read_yaml
@@ -93,7 +93,7 @@ class PipelineServerTest(unittest.TestCase):
     def clears_truth(self, positions) -> bool:
         return bool(np.all(self.truth.valid_states(densify(np.asarray(positions), 0.002))))
 
-    def reload(self, doc) -> Trigger._response_class:
+    def reload(self, doc) -> TriggerResponse:
         path = Path(tempfile.mkdtemp()) / "pipeline.yaml"
         path.write_text(doc if isinstance(doc, str) else yaml.safe_dump(doc))
         rospy.set_param(f"{SERVER}/pipeline_file", str(path))

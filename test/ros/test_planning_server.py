@@ -177,7 +177,7 @@ class PlanningServerTest(unittest.TestCase):
         self.assertEqual(res.code.val, ErrorCodes.INVALID_GOAL_CONSTRAINTS, res.message)
 
     def test_a_plan_during_shutdown_is_refused_with_its_code(self):
-        # the service object in this process (its shutdown flag set as rospy.on_shutdown sets it)
+        # the service object in this process, stopped as rospy's shutdown stops it
         from manipulation_framework.locations.manager import LocationsManager
         from manipulation_framework.robot.body import RobotBody
         from manipulation_framework.ros.planning_service import PlanningService
@@ -188,7 +188,7 @@ class PlanningServerTest(unittest.TestCase):
         body = RobotBody(self.robot.model)
         scene = PlanningScene(body, default_allowed(body, self.robot.urdf, samples=100))
         service = PlanningService(LocationsManager(scene, self.robot.groups))
-        service._stopping.set()
+        service.stop()
         res = service.plan(PlanRequest(group=GROUP, joint_goal=self.joints(0.5), start=HOME, solution=-1))
         self.assertEqual(res.code.val, ErrorCodes.SHUTTING_DOWN, res.message)
         self.assertIn("shutting down", res.message)

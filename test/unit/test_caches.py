@@ -362,7 +362,6 @@ free = checker.valid_states(q)
 edges = [(x, x + 0.3 * (y - x)) for x, y in zip(q[free][::2], q[free][1::2])][:40]
 out = dict(kernel=checker.uses_kernel, free=free.tolist())
 out["edges"] = [checker.motion_valid(a, b, 0.01) for a, b in edges]
-out["motions"] = [checker.motion_valid(a, b, 0.05, max_displacement=0.02) for a, b in edges[:20]]
 print(json.dumps(out))
 """
 
@@ -373,7 +372,6 @@ def test_fcl_alone_answers_as_the_kernel_does(warm, tmp_path):
     assert with_kernel["kernel"] and not alone["kernel"]
     assert alone["free"] == with_kernel["free"] and 0.2 < np.mean(alone["free"]) < 0.95
     assert alone["edges"] == with_kernel["edges"] and 0.1 < np.mean(alone["edges"]) < 0.9
-    assert alone["motions"] == with_kernel["motions"]
 
 
 def test_array_at_views_c_memory_without_making_ctypes_types():

@@ -29,3 +29,52 @@ def test_core_modules_import_without_ros():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+#: the layers, bottom first (docs/architecture.md); a layer imports only layers of a lower rank
+RANKS = {
+    "model": 0,
+    "robot": 1,
+    "collision": 2,
+    "scene": 3,
+    "planning": 4,
+    "locations": 5,
+    "execution": 6,
+    "skills": 7,
+    "pipeline": 8,
+    "actions": 8,
+    "sim": 9,
+    "ros": 10,
+}
+
+
+def _package_imports(path):
+    """(imported layer, the module path below it or '') of every import of another layer."""
+    import ast
+
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, ast.ImportFrom) or not node.module:
+            continue
+        if node.level == 2:
+            parts = node.module.split(".")
+        elif node.level == 0 and node.module.startswith("manipulation_framework."):
+            parts = node.module.split(".")[1:]
+        else:
+            continue
+        out.append((parts[0], ".".join(parts[1:])))
+    return out
+
+
+def test_each_layer_imports_only_the_layers_below_it():
+    package = ROOT / "src" / "manipulation_framework"
+    wrong = []
+    for layer, rank in RANKS.items():
+        for path in (package / layer).rglob("*.py"):
+            for other, below in _package_imports(path):
+                if other in RANKS and other != layer and RANKS[other] >= rank:
+                    wrong.append(f"{path.relative_to(package)} imports {other}")
+                if layer == "scene" and other == "collision" and below:
+                    wrong.append(f"{path.relative_to(package)} imports collision.{below}, not collision's front")
+    assert not wrong, wrong
+    assert any(other == "collision" for p in (package / "scene").rglob("*.py") for other, _ in _package_imports(p))

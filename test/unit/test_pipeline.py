@@ -10,7 +10,7 @@ import yaml
 from conftest import ROOT
 from scipy.spatial import cKDTree
 
-from manipulation_framework.collision.checker import CollisionChecker
+from manipulation_framework.collision import CollisionChecker
 from manipulation_framework.collision.sphere_trees import shapes_tree
 from manipulation_framework.locations.transforms import SceneFrames
 from manipulation_framework.model.codes import Code, code_for

@@ -5,6 +5,7 @@ import logging
 import numpy as np
 import pytest
 
+from manipulation_framework.collision import EdgeCheck
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
@@ -14,7 +15,7 @@ from manipulation_framework.planning.motion_planner import START_IS_GOAL, STRAIG
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
-from manipulation_framework.planning.shortcut import RememberedEdges, _on_samples, shorten
+from manipulation_framework.planning.shortcut import RememberedEdges, shorten
 from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
@@ -43,7 +44,7 @@ def context(cell):
     scene = PlanningScene(body, allowed)
     wall = make_object("wall", [(Box((0.1, 0.1, 0.6)), np.eye(4))], transform(None, world_tcp(cell, MID)[:3, 3]))
     scene.add_object(wall)
-    params = PlanningParams(planner_id="RRTConnect", planning_time=2.0, random_seed=3, continuous_motion_check=0.02)
+    params = PlanningParams(planner_id="RRTConnect", planning_time=2.0, random_seed=3)
     return PlanningContext(scene, robot.group("manipulator"), params)
 
 
@@ -59,7 +60,7 @@ def densely_free(context, path, resolution=0.004):
 
 
 def test_plan_around_an_obstacle_is_free_when_rechecked_densely(context):
-    # continuous motion checks: the path must be free between its samples, at any density
+    # the path must be free between its samples, at a density above the planner's
     assert not context.checker().motion_valid(HOME, GOAL, 0.01)  # the straight move is blocked
     result = context.plan_to_joints(GOAL[None], start=HOME)
     assert result, result.message
@@ -276,11 +277,13 @@ def _samples(a, b, resolution):
 
 
 def test_shortcut_points_on_segment_samples_reuse_the_segments_samples():
+    # the edge check says where its samples fall (no checker needed for that)
+    check = EdgeCheck(0.02, 4, None, lambda states, spacing: (np.ones(len(states), bool), np.zeros(len(states), bool)))
     rng = np.random.default_rng(4)
     covered = 0
     for _ in range(300):
         p, q = rng.uniform(-3, 3, (2, 6))
-        u, head, tail = _on_samples(p, q, rng.uniform(), 0.02)
+        u, head, tail = check.snap(p, q, rng.uniform())
         x = p + u * (q - p)
         segment = _samples(p, q, 0.02)
         for flag, piece in ((head, (p, x)), (tail, (x, q))):
@@ -293,16 +296,27 @@ def test_shortcut_points_on_segment_samples_reuse_the_segments_samples():
 
 def test_shortened_path_stays_free_and_gets_shorter(context):
     checker = context.checker()
-
-    def valid(a, b):
-        return checker.motion_valid(a, b, 0.02)
-
+    check = checker.edge_check(0.02)
     detour = np.array([HOME, HOME + [0.0, -0.6, 0.3, 0.0, 0.0, 0.0], MID + [0.0, -0.6, 0.3, 0.3, 0.0, 0.0], GOAL])
-    assert all(valid(a, b) for a, b in zip(detour[:-1], detour[1:]))
-    short = shorten(detour, valid, 0.5, seed=1, resolution=0.02)
+    assert all(check(a, b) for a, b in zip(detour[:-1], detour[1:]))
+    short = shorten(detour, check, 0.5, seed=1, snap=check.snap)
     assert np.allclose(short[0], HOME) and np.allclose(short[-1], GOAL)
-    assert all(valid(a, b) for a, b in zip(short[:-1], short[1:]))
+    assert all(checker.motion_valid(a, b, 0.02) for a, b in zip(short[:-1], short[1:]))
     assert path_length(short) < path_length(detour)
+
+
+class RecordingEdges:
+    """An edge check that records the edges it is asked about (everything else: the check's own)."""
+
+    def __init__(self, check: EdgeCheck, seen: list) -> None:
+        self.check, self.seen = check, seen
+
+    def __call__(self, a, b):
+        self.seen.append((a.tobytes(), b.tobytes()))
+        return self.check(a, b)
+
+    def __getattr__(self, name):
+        return getattr(self.check, name)
 
 
 def test_no_edge_is_checked_twice_in_one_plan(context):
@@ -310,21 +324,22 @@ def test_no_edge_is_checked_twice_in_one_plan(context):
     # either direction; the shortcut pieces on a segment's samples count as checked
     context.params = PlanningParams(planning_time=2.0, random_seed=3)
     checker = context.checker()
-    checked = []
-    original = checker.motion_valid
+    checked, made = [], []
+    original = checker.edge_check
 
-    def counting(a, b, *args):
-        checked.append((a.tobytes(), b.tobytes()))
-        return original(a, b, *args)
+    def recording(*args, **kwargs):
+        made.append(RecordingEdges(original(*args, **kwargs), checked))
+        return made[-1]
 
-    checker.motion_valid = counting
+    checker.edge_check = recording
     result = MotionPlanner(checker, context.params).plan(HOME, GOAL[None])
     assert result, result.message
-    assert len(result.path) > 2 and len(checked) > 20  # it planned around the wall and shortened
+    assert len(made) == 1, "one edge check per plan"
+    assert len(result.path) > 2 and len(checked) > 5  # it planned around the wall and shortened
     unordered = [frozenset(pair) for pair in checked]
     assert len(set(unordered)) == len(unordered)
     # and the path is made of checked edges, or of pieces lying on the samples of one
-    assert all(original(a, b, 0.02) for a, b in zip(result.path[:-1], result.path[1:]))
+    assert all(checker.motion_valid(a, b, 0.02) for a, b in zip(result.path[:-1], result.path[1:]))
 
 
 def test_remembered_edges_answer_both_directions_from_memory():
@@ -385,8 +400,6 @@ def test_compiled_rrt_connect_reports_what_it_cannot_do(context, cell):
     assert unknown.code == Code.FAILURE and "goal_bias" in unknown.message and "range" in unknown.message
     bad_range = MotionPlanner(checker, compiled_params(planner_settings={"range": -1.0})).plan(HOME, GOAL[None])
     assert bad_range.code == Code.FAILURE and "range must be > 0" in bad_range.message
-    continuous = MotionPlanner(checker, compiled_params(continuous_motion_check=0.02)).plan(HOME, GOAL[None])
-    assert continuous.code == Code.FAILURE and "continuous_motion_check" in continuous.message
     # trees full before they meet: no path, and it says so without waiting for the budget
     full = MotionPlanner(checker, compiled_params(planner_settings={"max_states": 2, "range": 0.1})).plan(
         HOME, GOAL[None]
@@ -399,6 +412,11 @@ def test_compiled_rrt_connect_reports_what_it_cannot_do(context, cell):
     assert late.code == Code.TIMED_OUT and late.planning_time >= 0.002
 
 
+def test_a_removed_parameter_says_what_took_its_place():
+    with pytest.raises(ConfigError, match="'continuous_motion_check' was removed .*trajectory_check_resolution"):
+        PlanningParams.from_dict({"continuous_motion_check": 0.02})
+
+
 def test_compiled_rrt_connect_surfaces_an_edge_check_error(context):
     # an exception cannot cross the C search: it ends the search and comes back as a failure
     checker = context.checker()
@@ -406,6 +424,6 @@ def test_compiled_rrt_connect_surfaces_an_edge_check_error(context):
     def broken(frames, suspects):
         raise RuntimeError("FCL went away")
 
-    checker._any_contact = broken
+    checker.any_contact = broken  # what the compiled edge check asks about its suspects
     result = MotionPlanner(checker, compiled_params()).plan(HOME, GOAL[None])
     assert result.code == Code.FAILURE and "FCL went away" in result.message

@@ -10,11 +10,10 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from manipulation_framework.collision.checker import CollisionChecker
-from manipulation_framework.collision.fcl_reference import ReferenceChecker
+from manipulation_framework.collision import CollisionChecker, ReferenceChecker
 from manipulation_framework.collision.fcl_shapes import fcl_transform
-from manipulation_framework.collision.sphere_kernel import GROUP_FROM, _groups
-from manipulation_framework.collision.swept import _leaf_of_triangle, swept_solid
+from manipulation_framework.collision.sphere_kernel import GROUP_FROM, joint_groups
+from manipulation_framework.collision.swept import leaf_of_triangle, swept_solid
 from manipulation_framework.model.errors import InvalidNameError, UnknownLinkError
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
 from manipulation_framework.model.shapes import Box, Cylinder, Sphere
@@ -374,51 +373,46 @@ def test_mesh_triangles_against_a_cylinder_decide_as_fcl_does(ur5_mbm):
     assert 0.1 < exact.mean() < 0.9  # both occur
     assert np.array_equal(check.valid_states(states), exact)
     # the kernel settles most of the near states itself: few pairs with the can reach FCL
-    frames, suspects, colliding, near = check._kernel.check_states(states)
-    can_index = [o.name for o in check.obstacles].index("can")
-    to_fcl = {s for s, _, other, is_body in suspects.tolist() if other == can_index and not is_body}
-    assert near.sum() > 300 and len(to_fcl) < 0.2 * near.sum()
+    pre = check.precheck(states)
+    to_fcl = {s for s, _, other in pre.suspects if other == "can"}
+    assert pre.near.sum() > 300 and len(to_fcl) < 0.2 * pre.near.sum()
 
 
 def test_pair_tables_only_certify_pairs_that_are_apart(ur5_mbm):
     model, body, allowed, chain = ur5_mbm
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
-    assert check._tables, "the UR5's upper arm / base pair sits ~1.6 cm apart: it gets a table"
+    tabled = [p for p in check.checked_pairs() if p.table is not None]
+    assert ("upper_arm_link", "base_link") in {(p.a, p.b) for p in tabled}, "~1.6 cm apart: it gets a table"
+    assert any(not p.b_moves for p in tabled) and any(p.b_moves for p in tabled)
     rng = np.random.default_rng(11)
     # (a sweep table that leaves outlying leaves to the kernel bounds the rest only: tested below)
-    pairs = [
-        ((i, j, True), check._pair_table[p])
-        for p, (i, j) in enumerate(check._body_pairs)
-        if not len(check._pair_residual[p][0])
-    ]
-    pairs += [((b, o, False), check._bo_table[b, o]) for b, o in zip(*np.nonzero(check._bo_table >= 0))]
-    for pair, index in pairs:
-        if index < 0:
-            continue
-        table = check._tables[index]
+    for info in [p for p in tabled if p.table_is_whole]:
+        table = info.table
+
+        def distances(states, info=info):
+            return check.pair_distances(info.a, info.b, states)
+
         states = chain.random_configurations(4000, rng)
         bound = table.certified(states)
         assert 0.3 < np.mean(bound > 0) <= 1.0  # it certifies most states of a near pair ...
         picked = states[bound > 0][:150]
         # ... and never one where the pair is closer than its bound
-        assert np.all(check._pair_distances(pair, picked) >= table.certified(picked) - 1e-9)
+        assert np.all(distances(picked) >= table.certified(picked) - 1e-9)
         # in contact nothing is certified
-        touching = states[:300][check._pair_distances(pair, states[:300]) <= 0]
+        touching = states[:300][distances(states[:300]) <= 0]
         if len(touching):
             assert np.all(table.certified(touching) <= 0)
         # a stored contact witness is a contact: its node state is in contact by FCL
         nodes = np.argwhere(table.witness[0] >= 0)[:40]
         node_states = np.zeros((len(nodes), chain.dof))
         node_states[:, list(table.joints)] = table.lower + table.step * nodes
-        assert np.all(check._pair_distances(pair, node_states) <= 0)  # FCL: 0 for touching meshes, -1 else
+        assert np.all(distances(node_states) <= 0)  # FCL: 0 for touching meshes, -1 else
 
 
 def test_refined_table_levels_certify_states_next_to_contact(ur5_mbm):
     model, body, allowed, chain = ur5_mbm
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
-    names = [(check.bodies[i].name, check.bodies[j].name) for i, j in check._body_pairs]
-    p = names.index(("forearm_link", "wrist_2_link"))
-    pair, table = (*check._body_pairs[p], True), check._tables[check._pair_table[p]]
+    table = check.pair("forearm_link", "wrist_2_link").table
     assert len(table.distance) == 3  # the grid, its refined cells, their refined free sub-cells
     states = np.zeros((20000, chain.dof))
     states[:, 3:5] = np.random.default_rng(9).uniform(-np.pi, np.pi, (20000, 2))
@@ -427,30 +421,30 @@ def test_refined_table_levels_certify_states_next_to_contact(ur5_mbm):
     # the deepest level clears states within a few millimetres of contact that the others cannot
     deeper = states[(bound > 0) & (coarser.certified(states) <= 0)]
     assert len(deeper) > 50
-    distance = check._pair_distances(pair, deeper)
+    distance = check.pair_distances("forearm_link", "wrist_2_link", deeper)
     assert np.median(distance) < 0.003
     assert np.all(distance >= table.certified(deeper) - 1e-9)  # and the bound still holds there
     # the kernel reads the levels as this does: it leaves the pair to nothing else there
-    frames, suspects, colliding, near = check._kernel.check_states(deeper)
-    assert colliding.mean() < 0.5  # (other pairs may touch)
-    assert not any((i, j) == pair[:2] for _, i, j, _ in suspects.tolist())
+    pre = check.precheck(deeper)
+    assert pre.colliding.mean() < 0.5  # (other pairs may touch)
+    assert not any((a, b) == ("forearm_link", "wrist_2_link") for _, a, b in pre.suspects)
 
 
 def test_a_swept_link_table_bounds_the_pair_at_every_angle_of_the_third_joint(ur5_mbm):
     model, body, allowed, chain = ur5_mbm
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
-    names = [(check.bodies[i].name, check.bodies[j].name) for i, j in check._body_pairs]
-    p = names.index(("forearm_link", "wrist_3_link"))
-    i, j = check._body_pairs[p]
-    assert check._pair_table[p] >= 0, "forearm / wrist 3 depends on three joints: it gets its sweep's table"
-    table = check._tables[check._pair_table[p]]
+    info = check.pair("forearm_link", "wrist_3_link")
+    assert info.table is not None, "forearm / wrist 3 depends on three joints: it gets its sweep's table"
+    assert not info.table_is_whole  # the connector's leaves are left to the kernel (below)
+    table = info.table
+    wrist_3 = next(b for b in check.bodies if b.name == "wrist_3_link")
     assert table.joints == (3, 4)
     # the sweep holds the link at any angle of its joint, but for the connector's few leaves,
     # which would grow it by 5 mm all around; those leaves are within their reach of it
-    tree, axis = check.bodies[j].tree, np.asarray(chain.joints[5].axis, float)
+    tree, axis = wrist_3.tree, np.asarray(chain.joints[5].axis, float)
     solid = swept_solid(tree, axis)
     assert 0 < len(solid.outliers) <= 12 and 0 < solid.outlier_reach < 0.02
-    inside = ~np.isin(_leaf_of_triangle(tree), solid.outliers)
+    inside = ~np.isin(leaf_of_triangle(tree), solid.outliers)
     corners = tree.triangles[inside].reshape(-1, 3)
     for turn in rotations(axis, np.random.default_rng(4).uniform(-np.pi, np.pi, 8)):
         assert solid.holds(corners @ turn.T).all()
@@ -478,11 +472,11 @@ def test_a_swept_link_table_bounds_the_pair_at_every_angle_of_the_third_joint(ur
     core_object = fcl.CollisionObject(core, fcl.Transform())
     for q in near[:300]:
         frames = check.joint_frames(q[None])[0]
-        core_object.setTransform(fcl_transform(frames[check.bodies[j].joint]))
-        mine = check._body_objects(i, frames)
+        core_object.setTransform(fcl_transform(frames[wrist_3.joint]))
+        mine = check.fcl_objects("forearm_link", q)
         apart = min(fcl.distance(a, core_object, fcl.DistanceRequest(), fcl.DistanceResult()) for a in mine)
         assert apart >= table.certified(q[None])[0] - 1e-9
-    touching = check._pair_distances((i, j, True), near) <= 0
+    touching = check.pair_distances("forearm_link", "wrist_3_link", near) <= 0
     assert touching.sum() >= 10, "the connector reaches the forearm where the core's sweep is clear"
     assert not check.valid_states(near[touching]).any()  # none of those is called free
 
@@ -490,47 +484,45 @@ def test_a_swept_link_table_bounds_the_pair_at_every_angle_of_the_third_joint(ur
 def test_kernel_triangle_witness_agrees_with_fcl_contact(ur5_mbm):
     model, body, allowed, chain = ur5_mbm
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
-    names = [(check.bodies[i].name, check.bodies[j].name) for i, j in check._body_pairs]
-    i, j = check._body_pairs[names.index(("forearm_link", "wrist_2_link"))]
     states = np.zeros((1000, chain.dof))
     states[:, 3:5] = np.random.default_rng(5).uniform(-np.pi, np.pi, (1000, 2))
-    witness = check._kernel.witness(states, i, j, True)
-    contact = check._pair_distances((i, j, True), states) <= 0
+    witness = check.witnesses("forearm_link", "wrist_2_link", states)
+    contact = check.pair_distances("forearm_link", "wrist_2_link", states) <= 0
     assert 20 < contact.sum() < 980  # both cases occur
     # two triangles that the kernel finds intersecting are a contact, and every FCL contact has them
-    assert np.array_equal(witness >= 0, contact)
+    assert np.array_equal(witness, contact)
 
 
-def test_edge_rounds_in_the_kernel_agree_with_state_batches(ur5_mbm):
+def test_the_edge_check_agrees_with_the_reference_at_its_samples(ur5_mbm):
+    # an edge passed is free at every sample by plain FCL; an edge refused holds a colliding state
+    # at its samples or their refinements (every 1/16 of a step); compiled planners call the same
+    # check through its C entry point, including edges long enough to need bigger buffers
     chain = ur5_mbm[3]
     check = mbm_checker(ur5_mbm, "bookshelf_small_scene0001.yaml")
-    q = chain.random_configurations(600, np.random.default_rng(3))
-    q = q[check.valid_states(q)]
-    edges = [(x, x + 0.3 * (y - x)) for x, y in zip(q[::2], q[1::2])]
-    in_rounds = [check.motion_valid(x, y, 0.01, refine=4) for x, y in edges]
-    check._edge_in_rounds = lambda *args: None  # the state-batch path
-    in_batches = [check.motion_valid(x, y, 0.01, refine=4) for x, y in edges]
-    assert in_rounds == in_batches
-    assert 0.1 < np.mean(in_rounds) < 0.9  # both outcomes occur
+    reference = ReferenceChecker(ur5_mbm[1], check.state, chain)
+    q = chain.random_configurations(300, np.random.default_rng(4))
+    edges = [(x, x + f * (y - x)) for (x, y), f in zip(zip(q[::2], q[1::2]), np.tile([0.1, 0.3, 1.0], 50))]
+    edge_check = check.edge_check(0.01, refine=4)
+    free = [edge_check(x, y) for x, y in edges]
+    assert 0.1 < np.mean(free) < 0.9  # both outcomes occur
 
+    def collides(x, y, intervals):  # the first colliding state by plain FCL, in order
+        return any(not reference.valid(x + t * (y - x)) for t in np.arange(intervals + 1) / intervals)
 
-def test_compiled_edge_check_agrees_with_motion_valid(ur5_mbm):
-    # the C whole-edge check of compiled planners (its own buffers, growth, FCL callback) answers
-    # every edge as motion_valid does, including edges long enough to need bigger buffers
-    chain = ur5_mbm[3]
-    check = mbm_checker(ur5_mbm, "bookshelf_small_scene0001.yaml")
-    q = chain.random_configurations(800, np.random.default_rng(4))
-    edges = [(x, x + f * (y - x)) for (x, y), f in zip(zip(q[::2], q[1::2]), np.tile([0.1, 0.3, 1.0], 200))]
-    compiled = check.edge_check(0.005, refine=4)
+    for (x, y), passed in zip(edges[:60], free[:60]):
+        steps = edge_check.steps(x, y)
+        if passed:
+            assert not collides(x, y, steps)
+        else:
+            assert collides(x, y, steps) or collides(x, y, 16 * steps)
+    compiled = edge_check.compiled
     motion_free = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)(compiled.function)
     in_c = [motion_free(compiled.pointer, x.ctypes.data, y.ctypes.data) for x, y in edges]
-    in_python = [check.motion_valid(x, y, 0.005, refine=4) for x, y in edges]
-    assert in_c == [int(free) for free in in_python]
-    assert 0.1 < np.mean(in_python) < 0.9  # both outcomes occur
-    stats = compiled.stats()
-    assert stats["edges"] == len(edges) and stats["contact_calls"] > 0  # FCL decided some suspects
-    compiled.close()
-    compiled.close()  # idempotent
+    assert in_c == [int(f) for f in free]
+    stats = edge_check.stats()
+    assert stats["edges"] == 2 * len(edges) and stats["contact_calls"] > 0  # FCL decided some suspects
+    edge_check.close()
+    edge_check.close()  # idempotent
 
 
 def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):
@@ -561,8 +553,8 @@ def test_planning_scene_yaml(tmp_path):
 def test_a_joint_group_sphere_holds_every_capsule_of_its_bodies(ur10):
     cell, body, allowed = ur10
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), cell.group("manipulator").chain)
-    k = check._kernel
-    joints, spheres, group = _groups(k.body_joint, k.body_capsule)
+    k = check.kernel
+    joints, spheres, group = joint_groups(k.body_joint, k.body_capsule)
     on_joint = np.bincount(k.body_joint)
     assert np.array_equal(group >= 0, on_joint[k.body_joint] >= GROUP_FROM)  # crowded joints only
     assert (group >= 0).any()  # the wrist carries the gripper's links

@@ -6,11 +6,12 @@ per-link FCL objects for the allowed-collision sampling, and `ReferenceChecker`,
 python-fcl reference the tests compare with.
 """
 
-from .checker import OCTOMAP, REFINE_NEAR_CONTACT, CollisionChecker, Contact
+from .assembly import OCTOMAP
+from .checker import CollisionChecker, Contact, PairInfo, Precheck
 from .distance_grid import DistanceGrid, marked_distance_grid
+from .edges import REFINE_NEAR_CONTACT, EdgeCheck
 from .fcl_reference import ReferenceChecker
 from .fcl_shapes import link_objects, place_links
-from .sphere_kernel import EdgeCheck
 from .sphere_trees import SphereTree, shapes_tree
 from .world import World
 
@@ -21,6 +22,8 @@ __all__ = [
     "Contact",
     "DistanceGrid",
     "EdgeCheck",
+    "PairInfo",
+    "Precheck",
     "ReferenceChecker",
     "SphereTree",
     "World",

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
-from .checker import OCTOMAP  # the name contacts with the OctoMap carry
+from .assembly import OCTOMAP  # the name contacts with the OctoMap carry
 from .fcl_shapes import fcl_geometry, fcl_transform, link_objects, place_links
 from .world import World
 

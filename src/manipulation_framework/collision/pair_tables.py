@@ -47,7 +47,15 @@ SAMPLES = 24
 #: the code a table's entries depend on: an edit to it is a new key (model/cache.content_key)
 SOURCES = tuple(
     Path(__file__).with_name(name)
-    for name in ("pair_tables.py", "swept.py", "sphere_trees.py", "collision.py", "sphere_kernel.c")
+    for name in (
+        "pair_tables.py",
+        "table_build.py",
+        "assembly.py",
+        "exact.py",
+        "swept.py",
+        "sphere_trees.py",
+        "sphere_kernel.c",
+    )
 )
 _LOADED: dict[str, PairTable | None] = {}  # tables (or "not near") by key, for this process
 

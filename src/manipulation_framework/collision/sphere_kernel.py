@@ -11,7 +11,6 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import logging
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -175,12 +174,6 @@ def status() -> native.NativeStatus:
     return native.status(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
 
 
-def sample_steps(longest: float, resolution: float) -> int:
-    """The intervals an edge is sampled in when its largest joint move is `longest` (rad or m), at
-    `resolution`: the rule of mf_edge's samples, for whoever must know where they fall."""
-    return max(1, math.ceil(longest / resolution))
-
-
 def distance_transform(marked: np.ndarray, cell: float) -> np.ndarray | None:
     """The Euclidean distance (float32) from each cell centre of a 3-D boolean grid to the nearest
     marked one, times `cell`, as scipy's distance_transform_edt of ~marked gives it (at least one cell
@@ -239,8 +232,9 @@ class KernelModel:
     # per pair: nodes of the outer body left out of its table's sweep, whether that body is pair_b,
     # and how far (m) those nodes reach beyond the sweep
     pair_residual: list[tuple[np.ndarray, bool, float]] | None = None
-    _keep: list = field(default_factory=list, repr=False)
-    _struct: _Model | None = field(default=None, repr=False)
+    # the ctypes view and the arrays it points into: made anew by dataclasses.replace
+    _keep: list = field(default_factory=list, init=False, repr=False)
+    _struct: _Model | None = field(default=None, init=False, repr=False)
 
     def struct(self) -> _Model:
         """The ctypes view (built once)."""
@@ -264,7 +258,7 @@ class KernelModel:
         m.n_bodies = len(self.body_joint)
         m.body_joint, m.body_root = arr(self.body_joint, i32), arr(self.body_root, i32)
         m.body_capsule = arr(self.body_capsule, f64)
-        group_joint, group_sphere, body_group = _groups(self.body_joint, self.body_capsule)
+        group_joint, group_sphere, body_group = joint_groups(self.body_joint, self.body_capsule)
         m.n_groups = len(group_joint)
         m.body_group, m.group_joint = arr(body_group, i32), arr(group_joint, i32)
         m.group_sphere = arr(group_sphere, f64)
@@ -366,15 +360,9 @@ class KernelModel:
         counts[colliding] = 0
         return frames, _suspects(out, counts), colliding, near
 
-    def edge_check(
-        self, resolution: float, refine: int, split_from: int, contact: Callable, parallel: bool = True
-    ) -> EdgeCheck:
-        """A whole-edge check: mf_edge's rounds, FCL on suspects through `contact` (see EdgeCheck)."""
-        return EdgeCheck(self, resolution, refine, split_from, contact, parallel)
 
-
-class EdgeCheck:
-    """A compiled whole-edge check (motion_valid's samples and refinement rounds, mf_edge).
+class CompiledEdges:
+    """The compiled whole-edge check: mf_edge's samples and refinement rounds over a kernel model.
 
     Called from Python (`check(a, b)`), or from C: compiled planners get `function` and `pointer`
     and call `function(pointer, a, b)`: 1 when the edge is free, 0 when not, -1 on an error.
@@ -459,7 +447,7 @@ def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:
 GROUP_FROM = 3
 
 
-def _groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def joint_groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Group joints (G,), spheres holding each group's capsules (G, 4: centre, radius) and each
     body's group (B,), -1 for bodies on joints with fewer than GROUP_FROM bodies."""
     body_joint = np.asarray(body_joint, dtype=int)

@@ -87,7 +87,7 @@ def _ring_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.cross(axis, u)
 
 
-def _leaf_of_triangle(tree: SphereTree) -> np.ndarray:
+def leaf_of_triangle(tree: SphereTree) -> np.ndarray:
     """The leaf node holding each row of tree.triangles."""
     owner = np.full(len(tree.triangles), -1)
     for leaf in tree.leaves:
@@ -115,7 +115,7 @@ def outlying_leaves(tree: SphereTree, axis: np.ndarray) -> np.ndarray:
     np.maximum.at(most, (slab, bins), off)
     around = most.min(axis=1)  # 0 where some direction has nothing
     excess = np.max(off - around[slab], axis=1)  # per triangle
-    owner = _leaf_of_triangle(tree)
+    owner = leaf_of_triangle(tree)
     out = np.unique(owner[excess > OUTLIER_REACH])
     mesh_leaves = int(np.count_nonzero(tree.tri_count[tree.leaves]))
     if len(out) > OUTLIER_SHARE * mesh_leaves:
@@ -167,7 +167,7 @@ def _profile(tree: SphereTree, axis: np.ndarray, left_out: np.ndarray) -> tuple[
     # axis is convex over it, so its corners bound it; a solid leaf is bounded by its sphere
     spans, reach = [], []
     if tree.triangles is not None and len(tree.triangles):
-        kept = tree.triangles[~np.isin(_leaf_of_triangle(tree), left_out)]
+        kept = tree.triangles[~np.isin(leaf_of_triangle(tree), left_out)]
         along = kept @ axis  # (T, 3)
         off = np.linalg.norm(kept - along[..., None] * axis, axis=2)
         spans.append(np.stack([along.min(axis=1), along.max(axis=1)], axis=1))

@@ -23,8 +23,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..collision import sphere_kernel
-from ..collision.checker import CollisionChecker
-from ..collision.sphere_kernel import EdgeCheck
+from ..collision.sphere_kernel import CompiledEdges
 from ..model import native
 from ..model.errors import ConfigError, ManipulationError
 from ..model.native import NativeStatus
@@ -132,34 +131,24 @@ class CompiledRRTConnect:
         return cls(**settings)
 
     def attempts(self, problem: SearchProblem) -> Attempts:
-        """One search per call over the checker's compiled edge check (its path or None), and what
-        frees that check. NativeBuildError when the compiled engine is unavailable here; ConfigError
-        for a continuous motion check (this planner checks sampled edges only)."""
-        p = problem.params
-        if p.continuous_motion_check is not None:
-            raise ConfigError(
-                f"{p.planner_id} checks sampled edges only: set continuous_motion_check to null, or plan with an "
-                "OMPL planner (planner_id: RRTConnect)"
-            )
-        check = self.edge_check(problem.checker, p.longest_valid_segment, p.near_contact_refinement)
+        """One search per call over the plan's compiled edge check (its path or None), and nothing
+        to free (the plan owns the check). NativeBuildError when the compiled engine is unavailable
+        here."""
+        _library()
+        check = problem.check.compiled
 
         def attempt() -> np.ndarray | None:
+            p = problem.params
             path, stats = self.solve(
                 check, problem.start, problem.goals, problem.limits, p.planning_time, problem.rng.getrandbits(64)
             )
             log.debug("%s: %s", p.planner_id, stats)
             if path is not None:
                 for a, b in zip(path[:-1], path[1:]):
-                    problem.edges.cover(a, b)  # checked by the compiled edge check, which is motion_valid's
+                    problem.edges.cover(a, b)  # checked by the plan's edge check, in C
             return path
 
-        return attempt, check.close
-
-    def edge_check(self, checker: CollisionChecker, resolution: float, refine: int) -> EdgeCheck:
-        """The checker's compiled edge check to search over; NativeBuildError when the compiled
-        engine (the checker's kernel or this planner's library) is unavailable on this machine."""
-        _library()
-        return checker.edge_check(resolution, refine)
+        return attempt, _nothing
 
     def fallback_settings(self) -> dict:
         """The settings of the `fallback` planner: the same range (OMPL's default is ours)."""
@@ -167,7 +156,7 @@ class CompiledRRTConnect:
 
     def solve(
         self,
-        edges: EdgeCheck,
+        edges: CompiledEdges,
         start: np.ndarray,
         goals: np.ndarray,
         limits: np.ndarray,
@@ -210,6 +199,10 @@ class CompiledRRTConnect:
         finally:
             lib.mf_free(out)
         return path, stats
+
+
+def _nothing() -> None:
+    """Nothing to free."""
 
 
 def default_range(limits: np.ndarray) -> float:

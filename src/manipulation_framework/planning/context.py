@@ -9,13 +9,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..collision.checker import CollisionChecker
+from ..collision import CollisionChecker
 from ..model.codes import Code
 from ..model.errors import ManipulationError
 from ..model.geometry import Pose, matrix_to_quaternion, quaternion_to_matrix
 from ..robot.move_group import MoveGroup
 from ..scene.planning_scene import PlanningScene
-from .motion_planner import MotionPlanner, edge_free
+from .motion_planner import MotionPlanner
 from .params import PlanningParams
 from .paths import densify
 from .result import PlanResult, Trajectory
@@ -153,22 +153,26 @@ class PlanningContext:
         angle = _rotation_angle(begin[:3, :3], target[:3, :3])
         steps = max(1, math.ceil(max(distance / max_step, angle / (max_step * 10.0))))
         path = [q]
-        q0, q1 = matrix_to_quaternion(begin[:3, :3]), matrix_to_quaternion(target[:3, :3])
-        for k in range(1, steps + 1):
-            t = k / steps
-            pose = np.eye(4)
-            pose[:3, :3] = quaternion_to_matrix(_slerp(q0, q1, t))
-            pose[:3, 3] = (1 - t) * begin[:3, 3] + t * target[:3, 3]
-            ik = group.ik(pose, max_solutions=8, seed=path[-1], timeout=0.002)
-            if not ik:
-                return CartesianResult(np.array(path), (k - 1) / steps, f"no IK solution at {t:.0%} of the line")
-            nearest = ik.solutions[np.argmin(np.max(np.abs(ik.solutions - path[-1]), axis=1))]
-            if np.max(np.abs(nearest - path[-1])) > jump_threshold:
-                return CartesianResult(np.array(path), (k - 1) / steps, f"joint jump at {t:.0%} of the line")
-            p = self.params
-            if not edge_free(checker, p, path[-1], nearest):
-                return CartesianResult(np.array(path), (k - 1) / steps, f"collision at {t:.0%} of the line")
-            path.append(nearest)
+        p = self.params
+        edges = checker.edge_check(p.longest_valid_segment, p.near_contact_refinement)  # the line's one check
+        try:
+            q0, q1 = matrix_to_quaternion(begin[:3, :3]), matrix_to_quaternion(target[:3, :3])
+            for k in range(1, steps + 1):
+                t = k / steps
+                pose = np.eye(4)
+                pose[:3, :3] = quaternion_to_matrix(_slerp(q0, q1, t))
+                pose[:3, 3] = (1 - t) * begin[:3, 3] + t * target[:3, 3]
+                ik = group.ik(pose, max_solutions=8, seed=path[-1], timeout=0.002)
+                if not ik:
+                    return CartesianResult(np.array(path), (k - 1) / steps, f"no IK solution at {t:.0%} of the line")
+                nearest = ik.solutions[np.argmin(np.max(np.abs(ik.solutions - path[-1]), axis=1))]
+                if np.max(np.abs(nearest - path[-1])) > jump_threshold:
+                    return CartesianResult(np.array(path), (k - 1) / steps, f"joint jump at {t:.0%} of the line")
+                if not edges(path[-1], nearest):
+                    return CartesianResult(np.array(path), (k - 1) / steps, f"collision at {t:.0%} of the line")
+                path.append(nearest)
+        finally:
+            edges.close()
         return CartesianResult(np.array(path), 1.0, f"straight line of {distance:.3f} m in {steps} steps")
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..collision.checker import CollisionChecker
+from ..collision import CollisionChecker, EdgeCheck
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..model.names import capped, number
@@ -29,13 +29,6 @@ GOAL_CHUNK = 256
 #: PlanResult.planner when no search ran
 START_IS_GOAL = "none (the start is a goal)"
 STRAIGHT_LINE = "straight line (no search)"
-
-
-def edge_free(checker: CollisionChecker, params: PlanningParams, a: np.ndarray, b: np.ndarray) -> bool:
-    """The edge check of the planning parameters (resolution, continuous check, refinement)."""
-    return checker.motion_valid(
-        a, b, params.longest_valid_segment, params.continuous_motion_check, params.near_contact_refinement
-    )
 
 
 def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
@@ -110,9 +103,6 @@ class MotionPlanner:
             planner=search.planner,
         )
 
-    def _edge_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        return edge_free(self.checker, self.params, a, b)
-
     def _usable_goals(self, goals: np.ndarray, start: np.ndarray) -> tuple[np.ndarray, list[str]]:
         """Indices of the goals worth planning to, nearest the start first, and why others are not.
 
@@ -162,19 +152,35 @@ class MotionPlanner:
         name = check_planner(p.planner_id)
         planner = PLANNERS.get(name).create(p.planner_settings)
         t0 = time.perf_counter()
-        simplify_time = 0.0
         # trivial: the start already is a goal
         near = np.max(np.abs(goals - start), axis=1) <= p.goal_joint_tolerance
         if np.any(near):
             return _Search(np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0, 0.0, START_IS_GOAL)
-        # one memory of checked edges for the planner, the shortcuts and the final check: the
-        # path's edges were all checked on the way (unless the planner used OMPL's own check)
-        edges = RememberedEdges(self._edge_free)
+        # one edge check for the plan, and one memory of its answers for the planner, the shortcuts
+        # and the final check: the path's edges were all checked on the way
+        check = self.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement)
+        try:
+            return self._search(check, RememberedEdges(check), planner, start, goals, rng, t0)
+        finally:
+            check.close()
+
+    def _search(
+        self,
+        check: EdgeCheck,
+        edges: RememberedEdges,
+        planner,
+        start: np.ndarray,
+        goals: np.ndarray,
+        rng: random.Random,
+        t0: float,
+    ) -> _Search:
+        p = self.params
+        simplify_time = 0.0
         # direct: no path is shorter than the straight line to the nearest goal, so when that
         # line is free it is the answer (goals come nearest first)
         if edges(start, goals[0]):
             return _Search(np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0, STRAIGHT_LINE)
-        problem = SearchProblem(self.checker, p, edges, start, goals, self._limits(start, goals), rng)
+        problem = SearchProblem(self.checker, p, check, edges, start, goals, self._limits(start, goals), rng)
         planner_id = p.planner_id
         try:
             search, done = planner.attempts(problem)
@@ -196,10 +202,8 @@ class MotionPlanner:
                     continue
                 if p.simplify:
                     t_s = time.perf_counter()
-                    # shortcut points on segment samples; the continuous check also spaces its
-                    # samples by the displacement bound, so there they cannot be predicted
-                    resolution = None if p.continuous_motion_check else p.longest_valid_segment
-                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), resolution)
+                    # shortcut points on the edge check's samples (it says where they fall)
+                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), check.snap)
                     simplify_time += time.perf_counter() - t_s
                 # the returned path must pass the edge check itself, whatever the planner did
                 if not all(edges(a, b) for a, b in zip(states[:-1], states[1:])):

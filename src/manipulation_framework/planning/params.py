@@ -6,8 +6,14 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..collision.checker import REFINE_NEAR_CONTACT
+from ..collision import REFINE_NEAR_CONTACT
 from ..model.errors import ConfigError
+
+#: keys that were parameters once, and what took their place
+REMOVED = {
+    "continuous_motion_check": "was removed (decision 96): edges are checked at longest_valid_segment, "
+    "refined near contact, and the returned trajectory is re-checked at trajectory_check_resolution",
+}
 
 
 @dataclass(frozen=True)
@@ -20,9 +26,6 @@ class PlanningParams:
     planning_time: float = 1.0  # s, per attempt
     num_planning_attempts: int = 1  # the shortest of the solved attempts is kept
     longest_valid_segment: float = 0.01  # rad (m for prismatic joints): edge check resolution
-    # m: with a value, edges are checked as whole motions (no robot point moves more than this
-    # between samples, and samples keep a margin of half of it); None: the samples only
-    continuous_motion_check: float | None = None
     # halvings of longest_valid_segment around edge samples that pass near contact
     near_contact_refinement: int = REFINE_NEAR_CONTACT
     # rad: the returned trajectory, timing included, is re-checked state by state this densely
@@ -64,6 +67,9 @@ class PlanningParams:
     def from_dict(cls, data: dict[str, Any] | None, where: str = "planning") -> PlanningParams:
         """Parameters from a YAML mapping; unknown keys are an error naming them."""
         data = dict(data or {})
+        gone = sorted(set(data) & set(REMOVED))
+        if gone:
+            raise ConfigError(f"{where}: " + "; ".join(f"{key!r} {REMOVED[key]}" for key in gone))
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - known
         if unknown:

@@ -19,7 +19,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from ..collision.checker import CollisionChecker
+from ..collision import CollisionChecker, EdgeCheck
 from ..model.errors import ConfigError
 from ..model.registry import Registry
 from .params import PlanningParams
@@ -31,11 +31,12 @@ Attempts = tuple[Callable[[], "np.ndarray | None"], Callable[[], None]]
 
 @dataclass(frozen=True)
 class SearchProblem:
-    """What a planner searches: start to any goal within limits, over `edges` (the plan's one
-    memory of checked edges), with the plan's own random generator."""
+    """What a planner searches: start to any goal within limits, over the plan's edge check
+    (`edges` remembers its answers), with the plan's own random generator."""
 
     checker: CollisionChecker
     params: PlanningParams
+    check: EdgeCheck
     edges: RememberedEdges
     start: np.ndarray
     goals: np.ndarray  # (G, dof), nearest first

@@ -7,9 +7,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..collision.sphere_kernel import sample_steps
-
 MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
+#: (p, q, u) -> u snapped to a sample of p -> q, and whether the pieces before and after it are
+#: sampled at the edge's own samples (EdgeCheck.snap)
+Snap = Callable[[np.ndarray, np.ndarray, float], tuple[float, bool, bool]]
 
 
 def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
@@ -32,40 +33,26 @@ def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
 MIN_GAIN = 0.005
 
 
-def _on_samples(p: np.ndarray, q: np.ndarray, u: float, resolution: float | None) -> tuple[float, bool, bool]:
-    """u snapped to a sample of the segment p -> q as an edge check at `resolution` places them,
-    and whether the pieces p -> point and point -> q are then sampled at exactly the segment's
-    own samples (so that the segment's check covers theirs)."""
-    if resolution is None:
-        return u, False, False
-    longest = float(np.max(np.abs(q - p)))
-    steps = sample_steps(longest, resolution)  # the edge check's own rule
-    k = min(max(round(u * steps), 0), steps)
-    head = sample_steps(k / steps * longest, resolution) == k
-    tail = sample_steps((steps - k) / steps * longest, resolution) == steps - k
-    return k / steps, head and k > 0, tail and k < steps
-
-
 def random_shortcuts(
     path: np.ndarray,
     valid: RememberedEdges,
     rng: np.random.Generator,
     deadline: float,
-    resolution: float | None = None,
+    snap: Snap | None = None,
 ) -> np.ndarray:
     """Join random points of two different segments when the straight line between them is free.
 
     Stops at the deadline or after 2 x (waypoints) tries in a row without a gain of MIN_GAIN
     of the path length (smaller gains are not worth their edge checks). With the edge check's
-    `resolution`, the points are taken at samples of their segments: the pieces kept of them
-    are then sampled exactly as the segments were and need no check of their own.
+    `snap`, the points are taken at samples of their segments: the pieces kept of them are then
+    sampled exactly as the segments were and need no check of their own.
     """
     path = path.copy()
     failures = 0
     while len(path) > 2 and failures < 2 * len(path) and time.perf_counter() < deadline:
         i, j = sorted(rng.choice(len(path) - 1, size=2, replace=False))
-        ua, head_a, tail_a = _on_samples(path[i], path[i + 1], rng.uniform(), resolution)
-        ub, head_b, tail_b = _on_samples(path[j], path[j + 1], rng.uniform(), resolution)
+        ua, head_a, tail_a = _snapped(snap, path[i], path[i + 1], rng.uniform())
+        ub, head_b, tail_b = _snapped(snap, path[j], path[j + 1], rng.uniform())
         a = path[i] + ua * (path[i + 1] - path[i])
         b = path[j] + ub * (path[j + 1] - path[j])
         old = (
@@ -94,15 +81,19 @@ def random_shortcuts(
     return path
 
 
+def _snapped(snap: Snap | None, p: np.ndarray, q: np.ndarray, u: float) -> tuple[float, bool, bool]:
+    return (u, False, False) if snap is None else snap(p, q, u)
+
+
 def shorten(
-    path: np.ndarray, valid: MotionCheck, budget: float, seed: int | None = None, resolution: float | None = None
+    path: np.ndarray, valid: MotionCheck, budget: float, seed: int | None = None, snap: Snap | None = None
 ) -> np.ndarray:
     """Greedy vertex removal, then random shortcuts until `budget` seconds pass or no gain is found."""
     deadline = time.perf_counter() + budget
     if not isinstance(valid, RememberedEdges):
         valid = RememberedEdges(valid)  # the second vertex pass repeats most of the first one's checks
     path = reduce_vertices(path, valid)
-    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, resolution)
+    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, snap)
     return reduce_vertices(path, valid)
 
 

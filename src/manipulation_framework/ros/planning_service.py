@@ -171,7 +171,7 @@ class PlanningService:
         self.user: dict[str, dict] = {}  # what users added through the services, by kind and name
         self.persist: Callable[[dict], None] | None = None  # keeps `user` (the world model file's writer)
         self._stopping = threading.Event()
-        rospy.on_shutdown(self._stopping.set)
+        rospy.on_shutdown(self.stop)
         self.joint_states = JointStateMonitor(self.scene)
         self._subscriber = rospy.Subscriber("joint_states", JointState, self.joint_states.on_message, queue_size=1)
         services = [
@@ -194,6 +194,10 @@ class PlanningService:
             for name, kind, handler in services
         ]
         self.markers.publish()
+
+    def stop(self) -> None:
+        """Refuses plans from now on with SHUTTING_DOWN (rospy's shutdown calls this)."""
+        self._stopping.set()
 
     def _changed(self, message: str) -> str:
         self.markers.publish()

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..collision.checker import CollisionChecker
+from ..collision import CollisionChecker
 from ..model.errors import ConfigError
 from ..robot.body import RobotBody
 from ..robot.config import Robot

@@ -1,0 +1,302 @@
+"""The engine's view of one move group in one world: the bodies the group moves, the obstacles
+that stay put, which of their pairs are checked, and how far a joint's motion can move each."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import fcl
+import numpy as np
+
+from ..model.shapes import Box, Cylinder, Geometry, Sphere
+from ..robot.body import RobotBody
+from ..robot.chain import KinematicChain
+from .distance_grid import DistanceGrid
+from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
+from .sphere_kernel import PartKind
+from .sphere_trees import SphereTree, shapes_tree
+from .world import Allowed, World
+
+OCTOMAP = "<octomap>"
+
+#: a checked pair: (body, obstacle, False) or (body, body, True), by index
+Pair = tuple[int, int, bool]
+
+
+@dataclass
+class Body:
+    """A body moving with the group: a link, or an object attached to a moving link."""
+
+    name: str
+    joint: int  # index of the last group joint upstream of it
+    shapes: list[tuple[fcl.CollisionGeometry, np.ndarray]]  # geometry, joint frame -> shape
+    ignores: frozenset[str]  # names it may touch (its link and touch links, for attached objects)
+    hulls: list[fcl.CollisionGeometry | None]  # convex hull per shape (None: a primitive)
+    tree: SphereTree  # in the joint frame
+    transient: bool = False  # at a pose that changes with every grasp (a finger, a held object)
+
+
+@dataclass
+class Part:
+    """One shape of an obstacle as the kernel sees it, in the planning frame."""
+
+    kind: PartKind
+    pose: np.ndarray
+    size: np.ndarray  # box half extents; cylinder radius, half length; sphere radius
+    bound: np.ndarray  # enclosing sphere: centre, radius
+    tree: SphereTree | None = None  # static mesh, in the planning frame
+    grid: DistanceGrid | None = None  # OctoMap, in the part's frame (`pose`)
+
+
+@dataclass
+class Obstacle:
+    """Something that does not move during the plan: world object, static link, attached-to-static."""
+
+    name: str
+    objects: list[fcl.CollisionObject] = field(default_factory=list)
+    hulls: list[fcl.CollisionObject | None] = field(default_factory=list)  # convex hulls of mesh objects
+    parts: list[Part] = field(default_factory=list)
+    robot_link: bool = False  # a link the group does not move (its geometry is the robot's)
+
+
+def _part(shape: Geometry, pose: np.ndarray, padding: float, transient: bool) -> Part:
+    grown = padded(shape, padding)
+    center = pose[:3, 3]
+    if isinstance(grown, Box):
+        half = 0.5 * np.asarray(grown.size, dtype=float)
+        return Part(PartKind.BOX, pose, half, np.append(center, np.linalg.norm(half)))
+    if isinstance(grown, Cylinder):
+        size = np.array([grown.radius, 0.5 * grown.length, 0.0])
+        return Part(PartKind.CYLINDER, pose, size, np.append(center, math.hypot(size[0], size[1])))
+    if isinstance(grown, Sphere):
+        return Part(PartKind.SPHERE, pose, np.array([grown.radius, 0.0, 0.0]), np.append(center, grown.radius))
+    tree = shapes_tree([(shape, pose)], padding, transient)
+    bound = np.append(tree.centers[tree.root], tree.radii[tree.root])
+    return Part(PartKind.TREE, np.eye(4), np.zeros(3), bound, tree=tree)
+
+
+def grid_part(grid: DistanceGrid, pose: np.ndarray) -> Part:
+    """The OctoMap's distance grid as a kernel part, at `pose` (planning frame <- grid frame)."""
+    center, radius = grid.bound()
+    return Part(PartKind.GRID, pose, np.zeros(3), np.append(pose[:3, :3] @ center + pose[:3, 3], radius), grid=grid)
+
+
+def _obstacle(name: str, parts: list[tuple[Geometry, np.ndarray]], padding: float, transient: bool = False) -> Obstacle:
+    """An obstacle from shapes posed in the planning frame (`transient`: at a pose that will not
+    come back, as a held object's or a finger's)."""
+    obs = Obstacle(name)
+    for shape, pose in parts:
+        obs.objects.append(fcl.CollisionObject(fcl_geometry(shape, padding), fcl_transform(pose)))
+        hull = fcl_hull(shape, padding)
+        obs.hulls.append(None if hull is None else fcl.CollisionObject(hull, fcl_transform(pose)))
+        obs.parts.append(_part(shape, pose, padding, transient))
+    return obs
+
+
+def capsule(tree: SphereTree) -> np.ndarray:
+    """A capsule holding every leaf of the tree: segment ends along its main axis and a radius (7,)."""
+    return tree.derived("capsule", _capsule)
+
+
+def _capsule(tree: SphereTree) -> np.ndarray:
+    leaves = tree.leaves
+    centers, radii = tree.centers[leaves], tree.radii[leaves]
+    mean = centers.mean(axis=0)
+    axis = np.linalg.svd(centers - mean, full_matrices=False)[2][0] if len(leaves) > 1 else np.array([1.0, 0, 0])
+    along = (centers - mean) @ axis
+    ends = mean + np.outer([along.min(), along.max()], axis)
+    t = np.clip((centers - ends[0]) @ (ends[1] - ends[0]) / max(float(np.sum((ends[1] - ends[0]) ** 2)), 1e-18), 0, 1)
+    off_axis = np.linalg.norm(centers - (ends[0] + t[:, None] * (ends[1] - ends[0])), axis=1)
+    out = np.concatenate([ends.ravel(), [float(np.max(off_axis + radii)) * (1 + 1e-9)]])
+    out.setflags(write=False)
+    return out
+
+
+@dataclass
+class Assembly:
+    """The group's moving bodies and the world's obstacles, which pairs of them are checked, and
+    lever arms: bounds on how far a joint's unit motion moves each body and each body pair apart."""
+
+    chain: KinematicChain
+    root_base: np.ndarray  # planning frame <- chain base, with the joints outside the group as they are
+    ref_frames: list[np.ndarray]  # planning frame <- joint frames at the group's zero configuration
+    bodies: list[Body]
+    obstacles: list[Obstacle]
+    octomap_index: int  # the OctoMap's obstacle, or -1
+    check: np.ndarray  # (B, O) bool: the body / obstacle pairs checked
+    body_pairs: list[tuple[int, int]]  # the body pairs checked
+    segments: list[float] = field(default_factory=list)  # distances between consecutive joint origins
+    reach: list[float] = field(default_factory=list)  # each body's reach from its joint's origin
+    levers: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (B, dof)
+    pair_levers: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (pairs, dof)
+
+    def __post_init__(self) -> None:
+        self.pair_index = {pair: p for p, pair in enumerate(self.body_pairs)}
+        self.pairs: list[Pair] = [(int(i), int(o), False) for i, o in zip(*np.nonzero(self.check))]
+        self.pairs += [(i, j, True) for i, j in self.body_pairs]
+        self._lever_arms()
+
+    def joint_frames(self, states: np.ndarray) -> np.ndarray:
+        """Planning frame -> joint frames, (S, dof, 4, 4)."""
+        frames = self.chain.fk_frames(states)[:-1]
+        return self.root_base @ np.stack(frames, axis=-3)
+
+    def is_link(self, index: int) -> bool:
+        """Body `index` is a robot link at a lasting pose: not an attached object or a finger, whose
+        poses change with every grasp (a table for each would be built, and kept, per grasp)."""
+        return not self.bodies[index].ignores and not self.bodies[index].transient
+
+    def name(self, pair: Pair) -> tuple[str, str]:
+        """The names of a pair's two members."""
+        i, j, other_is_body = pair
+        return self.bodies[i].name, (self.bodies[j] if other_is_body else self.obstacles[j]).name
+
+    def margins(self, step: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Half the largest relative displacement a joint step causes, per body (vs obstacles) and pair."""
+        if step is None:
+            return None, None
+        step = np.abs(np.asarray(step, dtype=float))
+        return 0.5 * self.levers @ step, 0.5 * self.pair_levers @ step
+
+    def workspace(self) -> tuple[np.ndarray, float] | None:
+        """A sphere (planning frame) holding every moving body at every configuration of the group: the
+        first joint's origin, and the segments after it, prismatic strokes and each body's reach;
+        None when a stroke is unbounded."""
+        joints = self.chain.joints
+        centre = (self.root_base @ joints[0].pre)[:3, 3]
+        stroke = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in joints]
+        radius = (
+            max(
+                sum(self.segments[: b.joint]) + sum(stroke[: b.joint + 1]) + reach
+                for b, reach in zip(self.bodies, self.reach)
+            )
+            if self.bodies
+            else 0.0
+        )
+        return (centre, radius) if np.isfinite(radius) else None
+
+    def _lever_arms(self) -> None:
+        joints = self.chain.joints
+        self.segments = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1)]
+        self.reach = [
+            float(np.max(np.linalg.norm(b.tree.centers[b.tree.leaves], axis=1) + b.tree.radii[b.tree.leaves]))
+            for b in self.bodies
+        ]
+        seg = self.segments
+        self.levers = np.zeros((len(self.bodies), len(joints)))
+        for b, body in enumerate(self.bodies):
+            for m in range(body.joint + 1):
+                # a point of the body is at most this far from joint m's axis
+                revolute = joints[m].type != "prismatic"
+                self.levers[b, m] = sum(seg[m : body.joint]) + self.reach[b] if revolute else 1.0
+        self.pair_levers = np.zeros((len(self.body_pairs), len(joints)))
+        for p, (i, j) in enumerate(self.body_pairs):
+            inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
+            between = slice(self.bodies[inner].joint + 1, self.bodies[outer].joint + 1)
+            self.pair_levers[p, between] = self.levers[outer, between]
+
+
+def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
+    """The bodies `chain` moves and the obstacles of `state`, with the joints outside the group at
+    the state's values."""
+    values = dict(state.robot_state)
+    values.update(dict.fromkeys(chain.joint_names, 0.0))
+    poses = body.tree.link_poses(values)
+    root_base = poses[chain.base]
+    ref_frames = [root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[:-1]]
+    depends = _dependencies(body, chain)
+    loose = _loose_links(body, chain)
+    bodies: list[Body] = []
+    obstacles: list[Obstacle] = []
+
+    def add_moving(name, joint, offset, shapes, padding, ignores, transient):
+        placed = [(g, offset @ o) for g, o in shapes]
+        bodies.append(
+            Body(
+                name,
+                joint,
+                [(fcl_geometry(g, padding), pose) for g, pose in placed],
+                ignores,
+                [fcl_hull(g, padding) for g, _ in shapes],
+                shapes_tree(placed, padding, transient),
+                transient,
+            )
+        )
+
+    for name, link in body.links.items():
+        k = depends.get(name, -1)
+        if k >= 0:
+            offset = np.linalg.inv(ref_frames[k]) @ poses[name]
+            add_moving(name, k, offset, link.shapes, link.padding, frozenset(), name in loose)
+        else:
+            static = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding, name in loose)
+            static.robot_link = True
+            obstacles.append(static)
+    for oid, att in state.attached.items():
+        k = depends.get(att.link, -1)
+        at = poses[att.link] @ att.object.pose
+        if k >= 0:
+            offset = np.linalg.inv(ref_frames[k]) @ at
+            add_moving(oid, k, offset, att.object.shapes, 0.0, att.touch_links | {att.link}, True)
+        else:
+            obstacles.append(_obstacle(oid, [(g, at @ o) for g, o in att.object.shapes], 0.0, True))
+    for oid, obj in state.world.items():
+        obstacles.append(_obstacle(oid, [(g, obj.pose @ o) for g, o in obj.shapes], 0.0))
+    octomap_index = -1
+    if state.octomap is not None and state.octomap.fcl_object is not None:
+        octomap_index = len(obstacles)
+        obstacles.append(Obstacle(OCTOMAP, [state.octomap.fcl_object], [None]))
+
+    allowed = state.allowed
+    check = np.array([[_checked(b, o.name, allowed) for o in obstacles] for b in bodies], dtype=bool)
+    body_pairs = [
+        (i, j)
+        for i in range(len(bodies))
+        for j in range(i + 1, len(bodies))
+        if _checked(bodies[i], bodies[j].name, allowed) and _checked(bodies[j], bodies[i].name, allowed)
+    ]
+    return Assembly(
+        chain,
+        root_base,
+        ref_frames,
+        bodies,
+        obstacles,
+        octomap_index,
+        check.reshape(len(bodies), len(obstacles)),
+        body_pairs,
+    )
+
+
+def _dependencies(body: RobotBody, chain: KinematicChain) -> dict[str, int]:
+    """For each link moved by the group, the index of the last group joint above it."""
+    index = {name: i for i, name in enumerate(chain.joint_names)}
+    out = {}
+    for link in body.model.links:
+        joint = body.model.parent_joint(link)
+        last = -1
+        while joint is not None:
+            last = max(last, index.get(joint.name, -1))
+            joint = body.model.parent_joint(joint.parent)
+        if last >= 0:
+            out[link] = last
+    return out
+
+
+def _loose_links(body: RobotBody, chain: KinematicChain) -> set[str]:
+    """Links that joints outside the group move (fingers, another arm): their poses in the
+    group's frames change with every grasp."""
+    group = set(chain.joint_names)
+    out = set()
+    for link in body.model.links:
+        joint = body.model.parent_joint(link)
+        while joint is not None:
+            if joint.type != "fixed" and joint.name not in group:
+                out.add(link)
+                break
+            joint = body.model.parent_joint(joint.parent)
+    return out
+
+
+def _checked(body: Body, other: str, allowed: Allowed) -> bool:
+    return other not in body.ignores and not allowed.allowed(body.name, other)

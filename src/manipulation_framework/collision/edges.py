@@ -1,0 +1,122 @@
+"""The edge check: is the straight joint-space edge a -> b free? One object per plan, the only
+thing the OMPL motion validator, the compiled planner and the shortcutter call.
+
+An edge is sampled at most `resolution` apart in every joint (`sample_steps`). Around samples that
+pass close to something (leaves touched, or a pair table's clearance under half of what the move
+to the next sample can close) it is sampled again at half, then a quarter of that spacing
+(`refine` halvings): thin contacts hide next to near samples. Edges of at least SPLIT_EDGES_FROM
+steps check the end and every eighth sample first: most blocked edges fail there, at a fraction
+of the cost of the batch. With the kernel these rounds run in C (sphere_kernel.c, mf_edge); with
+FCL alone (no kernel library) `sampled_rounds` runs the same rounds over the checker's states.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from ..model.native import NativeBuildError
+from .sphere_kernel import CompiledEdges
+
+#: halvings of the edge resolution around samples that pass near contact
+REFINE_NEAR_CONTACT = 4
+#: edges of at least this many steps check the end and every eighth sample first
+SPLIT_EDGES_FROM = 24
+
+#: states (S, dof) and the joint spacing of their neighbours -> (collision-free mask, near contact mask)
+Classify = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def sample_steps(longest: float, resolution: float) -> int:
+    """The intervals an edge is sampled in when its largest joint move is `longest` (rad or m)."""
+    return max(1, math.ceil(longest / resolution))
+
+
+def sampled_rounds(classify: Classify, a: np.ndarray, b: np.ndarray, resolution: float, refine: int) -> bool:
+    """mf_edge's rounds in Python: the samples (end and every eighth first on long edges), then
+    `refine` halvings around the near ones; False at the first colliding state."""
+    steps = sample_steps(float(np.max(np.abs(b - a))), resolution)
+    t = np.arange(steps + 1) / steps
+    if steps < SPLIT_EDGES_FROM:
+        parts = [t[::-1]]  # one batch costs less than two calls
+    else:
+        first = np.zeros(steps + 1, dtype=bool)
+        first[::-8] = True
+        parts = [t[first], t[~first]]
+    spacing = (b - a) / steps
+    near_t = []
+    for part in parts:
+        valid, near = classify(a + part[:, None] * (b - a), spacing)
+        if not np.all(valid):
+            return False
+        near_t.append(part[near])
+    near_t = np.concatenate(near_t)
+    for level in range(1, refine + 1):
+        if not len(near_t):
+            break
+        half = 1.0 / (steps * 2**level)
+        probe = np.unique(np.concatenate([near_t - half, near_t + half]))
+        probe = probe[(probe > 0.0) & (probe < 1.0)]
+        valid, near = classify(a + probe[:, None] * (b - a), spacing / 2**level)
+        if not np.all(valid):
+            return False
+        near_t = probe[near]
+    return True
+
+
+class EdgeCheck:
+    """The edge check at one resolution and refinement (module docstring): compiled when the
+    kernel is available, FCL alone otherwise. Not to be shared between threads; `close()` frees
+    its C side."""
+
+    def __init__(
+        self,
+        resolution: float,
+        refine: int,
+        compiled: CompiledEdges | None,
+        classify: Classify,
+        unavailable: str = "",
+    ) -> None:
+        if not resolution > 0:
+            raise ValueError(f"edge resolution must be > 0, not {resolution}")
+        self.resolution, self.refine = float(resolution), int(refine)
+        self._compiled, self._classify, self._unavailable = compiled, classify, unavailable
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Is the straight joint-space edge a -> b free?"""
+        if self._compiled is not None:
+            return self._compiled(a, b)
+        return sampled_rounds(self._classify, np.asarray(a, float), np.asarray(b, float), self.resolution, self.refine)
+
+    @property
+    def compiled(self) -> CompiledEdges:
+        """The C check for compiled planners (`function(pointer, a, b)`); NativeBuildError with FCL alone."""
+        if self._compiled is None:
+            raise NativeBuildError(f"no compiled edge check: {self._unavailable}")
+        return self._compiled
+
+    def steps(self, a: np.ndarray, b: np.ndarray) -> int:
+        """How many intervals the edge a -> b is sampled in."""
+        return sample_steps(float(np.max(np.abs(np.asarray(b) - np.asarray(a)))), self.resolution)
+
+    def snap(self, p: np.ndarray, q: np.ndarray, u: float) -> tuple[float, bool, bool]:
+        """u snapped to a sample of the edge p -> q, and whether the pieces p -> point and point -> q
+        are then sampled at exactly the edge's own samples (so that the edge's check covers theirs)."""
+        longest = float(np.max(np.abs(q - p)))
+        steps = sample_steps(longest, self.resolution)
+        k = min(max(round(u * steps), 0), steps)
+        head = sample_steps(k / steps * longest, self.resolution) == k
+        tail = sample_steps((steps - k) / steps * longest, self.resolution) == steps - k
+        return k / steps, head and k > 0, tail and k < steps
+
+    def stats(self) -> dict[str, int]:
+        """Edges and states the compiled check examined so far, and how often suspects went to FCL
+        (empty with FCL alone)."""
+        return self._compiled.stats() if self._compiled is not None else {}
+
+    def close(self) -> None:
+        """Frees the compiled check's C context (idempotent)."""
+        if self._compiled is not None:
+            self._compiled.close()
