@@ -205,7 +205,7 @@ def test_without_a_compiler_planning_runs_on_fcl_alone(tmp_path):
 
 
 def test_cache_keys_come_from_the_inputs_and_the_code_that_makes_the_entry(tmp_path):
-    from manipulation_framework.scene import pair_tables
+    from manipulation_framework.collision import pair_tables
 
     maker, edited = tmp_path / "maker.py", tmp_path / "maker_edited.py"
     maker.write_text("SIZE = 128\n")

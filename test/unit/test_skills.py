@@ -281,8 +281,7 @@ def test_one_outcome_exceptions_abort_and_cleanup_always_runs():
             pass
 
         def update(self):
-            self.track(Handle())  # a goal still running when the hook raises
-            self.handle = self._goals[-1]
+            self.handle = self.track(Handle())  # a goal still running when the hook raises
             raise RuntimeError("hook exploded")
 
         def terminate(self, status):
