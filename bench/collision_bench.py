@@ -3,7 +3,7 @@
 
 Per scene: edges between random collision-free states, sampled as the planner's edge check
 does (0.02 rad); states/s for our checker (sphere levels + FCL) one edge batch at a time,
-the same with the opt-in continuous check's margins, all states as one batch, and the
+all states as one batch, and the
 baseline, one python-fcl broadphase query per state (each robot link against a
 DynamicAABBTree manager of the world, then the self pairs the ACM checks), in one run.
 Our answers and the baseline's are compared state by state.
