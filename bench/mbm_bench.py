@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
-"""Motion planning on MotionBenchMaker UR5 problems (BENCHMARKS.md section 3).
+"""Motion planning on MotionBenchMaker problems, UR5 and Panda (BENCHMARKS.md section 3).
 
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
 and planning + simplification; re-check the final path densely (0.001 rad) with the exact
-checker and count a success only when that passes (a return that fails it is counted apart).
+checker and count a success only when that passes (a colliding return is counted apart from
+a timeout). Ours is timed as a `plan` call costs: the checker (`CHECKERS`: a new scene builds
+one), the search, the simplification, the timing and its re-check, reported apart ("checker",
+"plan", "plan+simplify", "timing", "re-check") and together ("call").
 Ours: MotionPlanner with the framework's defaults, `PlanningParams()` (CompiledRRTConnect,
 RRT-Connect in C over the kernel's edge check, 0.6 rad range; edges sampled every 0.01 rad
 and refined 4 times near contact; shortcutting), then what PlanningContext adds before it
@@ -13,25 +16,28 @@ rad (timed apart: "timing" and "re-check"). In the same run: the defaults before
 with a plain python-fcl per-state checker and OMPL's own motion validator (0.02 rad) and
 simplifier. Writes one OMPL benchmark log per set to bench/results/mbm_<set>.log.
 
-Usage:  python bench/mbm_bench.py [--problems 100] [--sets table_pick box bookshelf_small]
-                                  [--configs ours old_defaults] [--no-baseline]
+Usage:  python bench/mbm_bench.py [--robot ur5 panda] [--problems 100] [--sets table_pick ...]
+                                  [--configs ours old_defaults] [--no-baseline] [--busy 1]
+(`--busy N`: N CPU-bound processes run beside the bench.)
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 from collision_bench import BroadphaseBaseline
-from mbm_common import SETS, joints, load_ur5, problem, summary
+from mbm_common import ALL_SETS, ROBOTS, joints, load_robot, problem, summary
 from ompl import base as ob
 from ompl import geometric as og
 from ompl_log import PlannerRuns, write_log
 
-from manipulation_framework.collision import CollisionChecker
+from manipulation_framework.collision import CHECKERS, CollisionChecker
 from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
@@ -40,7 +46,7 @@ from manipulation_framework.planning.time_parameterization import time_optimal
 BUDGET = 1.0
 #: the configurations compared (decision 48: the defaults are the configuration this bench proved)
 CONFIGS = {
-    "ours": PlanningParams(planning_time=BUDGET),
+    "ours": PlanningParams(planning_time=BUDGET),  # PlanningParams() itself: its budget is 1 s
     "old_defaults": PlanningParams(
         planner_id="RRTConnect", planning_time=BUDGET, longest_valid_segment=0.02, near_contact_refinement=3
     ),
@@ -105,6 +111,7 @@ def trajectory_check(robot, checker: CollisionChecker, params: PlanningParams, p
 
 
 def run_set(robot, name: str, count: int, configs: list[str], with_baseline: bool) -> dict:
+    """Every config (and the baseline) on the set's first `count` problems; its summary row."""
     runs = {key: PlannerRuns(f"{CONFIGS[key].planner_id}_{key}") for key in configs}
     base = PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
     t_start = time.perf_counter()
@@ -113,12 +120,14 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
         start, goal = joints(robot, request.start), joints(robot, request.goal)
         for key in configs:
             params = CONFIGS[key]
-            checker = CollisionChecker(robot.body, scene.snapshot(), robot.chain)
             t0 = time.perf_counter()
+            checker = CHECKERS.checker(robot.body, scene.snapshot(), robot.chain)
+            t_checker = time.perf_counter() - t0
             result = MotionPlanner(checker, params).plan(start, goal[None])
-            total = time.perf_counter() - t0
+            total = time.perf_counter() - t0 - t_checker
             solved = bool(result)
             timing, check = trajectory_check(robot, checker, params, result.path) if solved else (np.nan, np.nan)
+            call = time.perf_counter() - t0
             verifier = CollisionChecker(robot.body, scene.snapshot(), robot.chain)
             correct = solved and densely_free(verifier, result.path)
             runs[key].runs.append(
@@ -128,9 +137,12 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
                     "simplification time": result.simplify_time,
                     "timing time": timing,
                     "trajectory check time": check,
+                    "checker time": t_checker,
+                    "call time": call,
                     "solution length": result.length if solved else float("nan"),
                     "correct solution": correct,
                     "status": 0 if solved else 1,
+                    "code": result.code.name,
                 }
             )
         if with_baseline:
@@ -149,14 +161,14 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
     planners = list(runs.values()) + ([base] if with_baseline else [])
     RESULTS.mkdir(exist_ok=True)
     write_log(
-        RESULTS / f"mbm_{name}.log",
-        f"mbm_{name}_ur5",
-        f"MotionBenchMaker UR5 {name}, {count} problems",
+        RESULTS / f"mbm_{robot.name}_{name}.log",
+        f"mbm_{name}_{robot.name}",
+        f"MotionBenchMaker {robot.name} {name}, {count} problems",
         BUDGET,
         planners,
         time.perf_counter() - t_start,
     )
-    out = {"set": name, "problems": count}
+    out = {"robot": robot.name, "set": name, "problems": count}
     labelled = [(key, runs[key]) for key in configs] + ([("baseline", base)] if with_baseline else [])
     for key, planner in labelled:
         ok = [r for r in planner.runs if r["correct solution"]]
@@ -165,6 +177,7 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
         out[key] = {
             "success_pct": 100.0 * len(ok) / len(planner.runs),
             "unsolved": sum(not r["solved"] for r in planner.runs),
+            "unsolved_codes": dict(Counter(r.get("code", "FAILED") for r in planner.runs if not r["solved"])),
             "failed_recheck": sum(r["solved"] and not r["correct solution"] for r in planner.runs),
             "plan_s": summary([r["time"] for r in ok]) if ok else None,
             "plan_simplify_s": summary([r["time"] + r["simplification time"] for r in ok]) if ok else None,
@@ -172,44 +185,74 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
             "trajectory_check_s": summary(checks) if checks else None,
             "length": summary([r["solution length"] for r in ok]) if ok else None,
         }
+        if ok and "call time" in ok[0]:
+            out[key]["checker_s"] = summary([r["checker time"] for r in ok])
+            out[key]["call_s"] = summary([r["call time"] for r in ok])
     return out
+
+
+def _busy() -> None:
+    while True:
+        pass
+
+
+def print_row(row: dict, keys: list[str]) -> None:
+    """One line per config of a set's row."""
+    name = f"{row['robot']} {row['set']}"
+    for key in keys:
+        r = row.get(key)
+        if not r:
+            continue
+        codes = ", ".join(f"{code} {n}" for code, n in sorted(r["unsolved_codes"].items()))
+        failures = f"(unsolved {r['unsolved']}{': ' + codes if codes else ''}; colliding returns {r['failed_recheck']})"
+        if r["plan_s"] is None:
+            print(f"  {name:22s} {key:12s} success {r['success_pct']:5.1f}% {failures}")
+            continue
+        ps, pss, ln = r["plan_s"], r["plan_simplify_s"], r["length"]
+        tc, tt = r["trajectory_check_s"], r["timing_s"]
+        check = (
+            f"  timing median {1e3 * tt['median']:5.1f}, re-check median {1e3 * tc['median']:5.1f} p95 "
+            f"{1e3 * tc['p95']:5.1f}"
+            if tc
+            else ""
+        )
+        call = ""
+        if "call_s" in r:
+            call = (
+                f"  checker median {1e3 * r['checker_s']['median']:5.1f}  call median "
+                f"{1e3 * r['call_s']['median']:6.1f} p95 {1e3 * r['call_s']['p95']:6.1f}"
+            )
+        print(
+            f"  {name:22s} {key:12s} success {r['success_pct']:5.1f}%  plan median {1e3 * ps['median']:7.1f} ms "
+            f"p95 {1e3 * ps['p95']:7.1f}  plan+simplify median {1e3 * pss['median']:7.1f} p95 "
+            f"{1e3 * pss['p95']:7.1f}{check}{call}  length median {ln['median']:.2f}  {failures}"
+        )
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", nargs="*", default=["ur5"], choices=list(ROBOTS))
     parser.add_argument("--problems", type=int, default=100)
-    parser.add_argument("--sets", nargs="*", default=SETS)
+    parser.add_argument("--sets", nargs="*", default=ALL_SETS)
     parser.add_argument("--configs", nargs="*", default=list(CONFIGS), choices=list(CONFIGS))
     parser.add_argument("--no-baseline", action="store_true")
+    parser.add_argument("--busy", type=int, default=0, help="CPU-bound processes to run beside the bench")
     args = parser.parse_args()
-    robot = load_ur5()
+    busy = [multiprocessing.Process(target=_busy, daemon=True) for _ in range(args.busy)]
+    for process in busy:
+        process.start()
     rows = []
-    for name in args.sets:
-        row = run_set(robot, name, args.problems, args.configs, not args.no_baseline)
-        rows.append(row)
-        for key in [*args.configs, "baseline"]:
-            r = row.get(key)
-            if not r:
-                continue
-            failures = f"(unsolved {r['unsolved']}, failed re-check {r['failed_recheck']})"
-            if r["plan_s"] is None:
-                print(f"  {name:16s} {key:12s} success {r['success_pct']:5.1f}% {failures}")
-                continue
-            ps, pss, ln = r["plan_s"], r["plan_simplify_s"], r["length"]
-            tc, tt = r["trajectory_check_s"], r["timing_s"]
-            check = (
-                f"  timing median {1e3 * tt['median']:5.1f}, re-check median {1e3 * tc['median']:5.1f} p95 "
-                f"{1e3 * tc['p95']:5.1f}"
-                if tc
-                else ""
-            )
-            print(
-                f"  {name:16s} {key:12s} success {r['success_pct']:5.1f}%  plan median {1e3 * ps['median']:7.1f} ms "
-                f"mean {1e3 * ps['mean']:7.1f} p95 {1e3 * ps['p95']:7.1f}  plan+simplify median "
-                f"{1e3 * pss['median']:7.1f} p95 {1e3 * pss['p95']:7.1f}{check}  length median {ln['median']:.2f}  "
-                f"{failures}"
-            )
-    print("JSON " + json.dumps({"bench": "mbm", "rows": rows}))
+    try:
+        for robot_name in args.robot:
+            robot = load_robot(robot_name)
+            for name in args.sets:
+                row = run_set(robot, name, args.problems, args.configs, not args.no_baseline)
+                rows.append(row)
+                print_row(row, [*args.configs, "baseline"])
+    finally:
+        for process in busy:
+            process.terminate()
+    print("JSON " + json.dumps({"bench": "mbm", "busy": args.busy, "rows": rows}))
     return 0
 
 

@@ -1,4 +1,4 @@
-"""MotionBenchMaker UR5 problems for the benches: robot, scenes and requests from .cache/vamp."""
+"""MotionBenchMaker problems (UR5, Panda) for the benches: robot, scenes and requests from .cache/vamp."""
 
 from __future__ import annotations
 
@@ -23,33 +23,50 @@ from manipulation_framework.scene.scene_yaml import (  # noqa: E402
     load_planning_scene,
 )
 
-UR5 = ROOT / ".cache" / "vamp" / "vamp_planner-0.6.4" / "resources" / "ur5"
+RESOURCES = ROOT / ".cache" / "vamp" / "vamp_planner-0.6.4" / "resources"
+UR5 = RESOURCES / "ur5"
+#: the collision bench's sets
 SETS = ["table_pick", "box", "bookshelf_small"]
+#: every MotionBenchMaker set, for both robots
+ALL_SETS = ["table_pick", "table_under_pick", "box", "bookshelf_small", "bookshelf_tall", "bookshelf_thin", "cage"]
+#: robot -> (its chain's base and tip links)
+ROBOTS = {"ur5": ("base_link", "ee_link"), "panda": ("panda_link0", "panda_hand")}
 
 
 @dataclass
-class Ur5:
-    """The MotionBenchMaker UR5 + Robotiq 85 and its arm chain."""
+class BenchRobot:
+    """A MotionBenchMaker robot (the UR5 + Robotiq 85, or the Panda) and its arm chain."""
 
+    name: str
     model: RobotModel
     body: RobotBody
     allowed: AllowedCollisions
     chain: KinematicChain
 
 
-def load_ur5() -> Ur5:
-    """The benchmark robot (run `make bench` first: it fetches the problems)."""
-    if not (UR5 / "problems").is_dir():
-        raise SystemExit(f"{UR5}/problems is missing: run `bash tools/fetch_mbm.sh` (make bench does)")
-    model = load_urdf(str(UR5 / "ur5.urdf"), packages={"meshes": str(UR5 / "meshes")})
+Ur5 = BenchRobot
+
+
+def load_robot(name: str = "ur5") -> BenchRobot:
+    """A benchmark robot (run `make bench` first: it fetches the problems)."""
+    folder = RESOURCES / name
+    if not (folder / "problems").is_dir():
+        raise SystemExit(f"{folder}/problems is missing: run `bash tools/fetch_mbm.sh` (make bench does)")
+    urdf = folder / f"{name}.urdf"
+    model = load_urdf(str(urdf), packages={"meshes": str(folder / "meshes")})
     body = RobotBody(model)
-    allowed = default_allowed(body, (UR5 / "ur5.urdf").read_text(), srdf=UR5 / "ur5.srdf", samples=2000)
-    return Ur5(model, body, allowed, KinematicChain(model, "base_link", "ee_link"))
+    allowed = default_allowed(body, urdf.read_text(), srdf=folder / f"{name}.srdf", samples=2000)
+    return BenchRobot(name, model, body, allowed, KinematicChain(model, *ROBOTS[name]))
 
 
-def problem(robot: Ur5, name: str, index: int) -> tuple[PlanningScene, JointGoalRequest]:
+def load_ur5() -> BenchRobot:
+    """The UR5 benchmark robot."""
+    return load_robot("ur5")
+
+
+def problem(robot: BenchRobot, name: str, index: int) -> tuple[PlanningScene, JointGoalRequest]:
     """Scene and request `index` (1-based) of set `name`."""
-    folder = UR5 / "problems" / f"{name}_ur5"
+    folder = RESOURCES / robot.name / "problems" / f"{name}_{robot.name}"
     doc = load_planning_scene(folder / f"scene{index:04d}.yaml")
     scene = PlanningScene(robot.body, robot.allowed.with_pairs(doc.allowed_pairs))
     for obj in doc.objects:
@@ -58,6 +75,6 @@ def problem(robot: Ur5, name: str, index: int) -> tuple[PlanningScene, JointGoal
     return scene, load_joint_goal_request(folder / f"request{index:04d}.yaml")
 
 
-def joints(robot: Ur5, values: dict[str, float]) -> np.ndarray:
+def joints(robot: BenchRobot, values: dict[str, float]) -> np.ndarray:
     """The arm's joint vector from a name -> value mapping."""
     return np.array([values[name] for name in robot.chain.joint_names])

@@ -5,7 +5,7 @@ import logging
 import numpy as np
 import pytest
 
-from manipulation_framework.collision import EdgeCheck
+from manipulation_framework.collision import CHECKERS, CollisionChecker, EdgeCheck
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
@@ -46,6 +46,11 @@ def context(cell):
     scene.add_object(wall)
     params = PlanningParams(planner_id="RRTConnect", planning_time=2.0, random_seed=3)
     return PlanningContext(scene, robot.group("manipulator"), params)
+
+
+def own_checker(context) -> CollisionChecker:
+    """A checker of the context's scene that no other plan shares."""
+    return CollisionChecker(context.scene.body, context.scene.snapshot(), context.group.chain)
 
 
 def trajectory_free(context, trajectory, resolution=0.001):
@@ -323,7 +328,7 @@ def test_no_edge_is_checked_twice_in_one_plan(context):
     # the planner, the shortcuts and the final check share one memory of checked edges, in
     # either direction; the shortcut pieces on a segment's samples count as checked
     context.params = PlanningParams(planning_time=2.0, random_seed=3)
-    checker = context.checker()
+    checker = own_checker(context)  # patched below: not the context's kept one
     checked, made = [], []
     original = checker.edge_check
 
@@ -419,7 +424,7 @@ def test_a_removed_parameter_says_what_took_its_place():
 
 def test_compiled_rrt_connect_surfaces_an_edge_check_error(context):
     # an exception cannot cross the C search: it ends the search and comes back as a failure
-    checker = context.checker()
+    checker = own_checker(context)  # patched below: not the context's kept one
 
     def broken(frames, suspects):
         raise RuntimeError("FCL went away")
@@ -427,3 +432,36 @@ def test_compiled_rrt_connect_surfaces_an_edge_check_error(context):
     checker.any_contact = broken  # what the compiled edge check asks about its suspects
     result = MotionPlanner(checker, compiled_params()).plan(HOME, GOAL[None])
     assert result.code == Code.FAILURE and "FCL went away" in result.message
+
+
+def test_a_goal_within_the_tolerance_past_a_limit_is_planned_to_the_limit(context):
+    chain = context.group.chain
+    goal = GOAL.copy()
+    goal[5] = chain.lower[5] - 2.6e-6  # as a saved configuration writes the limit, rounded outwards
+    result = context.plan_to_joints(goal[None], start=HOME)
+    assert result, result.message
+    assert result.path[-1][5] == chain.lower[5] and np.allclose(result.path[-1][:5], GOAL[:5])
+    assert f"joint {chain.joint_names[5]!r}" in result.message and "planned to its limit" in result.message
+    goal[5] = chain.lower[5] - 2e-4  # beyond goal_joint_tolerance (1e-4): refused, as before
+    refused = context.plan_to_joints(goal[None], start=HOME)
+    assert refused.code == Code.INVALID_GOAL_CONSTRAINTS and "outside its limits" in refused.message
+
+
+def test_a_checker_is_reused_while_the_world_is_unchanged(context, cell):
+    scene, group = context.scene, context.group
+    first = context.checker()
+    built = CHECKERS.built
+    scene.set_robot_state(dict(zip(group.joint_names, MID)))  # the group moves: nothing it depends on
+    assert context.checker() is first and CHECKERS.built == built
+    assert context.plan_to_joints(GOAL[None], start=HOME) and CHECKERS.built == built  # a plan pays no build
+    post = make_object("post", [(Box((0.05, 0.05, 0.4)), np.eye(4))], transform(None, world_tcp(cell, HOME)[:3, 3]))
+    scene.add_object(post)
+    second = context.checker()
+    assert second is not first and CHECKERS.built == built + 1
+    assert not second.is_valid(HOME) and first.is_valid(HOME)  # the new one sees the post
+    outside = [j for j in scene.body.tree.variable_joints if j not in group.joint_names]
+    if outside:  # a joint outside the group (a finger) moves the bodies it carries
+        scene.set_robot_state({outside[0]: scene.snapshot().robot_state[outside[0]] + 0.01})
+        assert context.checker() is not second
+    scene.remove_object("post")
+    assert context.checker() is not second  # a new world, even if it equals an older one

@@ -1,9 +1,10 @@
 """The collision engine: is a move group's state, or its straight edge, free in a world?
 
 The front is what the layers above use: `CollisionChecker` (states, edges, contacts and its
-inspection API), `EdgeCheck`, the OctoMap's `DistanceGrid`, sphere trees for the self filter,
-per-link FCL objects for the allowed-collision sampling, and `ReferenceChecker`, the plain
-python-fcl reference the tests compare with.
+inspection API), `CHECKERS` (checkers reused while their world is unchanged), `EdgeCheck`, the
+OctoMap's `DistanceGrid`, sphere trees for the self filter, per-link FCL objects for the
+allowed-collision sampling, and `ReferenceChecker`, the plain python-fcl reference the tests
+compare with.
 """
 
 from .assembly import OCTOMAP
@@ -12,12 +13,15 @@ from .distance_grid import DistanceGrid, marked_distance_grid
 from .edges import REFINE_NEAR_CONTACT, EdgeCheck
 from .fcl_reference import ReferenceChecker
 from .fcl_shapes import link_objects, place_links
+from .reuse import CHECKERS, CheckerCache
 from .sphere_trees import SphereTree, shapes_tree
 from .world import World
 
 __all__ = [
+    "CHECKERS",
     "OCTOMAP",
     "REFINE_NEAR_CONTACT",
+    "CheckerCache",
     "CollisionChecker",
     "Contact",
     "DistanceGrid",

@@ -9,7 +9,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..collision import CollisionChecker
+from ..collision import CHECKERS, CollisionChecker
 from ..model.codes import Code
 from ..model.errors import ManipulationError
 from ..model.geometry import Pose, matrix_to_quaternion, quaternion_to_matrix
@@ -54,8 +54,8 @@ class PlanningContext:
         self._amax = np.broadcast_to(np.asarray(acc, dtype=float), (chain.dof,)).copy()
 
     def checker(self) -> CollisionChecker:
-        """A collision checker on the current snapshot."""
-        return CollisionChecker(self.scene.body, self.scene.snapshot(), self.group.chain)
+        """A collision checker on the current snapshot (the kept one while the world is unchanged)."""
+        return CHECKERS.checker(self.scene.body, self.scene.snapshot(), self.group.chain)
 
     def current_configuration(self) -> np.ndarray:
         """The group's joints in the scene's robot state."""

@@ -44,6 +44,27 @@ def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
     return None
 
 
+def _snap_to_limits(chain, goals: np.ndarray, tolerance: float) -> tuple[np.ndarray, dict[int, str]]:
+    """Goals with each joint that is past a limit by at most `tolerance` moved onto that limit (as
+    saved configurations write -3.141593 for a limit of -3.14159), and per moved goal what moved."""
+    lower, upper = np.asarray(chain.lower, float), np.asarray(chain.upper, float)
+    below = (goals < lower) & (goals >= lower - tolerance)
+    above = (goals > upper) & (goals <= upper + tolerance)
+    moved = below | above
+    if not moved.any():
+        return goals, {}
+    out = np.where(below, lower, np.where(above, upper, goals))
+    notes = {}
+    for k in np.nonzero(moved.any(axis=1))[0].tolist():
+        joints = [
+            f"joint {chain.joint_names[j]!r} = {number(goals[k, j])} planned to its limit {number(out[k, j])}"
+            f" ({abs(goals[k, j] - out[k, j]):.2e} past it, within goal_joint_tolerance)"
+            for j in np.nonzero(moved[k])[0].tolist()
+        ]
+        notes[k] = "; ".join(joints)
+    return out, notes
+
+
 def check_planner(planner_id: str) -> str:
     """The registry name of a planner id; raises UnknownNameError naming the known planners."""
     name = planner_name(planner_id)
@@ -75,6 +96,7 @@ class MotionPlanner:
         if not self.checker.is_valid(start):  # exact; naming the contacts costs a full FCL pass
             pairs = ", ".join(f"{c.a}-{c.b}" for c in self.checker.contacts(start))
             return PlanResult(Code.START_STATE_IN_COLLISION, f"start state is in collision: {pairs}")
+        goals, snapped = _snap_to_limits(chain, goals, p.goal_joint_tolerance)
         usable, reasons = self._usable_goals(goals, start)
         if len(usable) == 0:
             code = Code.GOAL_IN_COLLISION if any("collision" in r for r in reasons) else Code.INVALID_GOAL_CONSTRAINTS
@@ -93,9 +115,10 @@ class MotionPlanner:
             )
         goal_index = int(usable[np.argmin(np.linalg.norm(goals[usable] - path[-1], axis=1))])
         path[-1] = goals[goal_index]
+        note = f"; goal {goal_index}: {snapped[goal_index]}" if goal_index in snapped else ""
         return PlanResult(
             Code.SUCCESS,
-            f"path of {len(path)} waypoints to goal {goal_index} ({search.planner})",
+            f"path of {len(path)} waypoints to goal {goal_index} ({search.planner}){note}",
             path=path,
             goal_index=goal_index,
             planning_time=time.perf_counter() - t0 - search.simplify_time,
