@@ -245,6 +245,8 @@ def main() -> int:
     try:
         for robot_name in args.robot:
             robot = load_robot(robot_name)
+            # as the planning node at start: the robot's pair tables loaded (or built) before any plan
+            CollisionChecker(robot.body, problem(robot, args.sets[0], 1)[0].snapshot(), robot.chain)
             for name in args.sets:
                 row = run_set(robot, name, args.problems, args.configs, not args.no_baseline)
                 rows.append(row)

@@ -389,3 +389,24 @@ def test_array_at_views_c_memory_without_making_ctypes_types():
     assert views[2].shape == (3, 8) and views[2][1, 0] == 8.0
     buffer[9] = -1.0  # a view, not a copy
     assert views[2][1, 1] == -1.0
+
+
+def _wait_policy(**env) -> str:
+    """OMP_WAIT_POLICY in a process after the kernel library loaded (environment `env` added)."""
+    code = (
+        f"import os, sys; sys.path.insert(0, {str(ROOT / 'src')!r})\n"
+        "from manipulation_framework.collision import sphere_kernel\n"
+        "assert sphere_kernel.status().available\n"
+        "print(os.environ.get('OMP_WAIT_POLICY'))\n"
+    )
+    environment = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    environment.update(MANIPULATION_FRAMEWORK_CACHE=str(session_cache()), **env)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=environment, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout.strip()
+
+
+def test_openmp_workers_sleep_unless_the_user_says_otherwise():
+    # libgomp reads the policy when the first OpenMP library loads: the kernel's is the first
+    assert _wait_policy() == "PASSIVE"
+    assert _wait_policy(OMP_WAIT_POLICY="ACTIVE") == "ACTIVE"

@@ -77,6 +77,8 @@ class Compiler:
 
 _LOCK = threading.RLock()
 _COMPILER: list[Compiler | NativeBuildError] = []
+#: how OpenMP's workers wait for work unless the environment says otherwise (decision 98)
+OMP_WAIT_POLICY = "PASSIVE"
 _LOADED: dict[tuple, tuple[ctypes.CDLL, Path] | NativeBuildError] = {}  # by (source, flags, abi)
 _REPORTED: set[str] = set()  # failure messages already logged
 
@@ -178,6 +180,10 @@ def _open(path: Path, abi: int, structs: tuple[type[ctypes.Structure], ...] = ()
     """The library at `path` after its checksum (before dlopen), its ABI version and struct sizes
     (after); DamagedEntryError."""
     verify(path)
+    # OpenMP's workers sleep at the end of a parallel region instead of spinning (libgomp reads
+    # this once, when the first OpenMP library loads): beside other busy processes, spinning
+    # workers and a descheduled one stall every batch (decision 98); a user's own setting stays
+    os.environ.setdefault("OMP_WAIT_POLICY", OMP_WAIT_POLICY)
     try:
         lib = ctypes.CDLL(str(path))
     except OSError as exc:
