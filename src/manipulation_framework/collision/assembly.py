@@ -179,10 +179,7 @@ class Assembly:
     def _lever_arms(self) -> None:
         joints = self.chain.joints
         self.segments = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1)]
-        self.reach = [
-            float(np.max(np.linalg.norm(b.tree.centers[b.tree.leaves], axis=1) + b.tree.radii[b.tree.leaves]))
-            for b in self.bodies
-        ]
+        self.reach = [b.tree.derived("reach", _reach) for b in self.bodies]
         seg = self.segments
         self.levers = np.zeros((len(self.bodies), len(joints)))
         for b, body in enumerate(self.bodies):
@@ -195,6 +192,11 @@ class Assembly:
             inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
             between = slice(self.bodies[inner].joint + 1, self.bodies[outer].joint + 1)
             self.pair_levers[p, between] = self.levers[outer, between]
+
+
+def _reach(tree: SphereTree) -> float:
+    """How far the tree's leaves reach from its frame's origin."""
+    return float(np.max(np.linalg.norm(tree.centers[tree.leaves], axis=1) + tree.radii[tree.leaves]))
 
 
 def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:

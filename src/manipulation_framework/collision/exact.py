@@ -33,16 +33,25 @@ class ExactQueries:
 
     def __init__(self, assembly: Assembly) -> None:
         self.assembly = assembly
-        bodies = assembly.bodies
-        self._objects = [[fcl.CollisionObject(g, fcl.Transform()) for g, _ in b.shapes] for b in bodies]
-        self._hulls = [[h and fcl.CollisionObject(h, fcl.Transform()) for h in b.hulls] for b in bodies]
+        # made when a body first reaches FCL (most never do in a plan; a mesh object costs ~0.1 ms)
+        self._made: list[tuple[list, list] | None] = [None] * len(assembly.bodies)
         self._bounds: tuple[np.ndarray, ...] | None = None
+
+    def _fcl(self, index: int) -> tuple[list, list]:
+        """Body `index`'s FCL objects and hull objects (None for primitives)."""
+        made = self._made[index]
+        if made is None:
+            body = self.assembly.bodies[index]
+            objects = [fcl.CollisionObject(g, fcl.Transform()) for g, _ in body.shapes]
+            hulls = [h and fcl.CollisionObject(h, fcl.Transform()) for h in body.hulls]
+            made = self._made[index] = (objects, hulls)
+        return made
 
     def body_objects(self, index: int, frames: np.ndarray | None, hulls: bool = False) -> list:
         """FCL objects (or convex hulls, None for primitives) of body `index`, moved to the state
         `frames` (None: where `place_bodies` put them)."""
         body = self.assembly.bodies[index]
-        objects = self._hulls[index] if hulls else self._objects[index]
+        objects = self._fcl(index)[1 if hulls else 0]
         if frames is None:
             return objects
         frame = frames[body.joint]
@@ -101,9 +110,9 @@ class ExactQueries:
         (hulls of meshes, primitives themselves) are farther are not; only the others are asked of
         the shapes."""
         i, j, other_is_body = pair
-        mine = zip(self._objects[i], self._hulls[i])
+        mine = zip(*self._fcl(i))
         if other_is_body:
-            others = list(zip(self._objects[j], self._hulls[j]))
+            others = list(zip(*self._fcl(j)))
         else:
             others = list(zip(self.assembly.obstacles[j].objects, self.assembly.obstacles[j].hulls))
         for a, ha in mine:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import fcl
@@ -113,7 +114,48 @@ class _Measures:
         return distance, np.full(len(states), -1, dtype=np.int64)
 
 
+#: table sets of recent robots (the tables depend on the robot alone): a new world reuses them
+_RECENT: OrderedDict[tuple, tuple[tuple, TableSet]] = OrderedDict()
+RECENT_SETS = 8
+
+
 def build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, layout: TreeLayout) -> TableSet:
+    """The assembly's pair tables: those of the same robot bodies, links and layout made for an
+    earlier world when there are (tables hold robot links only, and robot links come first among
+    the bodies and the obstacles), else read from the disk cache or built."""
+    robot = [o for o, obs in enumerate(assembly.obstacles) if obs.robot_link]
+    n_robot = len(robot)
+    if robot != list(range(n_robot)):  # robot links not first: no reuse
+        return _build_tables(assembly, exact, kernel, layout)
+    # tables are of robot links at lasting poses: a finger's or a held object's tree is not kept
+    trees = tuple(b.tree if assembly.is_link(i) else None for i, b in enumerate(assembly.bodies))
+    key = (
+        tuple(None if tree is None else id(tree) for tree in trees),
+        id(assembly.chain),
+        tuple(b.joint for b in assembly.bodies),
+        b"".join(p.pose.tobytes() + p.size.tobytes() for o in assembly.obstacles[:n_robot] for p in o.parts),
+        assembly.check[:, :n_robot].tobytes(),
+        tuple(assembly.body_pairs),
+        tuple(layout.body_node),
+        tuple(layout.body_triangle),
+        tuple(layout.obstacle_triangle[:n_robot]),
+    )
+    hit = _RECENT.get(key)
+    if hit is not None and hit[0][0] == trees and hit[0][1] is assembly.chain:
+        _RECENT.move_to_end(key)
+        kept = hit[1]
+        bo_table = np.full((len(assembly.bodies), len(assembly.obstacles)), -1, dtype=np.int32)
+        bo_table[:, :n_robot] = kept.bo_table[:, :n_robot]
+        return dataclasses.replace(kept, bo_table=bo_table)
+    out = _build_tables(assembly, exact, kernel, layout)
+    if not out.bo_table[:, n_robot:].size or (out.bo_table[:, n_robot:] < 0).all():
+        _RECENT[key] = ((trees, assembly.chain), out)  # the trees and chain kept: their ids stay theirs
+        while len(_RECENT) > RECENT_SETS:
+            _RECENT.popitem(last=False)
+    return out
+
+
+def _build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, layout: TreeLayout) -> TableSet:
     """The assembly's pair tables (read from the disk cache, or built and stored there)."""
     bodies, obstacles, chain = assembly.bodies, assembly.obstacles, assembly.chain
     joints = chain.joints
@@ -152,7 +194,7 @@ def build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, l
         # relative motion: the smaller of the two bodies' lever arms about each joint bounds it
         levers = np.array([min(reach[inner] + sum(seg[ji:k]), levers_of[outer, k]) for k in deps])
         relative = np.linalg.inv(probe_frames[:, ji]) @ probe_frames[:, jj]
-        geometry = b"".join(bodies[k].tree.centers.tobytes() + bodies[k].tree.radii.tobytes() for k in (i, j))
+        geometry = tree_digest(bodies[i].tree) + tree_digest(bodies[j].tree)  # cached with the trees
         if len(deps) <= 2:
             out.pair_table[p] = tabulate((i, j, True), deps, levers, geometry, relative)
         elif joints[jj].type != "prismatic":  # the outer link's sweep about its joint: two joints left
