@@ -809,7 +809,12 @@ static inline int clear_enough(double clear, double margin, const double *near_m
     return 1;
 }
 
-/* Do the outlying leaves of pair p's outer body (left out of its table's sweep) touch the inner body's tree? */
+/* triangle pairs the outlying leaves of a sweep table's pair test per leaf before FCL decides */
+#define RESIDUAL_BUDGET 256
+
+/* Do the outlying leaves of pair p's outer body (left out of its table's sweep) touch the inner
+ * body's tree? As trees_touch: 0 no; 1 leaves touch (FCL decides); 2 their triangles intersect (a
+ * contact); 3 no, but leaves touched and only their triangles cleared them. */
 static int residual_touches(const Model *m, int p, const double *ta, const double *tb, double margin)
 {
     int count = m->pair_residual_count[p];
@@ -820,10 +825,14 @@ static int residual_touches(const Model *m, int p, const double *ta, const doubl
     int inner_root = m->body_root[in_b ? m->pair_a[p] : m->pair_b[p]];
     const int32_t *node = m->residual_node + m->pair_residual_start[p];
     int64_t found;
-    for (int k = 0; k < count; ++k)
-        if (trees_touch(m, inner_t, inner_root, outer_t, node[k], margin, 0, &found))
-            return 1;
-    return 0;
+    int grazed = 0;
+    for (int k = 0; k < count; ++k) {
+        int hit = trees_touch(m, inner_t, inner_root, outer_t, node[k], margin, RESIDUAL_BUDGET, &found);
+        if (hit == 1 || hit == 2)
+            return hit;
+        grazed |= hit == 3;
+    }
+    return grazed ? 3 : 0;
 }
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
@@ -935,10 +944,14 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             int64_t witness[TABLE_LEVELS];
             double clear = table_clearance(m, m->pair_table[p], q, witness);
             if (clear_enough(clear, margin, g->near_pair, p, near)) {
-                if (clear > m->pair_residual_reach[p] + margin || !residual_touches(m, p, ta, tb, margin))
+                int residual = clear > m->pair_residual_reach[p] + margin ? 0 : residual_touches(m, p, ta, tb, margin);
+                if (residual == 2)
+                    return -1;
+                if (residual)
+                    *near = 1;
+                if (residual != 1)
                     continue;
-                *near = 1; /* the outlying leaves touch: FCL decides the pair */
-                int32_t *row = rows + 3 * count++;
+                int32_t *row = rows + 3 * count++; /* the outlying leaves touch: FCL decides the pair */
                 row[0] = a; row[1] = b; row[2] = 1;
                 continue;
             }
