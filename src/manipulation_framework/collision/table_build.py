@@ -141,7 +141,7 @@ def build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, l
         tuple(layout.obstacle_triangle[:n_robot]),
     )
     hit = _RECENT.get(key)
-    if hit is not None and hit[0][0] == trees and hit[0][1] is assembly.chain:
+    if hit is not None and all(a is b for a, b in zip(hit[0][0], trees)) and hit[0][1] is assembly.chain:
         _RECENT.move_to_end(key)
         kept = hit[1]
         bo_table = np.full((len(assembly.bodies), len(assembly.obstacles)), -1, dtype=np.int32)
