@@ -35,6 +35,9 @@ class ExactQueries:
         self.assembly = assembly
         # made when a body first reaches FCL (most never do in a plan; a mesh object costs ~0.1 ms)
         self._made: list[tuple[list, list] | None] = [None] * len(assembly.bodies)
+        # per body, the frames its objects and its hulls were last placed at: the same frames (the
+        # same array object, kept here so that no other takes its identity) need no new placing
+        self._at: list[list] = [[None, None] for _ in assembly.bodies]
         self._bounds: tuple[np.ndarray, ...] | None = None
 
     def _fcl(self, index: int) -> tuple[list, list]:
@@ -52,8 +55,9 @@ class ExactQueries:
         `frames` (None: where `place_bodies` put them)."""
         body = self.assembly.bodies[index]
         objects = self._fcl(index)[1 if hulls else 0]
-        if frames is None:
+        if frames is None or self._at[index][hulls] is frames:
             return objects
+        self._at[index][hulls] = frames
         frame = frames[body.joint]
         for obj, (_, offset) in zip(objects, body.shapes):
             if obj is not None:
