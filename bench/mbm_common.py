@@ -44,9 +44,6 @@ class BenchRobot:
     chain: KinematicChain
 
 
-Ur5 = BenchRobot
-
-
 def load_robot(name: str = "ur5") -> BenchRobot:
     """A benchmark robot (run `make bench` first: it fetches the problems)."""
     folder = RESOURCES / name

@@ -126,10 +126,12 @@ class Assembly:
     octomap_index: int  # the OctoMap's obstacle, or -1
     check: np.ndarray  # (B, O) bool: the body / obstacle pairs checked
     body_pairs: list[tuple[int, int]]  # the body pairs checked
-    segments: list[float] = field(default_factory=list)  # distances between consecutive joint origins
-    reach: list[float] = field(default_factory=list)  # each body's reach from its joint's origin
-    levers: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (B, dof)
-    pair_levers: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (pairs, dof)
+    # derived in __post_init__: distances between consecutive joint origins, each body's reach
+    # from its joint's origin, lever arms (B, dof) and pair lever arms (pairs, dof)
+    segments: list[float] = field(init=False)
+    reach: list[float] = field(init=False)
+    levers: np.ndarray = field(init=False)
+    pair_levers: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.pair_index = {pair: p for p, pair in enumerate(self.body_pairs)}

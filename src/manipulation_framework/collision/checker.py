@@ -192,20 +192,23 @@ class CollisionChecker:
         index = [b.name for b in self.bodies].index(name)
         return self._exact.body_objects(index, self.joint_frames(np.asarray(q, float)[None])[0])
 
-    def precheck(self, states: np.ndarray) -> Precheck:
-        """The compiled pre-check of states alone; NativeBuildError with FCL alone."""
+    def _compiled(self) -> sphere_kernel.KernelModel:
+        """The kernel model; NativeBuildError with FCL alone."""
         if self._kernel is None:
             raise NativeBuildError(sphere_kernel.status().message)
-        _, suspects, colliding, near = self._kernel.check_states(np.asarray(states, float).reshape(-1, self.chain.dof))
+        return self._kernel
+
+    def precheck(self, states: np.ndarray) -> Precheck:
+        """The compiled pre-check of states alone; NativeBuildError with FCL alone."""
+        states = np.asarray(states, float).reshape(-1, self.chain.dof)
+        _, suspects, colliding, near = self._compiled().check_states(states)
         names = self._assembly.name
         return Precheck([(s, *names((i, j, bool(m)))) for s, i, j, m in suspects.tolist()], colliding, near)
 
     def witnesses(self, a: str, b: str, states: np.ndarray) -> np.ndarray:
         """Per state, whether the kernel finds two intersecting triangles of the pair (a contact witness)."""
-        if self._kernel is None:
-            raise NativeBuildError(sphere_kernel.status().message)
         states = np.asarray(states, float).reshape(-1, self.chain.dof)
-        return self._kernel.witness(states, *self._pair(a, b)) >= 0
+        return self._compiled().witness(states, *self._pair(a, b)) >= 0
 
     def _pair(self, a: str, b: str) -> Pair:
         for pair in self._assembly.pairs:

@@ -148,10 +148,9 @@ def build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, l
         bo_table[:, :n_robot] = kept.bo_table[:, :n_robot]
         return dataclasses.replace(kept, bo_table=bo_table)
     out = _build_tables(assembly, exact, kernel, layout)
-    if not out.bo_table[:, n_robot:].size or (out.bo_table[:, n_robot:] < 0).all():
-        _RECENT[key] = ((trees, assembly.chain), out)  # the trees and chain kept: their ids stay theirs
-        while len(_RECENT) > RECENT_SETS:
-            _RECENT.popitem(last=False)
+    _RECENT[key] = ((trees, assembly.chain), out)  # the trees and chain kept: their ids stay theirs
+    while len(_RECENT) > RECENT_SETS:
+        _RECENT.popitem(last=False)
     return out
 
 
