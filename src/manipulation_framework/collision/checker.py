@@ -143,16 +143,14 @@ class CollisionChecker:
     def _classify(
         self, states: np.ndarray, stop_at_first: bool = False, spacing: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """valid_states, and which states passed near contact: leaves touched (the triangles or FCL
-        cleared the pair), or, with `spacing` (the joint change to the neighbouring samples), a
-        pair table's clearance was under half of what that change can move the pair. (Two
-        neighbours with clearances c1 and c2 keep the pair apart all the way between them when
-        c1 + c2 exceeds that motion: the distance changes at most linearly with it.)"""
+        """valid_states, and which states are near contact: without `spacing`, leaves touched (the
+        triangles or FCL cleared the pair); with `spacing` (the joint change to the neighbouring
+        samples), some pair is not certified farther apart than half of what that change can move
+        it (edges.py: a certified state keeps the pair apart halfway to each neighbour)."""
         states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
         if self._kernel is None:
             return self._exact.classify(states, stop_at_first, spacing)
-        near_body, near_pair = self._assembly.margins(spacing)
-        frames, suspects, colliding, near = self._kernel.check_states(states, None, None, near_body, near_pair)
+        frames, suspects, colliding, near = self._kernel.check_states(states, *self._assembly.margins(spacing))
         valid = ~colliding
         if stop_at_first and colliding.any():
             valid[int(np.argmax(colliding)) :] = False  # what follows the first contact is not examined

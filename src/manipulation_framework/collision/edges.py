@@ -1,13 +1,19 @@
-"""The edge check: is the straight joint-space edge a -> b free? One object per plan, the only
-thing the OMPL motion validator, the compiled planner and the shortcutter call.
+"""The edge check: is the straight joint-space edge a -> b free in the continuum, not only at its
+samples? One object per plan, the only thing the OMPL motion validator, the compiled planner, the
+shortcutter and Cartesian lines call.
 
-An edge is sampled at most `resolution` apart in every joint (`sample_steps`). Around samples that
-pass close to something (leaves touched, or a pair table's clearance under half of what the move
-to the next sample can close) it is sampled again at half, then a quarter of that spacing
-(`refine` halvings): thin contacts hide next to near samples. Edges of at least SPLIT_EDGES_FROM
-steps check the end and every eighth sample first: most blocked edges fail there, at a fraction
-of the cost of the batch. With the kernel these rounds run in C (sphere_kernel.c, mf_edge); with
-FCL alone (no kernel library) `sampled_rounds` runs the same rounds over the checker's states.
+An edge is sampled at most `resolution` apart in every joint (`sample_steps`). A sample is
+certified when every checked pair is farther apart than its margin: half of what the joint step
+to the next sample can move the pair (the lever arms). No point of the pair then comes closer
+before halfway to each neighbour, since a distance changes at most as fast as the motion: an
+edge whose samples are all certified is free all along. A sample that is free but not certified
+is replaced by two probes a quarter of its spacing to each side, certified at half its margin,
+and so on for `refine` rounds; a sample not certified in the last round fails the edge (it passes
+within a sixteenth of the first margin of contact, by default). Edges of at least
+SPLIT_EDGES_FROM steps check the end and every eighth sample first: most blocked edges fail
+there, at a fraction of the cost of the batch. With the kernel these rounds run in C
+(sphere_kernel.c, mf_edge); with FCL alone (no kernel library) `sampled_rounds` runs the same
+rounds over the checker's states, with FCL's distances.
 """
 
 from __future__ import annotations
@@ -20,12 +26,12 @@ import numpy as np
 from ..model.native import NativeBuildError
 from .sphere_kernel import CompiledEdges
 
-#: halvings of the edge resolution around samples that pass near contact
+#: halvings of a sample's spacing and margin before a sample not certified fails its edge
 REFINE_NEAR_CONTACT = 4
 #: edges of at least this many steps check the end and every eighth sample first
 SPLIT_EDGES_FROM = 24
 
-#: states (S, dof) and the joint spacing of their neighbours -> (collision-free mask, near contact mask)
+#: states (S, dof) and the joint spacing of their neighbours -> (collision-free mask, not certified mask)
 Classify = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
@@ -36,7 +42,8 @@ def sample_steps(longest: float, resolution: float) -> int:
 
 def sampled_rounds(classify: Classify, a: np.ndarray, b: np.ndarray, resolution: float, refine: int) -> bool:
     """mf_edge's rounds in Python: the samples (end and every eighth first on long edges), then
-    `refine` halvings around the near ones; False at the first colliding state."""
+    `refine` rounds of probes around those not certified; False at the first colliding state, or
+    when a state of the last round is not certified."""
     steps = sample_steps(float(np.max(np.abs(b - a))), resolution)
     t = np.arange(steps + 1) / steps
     if steps < SPLIT_EDGES_FROM:
@@ -56,14 +63,14 @@ def sampled_rounds(classify: Classify, a: np.ndarray, b: np.ndarray, resolution:
     for level in range(1, refine + 1):
         if not len(near_t):
             break
-        half = 1.0 / (steps * 2**level)
-        probe = np.unique(np.concatenate([near_t - half, near_t + half]))
+        quarter = 1.0 / (steps * 2 ** (level + 1))  # of the previous round's spacing
+        probe = np.unique(np.concatenate([near_t - quarter, near_t + quarter]))
         probe = probe[(probe > 0.0) & (probe < 1.0)]
         valid, near = classify(a + probe[:, None] * (b - a), spacing / 2**level)
         if not np.all(valid):
             return False
         near_t = probe[near]
-    return True
+    return not len(near_t)
 
 
 class EdgeCheck:

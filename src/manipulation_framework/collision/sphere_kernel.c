@@ -18,7 +18,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 2
+#define MF_ABI_VERSION 3
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -321,12 +321,14 @@ static int triangle_cylinder(const double v[3][3], double r, double h)
     return d2 > outer * outer ? 0 : -1;
 }
 
-/* Do the triangles of leaf n (placed by t) touch primitive part p (box, sphere or cylinder)? 1: yes
- * (a contact), 0: no, -1: a triangle is undecided (a cylinder's). */
-static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
+/* Do the triangles of leaf n (placed by t) come within `margin` of primitive part p (box, sphere or
+ * cylinder)? 1: yes (a contact when margin is 0), 0: no, -1: a triangle is undecided (a cylinder's).
+ * With a margin the part is grown by it along each axis, which holds every point within the margin. */
+static int leaf_triangles_touch(const Model *m, const double *t, int n, int p, double margin)
 {
     const double *pose = m->part_pose + 12 * p;
-    const double *size = m->part_size + 3 * p;
+    const double *given = m->part_size + 3 * p;
+    const double size[3] = {given[0] + margin, given[1] + margin, given[2] + margin};
     const double *tri = m->tri + 9L * m->node_tri_start[n];
     for (int k = 0; k < m->node_tri_count[n]; ++k, tri += 9) {
         double v[3][3];
@@ -355,13 +357,14 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p)
 }
 
 /* Does leaf n (placed by t; w its centre in the planning frame, r its radius grown by the margin)
- * touch an occupied cell of grid part p, each cell taken as its box? 0: no; 1: its sphere touches
- * one and it has no triangles to tell, or triangles=0 (FCL decides); 2: a triangle touches one
+ * come within `margin` of an occupied cell of grid part p, each cell taken as its box (grown by the
+ * margin)? 0: no; 1: its sphere touches one and it has no triangles to tell (FCL decides); 2: a
+ * triangle touches one
  * (FCL decides: a cell holds its voxel but may be larger); 3: only its sphere touches (grazed).
  * The distance grid's bound is loose by up to its slack; this makes the near misses certain. A
  * sphere wider than the grid's margin is left to FCL: a grid cropped to the robot's workspace holds
  * every voxel such a leaf can reach only up to that width. */
-static int leaf_touches_cells(const Model *m, const double *t, int n, int p, const double *w, double r, int triangles)
+static int leaf_touches_cells(const Model *m, const double *t, int n, int p, const double *w, double r, double margin)
 {
     enum { MAX_CELLS = 512 }; /* a leaf is millimetres to centimetres wide: more is left to FCL */
     const int g = m->part_root[p];
@@ -384,7 +387,7 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
     }
     if (cells > MAX_CELLS)
         return 1;
-    const int check_triangles = triangles && m->node_tri_count[n] > 0;
+    const int check_triangles = m->node_tri_count[n] > 0;
     int grazed = 0;
     for (long i = lo[0]; i <= hi[0]; ++i)
         for (long j = lo[1]; j <= hi[1]; ++j)
@@ -402,7 +405,7 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
                     continue;
                 if (!check_triangles)
                     return 1;
-                const double size[3] = {half, half, half};
+                const double size[3] = {half + margin, half + margin, half + margin};
                 const double *tri = m->tri + 9L * m->node_tri_start[n];
                 for (int q = 0; q < m->node_tri_count[n]; ++q, tri += 9) {
                     double v[3][3];
@@ -421,15 +424,15 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
     return grazed ? 3 : 0;
 }
 
-/* Does the tree (placed by t) touch part p, by the node test `touches`? 0: no; 1: a leaf
- * touches (FCL decides); 2: a mesh leaf's triangle touches the primitive (a contact); 3: no,
- * but a leaf touched and only its triangles cleared the part (the body grazes it). */
+/* Does the tree (placed by t) come within `margin` of part p, by the node test `touches`? 0: no; 1:
+ * a leaf does (FCL decides); 2: a mesh leaf's triangle does (a contact when margin is 0); 3: no, but
+ * a leaf did and only its triangles cleared the part by the margin (the body grazes it). */
 static inline __attribute__((always_inline)) int tree_touches(const Model *m, const double *t, int root,
                                                               double margin, int p, NodeTest touches)
 {
     int stack[STACK];
     int top = 0, grazed = 0;
-    int exact = margin == 0.0 && m->part_kind[p] != MF_PART_TREE && m->part_kind[p] != MF_PART_GRID; /* primitives */
+    int exact = m->part_kind[p] != MF_PART_TREE && m->part_kind[p] != MF_PART_GRID; /* primitives */
     stack[top++] = root;
     while (top) {
         int n = stack[--top];
@@ -439,7 +442,7 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
             continue;
         if (m->node_l[n] < 0) {
             if (m->part_kind[p] == MF_PART_GRID) { /* the grid's bound was loose: the occupied cells decide */
-                int hit = leaf_touches_cells(m, t, n, p, w, m->node_r[n] + margin, margin == 0.0);
+                int hit = leaf_touches_cells(m, t, n, p, w, m->node_r[n] + margin, margin);
                 if (hit == 1 || hit == 2)
                     return 1;
                 grazed |= hit == 3;
@@ -447,7 +450,7 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
             }
             if (!exact || m->node_tri_count[n] == 0)
                 return 1;
-            int hit = leaf_triangles_touch(m, t, n, p);
+            int hit = leaf_triangles_touch(m, t, n, p, margin);
             if (hit)
                 return hit > 0 ? 2 : 1;
             grazed = 1;
@@ -540,6 +543,23 @@ static int tri_tri(const double a[3][3], const double b[3][3])
     return -1;
 }
 
+/* Are triangles a and b more than `margin` apart? Disjoint triangles are closest at a vertex of one
+ * against the other or at two edges; too close to tell is not apart. */
+static int triangles_apart(const double a[3][3], const double b[3][3], double margin)
+{
+    if (tri_tri(a, b) != 0)
+        return 0;
+    const double m2 = margin * margin;
+    for (int i = 0; i < 3; ++i)
+        if (triangle_point2(b, a[i]) <= m2 || triangle_point2(a, b[i]) <= m2)
+            return 0;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (segments2(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3]) <= m2)
+                return 0;
+    return 1;
+}
+
 /* The triangles of leaf a (placed into b's frame by rel) against those of leaf b:
  * 2 a pair intersects, 1 undecided (budget spent or too close to tell), 0 none intersects.
  * Each triangle placed and each triangle pair tested costs one unit of the budget. */
@@ -584,10 +604,46 @@ static int leaves_triangles(const Model *m, const double *rel, int a, int b, int
     return 0;
 }
 
-/* Does tree ra (placed by ta) touch tree rb (placed by tb)? 0: no; 1: leaves touch (FCL
- * decides); 2: two mesh leaves' triangles intersect (a contact, stored in *witness); 3: no, but
- * leaves touched and only their triangles cleared them. Without a margin, touching mesh leaves
- * are decided by their triangles while `budget` lasts. */
+/* Are the triangles of leaf a (placed into b's frame by rel) and of leaf b all more than `margin`
+ * apart? 1 yes, 0 no or the budget is spent (as leaves_triangles counts it). */
+static int leaves_apart(const Model *m, const double *rel, int a, int b, double margin, int *budget)
+{
+    int na = m->node_tri_count[a], nb = m->node_tri_count[b];
+    if ((*budget -= na) < 0)
+        return 0;
+    const double *cb = m->node_c + 3 * b, rb = m->node_r[b];
+    const double *ta = m->tri + 9L * m->node_tri_start[a];
+    const double *tb0 = m->tri + 9L * m->node_tri_start[b];
+    for (int i = 0; i < na; ++i, ta += 9) {
+        double va[3][3], lo[3], hi[3];
+        for (int v = 0; v < 3; ++v)
+            place(rel, ta + 3 * v, va[v]);
+        for (int k = 0; k < 3; ++k) {
+            lo[k] = min2(va[0][k], min2(va[1][k], va[2][k])) - margin;
+            hi[k] = max2(va[0][k], max2(va[1][k], va[2][k])) + margin;
+            if (lo[k] > cb[k] + rb || hi[k] < cb[k] - rb)
+                goto next; /* farther than the margin from leaf b's sphere */
+        }
+        const double *tb = tb0;
+        for (int j = 0; j < nb; ++j, tb += 9) {
+            const double(*vb)[3] = (const double(*)[3])tb;
+            int apart = 0;
+            for (int k = 0; k < 3 && !apart; ++k)
+                apart = min2(vb[0][k], min2(vb[1][k], vb[2][k])) > hi[k] || max2(vb[0][k], max2(vb[1][k], vb[2][k])) < lo[k];
+            if (apart)
+                continue;
+            if (--*budget < 0 || !triangles_apart((const double(*)[3])va, vb, margin))
+                return 0;
+        }
+    next:;
+    }
+    return 1;
+}
+
+/* Does tree ra (placed by ta) come within `margin` of tree rb (placed by tb)? 0: no; 1: leaves do
+ * (FCL decides); 2: two mesh leaves' triangles intersect (a contact, stored in *witness; without a
+ * margin only); 3: no, but leaves did and only their triangles cleared them by the margin. Mesh
+ * leaves are decided by their triangles while `budget` lasts. */
 static int trees_touch(const Model *m, const double *ta, int ra, const double *tb, int rb, double margin, int budget,
                        int64_t *witness)
 {
@@ -607,8 +663,14 @@ static int trees_touch(const Model *m, const double *ta, int ra, const double *t
             continue;
         int leaf_a = m->node_l[a] < 0, leaf_b = m->node_l[b] < 0;
         if (leaf_a && leaf_b) {
-            if (margin != 0.0 || !m->node_tri_count[a] || !m->node_tri_count[b])
+            if (!m->node_tri_count[a] || !m->node_tri_count[b])
                 return 1;
+            if (margin > 0.0) {
+                if (!leaves_apart(m, rel, a, b, margin, &budget))
+                    return 1;
+                grazed = 1;
+                continue;
+            }
             int hit = leaves_triangles(m, rel, a, b, &budget, witness);
             if (hit)
                 return hit;
@@ -790,35 +852,35 @@ static int some_witness_holds(const Model *m, const double *ta, const double *tb
     return 0;
 }
 
-/* Margins of a check; any may be NULL (zero, or no near test). */
+/* Margins of a check (either may be NULL: zero): a state is certified when every checked pair is
+ * farther apart than its margin, and near contact when it is not. */
 typedef struct {
-    const double *body;      /* B: each body must clear the obstacles by this */
-    const double *pair;      /* n_pairs: each body pair must clear each other by this */
-    const double *near_body; /* B: a table clearance below margin + this makes the state near */
-    const double *near_pair; /* n_pairs */
+    const double *body; /* B: each body against the obstacles */
+    const double *pair; /* n_pairs: each body pair */
 } Margins;
 
-/* Is the clearance `clear` of a pair with table k enough, given its margin? Marks *near when it
- * is within near_margin of that (the move to the next state could close the gap). */
-static inline int clear_enough(double clear, double margin, const double *near_margin, int i, uint8_t *near)
+/* The answer of one pair's tests (pair_answer). */
+enum { PAIR_CERTIFIED, PAIR_FREE, PAIR_SUSPECT, PAIR_CONTACT };
+
+/* What a pair is, from its test at its margin (`at_margin`) and, when that does not certify it, at
+ * zero (`at_zero`; the same test when the margin is zero), both answering as trees_touch does. */
+static inline int pair_answer(int at_margin, int at_zero, double margin)
 {
-    if (clear <= margin)
-        return 0;
-    if (near_margin && clear - margin < near_margin[i])
-        *near = 1;
-    return 1;
+    if (at_margin == 0 || (at_margin == 3 && margin > 0.0))
+        return PAIR_CERTIFIED;
+    return at_zero == 0 || at_zero == 3 ? PAIR_FREE : at_zero == 2 ? PAIR_CONTACT : PAIR_SUSPECT;
 }
 
 /* triangle pairs the outlying leaves of a sweep table's pair test per leaf before FCL decides */
 #define RESIDUAL_BUDGET 256
 
-/* Do the outlying leaves of pair p's outer body (left out of its table's sweep) touch the inner
- * body's tree? As trees_touch: 0 no; 1 leaves touch (FCL decides); 2 their triangles intersect (a
- * contact); 3 no, but leaves touched and only their triangles cleared them. */
-static int residual_touches(const Model *m, int p, const double *ta, const double *tb, double margin)
+/* Do the outlying leaves of pair p's outer body (left out of its table's sweep) come within
+ * `margin` of the inner body's tree? Answers as trees_touch; 0 without a look when the table's
+ * clearance `clear` keeps them farther than the margin. */
+static int residual_touches(const Model *m, int p, const double *ta, const double *tb, double clear, double margin)
 {
     int count = m->pair_residual_count[p];
-    if (!count)
+    if (!count || clear > m->pair_residual_reach[p] + margin)
         return 0;
     int in_b = m->pair_residual_in_b[p];
     const double *inner_t = in_b ? ta : tb, *outer_t = in_b ? tb : ta;
@@ -835,15 +897,24 @@ static int residual_touches(const Model *m, int p, const double *ta, const doubl
     return grazed ? 3 : 0;
 }
 
+/* Body b's tree (placed by t) against obstacle part p, within `margin` (as trees_touch answers). */
+static int body_part_touches(const Model *m, int b, const double *t, int p, double margin)
+{
+    int64_t found; /* contact witnesses found on the way are not needed here */
+    int root = m->body_root[b], kind = m->part_kind[p];
+    return kind == MF_PART_TREE   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget, &found)
+           : kind == MF_PART_GRID ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
+                                  : tree_touches(m, t, root, margin, p, sphere_touches_part);
+}
+
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
  * returns the row count (at most n_bodies * n_obstacles + n_pairs), or -1 for a certain contact.
- * *near is set when a pair passed close: a leaf touched (its triangles or FCL cleared it) or a
- * table's clearance was within the near margin. */
+ * *near is set when the state is not certified at g's margins: some pair may be closer (a suspect
+ * that FCL decides is near too). */
 static int check_state(const Model *m, const double *q, const Margins *g, double *f, int32_t *rows, uint8_t *near)
 {
     int count = 0;
-    int64_t found; /* contact witnesses found on the way are not needed here */
-    uint8_t touched[m->n_obstacles > 0 ? m->n_obstacles : 1]; /* each pair is reported once */
+    uint8_t touched[m->n_obstacles > 0 ? m->n_obstacles : 1]; /* each pair is decided once */
     double capsule[m->n_bodies > 0 ? 6 * m->n_bodies : 1];         /* segment ends in the planning frame */
     *near = 0;
     forward(m, q, f);
@@ -852,19 +923,18 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         place(t, c, capsule + 6 * b);
         place(t, c + 3, capsule + 6 * b + 3);
     }
-    /* group spheres, and which parts / bodies they are apart from (decided on first need; without
-     * margins only: with margins each body keeps its own tests) */
-    int groups = g->body || g->pair ? 0 : m->n_groups;
+    /* group spheres, and their gaps to parts / bodies (NAN: not yet measured) */
+    int groups = m->n_groups;
     double sphere[groups > 0 ? 4 * groups : 1];
-    int8_t part_apart[groups > 0 ? groups * m->n_parts : 1], body_apart[groups > 0 ? groups * m->n_bodies : 1];
+    double part_gap[groups > 0 ? groups * m->n_parts : 1], body_gap[groups > 0 ? groups * m->n_bodies : 1];
     for (int k = 0; k < groups; ++k) {
         place(f + 12 * m->group_joint[k], m->group_sphere + 4 * k, sphere + 4 * k);
         sphere[4 * k + 3] = m->group_sphere[4 * k + 3];
     }
-    if (groups) {
-        memset(part_apart, -1, sizeof part_apart);
-        memset(body_apart, -1, sizeof body_apart);
-    }
+    for (int k = 0; k < groups * m->n_parts; ++k)
+        part_gap[k] = NAN;
+    for (int k = 0; k < groups * m->n_bodies; ++k)
+        body_gap[k] = NAN;
     for (int b = 0; b < m->n_bodies; ++b) {
         const double *t = f + 12 * m->body_joint[b];
         const uint8_t *check = m->check + (long)b * m->n_obstacles;
@@ -881,12 +951,10 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 continue;
             const double *bound = m->part_bound + 4 * p;
             if (group >= 0) {
-                int8_t *apart = part_apart + group * m->n_parts + p;
-                if (*apart < 0) {
-                    double r = sphere[4 * group + 3] + bound[3];
-                    *apart = dist2(sphere + 4 * group, bound) >= r * r;
-                }
-                if (*apart)
+                double *gap = part_gap + group * m->n_parts + p;
+                if (isnan(*gap))
+                    *gap = sqrt(dist2(sphere + 4 * group, bound)) - sphere[4 * group + 3] - bound[3];
+                if (*gap > margin)
                     continue;
             }
             double r = reach + bound[3];
@@ -896,27 +964,31 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             if (point_segment2(bound, capsule + 6 * b, capsule + 6 * b + 3) >= r * r)
                 continue;
             int table = m->bo_table[(long)b * m->n_obstacles + o];
-            if (table >= 0) {
+            double clear = -INFINITY;
+            if (table >= 0) { /* a table is of the whole obstacle: it decides every part */
                 int64_t witness[TABLE_LEVELS];
-                if (clear_enough(table_clearance(m, table, q, witness), margin, g->near_body, b, near)) {
-                    touched[o] = 1; /* free: no other part of it needs a look */
+                clear = table_clearance(m, table, q, witness);
+                if (clear > margin) {
+                    touched[o] = 1;
                     continue;
                 }
-                if (some_witness_holds(m, t, IDENTITY, witness))
+                if (clear <= 0.0 && some_witness_holds(m, t, IDENTITY, witness))
                     return -1;
             }
-            int kind = m->part_kind[p];
-            int hit = kind == MF_PART_TREE ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget,
-                                                &found)
-                      : kind == MF_PART_GRID ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
-                                  : tree_touches(m, t, root, margin, p, sphere_touches_part);
-            if (!hit)
+            int at_margin = body_part_touches(m, b, t, p, margin);
+            int at_zero = margin > 0.0 && pair_answer(at_margin, 0, margin) != PAIR_CERTIFIED
+                              ? (clear > 0.0 ? 0 : body_part_touches(m, b, t, p, 0.0))
+                              : at_margin;
+            int answer = pair_answer(at_margin, clear > 0.0 ? 0 : at_zero, margin);
+            if (answer == PAIR_CERTIFIED)
                 continue;
-            if (hit == 2)
-                return -1; /* a certain contact: the state is in collision */
+            if (answer == PAIR_CONTACT)
+                return -1;
             *near = 1;
-            if (hit == 3)
-                continue; /* grazed: cleared by the triangles */
+            if (answer == PAIR_FREE) {
+                touched[o] = clear > 0.0;
+                continue;
+            }
             touched[o] = 1;
             int32_t *row = rows + 3 * count++;
             row[0] = b; row[1] = o; row[2] = 0;
@@ -929,42 +1001,44 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         double margin = g->pair ? g->pair[p] : 0.0;
         int group = groups ? m->body_group[b] : -1;
         if (group >= 0 && group != m->body_group[a]) {
-            int8_t *apart = body_apart + group * m->n_bodies + a;
-            if (*apart < 0) {
-                double r = sphere[4 * group + 3] + m->body_capsule[7 * a + 6];
-                *apart = point_segment2(sphere + 4 * group, capsule + 6 * a, capsule + 6 * a + 3) >= r * r;
-            }
-            if (*apart)
+            double *gap = body_gap + group * m->n_bodies + a;
+            if (isnan(*gap))
+                *gap = sqrt(point_segment2(sphere + 4 * group, capsule + 6 * a, capsule + 6 * a + 3)) -
+                       sphere[4 * group + 3] - m->body_capsule[7 * a + 6];
+            if (*gap > margin)
                 continue;
         }
         if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
                            margin))
             continue;
+        int64_t found;
+        int answer;
+        double clear = -INFINITY;
         if (m->pair_table[p] >= 0) {
             int64_t witness[TABLE_LEVELS];
-            double clear = table_clearance(m, m->pair_table[p], q, witness);
-            if (clear_enough(clear, margin, g->near_pair, p, near)) {
-                int residual = clear > m->pair_residual_reach[p] + margin ? 0 : residual_touches(m, p, ta, tb, margin);
-                if (residual == 2)
-                    return -1;
-                if (residual)
-                    *near = 1;
-                if (residual != 1)
-                    continue;
-                int32_t *row = rows + 3 * count++; /* the outlying leaves touch: FCL decides the pair */
-                row[0] = a; row[1] = b; row[2] = 1;
-                continue;
-            }
-            if (some_witness_holds(m, ta, tb, witness))
+            clear = table_clearance(m, m->pair_table[p], q, witness);
+            if (clear <= 0.0 && some_witness_holds(m, ta, tb, witness))
                 return -1;
         }
-        int hit = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
-        if (!hit)
+        if (clear > margin) { /* the table certifies the sweep: its outlying leaves are left */
+            int at_margin = residual_touches(m, p, ta, tb, clear, margin);
+            answer = pair_answer(at_margin, margin > 0.0 ? residual_touches(m, p, ta, tb, clear, 0.0) : at_margin,
+                                 margin);
+        } else {
+            int at_margin = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
+            int at_zero = at_margin; /* with no margin, the same test (and then the table did not clear it) */
+            if (margin > 0.0 && pair_answer(at_margin, 0, margin) != PAIR_CERTIFIED)
+                at_zero = clear > 0.0 ? residual_touches(m, p, ta, tb, clear, 0.0)
+                                      : trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], 0.0, m->tri_budget,
+                                                    &found);
+            answer = pair_answer(at_margin, at_zero, margin);
+        }
+        if (answer == PAIR_CERTIFIED)
             continue;
-        if (hit == 2)
+        if (answer == PAIR_CONTACT)
             return -1;
         *near = 1;
-        if (hit == 3)
+        if (answer == PAIR_FREE)
             continue;
         int32_t *row = rows + 3 * count++;
         row[0] = a; row[1] = b; row[2] = 1;
@@ -1035,16 +1109,19 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
     return blocked;
 }
 
-/* The edge check of motion_valid: samples at t = i / steps (the end and every eighth first
- * when split, then the rest), then `refine` rounds of probes at +-1/2^k of the spacing around
- * the samples of the previous round that passed near something (near margins halve with the
- * spacing). It pauses after a round whose states have suspect rows, so that FCL can decide
- * them before more states are checked; `resume` (4 ints: round, states so far, first state of
- * the round, 0) carries the position between calls and starts zeroed. Returns -1 when a state
- * is in collision for certain, -2 when `capacity` states are not enough, else the number of
- * states checked so far; resume[3] is 1 when it paused and 0 when the edge is done. t[],
- * frames, suspect rows and counts are kept per state, as mf_check writes them. A round's
- * states are checked by several threads when `parallel` is set. */
+/* The certified edge check: samples at t = i / steps (the end and every eighth first when split,
+ * then the rest), each certified when every pair is farther apart than half of what the move to a
+ * neighbour can close (the lever arms: then no point between them comes closer, since a distance
+ * changes at most as fast as the motion). A sample not certified is replaced by two probes at
+ * +-1/4 of its spacing, certified at half its margin, and so on for `refine` rounds; a sample not
+ * certified in the last round fails the edge. It pauses after a round whose states have suspect
+ * rows, so that FCL can decide them before more states are checked; `resume` (4 ints: round,
+ * states so far, first state of the round, 0) carries the position between calls and starts
+ * zeroed. Returns -1 when a state is in collision for certain, -3 when a state of the last round
+ * is not certified, -2 when `capacity` states are not enough, else the number of states checked
+ * so far; resume[3] is 1 when it paused and 0 when the edge is done. t[], frames, suspect rows and
+ * counts are kept per state, as mf_check writes them. A round's states are checked by several
+ * threads when `parallel` is set. */
 static int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, double *t,
                    double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state, int capacity,
                    int32_t *resume, int parallel)
@@ -1053,8 +1130,8 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
         return -2;
     int round = resume[0], n = resume[1], first = resume[2];
     int nb = m->n_bodies, np_ = m->n_pairs, rounds_main = split ? 2 : 1;
-    /* near margins: half of what the step to the next sample can move a body or a pair */
-    double step[64], near_margin[nb + np_ > 0 ? nb + np_ : 1];
+    /* the samples' margins: half of what the step to the next sample can move a body or a pair */
+    double step[64], margin[nb + np_ > 0 ? nb + np_ : 1];
     for (int k = 0; k < m->dof; ++k)
         step[k] = fabs(b[k] - a[k]) / steps;
     for (int i = 0; i < nb + np_; ++i) {
@@ -1062,7 +1139,7 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
         double sum = 0.0;
         for (int k = 0; k < m->dof; ++k)
             sum += lever[k] * step[k];
-        near_margin[i] = 0.5 * sum;
+        margin[i] = 0.5 * sum;
     }
     resume[3] = 0;
     if (round == 0) { /* lay out the main samples: the end and every eighth back from it, then the rest */
@@ -1076,19 +1153,19 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
         n = first = 0;
     }
     double scaled[nb + np_ > 0 ? nb + np_ : 1];
-    Margins g = {NULL, NULL, nb ? scaled : NULL, np_ ? scaled + nb : NULL};
+    Margins g = {nb ? scaled : NULL, np_ ? scaled + nb : NULL};
     for (; round < rounds_main + refine; ++round) {
         int level = round - rounds_main + 1; /* refinement level, < 1 for the main rounds */
         double factor = level > 0 ? 1.0 / (double)(1 << level) : 1.0;
         for (int k = 0; k < nb + np_; ++k)
-            scaled[k] = near_margin[k] * factor;
+            scaled[k] = margin[k] * factor;
         int begin = n, end;
         if (level <= 0) {
             end = split && round == 0 ? steps / 8 + 1 : steps + 1; /* the first round holds every eighth */
         } else {
-            /* probes around the near states of the previous round (or of both main rounds) */
+            /* probes around the states of the previous round (or of both main rounds) not certified */
             int from = level == 1 ? 0 : first;
-            double half = 1.0 / ((double)steps * (double)(1 << level));
+            double half = 1.0 / ((double)steps * (double)(2 << level));
             end = n;
             for (int i = from; i < n; ++i) {
                 if (!near[i])
@@ -1103,7 +1180,7 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
                 }
             }
             if (end == n)
-                break; /* nothing near: no more rounds */
+                break; /* every state certified: no more rounds */
             qsort(t + n, end - n, sizeof(double), compare_doubles);
             int unique = n;
             for (int i = n; i < end; ++i)
@@ -1124,6 +1201,9 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
         }
     }
     resume[0] = rounds_main + refine, resume[1] = n, resume[2] = first;
+    for (int i = refine ? first : 0; i < n; ++i)
+        if (near[i])
+            return -3; /* not certified at the last round's margins */
     return n;
 }
 
@@ -1143,7 +1223,7 @@ typedef struct {
     double *t, *frames;
     int32_t *out, *counts, *rows;
     uint8_t *near;
-    int64_t edges, states, contact_calls; /* what it did, for the caller's statistics */
+    int64_t edges, states, contact_calls, uncertified; /* what it did, for the caller's statistics */
 } EdgeCheck;
 
 static int edge_check_grow(EdgeCheck *c, int capacity)
@@ -1217,8 +1297,8 @@ static int edge_check_rows(EdgeCheck *c, int from, int to)
     return n;
 }
 
-/* Is the straight joint-space edge a -> b free (motion_valid's sampled check)? 1 free, 0 not,
- * -1 on an error (no memory, or the contact callback failed). */
+/* Is the straight joint-space edge a -> b certified free (mf_edge)? 1 free, 0 not (a contact, or
+ * not certified), -1 on an error (no memory, or the contact callback failed). */
 int mf_motion_free(void *context, const double *a, const double *b)
 {
     EdgeCheck *c = context;
@@ -1262,7 +1342,8 @@ int mf_motion_free(void *context, const double *a, const double *b)
             continue;
         }
         c->states += n > 0 ? n : 0;
-        return n == -1 ? 0 : 1;
+        c->uncertified += n == -3;
+        return n >= 0;
     }
 }
 

@@ -25,7 +25,7 @@ from .pair_tables import SUB as TABLE_SUB
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 
 class PartKind(IntEnum):
@@ -131,11 +131,12 @@ class _EdgeCheckHead(ctypes.Structure):
         ("edges", ctypes.c_int64),
         ("states", ctypes.c_int64),
         ("contact_calls", ctypes.c_int64),
+        ("uncertified", ctypes.c_int64),
     ]
 
 
 class _Margins(ctypes.Structure):
-    _fields_ = [("body", _P), ("pair", _P), ("near_body", _P), ("near_pair", _P)]
+    _fields_ = [("body", _P), ("pair", _P)]
 
 
 #: the ctypes mirrors of sphere_kernel.c's structs, in the order of its mf_struct_sizes()
@@ -326,17 +327,15 @@ class KernelModel:
         states: np.ndarray,
         body_margin: np.ndarray | None = None,
         pair_margin: np.ndarray | None = None,
-        near_body: np.ndarray | None = None,
-        near_pair: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint frames (S, dof, 3, 4), suspect rows (state, body, other, is_body), the states in
         collision for certain (a mesh triangle in a box or sphere, a table's contact witness),
-        which have no rows, and the states that passed near something: a leaf touched, or a
-        pair table's clearance was under margin + near margin (per body vs obstacles, per pair)."""
+        which have no rows, and the states near contact: not certified farther apart than the
+        margins (per body vs obstacles, per body pair; without margins, a leaf touched)."""
         states = np.ascontiguousarray(states, dtype=np.float64)
         n, dof = states.shape
         frames = np.empty((n, dof, 3, 4))
-        given = (body_margin, pair_margin, near_body, near_pair)
+        given = (body_margin, pair_margin)
         keep = [None if m is None else np.ascontiguousarray(m, dtype=np.float64) for m in given]
         margins = _Margins(*[None if m is None else m.ctypes.data for m in keep])
         model = self.struct()
@@ -416,11 +415,13 @@ class CompiledEdges:
         return bool(free)
 
     def stats(self) -> dict[str, int]:
-        """Edges and states checked so far, and how often suspects went to FCL."""
+        """Edges and states checked so far, how often suspects went to FCL, and how many edges
+        failed only for want of a certificate."""
         if not self.pointer:
             raise ValueError("the edge check is closed")
         head = _EdgeCheckHead.from_address(self.pointer)
-        return {"edges": head.edges, "states": head.states, "contact_calls": head.contact_calls}
+        names = ("edges", "states", "contact_calls", "uncertified")
+        return {name: getattr(head, name) for name in names}
 
     def close(self) -> None:
         """Frees the C context (idempotent)."""
