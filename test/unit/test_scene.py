@@ -525,6 +525,121 @@ def test_the_edge_check_agrees_with_the_reference_at_its_samples(ur5_mbm):
     edge_check.close()  # idempotent
 
 
+def boundary_points(check, chain, rng, n: int, objects: set[str]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Points just inside the boundary of a contact with one of `objects` (by bisection between a
+    free and a colliding random state), with the line's direction into it."""
+    q = chain.random_configurations(16 * n, rng)
+    ok = check.valid_states(q)
+    hits = [y for y in q[~ok] if {c.b for c in check.contacts(y)} & objects]
+    points = []
+    for x, y in zip(q[ok], hits):
+        lo, hi = 0.0, 1.0
+        for _ in range(24):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if check.is_valid(x + mid * (y - x)) else (lo, mid)
+        p = x + hi * (y - x)
+        if {c.b for c in check.contacts(p)} & objects:  # the line may meet a link first
+            points.append((p, (y - x) / np.abs(y - x).max()))
+    return points[:n]
+
+
+def grazing_edges(check, points, rng, spacing: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Free-ended edges of 2k + 1 intervals of `spacing`, roughly along the contact boundary, whose
+    middle passes a boundary point shifted just outside or just inside."""
+    edges = []
+    for p, inward in points:
+        for shift in np.tile([-1e-3, -1e-4, 3e-4, 1e-3], 4):  # rad along the line into the contact
+            d = rng.normal(size=len(p))
+            d -= (d @ inward) / (inward @ inward) * inward  # along the boundary, roughly
+            d *= spacing / np.abs(d).max()
+            c, half = p + shift * inward, rng.integers(1, 6) + 0.5
+            if check.is_valid(c - half * d) and check.is_valid(c + half * d):
+                edges.append((c - half * d, c + half * d))
+    return edges
+
+
+def sliver_edges(check, points, rng, spacing: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Free-ended edges of 2k + 1 intervals of `spacing` whose middle interval crosses a sliver of
+    contact narrower than the interval, with the samples just outside it: the contacts that
+    sampling alone misses. A point a little inside the contact is crossed in random directions;
+    directions whose contact is wider than an interval are left out."""
+
+    def free_along(p, d, s1):  # where p + s d turns free in (0, s1], by bisection (s1 free)
+        s0 = 0.0
+        for _ in range(20):
+            mid = 0.5 * (s0 + s1)
+            s0, s1 = (s0, mid) if check.is_valid(p + mid * d) else (mid, s1)
+        return s1
+
+    edges = []
+    for boundary, inward in points:
+        for depth in np.tile([2e-4, 1e-3], 12):  # rad into the contact along the line
+            p = boundary + depth * inward
+            d = rng.normal(size=len(p))
+            d /= np.abs(d).max()  # a unit of s moves the largest joint by 1 rad
+            if check.is_valid(p) or not (check.is_valid(p + spacing * d) and check.is_valid(p - spacing * d)):
+                continue  # p is not inside, or the contact is wider than an interval
+            s0, s1 = -free_along(p, -d, spacing), free_along(p, d, spacing)
+            gap = spacing - (s1 - s0)
+            u, k = rng.uniform(0.1, 0.9), rng.integers(0, 4)
+            a, b = p + (s0 - u * gap - k * spacing) * d, p + (s1 + (1 - u) * gap + k * spacing) * d
+            if check.is_valid(a) and check.is_valid(b):
+                edges.append((a, b))
+    return edges
+
+
+@pytest.mark.parametrize("name", ["table_pick", "box", "bookshelf_small"])
+def test_an_accepted_edge_is_free_between_its_samples(ur5_mbm, name):
+    # edges near contact (grazing it, and crossing slivers of it between samples) and random ones:
+    # every edge accepted is free at every 0.0005 rad by the exact check
+    chain = ur5_mbm[3]
+    check = mbm_checker(ur5_mbm, f"{name}_scene0001.yaml")
+    rng = np.random.default_rng(21)
+    objects = {o.id for o in load_planning_scene(MBM / f"{name}_scene0001.yaml").objects}
+    points = boundary_points(check, chain, rng, 60, objects)
+    edges = grazing_edges(check, points, rng, 0.01) + sliver_edges(check, points, rng, 0.01)
+    q = chain.random_configurations(100, rng)
+    edges += [(x, x + 0.2 * (y - x)) for x, y in zip(q[::2], q[1::2])]
+    edge_check = check.edge_check(0.01)
+
+    def free_at(a, b, resolution):
+        steps = max(1, int(np.ceil(np.abs(b - a).max() / resolution)))
+        return bool(check.valid_states(a + (np.arange(steps + 1) / steps)[:, None] * (b - a)).all())
+
+    certified = np.array([edge_check(a, b) for a, b in edges])
+    dense = np.array([free_at(a, b, 0.0005) for a, b in edges])
+    sampled = np.array([free_at(a, b, edge_check.resolution) for a, b in edges])
+    assert certified.sum() >= 20 and (~dense).sum() >= 20  # both outcomes occur
+    assert not (certified & ~dense).any(), "an accepted edge holds a colliding state at 0.0005 rad"
+    assert not (certified & ~sampled).any()  # never weaker than its own samples
+    edge_check.close()
+
+
+def test_the_certificate_finds_a_thin_plate_that_sampling_misses(ur10, scene):
+    # a 2 mm plate across the tool's way, halfway between two samples 0.1 rad apart: every sample
+    # is free, so sampling alone accepts the edge; the certificate refines towards the plate
+    resolution = 0.1
+    a = HOME.copy()
+    b = HOME.copy()
+    b[0] += 10 * resolution
+    mid = HOME.copy()
+    mid[0] += 4.5 * resolution  # halfway between samples 4 and 5
+    tcp = tcp_world(ur10, mid)[:3, 3]
+    radial = np.array([tcp[0], tcp[1], 0.0]) / np.hypot(tcp[0], tcp[1])
+    across = np.cross([0.0, 0.0, 1.0], radial)  # the way the tool moves
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack([across, radial, [0.0, 0.0, 1.0]])
+    for offset, blocked in ((0.0, True), (0.3, False)):  # then 30 cm farther out: free all along
+        pose[:3, 3] = tcp + offset * radial
+        scene.add_object(make_object("plate", [(Box((0.002, 0.03, 0.03)), np.eye(4))], pose.copy()))
+        check = checker(ur10, scene)
+        states = a + (np.arange(11) / 10)[:, None] * (b - a)
+        assert check.valid_states(states).all()  # free at every sample
+        assert check.is_valid(mid) is not blocked
+        assert check.edge_check(resolution)(a, b) is not blocked
+        scene.remove_object("plate")
+
+
 def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):
     a = HOME.copy()
     b = HOME.copy()
