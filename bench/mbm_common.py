@@ -14,7 +14,7 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.chain import KinematicChain  # noqa: E402
-from manipulation_framework.robot.urdf_model import RobotModel, load_urdf  # noqa: E402
+from manipulation_framework.robot.urdf_model import RobotModel, parse_urdf  # noqa: E402
 from manipulation_framework.scene.acm import AllowedCollisions, default_allowed  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
 from manipulation_framework.scene.scene_yaml import (  # noqa: E402
@@ -30,7 +30,18 @@ SETS = ["table_pick", "box", "bookshelf_small"]
 #: every MotionBenchMaker set, for both robots
 ALL_SETS = ["table_pick", "table_under_pick", "box", "bookshelf_small", "bookshelf_tall", "bookshelf_thin", "cage"]
 #: robot -> (its chain's base and tip links)
-ROBOTS = {"ur5": ("base_link", "ee_link"), "panda": ("panda_link0", "panda_hand")}
+ROBOTS = {"ur5": ("base_link", "ee_link"), "panda": ("panda_link0", "panda_hand"), "panda_lift": ("lift_base", "panda_hand")}
+#: the Panda on a torso lift (a prismatic joint under its base, +-0.3 m, at 0 in every problem):
+#: mixed units, 8 joints, on the Panda's problems
+LIFT = """
+  <link name="lift_base"/>
+  <joint name="torso_lift" type="prismatic">
+    <parent link="lift_base"/>
+    <child link="panda_link0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-0.3" upper="0.3" effort="1000" velocity="0.3"/>
+  </joint>
+</robot>"""
 
 
 @dataclass
@@ -42,18 +53,24 @@ class BenchRobot:
     body: RobotBody
     allowed: AllowedCollisions
     chain: KinematicChain
+    problems: str  # whose problems it solves
+    fixed: dict[str, float]  # joints the problems do not name, and their value
 
 
 def load_robot(name: str = "ur5") -> BenchRobot:
     """A benchmark robot (run `make bench` first: it fetches the problems)."""
-    folder = RESOURCES / name
+    problems = "panda" if name == "panda_lift" else name
+    folder = RESOURCES / problems
     if not (folder / "problems").is_dir():
         raise SystemExit(f"{folder}/problems is missing: run `bash tools/fetch_mbm.sh` (make bench does)")
-    urdf = folder / f"{name}.urdf"
-    model = load_urdf(str(urdf), packages={"meshes": str(folder / "meshes")})
+    urdf = (folder / f"{problems}.urdf").read_text()
+    fixed = {}
+    if name == "panda_lift":
+        urdf, fixed = urdf.replace("</robot>", LIFT), {"torso_lift": 0.0}
+    model = parse_urdf(urdf, base_dir=folder, packages={"meshes": str(folder / "meshes")})
     body = RobotBody(model)
-    allowed = default_allowed(body, urdf.read_text(), srdf=folder / f"{name}.srdf", samples=2000)
-    return BenchRobot(name, model, body, allowed, KinematicChain(model, *ROBOTS[name]))
+    allowed = default_allowed(body, urdf, srdf=folder / f"{problems}.srdf", samples=2000)
+    return BenchRobot(name, model, body, allowed, KinematicChain(model, *ROBOTS[name]), problems, fixed)
 
 
 def load_ur5() -> BenchRobot:
@@ -63,7 +80,7 @@ def load_ur5() -> BenchRobot:
 
 def problem(robot: BenchRobot, name: str, index: int) -> tuple[PlanningScene, JointGoalRequest]:
     """Scene and request `index` (1-based) of set `name`."""
-    folder = RESOURCES / robot.name / "problems" / f"{name}_{robot.name}"
+    folder = RESOURCES / robot.problems / "problems" / f"{name}_{robot.problems}"
     doc = load_planning_scene(folder / f"scene{index:04d}.yaml")
     scene = PlanningScene(robot.body, robot.allowed.with_pairs(doc.allowed_pairs))
     for obj in doc.objects:
@@ -74,4 +91,4 @@ def problem(robot: BenchRobot, name: str, index: int) -> tuple[PlanningScene, Jo
 
 def joints(robot: BenchRobot, values: dict[str, float]) -> np.ndarray:
     """The arm's joint vector from a name -> value mapping."""
-    return np.array([values[name] for name in robot.chain.joint_names])
+    return np.array([values[name] if name in values else robot.fixed[name] for name in robot.chain.joint_names])

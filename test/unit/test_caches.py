@@ -362,6 +362,11 @@ free = checker.valid_states(q)
 edges = [(x, x + 0.3 * (y - x)) for x, y in zip(q[free][::2], q[free][1::2])][:40]
 out = dict(kernel=checker.uses_kernel, free=free.tolist())
 out["edges"] = [checker.motion_valid(a, b, 0.01) for a, b in edges]
+if checker.uses_kernel:  # each edge free at every 0.0005 rad (FCL alone would take minutes)
+    counts = [1 + int(np.ceil(np.abs(b - a).max() / 0.0005)) for a, b in edges]
+    dense = np.concatenate([a + np.linspace(0.0, 1.0, n)[:, None] * (b - a) for (a, b), n in zip(edges, counts)])
+    valid, ends = checker.valid_states(dense), np.cumsum([0] + counts)
+    out["dense_free"] = [bool(valid[i:j].all()) for i, j in zip(ends[:-1], ends[1:])]
 print(json.dumps(out))
 """
 
@@ -371,7 +376,11 @@ def test_fcl_alone_answers_as_the_kernel_does(warm, tmp_path):
     alone, _ = run(tmp_path / "cache", STATES, CC="/nonexistent/cc")
     assert with_kernel["kernel"] and not alone["kernel"]
     assert alone["free"] == with_kernel["free"] and 0.2 < np.mean(alone["free"]) < 0.95
-    assert alone["edges"] == with_kernel["edges"] and 0.1 < np.mean(alone["edges"]) < 0.9
+    # both certify edges, FCL alone with exact distances, the kernel with its bounds: the kernel's
+    # proof may need more room near contact, and neither accepts an edge that is not free
+    edges, fcl_edges, dense = (np.array(x) for x in (with_kernel["edges"], alone["edges"], with_kernel["dense_free"]))
+    assert 0.1 < np.mean(edges) < 0.9 and np.mean(edges == fcl_edges) >= 0.9
+    assert dense[edges | fcl_edges].all()
 
 
 def test_array_at_views_c_memory_without_making_ctypes_types():

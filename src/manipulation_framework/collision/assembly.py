@@ -167,7 +167,7 @@ class Assembly:
         None when a stroke is unbounded."""
         joints = self.chain.joints
         centre = (self.root_base @ joints[0].pre)[:3, 3]
-        stroke = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in joints]
+        stroke = _strokes(joints)
         radius = (
             max(
                 sum(self.segments[: b.joint]) + sum(stroke[: b.joint + 1]) + reach
@@ -183,17 +183,26 @@ class Assembly:
         self.segments = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1)]
         self.reach = [b.tree.derived("reach", _reach) for b in self.bodies]
         seg = self.segments
+        stroke = _strokes(joints)
         self.levers = np.zeros((len(self.bodies), len(joints)))
         for b, body in enumerate(self.bodies):
             for m in range(body.joint + 1):
-                # a point of the body is at most this far from joint m's axis
+                # a point of the body is at most this far from joint m's axis (a prismatic joint
+                # moves every point by its own travel: 1 m per m)
                 revolute = joints[m].type != "prismatic"
-                self.levers[b, m] = sum(seg[m : body.joint]) + self.reach[b] if revolute else 1.0
+                far = sum(seg[m : body.joint]) + sum(stroke[m + 1 : body.joint + 1]) + self.reach[b]
+                self.levers[b, m] = far if revolute else 1.0
         self.pair_levers = np.zeros((len(self.body_pairs), len(joints)))
         for p, (i, j) in enumerate(self.body_pairs):
             inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
             between = slice(self.bodies[inner].joint + 1, self.bodies[outer].joint + 1)
             self.pair_levers[p, between] = self.levers[outer, between]
+
+
+def _strokes(joints) -> list[float]:
+    """How far each joint can carry what follows it along its axis: a prismatic joint's largest
+    travel from zero, 0 for a revolute one."""
+    return [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in joints]
 
 
 def _reach(tree: SphereTree) -> float:

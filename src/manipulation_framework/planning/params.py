@@ -26,11 +26,12 @@ class PlanningParams:
     planning_time: float = 1.0  # s, per attempt
     num_planning_attempts: int = 1  # the shortest of the solved attempts is kept
     longest_valid_segment: float = 0.01  # rad (m for prismatic joints): edge check resolution
-    # halvings of longest_valid_segment around edge samples that pass near contact
+    # rounds of halved probes around edge samples not certified clear, before such a sample fails
+    # its edge (decision 99)
     near_contact_refinement: int = REFINE_NEAR_CONTACT
     # rad: the returned trajectory, timing included, is re-checked state by state this densely
-    # (or at longest_valid_segment when that is finer): a path whose edges pass at
-    # longest_valid_segment can still graze between their samples (decision 48)
+    # (or at longest_valid_segment when that is finer): a time-optimal spline leaves the
+    # certified straight edges (decision 48)
     trajectory_check_resolution: float = 0.0025
     goal_joint_tolerance: float = 1e-4  # rad
     start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
