@@ -30,7 +30,11 @@ SETS = ["table_pick", "box", "bookshelf_small"]
 #: every MotionBenchMaker set, for both robots
 ALL_SETS = ["table_pick", "table_under_pick", "box", "bookshelf_small", "bookshelf_tall", "bookshelf_thin", "cage"]
 #: robot -> (its chain's base and tip links)
-ROBOTS = {"ur5": ("base_link", "ee_link"), "panda": ("panda_link0", "panda_hand"), "panda_lift": ("lift_base", "panda_hand")}
+ROBOTS = {
+    "ur5": ("base_link", "ee_link"),
+    "panda": ("panda_link0", "panda_hand"),
+    "panda_lift": ("lift_base", "panda_hand"),
+}
 #: the Panda on a torso lift (a prismatic joint under its base, +-0.3 m, at 0 in every problem):
 #: mixed units, 8 joints, on the Panda's problems
 LIFT = """

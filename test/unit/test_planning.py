@@ -4,12 +4,14 @@ import logging
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from manipulation_framework.collision import CHECKERS, CollisionChecker, EdgeCheck
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
+from manipulation_framework.planning.compiled_planners import CompiledRRTConnect
 from manipulation_framework.planning.context import PlanningContext
 from manipulation_framework.planning.motion_planner import START_IS_GOAL, STRAIGHT_LINE, MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
@@ -18,9 +20,13 @@ from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
 from manipulation_framework.planning.shortcut import RememberedEdges, shorten
 from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
 from manipulation_framework.robot.body import RobotBody
+from manipulation_framework.robot.cell import compose_cell, parse_cell
+from manipulation_framework.robot.chain import KinematicChain
+from manipulation_framework.robot.urdf_model import parse_urdf
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
+from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 GOAL = np.array([1.5, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
@@ -465,3 +471,68 @@ def test_a_checker_is_reused_while_the_world_is_unchanged(context, cell):
         assert context.checker() is not second
     scene.remove_object("post")
     assert context.checker() is not second  # a new world, even if it equals an older one
+
+
+# ---- mixed units: a prismatic joint in the chain --------------------------------------------
+
+MBM = ROOT / "test" / "data" / "mbm"
+LIFT = (
+    '<axis xyz="0 0 1" />\n    <limit lower="-0.3" upper="0.3" effort="1000" velocity="0.3" />\n'
+    '    <parent link="world" />'
+)
+
+
+@pytest.fixture(scope="module")
+def ur5_on_a_lift():
+    """example-robot-data's UR5 mounted as in MotionBenchMaker's UR5 problems, on a torso lift (its
+    mount a prismatic joint, +-0.3 m): metres and radians in one chain."""
+    robot = {"urdf": "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf", "parent": "world"}
+    urdf = compose_cell(parse_cell({"robot": {**robot, "xyz": [0, 0, 0.9144], "rpy": [0, 0, 1.57]}}))
+    urdf = urdf.replace('<joint name="world_joint" type="fixed">', '<joint name="world_joint" type="prismatic">')
+    urdf = urdf.replace('<parent link="world" />', LIFT)
+    model = parse_urdf(urdf)
+    body = RobotBody(model)
+    return body, default_allowed(body, urdf, samples=300), KinematicChain(model, "world", "tool0")
+
+
+def test_a_prismatic_joint_counts_as_the_turn_that_moves_the_arm_as_far(ur5_on_a_lift):
+    body, allowed, chain = ur5_on_a_lift
+    weights = chain.distance_weights
+    assert chain.joint_names[0] == "world_joint" and not chain.revolute[0]
+    assert np.all(weights[1:] == 1.0) and 0.5 < 1.0 / weights[0] < 1.5  # the UR5 reaches ~1 m
+    # the compiled search measures its range with them: no edge is longer, weighted; a lift
+    # that costs little moves farther per edge than the range in metres
+    checker = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    edges = checker.edge_check(0.01)
+    start = np.array([-0.1, 0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+    goal = start + np.eye(7)[0] * 0.25
+    limits, planner = np.stack([chain.lower, chain.upper]), CompiledRRTConnect(range=0.1)
+    lift_steps = {}
+    for name, w in (("ones", np.ones(7)), ("chain", weights), ("cheap lift", np.r_[0.02, np.ones(6)])):
+        path, _ = planner.solve(edges.compiled, start, goal[None], limits, 1.0, 3, w)
+        assert path is not None and np.allclose(path[-1], goal)
+        assert np.all(np.linalg.norm(np.diff(path, axis=0) * w, axis=1) <= 0.1 + 1e-9)
+        lift_steps[name] = np.abs(np.diff(path[:, 0])).max()
+    assert lift_steps["cheap lift"] > 0.1 >= lift_steps["ones"]
+    edges.close()
+
+
+@pytest.mark.parametrize("planner_id", ["CompiledRRTConnect", "RRTConnect"])
+def test_an_arm_on_a_lift_plans_through_a_scene(ur5_on_a_lift, planner_id):
+    body, allowed, chain = ur5_on_a_lift
+    scene = PlanningScene(body, allowed)
+    for obj in load_planning_scene(MBM / "box_scene0001.yaml").objects:
+        scene.add_object(obj)
+    request = load_joint_goal_request(MBM / "box_request0001.yaml")
+    checker = CollisionChecker(body, scene.snapshot(), chain)
+    start = np.r_[0.0, [request.start[n] for n in chain.joint_names[1:]]]
+    goal = np.r_[0.0, [request.goal[n] for n in chain.joint_names[1:]]]
+    planner = MotionPlanner(checker, PlanningParams(planner_id=planner_id, random_seed=5, planning_time=3.0))
+    lifted = [lift for lift in (0.0, 0.08, -0.08) if checker.is_valid(np.r_[lift, goal[1:]])]
+    assert len(lifted) >= 2  # the lift itself is part of the problem
+    for lift in lifted:
+        goal[0] = lift
+        result = planner.plan(start, goal[None])
+        assert result, result.message
+        assert np.allclose(result.path[-1], goal) and chain.within_limits(result.path).all()
+        assert checker.valid_states(densify(result.path, 0.001)).all()

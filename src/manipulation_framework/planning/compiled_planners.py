@@ -33,7 +33,7 @@ log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
 #: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 2
+ABI_VERSION = 3
 _P = ctypes.c_void_p
 
 
@@ -50,6 +50,7 @@ class _Config(ctypes.Structure):
         ("dof", ctypes.c_int32),
         ("lower", _P),
         ("upper", _P),
+        ("weight", _P),
         ("range", ctypes.c_double),
         ("budget", ctypes.c_double),
         ("seed", ctypes.c_uint64),
@@ -105,8 +106,8 @@ class SearchStats:
 class CompiledRRTConnect:
     """RRT-Connect in C; `range` as OMPL's (None: OMPL's default, a fifth of the space's diagonal)."""
 
-    # rad, longest edge (Euclidean in joint space): measured best on the MotionBenchMaker shelves
-    # (decision 46); OMPL's fifth of the diagonal is ~6 rad on an arm with +-2 pi joints
+    # rad, longest edge (Euclidean in joint space, prismatic joints weighted): measured best on
+    # the MotionBenchMaker shelves (decision 46); OMPL's fifth of the diagonal is ~6 rad on an arm with +-2 pi joints
     range: float | None = DEFAULT_RANGE
     max_states: int = 1_000_000  # per tree: the search ends when a tree holds this many
     #: the OMPL planner that plans instead when the compiled engine is unavailable
@@ -139,8 +140,9 @@ class CompiledRRTConnect:
 
         def attempt() -> np.ndarray | None:
             p = problem.params
+            seed = problem.rng.getrandbits(64)
             path, stats = self.solve(
-                check, problem.start, problem.goals, problem.limits, p.planning_time, problem.rng.getrandbits(64)
+                check, problem.start, problem.goals, problem.limits, p.planning_time, seed, problem.weights
             )
             log.debug("%s: %s", p.planner_id, stats)
             if path is not None:
@@ -162,15 +164,18 @@ class CompiledRRTConnect:
         limits: np.ndarray,
         budget: float,
         seed: int,
+        weights: np.ndarray | None = None,
     ) -> tuple[np.ndarray | None, SearchStats]:
         """A path (N, dof) from start to one of goals (G, dof) within limits (2, dof), or None
-        when none was found in `budget` s (or a tree filled up)."""
+        when none was found in `budget` s (or a tree filled up); distances weigh each joint's change
+        by `weights` (None: all 1)."""
         start = np.ascontiguousarray(start, dtype=np.float64)
         goals = np.ascontiguousarray(goals, dtype=np.float64).reshape(-1, len(start))
         lower = np.ascontiguousarray(limits[0], dtype=np.float64)
         upper = np.ascontiguousarray(limits[1], dtype=np.float64)
-        reach = self.range if self.range is not None else default_range(limits)
-        config = _Config(len(start), lower.ctypes.data, upper.ctypes.data, reach, max(budget, 0.0))
+        weight = np.ascontiguousarray(np.ones(len(start)) if weights is None else weights, dtype=np.float64)
+        reach = self.range if self.range is not None else default_range(limits * weight)
+        config = _Config(len(start), lower.ctypes.data, upper.ctypes.data, weight.ctypes.data, reach, max(budget, 0.0))
         config.seed = seed & 0xFFFFFFFFFFFFFFFF
         config.max_states = min(self.max_states, 2**31 - 1)
         out = ctypes.c_void_p()

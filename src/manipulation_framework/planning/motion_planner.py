@@ -142,7 +142,8 @@ class MotionPlanner:
             reasons.append(f"goal {k}: {_limits_problem(self.chain, goals[k], 0.0)}")
         order = np.nonzero(inside)[0]
         if len(order):
-            order = order[np.argsort(np.linalg.norm(goals[order] - start, axis=1), kind="stable")]
+            distance = np.linalg.norm((goals[order] - start) * self.chain.distance_weights, axis=1)
+            order = order[np.argsort(distance, kind="stable")]
         keep: list[int] = []
         colliding: list[int] = []
         for first in range(0, len(order), GOAL_CHUNK):
@@ -203,7 +204,8 @@ class MotionPlanner:
         # line is free it is the answer (goals come nearest first)
         if edges(start, goals[0]):
             return _Search(np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0, STRAIGHT_LINE)
-        problem = SearchProblem(self.checker, p, check, edges, start, goals, self._limits(start, goals), rng)
+        limits, weights = self._limits(start, goals), self.checker.chain.distance_weights
+        problem = SearchProblem(self.checker, p, check, edges, start, goals, limits, rng, weights)
         planner_id = p.planner_id
         try:
             search, done = planner.attempts(problem)
@@ -226,13 +228,13 @@ class MotionPlanner:
                 if p.simplify:
                     t_s = time.perf_counter()
                     # shortcut points on the edge check's samples (it says where they fall)
-                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), check.snap)
+                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), check.snap, weights)
                     simplify_time += time.perf_counter() - t_s
                 # the returned path must pass the edge check itself, whatever the planner did
                 if not all(edges(a, b) for a, b in zip(states[:-1], states[1:])):
                     log.warning("%s returned a path that fails the edge check; attempt dropped", planner_id)
                     continue
-                if best is None or path_length(states) < path_length(best):
+                if best is None or path_length(states, weights) < path_length(best, weights):
                     best = states
         finally:
             done()

@@ -7,11 +7,13 @@ import math
 import numpy as np
 
 
-def path_length(path: np.ndarray) -> float:
-    """Sum of the Euclidean lengths of the segments of a (M, dof) path (0 for fewer than 2 points)."""
+def path_length(path: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """Sum of the Euclidean lengths of the segments of a (M, dof) path (0 for fewer than 2 points),
+    each joint's change times its weight (`KinematicChain.distance_weights`; None: all 1)."""
     if len(path) < 2:
         return 0.0
-    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    steps = np.diff(path, axis=0)
+    return float(np.sum(np.linalg.norm(steps if weights is None else steps * weights, axis=1)))
 
 
 def densify(path: np.ndarray, resolution: float) -> np.ndarray:

@@ -42,6 +42,7 @@ class SearchProblem:
     goals: np.ndarray  # (G, dof), nearest first
     limits: np.ndarray  # (2, dof)
     rng: random.Random
+    weights: np.ndarray  # (dof,): of each joint's change in the search's distance (chain.distance_weights)
 
 
 class Planner(Protocol):
@@ -86,14 +87,12 @@ def _snake(setter: str) -> str:
 class _BatchedMotionValidator(ob.MotionValidator):
     """Edges checked as one batch of states at the configured resolution (not state by state)."""
 
-    def __init__(self, si, check: RememberedEdges, dof: int) -> None:
+    def __init__(self, si, check: RememberedEdges, joints: Callable) -> None:
         super().__init__(si)
-        self._check, self._dof = check, dof
+        self._check, self._joints = check, joints
 
     def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802  (OMPL's name)
-        a = np.array([s1[i] for i in range(self._dof)])
-        b = np.array([s2[i] for i in range(self._dof)])
-        return self._check(a, b)
+        return self._check(self._joints(s1), self._joints(s2))
 
 
 _OMPL_SEEDED: list[int] = []  # OMPL's generator is the process's own: seeded once, by the first seed
@@ -133,8 +132,14 @@ class OmplPlanner:
     settings: dict
 
     def attempts(self, problem: SearchProblem) -> Attempts:
-        """One OMPL solve per call on a SimpleSetup of the problem."""
-        p, dof, limits = problem.params, len(problem.start), problem.limits
+        """One OMPL solve per call on a SimpleSetup of the problem. OMPL's space holds the joints
+        times their distance weights, so that its Euclidean distance is the weighted one."""
+        p, dof, weights = problem.params, len(problem.start), problem.weights
+        limits = problem.limits * weights
+
+        def joints(s) -> np.ndarray:
+            return np.array([s[i] for i in range(dof)]) / weights
+
         _prepare_ompl(p.random_seed)
         space = ob.RealVectorStateSpace(dof)
         bounds = ob.RealVectorBounds(dof)
@@ -146,25 +151,26 @@ class OmplPlanner:
         si = ss.getSpaceInformation()
         if self.name in NEEDS_LAST_VALID:
             checker = problem.checker
-            ss.setStateValidityChecker(lambda s: checker.is_valid(np.array([s[i] for i in range(dof)])))
+            ss.setStateValidityChecker(lambda s: checker.is_valid(joints(s)))
             extent = float(np.linalg.norm(np.diff(limits, axis=0)))
-            si.setStateValidityCheckingResolution(min(1.0, p.longest_valid_segment / max(extent, 1e-9)))
+            step = p.longest_valid_segment * float(np.min(weights))  # at most that in every joint
+            si.setStateValidityCheckingResolution(min(1.0, step / max(extent, 1e-9)))
         else:
             # Every state OMPL keeps is the end of an edge, and edges are checked end first by the
             # motion validator; a per-state check would only repeat that work one state at a time.
             ss.setStateValidityChecker(lambda s: True)
-            si.setMotionValidator(_BatchedMotionValidator(si, problem.edges, dof))
+            si.setMotionValidator(_BatchedMotionValidator(si, problem.edges, joints))
         start = space.allocState()
         for i in range(dof):
-            start[i] = float(problem.start[i])
+            start[i] = float(problem.start[i] * weights[i])
         ss.setStartState(start)
         goal = ob.GoalStates(si)
         for g in problem.goals:
             state = space.allocState()
             for i in range(dof):
-                state[i] = float(g[i])
+                state[i] = float(g[i] * weights[i])
             goal.addState(state)  # OMPL keeps a copy
-        goal.setThreshold(p.goal_joint_tolerance)
+        goal.setThreshold(p.goal_joint_tolerance * float(np.min(weights)))  # within it in every joint
         ss.setGoal(goal)
 
         def attempt() -> np.ndarray | None:
@@ -173,7 +179,7 @@ class OmplPlanner:
             if not ss.solve(p.planning_time) or not ss.haveExactSolutionPath():
                 return None
             path = ss.getSolutionPath()
-            return np.array([[path.getState(k)[i] for i in range(dof)] for k in range(path.getStateCount())])
+            return np.array([joints(path.getState(k)) for k in range(path.getStateCount())])
 
         return attempt, nothing
 

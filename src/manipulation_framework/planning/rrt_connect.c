@@ -1,6 +1,6 @@
 /* RRT-Connect (Kuffner and LaValle 2000) in joint space, as OMPL's geometric::RRTConnect runs it:
  * a tree from the start and one from the goals grow in turn towards uniform samples, at most
- * `range` (Euclidean) per edge, and after every extension the other tree is pulled towards the
+ * `range` (Euclidean, each joint weighted) per edge, and after every extension the other tree is pulled towards the
  * new state edge by edge until it reaches it (a path) or is blocked. Nearest neighbours are a
  * linear scan (trees of a few thousand states). Edges are checked by a function the caller
  * passes (the collision kernel's whole-edge check), start tree edges from parent to child, goal
@@ -14,7 +14,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * compiled_planners.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 2
+#define MF_ABI_VERSION 3
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -24,7 +24,8 @@ typedef int (*MotionFn)(void *context, const double *a, const double *b);
 typedef struct {
     int32_t dof;
     const double *lower, *upper; /* dof: the sampling box */
-    double range;                /* longest edge (Euclidean, rad) */
+    const double *weight;        /* dof: of each joint's change in the distance (prismatic: rad per m) */
+    double range;                /* longest edge (weighted Euclidean, rad) */
     double budget;               /* s */
     uint64_t seed;
     int32_t max_states; /* per tree */
@@ -64,15 +65,23 @@ static int tree_add(Tree *t, const double *q, int parent)
     return t->size++;
 }
 
-static int nearest(const Tree *t, const double *q)
+/* The squared weighted distance of a and b, stopped once it reaches `stop`. */
+static inline double distance2(int dof, const double *w, const double *a, const double *b, double stop)
+{
+    double d = 0.0;
+    for (int k = 0; k < dof && d < stop; ++k) {
+        double x = w[k] * (a[k] - b[k]);
+        d += x * x;
+    }
+    return d;
+}
+
+static int nearest(const Tree *t, const double *w, const double *q)
 {
     int best = 0;
     double best_d = INFINITY;
     for (int i = 0; i < t->size; ++i) {
-        const double *p = t->q + (long)t->dof * i;
-        double d = 0.0;
-        for (int k = 0; k < t->dof && d < best_d; ++k)
-            d += (p[k] - q[k]) * (p[k] - q[k]);
+        double d = distance2(t->dof, w, t->q + (long)t->dof * i, q, best_d);
         if (d < best_d)
             best_d = d, best = i;
     }
@@ -98,14 +107,12 @@ static double seconds(void)
 enum { TRAPPED, ADVANCED, REACHED, FAILED };
 
 /* One extension of `t` towards `target`: at most range long; the new state's index in *added. */
-static int grow(Tree *t, int is_start, const double *target, double range, MotionFn motion, void *context, int *added)
+static int grow(Tree *t, int is_start, const double *target, const double *w, double range, MotionFn motion,
+                void *context, int *added)
 {
-    int dof = t->dof, near = nearest(t, target);
+    int dof = t->dof, near = nearest(t, w, target);
     const double *from = t->q + (long)dof * near;
-    double d = 0.0, q[64];
-    for (int k = 0; k < dof; ++k)
-        d += (target[k] - from[k]) * (target[k] - from[k]);
-    d = sqrt(d);
+    double q[64], d = sqrt(distance2(dof, w, target, from, INFINITY));
     int reach = d <= range;
     for (int k = 0; k < dof; ++k)
         q[k] = reach ? target[k] : from[k] + (target[k] - from[k]) * (range / d);
@@ -171,7 +178,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
             break;
         for (int k = 0; k < dof; ++k)
             target[k] = c->lower[k] + (c->upper[k] - c->lower[k]) * ((next_random(&rng) >> 11) * 0x1.0p-53);
-        int added, state = grow(tree, from_start, target, c->range, motion, context, &added);
+        int added, state = grow(tree, from_start, target, c->weight, c->range, motion, context, &added);
         if (state == FAILED) {
             result = -1;
             break;
@@ -182,7 +189,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
             memcpy(target, reached, sizeof(double) * dof);
             int joined, pulled = ADVANCED;
             while (pulled == ADVANCED)
-                pulled = grow(other, !from_start, target, c->range, motion, context, &joined);
+                pulled = grow(other, !from_start, target, c->weight, c->range, motion, context, &joined);
             if (pulled == FAILED) {
                 result = -1;
                 break;

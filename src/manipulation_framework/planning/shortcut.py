@@ -7,6 +7,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .paths import path_length
+
 MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
 #: (p, q, u) -> u snapped to a sample of p -> q, and whether the pieces before and after it are
 #: sampled at the edge's own samples (EdgeCheck.snap)
@@ -39,8 +41,10 @@ def random_shortcuts(
     rng: np.random.Generator,
     deadline: float,
     snap: Snap | None = None,
+    weights: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Join random points of two different segments when the straight line between them is free.
+    """Join random points of two different segments when the straight line between them is free
+    and shorter (lengths weighted by `weights`, as `path_length`).
 
     Stops at the deadline or after 2 x (waypoints) tries in a row without a gain of MIN_GAIN
     of the path length (smaller gains are not worth their edge checks). With the edge check's
@@ -55,13 +59,9 @@ def random_shortcuts(
         ub, head_b, tail_b = _snapped(snap, path[j], path[j + 1], rng.uniform())
         a = path[i] + ua * (path[i + 1] - path[i])
         b = path[j] + ub * (path[j + 1] - path[j])
-        old = (
-            np.linalg.norm(a - path[i + 1])
-            + np.sum(np.linalg.norm(np.diff(path[i + 1 : j + 1], axis=0), axis=1))
-            + np.linalg.norm(path[j] - b)
-        )
-        length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-        gain = old - np.linalg.norm(b - a)
+        old = path_length(np.vstack([a, path[i + 1 : j + 1], b]), weights)
+        length = path_length(path, weights)
+        gain = old - path_length(np.stack([a, b]), weights)
         # the pieces kept of segments i and j must pass too: sampled anew, a piece's samples
         # differ from the samples its whole segment passed with (unless they are the same)
         if (
@@ -86,14 +86,20 @@ def _snapped(snap: Snap | None, p: np.ndarray, q: np.ndarray, u: float) -> tuple
 
 
 def shorten(
-    path: np.ndarray, valid: MotionCheck, budget: float, seed: int | None = None, snap: Snap | None = None
+    path: np.ndarray,
+    valid: MotionCheck,
+    budget: float,
+    seed: int | None = None,
+    snap: Snap | None = None,
+    weights: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Greedy vertex removal, then random shortcuts until `budget` seconds pass or no gain is found."""
+    """Greedy vertex removal, then random shortcuts (lengths weighted by `weights`) until `budget`
+    seconds pass or no gain is found."""
     deadline = time.perf_counter() + budget
     if not isinstance(valid, RememberedEdges):
         valid = RememberedEdges(valid)  # the second vertex pass repeats most of the first one's checks
     path = reduce_vertices(path, valid)
-    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, snap)
+    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, snap, weights)
     return reduce_vertices(path, valid)
 
 

@@ -59,6 +59,10 @@ class ChainJoint:
     velocity: float
 
 
+#: m: the reach below which a chain's prismatic joints are weighted as if it were this long
+MIN_REACH = 0.1
+
+
 class KinematicChain:
     """The actuated joints from a base link to a tip link, with fixed segments folded in."""
 
@@ -102,6 +106,17 @@ class KinematicChain:
     def dof(self) -> int:
         """Number of actuated joints."""
         return len(self.joints)
+
+    @property
+    def distance_weights(self) -> np.ndarray:
+        """Per joint, the weight of its change in the planners' joint-space distance (decision 100):
+        1 for a revolute joint (rad); for a prismatic one 1 / reach (rad per m), the reach being the
+        chain's length after its first revolute joint: a metre of travel counts as the turn that
+        moves the arm's far end a metre."""
+        first = int(np.argmax(self.revolute)) if self.revolute.any() else self.dof
+        lengths = [float(np.linalg.norm(j.pre[:3, 3])) for j in self.joints[first + 1 :]]
+        reach = max(sum(lengths) + float(np.linalg.norm(self.post[:3, 3])), MIN_REACH)
+        return np.where(self.revolute, 1.0, 1.0 / reach)
 
     def check_configuration(self, q: np.ndarray) -> np.ndarray:
         """`q` as a float array of shape (..., dof); raises InvalidJointStateError on size or NaN/inf."""
