@@ -119,8 +119,8 @@ class EdgeCheck:
         return k / steps, head and k > 0, tail and k < steps
 
     def stats(self) -> dict[str, int]:
-        """Edges and states the compiled check examined so far, and how often suspects went to FCL
-        (empty with FCL alone)."""
+        """Edges and states the compiled check examined so far, how often suspects went to FCL and
+        how many edges it refused only for want of a certificate (empty with FCL alone)."""
         return self._compiled.stats() if self._compiled is not None else {}
 
     def close(self) -> None:
