@@ -19,7 +19,7 @@ if [ "${1:-}" != "--rostest-only" ]; then
   ruff check --quiet src scripts bench test tools && ruff format --check --quiet src scripts bench test tools || status=1
   echo "=== pytest"
   start=$SECONDS
-  python -m pytest -q test/unit -p no:cacheprovider --junitxml=.cache/pytest.xml
+  python -m pytest -q test/unit -p no:cacheprovider --durations=15 --junitxml=.cache/pytest.xml
   rc=$?
   echo "pytest: $((SECONDS - start)) s"
   if [ $rc -ne 0 ]; then status=1; fi
