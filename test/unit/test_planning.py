@@ -4,7 +4,6 @@ import logging
 
 import numpy as np
 import pytest
-from conftest import ROOT
 
 from manipulation_framework.collision import CHECKERS, CollisionChecker, EdgeCheck
 from manipulation_framework.model.codes import Code
@@ -20,13 +19,11 @@ from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
 from manipulation_framework.planning.shortcut import RememberedEdges, shorten
 from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
 from manipulation_framework.robot.body import RobotBody
-from manipulation_framework.robot.cell import compose_cell, parse_cell
 from manipulation_framework.robot.chain import KinematicChain
 from manipulation_framework.robot.urdf_model import parse_urdf
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.scene.scene_yaml import load_joint_goal_request, load_planning_scene
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 GOAL = np.array([1.5, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
@@ -475,40 +472,58 @@ def test_a_checker_is_reused_while_the_world_is_unchanged(context, cell):
 
 # ---- mixed units: a prismatic joint in the chain --------------------------------------------
 
-MBM = ROOT / "test" / "data" / "mbm"
-LIFT = (
-    '<axis xyz="0 0 1" />\n    <limit lower="-0.3" upper="0.3" effort="1000" velocity="0.3" />\n'
-    '    <parent link="world" />'
+
+def _link(name: str, shape: str, xyz: str) -> str:
+    return f'<link name="{name}"><collision><origin xyz="{xyz}"/><geometry>{shape}</geometry></collision></link>'
+
+
+def _joint(name: str, kind: str, parent: str, child: str, xyz: str, axis: str, lower: float, upper: float) -> str:
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/><origin xyz="{xyz}"/>'
+        f'<axis xyz="{axis}"/><limit lower="{lower}" upper="{upper}" effort="100" velocity="1"/></joint>'
+    )
+
+
+#: an arm of primitives on a torso lift (+-0.3 m): metres and radians in one chain
+LIFT_ARM = "".join(
+    [
+        '<robot name="lift_arm"><link name="world"/>',
+        _link("column", '<cylinder radius="0.08" length="0.4"/>', "0 0 0.2"),
+        _joint("lift", "prismatic", "world", "column", "0 0 0.3", "0 0 1", -0.3, 0.3),
+        _link("upper", '<box size="0.5 0.08 0.08"/>', "0.25 0 0"),
+        _joint("shoulder", "revolute", "column", "upper", "0 0 0.45", "0 0 1", -3.1416, 3.1416),
+        _link("fore", '<box size="0.4 0.06 0.06"/>', "0.2 0 0"),
+        _joint("elbow", "revolute", "upper", "fore", "0.5 0 0.1", "0 0 1", -2.8, 2.8),
+        _link("hand", '<box size="0.06 0.06 0.25"/>', "0 0 -0.1"),
+        _joint("wrist", "revolute", "fore", "hand", "0.4 0 0", "1 0 0", -3.1416, 3.1416),
+        "</robot>",
+    ]
 )
 
 
 @pytest.fixture(scope="module")
-def ur5_on_a_lift():
-    """example-robot-data's UR5 mounted as in MotionBenchMaker's UR5 problems, on a torso lift (its
-    mount a prismatic joint, +-0.3 m): metres and radians in one chain."""
-    robot = {"urdf": "package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf", "parent": "world"}
-    urdf = compose_cell(parse_cell({"robot": {**robot, "xyz": [0, 0, 0.9144], "rpy": [0, 0, 1.57]}}))
-    urdf = urdf.replace('<joint name="world_joint" type="fixed">', '<joint name="world_joint" type="prismatic">')
-    urdf = urdf.replace('<parent link="world" />', LIFT)
-    model = parse_urdf(urdf)
+def lift_arm():
+    """The arm of primitives on its lift: its body, allowed pairs and chain."""
+    model = parse_urdf(LIFT_ARM)
     body = RobotBody(model)
-    return body, default_allowed(body, urdf, samples=300), KinematicChain(model, "world", "tool0")
+    return body, default_allowed(body, LIFT_ARM, samples=300), KinematicChain(model, "world", "hand")
 
 
-def test_a_prismatic_joint_counts_as_the_turn_that_moves_the_arm_as_far(ur5_on_a_lift):
-    body, allowed, chain = ur5_on_a_lift
+def test_a_prismatic_joint_counts_as_the_turn_that_moves_the_arm_as_far(lift_arm):
+    body, allowed, chain = lift_arm
     weights = chain.distance_weights
-    assert chain.joint_names[0] == "world_joint" and not chain.revolute[0]
-    assert np.all(weights[1:] == 1.0) and 0.5 < 1.0 / weights[0] < 1.5  # the UR5 reaches ~1 m
+    assert chain.joint_names[0] == "lift" and not chain.revolute[0]
+    reach = np.hypot(0.5, 0.1) + 0.4  # the segments after the shoulder
+    assert np.all(weights[1:] == 1.0) and weights[0] == pytest.approx(1 / reach)
     # the compiled search measures its range with them: no edge is longer, weighted; a lift
     # that costs little moves farther per edge than the range in metres
     checker = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
     edges = checker.edge_check(0.01)
-    start = np.array([-0.1, 0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
-    goal = start + np.eye(7)[0] * 0.25
+    start = np.array([-0.1, 0.0, 0.5, 0.0])
+    goal = start + np.eye(4)[0] * 0.25
     limits, planner = np.stack([chain.lower, chain.upper]), CompiledRRTConnect(range=0.1)
     lift_steps = {}
-    for name, w in (("ones", np.ones(7)), ("chain", weights), ("cheap lift", np.r_[0.02, np.ones(6)])):
+    for name, w in (("ones", np.ones(4)), ("chain", weights), ("cheap lift", np.r_[0.02, np.ones(3)])):
         path, _ = planner.solve(edges.compiled, start, goal[None], limits, 1.0, 3, w)
         assert path is not None and np.allclose(path[-1], goal)
         assert np.all(np.linalg.norm(np.diff(path, axis=0) * w, axis=1) <= 0.1 + 1e-9)
@@ -518,20 +533,20 @@ def test_a_prismatic_joint_counts_as_the_turn_that_moves_the_arm_as_far(ur5_on_a
 
 
 @pytest.mark.parametrize("planner_id", ["CompiledRRTConnect", "RRTConnect"])
-def test_an_arm_on_a_lift_plans_through_a_scene(ur5_on_a_lift, planner_id):
-    body, allowed, chain = ur5_on_a_lift
+def test_an_arm_on_a_lift_plans_over_a_wall(lift_arm, planner_id):
+    # the goal holds the hand over a wall that only a raised lift clears; the start is under a
+    # ceiling that keeps the lift down until the arm is out: the straight line is blocked
+    body, allowed, chain = lift_arm
     scene = PlanningScene(body, allowed)
-    for obj in load_planning_scene(MBM / "box_scene0001.yaml").objects:
-        scene.add_object(obj)
-    request = load_joint_goal_request(MBM / "box_request0001.yaml")
+    scene.add_object(make_object("wall", [(Box((0.1, 1.0, 0.5)), np.eye(4))], transform(None, (0.6, 0.0, 0.5))))
+    scene.add_object(make_object("ceiling", [(Box((0.6, 0.7, 0.2)), np.eye(4))], transform(None, (0.0, 0.75, 1.0))))
     checker = CollisionChecker(body, scene.snapshot(), chain)
-    start = np.r_[0.0, [request.start[n] for n in chain.joint_names[1:]]]
-    goal = np.r_[0.0, [request.goal[n] for n in chain.joint_names[1:]]]
-    planner = MotionPlanner(checker, PlanningParams(planner_id=planner_id, random_seed=5, planning_time=3.0))
-    lifted = [lift for lift in (0.0, 0.08, -0.08) if checker.is_valid(np.r_[lift, goal[1:]])]
-    assert len(lifted) >= 2  # the lift itself is part of the problem
-    for lift in lifted:
-        goal[0] = lift
+    start = np.array([0.0, np.pi / 2, 0.0, 0.0])
+    planner = MotionPlanner(checker, PlanningParams(planner_id=planner_id, random_seed=5))
+    for lift in (0.2, 0.28):
+        goal = np.array([lift, 0.0, np.arccos(0.25), 0.0])
+        assert checker.is_valid(start) and checker.is_valid(goal) and not checker.is_valid(np.r_[0.0, goal[1:]])
+        assert not checker.motion_valid(start, goal, 0.01)
         result = planner.plan(start, goal[None])
         assert result, result.message
         assert np.allclose(result.path[-1], goal) and chain.within_limits(result.path).all()
