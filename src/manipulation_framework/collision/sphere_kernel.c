@@ -560,10 +560,12 @@ static int triangles_apart(const double a[3][3], const double b[3][3], double ma
     return 1;
 }
 
-/* The triangles of leaf a (placed into b's frame by rel) against those of leaf b:
- * 2 a pair intersects, 1 undecided (budget spent or too close to tell), 0 none intersects.
+/* The triangles of leaf a (placed into b's frame by rel) against those of leaf b, within `margin`:
+ * 2 a pair intersects (a contact, in *witness; without a margin only), 1 undecided (budget spent,
+ * too close to tell, or a pair within the margin), 0 every pair is farther apart than the margin.
  * Each triangle placed and each triangle pair tested costs one unit of the budget. */
-static int leaves_triangles(const Model *m, const double *rel, int a, int b, int *budget, int64_t *witness)
+static int leaves_triangles(const Model *m, const double *rel, int a, int b, double margin, int *budget,
+                            int64_t *witness)
 {
     int na = m->node_tri_count[a], nb = m->node_tri_count[b];
     if ((*budget -= na) < 0)
@@ -575,9 +577,9 @@ static int leaves_triangles(const Model *m, const double *rel, int a, int b, int
         double va[3][3], lo[3], hi[3];
         for (int v = 0; v < 3; ++v)
             place(rel, ta + 3 * v, va[v]);
-        for (int k = 0; k < 3; ++k) {
-            lo[k] = min2(va[0][k], min2(va[1][k], va[2][k]));
-            hi[k] = max2(va[0][k], max2(va[1][k], va[2][k]));
+        for (int k = 0; k < 3; ++k) { /* the triangle's box, grown by the margin */
+            lo[k] = min2(va[0][k], min2(va[1][k], va[2][k])) - margin;
+            hi[k] = max2(va[0][k], max2(va[1][k], va[2][k])) + margin;
             if (lo[k] > cb[k] + rb || hi[k] < cb[k] - rb)
                 goto next; /* this triangle is clear of leaf b's sphere */
         }
@@ -591,6 +593,11 @@ static int leaves_triangles(const Model *m, const double *rel, int a, int b, int
                 continue;
             if (--*budget < 0)
                 return 1;
+            if (margin > 0.0) {
+                if (!triangles_apart((const double(*)[3])va, vb, margin))
+                    return 1;
+                continue;
+            }
             int hit = tri_tri((const double(*)[3])va, vb);
             if (hit > 0) {
                 *witness = ((int64_t)(m->node_tri_start[a] + i) << 32) | (m->node_tri_start[b] + j);
@@ -602,42 +609,6 @@ static int leaves_triangles(const Model *m, const double *rel, int a, int b, int
     next:;
     }
     return 0;
-}
-
-/* Are the triangles of leaf a (placed into b's frame by rel) and of leaf b all more than `margin`
- * apart? 1 yes, 0 no or the budget is spent (as leaves_triangles counts it). */
-static int leaves_apart(const Model *m, const double *rel, int a, int b, double margin, int *budget)
-{
-    int na = m->node_tri_count[a], nb = m->node_tri_count[b];
-    if ((*budget -= na) < 0)
-        return 0;
-    const double *cb = m->node_c + 3 * b, rb = m->node_r[b];
-    const double *ta = m->tri + 9L * m->node_tri_start[a];
-    const double *tb0 = m->tri + 9L * m->node_tri_start[b];
-    for (int i = 0; i < na; ++i, ta += 9) {
-        double va[3][3], lo[3], hi[3];
-        for (int v = 0; v < 3; ++v)
-            place(rel, ta + 3 * v, va[v]);
-        for (int k = 0; k < 3; ++k) {
-            lo[k] = min2(va[0][k], min2(va[1][k], va[2][k])) - margin;
-            hi[k] = max2(va[0][k], max2(va[1][k], va[2][k])) + margin;
-            if (lo[k] > cb[k] + rb || hi[k] < cb[k] - rb)
-                goto next; /* farther than the margin from leaf b's sphere */
-        }
-        const double *tb = tb0;
-        for (int j = 0; j < nb; ++j, tb += 9) {
-            const double(*vb)[3] = (const double(*)[3])tb;
-            int apart = 0;
-            for (int k = 0; k < 3 && !apart; ++k)
-                apart = min2(vb[0][k], min2(vb[1][k], vb[2][k])) > hi[k] || max2(vb[0][k], max2(vb[1][k], vb[2][k])) < lo[k];
-            if (apart)
-                continue;
-            if (--*budget < 0 || !triangles_apart((const double(*)[3])va, vb, margin))
-                return 0;
-        }
-    next:;
-    }
-    return 1;
 }
 
 /* Does tree ra (placed by ta) come within `margin` of tree rb (placed by tb)? 0: no; 1: leaves do
@@ -665,13 +636,7 @@ static int trees_touch(const Model *m, const double *ta, int ra, const double *t
         if (leaf_a && leaf_b) {
             if (!m->node_tri_count[a] || !m->node_tri_count[b])
                 return 1;
-            if (margin > 0.0) {
-                if (!leaves_apart(m, rel, a, b, margin, &budget))
-                    return 1;
-                grazed = 1;
-                continue;
-            }
-            int hit = leaves_triangles(m, rel, a, b, &budget, witness);
+            int hit = leaves_triangles(m, rel, a, b, margin, &budget, witness);
             if (hit)
                 return hit;
             grazed = 1;
