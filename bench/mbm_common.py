@@ -29,12 +29,19 @@ UR5 = RESOURCES / "ur5"
 SETS = ["table_pick", "box", "bookshelf_small"]
 #: every MotionBenchMaker set, for both robots
 ALL_SETS = ["table_pick", "table_under_pick", "box", "bookshelf_small", "bookshelf_tall", "bookshelf_thin", "cage"]
-#: robot -> (its chain's base and tip links)
-ROBOTS = {
-    "ur5": ("base_link", "ee_link"),
-    "panda": ("panda_link0", "panda_hand"),
-    "panda_lift": ("lift_base", "panda_hand"),
-}
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """A benchmark robot: whose problems and URDF it uses, its chain, and what it adds to the URDF."""
+
+    problems: str  # the MotionBenchMaker robot whose problems (and URDF) it takes
+    base: str
+    tip: str
+    addition: str = ""  # URDF elements added to that robot's
+    fixed: tuple[tuple[str, float], ...] = ()  # joints the problems do not name, and their value
+
+
 #: the Panda on a torso lift (a prismatic joint under its base, +-0.3 m, at 0 in every problem):
 #: mixed units, 8 joints, on the Panda's problems
 LIFT = """
@@ -45,12 +52,17 @@ LIFT = """
     <axis xyz="0 0 1"/>
     <limit lower="-0.3" upper="0.3" effort="1000" velocity="0.3"/>
   </joint>
-</robot>"""
+"""
+ROBOTS = {
+    "ur5": RobotSpec("ur5", "base_link", "ee_link"),
+    "panda": RobotSpec("panda", "panda_link0", "panda_hand"),
+    "panda_lift": RobotSpec("panda", "lift_base", "panda_hand", LIFT, (("torso_lift", 0.0),)),
+}
 
 
 @dataclass
 class BenchRobot:
-    """A MotionBenchMaker robot (the UR5 + Robotiq 85, or the Panda) and its arm chain."""
+    """A MotionBenchMaker robot (the UR5 + Robotiq 85, or the Panda, alone or on a lift) and its arm chain."""
 
     name: str
     model: RobotModel
@@ -63,18 +75,16 @@ class BenchRobot:
 
 def load_robot(name: str = "ur5") -> BenchRobot:
     """A benchmark robot (run `make bench` first: it fetches the problems)."""
-    problems = "panda" if name == "panda_lift" else name
-    folder = RESOURCES / problems
+    spec = ROBOTS[name]
+    folder = RESOURCES / spec.problems
     if not (folder / "problems").is_dir():
         raise SystemExit(f"{folder}/problems is missing: run `bash tools/fetch_mbm.sh` (make bench does)")
-    urdf = (folder / f"{problems}.urdf").read_text()
-    fixed = {}
-    if name == "panda_lift":
-        urdf, fixed = urdf.replace("</robot>", LIFT), {"torso_lift": 0.0}
+    urdf = (folder / f"{spec.problems}.urdf").read_text().replace("</robot>", spec.addition + "</robot>")
     model = parse_urdf(urdf, base_dir=folder, packages={"meshes": str(folder / "meshes")})
     body = RobotBody(model)
-    allowed = default_allowed(body, urdf, srdf=folder / f"{problems}.srdf", samples=2000)
-    return BenchRobot(name, model, body, allowed, KinematicChain(model, *ROBOTS[name]), problems, fixed)
+    allowed = default_allowed(body, urdf, srdf=folder / f"{spec.problems}.srdf", samples=2000)
+    chain = KinematicChain(model, spec.base, spec.tip)
+    return BenchRobot(name, model, body, allowed, chain, spec.problems, dict(spec.fixed))
 
 
 def load_ur5() -> BenchRobot:

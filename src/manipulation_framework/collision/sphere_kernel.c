@@ -824,17 +824,9 @@ typedef struct {
     const double *pair; /* n_pairs: each body pair */
 } Margins;
 
-/* The answer of one pair's tests (pair_answer). */
-enum { PAIR_CERTIFIED, PAIR_FREE, PAIR_SUSPECT, PAIR_CONTACT };
-
-/* What a pair is, from its test at its margin (`at_margin`) and, when that does not certify it, at
- * zero (`at_zero`; the same test when the margin is zero), both answering as trees_touch does. */
-static inline int pair_answer(int at_margin, int at_zero, double margin)
-{
-    if (at_margin == 0 || (at_margin == 3 && margin > 0.0))
-        return PAIR_CERTIFIED;
-    return at_zero == 0 || at_zero == 3 ? PAIR_FREE : at_zero == 2 ? PAIR_CONTACT : PAIR_SUSPECT;
-}
+/* Does a test at `margin`, answering as trees_touch does, certify its pair farther apart than the
+ * margin? (Without a margin, leaves that touched leave the pair free but not certified.) */
+static inline int certified(int hit, double margin) { return hit == 0 || (hit == 3 && margin > 0.0); }
 
 /* triangle pairs the outlying leaves of a sweep table's pair test per leaf before FCL decides */
 #define RESIDUAL_BUDGET 256
@@ -870,6 +862,17 @@ static int body_part_touches(const Model *m, int b, const double *t, int p, doub
     return kind == MF_PART_TREE   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget, &found)
            : kind == MF_PART_GRID ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
                                   : tree_touches(m, t, root, margin, p, sphere_touches_part);
+}
+
+/* Body pair p within `margin` (as trees_touch answers), given its table's clearance `clear`
+ * (-inf without one): beyond the margin the table clears its sweep, leaving the outlying leaves. */
+static int body_pair_touches(const Model *m, int p, const double *ta, const double *tb, double clear, double margin)
+{
+    if (clear > margin)
+        return residual_touches(m, p, ta, tb, clear, margin);
+    int64_t found; /* contact witnesses found on the way are not needed here */
+    return trees_touch(m, ta, m->body_root[m->pair_a[p]], tb, m->body_root[m->pair_b[p]], margin, m->tri_budget,
+                       &found);
 }
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
@@ -940,17 +943,15 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 if (clear <= 0.0 && some_witness_holds(m, t, IDENTITY, witness))
                     return -1;
             }
-            int at_margin = body_part_touches(m, b, t, p, margin);
-            int at_zero = margin > 0.0 && pair_answer(at_margin, 0, margin) != PAIR_CERTIFIED
-                              ? (clear > 0.0 ? 0 : body_part_touches(m, b, t, p, 0.0))
-                              : at_margin;
-            int answer = pair_answer(at_margin, clear > 0.0 ? 0 : at_zero, margin);
-            if (answer == PAIR_CERTIFIED)
+            int hit = body_part_touches(m, b, t, p, margin);
+            if (certified(hit, margin))
                 continue;
-            if (answer == PAIR_CONTACT)
-                return -1;
+            if (margin > 0.0) /* free or not, at zero (a positive table clearance says free) */
+                hit = clear > 0.0 ? 0 : body_part_touches(m, b, t, p, 0.0);
+            if (hit == 2)
+                return -1; /* a certain contact: the state is in collision */
             *near = 1;
-            if (answer == PAIR_FREE) {
+            if (hit == 0 || hit == 3) {
                 touched[o] = clear > 0.0;
                 continue;
             }
@@ -976,8 +977,6 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
                            margin))
             continue;
-        int64_t found;
-        int answer;
         double clear = -INFINITY;
         if (m->pair_table[p] >= 0) {
             int64_t witness[TABLE_LEVELS];
@@ -985,25 +984,15 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             if (clear <= 0.0 && some_witness_holds(m, ta, tb, witness))
                 return -1;
         }
-        if (clear > margin) { /* the table certifies the sweep: its outlying leaves are left */
-            int at_margin = residual_touches(m, p, ta, tb, clear, margin);
-            answer = pair_answer(at_margin, margin > 0.0 ? residual_touches(m, p, ta, tb, clear, 0.0) : at_margin,
-                                 margin);
-        } else {
-            int at_margin = trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], margin, m->tri_budget, &found);
-            int at_zero = at_margin; /* with no margin, the same test (and then the table did not clear it) */
-            if (margin > 0.0 && pair_answer(at_margin, 0, margin) != PAIR_CERTIFIED)
-                at_zero = clear > 0.0 ? residual_touches(m, p, ta, tb, clear, 0.0)
-                                      : trees_touch(m, ta, m->body_root[a], tb, m->body_root[b], 0.0, m->tri_budget,
-                                                    &found);
-            answer = pair_answer(at_margin, at_zero, margin);
-        }
-        if (answer == PAIR_CERTIFIED)
+        int hit = body_pair_touches(m, p, ta, tb, clear, margin);
+        if (certified(hit, margin))
             continue;
-        if (answer == PAIR_CONTACT)
+        if (margin > 0.0)
+            hit = body_pair_touches(m, p, ta, tb, clear, 0.0);
+        if (hit == 2)
             return -1;
         *near = 1;
-        if (answer == PAIR_FREE)
+        if (hit == 0 || hit == 3)
             continue;
         int32_t *row = rows + 3 * count++;
         row[0] = a; row[1] = b; row[2] = 1;

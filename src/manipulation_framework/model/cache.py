@@ -41,7 +41,7 @@ def content_key(kind: str, *parts: bytes | str, sources: Iterable[Path] = (), le
     """A cache key of an entry of `kind`: its inputs (`parts`) and the code that makes it (`sources`)."""
     digest = hashlib.sha256(kind.encode())
     for source in sources:
-        digest.update(b"\0" + _source_digest(source if isinstance(source, Path) else Path(source)))
+        digest.update(b"\0" + _source_digest(source))
     for part in parts:
         digest.update(b"\0" + (part if isinstance(part, bytes) else part.encode()))
     return digest.hexdigest()[:length]

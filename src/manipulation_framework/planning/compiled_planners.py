@@ -107,7 +107,8 @@ class CompiledRRTConnect:
     """RRT-Connect in C; `range` as OMPL's (None: OMPL's default, a fifth of the space's diagonal)."""
 
     # rad, longest edge (Euclidean in joint space, prismatic joints weighted): measured best on
-    # the MotionBenchMaker shelves (decision 46); OMPL's fifth of the diagonal is ~6 rad on an arm with +-2 pi joints
+    # the MotionBenchMaker shelves (decision 46); OMPL's fifth of the diagonal is ~6 rad on an
+    # arm with +-2 pi joints
     range: float | None = DEFAULT_RANGE
     max_states: int = 1_000_000  # per tree: the search ends when a tree holds this many
     #: the OMPL planner that plans instead when the compiled engine is unavailable

@@ -204,7 +204,7 @@ class MotionPlanner:
         # line is free it is the answer (goals come nearest first)
         if edges(start, goals[0]):
             return _Search(np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0, STRAIGHT_LINE)
-        limits, weights = self._limits(start, goals), self.checker.chain.distance_weights
+        limits, weights = self._limits(start, goals), self.chain.distance_weights
         problem = SearchProblem(self.checker, p, check, edges, start, goals, limits, rng, weights)
         planner_id = p.planner_id
         try:

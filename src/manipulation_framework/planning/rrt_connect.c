@@ -1,7 +1,7 @@
 /* RRT-Connect (Kuffner and LaValle 2000) in joint space, as OMPL's geometric::RRTConnect runs it:
  * a tree from the start and one from the goals grow in turn towards uniform samples, at most
- * `range` (Euclidean, each joint weighted) per edge, and after every extension the other tree is pulled towards the
- * new state edge by edge until it reaches it (a path) or is blocked. Nearest neighbours are a
+ * `range` (Euclidean, each joint weighted) per edge, and after every extension the other tree is
+ * pulled towards the new state edge by edge until it reaches it (a path) or is blocked. Nearest neighbours are a
  * linear scan (trees of a few thousand states). Edges are checked by a function the caller
  * passes (the collision kernel's whole-edge check), start tree edges from parent to child, goal
  * tree edges from child to parent, as OMPL does.

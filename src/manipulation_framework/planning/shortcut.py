@@ -52,7 +52,7 @@ def random_shortcuts(
     sampled exactly as the segments were and need no check of their own.
     """
     path = path.copy()
-    failures = 0
+    failures, length = 0, path_length(path, weights)
     while len(path) > 2 and failures < 2 * len(path) and time.perf_counter() < deadline:
         i, j = sorted(rng.choice(len(path) - 1, size=2, replace=False))
         ua, head_a, tail_a = _snapped(snap, path[i], path[i + 1], rng.uniform())
@@ -60,7 +60,6 @@ def random_shortcuts(
         a = path[i] + ua * (path[i + 1] - path[i])
         b = path[j] + ub * (path[j + 1] - path[j])
         old = path_length(np.vstack([a, path[i + 1 : j + 1], b]), weights)
-        length = path_length(path, weights)
         gain = old - path_length(np.stack([a, b]), weights)
         # the pieces kept of segments i and j must pass too: sampled anew, a piece's samples
         # differ from the samples its whole segment passed with (unless they are the same)
@@ -75,7 +74,7 @@ def random_shortcuts(
             if tail_b:
                 valid.cover(b, path[j + 1])
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
-            failures = 0
+            failures, length = 0, path_length(path, weights)
         else:
             failures += 1
     return path

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -107,7 +108,7 @@ class KinematicChain:
         """Number of actuated joints."""
         return len(self.joints)
 
-    @property
+    @functools.cached_property
     def distance_weights(self) -> np.ndarray:
         """Per joint, the weight of its change in the planners' joint-space distance (decision 100):
         1 for a revolute joint (rad); for a prismatic one 1 / reach (rad per m), the reach being the
