@@ -51,7 +51,8 @@ for launch in test/ros/*.test; do
   e=$(echo "$out" | sed -n 's/^ \* ERRORS: \([0-9]*\).*/\1/p' | tail -n1)
   f=$(echo "$out" | sed -n 's/^ \* FAILURES: \([0-9]*\).*/\1/p' | tail -n1)
   t=${t:-0} e=${e:-0} f=${f:-0}
-  if [ $rc -ne 0 ] || [ "$t" -eq 0 ]; then
+  # rostest --text exits 0 when its test nodes report failures: the summary decides too.
+  if [ $rc -ne 0 ] || [ "$t" -eq 0 ] || [ $((e + f)) -gt 0 ] || grep -q 'RESULT: FAIL' <<<"$out"; then
     status=1
     echo "$out" | tail -n 60
     [ $((e + f)) -eq 0 ] && f=1

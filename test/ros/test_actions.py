@@ -199,21 +199,34 @@ class ActionsTest(unittest.TestCase):
         self.assertEqual((slots["tray_0"].objects, slots["conveyor"].placed), (["cube_1"], 1))
         self.assert_consistent()
 
-    def _cancel_during(self, kind, goal, phase):
-        client = actionlib.SimpleActionClient(f"{SERVER}/{GROUP}/{kind}", self.goals[kind])
-        client.wait_for_server(rospy.Duration(30.0))
+    def _send_until(self, kind, goal, phase):
+        """Send a goal and wait for the feedback that names its phase; the goal's handle.
+
+        actionlib's low-level client: SimpleActionClient drops feedback that arrives before
+        send_goal has stored the goal handle, and the first phase's feedback can."""
+        client = actionlib.ActionClient(f"{SERVER}/{GROUP}/{kind}", self.goals[kind])
+        self.assertTrue(client.wait_for_server(rospy.Duration(30.0)), f"no {kind} server")
         seen = threading.Event()
-        client.send_goal(goal, feedback_cb=lambda fb: seen.set() if fb.phase == phase else None)
+        handle = client.send_goal(goal, feedback_cb=lambda _, fb: seen.set() if fb.phase == phase else None)
         self.assertTrue(seen.wait(60.0), f"no feedback {phase!r}")
+        self._clients.append((client, handle))  # the handle lives as long as its client
+        return handle
+
+    def _cancel_during(self, kind, goal, phase):
+        handle = self._send_until(kind, goal, phase)
         time.sleep(0.4)  # moving now
-        client.cancel_goal()
-        self.assertTrue(client.wait_for_result(rospy.Duration(30.0)))
-        result = result_of(kind, client.get_result().outcome)
+        handle.cancel()
+        deadline = time.monotonic() + 30.0
+        while handle.get_comm_state() != actionlib.CommState.DONE and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.assertEqual(handle.get_comm_state(), actionlib.CommState.DONE, "no result after the cancel")
+        result = result_of(kind, handle.get_result().outcome)
         time.sleep(0.3)
         self.assertLess(self.arm_speed(), 0.02, "the arm still moves after the cancel")
         return result
 
     goals = {"pick": PickObjectsAction, "place": PlaceObjectsAction}
+    _clients: list = []
 
     def test_4_preemption_mid_pick_and_mid_place_leaves_the_world_model_consistent(self):
         self.fresh()
@@ -241,14 +254,7 @@ class ActionsTest(unittest.TestCase):
         self.assertTrue(self.run_action("place", slots_group_names=["tray"]))
         self.assertTrue(self.run_action("pick", object_names=["bolt_1"]))
         before = self.places()
-        client = actionlib.SimpleActionClient(f"{SERVER}/{GROUP}/place", PlaceObjectsAction)
-        client.wait_for_server(rospy.Duration(30.0))
-        moving = threading.Event()
-        client.send_goal(
-            PlaceObjectsGoal(slots_group_names=["conveyor"]),
-            feedback_cb=lambda fb: moving.set() if fb.phase == "going to the approach" else None,
-        )
-        self.assertTrue(moving.wait(60.0))
+        self._send_until("place", PlaceObjectsGoal(slots_group_names=["conveyor"]), "going to the approach")
         time.sleep(0.3)
         pid = node_pid(SERVER)
         os.kill(pid, signal.SIGKILL)

@@ -154,33 +154,37 @@ def current_libraries(root: Path, stem: str) -> list[Path]:
 
 # ---- native libraries ------------------------------------------------------------------------
 @pytest.mark.parametrize(
-    "stem, how, reason",
+    "damages",
     [
-        ("sphere_kernel", "truncated", "checksum mismatch"),  # mapped, this was a SIGBUS
-        ("sphere_kernel", "garbage", "dlopen failed"),  # the checksum matches: the load fails
-        ("sphere_kernel", "empty", "checksum mismatch (0 bytes)"),
-        ("rrt_connect", "truncated", "checksum mismatch"),
+        # truncated and mapped, this was a SIGBUS; both libraries damaged at once, each found
+        [("sphere_kernel", "truncated", "checksum mismatch"), ("rrt_connect", "empty", "checksum mismatch (0 bytes)")],
+        [("sphere_kernel", "garbage", "dlopen failed")],  # the checksum matches: the load fails
     ],
+    ids=["truncated+empty", "garbage"],
 )
-def test_a_damaged_library_is_rebuilt_under_a_new_name(warm, tmp_path, stem, how, reason):
+def test_a_damaged_library_is_rebuilt_under_a_new_name(warm, tmp_path, damages):
     root = copy_of(warm[0], tmp_path)
-    damaged = current_libraries(root, stem)
-    assert damaged, "the warm cache has the library"
-    for path in damaged:
-        damage(path, how)
+    damaged = {}
+    for stem, how, _ in damages:
+        damaged[stem] = current_libraries(root, stem)
+        assert damaged[stem], f"the warm cache has {stem}"
+        for path in damaged[stem]:
+            damage(path, how)
     out, log = run(root, CHECK)
     assert out["ready"] and out["kernel"] and out["home_free"], out["message"]
-    for path in damaged:
-        (line,) = damaged_lines(log, path)
-        assert reason in line and "rebuilding" in line
-        assert not path.exists()
-    (fresh,) = current_libraries(root, stem)
-    assert fresh not in damaged and f"built {fresh}" in log
-    cache.verify(fresh)
-    # later processes load the good one: nothing damaged, nothing built
+    fresh = {}
+    for stem, _, reason in damages:
+        for path in damaged[stem]:
+            (line,) = damaged_lines(log, path)
+            assert reason in line and "rebuilding" in line
+            assert not path.exists()
+        (fresh[stem],) = current_libraries(root, stem)
+        assert fresh[stem] not in damaged[stem] and f"built {fresh[stem]}" in log
+        cache.verify(fresh[stem])
+    # later processes load the good ones: nothing damaged, nothing built
     _, again = run(root, CHECK)
     assert "damaged cache entry" not in again and "native: built" not in again
-    assert current_libraries(root, stem) == [fresh]
+    assert {stem: current_libraries(root, stem) for stem in fresh} == {stem: [path] for stem, path in fresh.items()}
 
 
 def test_without_a_compiler_planning_runs_on_fcl_alone(tmp_path):

@@ -7,13 +7,16 @@ import math
 import numpy as np
 
 
-def path_length(path: np.ndarray, weights: np.ndarray | None = None) -> float:
-    """Sum of the Euclidean lengths of the segments of a (M, dof) path (0 for fewer than 2 points),
-    each joint's change times its weight (`KinematicChain.distance_weights`; None: all 1)."""
-    if len(path) < 2:
-        return 0.0
+def segment_lengths(path: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """The Euclidean lengths (M - 1,) of the segments of a (M, dof) path, each joint's change times
+    its weight (`KinematicChain.distance_weights`; None: all 1)."""
     steps = np.diff(path, axis=0)
-    return float(np.sum(np.linalg.norm(steps if weights is None else steps * weights, axis=1)))
+    return np.linalg.norm(steps if weights is None else steps * weights, axis=1)
+
+
+def path_length(path: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """Sum of the segments' lengths (`segment_lengths`) of a (M, dof) path (0 for fewer than 2 points)."""
+    return float(np.sum(segment_lengths(path, weights))) if len(path) >= 2 else 0.0
 
 
 def densify(path: np.ndarray, resolution: float) -> np.ndarray:

@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .paths import path_length
+from .paths import segment_lengths
 
 MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
 #: (p, q, u) -> u snapped to a sample of p -> q, and whether the pieces before and after it are
@@ -52,15 +52,19 @@ def random_shortcuts(
     sampled exactly as the segments were and need no check of their own.
     """
     path = path.copy()
-    failures, length = 0, path_length(path, weights)
+    failures, lengths = 0, segment_lengths(path, weights)
+    length = float(lengths.sum())
     while len(path) > 2 and failures < 2 * len(path) and time.perf_counter() < deadline:
-        i, j = sorted(rng.choice(len(path) - 1, size=2, replace=False))
+        i, j = int(rng.integers(len(path) - 1)), int(rng.integers(len(path) - 2))
+        j += j >= i  # two different segments
+        i, j = min(i, j), max(i, j)
         ua, head_a, tail_a = _snapped(snap, path[i], path[i + 1], rng.uniform())
         ub, head_b, tail_b = _snapped(snap, path[j], path[j + 1], rng.uniform())
         a = path[i] + ua * (path[i + 1] - path[i])
         b = path[j] + ub * (path[j + 1] - path[j])
-        old = path_length(np.vstack([a, path[i + 1 : j + 1], b]), weights)
-        gain = old - path_length(np.stack([a, b]), weights)
+        # the pieces replaced are straight: their lengths are shares of their segments'
+        old = (1.0 - ua) * lengths[i] + float(lengths[i + 1 : j].sum()) + ub * lengths[j]
+        gain = old - float(segment_lengths(np.stack([a, b]), weights)[0])
         # the pieces kept of segments i and j must pass too: sampled anew, a piece's samples
         # differ from the samples its whole segment passed with (unless they are the same)
         if (
@@ -74,7 +78,8 @@ def random_shortcuts(
             if tail_b:
                 valid.cover(b, path[j + 1])
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
-            failures, length = 0, path_length(path, weights)
+            failures, lengths = 0, segment_lengths(path, weights)
+            length = float(lengths.sum())
         else:
             failures += 1
     return path
