@@ -167,8 +167,15 @@ def test_every_planner_by_name_plans_past_a_block(context, cell, planner):
     # one tree in 6 joints of 4 pi each: RRT and RRT* find the way round in about 3 of 4 one-second
     # attempts (the optimising ones always use the whole second); the best of six is kept
     attempts = 6 if planner in ("RRT", "RRTstar", "InformedRRTstar") else 1
+    # PRM grows its roadmap in a thread of its own and stops when it connects (60 ms here, idle):
+    # on a busy machine that thread may get little of the second
+    budget = 5.0 if planner == "PRM" else 1.0
     context.params = PlanningParams(
-        planner_id=planner, planner_settings=settings, planning_time=1.0, num_planning_attempts=attempts, random_seed=3
+        planner_id=planner,
+        planner_settings=settings,
+        planning_time=budget,
+        num_planning_attempts=attempts,
+        random_seed=3,
     )
     context.scene.remove_object("wall")  # a block at the TCP halfway: a detour the one-tree planners find
     block = make_object("block", [(Box((0.08, 0.08, 0.08)), np.eye(4))], transform(None, world_tcp(cell, MID)[:3, 3]))

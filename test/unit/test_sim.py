@@ -88,6 +88,25 @@ def test_the_trajectory_controller_follows_a_goal_to_its_end(cell):
     assert np.max(np.abs(velocity)) < 0.05
 
 
+@pytest.mark.parametrize("late", [0.02, 0.2])
+def test_late_control_cycles_keep_the_arm_on_its_path(cell, late):
+    # the loop's thread starved for `late` s now and then (a busy host): the cycles it missed are
+    # run when it wakes, and the drive's lag cannot ring (the explicit step it had did past 8 ms)
+    jtc = cell.controllers.controller(ARM)
+    target = arm_q(cell) + np.array([0.5, 0.2, -0.3, 0.1, 0.0, 0.2])
+    execution = jtc.submit(goal_to(cell, target, 2.0), cell.clock())
+    errors = []
+    for _ in range(int(2.0 / 0.1)):
+        run(cell, 0.1)
+        cell.clock_source.t += late
+        cell.step()  # the clock says how late
+        errors.append(np.max(np.abs(execution.feedback["error"])))
+    run(cell, 1.0, until=execution.done.is_set)
+    assert execution.status is GoalStatus.SUCCEEDED, execution.message
+    assert max(errors) < 0.02
+    assert np.max(np.abs(arm_q(cell) - target)) < 1e-3
+
+
 def test_goals_are_refused_with_reasons_and_a_stopped_controller_names_itself(cell):
     jtc = cell.controllers.controller(ARM)
     good = goal_to(cell, arm_q(cell) + 0.1, 1.0)

@@ -6,6 +6,7 @@ offers (at the ROS edge: control_msgs actions, controller_manager services, /joi
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable, Mapping
@@ -31,6 +32,9 @@ from .tool import ToolBox, parse_tools
 from .world import SimWorld
 
 log = logging.getLogger(__name__)
+
+#: s of missed control cycles a late cycle runs (beyond, the simulated time falls behind)
+CATCH_UP = 0.25
 _KEYS = {
     "rate",
     "group",
@@ -126,13 +130,17 @@ class SimCell:
 
     # ---- stepping --------------------------------------------------------------------------
     def step(self, dt: float | None = None) -> None:
-        """One control cycle: controllers, then the hardware, then the held object follows."""
+        """One control cycle: controllers, then the hardware, then the held object follows. A cycle
+        that comes late (its thread starved of CPU) runs the cycles it missed, up to CATCH_UP seconds:
+        hardware does not pause when a host is busy, and a trajectory must not fall off its path for it."""
         now = self.clock()
         dt = (now - self._last) if dt is None else dt
         self._last = now
-        dt = min(max(dt, 0.0), 0.05)
-        self.controllers.update(now, dt)
-        self.hardware.step(dt)
+        dt = min(max(dt, 0.0), CATCH_UP)
+        cycles = max(1, math.ceil(dt * self.config.rate - 0.5))
+        for k in range(1, cycles + 1):
+            self.controllers.update(now - dt * (cycles - k) / cycles, dt / cycles)
+            self.hardware.step(dt / cycles)
         if self.world.held() is not None:
             self.world.follow(self.tcp_pose(self.hardware.state()[0]))
         self.steps += 1

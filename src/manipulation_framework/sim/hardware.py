@@ -1,12 +1,13 @@
 """The simulated robot hardware: joint positions integrated at a fixed rate from position commands.
 
 Each joint tracks its commanded position and velocity as a stiff position-controlled drive
-does: v = v_cmd + (q_cmd - q) / time_constant, within the joint's velocity limit, and q stays
-within its position limits. Controllers write commands; `step` integrates them.
+does: dq/dt = v_cmd + (q_cmd - q) / time_constant, within the joint's velocity limit, and q
+stays within its position limits. Controllers write commands; `step` integrates them.
 """
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -89,10 +90,15 @@ class SimHardware:
             self._v_cmd[indices] = 0.0
 
     def step(self, dt: float) -> None:
-        """Integrates the commands over dt seconds."""
+        """Integrates the commands over dt seconds: the drive's first-order lag solved exactly, so that
+        a late cycle (dt beyond twice the time constant) cannot make the joints ring as an explicit
+        step would."""
+        if dt <= 0.0:
+            return
         with self._lock:
-            v = self._v_cmd + (self._q_cmd - self._q) / self.time_constant
-            v = np.clip(v, -self.max_velocity, self.max_velocity)
+            settles = self._q_cmd + self._v_cmd * self.time_constant  # where the lag converges
+            q = settles + (self._q - settles) * math.exp(-dt / self.time_constant)
+            v = np.clip((q - self._q) / dt, -self.max_velocity, self.max_velocity)
             q = self._q + v * dt
             clipped = np.clip(q, self.lower, self.upper)
             v = np.where(clipped != q, 0.0, v)
