@@ -41,7 +41,7 @@ from manipulation_framework.collision import CHECKERS, CollisionChecker
 from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
-from manipulation_framework.planning.time_parameterization import time_optimal
+from manipulation_framework.planning.time_parameterization import time_optimal, trajectory_free
 
 BUDGET = 1.0
 #: the configurations compared (decision 48: the defaults are the configuration this bench proved)
@@ -98,15 +98,15 @@ def length(path) -> float:
 
 
 def trajectory_check(robot, checker: CollisionChecker, params: PlanningParams, path: np.ndarray) -> tuple[float, float]:
-    """Seconds PlanningContext spends after the path: time-optimal timing, and the re-check of its states."""
+    """Seconds PlanningContext spends after the path: time-optimal timing, and the certified re-check of
+    its waypoints."""
     t0 = time.perf_counter()
     vmax = np.where(np.isfinite(robot.chain.velocity_limits), robot.chain.velocity_limits, 1.0)
     amax = np.full(robot.chain.dof, params.default_acceleration_limit)
     timed = time_optimal(path, robot.chain.joint_names, vmax, amax, params.trajectory_sample_time)
     t1 = time.perf_counter()
     if timed is not None:
-        resolution = min(params.trajectory_check_resolution, params.longest_valid_segment)
-        checker.valid_states(densify(timed.positions, resolution), stop_at_first=True)
+        trajectory_free(checker, timed.positions, params)
     return t1 - t0, time.perf_counter() - t1
 
 

@@ -17,6 +17,9 @@ from manipulation_framework.collision.swept import leaf_of_triangle, swept_solid
 from manipulation_framework.model.errors import InvalidNameError, UnknownLinkError
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
 from manipulation_framework.model.shapes import Box, Cylinder, Sphere
+from manipulation_framework.planning.params import PlanningParams
+from manipulation_framework.planning.paths import densify
+from manipulation_framework.planning.time_parameterization import trajectory_free
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.cell import compose_cell, parse_cell
 from manipulation_framework.robot.chain import KinematicChain, rotations
@@ -637,6 +640,28 @@ def test_the_certificate_finds_a_thin_plate_that_sampling_misses(ur10, scene):
         assert check.valid_states(states).all()  # free at every sample
         assert check.is_valid(mid) is not blocked
         assert check.edge_check(resolution)(a, b) is not blocked
+        scene.remove_object("plate")
+
+
+def test_a_timed_trajectory_is_certified_between_its_waypoints(ur10, scene):
+    # the thin plate above, between two waypoints of a trajectory re-checked at 0.1 rad: its
+    # samples are all free, the certified re-check is not fooled
+    params = PlanningParams(longest_valid_segment=0.1, trajectory_check_resolution=0.1)
+    a, b = HOME.copy(), HOME.copy()
+    b[0] += 1.0
+    mid = HOME.copy()
+    mid[0] += 0.45
+    waypoints = a + np.linspace(0.0, 1.0, 3)[:, None] * (b - a)
+    tcp = tcp_world(ur10, mid)[:3, 3]
+    radial = np.array([tcp[0], tcp[1], 0.0]) / np.hypot(tcp[0], tcp[1])
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack([np.cross([0.0, 0.0, 1.0], radial), radial, [0.0, 0.0, 1.0]])
+    for offset, blocked in ((0.0, True), (0.3, False)):
+        pose[:3, 3] = tcp + offset * radial
+        scene.add_object(make_object("plate", [(Box((0.002, 0.03, 0.03)), np.eye(4))], pose.copy()))
+        check = checker(ur10, scene)
+        assert check.valid_states(densify(waypoints, 0.1)).all()
+        assert trajectory_free(check, waypoints, params) is not blocked
         scene.remove_object("plate")
 
 

@@ -17,9 +17,8 @@ from ..robot.move_group import MoveGroup
 from ..scene.planning_scene import PlanningScene
 from .motion_planner import MotionPlanner
 from .params import PlanningParams
-from .paths import densify
 from .result import PlanResult, Trajectory
-from .time_parameterization import rest_to_rest, time_optimal
+from .time_parameterization import rest_to_rest, time_optimal, trajectory_free
 
 log = logging.getLogger(__name__)
 #: a path whose timed trajectory fails the final re-check is planned again this many times
@@ -106,10 +105,9 @@ class PlanningContext:
     def parameterize(
         self, path: np.ndarray, checker: CollisionChecker, max_velocity: float | None = None
     ) -> Trajectory | None:
-        """The timed trajectory of `path` whose states, sampled every trajectory_check_resolution, are
-        all free: time-optimal, else rest-to-rest on the path; None when neither is (the path itself
-        touches something between the samples its edges were checked at). `max_velocity` (rad/s)
-        caps every joint's speed further (a controller that follows no faster)."""
+        """The timed trajectory of `path` whose waypoints, straight between each two, are certified
+        free (`trajectory_free`): time-optimal, else rest-to-rest on the path; None when neither is.
+        `max_velocity` (rad/s) caps every joint's speed further (a controller that follows no faster)."""
         p = self.params
         vmax = self._vmax * p.max_velocity_scaling_factor
         if max_velocity is not None:
@@ -122,12 +120,8 @@ class PlanningContext:
         fallback = rest_to_rest(path, names, vmax, amax, p.trajectory_sample_time)
         return fallback if self._stays_free(fallback.positions, checker) else None
 
-    def _check_resolution(self) -> float:
-        return min(self.params.trajectory_check_resolution, self.params.longest_valid_segment)
-
     def _stays_free(self, positions: np.ndarray, checker: CollisionChecker) -> bool:
-        dense = densify(positions, self._check_resolution())
-        return bool(np.all(checker.valid_states(dense, stop_at_first=True)))
+        return trajectory_free(checker, positions, self.params)
 
     # ---- Cartesian straight lines ------------------------------------------------------------
     def cartesian_path(

@@ -29,10 +29,10 @@ class PlanningParams:
     # rounds of halved probes around edge samples not certified clear, before such a sample fails
     # its edge (decision 99)
     near_contact_refinement: int = REFINE_NEAR_CONTACT
-    # rad: the returned trajectory, timing included, is re-checked state by state this densely
-    # (or at longest_valid_segment when that is finer): a time-optimal spline leaves the
-    # certified straight edges (decision 48)
-    trajectory_check_resolution: float = 0.0025
+    # rad: the returned trajectory's waypoints, straight between each two, are certified edges at
+    # this resolution (or longest_valid_segment when finer): a time-optimal spline leaves the
+    # path's certified edges (decisions 48 and 101)
+    trajectory_check_resolution: float = 0.01
     goal_joint_tolerance: float = 1e-4  # rad
     start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
     simplify: bool = True

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 
+from ..collision import CollisionChecker
+from .params import PlanningParams
 from .result import Trajectory
 
 log = logging.getLogger(__name__)
@@ -14,6 +16,18 @@ log = logging.getLogger(__name__)
 #: toppra enforces limits at its grid points only: the limits are shrunk by these factors in
 #: turn until every output sample is within the real limits
 _MARGINS = (0.97, 0.9, 0.75)
+
+
+def trajectory_free(checker: CollisionChecker, positions: np.ndarray, params: PlanningParams) -> bool:
+    """Are a timed trajectory's waypoints (M, dof), straight between each two, certified free? The
+    edge check at trajectory_check_resolution (or longest_valid_segment when finer): a time-optimal
+    spline leaves the path's certified edges, and sampling its states alone would be a guess."""
+    resolution = min(params.trajectory_check_resolution, params.longest_valid_segment)
+    edges = checker.edge_check(resolution, params.near_contact_refinement)
+    try:
+        return edges.path(positions)
+    finally:
+        edges.close()
 
 
 def _rest_to_rest_segment(a: np.ndarray, b: np.ndarray, vmax: np.ndarray, amax: np.ndarray):
