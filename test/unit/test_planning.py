@@ -17,7 +17,7 @@ from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
 from manipulation_framework.planning.shortcut import RememberedEdges, shorten
-from manipulation_framework.planning.time_parameterization import rest_to_rest, time_optimal
+from manipulation_framework.planning.time_parameterization import gridpoints, rest_to_rest, time_optimal
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.chain import KinematicChain
 from manipulation_framework.robot.urdf_model import parse_urdf
@@ -97,6 +97,37 @@ def test_trajectory_stays_within_velocity_and_acceleration_limits(context):
         fd = np.diff(traj.positions, axis=0) / np.diff(traj.times)[:, None]
         mid = 0.5 * (traj.velocities[1:] + traj.velocities[:-1])
         assert np.max(np.abs(fd - mid)) < 0.05
+
+
+def test_time_optimal_samples_what_toppra_itself_would():
+    # the grid and the sampling run vectorized here: they must give toppra's own answers
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+    from toppra.interpolator import propose_gridpoints
+
+    rng = np.random.default_rng(2)
+    vmax = amax = np.full(6, 3.0)
+    for _ in range(10):
+        path = np.cumsum(rng.normal(scale=0.5, size=(int(rng.integers(2, 8)), 6)), axis=0)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+        spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
+        grid = gridpoints(spline)
+        assert np.allclose(grid, propose_gridpoints(spline, max_err_threshold=1e-3, min_nb_points=100))
+        ours = time_optimal(path, [f"j{k}" for k in range(6)], vmax, amax, 0.01)
+        limits = [np.stack([-vmax, vmax], axis=1) * 0.97, np.stack([-amax, amax], axis=1) * 0.97]
+        instance = algo.TOPPRA(
+            [constraint.JointVelocityConstraint(limits[0]), constraint.JointAccelerationConstraint(limits[1])],
+            spline,
+            gridpoints=grid,
+            parametrizer="ParametrizeConstAccel",
+        )
+        theirs = instance.compute_trajectory(0.0, 0.0)
+        if ours is None or theirs is None or not np.isclose(ours.times[-1], theirs.duration):
+            continue  # a smaller margin was needed: compared at the first only
+        assert np.allclose(ours.positions[1:-1], theirs(ours.times[1:-1]))
+        assert np.allclose(ours.velocities[1:-1], theirs(ours.times[1:-1], 1))
+        assert np.allclose(ours.accelerations, theirs(ours.times, 2))
 
 
 def test_timing_many_paths_adds_no_log_handlers(context):

@@ -82,6 +82,44 @@ def rest_to_rest(path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.
     return Trajectory(names, np.concatenate(times), np.concatenate(pos), np.concatenate(vel), np.concatenate(acc))
 
 
+def gridpoints(
+    spline, max_error: float = 1e-3, max_segment: float = 0.05, min_points: int = 100, max_passes: int = 100
+) -> np.ndarray:
+    """TOPP-RA's grid over a path on [0, 1], as toppra's `propose_gridpoints` makes it (the
+    defaults `TOPPRA` passes), each pass over all segments at once: halve the segments longer than
+    `max_segment` or whose interpolation error 0.5 |p''| d^2 exceeds `max_error`, then every
+    segment until there are `min_points`."""
+    grid = np.array([0.0, 1.0])
+    for _ in range(max_passes):
+        mids, lengths = 0.5 * (grid[:-1] + grid[1:]), np.diff(grid)
+        error = np.max(np.abs(0.5 * spline(mids, 2) * lengths[:, None] ** 2), axis=1)
+        split = (lengths > max_segment) | (error > max_error)
+        if not split.any():
+            break
+        grid = np.sort(np.concatenate([grid, mids[split]]))
+    else:
+        raise ValueError("no TOPP-RA grid within its passes")
+    while len(grid) < min_points:
+        grid = np.sort(np.concatenate([grid, 0.5 * (grid[:-1] + grid[1:])]))
+    return grid
+
+
+def _sampled(spline, grid: np.ndarray, sd: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
+    """Times (every dt, and the end), positions, velocities and accelerations of the path timed by
+    TOPP-RA's path velocities `sd` at `grid`, the path acceleration constant between grid points:
+    toppra's ParametrizeConstAccel, all samples at once (it loops over them in Python)."""
+    ds = np.diff(grid)
+    u = 0.5 * np.diff(sd**2) / ds  # path acceleration per interval
+    starts = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])
+    t = np.append(np.arange(0.0, starts[-1], dt), starts[-1])
+    k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(u) - 1)
+    tau, uk = t - starts[k], u[k]
+    v = sd[k] + tau * uk
+    s = grid[k] + tau * sd[k] + 0.5 * tau**2 * uk
+    first = spline(s, 1)
+    return t, spline(s), first * v[:, None], spline(s, 2) * v[:, None] ** 2 + first * uk[:, None]
+
+
 def time_optimal(
     path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.ndarray, dt: float
 ) -> Trajectory | None:
@@ -89,6 +127,7 @@ def time_optimal(
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
+    from toppra.algorithm.algorithm import ParameterizationReturnCode
 
     # toppra's own warnings (an uncontrollable instance) are expected here: the margins below
     # and the caller's fallback handle them. Not ta.setup_logging(): it adds a handler per call.
@@ -100,21 +139,21 @@ def time_optimal(
         return None
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
+    grid = gridpoints(spline)  # one grid for every margin
     for margin in _MARGINS:
         vlim = np.stack([-vmax, vmax], axis=1) * margin
         alim = np.stack([-amax, amax], axis=1) * margin
         instance = algo.TOPPRA(
             [constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
             spline,
+            gridpoints=grid,
             parametrizer="ParametrizeConstAccel",
         )
-        traj = instance.compute_trajectory(0.0, 0.0)
-        if traj is None:
+        instance.compute_parameterization(0.0, 0.0)
+        if instance.problem_data.return_code != ParameterizationReturnCode.Ok:
             return None
-        t = np.append(np.arange(0.0, traj.duration, dt), traj.duration)
-        positions = traj(t)
+        t, positions, velocities, accelerations = _sampled(spline, grid, instance.problem_data.sd_vec, dt)
         positions[0], positions[-1] = path[0], path[-1]
-        velocities, accelerations = traj(t, 1), traj(t, 2)
         velocities[[0, -1]] = 0.0
         within = np.all(np.abs(velocities) <= vmax * (1 + 1e-9)) and np.all(np.abs(accelerations) <= amax * (1 + 1e-9))
         if within:
