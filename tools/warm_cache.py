@@ -17,12 +17,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from manipulation_framework.locations.manager import LocationsManager  # noqa: E402
 from manipulation_framework.planning.compiled_planners import prepare_native  # noqa: E402
-from manipulation_framework.planning.context import PlanningContext  # noqa: E402
 from manipulation_framework.planning.params import PlanningParams  # noqa: E402
-from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402
-from manipulation_framework.scene.acm import default_allowed  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
 
 
@@ -36,11 +34,8 @@ def main() -> int:
     t0 = time.perf_counter()
     engine = prepare_native()
     robot = load_robot(args.cell)
-    body = RobotBody(robot.model, args.padding)
-    allowed = default_allowed(body, robot.urdf, srdf=robot.disabled_collisions, samples=args.acm_samples)
-    scene = PlanningScene(body, allowed)
-    for name in sorted(robot.groups):
-        PlanningContext(scene, robot.groups[name], PlanningParams()).checker()
+    scene = PlanningScene.of_cell(robot, args.padding, args.acm_samples)
+    LocationsManager(scene, robot.groups, PlanningParams()).warm_up()
     print(f"{args.cell}: caches ready in {time.perf_counter() - t0:.0f} s ({engine.message})")
     return 0
 

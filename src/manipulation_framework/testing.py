@@ -26,9 +26,7 @@ from .locations.manager import LocationsManager
 from .locations.world_yaml import world_from_dict
 from .model.yaml_file import read_yaml
 from .planning.params import PlanningParams
-from .robot.body import RobotBody
 from .robot.config import Robot, load_robot
-from .scene.acm import default_allowed
 from .scene.planning_scene import PlanningScene
 from .sim.adapters import (
     SimConfigurationSwitcher,
@@ -77,9 +75,7 @@ class SimStack:
         configurations = ConfigurationManager(
             parse_configurations(sim_doc["control_configurations"]), sim_cell.controllers
         )
-        body = RobotBody(robot.model)
-        allowed = default_allowed(body, robot.urdf, srdf=robot.disabled_collisions, samples=acm_samples)
-        scene = PlanningScene(body, allowed)
+        scene = PlanningScene.of_cell(robot, acm_samples=acm_samples)
         locations = LocationsManager(scene, robot.groups, PlanningParams.from_dict(planning or {}, "planning"))
         if world is not None:
             stored, objects = world_from_dict(read_yaml(world), Path(world).parent)

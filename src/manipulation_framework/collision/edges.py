@@ -104,11 +104,6 @@ class EdgeCheck:
             raise NativeBuildError(f"no compiled edge check: {self._unavailable}")
         return self._compiled
 
-    def path(self, states: np.ndarray) -> bool:
-        """Is the path through `states` (M, dof), straight between each two, free (every edge)?"""
-        states = np.asarray(states, dtype=float)
-        return all(self(a, b) for a, b in zip(states[:-1], states[1:]))
-
     def steps(self, a: np.ndarray, b: np.ndarray) -> int:
         """How many intervals the edge a -> b is sampled in."""
         return sample_steps(float(np.max(np.abs(np.asarray(b) - np.asarray(a)))), self.resolution)

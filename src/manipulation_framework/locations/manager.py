@@ -142,6 +142,13 @@ class LocationsManager:
                 f"unknown move group {shown(name)} (managed: {listed(sorted(self.groups))})"
             ) from None
 
+    def warm_up(self) -> float:
+        """Builds (or loads) every group's collision checker for the current scene; returns the seconds."""
+        t0 = time.perf_counter()
+        for name in sorted(self.groups):
+            self.context(name).checker()  # pair tables built (or loaded) now: the first plan does not wait
+        return time.perf_counter() - t0
+
     def context(self, group: str) -> PlanningContext:
         """The planning context of `group` (on the shared scene, with the manager's parameters)."""
         self.group(group)

@@ -115,13 +115,10 @@ class PlanningContext:
         amax = self._amax * p.max_acceleration_scaling_factor
         names = self.group.joint_names
         timed = time_optimal(path, names, vmax, amax, p.trajectory_sample_time)
-        if timed is not None and self._stays_free(timed.positions, checker):
+        if timed is not None and trajectory_free(checker, timed.positions, p):
             return timed
         fallback = rest_to_rest(path, names, vmax, amax, p.trajectory_sample_time)
-        return fallback if self._stays_free(fallback.positions, checker) else None
-
-    def _stays_free(self, positions: np.ndarray, checker: CollisionChecker) -> bool:
-        return trajectory_free(checker, positions, self.params)
+        return fallback if trajectory_free(checker, fallback.positions, p) else None
 
     # ---- Cartesian straight lines ------------------------------------------------------------
     def cartesian_path(

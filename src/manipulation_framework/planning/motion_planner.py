@@ -17,7 +17,7 @@ from ..model.names import capped, number
 from ..model.native import NativeBuildError
 from .compiled_planners import PlannerError  # and registers the compiled planners
 from .params import PlanningParams
-from .paths import path_length
+from .paths import path_free, path_length
 from .planners import PLANNERS, SearchProblem, planner_name
 from .result import PlanResult
 from .shortcut import RememberedEdges, shorten
@@ -231,7 +231,7 @@ class MotionPlanner:
                     states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), check.snap, weights)
                     simplify_time += time.perf_counter() - t_s
                 # the returned path must pass the edge check itself, whatever the planner did
-                if not all(edges(a, b) for a, b in zip(states[:-1], states[1:])):
+                if not path_free(edges, states):
                     log.warning("%s returned a path that fails the edge check; attempt dropped", planner_id)
                     continue
                 if best is None or path_length(states, weights) < path_length(best, weights):

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..collision import CollisionChecker
 from .params import PlanningParams
+from .paths import path_free
 from .result import Trajectory
 
 log = logging.getLogger(__name__)
@@ -25,7 +26,7 @@ def trajectory_free(checker: CollisionChecker, positions: np.ndarray, params: Pl
     resolution = min(params.trajectory_check_resolution, params.longest_valid_segment)
     edges = checker.edge_check(resolution, params.near_contact_refinement)
     try:
-        return edges.path(positions)
+        return path_free(edges, np.asarray(positions, dtype=float))
     finally:
         edges.close()
 

@@ -18,7 +18,6 @@ from their folders).
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import rospy
@@ -34,8 +33,6 @@ from ..model.memory import return_large_blocks
 from ..pipeline.cloud import prepare as prepare_filters
 from ..planning.compiled_planners import prepare_native
 from ..planning.params import PlanningParams
-from ..robot.body import RobotBody
-from ..scene.acm import default_allowed
 from ..scene.planning_scene import PlanningScene
 from ..skills.context import SkillsConfig
 from .actions_service import ActionsService
@@ -50,10 +47,8 @@ def build(namespace: str = "~") -> PlanningService:
     """Everything the node serves, from rosparam; raises ManipulationError on bad configuration."""
     robot = robot_from_params(namespace)
     rospy.loginfo("planning_server: %s", cell_summary(robot, namespace))
-    body = RobotBody(robot.model, rospy.get_param(namespace + "padding", 0.0))
     samples = int(rospy.get_param(namespace + "acm_samples", 2000))
-    allowed = default_allowed(body, robot.urdf, srdf=robot.disabled_collisions, samples=samples)
-    scene = PlanningScene(body, allowed)
+    scene = PlanningScene.of_cell(robot, rospy.get_param(namespace + "padding", 0.0), samples)
     params = PlanningParams.from_dict(rospy.get_param(namespace + "planning", {}), "~planning")
     manager = LocationsManager(scene, robot.groups, params)
     service = PlanningService(manager, float(rospy.get_param(namespace + "tf_timeout", 0.5)))
@@ -81,7 +76,7 @@ def build(namespace: str = "~") -> PlanningService:
     if pipeline_file:  # the second paper's plan_and_move server
         group = rospy.get_param(namespace + "pipeline_group", sorted(manager.groups)[0])
         controller = rospy.get_param(namespace + "pipeline_controller", "")
-        warm_up(manager)  # before the server starts: a first goal does not wait for it
+        manager.warm_up()  # before the server starts: a first goal does not wait for it
         service.pipeline = PipelineService(service, group, Path(pipeline_file).expanduser(), controller)
         config = service.pipeline.pipeline.config
         rospy.loginfo(
@@ -117,7 +112,7 @@ def actions_service(service: PlanningService, actions: dict, world: object, name
         sync.save()
 
     service.persist = persist
-    warm_up(manager)  # before the servers start: a first goal does not wait for it
+    manager.warm_up()  # before the servers start: a first goal does not wait for it
     context = ActionContext(config, service.skills.manager, model, manager, service.scene)
     types = (initial_doc or {}).get("types") or {}
     actions_ = ActionsService(
@@ -146,14 +141,6 @@ def world_summary(world: object, locations: int, objects: int, namespace: str, w
     return f"world from {source}: {locations} locations, {objects} objects"
 
 
-def warm_up(manager: LocationsManager) -> float:
-    """Builds (or loads) every group's collision checker for the current scene; returns the seconds."""
-    t0 = time.perf_counter()
-    for name in sorted(manager.groups):
-        manager.context(name).checker()  # pair tables built (or loaded) now: the first plan does not wait
-    return time.perf_counter() - t0
-
-
 def main() -> int:
     """Run until shutdown; exit 1 with a clear message on an invalid configuration."""
     rospy.init_node("planning_server")
@@ -167,7 +154,7 @@ def main() -> int:
         rospy.logfatal("planning_server: invalid configuration: %s", exc)
         return 1
     manager = service.manager
-    warmed = warm_up(manager)
+    warmed = manager.warm_up()
     rospy.loginfo(
         "planning_server ready: groups %s, %d locations, %d objects; %s; %s; collision checkers warmed up in %.1f s",
         sorted(manager.groups),

@@ -9,13 +9,14 @@ import threading
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..model.errors import DuplicateNameError, InvalidJointStateError, InvalidRequestError, UnknownLinkError
 from ..model.names import check_name, check_names, frame_name, listed, number, shown
 from ..robot.body import RobotBody
-from .acm import AllowedCollisions
+from .acm import AllowedCollisions, default_allowed
 from .objects import (
     AttachedObject,
     AttachedObjectError,
@@ -26,6 +27,9 @@ from .objects import (
     validated_pose,
 )
 from .octomap_layer import OctomapLayer
+
+if TYPE_CHECKING:
+    from ..robot.config import Robot
 
 log = logging.getLogger(__name__)
 
@@ -70,6 +74,13 @@ class PlanningScene:
         self._lock = threading.Lock()
         self._state = SceneState(allowed=allowed, robot_state=MappingProxyType(dict(body.tree.defaults)))
         self._octomap_resolution = octomap_resolution
+
+    @classmethod
+    def of_cell(cls, robot: Robot, padding: float = 0.0, acm_samples: int = 2000) -> PlanningScene:
+        """An empty scene of a loaded cell: its links (grown by `padding` m) and the ACM its SRDFs
+        and `acm_samples` random states give (as the planning node makes it)."""
+        body = RobotBody(robot.model, padding)
+        return cls(body, default_allowed(body, robot.urdf, srdf=robot.disabled_collisions, samples=acm_samples))
 
     # ---- reading -------------------------------------------------------------------------
     def snapshot(self) -> SceneState:
