@@ -1,5 +1,6 @@
 """Planning: OMPL planners by name, goal sets, start checks, dense re-check, timing limits, Cartesian lines."""
 
+import ctypes
 import logging
 
 import numpy as np
@@ -461,6 +462,101 @@ def test_compiled_rrt_connect_reports_what_it_cannot_do(context, cell):
 def test_a_removed_parameter_says_what_took_its_place():
     with pytest.raises(ConfigError, match="'continuous_motion_check' was removed .*trajectory_check_resolution"):
         PlanningParams.from_dict({"continuous_motion_check": 0.02})
+
+
+# ---- the search itself, over a joint-space bug trap ---------------------------------------------
+
+#: walls of a square cage around the origin of a 2-joint space, open on the side away from the
+#: start (x = 0.5, |y| < 0.015): segments (x0, y0, x1, y1)
+TRAP = np.array(
+    [
+        (-0.5, -0.5, 0.5, -0.5),
+        (-0.5, 0.5, 0.5, 0.5),
+        (-0.5, -0.5, -0.5, 0.5),
+        (0.5, -0.5, 0.5, -0.015),
+        (0.5, 0.015, 0.5, 0.5),
+    ]
+)
+TRAP_WALLS = [tuple(map(float, wall)) for wall in TRAP]
+TRAP_START, TRAP_GOAL, TRAP_LIMITS = np.array([-2.5, 0.0]), np.array([0.0, 0.0]), np.array([[-3.0, -3.0], [3.0, 3.0]])
+MOTION_FN = ctypes.CFUNCTYPE(
+    ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)
+)
+
+
+def crosses_trap(a, b) -> bool:
+    """Does the segment a -> b cross a wall of TRAP? (Plain floats: the search calls it per edge.)"""
+    rx, ry = b[0] - a[0], b[1] - a[1]
+    for x0, y0, x1, y1 in TRAP_WALLS:
+        sx, sy = x1 - x0, y1 - y0
+        denom = rx * sy - ry * sx
+        if denom == 0.0:
+            continue
+        qx, qy = x0 - a[0], y0 - a[1]
+        t, u = (qx * sy - qy * sx) / denom, (qx * ry - qy * rx) / denom
+        if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
+            return True
+    return False
+
+
+class TrapEdges:
+    """An edge check of the bug trap (`blocked`: of a wall everywhere), in the form compiled
+    planners take (`function`, `pointer`)."""
+
+    def __init__(self, blocked: bool = False) -> None:
+        self.errors: list[BaseException] = []
+
+        def motion(_context, a, b) -> int:
+            return 0 if blocked else int(not crosses_trap(a, b))
+
+        self._callback = MOTION_FN(motion)
+        self.function = ctypes.cast(self._callback, ctypes.c_void_p).value
+        self.pointer = None
+
+
+def test_the_smaller_tree_grows_so_a_boxed_in_goal_gets_out():
+    # the goal's tree is trapped most of the time: taking turns, the start's tree fills the space
+    # (here up to max_states) while the goal's hardly grows; the smaller growing first, both grow
+    # alike and the goal's leaves the trap through its opening
+    edges, runs = TrapEdges(), {}
+    for balance in (True, False):
+        planner = CompiledRRTConnect(range=0.3, max_states=2000, balance=balance)
+        for seed in range(1, 11):
+            path, stats = planner.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed)
+            runs[balance, seed] = path, stats
+            if path is not None:
+                assert np.array_equal(path[0], TRAP_START) and np.array_equal(path[-1], TRAP_GOAL)
+                assert not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
+    balanced = [runs[True, seed] for seed in range(1, 11)]
+    turns = [runs[False, seed] for seed in range(1, 11)]
+    assert all(path is not None and stats.goal_tree >= 0.6 * stats.start_tree for path, stats in balanced)
+    assert sum(path is None for path, _ in turns) >= 2  # the start's tree filled up first
+    assert sum(s.goal_tree for _, s in turns) < 0.1 * sum(s.start_tree for _, s in turns)
+
+
+def test_racing_searches_stop_at_the_first_path():
+    planner = CompiledRRTConnect(range=0.3)
+    raised = np.ones(1, dtype=np.int32)  # a stop flag already up: the search ends before it starts
+    path, stats = planner.solve(TrapEdges(), TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, 1, stop=raised)
+    assert path is None and stats.iterations == 0
+    # one search over a check that refuses every edge never finds a path: it ends when the
+    # other does, long before its 5 s (each of its iterations costs what one of the winner's does)
+    walled = TrapEdges(blocked=True)
+    alone = planner.solve(TrapEdges(), TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, 2)[1]
+    path, stats = planner.race([walled, TrapEdges()], TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, [1, 2])
+    assert path is not None and np.array_equal(path[-1], TRAP_GOAL)
+    assert not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
+    assert stats.iterations < 20 * alone.iterations, (stats, alone)
+
+
+def test_an_unseeded_plan_races_searches_over_the_real_checker(context):
+    context.params = PlanningParams(planner_settings={"searches": 2})
+    checker = context.checker()
+    result = MotionPlanner(checker, context.params).plan(HOME, GOAL[None])
+    assert result and result.planner == "CompiledRRTConnect", result.message
+    assert densely_free(context, result.path)
+    with pytest.raises(ConfigError, match="searches must be an integer >= 1, got 0"):
+        CompiledRRTConnect.from_settings({"searches": 0})
 
 
 def test_compiled_rrt_connect_surfaces_an_edge_check_error(context):

@@ -15,6 +15,7 @@ rounds in Python, and compiled planners, which need the C check, get NativeBuild
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import fcl
@@ -62,13 +63,15 @@ class Precheck:
 
 
 class CollisionChecker:
-    """Checks configurations of `chain` (the move group) in `state`; not shared between threads."""
+    """Checks configurations of `chain` (the move group) in `state`; not shared between threads,
+    except by the edge checks of one plan's racing searches (their FCL answers take turns)."""
 
     def __init__(self, body: RobotBody, state: World, chain: KinematicChain) -> None:
         self.chain = chain
         self.state = state  # the world it checks in
         self._assembly: Assembly = assemble(body, state, chain)
         self._exact = ExactQueries(self._assembly)
+        self._exact_lock = threading.Lock()  # FCL's objects are placed per query
         self._tables = TableSet()
         self._edge_checks: dict[tuple[float, int], EdgeCheck] = {}  # motion_valid's, kept
         self._kernel: sphere_kernel.KernelModel | None = None
@@ -134,8 +137,9 @@ class CollisionChecker:
 
     def any_contact(self, frames: np.ndarray, suspects: np.ndarray) -> bool:
         """Is some suspect row (state, body, other, is_body) of the pre-check a contact by FCL? The
-        compiled edge check calls this for its rounds' suspects."""
-        return self._exact.any_contact(frames, suspects)
+        compiled edge check calls this for its rounds' suspects, from any thread."""
+        with self._exact_lock:
+            return self._exact.any_contact(frames, suspects)
 
     def _near_classify(self, states: np.ndarray, spacing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self._classify(states, True, spacing)

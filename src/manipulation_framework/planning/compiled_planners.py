@@ -1,9 +1,16 @@
 """Planners compiled from the C sources shipped with the package, over the kernel's edge check.
 
-`CompiledRRTConnect` is OMPL's RRT-Connect (same algorithm, same `range` parameter) with its
-loop, nearest neighbours and edge checks in C: on the MotionBenchMaker shelves one search
-checks thousands of edges, and the Python and OMPL callback around each edge cost a quarter of
-its time (decision 46). Its C function releases the GIL while it searches.
+`CompiledRRTConnect` is OMPL's RRT-Connect (same `range` parameter) with its loop, nearest
+neighbours and edge checks in C: on the MotionBenchMaker shelves one search checks thousands of
+edges, and the Python and OMPL callback around each edge cost a quarter of its time (decision
+46). Its C function releases the GIL while it searches. Unlike OMPL's, the smaller tree grows
+next (`balance`, decision 104): a goal boxed in (a cage) keeps growing its tree instead of
+waiting while the start's fills the free space.
+
+Without a `random_seed`, a plan races one search per core this process may use (`searches`),
+each single-threaded over its own edge check, and keeps the first path found (decision 104):
+on UR5 `cage` that halves the p95, where the kernel's threads inside each edge's rounds gain
+1.2x. A seeded plan runs one search (over the plan's own check), so that it is reproducible.
 
 Without the compiled engine (no C compiler, a failed build: `prepare_native` says which) the
 collision checker has no compiled edge check, and a compiled planner is replaced by the OMPL
@@ -16,6 +23,7 @@ import contextlib
 import ctypes
 import logging
 import math
+import threading
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import ClassVar
@@ -26,6 +34,7 @@ from ..collision import sphere_kernel
 from ..collision.sphere_kernel import CompiledEdges
 from ..model import native
 from ..model.errors import ConfigError, ManipulationError
+from ..model.forked import free_cores
 from ..model.native import NativeStatus
 from .planners import PLANNERS, Attempts, PlannerSpec, SearchProblem
 
@@ -33,7 +42,7 @@ log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
 #: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 3
+ABI_VERSION = 4
 _P = ctypes.c_void_p
 
 
@@ -55,6 +64,8 @@ class _Config(ctypes.Structure):
         ("budget", ctypes.c_double),
         ("seed", ctypes.c_uint64),
         ("max_states", ctypes.c_int32),
+        ("balance", ctypes.c_int32),
+        ("stop", _P),
     ]
 
 
@@ -111,6 +122,10 @@ class CompiledRRTConnect:
     # arm with +-2 pi joints
     range: float | None = DEFAULT_RANGE
     max_states: int = 1_000_000  # per tree: the search ends when a tree holds this many
+    #: the smaller tree grows next (decision 104); False: the trees take turns, as OMPL's
+    balance: bool = True
+    #: searches racing in threads (None: one per core this process may use; a seeded plan runs one)
+    searches: int | None = None
     #: the OMPL planner that plans instead when the compiled engine is unavailable
     fallback: ClassVar[str] = "RRTConnect"
 
@@ -119,12 +134,14 @@ class CompiledRRTConnect:
             raise ConfigError(f"CompiledRRTConnect: range must be > 0, got {self.range}")
         if self.max_states < 2:
             raise ConfigError(f"CompiledRRTConnect: max_states must be >= 2, got {self.max_states}")
+        if self.searches is not None and not (isinstance(self.searches, int) and self.searches >= 1):
+            raise ConfigError(f"CompiledRRTConnect: searches must be an integer >= 1, got {self.searches!r}")
 
     @classmethod
     def from_settings(cls, settings: dict | None) -> CompiledRRTConnect:
         """The planner from its YAML settings; an unknown name is an error naming it."""
         settings = dict(settings or {})
-        known = {"range", "max_states"}
+        known = {"range", "max_states", "balance", "searches"}
         unknown = set(settings) - known
         if unknown:
             raise ConfigError(
@@ -137,21 +154,34 @@ class CompiledRRTConnect:
         to free (the plan owns the check). NativeBuildError when the compiled engine is unavailable
         here."""
         _library()
-        check = problem.check.compiled
+        p = problem.params
+        checks, own = [problem.check.compiled], []
+        count = 1 if p.random_seed is not None else self.searches or free_cores()
+        if count > 1:  # racing searches, each over its own single-threaded check
+            own = [
+                problem.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement, False)
+                for _ in range(count)
+            ]
+            checks = [c.compiled for c in own]
 
         def attempt() -> np.ndarray | None:
-            p = problem.params
-            seed = problem.rng.getrandbits(64)
-            path, stats = self.solve(
-                check, problem.start, problem.goals, problem.limits, p.planning_time, seed, problem.weights
-            )
+            seeds = [problem.rng.getrandbits(64) for _ in checks]
+            args = (problem.start, problem.goals, problem.limits, p.planning_time)
+            if len(checks) == 1:
+                path, stats = self.solve(checks[0], *args, seeds[0], problem.weights)
+            else:
+                path, stats = self.race(checks, *args, seeds, problem.weights)
             log.debug("%s: %s", p.planner_id, stats)
             if path is not None:
                 for a, b in zip(path[:-1], path[1:]):
-                    problem.edges.cover(a, b)  # checked by the plan's edge check, in C
+                    problem.edges.cover(a, b)  # checked by an edge check of the plan's resolution, in C
             return path
 
-        return attempt, _nothing
+        def done() -> None:
+            for c in own:
+                c.close()
+
+        return attempt, done
 
     def fallback_settings(self) -> dict:
         """The settings of the `fallback` planner: the same range (OMPL's default is ours)."""
@@ -166,10 +196,12 @@ class CompiledRRTConnect:
         budget: float,
         seed: int,
         weights: np.ndarray | None = None,
+        stop: np.ndarray | None = None,
     ) -> tuple[np.ndarray | None, SearchStats]:
         """A path (N, dof) from start to one of goals (G, dof) within limits (2, dof), or None
-        when none was found in `budget` s (or a tree filled up); distances weigh each joint's change
-        by `weights` (None: all 1)."""
+        when none was found in `budget` s (or a tree filled up, or `stop`, an int32 flag, was
+        raised: the search raises it when it ends on a path or an error); distances weigh each
+        joint's change by `weights` (None: all 1)."""
         start = np.ascontiguousarray(start, dtype=np.float64)
         goals = np.ascontiguousarray(goals, dtype=np.float64).reshape(-1, len(start))
         lower = np.ascontiguousarray(limits[0], dtype=np.float64)
@@ -179,6 +211,8 @@ class CompiledRRTConnect:
         config = _Config(len(start), lower.ctypes.data, upper.ctypes.data, weight.ctypes.data, reach, max(budget, 0.0))
         config.seed = seed & 0xFFFFFFFFFFFFFFFF
         config.max_states = min(self.max_states, 2**31 - 1)
+        config.balance = int(bool(self.balance))
+        config.stop = None if stop is None else stop.ctypes.data
         out = ctypes.c_void_p()
         counts = np.zeros(3, dtype=np.int64)
         lib = _library()
@@ -206,9 +240,40 @@ class CompiledRRTConnect:
             lib.mf_free(out)
         return path, stats
 
+    def race(
+        self,
+        checks: list[CompiledEdges],
+        start: np.ndarray,
+        goals: np.ndarray,
+        limits: np.ndarray,
+        budget: float,
+        seeds: list[int],
+        weights: np.ndarray | None = None,
+    ) -> tuple[np.ndarray | None, SearchStats]:
+        """`solve` by one search per check (each its own seed) in threads: the first path found
+        (the others stop), and the searches' stats summed."""
+        stop = np.zeros(1, dtype=np.int32)
+        outcomes: list[tuple[np.ndarray | None, SearchStats] | BaseException | None] = [None] * len(checks)
 
-def _nothing() -> None:
-    """Nothing to free."""
+        def run(k: int) -> None:
+            try:
+                outcomes[k] = self.solve(checks[k], start, goals, limits, budget, seeds[k], weights, stop)
+            except BaseException as exc:  # re-raised in the caller's thread
+                outcomes[k] = exc
+                stop[0] = 1
+
+        threads = [threading.Thread(target=run, args=(k,), name=f"rrt_connect_{k}") for k in range(1, len(checks))]
+        for t in threads:
+            t.start()
+        run(0)
+        for t in threads:
+            t.join()
+        for outcome in outcomes:
+            if isinstance(outcome, BaseException):
+                raise outcome
+        done = [o for o in outcomes if o is not None]
+        total = SearchStats(*(sum(getattr(s, f.name) for _, s in done) for f in fields(SearchStats)))
+        return next((path for path, _ in done if path is not None), None), total
 
 
 def default_range(limits: np.ndarray) -> float:

@@ -1,10 +1,12 @@
-/* RRT-Connect (Kuffner and LaValle 2000) in joint space, as OMPL's geometric::RRTConnect runs it:
- * a tree from the start and one from the goals grow in turn towards uniform samples, at most
+/* RRT-Connect (Kuffner and LaValle 2000) in joint space, as OMPL's geometric::RRTConnect runs it
+ * but for which tree grows (`balance`, below): a tree from the start and one from the goals grow
+ * towards uniform samples, at most
  * `range` (Euclidean, each joint weighted) per edge, and after every extension the other tree is
  * pulled towards the new state edge by edge until it reaches it (a path) or is blocked. Nearest neighbours are a
  * linear scan (trees of a few thousand states). Edges are checked by a function the caller
  * passes (the collision kernel's whole-edge check), start tree edges from parent to child, goal
- * tree edges from child to parent, as OMPL does.
+ * tree edges from child to parent, as OMPL does. Searches racing in threads share a stop flag:
+ * the first to find a path raises it, and the others end at their next iteration.
  */
 #include <math.h>
 #include <stdint.h>
@@ -14,7 +16,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * compiled_planners.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 3
+#define MF_ABI_VERSION 4
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -29,6 +31,12 @@ typedef struct {
     double budget;               /* s */
     uint64_t seed;
     int32_t max_states; /* per tree */
+    /* 1: the smaller tree grows next (Kuffner and LaValle's balanced variant): a tree boxed in
+     * (a goal in a cage) keeps trying instead of waiting while the other fills free space;
+     * 0: the trees take turns, as OMPL's */
+    int32_t balance;
+    int32_t *stop;      /* NULL, or a flag shared by racing searches: each ends once it is set, and
+                         * sets it when it finds a path */
 } Config;
 
 /* the sizes of the structs the bindings mirror, in the order of STRUCTS in compiled_planners.py:
@@ -168,9 +176,11 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
     uint64_t rng = c->seed;
     double end = seconds() + c->budget, target[64];
     int64_t iterations = 0;
-    int from_start = 1; /* the tree that grows towards the sample: start and goal in turn */
+    int from_start = 1; /* the tree that grows towards the sample */
     while (!result) {
         if (seconds() >= end) /* the clock costs ~25 ns (vDSO) */
+            break;
+        if (c->stop && __atomic_load_n(c->stop, __ATOMIC_RELAXED))
             break;
         ++iterations;
         Tree *tree = &trees[from_start ? 0 : 1], *other = &trees[from_start ? 1 : 0];
@@ -200,8 +210,10 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
                 break;
             }
         }
-        from_start = !from_start;
+        from_start = c->balance ? trees[0].size <= trees[1].size : !from_start;
     }
+    if (result != 0 && c->stop) /* a path, or an error: the race is over */
+        __atomic_store_n(c->stop, 1, __ATOMIC_RELAXED);
     if (stats) {
         stats[0] = iterations;
         stats[1] = trees[0].size;
