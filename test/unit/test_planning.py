@@ -2,6 +2,7 @@
 
 import ctypes
 import logging
+import time
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from manipulation_framework.planning.motion_planner import START_IS_GOAL, STRAIG
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
-from manipulation_framework.planning.shortcut import RememberedEdges, shorten
+from manipulation_framework.planning.shortcut import RememberedEdges, join_collinear, random_shortcuts, shorten
 from manipulation_framework.planning.time_parameterization import gridpoints, rest_to_rest, time_optimal
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.chain import KinematicChain
@@ -318,27 +319,36 @@ def test_planner_settings_by_name(context):
     assert result.code == Code.FAILURE and "warp_speed" in result.message
 
 
-def _samples(a, b, resolution):
-    steps = max(1, int(np.ceil(np.max(np.abs(b - a)) / resolution)))
-    return a + (np.arange(steps + 1) / steps)[:, None] * (b - a)
+def test_pieces_and_collinear_unions_of_certified_edges_need_no_check():
+    # a certified edge is free in the continuum: its pieces are, and so is the union of two free
+    # edges on one line; both are remembered as free without a check
+    calls = []
 
+    def valid(a, b):
+        calls.append((a, b))
+        return bool(max(a[0], b[0]) < 1.0)  # a wall at x = 1
 
-def test_shortcut_points_on_segment_samples_reuse_the_segments_samples():
-    # the edge check says where its samples fall (no checker needed for that)
-    check = EdgeCheck(0.02, 4, None, lambda states, spacing: (np.ones(len(states), bool), np.zeros(len(states), bool)))
-    rng = np.random.default_rng(4)
-    covered = 0
-    for _ in range(300):
-        p, q = rng.uniform(-3, 3, (2, 6))
-        u, head, tail = check.snap(p, q, rng.uniform())
-        x = p + u * (q - p)
-        segment = _samples(p, q, 0.02)
-        for flag, piece in ((head, (p, x)), (tail, (x, q))):
-            if flag:  # the piece's samples are the segment's: its check is the segment's
-                gap = np.min(np.linalg.norm(_samples(*piece, 0.02)[:, None] - segment[None], axis=2), axis=1)
-                assert np.all(gap < 1e-9)
-                covered += 1
-    assert covered > 400  # most snapped points qualify
+    edges = RememberedEdges(valid)
+    line = np.array([[0.0, 0.0], [0.25, 0.5], [0.5, 1.0], [0.4, 0.8], [0.5, 0.0]])
+    joined = join_collinear(line, edges)
+    # (0.25, 0.5) lies on the line between its neighbours; where the path turns, waypoints stay
+    assert np.array_equal(joined, line[[0, 2, 3, 4]]) and not calls
+    assert edges(line[0], line[2]) and not calls  # the union, remembered
+    # random shortcuts check only the new edges between two segments, never the pieces kept
+    path = np.array([[0.0, 0.0], [0.0, 0.9], [0.9, 0.9], [0.9, 0.0]])
+    rng = np.random.default_rng(2)
+    short = random_shortcuts(path, edges, rng, time.perf_counter() + 1.0)
+    assert path_length(short) < path_length(path) and len(calls) > 0
+
+    def cross(u, v):
+        return u[0] * v[1] - u[1] * v[0]
+
+    for a, b in calls:
+        on_one = [
+            np.isclose(cross(q - p, a - p), 0) and np.isclose(cross(q - p, b - p), 0)
+            for p, q in zip(path[:-1], path[1:])
+        ]
+        assert not any(on_one), (a, b)
 
 
 def test_shortened_path_stays_free_and_gets_shorter(context):
@@ -346,7 +356,7 @@ def test_shortened_path_stays_free_and_gets_shorter(context):
     check = checker.edge_check(0.02)
     detour = np.array([HOME, HOME + [0.0, -0.6, 0.3, 0.0, 0.0, 0.0], MID + [0.0, -0.6, 0.3, 0.3, 0.0, 0.0], GOAL])
     assert all(check(a, b) for a, b in zip(detour[:-1], detour[1:]))
-    short = shorten(detour, check, 0.5, seed=1, snap=check.snap)
+    short = shorten(detour, check, 0.5, seed=1)
     assert np.allclose(short[0], HOME) and np.allclose(short[-1], GOAL)
     assert all(checker.motion_valid(a, b, 0.02) for a, b in zip(short[:-1], short[1:]))
     assert path_length(short) < path_length(detour)
@@ -368,7 +378,7 @@ class RecordingEdges:
 
 def test_no_edge_is_checked_twice_in_one_plan(context):
     # the planner, the shortcuts and the final check share one memory of checked edges, in
-    # either direction; the shortcut pieces on a segment's samples count as checked
+    # either direction; the pieces kept of certified edges count as checked
     context.params = PlanningParams(planning_time=2.0, random_seed=3)
     checker = own_checker(context)  # patched below: not the context's kept one
     checked, made = [], []
@@ -385,7 +395,7 @@ def test_no_edge_is_checked_twice_in_one_plan(context):
     assert len(result.path) > 2 and len(checked) > 5  # it planned around the wall and shortened
     unordered = [frozenset(pair) for pair in checked]
     assert len(set(unordered)) == len(unordered)
-    # and the path is made of checked edges, or of pieces lying on the samples of one
+    # and the path is made of checked edges, or of pieces of one
     assert all(checker.motion_valid(a, b, 0.02) for a, b in zip(result.path[:-1], result.path[1:]))
 
 

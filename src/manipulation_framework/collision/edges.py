@@ -108,16 +108,6 @@ class EdgeCheck:
         """How many intervals the edge a -> b is sampled in."""
         return sample_steps(float(np.max(np.abs(np.asarray(b) - np.asarray(a)))), self.resolution)
 
-    def snap(self, p: np.ndarray, q: np.ndarray, u: float) -> tuple[float, bool, bool]:
-        """u snapped to a sample of the edge p -> q, and whether the pieces p -> point and point -> q
-        are then sampled at exactly the edge's own samples (so that the edge's check covers theirs)."""
-        longest = float(np.max(np.abs(q - p)))
-        steps = sample_steps(longest, self.resolution)
-        k = min(max(round(u * steps), 0), steps)
-        head = sample_steps(k / steps * longest, self.resolution) == k
-        tail = sample_steps((steps - k) / steps * longest, self.resolution) == steps - k
-        return k / steps, head and k > 0, tail and k < steps
-
     def stats(self) -> dict[str, int]:
         """Edges and states the compiled check examined so far, how often suspects went to FCL and
         how many edges it refused only for want of a certificate (empty with FCL alone)."""

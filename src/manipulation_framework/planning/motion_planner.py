@@ -227,8 +227,7 @@ class MotionPlanner:
                     continue
                 if p.simplify:
                     t_s = time.perf_counter()
-                    # shortcut points on the edge check's samples (it says where they fall)
-                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), check.snap, weights)
+                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), weights)
                     simplify_time += time.perf_counter() - t_s
                 # the returned path must pass the edge check itself, whatever the planner did
                 if not path_free(edges, states):

@@ -1,4 +1,11 @@
-"""Path shortening: greedy vertex removal, then random shortcuts between points on the path."""
+"""Path shortening: collinear waypoints joined, greedy vertex removal, then random shortcuts
+between points on the path.
+
+The edge check is certified (decision 99): an edge it passes is free in the continuum, not only
+at its samples. So a piece of a free edge is free, and so is the union of two free edges on one
+line: neither needs a check of its own, and both are entered into the memory of checked edges
+(`RememberedEdges.cover`), so that the plan's final check of the path does not repeat them.
+"""
 
 from __future__ import annotations
 
@@ -10,9 +17,25 @@ import numpy as np
 from .paths import segment_lengths
 
 MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
-#: (p, q, u) -> u snapped to a sample of p -> q, and whether the pieces before and after it are
-#: sampled at the edge's own samples (EdgeCheck.snap)
-Snap = Callable[[np.ndarray, np.ndarray, float], tuple[float, bool, bool]]
+#: rad: a waypoint this close to the line through its neighbours lies on it (the connect steps of
+#: RRT-Connect put theirs on one line up to rounding, ~1e-15)
+COLLINEAR = 1e-12
+
+
+def join_collinear(path: np.ndarray, valid: RememberedEdges) -> np.ndarray:
+    """The path without the waypoints that lie on the line between their neighbours (between
+    them, not beyond), each joined edge covered in `valid`: it is the union of two free edges."""
+    kept = [0]
+    for k in range(1, len(path) - 1):
+        a, b, c = path[kept[-1]], path[k], path[k + 1]
+        chord = c - a
+        u = float((b - a) @ chord) / max(float(chord @ chord), 1e-300)
+        if 0.0 < u < 1.0 and float(np.max(np.abs(a + u * chord - b))) <= COLLINEAR:
+            valid.cover(a, c)
+        else:
+            kept.append(k)
+    kept.append(len(path) - 1)
+    return path[kept]
 
 
 def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
@@ -40,16 +63,14 @@ def random_shortcuts(
     valid: RememberedEdges,
     rng: np.random.Generator,
     deadline: float,
-    snap: Snap | None = None,
     weights: np.ndarray | None = None,
 ) -> np.ndarray:
     """Join random points of two different segments when the straight line between them is free
-    and shorter (lengths weighted by `weights`, as `path_length`).
+    and shorter (lengths weighted by `weights`, as `path_length`); the pieces kept of the two
+    segments are free as parts of them.
 
     Stops at the deadline or after 2 x (waypoints) tries in a row without a gain of MIN_GAIN
-    of the path length (smaller gains are not worth their edge checks). With the edge check's
-    `snap`, the points are taken at samples of their segments: the pieces kept of them are then
-    sampled exactly as the segments were and need no check of their own.
+    of the path length (smaller gains are not worth their edge checks).
     """
     path = path.copy()
     failures, lengths = 0, segment_lengths(path, weights)
@@ -58,25 +79,15 @@ def random_shortcuts(
         i, j = int(rng.integers(len(path) - 1)), int(rng.integers(len(path) - 2))
         j += j >= i  # two different segments
         i, j = min(i, j), max(i, j)
-        ua, head_a, tail_a = _snapped(snap, path[i], path[i + 1], rng.uniform())
-        ub, head_b, tail_b = _snapped(snap, path[j], path[j + 1], rng.uniform())
+        ua, ub = rng.uniform(), rng.uniform()
         a = path[i] + ua * (path[i + 1] - path[i])
         b = path[j] + ub * (path[j + 1] - path[j])
         # the pieces replaced are straight: their lengths are shares of their segments'
         old = (1.0 - ua) * lengths[i] + float(lengths[i + 1 : j].sum()) + ub * lengths[j]
         gain = old - float(segment_lengths(np.stack([a, b]), weights)[0])
-        # the pieces kept of segments i and j must pass too: sampled anew, a piece's samples
-        # differ from the samples its whole segment passed with (unless they are the same)
-        if (
-            gain > max(1e-6, MIN_GAIN * length)
-            and valid(a, b)
-            and (head_a or valid(path[i], a))
-            and (tail_b or valid(b, path[j + 1]))
-        ):
-            if head_a:
-                valid.cover(path[i], a)
-            if tail_b:
-                valid.cover(b, path[j + 1])
+        if gain > max(1e-6, MIN_GAIN * length) and valid(a, b):
+            valid.cover(path[i], a)
+            valid.cover(b, path[j + 1])
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
             failures, lengths = 0, segment_lengths(path, weights)
             length = float(lengths.sum())
@@ -85,25 +96,21 @@ def random_shortcuts(
     return path
 
 
-def _snapped(snap: Snap | None, p: np.ndarray, q: np.ndarray, u: float) -> tuple[float, bool, bool]:
-    return (u, False, False) if snap is None else snap(p, q, u)
-
-
 def shorten(
     path: np.ndarray,
     valid: MotionCheck,
     budget: float,
     seed: int | None = None,
-    snap: Snap | None = None,
     weights: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Greedy vertex removal, then random shortcuts (lengths weighted by `weights`) until `budget`
-    seconds pass or no gain is found."""
+    """Collinear waypoints joined, greedy vertex removal, then random shortcuts (lengths weighted
+    by `weights`) until `budget` seconds pass or no gain is found; `valid` must be a certified
+    edge check (module docstring)."""
     deadline = time.perf_counter() + budget
     if not isinstance(valid, RememberedEdges):
         valid = RememberedEdges(valid)  # the second vertex pass repeats most of the first one's checks
-    path = reduce_vertices(path, valid)
-    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, snap, weights)
+    path = reduce_vertices(join_collinear(path, valid), valid)
+    path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, weights)
     return reduce_vertices(path, valid)
 
 
