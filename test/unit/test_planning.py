@@ -102,11 +102,14 @@ def test_trajectory_stays_within_velocity_and_acceleration_limits(context):
 
 
 def test_time_optimal_samples_what_toppra_itself_would():
-    # the grid and the sampling run vectorized here: they must give toppra's own answers
+    # the grid and the sampling run vectorized here: they must give toppra's own answers (its path
+    # velocities are compared with the compiled passes' in the next test)
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
     from toppra.interpolator import propose_gridpoints
+
+    from manipulation_framework.planning.time_parameterization import _sampled
 
     rng = np.random.default_rng(2)
     vmax = amax = np.full(6, 3.0)
@@ -116,8 +119,7 @@ def test_time_optimal_samples_what_toppra_itself_would():
         spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
         grid = gridpoints(spline)
         assert np.allclose(grid, propose_gridpoints(spline, max_err_threshold=1e-3, min_nb_points=100))
-        ours = time_optimal(path, [f"j{k}" for k in range(6)], vmax, amax, 0.01)
-        limits = [np.stack([-vmax, vmax], axis=1) * 0.97, np.stack([-amax, amax], axis=1) * 0.97]
+        limits = [np.stack([-vmax, vmax], axis=1), np.stack([-amax, amax], axis=1)]
         instance = algo.TOPPRA(
             [constraint.JointVelocityConstraint(limits[0]), constraint.JointAccelerationConstraint(limits[1])],
             spline,
@@ -125,11 +127,38 @@ def test_time_optimal_samples_what_toppra_itself_would():
             parametrizer="ParametrizeConstAccel",
         )
         theirs = instance.compute_trajectory(0.0, 0.0)
-        if ours is None or theirs is None or not np.isclose(ours.times[-1], theirs.duration):
-            continue  # a smaller margin was needed: compared at the first only
-        assert np.allclose(ours.positions[1:-1], theirs(ours.times[1:-1]))
-        assert np.allclose(ours.velocities[1:-1], theirs(ours.times[1:-1], 1))
-        assert np.allclose(ours.accelerations, theirs(ours.times, 2))
+        t, positions, velocities, accelerations = _sampled(spline, grid, instance.problem_data.sd_vec, 0.01)
+        assert t[-1] == pytest.approx(theirs.duration)
+        assert np.allclose(positions[1:-1], theirs(t[1:-1]))
+        assert np.allclose(velocities[1:-1], theirs(t[1:-1], 1))
+        assert np.allclose(accelerations, theirs(t, 2))
+        # and time_optimal itself keeps within the limits
+        ours = time_optimal(path, [f"j{k}" for k in range(6)], vmax, amax, 0.01)
+        assert ours is not None and np.all(np.abs(ours.velocities) <= vmax * (1 + 1e-9))
+        assert np.all(np.abs(ours.accelerations) <= amax * (1 + 1e-9))
+
+
+def test_compiled_reachability_passes_give_toppras_velocities():
+    # the C passes solve the LPs toppra's passes solve, exactly: the same path velocities
+    import toppra as ta
+
+    from manipulation_framework.planning import reachability
+    from manipulation_framework.planning.time_parameterization import _toppra_velocities
+
+    rng = np.random.default_rng(7)
+    for trial in range(12):
+        dof = 6 + trial % 2
+        path = np.cumsum(rng.uniform(-0.6, 0.6, (int(rng.integers(3, 10)), dof)), axis=0)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+        spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
+        grid = gridpoints(spline)
+        vmax, amax = rng.uniform(1.0, 3.0, dof), rng.uniform(2.0, 8.0, dof)
+        ours = reachability.path_velocities(grid, spline(grid, 1), spline(grid, 2), vmax, amax)
+        theirs = _toppra_velocities(spline, grid, vmax, amax)
+        assert theirs is not None and ours[0] == 0.0 and ours[-1] == 0.0
+        assert np.max(np.abs(ours - theirs)) <= 1e-4 * np.max(theirs), trial
+        duration = [float(np.sum(2 * np.diff(grid) / (v[:-1] + v[1:]))) for v in (ours, theirs)]
+        assert duration[0] == pytest.approx(duration[1], rel=1e-5)
 
 
 def test_timing_many_paths_adds_no_log_handlers(context):
@@ -150,7 +179,9 @@ def test_velocity_scaling_slows_the_trajectory(context):
     fast = context.plan_to_joints(MID[None] * 0 + HOME + 0.3, start=HOME)
     context.params = PlanningParams(max_velocity_scaling_factor=0.25, max_acceleration_scaling_factor=0.25)
     slow = context.plan_to_joints(HOME[None] + 0.3, start=HOME)
-    assert fast and slow and slow.trajectory.duration > 2.0 * fast.trajectory.duration
+    # a move this short is bound by acceleration alone: a quarter of it takes 1 / sqrt(0.25) = 2
+    # times as long (toppra's own passes gave a hair more by rounding)
+    assert fast and slow and slow.trajectory.duration == pytest.approx(2.0 * fast.trajectory.duration, rel=1e-3)
 
 
 def test_goal_set_reaches_a_free_goal(context, cell):

@@ -36,6 +36,7 @@ from ..model import native
 from ..model.errors import ConfigError, ManipulationError
 from ..model.forked import free_cores
 from ..model.native import NativeStatus
+from . import reachability
 from .planners import PLANNERS, Attempts, PlannerSpec, SearchProblem
 
 log = logging.getLogger(__name__)
@@ -87,21 +88,28 @@ def _library() -> ctypes.CDLL:
 
 
 def prepare_native() -> NativeStatus:
-    """Builds or loads the compiled collision kernel and planner now (call once at start), and says
-    in one line whether planning can use them; never raises (failures are logged where found)."""
+    """Builds or loads the compiled collision kernel, planner and timing passes now (call once at
+    start), and says in one line whether planning can use them; never raises (failures are logged
+    where found)."""
     kernel = sphere_kernel.status()
     with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         _library()
     planner = native.status(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
-    if kernel.available and planner.available:
-        status = NativeStatus(True, f"compiled engine ready ({kernel.message}; {planner.message})")
+    timing = reachability.status()
+    parts = (kernel, planner, timing)
+    if all(s.available for s in parts):
+        status = NativeStatus(True, "compiled engine ready (" + "; ".join(s.message for s in parts) + ")")
         log.info("%s", status.message)
         return status
-    causes = "; ".join(dict.fromkeys(s.message for s in (kernel, planner) if not s.available))
-    effect = "CompiledRRTConnect falls back to OMPL's RRTConnect"
+    causes = "; ".join(dict.fromkeys(s.message for s in parts if not s.available))
+    effects = []
     if not kernel.available:
-        effect = "collision checks use exact FCL only (slower) and " + effect
-    return NativeStatus(False, f"compiled engine unavailable ({causes}): {effect}")
+        effects.append("collision checks use exact FCL only (slower)")
+    if not (kernel.available and planner.available):
+        effects.append("CompiledRRTConnect falls back to OMPL's RRTConnect")
+    if not timing.available:
+        effects.append("TOPP-RA runs toppra's own passes (slower)")
+    return NativeStatus(False, f"compiled engine unavailable ({causes}): " + " and ".join(effects))
 
 
 @dataclass

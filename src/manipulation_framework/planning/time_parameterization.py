@@ -1,4 +1,8 @@
-"""Timing a joint path within velocity and acceleration limits (TOPP-RA, rest to rest)."""
+"""Timing a joint path within velocity and acceleration limits (TOPP-RA, rest to rest).
+
+TOPP-RA runs along toppra's spline through the waypoints, on a grid made as toppra makes it
+(`gridpoints`), with its reachability passes compiled (`reachability.py`; toppra's own where the
+library cannot be built) and its constant-acceleration sampling vectorized (`_sampled`)."""
 
 from __future__ import annotations
 
@@ -8,6 +12,8 @@ import math
 import numpy as np
 
 from ..collision import CollisionChecker
+from ..model.native import NativeBuildError
+from . import reachability
 from .params import PlanningParams
 from .paths import path_free
 from .result import Trajectory
@@ -121,18 +127,48 @@ def _sampled(spline, grid: np.ndarray, sd: np.ndarray, dt: float) -> tuple[np.nd
     return t, spline(s), first * v[:, None], spline(s, 2) * v[:, None] ** 2 + first * uk[:, None]
 
 
-def time_optimal(
-    path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.ndarray, dt: float
-) -> Trajectory | None:
-    """TOPP-RA along a spline through the waypoints (None when toppra cannot time it)."""
-    import toppra as ta
+def _toppra_velocities(spline, grid: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray | None:
+    """toppra's own reachability passes (where reachability.c cannot be built): the same
+    velocities, ~20x slower; None when it cannot time the path."""
     import toppra.algorithm as algo
     import toppra.constraint as constraint
     from toppra.algorithm.algorithm import ParameterizationReturnCode
 
-    # toppra's own warnings (an uncontrollable instance) are expected here: the margins below
-    # and the caller's fallback handle them. Not ta.setup_logging(): it adds a handler per call.
+    # toppra's own warnings (an uncontrollable instance) are expected here: the margins and the
+    # caller's fallback handle them. Not ta.setup_logging(): it adds a handler per call.
     logging.getLogger("toppra").setLevel(logging.ERROR)
+    instance = algo.TOPPRA(
+        [
+            constraint.JointVelocityConstraint(np.stack([-vmax, vmax], axis=1)),
+            constraint.JointAccelerationConstraint(np.stack([-amax, amax], axis=1)),
+        ],
+        spline,
+        gridpoints=grid,
+        parametrizer="ParametrizeConstAccel",
+    )
+    instance.compute_parameterization(0.0, 0.0)
+    if instance.problem_data.return_code != ParameterizationReturnCode.Ok:
+        return None
+    return instance.problem_data.sd_vec
+
+
+def path_velocities(spline, grid: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray | None:
+    """TOPP-RA's time-optimal path velocities at `grid` from rest to rest (None: the path cannot
+    be timed within the limits): the compiled passes, or toppra's where they cannot be built."""
+    try:
+        return reachability.path_velocities(grid, spline(grid, 1), spline(grid, 2), vmax, amax)
+    except reachability.Untimeable:
+        return None
+    except NativeBuildError:  # reported once where found
+        return _toppra_velocities(spline, grid, vmax, amax)
+
+
+def time_optimal(
+    path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.ndarray, dt: float
+) -> Trajectory | None:
+    """TOPP-RA along a spline through the waypoints (None when it cannot be timed)."""
+    import toppra as ta
+
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     keep = np.concatenate([[True], seg > 1e-9])
     path = path[keep]
@@ -142,18 +178,10 @@ def time_optimal(
     spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
     grid = gridpoints(spline)  # one grid for every margin
     for margin in _MARGINS:
-        vlim = np.stack([-vmax, vmax], axis=1) * margin
-        alim = np.stack([-amax, amax], axis=1) * margin
-        instance = algo.TOPPRA(
-            [constraint.JointVelocityConstraint(vlim), constraint.JointAccelerationConstraint(alim)],
-            spline,
-            gridpoints=grid,
-            parametrizer="ParametrizeConstAccel",
-        )
-        instance.compute_parameterization(0.0, 0.0)
-        if instance.problem_data.return_code != ParameterizationReturnCode.Ok:
+        sd = path_velocities(spline, grid, vmax * margin, amax * margin)
+        if sd is None:
             return None
-        t, positions, velocities, accelerations = _sampled(spline, grid, instance.problem_data.sd_vec, dt)
+        t, positions, velocities, accelerations = _sampled(spline, grid, sd, dt)
         positions[0], positions[-1] = path[0], path[-1]
         velocities[[0, -1]] = 0.0
         within = np.all(np.abs(velocities) <= vmax * (1 + 1e-9)) and np.all(np.abs(accelerations) <= amax * (1 + 1e-9))
