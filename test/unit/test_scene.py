@@ -665,6 +665,26 @@ def test_a_timed_trajectory_is_certified_between_its_waypoints(ur10, scene):
         scene.remove_object("plate")
 
 
+def test_a_path_checked_in_one_call_answers_as_its_edges_do(ur10, scene):
+    # EdgeCheck.path runs the edges of a whole path in one call into C: the same answer as edge by
+    # edge, on free paths and on paths with one edge through a box
+    scene.add_object(make_object("block", [(Box((0.3, 0.3, 0.3)), np.eye(4))], tcp_world(ur10, HOME)))
+    check = checker(ur10, scene)
+    edges = check.edge_check(0.02)
+    rng = np.random.default_rng(5)
+    answers = set()
+    for _ in range(12):
+        path = HOME + np.cumsum(rng.uniform(-0.4, 0.4, (int(rng.integers(2, 7)), 6)), axis=0)
+        path[0] = HOME + np.array([1.2, 0.0, 0.0, 0.0, 0.0, 0.0])  # away from the block
+        one_by_one = all(check.edge_check(0.02)(a, b) for a, b in zip(path[:-1], path[1:]))
+        assert edges.path(path) is one_by_one
+        answers.add(one_by_one)
+    assert answers == {True, False}  # both kinds were asked
+    edges.close()
+    with pytest.raises(ValueError, match="closed"):
+        edges.path(np.stack([HOME, HOME]))
+
+
 def test_motion_check_finds_a_thin_obstacle_between_free_states(ur10, scene):
     a = HOME.copy()
     b = HOME.copy()

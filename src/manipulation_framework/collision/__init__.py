@@ -10,7 +10,7 @@ compare with.
 from .assembly import OCTOMAP
 from .checker import CollisionChecker, Contact, PairInfo, Precheck
 from .distance_grid import DistanceGrid, marked_distance_grid
-from .edges import REFINE_NEAR_CONTACT, EdgeCheck
+from .edges import REFINE_NEAR_CONTACT, EdgeCheck, path_free
 from .fcl_reference import ReferenceChecker
 from .fcl_shapes import link_objects, place_links
 from .reuse import CHECKERS, CheckerCache
@@ -26,6 +26,7 @@ __all__ = [
     "Contact",
     "DistanceGrid",
     "EdgeCheck",
+    "path_free",
     "PairInfo",
     "Precheck",
     "ReferenceChecker",

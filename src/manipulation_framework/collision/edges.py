@@ -73,6 +73,11 @@ def sampled_rounds(classify: Classify, a: np.ndarray, b: np.ndarray, resolution:
     return not len(near_t)
 
 
+def path_free(valid: Callable[[np.ndarray, np.ndarray], bool], states: np.ndarray) -> bool:
+    """Does every straight edge between consecutive `states` (M, dof) pass the motion check `valid`?"""
+    return all(valid(a, b) for a, b in zip(states[:-1], states[1:]))
+
+
 class EdgeCheck:
     """The edge check at one resolution and refinement (module docstring): compiled when the
     kernel is available, FCL alone otherwise. Not to be shared between threads; `close()` frees
@@ -96,6 +101,13 @@ class EdgeCheck:
         if self._compiled is not None:
             return self._compiled(a, b)
         return sampled_rounds(self._classify, np.asarray(a, float), np.asarray(b, float), self.resolution, self.refine)
+
+    def path(self, states: np.ndarray) -> bool:
+        """Is every straight edge between consecutive states (M, dof) free? (Compiled: one call into
+        C for the whole path, where a long timed trajectory paid ~2.5 us of Python per edge.)"""
+        if self._compiled is not None:
+            return self._compiled.path(states)
+        return path_free(self, states)
 
     @property
     def compiled(self) -> CompiledEdges:

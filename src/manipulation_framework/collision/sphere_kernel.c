@@ -1301,6 +1301,19 @@ int mf_motion_free(void *context, const double *a, const double *b)
     }
 }
 
+/* Are the n - 1 straight edges between consecutive states (n x dof) all certified free
+ * (mf_motion_free, in order, stopping at the first that is not)? 1 free, 0 not, -1 on an error. */
+int mf_path_free(void *context, const double *states, int n)
+{
+    int dof = ((EdgeCheck *)context)->m->dof;
+    for (int i = 0; i + 1 < n; ++i) {
+        int free = mf_motion_free(context, states + (long)i * dof, states + (long)(i + 1) * dof);
+        if (free != 1)
+            return free;
+    }
+    return 1;
+}
+
 /* The squared distances (in cells) of a line of n values (0 at marks, DT_FAR elsewhere) to the
  * nearest mark along it, in place: the lower envelope of the parabolas rooted at each finite value
  * (Felzenszwalb and Huttenlocher 2012). v, z: scratch of n and n + 1. */

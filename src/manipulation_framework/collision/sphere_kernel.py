@@ -158,6 +158,8 @@ def library() -> ctypes.CDLL:
         lib.mf_edge_check_new.argtypes += [CONTACT_FN, ctypes.c_int]
         lib.mf_motion_free.restype = ctypes.c_int
         lib.mf_motion_free.argtypes = [_P, _P, _P]
+        lib.mf_path_free.restype = ctypes.c_int
+        lib.mf_path_free.argtypes = [_P, _P, ctypes.c_int]
         lib.mf_edge_check_free.restype = None
         lib.mf_edge_check_free.argtypes = [_P]
         lib.mf_witness.restype = ctypes.c_int64
@@ -407,7 +409,16 @@ class CompiledEdges:
         """Is the straight joint-space edge a -> b free?"""
         self._ends[0], self._ends[1] = a, b
         motion_free, *args = self._call
-        free = motion_free(*args)
+        return self._answer(motion_free(*args))
+
+    def path(self, states: np.ndarray) -> bool:
+        """Is every straight edge between consecutive states (M, dof) free? One call into C."""
+        if not self.pointer:
+            raise ValueError("the edge check is closed")
+        states = np.ascontiguousarray(states, dtype=np.float64)
+        return self._answer(library().mf_path_free(self.pointer, states.ctypes.data, len(states)))
+
+    def _answer(self, free: int) -> bool:
         if free < 0:
             if self.errors:
                 raise self.errors.pop()

@@ -10,14 +10,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..collision import CollisionChecker, EdgeCheck
+from ..collision import CollisionChecker, EdgeCheck, path_free
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..model.names import capped, number
 from ..model.native import NativeBuildError
 from .compiled_planners import PlannerError  # and registers the compiled planners
 from .params import PlanningParams
-from .paths import path_free, path_length
+from .paths import path_length
 from .planners import PLANNERS, SearchProblem, planner_name
 from .result import PlanResult
 from .shortcut import RememberedEdges, shorten

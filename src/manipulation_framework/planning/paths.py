@@ -1,9 +1,9 @@
-"""Joint-space polylines: length, dense resampling, and whether each edge passes a motion check."""
+"""Joint-space polylines: length and dense resampling (whether each edge passes a motion check:
+`collision.path_free`)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
@@ -18,11 +18,6 @@ def segment_lengths(path: np.ndarray, weights: np.ndarray | None = None) -> np.n
 def path_length(path: np.ndarray, weights: np.ndarray | None = None) -> float:
     """Sum of the segments' lengths (`segment_lengths`) of a (M, dof) path (0 for fewer than 2 points)."""
     return float(np.sum(segment_lengths(path, weights))) if len(path) >= 2 else 0.0
-
-
-def path_free(valid: Callable[[np.ndarray, np.ndarray], bool], states: np.ndarray) -> bool:
-    """Does every straight edge between consecutive `states` (M, dof) pass the motion check `valid`?"""
-    return all(valid(a, b) for a, b in zip(states[:-1], states[1:]))
 
 
 def densify(path: np.ndarray, resolution: float) -> np.ndarray:

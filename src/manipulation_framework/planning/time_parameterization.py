@@ -15,7 +15,6 @@ from ..collision import CollisionChecker
 from ..model.native import NativeBuildError
 from . import reachability
 from .params import PlanningParams
-from .paths import path_free
 from .result import Trajectory
 
 log = logging.getLogger(__name__)
@@ -32,7 +31,7 @@ def trajectory_free(checker: CollisionChecker, positions: np.ndarray, params: Pl
     resolution = min(params.trajectory_check_resolution, params.longest_valid_segment)
     edges = checker.edge_check(resolution, params.near_contact_refinement)
     try:
-        return path_free(edges, np.asarray(positions, dtype=float))
+        return edges.path(np.asarray(positions, dtype=float))
     finally:
         edges.close()
 
