@@ -12,7 +12,7 @@ from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
-from manipulation_framework.planning.compiled_planners import CompiledRRTConnect
+from manipulation_framework.planning.compiled_planners import CompiledRRTConnect, SearchSlots
 from manipulation_framework.planning.context import PlanningContext
 from manipulation_framework.planning.motion_planner import START_IS_GOAL, STRAIGHT_LINE, MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
@@ -588,6 +588,19 @@ def test_racing_searches_stop_at_the_first_path():
     assert path is not None and np.array_equal(path[-1], TRAP_GOAL)
     assert not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
     assert stats.iterations < 20 * alone.iterations, (stats, alone)
+
+
+def test_racers_start_only_while_cores_run_no_other_search():
+    # plans made at once (the plan service's clients) share the cores: the first of two on two
+    # cores may race one search beside its own, the second none, until the first is done
+    slots = SearchSlots()
+    assert slots.claim(3, cores=2) == 1 and slots.running == 2
+    assert slots.claim(1, cores=2) == 0 and slots.running == 3  # its own search still runs
+    slots.release(1)
+    assert slots.claim(1, cores=2) == 0  # the second plan's search holds the second core
+    slots.release(0)
+    slots.release(0)
+    assert slots.running == 0 and slots.claim(1, cores=2) == 1
 
 
 def test_an_unseeded_plan_races_searches_over_the_real_checker(context):

@@ -10,7 +10,9 @@ waiting while the start's fills the free space.
 Without a `random_seed`, a plan races one search per core this process may use (`searches`),
 each single-threaded over its own edge check, and keeps the first path found (decision 104):
 on UR5 `cage` that halves the p95, where the kernel's threads inside each edge's rounds gain
-1.2x. A seeded plan runs one search (over the plan's own check), so that it is reproducible.
+1.2x. Racers start only while some core runs no search of this process (`SLOTS`): plans made
+concurrently (the plan service's clients) do not multiply the threads. A seeded plan runs one
+search (over the plan's own check), so that it is reproducible.
 
 Without the compiled engine (no C compiler, a failed build: `prepare_native` says which) the
 collision checker has no compiled edge check, and a compiled planner is replaced by the OMPL
@@ -112,6 +114,32 @@ def prepare_native() -> NativeStatus:
     return NativeStatus(False, f"compiled engine unavailable ({causes}): " + " and ".join(effects))
 
 
+class SearchSlots:
+    """The compiled searches running in this process, so that racing plans do not outnumber the
+    cores: a plan adds racers only while some core runs no search (decision 104)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self.running = 0
+
+    def claim(self, wanted: int, cores: int) -> int:
+        """Counts one search of the caller's and up to `wanted` racers beside it, as many as leave no
+        more searches running than `cores`; returns how many racers it may start."""
+        with self._lock:
+            racers = max(0, min(wanted, cores - self.running - 1))
+            self.running += 1 + racers
+            return racers
+
+    def release(self, racers: int) -> None:
+        """The caller's search and its `racers` have ended."""
+        with self._lock:
+            self.running -= 1 + racers
+
+
+#: every compiled search of this process
+SLOTS = SearchSlots()
+
+
 @dataclass
 class SearchStats:
     """What one search did."""
@@ -158,27 +186,31 @@ class CompiledRRTConnect:
         return cls(**settings)
 
     def attempts(self, problem: SearchProblem) -> Attempts:
-        """One search per call over the plan's compiled edge check (its path or None), and nothing
-        to free (the plan owns the check). NativeBuildError when the compiled engine is unavailable
-        here."""
+        """One search per call (its path or None) over the plan's compiled edge check, or a race of
+        searches over single-threaded checks of their own while cores run no other search
+        (`SLOTS`), and what frees those checks. NativeBuildError when the compiled engine is
+        unavailable here."""
         _library()
         p = problem.params
-        checks, own = [problem.check.compiled], []
-        count = 1 if p.random_seed is not None else self.searches or free_cores()
-        if count > 1:  # racing searches, each over its own single-threaded check
-            own = [
-                problem.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement, False)
-                for _ in range(count)
-            ]
-            checks = [c.compiled for c in own]
+        plans_check = problem.check.compiled
+        wanted = 0 if p.random_seed is not None else (self.searches or free_cores()) - 1
+        own: list = []  # the racers' single-threaded edge checks, made when first needed
 
         def attempt() -> np.ndarray | None:
-            seeds = [problem.rng.getrandbits(64) for _ in checks]
             args = (problem.start, problem.goals, problem.limits, p.planning_time)
-            if len(checks) == 1:
-                path, stats = self.solve(checks[0], *args, seeds[0], problem.weights)
-            else:
-                path, stats = self.race(checks, *args, seeds, problem.weights)
+            racers = SLOTS.claim(wanted, free_cores())  # fewer when other plans search
+            try:
+                seeds = [problem.rng.getrandbits(64) for _ in range(1 + racers)]
+                if racers == 0:  # alone: the plan's own check, its rounds on all cores
+                    path, stats = self.solve(plans_check, *args, seeds[0], problem.weights)
+                else:
+                    while len(own) < 1 + racers:
+                        own.append(
+                            problem.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement, False)
+                        )
+                    path, stats = self.race([c.compiled for c in own[: 1 + racers]], *args, seeds, problem.weights)
+            finally:
+                SLOTS.release(racers)
             log.debug("%s: %s", p.planner_id, stats)
             if path is not None:
                 for a, b in zip(path[:-1], path[1:]):
