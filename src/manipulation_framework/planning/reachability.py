@@ -1,6 +1,6 @@
 """TOPP-RA's reachability passes for joint velocity and acceleration limits, compiled from
-reachability.c (its docstring says what it solves); None from `path_velocities` where the library
-cannot be built, and the caller times with toppra's own passes instead."""
+reachability.c (its docstring says what it solves); where the library cannot be built,
+`path_velocities` raises NativeBuildError and the caller times with toppra's own passes instead."""
 
 from __future__ import annotations
 
@@ -23,10 +23,6 @@ _P = ctypes.c_void_p
 _LIB: ctypes.CDLL | None = None
 
 
-class Untimeable(Exception):
-    """The path cannot be timed within the limits (a controllable set is empty)."""
-
-
 def _library() -> ctypes.CDLL:
     global _LIB
     if _LIB is None:
@@ -46,10 +42,11 @@ def status() -> NativeStatus:
 
 def path_velocities(
     grid: np.ndarray, first: np.ndarray, second: np.ndarray, vmax: np.ndarray, amax: np.ndarray
-) -> np.ndarray:
+) -> np.ndarray | None:
     """The time-optimal path velocities s' (G,) at `grid` (G,) from rest to rest, given the path's
-    first and second derivatives there (G, dof) and the joint limits (dof,). Untimeable when no
-    motion within the limits follows the path; NativeBuildError without the compiled library."""
+    first and second derivatives there (G, dof) and the joint limits (dof,); None when no motion
+    within the limits follows the path (a controllable set is empty). NativeBuildError without the
+    compiled library."""
     lib = _library()
     qd = np.ascontiguousarray(first, dtype=np.float64)
     qdd = np.ascontiguousarray(second, dtype=np.float64)
@@ -69,6 +66,4 @@ def path_velocities(
     )
     if code < 0:
         raise MemoryError("reachability passes: no memory, or more than 60 joints")
-    if code > 0:
-        raise Untimeable("no motion within the limits follows the path")
-    return sd
+    return None if code > 0 else sd

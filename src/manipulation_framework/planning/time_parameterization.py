@@ -151,13 +151,14 @@ def _toppra_velocities(spline, grid: np.ndarray, vmax: np.ndarray, amax: np.ndar
     return instance.problem_data.sd_vec
 
 
-def path_velocities(spline, grid: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray | None:
-    """TOPP-RA's time-optimal path velocities at `grid` from rest to rest (None: the path cannot
-    be timed within the limits): the compiled passes, or toppra's where they cannot be built."""
+def path_velocities(
+    spline, grid: np.ndarray, derivatives: tuple[np.ndarray, np.ndarray], vmax: np.ndarray, amax: np.ndarray
+) -> np.ndarray | None:
+    """TOPP-RA's time-optimal path velocities at `grid` from rest to rest, given the spline's first
+    and second derivatives there (None: the path cannot be timed within the limits): the compiled
+    passes, or toppra's where they cannot be built."""
     try:
-        return reachability.path_velocities(grid, spline(grid, 1), spline(grid, 2), vmax, amax)
-    except reachability.Untimeable:
-        return None
+        return reachability.path_velocities(grid, *derivatives, vmax, amax)
     except NativeBuildError:  # reported once where found
         return _toppra_velocities(spline, grid, vmax, amax)
 
@@ -175,9 +176,10 @@ def time_optimal(
         return None
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
-    grid = gridpoints(spline)  # one grid for every margin
+    grid = gridpoints(spline)  # one grid, and its derivatives, for every margin
+    derivatives = (spline(grid, 1), spline(grid, 2))
     for margin in _MARGINS:
-        sd = path_velocities(spline, grid, vmax * margin, amax * margin)
+        sd = path_velocities(spline, grid, derivatives, vmax * margin, amax * margin)
         if sd is None:
             return None
         t, positions, velocities, accelerations = _sampled(spline, grid, sd, dt)
