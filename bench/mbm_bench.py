@@ -2,17 +2,17 @@
 """Motion planning on MotionBenchMaker problems, UR5 and Panda (BENCHMARKS.md section 3).
 
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
-and planning + simplification; re-check the final path densely (0.001 rad) with the exact
-checker and count a success only when that passes (a colliding return is counted apart from
-a timeout). Ours is timed as a `plan` call costs: the checker (`CHECKERS`: a new scene builds
+and planning + simplification; re-check the final path and its timed trajectory densely (0.001
+rad) with the exact checker and count a success only when both pass (a colliding return is
+counted apart from a timeout). Ours is timed as a `plan` call costs: the checker (`CHECKERS`: a new scene builds
 one), the search, the simplification, the timing and its re-check, reported apart ("checker",
 "plan", "plan+simplify", "timing", "re-check") and together ("call").
 Ours: MotionPlanner with the framework's defaults, `PlanningParams()` (CompiledRRTConnect,
 RRT-Connect in C over the kernel's edge check, 0.6 rad range; edges sampled every 0.01 rad
 and refined 4 times near contact; shortcutting), then what PlanningContext adds before it
-returns a trajectory: time-optimal timing and the re-check of the timed states every 0.0025
-rad (timed apart: "timing" and "re-check"). In the same run: the defaults before issue 11
-("old_defaults": OMPL RRTConnect, 0.02 rad, 3 halvings) and the baseline, OMPL RRTConnect
+returns a trajectory: time-optimal timing along the path's blended edges and the certified
+check of the waypoints on its blends (timed apart: "timing" and "re-check"). In the same run:
+the defaults before issue 11 ("old_defaults": OMPL RRTConnect, 0.02 rad, 3 halvings) and the baseline, OMPL RRTConnect
 with a plain python-fcl per-state checker and OMPL's own motion validator (0.02 rad) and
 simplifier. Writes one OMPL benchmark log per set to bench/results/mbm_<set>.log.
 
@@ -41,7 +41,11 @@ from manipulation_framework.collision import CHECKERS, CollisionChecker
 from manipulation_framework.planning.motion_planner import MotionPlanner
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
-from manipulation_framework.planning.time_parameterization import time_optimal, trajectory_free
+from manipulation_framework.planning.time_parameterization import (
+    certified_time_optimal,
+    rest_to_rest,
+    trajectory_edges,
+)
 
 BUDGET = 1.0
 #: the configurations compared (decision 48: the defaults are the configuration this bench proved)
@@ -97,17 +101,31 @@ def length(path) -> float:
     return path_length(path) if path is not None else float("nan")
 
 
-def trajectory_check(robot, checker: CollisionChecker, params: PlanningParams, path: np.ndarray) -> tuple[float, float]:
-    """Seconds PlanningContext spends after the path: time-optimal timing, and the certified re-check of
-    its waypoints."""
-    t0 = time.perf_counter()
+def trajectory_check(robot, checker: CollisionChecker, params: PlanningParams, path: np.ndarray):
+    """What PlanningContext.parameterize spends after the path: (seconds timing, seconds certifying
+    the corners' blends, the trajectory)."""
     vmax = np.where(np.isfinite(robot.chain.velocity_limits), robot.chain.velocity_limits, 1.0)
     amax = np.full(robot.chain.dof, params.default_acceleration_limit)
-    timed = time_optimal(path, robot.chain.joint_names, vmax, amax, params.trajectory_sample_time)
-    t1 = time.perf_counter()
-    if timed is not None:
-        trajectory_free(checker, timed.positions, params)
-    return t1 - t0, time.perf_counter() - t1
+    edges = trajectory_edges(checker, params)
+    checking = [0.0]
+
+    def free(states: np.ndarray) -> bool:
+        t0 = time.perf_counter()
+        try:
+            return edges.path(states)
+        finally:
+            checking[0] += time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    try:
+        timed = certified_time_optimal(
+            path, robot.chain.joint_names, vmax, amax, params.trajectory_sample_time, params.path_tolerance, free
+        )
+    finally:
+        edges.close()
+    if timed is None:
+        timed = rest_to_rest(path, robot.chain.joint_names, vmax, amax, params.trajectory_sample_time)
+    return time.perf_counter() - t0 - checking[0], checking[0], timed
 
 
 def run_set(robot, name: str, count: int, configs: list[str], with_baseline: bool) -> dict:
@@ -126,10 +144,11 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
             result = MotionPlanner(checker, params).plan(start, goal[None])
             total = time.perf_counter() - t0 - t_checker
             solved = bool(result)
-            timing, check = trajectory_check(robot, checker, params, result.path) if solved else (np.nan, np.nan)
+            timing, check, timed = trajectory_check(robot, checker, params, result.path) if solved else (np.nan,) * 3
             call = time.perf_counter() - t0
             verifier = CollisionChecker(robot.body, scene.snapshot(), robot.chain)
-            correct = solved and densely_free(verifier, result.path)
+            # what executes must be free too: the trajectory's waypoints, straight between each two
+            correct = solved and densely_free(verifier, result.path) and densely_free(verifier, timed.positions)
             runs[key].runs.append(
                 {
                     "time": total - result.simplify_time,

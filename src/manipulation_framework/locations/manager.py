@@ -330,10 +330,4 @@ class LocationsManager:
                 total_time=time.perf_counter() - t0,
             )
         trajectory = context.parameterize(best.result.path, checker)
-        if trajectory is None:
-            failed = PlanResult(
-                Code.INVALID_MOTION_PLAN,
-                f"the straight line to {shown(best.location)} touches an obstacle between its checked steps",
-            )
-            return LocationPlan(failed, total_time=time.perf_counter() - t0)
         return replace(best, result=replace(best.result, trajectory=trajectory), total_time=time.perf_counter() - t0)

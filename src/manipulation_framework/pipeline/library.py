@@ -265,10 +265,7 @@ class Planning(Heuristic):
             if line.fraction < 1.0:
                 return PlanResult(Code.PLANNING_FAILED, f"the straight final approach is blocked: {line.message}")
             path = np.vstack([path, line.path[1:]])
-        trajectory = planning.parameterize(path, checker)
-        if trajectory is None:
-            return PlanResult(Code.INVALID_MOTION_PLAN, "the path with its straight approach fails its re-check")
-        return replace(result, path=path, trajectory=trajectory)
+        return replace(result, path=path, trajectory=planning.parameterize(path, checker))
 
 
 @HEURISTICS.register("SimplePathConverter")

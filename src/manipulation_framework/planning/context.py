@@ -18,11 +18,9 @@ from ..scene.planning_scene import PlanningScene
 from .motion_planner import MotionPlanner
 from .params import PlanningParams
 from .result import PlanResult, Trajectory
-from .time_parameterization import rest_to_rest, time_optimal, trajectory_free
+from .time_parameterization import certified_time_optimal, rest_to_rest, trajectory_edges
 
 log = logging.getLogger(__name__)
-#: a path whose timed trajectory fails the final re-check is planned again this many times
-PLAN_RETRIES = 2
 
 
 @dataclass(frozen=True)
@@ -68,28 +66,14 @@ class PlanningContext:
         return self.plan_with(self.checker(), start, goals)
 
     def plan_with(self, checker: CollisionChecker, start: np.ndarray, goals: np.ndarray) -> PlanResult:
-        """plan_to_joints on a given checker (one snapshot for several plans): a path, then its
-        timing re-checked state by state; a path that fails that re-check is planned again (with
-        another seed) up to PLAN_RETRIES times."""
-        params = self.params
-        reasons = []
-        for attempt in range(1 + PLAN_RETRIES):
-            result = MotionPlanner(checker, params).plan(start, goals)
-            if not result:
-                return result
-            t0 = time.perf_counter()
-            trajectory = self.parameterize(result.path, checker)
-            if trajectory is not None:
-                return replace(result, trajectory=trajectory, parameterization_time=time.perf_counter() - t0)
-            reasons.append(f"path {attempt + 1} touches an obstacle between its edge samples")
-            log.warning("%s; planning again", reasons[-1])
-            seed = None if params.random_seed is None else params.random_seed + attempt + 1
-            params = replace(params, random_seed=seed)
-        return PlanResult(
-            Code.INVALID_MOTION_PLAN,
-            f"every path found failed the re-check at {self._check_resolution():g} rad: " + "; ".join(reasons),
-            planner=result.planner,
-        )
+        """plan_to_joints on a given checker (one snapshot for several plans): a certified path,
+        then its timing (`parameterize`)."""
+        result = MotionPlanner(checker, self.params).plan(start, goals)
+        if not result:
+            return result
+        t0 = time.perf_counter()
+        trajectory = self.parameterize(result.path, checker)
+        return replace(result, trajectory=trajectory, parameterization_time=time.perf_counter() - t0)
 
     def plan_to_pose(self, pose: Pose | np.ndarray, start: np.ndarray | None = None, frame: str = "") -> PlanResult:
         """Plan to every IK solution of the end-link pose at once; the planner picks the reachable one."""
@@ -104,21 +88,23 @@ class PlanningContext:
     # ---- timing ----------------------------------------------------------------------------
     def parameterize(
         self, path: np.ndarray, checker: CollisionChecker, max_velocity: float | None = None
-    ) -> Trajectory | None:
-        """The timed trajectory of `path` whose waypoints, straight between each two, are certified
-        free (`trajectory_free`): time-optimal, else rest-to-rest on the path; None when neither is.
-        `max_velocity` (rad/s) caps every joint's speed further (a controller that follows no faster)."""
+    ) -> Trajectory:
+        """The timed trajectory of `path`, whose edges `checker`'s edge check has passed (a plan's,
+        a Cartesian line's): time-optimal with its corners' blends certified
+        (`certified_time_optimal`), else rest to rest on the edges themselves. `max_velocity`
+        (rad/s) caps every joint's speed further (a controller that follows no faster)."""
         p = self.params
         vmax = self._vmax * p.max_velocity_scaling_factor
         if max_velocity is not None:
             vmax = np.minimum(vmax, max_velocity)
         amax = self._amax * p.max_acceleration_scaling_factor
-        names = self.group.joint_names
-        timed = time_optimal(path, names, vmax, amax, p.trajectory_sample_time)
-        if timed is not None and trajectory_free(checker, timed.positions, p):
-            return timed
-        fallback = rest_to_rest(path, names, vmax, amax, p.trajectory_sample_time)
-        return fallback if trajectory_free(checker, fallback.positions, p) else None
+        names, dt = self.group.joint_names, p.trajectory_sample_time
+        edges = trajectory_edges(checker, p)
+        try:
+            timed = certified_time_optimal(path, names, vmax, amax, dt, p.path_tolerance, edges.path)
+        finally:
+            edges.close()
+        return timed if timed is not None else rest_to_rest(path, names, vmax, amax, dt)
 
     # ---- Cartesian straight lines ------------------------------------------------------------
     def cartesian_path(

@@ -29,9 +29,12 @@ class PlanningParams:
     # rounds of halved probes around edge samples not certified clear, before such a sample fails
     # its edge (decision 99)
     near_contact_refinement: int = REFINE_NEAR_CONTACT
-    # rad: the returned trajectory's waypoints, straight between each two, are certified edges at
-    # this resolution (or longest_valid_segment when finer): a time-optimal spline leaves the
-    # path's certified edges (decisions 48 and 101)
+    # rad (joint-space norm): how far the timed trajectory may cut a corner of the path (circular
+    # blends, as MoveIt's time-optimal parameterization; decision 107); 0 stops at every corner
+    path_tolerance: float = 0.05
+    # rad: the trajectory's waypoints on a corner's blend, straight between each two, are certified
+    # edges at this resolution (or longest_valid_segment when finer); elsewhere they lie on the
+    # path's own certified edges (decisions 101 and 107)
     trajectory_check_resolution: float = 0.01
     goal_joint_tolerance: float = 1e-4  # rad
     start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
@@ -55,6 +58,7 @@ class PlanningParams:
             (self.num_planning_attempts >= 1, "num_planning_attempts must be >= 1"),
             (self.longest_valid_segment > 0, "longest_valid_segment must be > 0"),
             (self.trajectory_check_resolution > 0, "trajectory_check_resolution must be > 0"),
+            (self.path_tolerance >= 0, "path_tolerance must be >= 0"),
             (0 <= self.near_contact_refinement <= 8, "near_contact_refinement must be in [0, 8]"),
             (0 < self.max_velocity_scaling_factor <= 1, "max_velocity_scaling_factor must be in (0, 1]"),
             (0 < self.max_acceleration_scaling_factor <= 1, "max_acceleration_scaling_factor must be in (0, 1]"),

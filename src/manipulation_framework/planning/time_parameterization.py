@@ -1,19 +1,26 @@
 """Timing a joint path within velocity and acceleration limits (TOPP-RA, rest to rest).
 
-TOPP-RA runs along toppra's spline through the waypoints, on a grid made as toppra makes it
-(`gridpoints`), with its reachability passes compiled (`reachability.py`; toppra's own where the
-library cannot be built) and its constant-acceleration sampling vectorized (`_sampled`)."""
+TOPP-RA runs along the path's own edges, blended at each corner within `tolerance`
+(`blended_path.py`, decision 107), with its reachability passes compiled (`reachability.py`;
+toppra's own where the library cannot be built) and its constant-acceleration sampling vectorized
+(`_sampled`). The path's edges are certified free when it comes here (the planner's, the
+shortcutter's and Cartesian lines' edge check), so the trajectory's waypoints leave certified
+ground only on the blends: `certified_time_optimal` checks those alone, and a corner whose blend
+fails is narrowed, then taken sharp, at rest, exactly on the path.
+"""
 
 from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 
 import numpy as np
 
-from ..collision import CollisionChecker
+from ..collision import CollisionChecker, EdgeCheck
 from ..model.native import NativeBuildError
 from . import reachability
+from .blended_path import BlendedPath
 from .params import PlanningParams
 from .result import Trajectory
 
@@ -24,12 +31,22 @@ log = logging.getLogger(__name__)
 _MARGINS = (0.97, 0.9, 0.75)
 
 
-def trajectory_free(checker: CollisionChecker, positions: np.ndarray, params: PlanningParams) -> bool:
-    """Are a timed trajectory's waypoints (M, dof), straight between each two, certified free? The
-    edge check at trajectory_check_resolution (or longest_valid_segment when finer): a time-optimal
-    spline leaves the path's certified edges, and sampling its states alone would be a guess."""
+#: a blend that fails its check is narrowed by these factors of `tolerance` in turn; past the
+#: last, its corner is taken sharp (at rest)
+_NARROWING = (1.0, 0.25)
+
+
+def trajectory_edges(checker: CollisionChecker, params: PlanningParams) -> EdgeCheck:
+    """The edge check of timed waypoints: at trajectory_check_resolution (or longest_valid_segment
+    when finer). The caller closes it."""
     resolution = min(params.trajectory_check_resolution, params.longest_valid_segment)
-    edges = checker.edge_check(resolution, params.near_contact_refinement)
+    return checker.edge_check(resolution, params.near_contact_refinement)
+
+
+def trajectory_free(checker: CollisionChecker, positions: np.ndarray, params: PlanningParams) -> bool:
+    """Are a timed trajectory's waypoints (M, dof), straight between each two, certified free?
+    (Sampling its states alone would be a guess.)"""
+    edges = trajectory_edges(checker, params)
     try:
         return edges.path(np.asarray(positions, dtype=float))
     finally:
@@ -88,32 +105,25 @@ def rest_to_rest(path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.
     return Trajectory(names, np.concatenate(times), np.concatenate(pos), np.concatenate(vel), np.concatenate(acc))
 
 
-def gridpoints(
-    spline, max_error: float = 1e-3, max_segment: float = 0.05, min_points: int = 100, max_passes: int = 100
-) -> np.ndarray:
-    """TOPP-RA's grid over a path on [0, 1], as toppra's `propose_gridpoints` makes it (the
-    defaults `TOPPRA` passes), each pass over all segments at once: halve the segments longer than
-    `max_segment` or whose interpolation error 0.5 |p''| d^2 exceeds `max_error`, then every
-    segment until there are `min_points`."""
-    grid = np.array([0.0, 1.0])
-    for _ in range(max_passes):
-        mids, lengths = 0.5 * (grid[:-1] + grid[1:]), np.diff(grid)
-        error = np.max(np.abs(0.5 * spline(mids, 2) * lengths[:, None] ** 2), axis=1)
-        split = (lengths > max_segment) | (error > max_error)
-        if not split.any():
-            break
-        grid = np.sort(np.concatenate([grid, mids[split]]))
-    else:
-        raise ValueError("no TOPP-RA grid within its passes")
-    while len(grid) < min_points:
-        grid = np.sort(np.concatenate([grid, 0.5 * (grid[:-1] + grid[1:])]))
-    return grid
+def grid(path: BlendedPath, max_error: float = 1e-3, min_points: int = 100) -> np.ndarray:
+    """TOPP-RA's grid over a blended path: every knot, each piece cut into equal intervals of at
+    most 1 / `min_points` of the path, and on arcs short enough that the interpolation error
+    0.5 |p''| d^2 stays within `max_error` (toppra's own rule)."""
+    knots = path.knots()
+    lengths = np.diff(knots)
+    curvature = np.linalg.norm(path(0.5 * (knots[:-1] + knots[1:]), 2), axis=1)
+    longest = np.minimum(path.length / min_points, np.sqrt(2.0 * max_error / np.maximum(curvature, 1e-300)))
+    counts = np.maximum(1, np.ceil(lengths / longest - 1e-9)).astype(int)
+    fractions = [np.arange(n) / n for n in counts]
+    points = np.concatenate([a + f * d for a, f, d in zip(knots[:-1], fractions, lengths)] + [[path.length]])
+    return points
 
 
 def _sampled(spline, grid: np.ndarray, sd: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
-    """Times (every dt, and the end), positions, velocities and accelerations of the path timed by
-    TOPP-RA's path velocities `sd` at `grid`, the path acceleration constant between grid points:
-    toppra's ParametrizeConstAccel, all samples at once (it loops over them in Python)."""
+    """Times (every dt, and the end), positions, velocities, accelerations and path parameters of
+    the path timed by TOPP-RA's path velocities `sd` at `grid`, the path acceleration constant
+    between grid points: toppra's ParametrizeConstAccel, all samples at once (it loops over them
+    in Python)."""
     ds = np.diff(grid)
     u = 0.5 * np.diff(sd**2) / ds  # path acceleration per interval
     starts = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])
@@ -123,7 +133,7 @@ def _sampled(spline, grid: np.ndarray, sd: np.ndarray, dt: float) -> tuple[np.nd
     v = sd[k] + tau * uk
     s = grid[k] + tau * sd[k] + 0.5 * tau**2 * uk
     first = spline(s, 1)
-    return t, spline(s), first * v[:, None], spline(s, 2) * v[:, None] ** 2 + first * uk[:, None]
+    return t, spline(s), first * v[:, None], spline(s, 2) * v[:, None] ** 2 + first * uk[:, None], s
 
 
 def _toppra_velocities(spline, grid: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray | None:
@@ -163,29 +173,104 @@ def path_velocities(
         return _toppra_velocities(spline, grid, vmax, amax)
 
 
-def time_optimal(
-    path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.ndarray, dt: float
-) -> Trajectory | None:
-    """TOPP-RA along a spline through the waypoints (None when it cannot be timed)."""
-    import toppra as ta
+def _distinct(path: np.ndarray) -> np.ndarray:
+    """The path without waypoints that repeat the one before."""
+    path = np.asarray(path, dtype=float)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-9])
+    return path[keep]
 
-    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    keep = np.concatenate([[True], seg > 1e-9])
-    path = path[keep]
-    if len(path) < 2:
-        return None
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
-    spline = ta.SplineInterpolator(s / s[-1], path, bc_type="clamped")
-    grid = gridpoints(spline)  # one grid, and its derivatives, for every margin
-    derivatives = (spline(grid, 1), spline(grid, 2))
+
+def _timed_part(path: BlendedPath, vmax: np.ndarray, amax: np.ndarray, dt: float) -> tuple[np.ndarray, ...] | None:
+    """_sampled of one blended path from rest to rest, its limits shrunk by _MARGINS until every
+    sample keeps the real ones (None: it cannot be timed)."""
+    points = grid(path)
+    derivatives = (path(points, 1), path(points, 2))  # one grid, and its derivatives, for every margin
     for margin in _MARGINS:
-        sd = path_velocities(spline, grid, derivatives, vmax * margin, amax * margin)
+        sd = path_velocities(path, points, derivatives, vmax * margin, amax * margin)
         if sd is None:
             return None
-        t, positions, velocities, accelerations = _sampled(spline, grid, sd, dt)
-        positions[0], positions[-1] = path[0], path[-1]
+        t, positions, velocities, accelerations, s = _sampled(path, points, sd, dt)
+        positions[0], positions[-1] = path.waypoints[0], path.waypoints[-1]
         velocities[[0, -1]] = 0.0
         within = np.all(np.abs(velocities) <= vmax * (1 + 1e-9)) and np.all(np.abs(accelerations) <= amax * (1 + 1e-9))
         if within:
-            return Trajectory(names, t, positions, velocities, accelerations)
+            return t, positions, velocities, accelerations, s
     return None
+
+
+def _timed(
+    path: np.ndarray, names: list[str], deviations: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float
+) -> tuple[Trajectory, list[tuple[int, int, int]]] | None:
+    """TOPP-RA along `path` (distinct waypoints) blended within `deviations` (one per interior
+    waypoint; 0: sharp, at rest), and for every corner not sharp (waypoint, first, last) sample
+    indices of the run of waypoints that leaves the path's edges there, with a waypoint on an edge
+    at each end."""
+    stops = [0, *(k + 1 for k in np.flatnonzero(deviations <= 0.0)), len(path) - 1]
+    times, positions, velocities, accelerations, spans = [np.zeros(1)], [path[:1]], [], [], []
+    velocities.append(np.zeros((1, path.shape[1])))
+    accelerations.append(np.zeros((1, path.shape[1])))
+    offset, first = 0.0, 0
+    for a, b in zip(stops[:-1], stops[1:]):
+        piece = BlendedPath(path[a : b + 1], deviations[a : b - 1])
+        part = _timed_part(piece, vmax, amax, dt)
+        if part is None:
+            return None
+        t, q, qd, qdd, s = part
+        for corner in piece.corners:
+            i0 = max(int(np.searchsorted(s, corner.start, side="left")) - 1, 0)
+            i1 = min(int(np.searchsorted(s, corner.end, side="right")), len(s) - 1)
+            spans.append((a + corner.waypoint, first + i0, first + i1))
+        times.append(offset + t[1:])
+        positions.append(q[1:])
+        velocities.append(qd[1:])
+        accelerations.append(qdd[1:])
+        offset, first = offset + float(t[-1]), first + len(t) - 1
+    trajectory = Trajectory(
+        names,
+        np.concatenate(times),
+        np.concatenate(positions),
+        np.concatenate(velocities),
+        np.concatenate(accelerations),
+    )
+    return trajectory, spans
+
+
+def time_optimal(
+    path: np.ndarray, names: list[str], vmax: np.ndarray, amax: np.ndarray, dt: float, tolerance: float = 0.05
+) -> Trajectory | None:
+    """TOPP-RA along the path's edges, each corner blended within `tolerance` of its waypoint
+    (joint-space norm), its blends not checked (None when it cannot be timed)."""
+    path = _distinct(path)
+    if len(path) < 2:
+        return None
+    timed = _timed(path, names, np.full(len(path) - 2, float(tolerance)), vmax, amax, dt)
+    return None if timed is None else timed[0]
+
+
+def certified_time_optimal(
+    path: np.ndarray,
+    names: list[str],
+    vmax: np.ndarray,
+    amax: np.ndarray,
+    dt: float,
+    tolerance: float,
+    free: Callable[[np.ndarray], bool],
+) -> Trajectory | None:
+    """time_optimal of a path whose edges are certified free, with the waypoints on each corner's
+    blend certified by `free` (a check of the straight edges between consecutive states); a blend
+    that fails is narrowed (_NARROWING), then its corner is taken sharp, at rest, where the
+    trajectory keeps to the certified edges. None when it cannot be timed."""
+    path = _distinct(path)
+    if len(path) < 2:
+        return None
+    narrowed = np.zeros(max(len(path) - 2, 0), dtype=int)  # per corner: how often its blend failed
+    while True:
+        deviations = np.array([tolerance * _NARROWING[n] if n < len(_NARROWING) else 0.0 for n in narrowed])
+        timed = _timed(path, names, deviations, vmax, amax, dt)
+        if timed is None:
+            return None
+        trajectory, spans = timed
+        blocked = [k - 1 for k, i0, i1 in spans if not free(trajectory.positions[i0 : i1 + 1])]
+        if not blocked:
+            return trajectory
+        narrowed[blocked] += 1

@@ -61,10 +61,7 @@ class MotionSkill(Skill):
         if result and arm.max_velocity is not None:  # timed for the speed this configuration follows
             planning = self.context.planning()
             trajectory = planning.parameterize(result.path, planning.checker(), max_velocity=arm.max_velocity)
-            if trajectory is None:
-                result = PlanResult(Code.INVALID_MOTION_PLAN, "the path fails its re-check when slowed down")
-            else:
-                result = replace(result, trajectory=trajectory)
+            result = replace(result, trajectory=trajectory)
         self.planning_time = time.monotonic() - t0
         if not result:
             raise _plan_error(result)
@@ -232,8 +229,6 @@ class MoveLinear(MotionSkill):
         if line.fraction < 1.0:
             return PlanResult(Code.PLANNING_FAILED, f"the straight line stops: {line.message}")
         trajectory = context.parameterize(line.path, checker)
-        if trajectory is None:
-            return PlanResult(Code.INVALID_MOTION_PLAN, "the straight line touches an obstacle between its steps")
         return PlanResult(Code.SUCCESS, line.message, path=line.path, trajectory=trajectory, planner="straight line")
 
 
