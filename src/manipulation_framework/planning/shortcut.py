@@ -9,6 +9,7 @@ line: neither needs a check of its own, and both are entered into the memory of 
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -73,27 +74,47 @@ def random_shortcuts(
     of the path length (smaller gains are not worth their edge checks).
     """
     path = path.copy()
+    w = np.ones(path.shape[1]) if weights is None else np.asarray(weights, dtype=float)
     failures, lengths = 0, segment_lengths(path, weights)
-    length = float(lengths.sum())
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])  # path length up to each waypoint
+    draws = _Draws(rng)
     while len(path) > 2 and failures < 2 * len(path) and time.perf_counter() < deadline:
-        i, j = int(rng.integers(len(path) - 1)), int(rng.integers(len(path) - 2))
-        j += j >= i  # two different segments
-        i, j = min(i, j), max(i, j)
-        ua, ub = rng.uniform(), rng.uniform()
+        i, j, ua, ub = draws.next(len(path))
         a = path[i] + ua * (path[i + 1] - path[i])
         b = path[j] + ub * (path[j + 1] - path[j])
         # the pieces replaced are straight: their lengths are shares of their segments'
-        old = (1.0 - ua) * lengths[i] + float(lengths[i + 1 : j].sum()) + ub * lengths[j]
-        gain = old - float(segment_lengths(np.stack([a, b]), weights)[0])
-        if gain > max(1e-6, MIN_GAIN * length) and valid(a, b):
+        old = cumulative[j] - cumulative[i] - ua * lengths[i] + ub * lengths[j]
+        step = (b - a) * w
+        gain = old - math.sqrt(float(step @ step))
+        if gain > max(1e-6, MIN_GAIN * cumulative[-1]) and valid(a, b):
             valid.cover(path[i], a)
             valid.cover(b, path[j + 1])
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
             failures, lengths = 0, segment_lengths(path, weights)
-            length = float(lengths.sum())
+            cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
         else:
             failures += 1
     return path
+
+
+class _Draws:
+    """The random shortcuts' draws, taken from `rng` in blocks (one call each, not four per try):
+    two different segments (i < j) of a path of `waypoints` and a point on each."""
+
+    BLOCK = 64
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self._rng, self._k, self._block = rng, self.BLOCK, np.empty((0, 4))
+
+    def next(self, waypoints: int) -> tuple[int, int, float, float]:
+        if self._k == self.BLOCK:
+            self._block, self._k = self._rng.random((self.BLOCK, 4)), 0
+        u, v, ua, ub = self._block[self._k].tolist()
+        self._k += 1
+        i = int(u * (waypoints - 1))
+        j = int(v * (waypoints - 2))
+        j += j >= i  # two different segments
+        return min(i, j), max(i, j), ua, ub
 
 
 def shorten(
