@@ -4,6 +4,7 @@ that stay put, which of their pairs are checked, and how far a joint's motion ca
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 
 import fcl
@@ -218,8 +219,8 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
     poses = body.tree.link_poses(values)
     root_base = poses[chain.base]
     ref_frames = [root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[:-1]]
-    depends = _dependencies(body, chain)
-    loose = _loose_links(body, chain)
+    depends, loose = _links_of(body, chain)
+    to_ref = [np.linalg.inv(f) for f in ref_frames]  # joint frames <- planning frame
     bodies: list[Body] = []
     obstacles: list[Obstacle] = []
 
@@ -240,7 +241,7 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
     for name, link in body.links.items():
         k = depends.get(name, -1)
         if k >= 0:
-            offset = np.linalg.inv(ref_frames[k]) @ poses[name]
+            offset = to_ref[k] @ poses[name]
             add_moving(name, k, offset, link.shapes, link.padding, frozenset(), name in loose)
         else:
             static = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding, name in loose)
@@ -250,7 +251,7 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
         k = depends.get(att.link, -1)
         at = poses[att.link] @ att.object.pose
         if k >= 0:
-            offset = np.linalg.inv(ref_frames[k]) @ at
+            offset = to_ref[k] @ at
             add_moving(oid, k, offset, att.object.shapes, 0.0, att.touch_links | {att.link}, True)
         else:
             obstacles.append(_obstacle(oid, [(g, at @ o) for g, o in att.object.shapes], 0.0, True))
@@ -279,6 +280,25 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
         check.reshape(len(bodies), len(obstacles)),
         body_pairs,
     )
+
+
+#: (id(body), id(chain)) -> (body, chain, _dependencies, _loose_links): of the robot alone, so
+#: the same for every world; body and chain are kept so that their ids stay theirs
+_LINKS: dict[tuple[int, int], tuple[RobotBody, KinematicChain, dict[str, int], set[str]]] = {}
+_LINKS_KEPT = 16
+_LINKS_LOCK = threading.Lock()
+
+
+def _links_of(body: RobotBody, chain: KinematicChain) -> tuple[dict[str, int], set[str]]:
+    """`_dependencies` and `_loose_links` of the body and chain, computed once per pair."""
+    kept = _LINKS.get((id(body), id(chain)))
+    if kept is None or kept[0] is not body or kept[1] is not chain:
+        kept = (body, chain, _dependencies(body, chain), _loose_links(body, chain))
+        with _LINKS_LOCK:  # checkers are built in several threads (the plan service's clients)
+            if len(_LINKS) >= _LINKS_KEPT:
+                del _LINKS[next(iter(_LINKS))]  # the oldest: a process plans for a few robots at most
+            _LINKS[(id(body), id(chain))] = kept
+    return kept[2], kept[3]
 
 
 def _dependencies(body: RobotBody, chain: KinematicChain) -> dict[str, int]:
