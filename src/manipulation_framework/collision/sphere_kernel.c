@@ -1063,8 +1063,28 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
     return blocked;
 }
 
+/* Writes the samples t = (steps - stride * k) / steps, k in [0, count), from t[laid] on, coarse to
+ * fine: k = 0 (the edge's end), then the odd multiples of P/2, P/4, ..., 1 (P the least power of
+ * two >= count), so that a round stopped at its first colliding state meets an obstacle after a
+ * few states wherever on the edge it lies (laid from the end back, a blocked edge's round checked
+ * about half its states first). `skip` > 0 leaves out k = 0 and the multiples of `skip` (an
+ * earlier round's). Returns the index after the last sample written. */
+static int lay_out(double *t, int laid, int steps, int count, int stride, int skip)
+{
+    int top = 1;
+    while (top < count)
+        top <<= 1;
+    if (!skip)
+        t[laid++] = 1.0;
+    for (int s = top >> 1; s >= 1; s >>= 1)
+        for (int k = s; k < count; k += 2 * s)
+            if (!skip || k % skip)
+                t[laid++] = (double)(steps - stride * k) / steps;
+    return laid;
+}
+
 /* The certified edge check: samples at t = i / steps (the end and every eighth first when split,
- * then the rest), each certified when every pair is farther apart than half of what the move to a
+ * then the rest; each round coarse to fine, `lay_out`), each certified when every pair is farther apart than half of what the move to a
  * neighbour can close (the lever arms: then no point between them comes closer, since a distance
  * changes at most as fast as the motion). A sample not certified is replaced by two probes at
  * +-1/4 of its spacing, certified at half its margin, and so on for `refine` rounds; a sample not
@@ -1097,13 +1117,9 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
     }
     resume[3] = 0;
     if (round == 0) { /* lay out the main samples: the end and every eighth back from it, then the rest */
-        int laid = 0;
-        for (int i = steps; i >= 0; i -= split ? 8 : 1)
-            t[laid++] = (double)i / steps;
+        int laid = split ? lay_out(t, 0, steps, steps / 8 + 1, 8, 0) : lay_out(t, 0, steps, steps + 1, 1, 0);
         if (split)
-            for (int i = steps - 1; i >= 0; --i)
-                if ((steps - i) % 8)
-                    t[laid++] = (double)i / steps;
+            lay_out(t, laid, steps, steps + 1, 1, 8);
         n = first = 0;
     }
     double scaled[nb + np_ > 0 ? nb + np_ : 1];
