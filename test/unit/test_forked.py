@@ -1,6 +1,7 @@
 """The forked row map: the same answer as in process, computed elsewhere when it pays."""
 
 import os
+import signal
 import time
 
 import numpy as np
@@ -28,3 +29,27 @@ def test_small_inputs_stay_in_this_process():
     rows = np.ones((MIN_ROWS - 1, 2))
     out = map_rows(_with_pid, rows)
     assert set(out[:, 1].astype(int)) == {os.getpid()} and np.all(out[:, 0] == 2)
+
+
+def _signals_left_to_the_parent(rows: np.ndarray) -> np.ndarray:
+    time.sleep(0.05)
+    own = signal.getsignal(signal.SIGTERM) is signal.SIG_DFL and signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    return np.column_stack([np.full(len(rows), float(own)), np.full(len(rows), os.getpid())])
+
+
+def test_workers_do_not_run_the_parents_signal_handlers():
+    """A ROS node's SIGTERM handler shuts the node down: run in a worker that the pool ends with
+    SIGTERM (a busy machine's workers are still alive then), it unregistered the parent node's
+    topics and services at the master (`make demo` on cold caches lost its action servers)."""
+
+    def node_handler(signum, frame):  # stands for rospy's
+        raise AssertionError("the parent's handler ran")
+
+    previous = signal.signal(signal.SIGTERM, node_handler)
+    try:
+        out = map_rows(_signals_left_to_the_parent, np.ones((3 * MIN_ROWS, 2)))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if free_cores() > 1:
+        assert os.getpid() not in set(out[:, 1].astype(int))  # the work did run in workers
+        assert np.all(out[:, 0] == 1.0), "a worker kept the parent's signal handlers"

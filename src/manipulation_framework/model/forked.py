@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable
 
 import numpy as np
@@ -33,6 +34,15 @@ def free_cores() -> int:
         return os.cpu_count() or 1
 
 
+def _leave_signals_to_the_parent() -> None:
+    """A worker's signal handling: the default SIGTERM (the pool ends its workers with it) and no
+    SIGINT (Ctrl-C reaches the whole group; the parent ends the pool). The handlers inherited from
+    the parent are not the worker's: a ROS node's run in a worker would shut the node down from
+    there, unregistering the parent's topics and services at the master."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _run(rows: np.ndarray) -> np.ndarray:
     assert _TASK is not None
     return _TASK(rows)
@@ -48,7 +58,7 @@ def map_rows(function: Callable[[np.ndarray], np.ndarray], rows: np.ndarray) -> 
     chunks = np.array_split(rows, workers * CHUNKS_PER_WORKER)
     _TASK = function
     try:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
+        with multiprocessing.get_context("fork").Pool(workers, _leave_signals_to_the_parent) as pool:
             results = pool.map(_run, chunks, chunksize=1)
     except OSError as exc:  # no fork here (limits, seccomp): the same work in this process
         log.warning("cannot fork workers (%s): computing here", exc)
