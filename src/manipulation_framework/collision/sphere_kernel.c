@@ -1084,11 +1084,11 @@ static int lay_out(double *t, int laid, int steps, int count, int stride, int sk
 }
 
 /* The certified edge check: samples at t = i / steps (the end and every eighth first when split,
- * then the rest; each round coarse to fine, `lay_out`), each certified when every pair is farther apart than half of what the move to a
- * neighbour can close (the lever arms: then no point between them comes closer, since a distance
- * changes at most as fast as the motion). A sample not certified is replaced by two probes at
- * +-1/4 of its spacing, certified at half its margin, and so on for `refine` rounds; a sample not
- * certified in the last round fails the edge. It pauses after a round whose states have suspect
+ * then the rest; each round coarse to fine, `lay_out`), each certified when every pair is farther
+ * apart than half of what the move to a neighbour can close (the lever arms: then no point between
+ * them comes closer, since a distance changes at most as fast as the motion). A sample not
+ * certified is replaced by two probes at +-1/4 of its spacing, certified at half its margin, and so
+ * on for `refine` rounds; a sample not certified in the last round fails the edge. It pauses after a round whose states have suspect
  * rows, so that FCL can decide them before more states are checked; `resume` (4 ints: round,
  * states so far, first state of the round, 0) carries the position between calls and starts
  * zeroed. Returns -1 when a state is in collision for certain, -3 when a state of the last round
