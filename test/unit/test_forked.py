@@ -32,9 +32,11 @@ def test_small_inputs_stay_in_this_process():
 
 
 def _signals_left_to_the_parent(rows: np.ndarray) -> np.ndarray:
-    time.sleep(0.05)
+    """_with_pid, with 1 in the first column where the worker runs its own signal handling."""
     own = signal.getsignal(signal.SIGTERM) is signal.SIG_DFL and signal.getsignal(signal.SIGINT) is signal.SIG_IGN
-    return np.column_stack([np.full(len(rows), float(own)), np.full(len(rows), os.getpid())])
+    out = _with_pid(rows)
+    out[:, 0] = float(own)
+    return out
 
 
 def test_workers_do_not_run_the_parents_signal_handlers():

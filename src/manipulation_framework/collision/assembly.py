@@ -3,9 +3,11 @@ that stay put, which of their pairs are checked, and how far a joint's motion ca
 
 from __future__ import annotations
 
+import functools
 import math
-import threading
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import fcl
 import numpy as np
@@ -219,7 +221,7 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
     poses = body.tree.link_poses(values)
     root_base = poses[chain.base]
     ref_frames = [root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[:-1]]
-    depends, loose = _links_of(body, chain)
+    depends, loose = _dependencies(body, chain), _loose_links(body, chain)
     to_ref = [np.linalg.inv(f) for f in ref_frames]  # joint frames <- planning frame
     bodies: list[Body] = []
     obstacles: list[Obstacle] = []
@@ -282,26 +284,8 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
     )
 
 
-#: (id(body), id(chain)) -> (body, chain, _dependencies, _loose_links): of the robot alone, so
-#: the same for every world; body and chain are kept so that their ids stay theirs
-_LINKS: dict[tuple[int, int], tuple[RobotBody, KinematicChain, dict[str, int], set[str]]] = {}
-_LINKS_KEPT = 16
-_LINKS_LOCK = threading.Lock()
-
-
-def _links_of(body: RobotBody, chain: KinematicChain) -> tuple[dict[str, int], set[str]]:
-    """`_dependencies` and `_loose_links` of the body and chain, computed once per pair."""
-    kept = _LINKS.get((id(body), id(chain)))
-    if kept is None or kept[0] is not body or kept[1] is not chain:
-        kept = (body, chain, _dependencies(body, chain), _loose_links(body, chain))
-        with _LINKS_LOCK:  # checkers are built in several threads (the plan service's clients)
-            if len(_LINKS) >= _LINKS_KEPT:
-                del _LINKS[next(iter(_LINKS))]  # the oldest: a process plans for a few robots at most
-            _LINKS[(id(body), id(chain))] = kept
-    return kept[2], kept[3]
-
-
-def _dependencies(body: RobotBody, chain: KinematicChain) -> dict[str, int]:
+@functools.lru_cache(maxsize=16)  # of the robot alone: the same for every world's checker
+def _dependencies(body: RobotBody, chain: KinematicChain) -> Mapping[str, int]:
     """For each link moved by the group, the index of the last group joint above it."""
     index = {name: i for i, name in enumerate(chain.joint_names)}
     out = {}
@@ -313,10 +297,11 @@ def _dependencies(body: RobotBody, chain: KinematicChain) -> dict[str, int]:
             joint = body.model.parent_joint(joint.parent)
         if last >= 0:
             out[link] = last
-    return out
+    return MappingProxyType(out)  # cached: shared by every checker, so read-only
 
 
-def _loose_links(body: RobotBody, chain: KinematicChain) -> set[str]:
+@functools.lru_cache(maxsize=16)
+def _loose_links(body: RobotBody, chain: KinematicChain) -> frozenset[str]:
     """Links that joints outside the group move (fingers, another arm): their poses in the
     group's frames change with every grasp."""
     group = set(chain.joint_names)
@@ -328,7 +313,7 @@ def _loose_links(body: RobotBody, chain: KinematicChain) -> set[str]:
                 out.add(link)
                 break
             joint = body.model.parent_joint(joint.parent)
-    return out
+    return frozenset(out)
 
 
 def _checked(body: Body, other: str, allowed: Allowed) -> bool:

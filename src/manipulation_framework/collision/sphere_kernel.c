@@ -1116,8 +1116,9 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
         margin[i] = 0.5 * sum;
     }
     resume[3] = 0;
-    if (round == 0) { /* lay out the main samples: the end and every eighth back from it, then the rest */
-        int laid = split ? lay_out(t, 0, steps, steps / 8 + 1, 8, 0) : lay_out(t, 0, steps, steps + 1, 1, 0);
+    if (round == 0) { /* lay out the main samples: the end and every eighth from it, then the rest */
+        int stride = split ? 8 : 1;
+        int laid = lay_out(t, 0, steps, steps / stride + 1, stride, 0);
         if (split)
             lay_out(t, laid, steps, steps + 1, 1, 8);
         n = first = 0;

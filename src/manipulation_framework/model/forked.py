@@ -58,7 +58,7 @@ def map_rows(function: Callable[[np.ndarray], np.ndarray], rows: np.ndarray) -> 
     chunks = np.array_split(rows, workers * CHUNKS_PER_WORKER)
     _TASK = function
     try:
-        with multiprocessing.get_context("fork").Pool(workers, _leave_signals_to_the_parent) as pool:
+        with multiprocessing.get_context("fork").Pool(workers, initializer=_leave_signals_to_the_parent) as pool:
             results = pool.map(_run, chunks, chunksize=1)
     except OSError as exc:  # no fork here (limits, seccomp): the same work in this process
         log.warning("cannot fork workers (%s): computing here", exc)
