@@ -168,17 +168,12 @@ static inline double dist2(const double *a, const double *b)
     return dx * dx + dy * dy + dz * dz;
 }
 
-/* Does the sphere (world centre w, radius r) touch part p (a primitive)? */
-static inline int sphere_touches_part(const Model *m, int p, const double *w, double r)
+/* Does the sphere (centre l in part p's own frame, radius r) touch part p (a primitive)? */
+static inline int sphere_touches_part(const Model *m, int p, const double *l, double r)
 {
-    const double *t = m->part_pose + 12 * p;
     const double *size = m->part_size + 3 * p;
-    double d[3] = {w[0] - t[3], w[1] - t[7], w[2] - t[11]};
     if (m->part_kind[p] == MF_PART_SPHERE)
-        return d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < (r + size[0]) * (r + size[0]);
-    double l[3];
-    for (int k = 0; k < 3; ++k)  /* R^T d */
-        l[k] = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
+        return l[0] * l[0] + l[1] * l[1] + l[2] * l[2] < (r + size[0]) * (r + size[0]);
     if (m->part_kind[p] == MF_PART_BOX) {
         double e2 = 0.0;
         for (int k = 0; k < 3; ++k) {
@@ -321,36 +316,26 @@ static int triangle_cylinder(const double v[3][3], double r, double h)
     return d2 > outer * outer ? 0 : -1;
 }
 
-/* Do the triangles of leaf n (placed by t) come within `margin` of primitive part p (box, sphere or
- * cylinder)? 1: yes (a contact when margin is 0), 0: no, -1: a triangle is undecided (a cylinder's).
+/* Do the triangles of leaf n (placed by t in the part's own frame) come within `margin` of primitive
+ * part p (box, sphere or cylinder)? 1: yes (a contact when margin is 0), 0: no, -1: a triangle is undecided (a cylinder's).
  * With a margin the part is grown by it along each axis, which holds every point within the margin. */
 static int leaf_triangles_touch(const Model *m, const double *t, int n, int p, double margin)
 {
-    const double *pose = m->part_pose + 12 * p;
     const double *given = m->part_size + 3 * p;
     const double size[3] = {given[0] + margin, given[1] + margin, given[2] + margin};
     const double *tri = m->tri + 9L * m->node_tri_start[n];
+    static const double centre[3] = {0.0, 0.0, 0.0};
     for (int k = 0; k < m->node_tri_count[n]; ++k, tri += 9) {
         double v[3][3];
-        for (int i = 0; i < 3; ++i) {
-            double w[3];
-            place(t, tri + 3 * i, w);
-            if (m->part_kind[p] == MF_PART_SPHERE) {
-                v[i][0] = w[0], v[i][1] = w[1], v[i][2] = w[2];
-                continue;
-            }
-            double d[3] = {w[0] - pose[3], w[1] - pose[7], w[2] - pose[11]};
-            for (int a = 0; a < 3; ++a)  /* into the box frame: R^T d */
-                v[i][a] = pose[a] * d[0] + pose[4 + a] * d[1] + pose[8 + a] * d[2];
-        }
+        for (int i = 0; i < 3; ++i)
+            place(t, tri + 3 * i, v[i]);
         if (m->part_kind[p] == MF_PART_CYLINDER) {
             int hit = triangle_cylinder(v, size[0], size[1]);
             if (hit)
                 return hit; /* a contact, or undecided: FCL looks at the whole pair anyway */
             continue;
         }
-        if (m->part_kind[p] == MF_PART_BOX ? triangle_box(v, size)
-                                 : triangle_point2(v, (const double[3]){pose[3], pose[7], pose[11]}) < size[0] * size[0])
+        if (m->part_kind[p] == MF_PART_BOX ? triangle_box(v, size) : triangle_point2(v, centre) < size[0] * size[0])
             return 1;
     }
     return 0;
@@ -424,7 +409,8 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
     return grazed ? 3 : 0;
 }
 
-/* Does the tree (placed by t) come within `margin` of part p, by the node test `touches`? 0: no; 1:
+/* Does the tree (placed by t: in the planning frame for a grid, in the part's own frame for a
+ * primitive) come within `margin` of part p, by the node test `touches`? 0: no; 1:
  * a leaf does (FCL decides); 2: a mesh leaf's triangle does (a contact when margin is 0); 3: no, but
  * a leaf did and only its triangles cleared the part by the margin (the body grazes it). */
 static inline __attribute__((always_inline)) int tree_touches(const Model *m, const double *t, int root,
@@ -859,9 +845,13 @@ static int body_part_touches(const Model *m, int b, const double *t, int p, doub
 {
     int64_t found; /* contact witnesses found on the way are not needed here */
     int root = m->body_root[b], kind = m->part_kind[p];
-    return kind == MF_PART_TREE   ? trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget, &found)
-           : kind == MF_PART_GRID ? tree_touches(m, t, root, margin, p, sphere_touches_grid)
-                                  : tree_touches(m, t, root, margin, p, sphere_touches_part);
+    if (kind == MF_PART_TREE)
+        return trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget, &found);
+    if (kind == MF_PART_GRID)
+        return tree_touches(m, t, root, margin, p, sphere_touches_grid);
+    double local[12]; /* the body in the primitive's own frame: one transform per node, not two */
+    relative(m->part_pose + 12 * p, t, local);
+    return tree_touches(m, local, root, margin, p, sphere_touches_part);
 }
 
 /* Body pair p within `margin` (as trees_touch answers), given its table's clearance `clear`
@@ -873,6 +863,51 @@ static int body_pair_touches(const Model *m, int p, const double *ta, const doub
     int64_t found; /* contact witnesses found on the way are not needed here */
     return trees_touch(m, ta, m->body_root[m->pair_a[p]], tb, m->body_root[m->pair_b[p]], margin, m->tri_budget,
                        &found);
+}
+
+/* Is the capsule (segment ends c, c + 3; radius r) wholly beyond one face plane of box part p?
+ * (The walls of a cage or a shelf: a link beside a wall is cleared without a look at its tree.) */
+static inline int capsule_off_box(const Model *m, int p, const double *c, double r)
+{
+    const double *t = m->part_pose + 12 * p, *size = m->part_size + 3 * p;
+    double l[2][3];
+    for (int e = 0; e < 2; ++e) {
+        double d[3] = {c[3 * e] - t[3], c[3 * e + 1] - t[7], c[3 * e + 2] - t[11]};
+        for (int k = 0; k < 3; ++k) /* R^T d */
+            l[e][k] = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
+    }
+    for (int k = 0; k < 3; ++k) {
+        double reach = size[k] + r;
+        if ((l[0][k] > reach && l[1][k] > reach) || (l[0][k] < -reach && l[1][k] < -reach))
+            return 1;
+    }
+    return 0;
+}
+
+/* Do body b's bounds (its group's sphere, `gap` away: -inf without one; its root's sphere, centred
+ * at w; its capsule c) clear part p by more than `margin`? */
+static inline int body_bounds_apart(const Model *m, int b, int p, const double *w, const double *c, double gap,
+                                    double margin)
+{
+    if (gap > margin)
+        return 1;
+    const double *bound = m->part_bound + 4 * p;
+    double r = m->node_r[m->body_root[b]] + bound[3] + margin;
+    if (dist2(w, bound) >= r * r)
+        return 1;
+    double radius = m->body_capsule[7 * b + 6];
+    r = radius + bound[3] + margin + 1e-9;
+    if (point_segment2(bound, c, c + 3) >= r * r)
+        return 1;
+    return m->part_kind[p] == MF_PART_BOX && capsule_off_box(m, p, c, radius + margin + 1e-9);
+}
+
+/* Do the bounds of bodies a and b (b's group's sphere, `gap` away: -inf without one; their capsules,
+ * ends at capsule + 6 x body) keep them farther apart than `margin`? */
+static inline int pair_bounds_apart(const Model *m, int a, int b, const double *capsule, double gap, double margin)
+{
+    return gap > margin || capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b,
+                                          m->body_capsule[7 * b + 6], margin);
 }
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
@@ -910,26 +945,22 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         int root = m->body_root[b];
         double w[3];
         place(t, m->node_c + 3 * root, w);
-        double reach = m->node_r[root] + margin;
         memset(touched, 0, sizeof touched);
         int group = groups ? m->body_group[b] : -1;
         for (int p = 0; p < m->n_parts; ++p) {
             int o = m->part_owner[p];
             if (!check[o] || touched[o])
                 continue;
-            const double *bound = m->part_bound + 4 * p;
+            double gap = -INFINITY;
             if (group >= 0) {
-                double *gap = part_gap + group * m->n_parts + p;
-                if (isnan(*gap))
-                    *gap = sqrt(dist2(sphere + 4 * group, bound)) - sphere[4 * group + 3] - bound[3];
-                if (*gap > margin)
-                    continue;
+                double *cached = part_gap + group * m->n_parts + p;
+                if (isnan(*cached)) {
+                    const double *bound = m->part_bound + 4 * p;
+                    *cached = sqrt(dist2(sphere + 4 * group, bound)) - sphere[4 * group + 3] - bound[3];
+                }
+                gap = *cached;
             }
-            double r = reach + bound[3];
-            if (dist2(w, bound) >= r * r)
-                continue;
-            r = m->body_capsule[7 * b + 6] + bound[3] + margin + 1e-9;
-            if (point_segment2(bound, capsule + 6 * b, capsule + 6 * b + 3) >= r * r)
+            if (body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, margin))
                 continue;
             int table = m->bo_table[(long)b * m->n_obstacles + o];
             double clear = -INFINITY;
@@ -946,8 +977,10 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             int hit = body_part_touches(m, b, t, p, margin);
             if (certified(hit, margin))
                 continue;
-            if (margin > 0.0) /* free or not, at zero (a positive table clearance says free) */
-                hit = clear > 0.0 ? 0 : body_part_touches(m, b, t, p, 0.0);
+            if (margin > 0.0) /* free or not, at zero (a positive table clearance, or the bounds, say free) */
+                hit = clear > 0.0 || body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, 0.0)
+                          ? 0
+                          : body_part_touches(m, b, t, p, 0.0);
             if (hit == 2)
                 return -1; /* a certain contact: the state is in collision */
             *near = 1;
@@ -966,16 +999,15 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         const double *tb = f + 12 * m->body_joint[b];
         double margin = g->pair ? g->pair[p] : 0.0;
         int group = groups ? m->body_group[b] : -1;
+        double gap = -INFINITY;
         if (group >= 0 && group != m->body_group[a]) {
-            double *gap = body_gap + group * m->n_bodies + a;
-            if (isnan(*gap))
-                *gap = sqrt(point_segment2(sphere + 4 * group, capsule + 6 * a, capsule + 6 * a + 3)) -
-                       sphere[4 * group + 3] - m->body_capsule[7 * a + 6];
-            if (*gap > margin)
-                continue;
+            double *cached = body_gap + group * m->n_bodies + a;
+            if (isnan(*cached))
+                *cached = sqrt(point_segment2(sphere + 4 * group, capsule + 6 * a, capsule + 6 * a + 3)) -
+                          sphere[4 * group + 3] - m->body_capsule[7 * a + 6];
+            gap = *cached;
         }
-        if (capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b, m->body_capsule[7 * b + 6],
-                           margin))
+        if (pair_bounds_apart(m, a, b, capsule, gap, margin))
             continue;
         double clear = -INFINITY;
         if (m->pair_table[p] >= 0) {
@@ -988,7 +1020,7 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         if (certified(hit, margin))
             continue;
         if (margin > 0.0)
-            hit = body_pair_touches(m, p, ta, tb, clear, 0.0);
+            hit = pair_bounds_apart(m, a, b, capsule, gap, 0.0) ? 0 : body_pair_touches(m, p, ta, tb, clear, 0.0);
         if (hit == 2)
             return -1;
         *near = 1;
