@@ -612,8 +612,10 @@ class TrapEdges:
 
     def __init__(self, blocked: bool = False) -> None:
         self.errors: list[BaseException] = []
+        self.calls = 0
 
         def motion(_context, a, b) -> int:
+            self.calls += 1
             return 0 if blocked else int(not crosses_trap(a, b))
 
         self._callback = MOTION_FN(motion)
@@ -639,6 +641,31 @@ def test_the_smaller_tree_grows_so_a_boxed_in_goal_gets_out():
     assert all(path is not None and stats.goal_tree >= 0.6 * stats.start_tree for path, stats in balanced)
     assert sum(path is None for path, _ in turns) >= 2  # the start's tree filled up first
     assert sum(s.goal_tree for _, s in turns) < 0.1 * sum(s.start_tree for _, s in turns)
+
+
+def test_dynamic_domains_spare_a_boxed_in_tree_its_hopeless_edges():
+    # a state whose extension was trapped takes samples only within its domain: the goal's tree,
+    # boxed in, stops checking edges towards the far samples its walls block, and still gets out
+    calls, samples = {}, {}
+    for radius in (0.0, 0.6):
+        edges = TrapEdges()
+        planner = CompiledRRTConnect(range=0.3, dd_radius=radius, dd_min_radius=0.3)
+        samples[radius] = 0
+        for seed in range(1, 11):
+            path, stats = planner.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed)
+            assert path is not None and np.array_equal(path[-1], TRAP_GOAL)
+            assert not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
+            samples[radius] += stats.iterations
+        calls[radius] = edges.calls
+    assert samples[0.0] <= calls[0.0] and samples[0.6] > calls[0.6]  # samples turned away unchecked
+    assert calls[0.6] < 0.3 * calls[0.0], calls  # 12x fewer, measured
+    for bad, message in (
+        ({"dd_radius": -1.0}, "dd_radius must be >= 0"),
+        ({"dd_alpha": 1.0}, "dd_alpha must be in"),
+        ({"dd_radius": 2.0, "dd_min_radius": 3.0}, "dd_min_radius must be in"),
+    ):
+        with pytest.raises(ConfigError, match=message):
+            CompiledRRTConnect.from_settings(bad)
 
 
 def test_racing_searches_stop_at_the_first_path():

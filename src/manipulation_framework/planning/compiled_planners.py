@@ -5,7 +5,9 @@ neighbours and edge checks in C: on the MotionBenchMaker shelves one search chec
 edges, and the Python and OMPL callback around each edge cost a quarter of its time (decision
 46). Its C function releases the GIL while it searches. Unlike OMPL's, the smaller tree grows
 next (`balance`, decision 104): a goal boxed in (a cage) keeps growing its tree instead of
-waiting while the start's fills the free space.
+waiting while the start's fills the free space. A state whose extension was trapped takes only
+samples within its dynamic domain (Yershova et al. 2005; `dd_radius`, decision 110): the far
+samples a boxed-in tree's walls block cost a nearest-neighbour scan, not an edge check.
 
 Without a `random_seed`, a plan races one search per core this process may use (`searches`),
 each single-threaded over its own edge check, and keeps the first path found (decision 104):
@@ -45,12 +47,12 @@ log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
 #: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 4
+ABI_VERSION = 5
 _P = ctypes.c_void_p
 
 
-#: rad: CompiledRRTConnect's default range (decision 46)
-DEFAULT_RANGE = 0.6
+#: rad: CompiledRRTConnect's default range (decision 110; 0.6 before dynamic domains, decision 46)
+DEFAULT_RANGE = 0.9
 
 
 class PlannerError(ManipulationError):
@@ -69,6 +71,9 @@ class _Config(ctypes.Structure):
         ("max_states", ctypes.c_int32),
         ("balance", ctypes.c_int32),
         ("stop", _P),
+        ("dd_radius", ctypes.c_double),
+        ("dd_alpha", ctypes.c_double),
+        ("dd_min_radius", ctypes.c_double),
     ]
 
 
@@ -162,6 +167,10 @@ class CompiledRRTConnect:
     balance: bool = True
     #: searches racing in threads (None: one per core this process may use; a seeded plan runs one)
     searches: int | None = None
+    #: rad: dynamic domains' first radius (0: off), their adaptive step and their least radius
+    dd_radius: float = 3.0
+    dd_alpha: float = 1e-4
+    dd_min_radius: float = 1.0
     #: the OMPL planner that plans instead when the compiled engine is unavailable
     fallback: ClassVar[str] = "RRTConnect"
 
@@ -172,12 +181,21 @@ class CompiledRRTConnect:
             raise ConfigError(f"CompiledRRTConnect: max_states must be >= 2, got {self.max_states}")
         if self.searches is not None and not (isinstance(self.searches, int) and self.searches >= 1):
             raise ConfigError(f"CompiledRRTConnect: searches must be an integer >= 1, got {self.searches!r}")
+        if not self.dd_radius >= 0:
+            raise ConfigError(f"CompiledRRTConnect: dd_radius must be >= 0 (0: off), got {self.dd_radius}")
+        if not 0 <= self.dd_alpha < 1:
+            raise ConfigError(f"CompiledRRTConnect: dd_alpha must be in [0, 1), got {self.dd_alpha}")
+        if self.dd_radius > 0 and not 0 < self.dd_min_radius <= self.dd_radius:
+            raise ConfigError(
+                f"CompiledRRTConnect: dd_min_radius must be in (0, dd_radius = {self.dd_radius}], "
+                f"got {self.dd_min_radius}"
+            )
 
     @classmethod
     def from_settings(cls, settings: dict | None) -> CompiledRRTConnect:
         """The planner from its YAML settings; an unknown name is an error naming it."""
         settings = dict(settings or {})
-        known = {"range", "max_states", "balance", "searches"}
+        known = {f.name for f in fields(cls)}
         unknown = set(settings) - known
         if unknown:
             raise ConfigError(
@@ -253,6 +271,7 @@ class CompiledRRTConnect:
         config.max_states = min(self.max_states, 2**31 - 1)
         config.balance = int(bool(self.balance))
         config.stop = None if stop is None else stop.ctypes.data
+        config.dd_radius, config.dd_alpha, config.dd_min_radius = self.dd_radius, self.dd_alpha, self.dd_min_radius
         out = ctypes.c_void_p()
         counts = np.zeros(3, dtype=np.int64)
         lib = _library()

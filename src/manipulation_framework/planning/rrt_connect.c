@@ -1,13 +1,12 @@
 /* RRT-Connect (Kuffner and LaValle 2000) in joint space, as OMPL's geometric::RRTConnect runs it
- * but for which tree grows (`balance`, below): a tree from the start and one from the goals grow
- * towards uniform samples, at most
- * `range` (Euclidean, each joint weighted) per edge, and after every extension the other tree is
- * pulled towards the new state edge by edge until it reaches it (a path) or is blocked. Nearest neighbours are a
- * linear scan (trees of a few thousand states). Edges are checked by a function the caller
- * passes (the collision kernel's whole-edge check), start tree edges from parent to child, goal
- * tree edges from child to parent, as OMPL does. Searches racing in threads share a stop flag:
- * the first to find a path raises it, and the others end at their next iteration.
- */
+ * but for which tree grows (`balance`, below) and which samples it takes (dynamic domains, below):
+ * a tree from the start and one from the goals grow towards uniform samples, at most `range`
+ * (Euclidean, each joint weighted) per edge, and after every extension the other tree is pulled
+ * towards the new state edge by edge until it reaches it (a path) or is blocked. Nearest
+ * neighbours are a linear scan (trees of a few thousand states). Edges are checked by a function
+ * the caller passes (the collision kernel's whole-edge check), start tree edges from parent to
+ * child, goal tree edges from child to parent, as OMPL does. Searches racing in threads share a
+ * stop flag: the first to find a path raises it, and the others end at their next iteration. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -16,7 +15,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * compiled_planners.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 4
+#define MF_ABI_VERSION 5
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -37,6 +36,10 @@ typedef struct {
     int32_t balance;
     int32_t *stop;      /* NULL, or a flag shared by racing searches: each ends once it is set, and
                          * sets it when it finds a path */
+    /* dynamic domains (Yershova et al. 2005, with Jaillet et al.'s adaptive radius): a state whose
+     * extension was trapped takes samples only within its radius (first `dd_radius`, then shrunk by
+     * `dd_alpha` on each trap down to `dd_min_radius`, grown by it on each success); <= 0: off */
+    double dd_radius, dd_alpha, dd_min_radius;
 } Config;
 
 /* the sizes of the structs the bindings mirror, in the order of STRUCTS in compiled_planners.py:
@@ -50,8 +53,9 @@ int mf_struct_sizes(int64_t *out, int n) {
 
 typedef struct {
     int dof, size, capacity;
-    double *q;      /* size x dof */
+    double *q;       /* size x dof */
     int32_t *parent; /* -1 at a root */
+    double *radius;  /* the dynamic domain of each state (INFINITY: not trapped yet) */
 } Tree;
 
 static int tree_add(Tree *t, const double *q, int parent)
@@ -64,12 +68,16 @@ static int tree_add(Tree *t, const double *q, int parent)
         int32_t *np_ = realloc(t->parent, sizeof(int32_t) * capacity);
         if (np_)
             t->parent = np_;
-        if (!nq || !np_)
+        double *nr = realloc(t->radius, sizeof(double) * capacity);
+        if (nr)
+            t->radius = nr;
+        if (!nq || !np_ || !nr)
             return -1;
         t->capacity = capacity;
     }
     memcpy(t->q + (long)t->dof * t->size, q, sizeof(double) * t->dof);
     t->parent[t->size] = parent;
+    t->radius[t->size] = INFINITY;
     return t->size++;
 }
 
@@ -112,21 +120,30 @@ static double seconds(void)
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-enum { TRAPPED, ADVANCED, REACHED, FAILED };
+enum { TRAPPED, ADVANCED, REACHED, FAILED, REJECTED };
 
-/* One extension of `t` towards `target`: at most range long; the new state's index in *added. */
+/* One extension of `t` towards `target`: at most range long; the new state's index in *added.
+ * With `dd` (a sample, dynamic domains on), a target beyond the nearest state's domain is
+ * REJECTED unchecked, and the domain follows the outcome. */
 static int grow(Tree *t, int is_start, const double *target, const double *w, double range, MotionFn motion,
-                void *context, int *added)
+                void *context, int *added, const Config *dd)
 {
     int dof = t->dof, near = nearest(t, w, target);
     const double *from = t->q + (long)dof * near;
     double q[64], d = sqrt(distance2(dof, w, target, from, INFINITY));
+    double *radius = t->radius + near;
+    if (dd && d > *radius)
+        return REJECTED;
     int reach = d <= range;
     for (int k = 0; k < dof; ++k)
         q[k] = reach ? target[k] : from[k] + (target[k] - from[k]) * (range / d);
     int free = is_start ? motion(context, from, q) : motion(context, q, from);
     if (free < 0)
         return FAILED;
+    if (dd && !free)
+        *radius = isinf(*radius) ? dd->dd_radius : fmax(*radius * (1.0 - dd->dd_alpha), dd->dd_min_radius);
+    else if (dd && !isinf(*radius))
+        *radius *= 1.0 + dd->dd_alpha;
     if (!free)
         return TRAPPED;
     if ((*added = tree_add(t, q, near)) < 0)
@@ -167,7 +184,8 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
     int dof = c->dof, result = 0;
     if (dof < 1 || dof > 64 || n_goals < 1)
         return -1;
-    Tree trees[2] = {{dof, 0, 0, NULL, NULL}, {dof, 0, 0, NULL, NULL}};
+    Tree trees[2] = {{dof, 0, 0, NULL, NULL, NULL}, {dof, 0, 0, NULL, NULL, NULL}};
+    const Config *dd = c->dd_radius > 0.0 ? c : NULL;
     if (tree_add(&trees[0], start, -1) < 0)
         result = -1;
     for (int g = 0; g < n_goals && !result; ++g)
@@ -188,18 +206,18 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
             break;
         for (int k = 0; k < dof; ++k)
             target[k] = c->lower[k] + (c->upper[k] - c->lower[k]) * ((next_random(&rng) >> 11) * 0x1.0p-53);
-        int added, state = grow(tree, from_start, target, c->weight, c->range, motion, context, &added);
+        int added, state = grow(tree, from_start, target, c->weight, c->range, motion, context, &added, dd);
         if (state == FAILED) {
             result = -1;
             break;
         }
-        if (state != TRAPPED) {
+        if (state == ADVANCED || state == REACHED) {
             /* pull the other tree towards the new state until it gets there or is blocked */
             const double *reached = tree->q + (long)dof * added;
             memcpy(target, reached, sizeof(double) * dof);
             int joined, pulled = ADVANCED;
             while (pulled == ADVANCED)
-                pulled = grow(other, !from_start, target, c->weight, c->range, motion, context, &joined);
+                pulled = grow(other, !from_start, target, c->weight, c->range, motion, context, &joined, NULL);
             if (pulled == FAILED) {
                 result = -1;
                 break;
@@ -219,7 +237,8 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
         stats[1] = trees[0].size;
         stats[2] = trees[1].size;
     }
-    free(trees[0].q), free(trees[0].parent), free(trees[1].q), free(trees[1].parent);
+    for (int k = 0; k < 2; ++k)
+        free(trees[k].q), free(trees[k].parent), free(trees[k].radius);
     return result;
 }
 
