@@ -8,8 +8,8 @@ counted apart from a timeout). Ours is timed as a `plan` call costs: the checker
 one), the search, the simplification, the timing and its re-check, reported apart ("checker",
 "plan", "plan+simplify", "timing", "re-check") and together ("call").
 Ours: MotionPlanner with the framework's defaults, `PlanningParams()` (CompiledRRTConnect,
-RRT-Connect in C over the kernel's edge check, 0.6 rad range; edges sampled every 0.01 rad
-and refined 4 times near contact; shortcutting), then what PlanningContext adds before it
+RRT-Connect in C over the kernel's edge check, 0.9 rad range with dynamic domains, decision 110;
+edges sampled every 0.01 rad and refined 4 times near contact; shortcutting), then what PlanningContext adds before it
 returns a trajectory: time-optimal timing along the path's blended edges and the certified
 check of the waypoints on its blends (timed apart: "timing" and "re-check"). In the same run:
 the search before decision 110 ("no_domains": range 0.6, no dynamic domains), the defaults before
