@@ -1096,22 +1096,27 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
 }
 
 /* Writes the samples t = (steps - stride * k) / steps, k in [0, count), from t[laid] on, coarse to
- * fine: k = 0 (the edge's end), then the odd multiples of P/2, P/4, ..., 1 (P the least power of
- * two >= count), so that a round stopped at its first colliding state meets an obstacle after a
- * few states wherever on the edge it lies (laid from the end back, a blocked edge's round checked
- * about half its states first). `skip` > 0 leaves out k = 0 and the multiples of `skip` (an
- * earlier round's). Returns the index after the last sample written. */
+ * fine: the odd multiples of P/2 (the middle), of P/4 (the quarters), then k = 0 (the edge's end),
+ * then the odd multiples of P/8, ..., 1 (P the least power of two >= count), so that a round
+ * stopped at its first colliding state meets an obstacle after a few states wherever on the edge
+ * it lies. The end comes after the quarters: on a planner's blocked edges the obstacle lies
+ * mid-edge far more often than at the end (cage: 84 % of them have a free end). `skip` > 0 leaves
+ * out k = 0 and the multiples of `skip` (an earlier round's). Returns the index after the last
+ * sample written. */
 static int lay_out(double *t, int laid, int steps, int count, int stride, int skip)
 {
-    int top = 1;
+    int top = 1, level = 0;
     while (top < count)
         top <<= 1;
-    if (!skip)
-        t[laid++] = 1.0;
-    for (int s = top >> 1; s >= 1; s >>= 1)
+    for (int s = top >> 1; s >= 1; s >>= 1, ++level) {
+        if (level == 2 && !skip)
+            t[laid++] = 1.0;
         for (int k = s; k < count; k += 2 * s)
             if (!skip || k % skip)
                 t[laid++] = (double)(steps - stride * k) / steps;
+    }
+    if (level <= 2 && !skip) /* a round of fewer than three levels: the end last */
+        t[laid++] = 1.0;
     return laid;
 }
 
