@@ -158,6 +158,14 @@ static inline void place(const double *t, const double *c, double *out)
     out[2] = t[8] * c[0] + t[9] * c[1] + t[10] * c[2] + t[11];
 }
 
+/* place's inverse: the point w (in the frame t places into) in t's own frame, R^T (w - p) */
+static inline void unplace(const double *t, const double *w, double *out)
+{
+    double d[3] = {w[0] - t[3], w[1] - t[7], w[2] - t[11]};
+    for (int k = 0; k < 3; ++k)
+        out[k] = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
+}
+
 /* fmin/fmax without their NaN rules, so that they inline */
 static inline double min2(double a, double b) { return a < b ? a : b; }
 static inline double max2(double a, double b) { return a > b ? a : b; }
@@ -316,9 +324,10 @@ static int triangle_cylinder(const double v[3][3], double r, double h)
     return d2 > outer * outer ? 0 : -1;
 }
 
-/* Do the triangles of leaf n (placed by t in the part's own frame) come within `margin` of primitive
- * part p (box, sphere or cylinder)? 1: yes (a contact when margin is 0), 0: no, -1: a triangle is undecided (a cylinder's).
- * With a margin the part is grown by it along each axis, which holds every point within the margin. */
+/* Do the triangles of leaf n (placed by t in the part's own frame) come within `margin` of
+ * primitive part p (box, sphere or cylinder)? 1: yes (a contact when margin is 0), 0: no, -1: a
+ * triangle is undecided (a cylinder's). With a margin the part is grown by it along each axis,
+ * which holds every point within the margin. */
 static int leaf_triangles_touch(const Model *m, const double *t, int n, int p, double margin)
 {
     const double *given = m->part_size + 3 * p;
@@ -359,10 +368,10 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
     const double cell = m->grid_cell[g], half = 0.5 * cell;
     if (r > m->grid_margin[g])
         return 1; /* a grid cropped to the workspace may leave out voxels that reach */
-    double d[3] = {w[0] - pose[3], w[1] - pose[7], w[2] - pose[11]}, local[3];
+    double local[3];
+    unplace(pose, w, local);
     long lo[3], hi[3], cells = 1;
     for (int a = 0; a < 3; ++a) {
-        local[a] = pose[a] * d[0] + pose[4 + a] * d[1] + pose[8 + a] * d[2];
         double l = floor((local[a] - r - origin[a]) / cell), h = floor((local[a] + r - origin[a]) / cell);
         lo[a] = l < 0.0 ? 0 : (long)l;
         hi[a] = h >= (double)shape[a] ? shape[a] - 1 : (long)h;
@@ -397,9 +406,9 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
                     for (int e = 0; e < 3; ++e) { /* into the cell's frame: grid axes, centred */
                         double x[3];
                         place(t, tri + 3 * e, x);
-                        double dd[3] = {x[0] - pose[3], x[1] - pose[7], x[2] - pose[11]};
+                        unplace(pose, x, v[e]);
                         for (int a = 0; a < 3; ++a)
-                            v[e][a] = pose[a] * dd[0] + pose[4 + a] * dd[1] + pose[8 + a] * dd[2] - c[a];
+                            v[e][a] -= c[a];
                     }
                     if (triangle_box(v, size))
                         return 2;
@@ -644,13 +653,13 @@ static int trees_touch(const Model *m, const double *ta, int ra, const double *t
 static double clearance(const Model *m, int g, const double *t, const double *w)
 {
     /* w in the planning frame; t: planning frame <- grid frame */
-    double d[3] = {w[0] - t[3], w[1] - t[7], w[2] - t[11]};
     const double *origin = m->grid_origin + 3 * g;
     const int32_t *shape = m->grid_shape + 3 * g;
+    double local[3];
+    unplace(t, w, local);
     int idx[3];
     for (int k = 0; k < 3; ++k) {
-        double local = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
-        double f = floor((local - origin[k]) / m->grid_cell[g]);
+        double f = floor((local[k] - origin[k]) / m->grid_cell[g]);
         if (f < 0.0 || f >= (double)shape[k])
             return m->grid_margin[g]; /* outside the grid: at least the margin away */
         idx[k] = (int)f;
@@ -871,11 +880,8 @@ static inline int capsule_off_box(const Model *m, int p, const double *c, double
 {
     const double *t = m->part_pose + 12 * p, *size = m->part_size + 3 * p;
     double l[2][3];
-    for (int e = 0; e < 2; ++e) {
-        double d[3] = {c[3 * e] - t[3], c[3 * e + 1] - t[7], c[3 * e + 2] - t[11]};
-        for (int k = 0; k < 3; ++k) /* R^T d */
-            l[e][k] = t[k] * d[0] + t[4 + k] * d[1] + t[8 + k] * d[2];
-    }
+    unplace(t, c, l[0]);
+    unplace(t, c + 3, l[1]);
     for (int k = 0; k < 3; ++k) {
         double reach = size[k] + r;
         if ((l[0][k] > reach && l[1][k] > reach) || (l[0][k] < -reach && l[1][k] < -reach))
@@ -1125,14 +1131,14 @@ static int lay_out(double *t, int laid, int steps, int count, int stride, int sk
  * apart than half of what the move to a neighbour can close (the lever arms: then no point between
  * them comes closer, since a distance changes at most as fast as the motion). A sample not
  * certified is replaced by two probes at +-1/4 of its spacing, certified at half its margin, and so
- * on for `refine` rounds; a sample not certified in the last round fails the edge. It pauses after a round whose states have suspect
- * rows, so that FCL can decide them before more states are checked; `resume` (4 ints: round,
- * states so far, first state of the round, 0) carries the position between calls and starts
- * zeroed. Returns -1 when a state is in collision for certain, -3 when a state of the last round
- * is not certified, -2 when `capacity` states are not enough, else the number of states checked
- * so far; resume[3] is 1 when it paused and 0 when the edge is done. t[], frames, suspect rows and
- * counts are kept per state, as mf_check writes them. A round's states are checked by several
- * threads when `parallel` is set. */
+ * on for `refine` rounds; a sample not certified in the last round fails the edge. It pauses after
+ * a round whose states have suspect rows, so that FCL can decide them before more states are
+ * checked; `resume` (4 ints: round, states so far, first state of the round, 0) carries the
+ * position between calls and starts zeroed. Returns -1 when a state is in collision for certain,
+ * -3 when a state of the last round is not certified, -2 when `capacity` states are not enough,
+ * else the number of states checked so far; resume[3] is 1 when it paused and 0 when the edge is
+ * done. t[], frames, suspect rows and counts are kept per state, as mf_check writes them. A
+ * round's states are checked by several threads when `parallel` is set. */
 static int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, double *t,
                    double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state, int capacity,
                    int32_t *resume, int parallel)
