@@ -12,13 +12,14 @@ RRT-Connect in C over the kernel's edge check, 0.9 rad range with dynamic domain
 edges sampled every 0.01 rad and refined 4 times near contact; shortcutting), then what PlanningContext adds before it
 returns a trajectory: time-optimal timing along the path's blended edges and the certified
 check of the waypoints on its blends (timed apart: "timing" and "re-check"). In the same run:
-the search before decision 110 ("no_domains": range 0.6, no dynamic domains), the defaults before
+the search before decision 110 ("no_domains": range 0.6, no dynamic domains), before decision 112
+("eager": every tree edge checked whole at once), the defaults before
 issue 11 ("old_defaults": OMPL RRTConnect, 0.02 rad, 3 halvings) and the baseline, OMPL RRTConnect
 with a plain python-fcl per-state checker and OMPL's own motion validator (0.02 rad) and
 simplifier. Writes one OMPL benchmark log per set to bench/results/mbm_<set>.log.
 
 Usage:  python bench/mbm_bench.py [--robot ur5 panda] [--problems 100] [--sets table_pick ...]
-                                  [--configs ours no_domains old_defaults] [--no-baseline] [--busy 1]
+                                  [--configs ours eager no_domains old_defaults] [--no-baseline] [--busy 1]
 (`--busy N`: N CPU-bound processes run beside the bench.)
 """
 
@@ -54,6 +55,8 @@ CONFIGS = {
     "ours": PlanningParams(planning_time=BUDGET),  # PlanningParams() itself: its budget is 1 s
     # the search before decision 110: range 0.6, no dynamic domains
     "no_domains": PlanningParams(planning_time=BUDGET, planner_settings={"range": 0.6, "dd_radius": 0.0}),
+    # the search before decision 112: every edge of the trees checked whole at once
+    "eager": PlanningParams(planning_time=BUDGET, planner_settings={"lazy": False}),
     "old_defaults": PlanningParams(
         planner_id="RRTConnect", planning_time=BUDGET, longest_valid_segment=0.02, near_contact_refinement=3
     ),

@@ -591,10 +591,10 @@ MOTION_FN = ctypes.CFUNCTYPE(
 )
 
 
-def crosses_trap(a, b) -> bool:
+def crosses_trap(a, b, walls=TRAP_WALLS) -> bool:
     """Does the segment a -> b cross a wall of TRAP? (Plain floats: the search calls it per edge.)"""
     rx, ry = b[0] - a[0], b[1] - a[1]
-    for x0, y0, x1, y1 in TRAP_WALLS:
+    for x0, y0, x1, y1 in walls:
         sx, sy = x1 - x0, y1 - y0
         denom = rx * sy - ry * sx
         if denom == 0.0:
@@ -608,18 +608,23 @@ def crosses_trap(a, b) -> bool:
 
 class TrapEdges:
     """An edge check of the bug trap (`blocked`: of a wall everywhere), in the form compiled
-    planners take (`function`, `pointer`)."""
+    planners take (`function`, `screen`, `pointer`). Its screen sees the walls but `blind` ones
+    (indices into TRAP) and answers 1: the whole check (`function`, counted in `calls`) decides."""
 
-    def __init__(self, blocked: bool = False) -> None:
+    def __init__(self, blocked: bool = False, blind: tuple[int, ...] = ()) -> None:
         self.errors: list[BaseException] = []
         self.calls = 0
+        seen = [w for k, w in enumerate(TRAP_WALLS) if k not in blind]
 
         def motion(_context, a, b) -> int:
             self.calls += 1
             return 0 if blocked else int(not crosses_trap(a, b))
 
-        self._callback = MOTION_FN(motion)
-        self.function = ctypes.cast(self._callback, ctypes.c_void_p).value
+        def screen(_context, a, b) -> int:
+            return 0 if blocked else int(not crosses_trap(a, b, seen))
+
+        self._callbacks = MOTION_FN(motion), MOTION_FN(screen)
+        self.function, self.screen = (ctypes.cast(f, ctypes.c_void_p).value for f in self._callbacks)
         self.pointer = None
 
 
@@ -649,7 +654,7 @@ def test_dynamic_domains_spare_a_boxed_in_tree_its_hopeless_edges():
     calls, samples = {}, {}
     for radius in (0.0, 0.6):
         edges = TrapEdges()
-        planner = CompiledRRTConnect(range=0.3, dd_radius=radius, dd_min_radius=0.3)
+        planner = CompiledRRTConnect(range=0.3, dd_radius=radius, dd_min_radius=0.3, lazy=False)  # every edge whole
         samples[radius] = 0
         for seed in range(1, 11):
             path, stats = planner.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed)
@@ -666,6 +671,38 @@ def test_dynamic_domains_spare_a_boxed_in_tree_its_hopeless_edges():
     ):
         with pytest.raises(ConfigError, match=message):
             CompiledRRTConnect.from_settings(bad)
+
+
+def test_a_lazy_search_checks_whole_only_the_edges_of_its_path():
+    # the trees grow over screened edges; only a path's edges get the whole check, each once
+    whole = {}
+    for lazy in (False, True):
+        edges = TrapEdges()
+        planner = CompiledRRTConnect(range=0.3, lazy=lazy)
+        for seed in range(1, 11):
+            path, stats = planner.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed)
+            assert path is not None and not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
+            if lazy:  # a screen that sees every wall: no edge fails its whole check
+                assert stats.lazy_checks == len(path) - 1 and stats.lazy_failures == 0, stats
+        whole[lazy] = edges.calls
+    assert whole[True] < 0.1 * whole[False], whole
+
+
+def test_a_lazy_search_cuts_the_edges_its_screen_passed_wrongly():
+    # a screen blind to the trap's wall facing the start lets the trees grow through it; the
+    # whole check of a path's edges cuts those from their trees, and the states they grew from
+    # check their children's edges whole from then on, so the search goes on around the wall
+    failures = 0
+    planner = CompiledRRTConnect(range=0.3)
+    for seed in range(1, 11):
+        edges = TrapEdges(blind=(2,))  # TRAP[2]: the wall at x = -0.5
+        path, stats = planner.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed)
+        assert path is not None and np.array_equal(path[-1], TRAP_GOAL)
+        assert not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
+        failures += stats.lazy_failures
+    # at least the first path of each search went through the wall; without the whole checks at
+    # once where the screen erred, its trees kept growing through it: 45,514 cuts (measured)
+    assert 10 <= failures < 200, failures
 
 
 def test_racing_searches_stop_at_the_first_path():

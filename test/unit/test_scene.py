@@ -643,6 +643,32 @@ def test_the_certificate_finds_a_thin_plate_that_sampling_misses(ur10, scene):
         scene.remove_object("plate")
 
 
+def test_the_lazy_screen_passes_what_its_samples_miss_and_the_whole_check_does_not(ur10, scene):
+    # the lazy planners' screen looks at an edge's end and every eighth sample: a plate between
+    # two of those (16 cm of the tool's way apart at 0.02 rad) passes it, the whole check refuses
+    resolution = 0.02
+    a, b, mid = HOME.copy(), HOME.copy(), HOME.copy()
+    b[0] += 24 * resolution  # 24 steps: split, its eighth samples 8 steps apart
+    mid[0] += 4 * resolution  # halfway between the first two
+    tcp = tcp_world(ur10, mid)[:3, 3]
+    radial = np.array([tcp[0], tcp[1], 0.0]) / np.hypot(tcp[0], tcp[1])
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack([np.cross([0.0, 0.0, 1.0], radial), radial, [0.0, 0.0, 1.0]])
+    short = HOME.copy()
+    short[0] -= 10 * resolution  # away from the plate, too short to split: its screen is the whole check
+    for offset, blocked in ((0.0, True), (0.3, False)):
+        pose[:3, 3] = tcp + offset * radial
+        scene.add_object(make_object("plate", [(Box((0.002, 0.03, 0.03)), np.eye(4))], pose.copy()))
+        edges = checker(ur10, scene).edge_check(resolution)
+        assert edges.compiled.screened(a, b) == 1  # free at its screened samples, either way
+        assert edges(a, b) is not blocked
+        assert edges.compiled.screened(HOME, short) == 2
+        scene.remove_object("plate")
+    at_end = transform(None, tcp_world(ur10, b)[:3, 3])
+    scene.add_object(make_object("plate", [(Box((0.002, 0.03, 0.03)), np.eye(4))], at_end))
+    assert checker(ur10, scene).edge_check(resolution).compiled.screened(a, b) == 0  # at its end: seen
+
+
 def test_a_timed_trajectory_is_certified_between_its_waypoints(ur10, scene):
     # the thin plate above, between two waypoints of a trajectory re-checked at 0.1 rad: its
     # samples are all free, the certified re-check is not fooled

@@ -18,7 +18,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 3
+#define MF_ABI_VERSION 4
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -1138,10 +1138,12 @@ static int lay_out(double *t, int laid, int steps, int count, int stride, int sk
  * -3 when a state of the last round is not certified, -2 when `capacity` states are not enough,
  * else the number of states checked so far; resume[3] is 1 when it paused and 0 when the edge is
  * done. t[], frames, suspect rows and counts are kept per state, as mf_check writes them. A
- * round's states are checked by several threads when `parallel` is set. */
-static int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, double *t,
-                   double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state, int capacity,
-                   int32_t *resume, int parallel)
+ * round's states are checked by several threads when `parallel` is set. `coarse` stops after the
+ * first round of a split edge (the end and every eighth), certifying nothing: a lazy planner's
+ * screen, whose edges on a path get the whole check later. */
+static int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, int coarse,
+                   double *t, double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state,
+                   int capacity, int32_t *resume, int parallel)
 {
     if (m->dof > 64 || steps + 1 > capacity)
         return -2;
@@ -1168,7 +1170,8 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
     }
     double scaled[nb + np_ > 0 ? nb + np_ : 1];
     Margins g = {nb ? scaled : NULL, np_ ? scaled + nb : NULL};
-    for (; round < rounds_main + refine; ++round) {
+    int last = coarse && split ? 1 : rounds_main + refine;
+    for (; round < last; ++round) {
         int level = round - rounds_main + 1; /* refinement level, < 1 for the main rounds */
         double factor = level > 0 ? 1.0 / (double)(1 << level) : 1.0;
         for (int k = 0; k < nb + np_; ++k)
@@ -1209,12 +1212,14 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
         int suspects = 0;
         for (int i = begin; i < end && !suspects; ++i)
             suspects = counts[i] > 0;
-        if (suspects && round + 1 < rounds_main + refine) {
+        if (suspects && round + 1 < last) {
             resume[0] = round + 1, resume[1] = n, resume[2] = first, resume[3] = 1;
             return n;
         }
     }
-    resume[0] = rounds_main + refine, resume[1] = n, resume[2] = first;
+    resume[0] = last, resume[1] = n, resume[2] = first;
+    if (last < rounds_main + refine)
+        return n; /* coarse: no certificate asked */
     for (int i = refine ? first : 0; i < n; ++i)
         if (near[i])
             return -3; /* not certified at the last round's margins */
@@ -1311,11 +1316,12 @@ static int edge_check_rows(EdgeCheck *c, int from, int to)
     return n;
 }
 
-/* Is the straight joint-space edge a -> b certified free (mf_edge)? 1 free, 0 not (a contact, or
- * not certified), -1 on an error (no memory, or the contact callback failed). */
-int mf_motion_free(void *context, const double *a, const double *b)
+/* The edge a -> b through mf_edge, its suspects decided by c->contact: 1 free (certified, or with
+ * `coarse` free at its first round's samples), 0 not, -1 on an error (no memory, or the contact
+ * callback failed). *whole is set when the whole check ran (every edge without coarse, and the
+ * edges too short to split with it). */
+static int motion_check(EdgeCheck *c, const double *a, const double *b, int coarse, int *whole)
 {
-    EdgeCheck *c = context;
     const Model *m = c->m;
     double longest = 0.0;
     for (int k = 0; k < m->dof; ++k)
@@ -1324,6 +1330,7 @@ int mf_motion_free(void *context, const double *a, const double *b)
     if (steps < 1)
         steps = 1;
     int split = steps >= c->split_from;
+    *whole = !(coarse && split);
     c->edges++;
     int need = 2 * (steps + 1) + 256;
     for (;;) {
@@ -1332,8 +1339,8 @@ int mf_motion_free(void *context, const double *a, const double *b)
         int32_t resume[4] = {0, 0, 0, 0};
         int decided = 0, n;
         for (;;) {
-            n = mf_edge(m, a, b, steps, split, c->refine, c->t, c->frames, c->out, c->counts, c->near, c->per_state,
-                        c->capacity, resume, c->parallel);
+            n = mf_edge(m, a, b, steps, split, c->refine, coarse, c->t, c->frames, c->out, c->counts, c->near,
+                        c->per_state, c->capacity, resume, c->parallel);
             if (n < 0)
                 break;
             int rows = edge_check_rows(c, decided, n);
@@ -1359,6 +1366,23 @@ int mf_motion_free(void *context, const double *a, const double *b)
         c->uncertified += n == -3;
         return n >= 0;
     }
+}
+
+/* Is the straight joint-space edge a -> b certified free (mf_edge)? 1 free, 0 not (a contact, or
+ * not certified), -1 on an error (no memory, or the contact callback failed). */
+int mf_motion_free(void *context, const double *a, const double *b)
+{
+    int whole;
+    return motion_check(context, a, b, 0, &whole);
+}
+
+/* A lazy planner's screen of the edge a -> b: 0 blocked at its first round's samples, 1 free there
+ * (the whole check, mf_motion_free, is still to come), 2 certified free (an edge too short to
+ * split: its whole check ran), -1 on an error. */
+int mf_motion_screen(void *context, const double *a, const double *b)
+{
+    int whole, free = motion_check(context, a, b, 1, &whole);
+    return free == 1 && whole ? 2 : free;
 }
 
 /* Are the n - 1 straight edges between consecutive states (n x dof) all certified free

@@ -25,7 +25,7 @@ from .pair_tables import SUB as TABLE_SUB
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 
 class PartKind(IntEnum):
@@ -158,6 +158,8 @@ def library() -> ctypes.CDLL:
         lib.mf_edge_check_new.argtypes += [CONTACT_FN, ctypes.c_int]
         lib.mf_motion_free.restype = ctypes.c_int
         lib.mf_motion_free.argtypes = [_P, _P, _P]
+        lib.mf_motion_screen.restype = ctypes.c_int
+        lib.mf_motion_screen.argtypes = [_P, _P, _P]
         lib.mf_path_free.restype = ctypes.c_int
         lib.mf_path_free.argtypes = [_P, _P, ctypes.c_int]
         lib.mf_edge_check_free.restype = None
@@ -402,6 +404,7 @@ class CompiledEdges:
         if not self.pointer:
             raise MemoryError("no memory for a compiled edge check")
         self.function = ctypes.cast(lib.mf_motion_free, ctypes.c_void_p).value
+        self.screen = ctypes.cast(lib.mf_motion_screen, ctypes.c_void_p).value
         self._ends = np.empty((2, dof))  # the edge's ends go here: their addresses are known
         self._call = (lib.mf_motion_free, self.pointer, self._ends[0].ctypes.data, self._ends[1].ctypes.data)
 
@@ -410,6 +413,15 @@ class CompiledEdges:
         self._ends[0], self._ends[1] = a, b
         motion_free, *args = self._call
         return self._answer(motion_free(*args))
+
+    def screened(self, a: np.ndarray, b: np.ndarray) -> int:
+        """The lazy planners' screen of the edge a -> b (`screen`): 0 blocked, 1 free at its end
+        and every eighth sample, 2 certified free (too short to split)."""
+        self._ends[0], self._ends[1] = a, b
+        _, *args = self._call
+        answer = library().mf_motion_screen(*args)
+        self._answer(answer)  # raises on an error
+        return int(answer)
 
     def path(self, states: np.ndarray) -> bool:
         """Is every straight edge between consecutive states (M, dof) free? One call into C."""

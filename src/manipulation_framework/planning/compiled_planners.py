@@ -47,7 +47,7 @@ log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
 #: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 5
+ABI_VERSION = 6
 _P = ctypes.c_void_p
 
 
@@ -87,7 +87,7 @@ def _library() -> ctypes.CDLL:
     if _LIB is None:
         lib = native.load(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
         lib.mf_rrt_connect.restype = ctypes.c_int
-        lib.mf_rrt_connect.argtypes = [ctypes.POINTER(_Config), _P, _P, _P, _P, ctypes.c_int, _P, _P]
+        lib.mf_rrt_connect.argtypes = [ctypes.POINTER(_Config), _P, _P, _P, _P, _P, ctypes.c_int, _P, _P]
         lib.mf_free.restype = None
         lib.mf_free.argtypes = [_P]
         _LIB = lib
@@ -152,6 +152,8 @@ class SearchStats:
     iterations: int = 0
     start_tree: int = 0
     goal_tree: int = 0
+    lazy_checks: int = 0  # whole edge checks a lazy search deferred to its paths' edges
+    lazy_failures: int = 0  # of those, edges cut from their tree (with the states below them)
 
 
 @dataclass
@@ -171,6 +173,9 @@ class CompiledRRTConnect:
     dd_radius: float = 3.0
     dd_alpha: float = 1e-4
     dd_min_radius: float = 1.0
+    #: the trees grow over edges screened at their end and every eighth sample, and only a path's
+    #: edges get the whole (certified) check (decision 112); False: every edge whole, at once
+    lazy: bool = True
     #: the OMPL planner that plans instead when the compiled engine is unavailable
     fallback: ClassVar[str] = "RRTConnect"
 
@@ -273,11 +278,12 @@ class CompiledRRTConnect:
         config.stop = None if stop is None else stop.ctypes.data
         config.dd_radius, config.dd_alpha, config.dd_min_radius = self.dd_radius, self.dd_alpha, self.dd_min_radius
         out = ctypes.c_void_p()
-        counts = np.zeros(3, dtype=np.int64)
+        counts = np.zeros(len(fields(SearchStats)), dtype=np.int64)
         lib = _library()
         n = lib.mf_rrt_connect(
             ctypes.byref(config),
             edges.function,
+            edges.screen if self.lazy else None,
             edges.pointer,
             start.ctypes.data,
             goals.ctypes.data,

@@ -1,12 +1,17 @@
 /* RRT-Connect (Kuffner and LaValle 2000) in joint space, as OMPL's geometric::RRTConnect runs it
- * but for which tree grows (`balance`, below) and which samples it takes (dynamic domains, below):
+ * but for which tree grows (`balance`, below), which samples it takes (dynamic domains, below) and
+ * when an edge gets its whole check (lazily, below):
  * a tree from the start and one from the goals grow towards uniform samples, at most `range`
  * (Euclidean, each joint weighted) per edge, and after every extension the other tree is pulled
  * towards the new state edge by edge until it reaches it (a path) or is blocked. Nearest
  * neighbours are a linear scan (trees of a few thousand states). Edges are checked by a function
  * the caller passes (the collision kernel's whole-edge check), start tree edges from parent to
- * child, goal tree edges from child to parent, as OMPL does. Searches racing in threads share a
- * stop flag: the first to find a path raises it, and the others end at their next iteration. */
+ * child, goal tree edges from child to parent, as OMPL does. A lazy search (a `screen` passed:
+ * the kernel's look at an edge's end and every eighth sample) grows its trees over screened edges
+ * and gives the whole check only to the edges of a path found (Bohlin and Kavraki's lazy
+ * evaluation): a boxed-in tree's many edges never on the path skip it. Searches racing in threads
+ * share a stop flag: the first to find a path raises it, and the others end at their next
+ * iteration. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -15,11 +20,12 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * compiled_planners.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 5
+#define MF_ABI_VERSION 6
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
-/* 1 when the edge a -> b is free, 0 when not, < 0 on an error */
+/* 1 when the edge a -> b is free, 0 when not, < 0 on an error; a screen (a lazy search's first
+ * look) also answers 2: free, and its whole check done */
 typedef int (*MotionFn)(void *context, const double *a, const double *b);
 
 typedef struct {
@@ -56,9 +62,15 @@ typedef struct {
     double *q;       /* size x dof */
     int32_t *parent; /* -1 at a root */
     double *radius;  /* the dynamic domain of each state (INFINITY: not trapped yet) */
+    uint8_t *flags;  /* WHOLE, EAGER */
 } Tree;
 
-static int tree_add(Tree *t, const double *q, int parent)
+/* a state's flags: the edge from its parent has had its whole check (roots have it); its
+ * children's edges get the whole check at once (the screen once passed an edge near it wrongly,
+ * or near an ancestor: a region the screen misjudges is searched without it) */
+enum { WHOLE = 1, EAGER = 2 };
+
+static int tree_add(Tree *t, const double *q, int parent, int flags)
 {
     if (t->size == t->capacity) {
         int capacity = t->capacity ? 2 * t->capacity : 1024;
@@ -71,14 +83,89 @@ static int tree_add(Tree *t, const double *q, int parent)
         double *nr = realloc(t->radius, sizeof(double) * capacity);
         if (nr)
             t->radius = nr;
-        if (!nq || !np_ || !nr)
+        uint8_t *nw = realloc(t->flags, capacity);
+        if (nw)
+            t->flags = nw;
+        if (!nq || !np_ || !nr || !nw)
             return -1;
         t->capacity = capacity;
     }
     memcpy(t->q + (long)t->dof * t->size, q, sizeof(double) * t->dof);
     t->parent[t->size] = parent;
     t->radius[t->size] = INFINITY;
+    t->flags[t->size] = (uint8_t)flags;
     return t->size++;
+}
+
+/* Removes state i and every state below it; states keep their order (a parent before its children). */
+static int tree_prune(Tree *t, int i)
+{
+    int32_t *map = malloc(sizeof(int32_t) * t->size);
+    if (!map)
+        return -1;
+    int size = i;
+    for (int j = 0; j < i; ++j)
+        map[j] = j;
+    map[i] = -1;
+    for (int j = i + 1; j < t->size; ++j) {
+        int parent = t->parent[j];
+        if (parent >= 0 && map[parent] < 0) {
+            map[j] = -1;
+            continue;
+        }
+        map[j] = size;
+        memmove(t->q + (long)t->dof * size, t->q + (long)t->dof * j, sizeof(double) * t->dof);
+        t->parent[size] = parent >= 0 ? map[parent] : -1;
+        t->radius[size] = t->radius[j];
+        t->flags[size] = t->flags[j];
+        ++size;
+    }
+    t->size = size;
+    free(map);
+    return 0;
+}
+
+/* How a search checks its edges: `motion`'s whole check, after a lazy search's `screen` (NULL:
+ * none, every edge whole at once). */
+typedef struct {
+    MotionFn motion, screen;
+    void *context;
+    int64_t checks, failures; /* whole checks a lazy search deferred and made; of those, failed */
+} Edges;
+
+/* The whole check of each edge between state `leaf` and its root not checked whole yet, from the
+ * root out (an edge near the root serves every later path through it): 1 when all are free, 0
+ * when one is not (its state and those below it are pruned), -1 on an error. */
+static int verify_branch(Tree *t, int is_start, int leaf, Edges *e)
+{
+    int depth = 0;
+    for (int i = leaf; i >= 0; i = t->parent[i])
+        ++depth;
+    int32_t *branch = malloc(sizeof(int32_t) * depth);
+    if (!branch)
+        return -1;
+    int k = depth;
+    for (int i = leaf; i >= 0; i = t->parent[i])
+        branch[--k] = i;
+    int result = 1;
+    for (k = 1; k < depth && result == 1; ++k) {
+        int i = branch[k];
+        if (t->flags[i] & WHOLE)
+            continue;
+        const double *q = t->q + (long)t->dof * i, *up = t->q + (long)t->dof * t->parent[i];
+        int free = is_start ? e->motion(e->context, up, q) : e->motion(e->context, q, up);
+        ++e->checks;
+        if (free == 1) {
+            t->flags[i] |= WHOLE;
+        } else if (free == 0) {
+            t->flags[t->parent[i]] |= EAGER;
+            result = tree_prune(t, i) < 0 ? -1 : 0, ++e->failures;
+        }
+        else
+            result = -1;
+    }
+    free(branch);
+    return result;
 }
 
 /* The squared weighted distance of a and b, stopped once it reaches `stop`. */
@@ -122,11 +209,12 @@ static double seconds(void)
 
 enum { TRAPPED, ADVANCED, REACHED, FAILED, REJECTED };
 
-/* One extension of `t` towards `target`: at most range long; the new state's index in *added.
- * With `dd` (a sample, dynamic domains on), a target beyond the nearest state's domain is
- * REJECTED unchecked, and the domain follows the outcome. */
-static int grow(Tree *t, int is_start, const double *target, const double *w, double range, MotionFn motion,
-                void *context, int *added, const Config *dd)
+/* One extension of `t` towards `target`: at most range long, its edge screened (lazy `e`) or
+ * checked whole; the new state's index in *added. With `dd` (a sample, dynamic domains on), a
+ * target beyond the nearest state's domain is REJECTED unchecked, and the domain follows the
+ * outcome. */
+static int grow(Tree *t, int is_start, const double *target, const double *w, double range, Edges *e, int *added,
+                const Config *dd)
 {
     int dof = t->dof, near = nearest(t, w, target);
     const double *from = t->q + (long)dof * near;
@@ -137,7 +225,9 @@ static int grow(Tree *t, int is_start, const double *target, const double *w, do
     int reach = d <= range;
     for (int k = 0; k < dof; ++k)
         q[k] = reach ? target[k] : from[k] + (target[k] - from[k]) * (range / d);
-    int free = is_start ? motion(context, from, q) : motion(context, q, from);
+    int eager = !e->screen || (t->flags[near] & EAGER);
+    MotionFn check = eager ? e->motion : e->screen;
+    int free = is_start ? check(e->context, from, q) : check(e->context, q, from);
     if (free < 0)
         return FAILED;
     if (dd && !free)
@@ -146,7 +236,7 @@ static int grow(Tree *t, int is_start, const double *target, const double *w, do
         *radius *= 1.0 + dd->dd_alpha;
     if (!free)
         return TRAPPED;
-    if ((*added = tree_add(t, q, near)) < 0)
+    if ((*added = tree_add(t, q, near, (eager || free == 2 ? WHOLE : 0) | (t->flags[near] & EAGER))) < 0)
         return FAILED;
     return reach ? REACHED : ADVANCED;
 }
@@ -176,20 +266,25 @@ static int write_path(const Tree *start, int a, const Tree *goal, int b, double 
 
 /* Searches a path from `start` to any of the n_goals goals (n_goals x dof). Returns its number of
  * states, in a new array *path (the caller frees it with mf_free), 0 when none was found in the
- * budget (or a tree filled up), -1 on an error of the motion check or of
- * memory. stats: iterations, start tree size, goal tree size. */
-int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double *start, const double *goals,
-                   int n_goals, double **path, int64_t *stats)
+ * budget (or a tree filled up), -1 on an error of the motion check or of memory. With a `screen`
+ * (NULL: none) the search is lazy: the trees grow over edges that pass the screen, and only the
+ * edges of a path found get `motion`'s whole check, each once; an edge that fails it is cut from
+ * its tree with the states below it, and the search goes on. Every edge of a returned path has
+ * passed `motion`. stats: iterations, start tree size, goal tree size, whole checks a lazy search
+ * deferred and made, and how many of those failed. */
+int mf_rrt_connect(const Config *c, MotionFn motion, MotionFn screen, void *context, const double *start,
+                   const double *goals, int n_goals, double **path, int64_t *stats)
 {
     int dof = c->dof, result = 0;
     if (dof < 1 || dof > 64 || n_goals < 1)
         return -1;
-    Tree trees[2] = {{dof, 0, 0, NULL, NULL, NULL}, {dof, 0, 0, NULL, NULL, NULL}};
+    Tree trees[2] = {{dof, 0, 0, NULL, NULL, NULL, NULL}, {dof, 0, 0, NULL, NULL, NULL, NULL}};
     const Config *dd = c->dd_radius > 0.0 ? c : NULL;
-    if (tree_add(&trees[0], start, -1) < 0)
+    Edges e = {motion, screen, context, 0, 0};
+    if (tree_add(&trees[0], start, -1, WHOLE) < 0)
         result = -1;
     for (int g = 0; g < n_goals && !result; ++g)
-        if (tree_add(&trees[1], goals + (long)dof * g, -1) < 0)
+        if (tree_add(&trees[1], goals + (long)dof * g, -1, WHOLE) < 0)
             result = -1;
     uint64_t rng = c->seed;
     double end = seconds() + c->budget, target[64];
@@ -206,7 +301,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
             break;
         for (int k = 0; k < dof; ++k)
             target[k] = c->lower[k] + (c->upper[k] - c->lower[k]) * ((next_random(&rng) >> 11) * 0x1.0p-53);
-        int added, state = grow(tree, from_start, target, c->weight, c->range, motion, context, &added, dd);
+        int added, state = grow(tree, from_start, target, c->weight, c->range, &e, &added, dd);
         if (state == FAILED) {
             result = -1;
             break;
@@ -217,15 +312,25 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
             memcpy(target, reached, sizeof(double) * dof);
             int joined, pulled = ADVANCED;
             while (pulled == ADVANCED)
-                pulled = grow(other, !from_start, target, c->weight, c->range, motion, context, &joined, NULL);
+                pulled = grow(other, !from_start, target, c->weight, c->range, &e, &joined, NULL);
             if (pulled == FAILED) {
                 result = -1;
                 break;
             }
             if (pulled == REACHED) {
-                result = from_start ? write_path(&trees[0], added, &trees[1], joined, path)
-                                    : write_path(&trees[0], joined, &trees[1], added, path);
-                break;
+                int a = from_start ? added : joined, b = from_start ? joined : added;
+                /* the goal's branch first: a tree boxed in holds the edges likelier to fail */
+                int whole = screen ? verify_branch(&trees[1], 0, b, &e) : 1;
+                if (whole == 1 && screen)
+                    whole = verify_branch(&trees[0], 1, a, &e);
+                if (whole < 0) {
+                    result = -1;
+                    break;
+                }
+                if (whole == 1) {
+                    result = write_path(&trees[0], a, &trees[1], b, path);
+                    break;
+                }
             }
         }
         from_start = c->balance ? trees[0].size <= trees[1].size : !from_start;
@@ -236,9 +341,11 @@ int mf_rrt_connect(const Config *c, MotionFn motion, void *context, const double
         stats[0] = iterations;
         stats[1] = trees[0].size;
         stats[2] = trees[1].size;
+        stats[3] = e.checks;
+        stats[4] = e.failures;
     }
     for (int k = 0; k < 2; ++k)
-        free(trees[k].q), free(trees[k].parent), free(trees[k].radius);
+        free(trees[k].q), free(trees[k].parent), free(trees[k].radius), free(trees[k].flags);
     return result;
 }
 
