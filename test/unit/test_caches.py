@@ -222,6 +222,23 @@ def test_cache_keys_come_from_the_inputs_and_the_code_that_makes_the_entry(tmp_p
     assert all(path.is_file() for path in pair_tables.SOURCES)
 
 
+def test_a_library_tuned_to_its_processor_is_cached_per_processor(tmp_path, monkeypatch):
+    # a cache shared between machines (a home on NFS) must not map code built for another processor
+    source = tmp_path / "kernel.c"
+    source.write_text("int mf_abi_version(void) { return 1; }\n")
+    cc = native.Compiler(("cc",), "cc (Debian 12.2.0-14) 12.2.0")
+    portable, tuned = ["-O3"], [*native.HOST_TUNED, "-O3"]
+    keys = {}
+    for cpu in ("AMD EPYC flags: avx2 avx512f", "Intel Xeon flags: avx2"):
+        monkeypatch.setattr(native, "processor_identity", lambda cpu=cpu: cpu)
+        keys[cpu] = native.library_key(source, portable, 1, cc), native.library_key(source, tuned, 1, cc)
+    (amd_portable, amd_tuned), (intel_portable, intel_tuned) = keys.values()
+    assert amd_portable == intel_portable  # portable code: one build serves every machine
+    assert amd_tuned != intel_tuned and amd_tuned != amd_portable
+    assert sphere_kernel.FLAGS[: len(native.HOST_TUNED)] == native.HOST_TUNED
+    assert compiled_planners.FLAGS[: len(native.HOST_TUNED)] == native.HOST_TUNED
+
+
 PAIR_SOURCE = r"""
 #include <stdint.h>
 typedef struct { int32_t a; double b; } Pair;

@@ -40,7 +40,7 @@ class PartKind(IntEnum):
 
 # the constants shared with the C side, defined here only: the pair tables' layout
 # (pair_tables.py) and the part kinds
-FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno", "-fopenmp"] + native.define_flags(
+FLAGS = [*native.HOST_TUNED, "-O3", "-fPIC", "-shared", "-fno-math-errno", "-fopenmp"] + native.define_flags(
     {"TABLE_SUB": TABLE_SUB, "TABLE_LEVELS": TABLE_LEVELS, **{f"MF_PART_{k.name}": k.value for k in PartKind}}
 )
 _P = ctypes.c_void_p

@@ -1,18 +1,19 @@
 """C sources shipped with the package, compiled once per machine into the cache and loaded with ctypes.
 
-A library is cached as `<source stem>_<key>_<token>.so` in `cache_dir("native")`: the key hashes
-the source, the flags, the compiler's identity (first line of `cc --version`) and the source's
-ABI version; the token is new for every build, so a rebuild never writes over a file that a
-running process may have mapped. Before dlopen, a library must match the checksum stored with
-it (`cache.py`; a truncated file is never mapped), after it its `mf_abi_version()` must return
-the ABI version its Python bindings know and, for bindings that mirror C structs, its
-`mf_struct_sizes()` the sizes of their ctypes mirrors (`structs`): a mismatch is refused with the
-struct's name and both sizes. Constants shared by C and Python are defined once in Python and
-passed to the compiler as -D flags (`define_flags`), so they are part of the cache key. A library
-failing a check is logged with its path, removed, and built again once under a new name. What
-`load` found is kept for the process: a source that cannot be built (no compiler, a failed build)
-is reported once, in one WARNING line with the fix, and `load` raises NativeBuildError for it
-from then on without trying again.
+A library is cached as `<source stem>_<key>_<token>.so` in `cache_dir("native")`: the key hashes the
+source, the flags, the compiler's identity (first line of `cc --version`) and the source's ABI
+version, and for flags tuned to this machine's processor (`HOST_TUNED`) that processor's model and
+features, so that a cache shared between machines keeps one build per processor; the token is new
+for every build, so a rebuild never writes over a file that a running process may have mapped.
+Before dlopen, a library must match the checksum stored with it (`cache.py`; a truncated file is
+never mapped), after it its `mf_abi_version()` must return the ABI version its Python bindings know
+and, for bindings that mirror C structs, its `mf_struct_sizes()` the sizes of their ctypes mirrors
+(`structs`): a mismatch is refused with the struct's name and both sizes. Constants shared by C and
+Python are defined once in Python and passed to the compiler as -D flags (`define_flags`), so they
+are part of the cache key. A library failing a check is logged with its path, removed, and built
+again once under a new name. What `load` found is kept for the process: a source that cannot be
+built (no compiler, a failed build) is reported once, in one WARNING line with the fix, and `load`
+raises NativeBuildError for it from then on without trying again.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import ctypes
 import logging
 import os
+import platform
 import secrets
 import shlex
 import subprocess
@@ -37,6 +39,9 @@ from .errors import ManipulationError
 
 log = logging.getLogger(__name__)
 FIX = "apt install build-essential"
+#: code generated for the processor it runs on (decision 113); contractions into fused
+#: multiply-adds stay off, so its arithmetic, and so every answer, is the portable build's
+HOST_TUNED = ["-march=native", "-ffp-contract=off"]
 
 
 class _Memory:
@@ -107,8 +112,28 @@ def _find_compiler() -> Compiler | NativeBuildError:
 
 
 def library_key(source: Path, flags: Sequence[str], abi: int, cc: Compiler) -> str:
-    """The cache key of a library: its source, flags, ABI version and compiler."""
-    return cache.content_key("native", " ".join(flags), f"abi {abi}", cc.identity, sources=[source], length=16)
+    """The cache key of a library: its source, flags, ABI version and compiler (and the processor,
+    for code tuned to it)."""
+    host = processor_identity() if "-march=native" in flags else ""
+    return cache.content_key("native", " ".join(flags), f"abi {abi}", cc.identity, host, sources=[source], length=16)
+
+
+def processor_identity() -> str:
+    """This machine's processor: its model and feature flags (/proc/cpuinfo), else its platform name."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            lines = f.read().splitlines()
+    except OSError:
+        lines = []
+    wanted = ("model name", "flags", "features", "cpu part", "cpu implementer")
+    fields = []
+    for line in lines:
+        if not line.strip():
+            break  # the first processor's block is everyone's (one model per machine)
+        name = line.split(":", 1)[0].strip().lower()
+        if name in wanted:
+            fields.append(line.strip())
+    return "\n".join(fields) if fields else f"{platform.machine()} {platform.processor()}"
 
 
 def define_flags(defines: Mapping[str, int]) -> list[str]:

@@ -45,7 +45,7 @@ from .planners import PLANNERS, Attempts, PlannerSpec, SearchProblem
 
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
-FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno"]
+FLAGS = [*native.HOST_TUNED, "-O3", "-fPIC", "-shared", "-fno-math-errno"]
 #: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
 ABI_VERSION = 6
 _P = ctypes.c_void_p
