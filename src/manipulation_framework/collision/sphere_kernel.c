@@ -944,7 +944,9 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         part_gap[k] = NAN;
     for (int k = 0; k < groups * m->n_bodies; ++k)
         body_gap[k] = NAN;
-    for (int b = 0; b < m->n_bodies; ++b) {
+    /* the bodies from the tool in: they meet obstacles most often, and a colliding state ends at
+     * its first contact (a free one tests every body either way) */
+    for (int b = m->n_bodies - 1; b >= 0; --b) {
         const double *t = f + 12 * m->body_joint[b];
         const uint8_t *check = m->check + (long)b * m->n_obstacles;
         double margin = g->body ? g->body[b] : 0.0;
