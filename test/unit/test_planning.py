@@ -609,15 +609,18 @@ def crosses_trap(a, b, walls=TRAP_WALLS) -> bool:
 class TrapEdges:
     """An edge check of the bug trap (`blocked`: of a wall everywhere), in the form compiled
     planners take (`function`, `screen`, `pointer`). Its screen sees the walls but `blind` ones
-    (indices into TRAP) and answers 1: the whole check (`function`, counted in `calls`) decides."""
+    (indices into TRAP) and answers 1: the whole check (`function`, counted in `calls`) decides.
+    With `raise_stop` (a race's flag), its first whole check raises it, as a racer's path would."""
 
-    def __init__(self, blocked: bool = False, blind: tuple[int, ...] = ()) -> None:
+    def __init__(self, blocked: bool = False, blind: tuple[int, ...] = (), raise_stop=None) -> None:
         self.errors: list[BaseException] = []
         self.calls = 0
         seen = [w for k, w in enumerate(TRAP_WALLS) if k not in blind]
 
         def motion(_context, a, b) -> int:
             self.calls += 1
+            if raise_stop is not None:
+                raise_stop[0] = 1
             return 0 if blocked else int(not crosses_trap(a, b))
 
         def screen(_context, a, b) -> int:
@@ -703,6 +706,18 @@ def test_a_lazy_search_cuts_the_edges_its_screen_passed_wrongly():
     # at least the first path of each search went through the wall; without the whole checks at
     # once where the screen erred, its trees kept growing through it: 45,514 cuts (measured)
     assert 10 <= failures < 200, failures
+
+
+def test_a_lazy_racer_stops_between_the_whole_checks_of_its_path():
+    # a racer that found a path checks its edges whole; when another racer's path wins meanwhile
+    # it stops at the next edge, not after its path's last (the race waits for every racer)
+    goal = np.array([-2.5, 2.5])  # beside the trap: every edge of the first path is free
+    alone, _ = CompiledRRTConnect(range=0.3).solve(TrapEdges(), TRAP_START, goal[None], TRAP_LIMITS, 5.0, 1)
+    assert len(alone) - 1 >= 8  # whole checks the path's edges need
+    stop = np.zeros(1, dtype=np.int32)
+    edges = TrapEdges(raise_stop=stop)
+    path, stats = CompiledRRTConnect(range=0.3).solve(edges, TRAP_START, goal[None], TRAP_LIMITS, 5.0, 1, stop=stop)
+    assert path is None and edges.calls == 1, (edges.calls, stats)
 
 
 def test_racing_searches_stop_at_the_first_path():

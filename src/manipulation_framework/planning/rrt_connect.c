@@ -126,16 +126,18 @@ static int tree_prune(Tree *t, int i)
 }
 
 /* How a search checks its edges: `motion`'s whole check, after a lazy search's `screen` (NULL:
- * none, every edge whole at once). */
+ * none, every edge whole at once); `stop` is the race's flag (NULL: alone). */
 typedef struct {
     MotionFn motion, screen;
     void *context;
+    int32_t *stop;
     int64_t checks, failures; /* whole checks a lazy search deferred and made; of those, failed */
 } Edges;
 
 /* The whole check of each edge between state `leaf` and its root not checked whole yet, from the
  * root out (an edge near the root serves every later path through it): 1 when all are free, 0
- * when one is not (its state and those below it are pruned), -1 on an error. */
+ * when one is not (its state and those below it are pruned), 2 when the race ended first (a
+ * racer that lost stops between edges, not after its path's last), -1 on an error. */
 static int verify_branch(Tree *t, int is_start, int leaf, Edges *e)
 {
     int depth = 0;
@@ -152,6 +154,10 @@ static int verify_branch(Tree *t, int is_start, int leaf, Edges *e)
         int i = branch[k];
         if (t->flags[i] & WHOLE)
             continue;
+        if (e->stop && __atomic_load_n(e->stop, __ATOMIC_RELAXED)) {
+            result = 2;
+            break;
+        }
         const double *q = t->q + (long)t->dof * i, *up = t->q + (long)t->dof * t->parent[i];
         int free = is_start ? e->motion(e->context, up, q) : e->motion(e->context, q, up);
         ++e->checks;
@@ -280,7 +286,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, MotionFn screen, void *cont
         return -1;
     Tree trees[2] = {{dof, 0, 0, NULL, NULL, NULL, NULL}, {dof, 0, 0, NULL, NULL, NULL, NULL}};
     const Config *dd = c->dd_radius > 0.0 ? c : NULL;
-    Edges e = {motion, screen, context, 0, 0};
+    Edges e = {motion, screen, context, c->stop, 0, 0};
     if (tree_add(&trees[0], start, -1, WHOLE) < 0)
         result = -1;
     for (int g = 0; g < n_goals && !result; ++g)
@@ -327,6 +333,8 @@ int mf_rrt_connect(const Config *c, MotionFn motion, MotionFn screen, void *cont
                     result = -1;
                     break;
                 }
+                if (whole == 2)
+                    break; /* another racer's path won */
                 if (whole == 1) {
                     result = write_path(&trees[0], a, &trees[1], b, path);
                     break;
