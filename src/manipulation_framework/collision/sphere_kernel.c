@@ -1080,16 +1080,16 @@ static int compare_doubles(const void *x, const void *y)
     return (a > b) - (a < b);
 }
 
-/* Checks the states at t[first .. first + count) of the edge a -> b in parallel; 1 when one
- * of them is in collision for certain (the states not yet started then are skipped). */
-static int check_edge_states(const Model *m, const double *a, const double *b, const double *t, int first, int count,
+/* Checks the states at t[from .. to) of the edge a -> b, in parallel when `parallel` is set and
+ * they are many; sets *blocked when one of them is in collision for certain (the states not yet
+ * started then are skipped: no rows, not near). */
+static void check_edge_range(const Model *m, const double *a, const double *b, const double *t, int from, int to,
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
-                             int per_state, int parallel)
+                             int per_state, int parallel, int *blocked)
 {
-    int blocked = 0;
-#pragma omp parallel for schedule(dynamic, 4) if (parallel && count >= 16)
-    for (int i = first; i < first + count; ++i) {
-        if (__atomic_load_n(&blocked, __ATOMIC_RELAXED)) {
+#pragma omp parallel for schedule(dynamic, 4) if (parallel && to - from >= 16)
+    for (int i = from; i < to; ++i) {
+        if (__atomic_load_n(blocked, __ATOMIC_RELAXED)) {
             counts[i] = 0, near[i] = 0;
             continue;
         }
@@ -1098,8 +1098,25 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
             q[k] = a[k] + t[i] * (b[k] - a[k]);
         counts[i] = check_state(m, q, g, frames + (long)i * m->dof * 12, out + 3L * per_state * i, near + i);
         if (counts[i] < 0)
-            __atomic_store_n(&blocked, 1, __ATOMIC_RELAXED);
+            __atomic_store_n(blocked, 1, __ATOMIC_RELAXED);
     }
+}
+
+/* states of a round checked one by one before the rest go to several threads: a blocked edge
+ * mostly fails at its first samples (the middle, the quarters), and threads started for it would
+ * each check a chunk first (a refused shortcut: 40 us median on two threads, 9 us on one) */
+#define SERIAL_HEAD 4
+
+/* Checks the states at t[first .. first + count) of the edge a -> b (after SERIAL_HEAD of them,
+ * in parallel when `parallel` is set); 1 when one of them is in collision for certain. */
+static int check_edge_states(const Model *m, const double *a, const double *b, const double *t, int first, int count,
+                             const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
+                             int per_state, int parallel)
+{
+    int blocked = 0, head = parallel && count >= 16 ? SERIAL_HEAD : count;
+    check_edge_range(m, a, b, t, first, first + head, g, frames, out, counts, near, per_state, 0, &blocked);
+    check_edge_range(m, a, b, t, first + head, first + count, g, frames, out, counts, near, per_state,
+                     parallel && !blocked, &blocked); /* blocked: no threads woken to skip the rest */
     return blocked;
 }
 
