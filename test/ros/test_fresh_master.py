@@ -3,6 +3,7 @@
 
 import glob
 import os
+import threading
 import unittest
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from sensor_msgs.msg import JointState
 from manipulation_framework.model.geometry import quaternion_to_matrix
 from manipulation_framework.robot.chain import KinematicChain
 from manipulation_framework.robot.config import load_robot
+from manipulation_framework.ros.mission_client import wait_for_param
 
 ROOT = Path(__file__).resolve().parents[2]
 CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
@@ -38,6 +40,19 @@ class FreshMasterTest(unittest.TestCase):
         state = JointState(name=names, position=[*Q, FINGER[1]])
         state.header.stamp = rospy.Time.now()
         cls.states.publish(state)
+
+    def test_a_client_waits_for_a_parameter_the_launch_sets_later(self):
+        # run_demo starts the mission client beside roslaunch: its node can start as soon as the
+        # master answers, before the launch's parameters are uploaded (a demo once read no
+        # mission_file there, and its shutdown killed the server's kernel build)
+        name = "/fresh_master_test/late_mission_file"
+        timer = threading.Timer(0.5, rospy.set_param, (name, "mission.yaml"))
+        timer.start()
+        try:
+            self.assertEqual(wait_for_param(name, timeout=10.0), "mission.yaml")
+        finally:
+            timer.cancel()
+        self.assertEqual(wait_for_param("/fresh_master_test/never_set", timeout=0.3), "")
 
     def test_robot_state_publisher_is_alive(self):
         self.assertTrue(rosnode.rosnode_ping("/robot_state_publisher", max_count=1, verbose=False))

@@ -139,6 +139,22 @@ class ToolPath:
         self._thread.join(timeout=1.0)
 
 
+#: s a client started beside roslaunch waits for the launch's parameters (uploaded once its
+#: master answers, which is when this client's node can start: before them, they are unset)
+PARAM_WAIT = 20.0
+
+
+def wait_for_param(name: str, timeout: float = PARAM_WAIT) -> str:
+    """The parameter's value once it is set, or "" when it is still unset after `timeout` s."""
+    deadline = time.monotonic() + timeout
+    while not rospy.is_shutdown():
+        value = rospy.get_param(name, "")
+        if value or time.monotonic() >= deadline:
+            return value
+        time.sleep(0.1)
+    return ""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Runs the mission; 0 only when it succeeded."""
     parser = argparse.ArgumentParser(description="Run a mission through the planning node's actions.")
@@ -150,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tool-frame", default="gripper_tcp")
     args = parser.parse_args(rospy.myargv(argv if argv is not None else sys.argv)[1:])
     rospy.init_node("run_mission", anonymous=True)
-    mission_file = args.mission or rospy.get_param(f"{args.server}/mission_file", "")
+    mission_file = args.mission or wait_for_param(f"{args.server}/mission_file")
     if not mission_file:
         print(f"no mission: give a file or set {args.server}/mission_file")
         return 2
