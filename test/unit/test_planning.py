@@ -609,12 +609,13 @@ def crosses_trap(a, b, walls=TRAP_WALLS) -> bool:
 class TrapEdges:
     """An edge check of the bug trap (`blocked`: of a wall everywhere), in the form compiled
     planners take (`function`, `screen`, `pointer`). Its screen sees the walls but `blind` ones
-    (indices into TRAP) and answers 1: the whole check (`function`, counted in `calls`) decides.
+    (indices into TRAP) and answers 1: the whole check (`function`, counted in `calls`) decides
+    (the screen's calls: `screens`).
     With `raise_stop` (a race's flag), its first whole check raises it, as a racer's path would."""
 
     def __init__(self, blocked: bool = False, blind: tuple[int, ...] = (), raise_stop=None) -> None:
         self.errors: list[BaseException] = []
-        self.calls = 0
+        self.calls = self.screens = 0
         seen = [w for k, w in enumerate(TRAP_WALLS) if k not in blind]
 
         def motion(_context, a, b) -> int:
@@ -624,6 +625,7 @@ class TrapEdges:
             return 0 if blocked else int(not crosses_trap(a, b))
 
         def screen(_context, a, b) -> int:
+            self.screens += 1
             return 0 if blocked else int(not crosses_trap(a, b, seen))
 
         self._callbacks = MOTION_FN(motion), MOTION_FN(screen)
@@ -726,13 +728,15 @@ def test_racing_searches_stop_at_the_first_path():
     path, stats = planner.solve(TrapEdges(), TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, 1, stop=raised)
     assert path is None and stats.iterations == 0
     # one search over a check that refuses every edge never finds a path: it ends when the
-    # other does, long before its 5 s (each of its iterations costs what one of the winner's does)
-    walled = TrapEdges(blocked=True)
-    alone = planner.solve(TrapEdges(), TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, 2)[1]
-    path, stats = planner.race([walled, TrapEdges()], TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, [1, 2])
+    # other does, long before its 5 s (its edge checks cost what the winner's do; its iterations,
+    # most turned away by its trapped root's domain unchecked, far less)
+    walled, edges = TrapEdges(blocked=True), TrapEdges()
+    planner.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, 2)
+    alone = edges.calls + edges.screens
+    path, _ = planner.race([walled, TrapEdges()], TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 5.0, [1, 2])
     assert path is not None and np.array_equal(path[-1], TRAP_GOAL)
     assert not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
-    assert stats.iterations < 20 * alone.iterations, (stats, alone)
+    assert walled.calls + walled.screens < 20 * alone, (walled.calls, walled.screens, alone)
 
 
 def test_racers_start_only_while_cores_run_no_other_search():
