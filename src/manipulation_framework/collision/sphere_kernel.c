@@ -1040,13 +1040,16 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
     return count;
 }
 
+/* states a batch or a round needs before threads are worth waking for it */
+#define PARALLEL_FROM 16
+
 /* Checks n states (n x dof), in parallel over states. Writes each state's joint frames
  * (n x dof x 12), its suspect rows at out + 3 * per_state * s, their number in counts[s]
  * (-1: in collision for certain, no rows) and whether it passed near something in near[s]. */
 void mf_check(const Model *m, int n, const double *q, const Margins *g, double *frames, int32_t *out, int32_t *counts,
               uint8_t *near, int per_state)
 {
-#pragma omp parallel for schedule(dynamic, 4) if (n >= 16)
+#pragma omp parallel for schedule(dynamic, 4) if (n >= PARALLEL_FROM)
     for (int s = 0; s < n; ++s)
         counts[s] = check_state(m, q + (long)s * m->dof, g, frames + (long)s * m->dof * 12, out + 3L * per_state * s,
                                 near + s);
@@ -1087,7 +1090,7 @@ static void check_edge_range(const Model *m, const double *a, const double *b, c
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
                              int per_state, int parallel, int *blocked)
 {
-#pragma omp parallel for schedule(dynamic, 4) if (parallel && to - from >= 16)
+#pragma omp parallel for schedule(dynamic, 4) if (parallel && to - from >= PARALLEL_FROM)
     for (int i = from; i < to; ++i) {
         if (__atomic_load_n(blocked, __ATOMIC_RELAXED)) {
             counts[i] = 0, near[i] = 0;
@@ -1113,7 +1116,7 @@ static int check_edge_states(const Model *m, const double *a, const double *b, c
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
                              int per_state, int parallel)
 {
-    int blocked = 0, head = parallel && count >= 16 ? SERIAL_HEAD : count;
+    int blocked = 0, head = parallel && count > SERIAL_HEAD ? SERIAL_HEAD : count;
     check_edge_range(m, a, b, t, first, first + head, g, frames, out, counts, near, per_state, 0, &blocked);
     check_edge_range(m, a, b, t, first + head, first + count, g, frames, out, counts, near, per_state,
                      parallel && !blocked, &blocked); /* blocked: no threads woken to skip the rest */
@@ -1336,10 +1339,10 @@ static int edge_check_rows(EdgeCheck *c, int from, int to)
 }
 
 /* The edge a -> b through mf_edge, its suspects decided by c->contact: 1 free (certified, or with
- * `coarse` free at its first round's samples), 0 not, -1 on an error (no memory, or the contact
- * callback failed). *whole is set when the whole check ran (every edge without coarse, and the
- * edges too short to split with it). */
-static int motion_check(EdgeCheck *c, const double *a, const double *b, int coarse, int *whole)
+ * `coarse` free at its first round's samples), 2 free and certified with `coarse` (an edge too
+ * short to split gets the whole check), 0 not, -1 on an error (no memory, or the contact callback
+ * failed). */
+static int motion_check(EdgeCheck *c, const double *a, const double *b, int coarse)
 {
     const Model *m = c->m;
     double longest = 0.0;
@@ -1349,7 +1352,6 @@ static int motion_check(EdgeCheck *c, const double *a, const double *b, int coar
     if (steps < 1)
         steps = 1;
     int split = steps >= c->split_from;
-    *whole = !(coarse && split);
     c->edges++;
     int need = 2 * (steps + 1) + 256;
     for (;;) {
@@ -1383,7 +1385,7 @@ static int motion_check(EdgeCheck *c, const double *a, const double *b, int coar
         }
         c->states += n > 0 ? n : 0;
         c->uncertified += n == -3;
-        return n >= 0;
+        return n < 0 ? 0 : coarse && !split ? 2 : 1;
     }
 }
 
@@ -1391,8 +1393,7 @@ static int motion_check(EdgeCheck *c, const double *a, const double *b, int coar
  * not certified), -1 on an error (no memory, or the contact callback failed). */
 int mf_motion_free(void *context, const double *a, const double *b)
 {
-    int whole;
-    return motion_check(context, a, b, 0, &whole);
+    return motion_check(context, a, b, 0);
 }
 
 /* A lazy planner's screen of the edge a -> b: 0 blocked at its first round's samples, 1 free there
@@ -1400,8 +1401,7 @@ int mf_motion_free(void *context, const double *a, const double *b)
  * split: its whole check ran), -1 on an error. */
 int mf_motion_screen(void *context, const double *a, const double *b)
 {
-    int whole, free = motion_check(context, a, b, 1, &whole);
-    return free == 1 && whole ? 2 : free;
+    return motion_check(context, a, b, 1);
 }
 
 /* Are the n - 1 straight edges between consecutive states (n x dof) all certified free

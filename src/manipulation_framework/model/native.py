@@ -19,6 +19,7 @@ raises NativeBuildError for it from then on without trying again.
 from __future__ import annotations
 
 import ctypes
+import functools
 import logging
 import os
 import platform
@@ -114,25 +115,24 @@ def _find_compiler() -> Compiler | NativeBuildError:
 def library_key(source: Path, flags: Sequence[str], abi: int, cc: Compiler) -> str:
     """The cache key of a library: its source, flags, ABI version and compiler (and the processor,
     for code tuned to it)."""
-    host = processor_identity() if "-march=native" in flags else ""
+    host = processor_identity() if HOST_TUNED[0] in flags else ""
     return cache.content_key("native", " ".join(flags), f"abi {abi}", cc.identity, host, sources=[source], length=16)
 
 
+@functools.lru_cache(maxsize=1)  # read once: every tuned library's key asks
 def processor_identity() -> str:
     """This machine's processor: its model and feature flags (/proc/cpuinfo), else its platform name."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
-            lines = f.read().splitlines()
-    except OSError:
-        lines = []
     wanted = ("model name", "flags", "features", "cpu part", "cpu implementer")
     fields = []
-    for line in lines:
-        if not line.strip():
-            break  # the first processor's block is everyone's (one model per machine)
-        name = line.split(":", 1)[0].strip().lower()
-        if name in wanted:
-            fields.append(line.strip())
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                if not line.strip():
+                    break  # the first processor's block is everyone's (one model per machine)
+                if line.split(":", 1)[0].strip().lower() in wanted:
+                    fields.append(line.strip())
+    except OSError:
+        pass
     return "\n".join(fields) if fields else f"{platform.machine()} {platform.processor()}"
 
 

@@ -164,11 +164,12 @@ static int verify_branch(Tree *t, int is_start, int leaf, Edges *e)
         if (free == 1) {
             t->flags[i] |= WHOLE;
         } else if (free == 0) {
+            ++e->failures;
             t->flags[t->parent[i]] |= EAGER;
-            result = tree_prune(t, i) < 0 ? -1 : 0, ++e->failures;
-        }
-        else
+            result = tree_prune(t, i) < 0 ? -1 : 0;
+        } else {
             result = -1;
+        }
     }
     free(branch);
     return result;
@@ -231,7 +232,7 @@ static int grow(Tree *t, int is_start, const double *target, const double *w, do
     int reach = d <= range;
     for (int k = 0; k < dof; ++k)
         q[k] = reach ? target[k] : from[k] + (target[k] - from[k]) * (range / d);
-    int eager = !e->screen || (t->flags[near] & EAGER);
+    int inherited = t->flags[near] & EAGER, eager = !e->screen || inherited;
     MotionFn check = eager ? e->motion : e->screen;
     int free = is_start ? check(e->context, from, q) : check(e->context, q, from);
     if (free < 0)
@@ -242,7 +243,7 @@ static int grow(Tree *t, int is_start, const double *target, const double *w, do
         *radius *= 1.0 + dd->dd_alpha;
     if (!free)
         return TRAPPED;
-    if ((*added = tree_add(t, q, near, (eager || free == 2 ? WHOLE : 0) | (t->flags[near] & EAGER))) < 0)
+    if ((*added = tree_add(t, q, near, (eager || free == 2 ? WHOLE : 0) | inherited)) < 0)
         return FAILED;
     return reach ? REACHED : ADVANCED;
 }
@@ -325,9 +326,10 @@ int mf_rrt_connect(const Config *c, MotionFn motion, MotionFn screen, void *cont
             }
             if (pulled == REACHED) {
                 int a = from_start ? added : joined, b = from_start ? joined : added;
-                /* the goal's branch first: a tree boxed in holds the edges likelier to fail */
-                int whole = screen ? verify_branch(&trees[1], 0, b, &e) : 1;
-                if (whole == 1 && screen)
+                /* the goal's branch first: a tree boxed in holds the edges likelier to fail (an
+                 * eager search's edges are all whole: nothing to check) */
+                int whole = verify_branch(&trees[1], 0, b, &e);
+                if (whole == 1)
                     whole = verify_branch(&trees[0], 1, a, &e);
                 if (whole < 0) {
                     result = -1;
