@@ -19,7 +19,13 @@ from manipulation_framework.planning.motion_planner import START_IS_GOAL, STRAIG
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.planning.paths import densify, path_length
 from manipulation_framework.planning.planners import NEEDS_LAST_VALID, PLANNERS
-from manipulation_framework.planning.shortcut import RememberedEdges, join_collinear, random_shortcuts, shorten
+from manipulation_framework.planning.shortcut import (
+    RememberedEdges,
+    join_collinear,
+    random_shortcuts,
+    reduce_vertices,
+    shorten,
+)
 from manipulation_framework.planning.time_parameterization import grid, rest_to_rest, time_optimal
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.chain import KinematicChain
@@ -448,6 +454,34 @@ def test_pieces_and_collinear_unions_of_certified_edges_need_no_check():
         assert not any(on_one), (a, b)
 
 
+def test_shortcuts_taken_on_a_screen_are_certified_before_they_are_kept():
+    # with a screen the shortcutter takes shortcuts on it and certifies the edges it keeps at the
+    # end: a screen blind to a wall lets shortcuts through it, their whole check refuses them, and
+    # the passes run again without them; a screen that sees it gives the path of the whole check
+    wall = [(0.5, -1.0, 0.5, 0.3)]
+    path = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]])
+    whole = []
+
+    def valid(a, b):
+        whole.append((a, b))
+        return not crosses_trap(a, b, wall)
+
+    def screens_for(sees: bool):
+        return lambda a, b: int(not (sees and crosses_trap(a, b, wall)))
+
+    plain = shorten(path, RememberedEdges(valid), 1.0, seed=4)
+    for sees in (True, False):
+        whole.clear()
+        short = shorten(path, RememberedEdges(valid, screens_for(sees)), 1.0, seed=4)
+        assert not any(crosses_trap(a, b, wall) for a, b in zip(short[:-1], short[1:]))
+        assert path_length(short) < 0.9 * path_length(path)
+        refused = [1 for a, b in whole if crosses_trap(a, b, wall)]
+        if sees:  # no refusal left to the whole check: the same path as without a screen
+            assert np.array_equal(short, plain) and not refused
+        else:
+            assert refused
+
+
 def test_shortened_path_stays_free_and_gets_shorter(context):
     checker = context.checker()
     check = checker.edge_check(0.02)
@@ -460,14 +494,19 @@ def test_shortened_path_stays_free_and_gets_shorter(context):
 
 
 class RecordingEdges:
-    """An edge check that records the edges it is asked about (everything else: the check's own)."""
+    """An edge check that records the edges it is asked about, whole (`seen`) and by its triage
+    (`triaged`); everything else is the check's own."""
 
-    def __init__(self, check: EdgeCheck, seen: list) -> None:
-        self.check, self.seen = check, seen
+    def __init__(self, check: EdgeCheck, seen: list, triaged: list) -> None:
+        self.check, self.seen, self.triaged = check, seen, triaged
 
     def __call__(self, a, b):
         self.seen.append((a.tobytes(), b.tobytes()))
         return self.check(a, b)
+
+    def triage(self, a, b):
+        self.triaged.append((a.tobytes(), b.tobytes()))
+        return self.check.triage(a, b)
 
     def __getattr__(self, name):
         return getattr(self.check, name)
@@ -475,23 +514,25 @@ class RecordingEdges:
 
 def test_no_edge_is_checked_twice_in_one_plan(context):
     # the planner, the shortcuts and the final check share one memory of checked edges, in
-    # either direction; the pieces kept of certified edges count as checked
+    # either direction; the pieces kept of certified edges count as checked; an edge the
+    # shortcuts took on the triage gets its whole check once, at the end
     context.params = PlanningParams(planning_time=2.0, random_seed=3)
     checker = own_checker(context)  # patched below: not the context's kept one
-    checked, made = [], []
+    checked, triaged, made = [], [], []
     original = checker.edge_check
 
     def recording(*args, **kwargs):
-        made.append(RecordingEdges(original(*args, **kwargs), checked))
+        made.append(RecordingEdges(original(*args, **kwargs), checked, triaged))
         return made[-1]
 
     checker.edge_check = recording
     result = MotionPlanner(checker, context.params).plan(HOME, GOAL[None])
     assert result, result.message
     assert len(made) == 1, "one edge check per plan"
-    assert len(result.path) > 2 and len(checked) > 5  # it planned around the wall and shortened
-    unordered = [frozenset(pair) for pair in checked]
-    assert len(set(unordered)) == len(unordered)
+    assert len(result.path) > 2 and len(triaged) > 5  # it planned around the wall and shortened
+    for asked in (checked, triaged):
+        unordered = [frozenset(pair) for pair in asked]
+        assert len(set(unordered)) == len(unordered)
     # and the path is made of checked edges, or of pieces of one
     assert all(checker.motion_valid(a, b, 0.02) for a, b in zip(result.path[:-1], result.path[1:]))
 
@@ -720,6 +761,39 @@ def test_a_lazy_racer_stops_between_the_whole_checks_of_its_path():
     edges = TrapEdges(raise_stop=stop)
     path, stats = CompiledRRTConnect(range=0.3).solve(edges, TRAP_START, goal[None], TRAP_LIMITS, 5.0, 1, stop=stop)
     assert path is None and edges.calls == 1, (edges.calls, stats)
+
+
+def test_a_reduced_path_checks_whole_only_the_tree_edges_it_keeps():
+    # a plan that simplifies gets its path reduced in C as the shortcutter's first pass would
+    # reduce it (the same path, from an eager search), and of a lazy search's edges only those the
+    # reduced path keeps get the whole check: a screen blind to a wall still never returns a path
+    # through it
+    def valid(a, b):
+        return not crosses_trap(a, b)
+
+    eager = CompiledRRTConnect(range=0.3, lazy=False)
+    for seed in range(1, 6):
+        raw, _ = eager.solve(TrapEdges(), TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed)
+        reduced, _ = eager.solve(TrapEdges(), TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed, reduce=True)
+        memory = RememberedEdges(valid)
+        assert np.array_equal(reduced, reduce_vertices(join_collinear(raw, memory), memory))
+        assert len(reduced) < len(raw)
+    whole = {False: 0, True: 0}
+    lazy = CompiledRRTConnect(range=0.3)
+    for seed in range(1, 11):
+        for reduce in (False, True):
+            edges = TrapEdges(blind=(2,))  # TRAP[2]: the wall at x = -0.5
+            path, stats = lazy.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, seed, reduce=reduce)
+            assert path is not None and np.array_equal(path[0], TRAP_START) and np.array_equal(path[-1], TRAP_GOAL)
+            assert not any(crosses_trap(a, b) for a, b in zip(path[:-1], path[1:]))
+            whole[reduce] += stats.lazy_checks
+    assert whole[True] < 0.8 * whole[False], whole  # 158 against 250, measured
+    # a racer stops between its reduction's checks when another racer's path has won (its first,
+    # start to goal through the walls, is refused)
+    stop = np.zeros(1, dtype=np.int32)
+    edges = TrapEdges(raise_stop=stop)
+    path, _ = lazy.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 30.0, 1, stop=stop, reduce=True)
+    assert path is None and edges.calls == 1
 
 
 def test_racing_searches_stop_at_the_first_path():

@@ -669,6 +669,31 @@ def test_the_lazy_screen_passes_what_its_samples_miss_and_the_whole_check_does_n
     assert checker(ur10, scene).edge_check(resolution).compiled.screened(a, b) == 0  # at its end: seen
 
 
+def test_the_triage_checks_whole_an_edge_whose_screened_samples_are_near_contact(ur10, scene):
+    # the shortcutter's triage screens as the lazy screen does (the end and every eighth sample),
+    # and where a screened sample is near contact (not certified at its margin) it goes on to the
+    # whole check: a plate two steps past the eighth sample passes the screen, not the triage; a
+    # plate halfway between two screened samples passes both (the shortcutter's whole check of
+    # the edges it keeps refuses it)
+    resolution = 0.02
+    a, b = HOME.copy(), HOME.copy()
+    b[0] += 24 * resolution
+    for steps, triaged in ((10.0, 0), (4.0, 1)):
+        at = HOME.copy()
+        at[0] += steps * resolution
+        tcp = tcp_world(ur10, at)[:3, 3]
+        radial = np.array([tcp[0], tcp[1], 0.0]) / np.hypot(tcp[0], tcp[1])
+        pose = np.eye(4)
+        pose[:3, :3] = np.column_stack([np.cross([0.0, 0.0, 1.0], radial), radial, [0.0, 0.0, 1.0]])
+        pose[:3, 3] = tcp
+        scene.add_object(make_object("plate", [(Box((0.002, 0.03, 0.03)), np.eye(4))], pose))
+        edges = checker(ur10, scene).edge_check(resolution)
+        assert edges.compiled.screened(a, b) == 1 and not edges(a, b)
+        assert edges.triage(a, b) == triaged, steps
+        scene.remove_object("plate")
+    assert checker(ur10, scene).edge_check(resolution).triage(a, b) == 1  # nothing near: screened only
+
+
 def test_a_timed_trajectory_is_certified_between_its_waypoints(ur10, scene):
     # the thin plate above, between two waypoints of a trajectory re-checked at 0.1 rad: its
     # samples are all free, the certified re-check is not fooled

@@ -110,6 +110,11 @@ class EdgeCheck:
         return path_free(self, states)
 
     @property
+    def triage(self) -> Callable[[np.ndarray, np.ndarray], int] | None:
+        """The compiled triage of an edge (`CompiledEdges.triaged`), None with FCL alone."""
+        return None if self._compiled is None else self._compiled.triaged
+
+    @property
     def compiled(self) -> CompiledEdges:
         """The C check for compiled planners (`function(pointer, a, b)`); NativeBuildError with FCL alone."""
         if self._compiled is None:

@@ -1340,7 +1340,8 @@ static int edge_check_rows(EdgeCheck *c, int from, int to)
 
 /* The edge a -> b through mf_edge, its suspects decided by c->contact: 1 free (certified, or with
  * `coarse` free at its first round's samples), 2 free and certified with `coarse` (an edge too
- * short to split gets the whole check), 0 not, -1 on an error (no memory, or the contact callback
+ * short to split gets the whole check; with `coarse` 2, the triage, so does an edge a sample of
+ * whose first round is near contact), 0 not, -1 on an error (no memory, or the contact callback
  * failed). */
 static int motion_check(EdgeCheck *c, const double *a, const double *b, int coarse)
 {
@@ -1358,9 +1359,9 @@ static int motion_check(EdgeCheck *c, const double *a, const double *b, int coar
         if (need > c->capacity && edge_check_grow(c, need))
             return -1;
         int32_t resume[4] = {0, 0, 0, 0};
-        int decided = 0, n;
+        int decided = 0, n, screening = coarse;
         for (;;) {
-            n = mf_edge(m, a, b, steps, split, c->refine, coarse, c->t, c->frames, c->out, c->counts, c->near,
+            n = mf_edge(m, a, b, steps, split, c->refine, screening, c->t, c->frames, c->out, c->counts, c->near,
                         c->per_state, c->capacity, resume, c->parallel);
             if (n < 0)
                 break;
@@ -1374,6 +1375,15 @@ static int motion_check(EdgeCheck *c, const double *a, const double *b, int coar
                     return hit > 0 ? 0 : -1;
             }
             decided = n;
+            if (!resume[3] && screening == 2 && split) { /* triage: a screen near contact goes on whole */
+                int near = 0;
+                for (int i = 0; i < n && !near; ++i)
+                    near = c->near[i];
+                if (near) {
+                    screening = 0;
+                    continue;
+                }
+            }
             if (!resume[3])
                 break;
         }
@@ -1385,7 +1395,7 @@ static int motion_check(EdgeCheck *c, const double *a, const double *b, int coar
         }
         c->states += n > 0 ? n : 0;
         c->uncertified += n == -3;
-        return n < 0 ? 0 : coarse && !split ? 2 : 1;
+        return n < 0 ? 0 : !coarse ? 1 : !split || !screening ? 2 : 1;
     }
 }
 
@@ -1402,6 +1412,13 @@ int mf_motion_free(void *context, const double *a, const double *b)
 int mf_motion_screen(void *context, const double *a, const double *b)
 {
     return motion_check(context, a, b, 1);
+}
+
+/* The screen, and the whole check at once when a screened sample is near contact (not certified
+ * at its margin): 0 blocked, 1 free at the screen's samples, none near, 2 certified free. */
+int mf_motion_triage(void *context, const double *a, const double *b)
+{
+    return motion_check(context, a, b, 2);
 }
 
 /* Are the n - 1 straight edges between consecutive states (n x dof) all certified free

@@ -160,6 +160,8 @@ def library() -> ctypes.CDLL:
         lib.mf_motion_free.argtypes = [_P, _P, _P]
         lib.mf_motion_screen.restype = ctypes.c_int
         lib.mf_motion_screen.argtypes = [_P, _P, _P]
+        lib.mf_motion_triage.restype = ctypes.c_int
+        lib.mf_motion_triage.argtypes = [_P, _P, _P]
         lib.mf_path_free.restype = ctypes.c_int
         lib.mf_path_free.argtypes = [_P, _P, ctypes.c_int]
         lib.mf_edge_check_free.restype = None
@@ -420,6 +422,15 @@ class CompiledEdges:
         self._ends[0], self._ends[1] = a, b
         _, *args = self._call
         answer = library().mf_motion_screen(*args)
+        self._answer(answer)  # raises on an error
+        return int(answer)
+
+    def triaged(self, a: np.ndarray, b: np.ndarray) -> int:
+        """The screen, going on to the whole check when a screened sample is near contact: 0
+        blocked, 1 free at the screen's samples with none near, 2 certified free."""
+        self._ends[0], self._ends[1] = a, b
+        _, *args = self._call
+        answer = library().mf_motion_triage(*args)
         self._answer(answer)  # raises on an error
         return int(answer)
 

@@ -49,7 +49,7 @@ log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("rrt_connect.c")
 FLAGS = [*native.HOST_TUNED, "-O3", "-fPIC", "-shared", "-fno-math-errno"]
 #: the interface version of rrt_connect.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 6
+ABI_VERSION = 7
 _P = ctypes.c_void_p
 
 
@@ -76,6 +76,7 @@ class _Config(ctypes.Structure):
         ("dd_radius", ctypes.c_double),
         ("dd_alpha", ctypes.c_double),
         ("dd_min_radius", ctypes.c_double),
+        ("reduce", ctypes.c_int32),
     ]
 
 
@@ -180,6 +181,9 @@ class CompiledRRTConnect:
     lazy: bool = True
     #: the OMPL planner that plans instead when the compiled engine is unavailable
     fallback: ClassVar[str] = "RRTConnect"
+    #: a plan that simplifies gets its path reduced in C, where only the kept edges get the whole
+    #: check (decision 116)
+    reduces_paths: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         if self.range is not None and not self.range > 0:
@@ -227,13 +231,14 @@ class CompiledRRTConnect:
             try:
                 seeds = [problem.rng.getrandbits(64) for _ in range(1 + racers)]
                 if racers == 0:  # alone: the plan's own check, its rounds on all cores
-                    path, stats = self.solve(plans_check, *args, seeds[0], problem.weights)
+                    path, stats = self.solve(plans_check, *args, seeds[0], problem.weights, None, p.simplify)
                 else:
                     while len(own) < 1 + racers:
                         own.append(
                             problem.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement, False)
                         )
-                    path, stats = self.race([c.compiled for c in own[: 1 + racers]], *args, seeds, problem.weights)
+                    checks = [c.compiled for c in own[: 1 + racers]]
+                    path, stats = self.race(checks, *args, seeds, problem.weights, p.simplify)
             finally:
                 SLOTS.release(racers)
             log.debug("%s: %s", p.planner_id, stats)
@@ -262,11 +267,13 @@ class CompiledRRTConnect:
         seed: int,
         weights: np.ndarray | None = None,
         stop: np.ndarray | None = None,
+        reduce: bool = False,
     ) -> tuple[np.ndarray | None, SearchStats]:
         """A path (N, dof) from start to one of goals (G, dof) within limits (2, dof), or None
         when none was found in `budget` s (or a tree filled up, or `stop`, an int32 flag, was
         raised: the search raises it when it ends on a path or an error); distances weigh each
-        joint's change by `weights` (None: all 1)."""
+        joint's change by `weights` (None: all 1). With `reduce` the path's waypoints are reduced
+        (`shortcut.reduce_vertices`) and only its kept edges checked whole, not every edge found."""
         start = np.ascontiguousarray(start, dtype=np.float64)
         goals = np.ascontiguousarray(goals, dtype=np.float64).reshape(-1, len(start))
         lower = np.ascontiguousarray(limits[0], dtype=np.float64)
@@ -279,6 +286,7 @@ class CompiledRRTConnect:
         config.balance = int(bool(self.balance))
         config.stop = None if stop is None else stop.ctypes.data
         config.dd_radius, config.dd_alpha, config.dd_min_radius = self.dd_radius, self.dd_alpha, self.dd_min_radius
+        config.reduce = int(reduce)
         out = ctypes.c_void_p()
         counts = np.zeros(len(fields(SearchStats)), dtype=np.int64)
         lib = _library()
@@ -316,6 +324,7 @@ class CompiledRRTConnect:
         budget: float,
         seeds: list[int],
         weights: np.ndarray | None = None,
+        reduce: bool = False,
     ) -> tuple[np.ndarray | None, SearchStats]:
         """`solve` by one search per check (each its own seed) in threads: the first path found
         (the others stop), and the searches' stats summed."""
@@ -324,7 +333,7 @@ class CompiledRRTConnect:
 
         def run(k: int) -> None:
             try:
-                outcomes[k] = self.solve(checks[k], start, goals, limits, budget, seeds[k], weights, stop)
+                outcomes[k] = self.solve(checks[k], start, goals, limits, budget, seeds[k], weights, stop, reduce)
             except BaseException as exc:  # re-raised in the caller's thread
                 outcomes[k] = exc
                 stop[0] = 1

@@ -181,10 +181,11 @@ class MotionPlanner:
         if np.any(near):
             return _Search(np.stack([start, goals[int(np.argmax(near))]]), time.perf_counter() - t0, 0.0, START_IS_GOAL)
         # one edge check for the plan, and one memory of its answers for the planner, the shortcuts
-        # and the final check: the path's edges were all checked on the way
+        # (on the kernel's triage, decision 117) and the final check: the path's edges were all
+        # checked on the way
         check = self.checker.edge_check(p.longest_valid_segment, p.near_contact_refinement)
         try:
-            return self._search(check, RememberedEdges(check), planner, start, goals, rng, t0)
+            return self._search(check, RememberedEdges(check, check.triage), planner, start, goals, rng, t0)
         finally:
             check.close()
 
@@ -218,7 +219,8 @@ class MotionPlanner:
                     p.planner_id,
                     planner_id,
                 )
-            search, done = PLANNERS.get(planner_id).create(planner.fallback_settings()).attempts(problem)
+            planner = PLANNERS.get(planner_id).create(planner.fallback_settings())
+            search, done = planner.attempts(problem)
         best = None
         try:
             for _ in range(p.num_planning_attempts):
@@ -227,7 +229,8 @@ class MotionPlanner:
                     continue
                 if p.simplify:
                     t_s = time.perf_counter()
-                    states = shorten(states, edges, p.simplify_time, rng.getrandbits(64), weights)
+                    seed = rng.getrandbits(64)
+                    states = shorten(states, edges, p.simplify_time, seed, weights, planner.reduces_paths)
                     simplify_time += time.perf_counter() - t_s
                 # the returned path must pass the edge check itself, whatever the planner did
                 if not path_free(edges, states):

@@ -12,7 +12,7 @@ import random
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 from ompl import base as ob
@@ -47,6 +47,10 @@ class SearchProblem:
 
 class Planner(Protocol):
     """A planner made from its settings."""
+
+    #: its paths come with their waypoints reduced as `shortcut.reduce_vertices` leaves them
+    #: (when the plan simplifies), so the shortcutter skips its first pass
+    reduces_paths: bool
 
     def attempts(self, problem: SearchProblem) -> Attempts:
         """One attempt per call of the first function; the second frees what they held."""
@@ -130,6 +134,7 @@ class OmplPlanner:
 
     name: str
     settings: dict
+    reduces_paths: ClassVar[bool] = False
 
     def attempts(self, problem: SearchProblem) -> Attempts:
         """One OMPL solve per call on a SimpleSetup of the problem. OMPL's space holds the joints

@@ -20,7 +20,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * compiled_planners.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 6
+#define MF_ABI_VERSION 7
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -46,6 +46,9 @@ typedef struct {
      * extension was trapped takes samples only within its radius (first `dd_radius`, then shrunk by
      * `dd_alpha` on each trap down to `dd_min_radius`, grown by it on each success); <= 0: off */
     double dd_radius, dd_alpha, dd_min_radius;
+    /* 1: a path found is returned with its waypoints reduced (`reduce_path`), only the edges kept
+     * checked whole; 0: every edge of it (`verify_branch`) */
+    int32_t reduce;
 } Config;
 
 /* the sizes of the structs the bindings mirror, in the order of STRUCTS in compiled_planners.py:
@@ -172,6 +175,122 @@ static int verify_branch(Tree *t, int is_start, int leaf, Edges *e)
         }
     }
     free(branch);
+    return result;
+}
+
+/* Does b lie on the segment a -> c, strictly between its ends (to rounding: the connect steps of
+ * a pull put their states on one line up to ~1e-15)? */
+static int between(int dof, const double *a, const double *b, const double *c)
+{
+    double chord2 = 0.0, dot = 0.0;
+    for (int k = 0; k < dof; ++k) {
+        chord2 += (c[k] - a[k]) * (c[k] - a[k]);
+        dot += (b[k] - a[k]) * (c[k] - a[k]);
+    }
+    double u = dot / fmax(chord2, 1e-300);
+    if (!(u > 0.0 && u < 1.0))
+        return 0;
+    for (int k = 0; k < dof; ++k)
+        if (fabs(a[k] + u * (c[k] - a[k]) - b[k]) > 1e-12)
+            return 0;
+    return 1;
+}
+
+/* The path root(start) -> a == b -> root(goal) with its waypoints reduced, into a new array *path
+ * (*n states): collinear waypoints dropped, then from the start on, each kept waypoint joined to
+ * the farthest waypoint a straight edge reaches, that edge checked whole. Where only the next
+ * waypoint is reached, the tree edges between them get the whole check if they lack it; one that
+ * fails is pruned with the states below it (returns 0: the search goes on). So only the edges
+ * of the reduced path are checked whole, not the whole tree branch (the shortcutter would drop
+ * most of it). 1: a path, 2: the race ended first, -1: an error. */
+static int reduce_path(Tree trees[2], int a, int b, Edges *e, double **path, int *n_out)
+{
+    int dof = trees[0].dof, to_a = 0, n;
+    for (int i = a; i >= 0; i = trees[0].parent[i])
+        ++to_a;
+    n = to_a;
+    for (int i = trees[1].parent[b]; i >= 0; i = trees[1].parent[i])
+        ++n;
+    /* the raw path's states, and each edge's owner: the tree and the state whose parent edge it is */
+    const double **q = malloc(sizeof(double *) * n);
+    int32_t *owner = malloc(sizeof(int32_t) * 2 * n), *kept = malloc(sizeof(int32_t) * n);
+    int32_t *out = malloc(sizeof(int32_t) * n);
+    int result = 1, m = 0, count = 0;
+    if (!q || !owner || !kept || !out) {
+        result = -1;
+        goto done;
+    }
+    int k = to_a;
+    for (int i = a; i >= 0; i = trees[0].parent[i]) {
+        q[--k] = trees[0].q + (long)dof * i;
+        if (k > 0)
+            owner[2 * (k - 1)] = 0, owner[2 * (k - 1) + 1] = i;
+    }
+    k = to_a - 1;
+    for (int i = b; trees[1].parent[i] >= 0; i = trees[1].parent[i], ++k) {
+        q[k + 1] = trees[1].q + (long)dof * trees[1].parent[i];
+        owner[2 * k] = 1, owner[2 * k + 1] = i;
+    }
+    kept[m++] = 0;
+    for (k = 1; k + 1 < n; ++k)
+        if (!between(dof, q[kept[m - 1]], q[k], q[k + 1]))
+            kept[m++] = k;
+    kept[m++] = n - 1;
+    out[count++] = 0;
+    for (int i = 0; i < m - 1 && result == 1;) {
+        int j = m - 1;
+        for (; j > i + 1; --j) {
+            if (e->stop && __atomic_load_n(e->stop, __ATOMIC_RELAXED)) {
+                result = 2;
+                break;
+            }
+            int free = e->motion(e->context, q[kept[i]], q[kept[j]]);
+            if (free < 0)
+                result = -1;
+            if (free != 0)
+                break;
+        }
+        if (result != 1)
+            break;
+        if (j == i + 1) { /* only the next waypoint: the tree edges between them, whole */
+            for (k = kept[i]; k < kept[j] && result == 1; ++k) {
+                Tree *t = &trees[owner[2 * k]];
+                int s = owner[2 * k + 1];
+                if (t->flags[s] & WHOLE)
+                    continue;
+                if (e->stop && __atomic_load_n(e->stop, __ATOMIC_RELAXED)) {
+                    result = 2;
+                    break;
+                }
+                int free = e->motion(e->context, q[k], q[k + 1]);
+                ++e->checks;
+                if (free == 1) {
+                    t->flags[s] |= WHOLE;
+                } else if (free == 0) {
+                    ++e->failures;
+                    t->flags[t->parent[s]] |= EAGER;
+                    result = tree_prune(t, s) < 0 ? -1 : 0;
+                } else {
+                    result = -1;
+                }
+            }
+        }
+        out[count++] = j;
+        i = j;
+    }
+    if (result == 1) {
+        double *states = malloc(sizeof(double) * dof * count);
+        if (!states) {
+            result = -1;
+            goto done;
+        }
+        for (k = 0; k < count; ++k)
+            memcpy(states + (long)dof * k, q[kept[out[k]]], sizeof(double) * dof);
+        *path = states;
+        *n_out = count;
+    }
+done:
+    free(q), free(owner), free(kept), free(out);
     return result;
 }
 
@@ -328,18 +447,28 @@ int mf_rrt_connect(const Config *c, MotionFn motion, MotionFn screen, void *cont
                 int a = from_start ? added : joined, b = from_start ? joined : added;
                 /* the goal's branch first: a tree boxed in holds the edges likelier to fail (an
                  * eager search's edges are all whole: nothing to check) */
-                int whole = verify_branch(&trees[1], 0, b, &e);
-                if (whole == 1)
-                    whole = verify_branch(&trees[0], 1, a, &e);
-                if (whole < 0) {
-                    result = -1;
-                    break;
-                }
-                if (whole == 2)
-                    break; /* another racer's path won */
-                if (whole == 1) {
-                    result = write_path(&trees[0], a, &trees[1], b, path);
-                    break;
+                if (c->reduce) {
+                    int n = 0, whole = reduce_path(trees, a, b, &e, path, &n);
+                    if (whole < 0)
+                        result = -1;
+                    if (whole == 1)
+                        result = n;
+                    if (whole != 0)
+                        break; /* a path, an error, or another racer's path won */
+                } else {
+                    int whole = verify_branch(&trees[1], 0, b, &e);
+                    if (whole == 1)
+                        whole = verify_branch(&trees[0], 1, a, &e);
+                    if (whole < 0) {
+                        result = -1;
+                        break;
+                    }
+                    if (whole == 2)
+                        break; /* another racer's path won */
+                    if (whole == 1) {
+                        result = write_path(&trees[0], a, &trees[1], b, path);
+                        break;
+                    }
                 }
             }
         }

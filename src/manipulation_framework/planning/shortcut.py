@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..collision.edges import path_free
 from .paths import segment_lengths
 
 MotionCheck = Callable[[np.ndarray, np.ndarray], bool]
@@ -32,7 +33,7 @@ def join_collinear(path: np.ndarray, valid: RememberedEdges) -> np.ndarray:
         chord = c - a
         u = float((b - a) @ chord) / max(float(chord @ chord), 1e-300)
         if 0.0 < u < 1.0 and float(np.max(np.abs(a + u * chord - b))) <= COLLINEAR:
-            valid.cover(a, c)
+            valid.cover(a, c, (a, b), (b, c))
         else:
             kept.append(k)
     kept.append(len(path) - 1)
@@ -54,6 +55,8 @@ def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
         kept.append(j)
     return path[kept]
 
+
+BLOCKED, SCREENED, FREE = 0, 1, 2
 
 #: a shortcut must shorten the path by at least this share of its length to count as progress
 MIN_GAIN = 0.005
@@ -87,8 +90,8 @@ def random_shortcuts(
         step = (b - a) * w
         gain = old - math.sqrt(float(step @ step))
         if gain > max(1e-6, MIN_GAIN * cumulative[-1]) and valid(a, b):
-            valid.cover(path[i], a)
-            valid.cover(b, path[j + 1])
+            valid.cover(path[i], a, (path[i], path[i + 1]))
+            valid.cover(b, path[j + 1], (path[j], path[j + 1]))
             path = np.concatenate([path[: i + 1], [a, b], path[j + 1 :]])
             failures, lengths = 0, segment_lengths(path, weights)
             cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
@@ -123,41 +126,112 @@ def shorten(
     budget: float,
     seed: int | None = None,
     weights: np.ndarray | None = None,
+    reduced: bool = False,
 ) -> np.ndarray:
-    """Collinear waypoints joined, greedy vertex removal, then random shortcuts (lengths weighted
-    by `weights`) until `budget` seconds pass or no gain is found; `valid` must be a certified
-    edge check (module docstring)."""
+    """Collinear waypoints joined and greedy vertex removal (skipped when `reduced`: the planner
+    did both), then random shortcuts (lengths weighted by `weights`) until `budget` seconds pass
+    or no gain is found; `valid` must be a certified edge check (module docstring). When `valid`
+    is a RememberedEdges with a screen, shortcuts are taken on the screen and the edges kept are
+    certified at the end; where one fails, the passes run again with the same draws, and that
+    edge is refused."""
     deadline = time.perf_counter() + budget
     if not isinstance(valid, RememberedEdges):
         valid = RememberedEdges(valid)  # the second vertex pass repeats most of the first one's checks
-    path = reduce_vertices(join_collinear(path, valid), valid)
+    screened = _Screened(valid)
+    while True:
+        short = _passes(path, screened, seed, deadline, weights, reduced)
+        if path_free(valid, short):
+            return short
+
+
+def _passes(
+    path: np.ndarray,
+    valid: RememberedEdges | _Screened,
+    seed: int | None,
+    deadline: float,
+    weights: np.ndarray | None,
+    reduced: bool,
+) -> np.ndarray:
+    """The shortcutter's passes (`shorten`) over the edge check `valid`."""
+    if not reduced:
+        path = reduce_vertices(join_collinear(path, valid), valid)
     path = random_shortcuts(path, valid, np.random.default_rng(seed), deadline, weights)
     return reduce_vertices(path, valid)
+
+
+class _Screened:
+    """`edges` answering by its screen: the shortcutter's check when the kept edges are certified
+    at the end."""
+
+    def __init__(self, edges: RememberedEdges) -> None:
+        self._edges = edges
+        self.cover = edges.cover
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
+        return self._edges.screened(a, b)
 
 
 class RememberedEdges:
     """A motion check that answers an edge it has checked before (either way round) from memory.
 
     An edge checked at a fixed resolution is sampled at the same states in both directions, so
-    one answer serves both.
+    one answer serves both. With a `screen` (`CompiledEdges.triaged`: 0 blocked, 1 free at the
+    samples it looked at, 2 certified free), `screened` answers from it, and a piece of an edge
+    only screened is as uncertain as that edge: certifying the piece certifies the edge it was
+    cut from, so that an edge found blocked is never taken again (decision 117).
     """
 
-    def __init__(self, valid: MotionCheck) -> None:
-        self._valid = valid
-        self._seen: dict[bytes, bool] = {}
+    def __init__(self, valid: MotionCheck, screen: Callable[[np.ndarray, np.ndarray], int] | None = None) -> None:
+        self._valid, self.screen = valid, screen
+        self._level: dict[bytes, int] = {}  # edges checked or screened, and pieces of free ones
+        self._origins: dict[bytes, tuple[bytes, ...]] = {}  # pieces of screened edges: those edges
+        self._ends: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # the screened edges' ends
 
     def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Is the edge a -> b free?"""
-        free = self._seen.get(a.tobytes() + b.tobytes())
-        if free is None:
-            free = self._valid(a, b)
-            self._remember(a, b, free)
-        return free
+        """Is the edge a -> b free (certified)?"""
+        key = a.tobytes() + b.tobytes()
+        if key not in self._level and key in self._origins:
+            return all(self._certified(k, *self._ends[k]) for k in self._origins[key])
+        return self._certified(key, a, b)
 
-    def cover(self, a: np.ndarray, b: np.ndarray) -> None:
-        """Remember a -> b as free without a check: its samples are those of an edge found free."""
-        self._remember(a, b, True)
+    def screened(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Does the edge a -> b pass the screen (or a check made before)? Without a screen: `self(a, b)`."""
+        if self.screen is None:
+            return self(a, b)
+        key = a.tobytes() + b.tobytes()
+        level = self._level.get(key)
+        if level is None and key in self._origins:
+            level = min(self._level[k] for k in self._origins[key])
+        if level is None:
+            level = (BLOCKED, SCREENED, FREE)[self.screen(a, b)]
+            self._remember(a, b, level)
+            if level == SCREENED:
+                self._ends[key] = (a, b)
+        return level != BLOCKED
 
-    def _remember(self, a: np.ndarray, b: np.ndarray, free: bool) -> None:
-        self._seen[a.tobytes() + b.tobytes()] = free
-        self._seen[b.tobytes() + a.tobytes()] = free
+    def cover(self, a: np.ndarray, b: np.ndarray, *parts: tuple[np.ndarray, np.ndarray]) -> None:
+        """Remember a -> b without a check: as a piece of the edges `parts` (on one line with it,
+        covering it; parts never seen are the caller's path's, free), or free when none is named."""
+        origins: set[bytes] = set()
+        for p, q in parts:
+            part = p.tobytes() + q.tobytes()
+            level = self._level.get(part)
+            if level == SCREENED:
+                origins.add(part if part in self._ends else q.tobytes() + p.tobytes())
+            elif level is None and part in self._origins:
+                origins.update(self._origins[part])
+        if origins:
+            self._origins[a.tobytes() + b.tobytes()] = self._origins[b.tobytes() + a.tobytes()] = tuple(origins)
+        else:
+            self._remember(a, b, FREE)
+
+    def _certified(self, key: bytes, a: np.ndarray, b: np.ndarray) -> bool:
+        level = self._level.get(key)
+        if level is None or level == SCREENED:
+            level = FREE if self._valid(a, b) else BLOCKED
+            self._remember(a, b, level)
+        return level == FREE
+
+    def _remember(self, a: np.ndarray, b: np.ndarray, level: int) -> None:
+        self._level[a.tobytes() + b.tobytes()] = level
+        self._level[b.tobytes() + a.tobytes()] = level
