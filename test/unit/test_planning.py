@@ -943,6 +943,58 @@ def test_a_prismatic_joint_counts_as_the_turn_that_moves_the_arm_as_far(lift_arm
     edges.close()
 
 
+def farthest_motion(checker: CollisionChecker, q: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How far the points of each body's sphere tree (the centres and six poles of up to 64 of its
+    leaves) move over half of `step` either way from q, against the planning frame (B,) and, for
+    each body pair, the outer body's in the inner body's frame (pairs,), sampled finely."""
+    s = np.linspace(-0.5, 0.5, 21)
+    frames = checker.joint_frames(q + s[:, None] * step)  # (S, dof, 4, 4)
+    middle = len(s) // 2
+    points = []
+    for body in checker.bodies:
+        leaves = body.tree.leaves
+        leaves = leaves[:: max(1, len(leaves) // 64)]
+        poles = np.concatenate([np.eye(3), -np.eye(3)])
+        local = body.tree.centers[leaves][:, None] + body.tree.radii[leaves][:, None, None] * poles
+        local = np.concatenate([body.tree.centers[leaves], local.reshape(-1, 3)])
+        joint = frames[:, body.joint]
+        points.append(np.einsum("sij,nj->sni", joint[:, :3, :3], local) + joint[:, None, :3, 3])
+    moved = np.array([np.linalg.norm(p - p[middle], axis=2).max() for p in points])
+    apart = []
+    for i, j in checker.body_pairs:
+        inner, outer = sorted((i, j), key=lambda k: checker.bodies[k].joint)
+        t = frames[:, checker.bodies[inner].joint]
+        rel = np.einsum("sji,snj->sni", t[:, :3, :3], points[outer] - t[:, None, :3, 3])  # in the inner frame
+        apart.append(np.linalg.norm(rel - rel[middle], axis=2).max())
+    return moved, np.array(apart)
+
+
+@pytest.mark.parametrize("robot", ["ur10", "lift_arm"])
+def test_a_samples_margin_bounds_how_far_half_a_step_moves_each_body(robot, cell, lift_arm):
+    # the edge check certifies a sample when every pair is farther apart than its margin: how far
+    # half the step to a neighbour can move the pair. The kernel takes each state's own bound (the
+    # body's speed there, its joints' motions adding as vectors); it must hold for every point of
+    # the body, and it should not be loose
+    if robot == "ur10":
+        cell_robot, body, allowed = cell
+        chain = cell_robot.group("manipulator").chain
+    else:
+        body, allowed, chain = lift_arm
+    checker = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
+    rng = np.random.default_rng(7)
+    lower, upper = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)
+    ratios = []
+    for trial in range(30):
+        q = rng.uniform(lower, upper)
+        step = rng.uniform(-1.0, 1.0, chain.dof) * (0.01 if trial % 2 else 0.08)
+        body_margin, pair_margin = checker.motion_margins(q, step)
+        moved, apart = farthest_motion(checker, q, step)
+        assert np.all(moved <= body_margin + 1e-12), (trial, moved - body_margin)
+        assert np.all(apart <= pair_margin + 1e-12), (trial, apart - pair_margin)
+        ratios += list(moved / body_margin)
+    assert np.median(ratios) > 0.7, np.median(ratios)  # 0.89 (UR10) and 0.96 (lift arm), measured
+
+
 @pytest.mark.parametrize("planner_id", ["CompiledRRTConnect", "RRTConnect"])
 def test_an_arm_on_a_lift_plans_over_a_wall(lift_arm, planner_id):
     # the goal holds the hand over a wall that only a raised lift clears; the start is under a

@@ -101,6 +101,17 @@ class CollisionChecker:
         """Planning frame -> joint frames, (S, dof, 4, 4)."""
         return self._assembly.joint_frames(states)
 
+    @property
+    def body_pairs(self) -> list[tuple[int, int]]:
+        """The pairs of moving bodies checked against each other, by index into `bodies`."""
+        return self._assembly.body_pairs
+
+    def motion_margins(self, q: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """How far half of the joint step `step` can move each body from state q (B,), and each of
+        `body_pairs` apart: the margins the compiled edge check certifies a sample at (None with FCL
+        alone, whose rounds take the stretched-out bounds, `Assembly.margins`)."""
+        return None if self._kernel is None else self._kernel.state_margins(q, step)
+
     # ---- public checks ---------------------------------------------------------------------
     def valid_states(self, states: np.ndarray, stop_at_first: bool = False) -> np.ndarray:
         """Collision-free mask (S,) for states (S, dof): exact, accelerated by the sphere trees

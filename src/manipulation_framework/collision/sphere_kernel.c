@@ -18,7 +18,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 4
+#define MF_ABI_VERSION 5
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -813,11 +813,68 @@ static int some_witness_holds(const Model *m, const double *ta, const double *tb
 }
 
 /* Margins of a check (either may be NULL: zero): a state is certified when every checked pair is
- * farther apart than its margin, and near contact when it is not. */
+ * farther apart than its margin, and near contact when it is not. With `step` (the joint step to
+ * a neighbouring sample, signed), a body near something takes the state's own margin where it is
+ * smaller (`state_margin`). */
 typedef struct {
     const double *body; /* B: each body against the obstacles */
     const double *pair; /* n_pairs: each body pair */
+    const double *step; /* dof, or NULL: the margins as given */
 } Margins;
+
+/* The velocity v of the points p0, p1, p2 and the angular velocity w of the body moved by
+ * joints from .. to at state frames f, for the joint velocities `step` (as v += step_k u_k x (p -
+ * o_k) for a revolute joint k of axis u_k through o_k, v += step_k u_k for a prismatic one). */
+static void body_twist(const Model *m, const double *f, const double *step, int from, int to, const double *p[3],
+                       double v[3][3], double *w)
+{
+    memset(v, 0, sizeof(double) * 9);
+    w[0] = w[1] = w[2] = 0.0;
+    for (int k = from; k <= to; ++k) {
+        const double *t = f + 12 * k, *axis = m->axis + 3 * k;
+        double u[3];
+        for (int i = 0; i < 3; ++i)
+            u[i] = step[k] * (t[4 * i] * axis[0] + t[4 * i + 1] * axis[1] + t[4 * i + 2] * axis[2]);
+        if (m->prismatic[k]) {
+            for (int j = 0; j < 3; ++j)
+                for (int i = 0; i < 3; ++i)
+                    v[j][i] += u[i];
+            continue;
+        }
+        for (int j = 0; j < 3; ++j) {
+            double d[3] = {p[j][0] - t[3], p[j][1] - t[7], p[j][2] - t[11]}, x[3];
+            cross3(u, d, x);
+            for (int i = 0; i < 3; ++i)
+                v[j][i] += x[i];
+        }
+        for (int i = 0; i < 3; ++i)
+            w[i] += u[i];
+    }
+}
+
+/* How far half of the joint step `step` can move body b (capsule ends c, root sphere centred at
+ * w; at state frames f) by joints from .. to: all those upstream of it (against obstacles), or
+ * those between a pair's bodies (the outer one, relative to the inner one). `global` is that
+ * bound for the arm stretched out (the Model's levers: half of M = sum |step_k| lever_k), which
+ * holds everywhere. Here the body's velocity field is v(p) = v(e) + w x (p - e), so its points
+ * move at most V0 = max |v| over the capsule's ends plus |w| times its radius (or over the root
+ * sphere's centre plus its radius), the joints' motions adding as vectors. Over the motion a
+ * joint's column of the Jacobian turns with the axes upstream of it (by at most s S, S the
+ * revolute steps) and the point moves in its parent's frame (by at most s M), so the speed stays
+ * below V0 + 2 s S M and the half step moves the body at most V0 / 2 + S M / 4, at most `global`. */
+static double state_margin(const Model *m, const double *f, int b, const double *c, const double *w,
+                           const double *step, int from, int to, double global)
+{
+    const double *p[3] = {c, c + 3, w};
+    double v[3][3], omega[3], s = 0.0;
+    body_twist(m, f, step, from, to, p, v, omega);
+    for (int k = from; k <= to; ++k)
+        s += m->prismatic[k] ? 0.0 : fabs(step[k]);
+    double turn = sqrt(dot3(omega, omega));
+    double capsule = sqrt(max2(dot3(v[0], v[0]), dot3(v[1], v[1]))) + turn * m->body_capsule[7 * b + 6];
+    double sphere = sqrt(dot3(v[2], v[2])) + turn * m->node_r[m->body_root[b]];
+    return min2(global, (0.5 * min2(capsule, sphere) + 0.5 * s * global) * (1.0 + 1e-9));
+}
 
 /* Does a test at `margin`, answering as trees_touch does, certify its pair farther apart than the
  * margin? (Without a margin, leaves that touched leave the pair free but not certified.) */
@@ -950,7 +1007,7 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         const double *t = f + 12 * m->body_joint[b];
         const uint8_t *check = m->check + (long)b * m->n_obstacles;
         double margin = g->body ? g->body[b] : 0.0;
-        int root = m->body_root[b];
+        int root = m->body_root[b], own = !g->step || margin <= 0.0; /* own: the state's margin is in */
         double w[3];
         place(t, m->node_c + 3 * root, w);
         memset(touched, 0, sizeof touched);
@@ -970,6 +1027,12 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             }
             if (body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, margin))
                 continue;
+            if (!own) { /* near something: the state's own margin, where smaller */
+                own = 1;
+                margin = state_margin(m, f, b, capsule + 6 * b, w, g->step, 0, m->body_joint[b], margin);
+                if (body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, margin))
+                    continue;
+            }
             int table = m->bo_table[(long)b * m->n_obstacles + o];
             double clear = -INFINITY;
             if (table >= 0) { /* a table is of the whole obstacle: it decides every part */
@@ -1017,6 +1080,15 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         }
         if (pair_bounds_apart(m, a, b, capsule, gap, margin))
             continue;
+        if (g->step && margin > 0.0) { /* the outer body's motion by the joints between them, here */
+            int inner = m->body_joint[a] <= m->body_joint[b] ? a : b, outer = inner == a ? b : a;
+            double w[3];
+            place(f + 12 * m->body_joint[outer], m->node_c + 3 * m->body_root[outer], w);
+            margin = state_margin(m, f, outer, capsule + 6 * outer, w, g->step, m->body_joint[inner] + 1,
+                                  m->body_joint[outer], margin);
+            if (pair_bounds_apart(m, a, b, capsule, gap, margin))
+                continue;
+        }
         double clear = -INFINITY;
         if (m->pair_table[p] >= 0) {
             int64_t witness[TABLE_LEVELS];
@@ -1053,6 +1125,38 @@ void mf_check(const Model *m, int n, const double *q, const Margins *g, double *
     for (int s = 0; s < n; ++s)
         counts[s] = check_state(m, q + (long)s * m->dof, g, frames + (long)s * m->dof * 12, out + 3L * per_state * s,
                                 near + s);
+}
+
+/* The margins the edge check certifies state q's sample at, for the joint step `step` (dof,
+ * signed): per body against obstacles (body, B) and per body pair (pair, n_pairs): how far half
+ * of the step can move each (`state_margin`). For tests of that bound. */
+void mf_state_margins(const Model *m, const double *q, const double *step, double *body, double *pair)
+{
+    double f[12 * 64], capsule[6 * (m->n_bodies > 0 ? m->n_bodies : 1)], w[3 * (m->n_bodies > 0 ? m->n_bodies : 1)];
+    if (m->dof > 64)
+        return;
+    forward(m, q, f);
+    for (int b = 0; b < m->n_bodies; ++b) {
+        const double *t = f + 12 * m->body_joint[b], *c = m->body_capsule + 7 * b;
+        place(t, c, capsule + 6 * b);
+        place(t, c + 3, capsule + 6 * b + 3);
+        place(t, m->node_c + 3 * m->body_root[b], w + 3 * b);
+        double global = 0.0;
+        for (int k = 0; k < m->dof; ++k)
+            global += 0.5 * m->body_levers[(long)b * m->dof + k] * fabs(step[k]);
+        body[b] = global > 0.0 ? state_margin(m, f, b, capsule + 6 * b, w + 3 * b, step, 0, m->body_joint[b], global)
+                               : 0.0;
+    }
+    for (int p = 0; p < m->n_pairs; ++p) {
+        int a = m->pair_a[p], b = m->pair_b[p];
+        int inner = m->body_joint[a] <= m->body_joint[b] ? a : b, outer = inner == a ? b : a;
+        double global = 0.0;
+        for (int k = 0; k < m->dof; ++k)
+            global += 0.5 * m->pair_levers[(long)p * m->dof + k] * fabs(step[k]);
+        pair[p] = global > 0.0 ? state_margin(m, f, outer, capsule + 6 * outer, w + 3 * outer, step,
+                                              m->body_joint[inner] + 1, m->body_joint[outer], global)
+                               : 0.0;
+    }
 }
 
 /* A contact witness of the pair (body a, body or obstacle `other`) at configuration q: two
@@ -1190,14 +1294,16 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
             lay_out(t, laid, steps, steps + 1, 1, 8);
         n = first = 0;
     }
-    double scaled[nb + np_ > 0 ? nb + np_ : 1];
-    Margins g = {nb ? scaled : NULL, np_ ? scaled + nb : NULL};
+    double scaled[nb + np_ > 0 ? nb + np_ : 1], scaled_step[64];
+    Margins g = {nb ? scaled : NULL, np_ ? scaled + nb : NULL, scaled_step};
     int last = coarse && split ? 1 : rounds_main + refine;
     for (; round < last; ++round) {
         int level = round - rounds_main + 1; /* refinement level, < 1 for the main rounds */
         double factor = level > 0 ? 1.0 / (double)(1 << level) : 1.0;
         for (int k = 0; k < nb + np_; ++k)
             scaled[k] = margin[k] * factor;
+        for (int k = 0; k < m->dof; ++k)
+            scaled_step[k] = (b[k] - a[k]) / steps * factor; /* signed: the joints' motions add as vectors */
         int begin = n, end;
         if (level <= 0) {
             end = split && round == 0 ? steps / 8 + 1 : steps + 1; /* the first round holds every eighth */

@@ -25,7 +25,7 @@ from .pair_tables import SUB as TABLE_SUB
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 4
+ABI_VERSION = 5
 
 
 class PartKind(IntEnum):
@@ -136,7 +136,7 @@ class _EdgeCheckHead(ctypes.Structure):
 
 
 class _Margins(ctypes.Structure):
-    _fields_ = [("body", _P), ("pair", _P)]
+    _fields_ = [("body", _P), ("pair", _P), ("step", _P)]
 
 
 #: the ctypes mirrors of sphere_kernel.c's structs, in the order of its mf_struct_sizes()
@@ -162,6 +162,8 @@ def library() -> ctypes.CDLL:
         lib.mf_motion_screen.argtypes = [_P, _P, _P]
         lib.mf_motion_triage.restype = ctypes.c_int
         lib.mf_motion_triage.argtypes = [_P, _P, _P]
+        lib.mf_state_margins.restype = None
+        lib.mf_state_margins.argtypes = [ctypes.POINTER(_Model), _P, _P, _P, _P]
         lib.mf_path_free.restype = ctypes.c_int
         lib.mf_path_free.argtypes = [_P, _P, ctypes.c_int]
         lib.mf_edge_check_free.restype = None
@@ -327,6 +329,18 @@ class KernelModel:
             [lib.mf_witness(ctypes.byref(model), q.ctypes.data, body, other, int(other_is_body)) for q in states],
             dtype=np.int64,
         )
+
+    def state_margins(self, q: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """How far half of the joint step `step` (dof, signed) can move each body from state q,
+        against obstacles (B,) and each body pair apart (pairs,): the margins the edge check
+        certifies a sample at."""
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        step = np.ascontiguousarray(step, dtype=np.float64)
+        model = self.struct()
+        body, pair = np.zeros(max(model.n_bodies, 1)), np.zeros(max(model.n_pairs, 1))
+        pointers = (q.ctypes.data, step.ctypes.data, body.ctypes.data, pair.ctypes.data)
+        library().mf_state_margins(ctypes.byref(model), *pointers)
+        return body[: model.n_bodies], pair[: model.n_pairs]
 
     def check_states(
         self,
