@@ -11,6 +11,7 @@ import pytest
 from conftest import ROOT
 
 from manipulation_framework.collision import CollisionChecker, ReferenceChecker
+from manipulation_framework.collision.exact import ObjectPool
 from manipulation_framework.collision.fcl_shapes import fcl_transform
 from manipulation_framework.collision.sphere_kernel import GROUP_FROM, joint_groups
 from manipulation_framework.collision.swept import leaf_of_triangle, swept_solid
@@ -106,6 +107,27 @@ def test_collision_with_world_object(ur10, scene):
     assert not check.is_valid(HOME)
     names = {c.b for c in check.contacts(HOME)}
     assert names == {"at_tcp"}
+
+
+def test_a_new_checker_takes_the_fcl_objects_a_dropped_one_gave_back(ur10, scene):
+    # a body's FCL objects cost ~0.1 ms each to make: a checker gives them back when dropped and
+    # the next checker's queries take them, placed anew, with the same answers
+    pool = ObjectPool()
+    geometry, other = fcl.Box(0.1, 0.1, 0.1), fcl.Box(0.2, 0.2, 0.2)
+    made = pool.take(geometry)
+    pool.give(geometry, made)
+    assert pool.take(other) is not made and pool.take(geometry) is made
+    assert pool.take(geometry) is not made  # taken: a holder has it
+    for _ in range(ObjectPool.KEPT + 2):
+        pool.give(geometry, fcl.CollisionObject(geometry, fcl.Transform()))
+    assert sum(pool.take(geometry) is not None for _ in range(ObjectPool.KEPT)) == ObjectPool.KEPT
+    scene.add_object(box("at_tcp", tcp_world(ur10)[:3, 3], (0.1, 0.1, 0.1)))
+    answers = []
+    for _ in range(2):
+        check = checker(ur10, scene)
+        answers.append((sorted((c.a, c.b) for c in check.contacts(HOME)), check.is_valid(HOME)))
+        del check
+    assert answers[0] == answers[1] and answers[0][0] and not answers[0][1]
 
 
 def test_attach_moves_with_robot_and_detach_restores(ur10, scene):

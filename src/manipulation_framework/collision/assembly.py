@@ -182,24 +182,36 @@ class Assembly:
         return (centre, radius) if np.isfinite(radius) else None
 
     def _lever_arms(self) -> None:
-        joints = self.chain.joints
-        self.segments = [float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1)]
+        self.segments = list(_segments(self.chain))
         self.reach = [b.tree.derived("reach", _reach) for b in self.bodies]
-        seg = self.segments
-        stroke = _strokes(joints)
-        self.levers = np.zeros((len(self.bodies), len(joints)))
+        self.levers = np.zeros((len(self.bodies), self.chain.dof))
         for b, body in enumerate(self.bodies):
-            for m in range(body.joint + 1):
-                # a point of the body is at most this far from joint m's axis (a prismatic joint
-                # moves every point by its own travel: 1 m per m)
-                revolute = joints[m].type != "prismatic"
-                far = sum(seg[m : body.joint]) + sum(stroke[m + 1 : body.joint + 1]) + self.reach[b]
-                self.levers[b, m] = far if revolute else 1.0
-        self.pair_levers = np.zeros((len(self.body_pairs), len(joints)))
+            self.levers[b] = _lever_row(self.chain, body.joint, self.reach[b])
+        self.pair_levers = np.zeros((len(self.body_pairs), self.chain.dof))
         for p, (i, j) in enumerate(self.body_pairs):
             inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
             between = slice(self.bodies[inner].joint + 1, self.bodies[outer].joint + 1)
             self.pair_levers[p, between] = self.levers[outer, between]
+
+
+@functools.lru_cache(maxsize=16)
+def _segments(chain: KinematicChain) -> tuple[float, ...]:
+    """The distances between consecutive joint origins of the chain."""
+    joints = chain.joints
+    return tuple(float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1))
+
+
+@functools.lru_cache(maxsize=1024)
+def _lever_row(chain: KinematicChain, joint: int, reach: float) -> tuple[float, ...]:
+    """How far a unit motion of each joint can move a body below `joint` reaching `reach` from its
+    origin, the arm stretched out: a point is at most this far from joint m's axis (a prismatic
+    joint moves every point by its own travel: 1 m per m)."""
+    joints, seg, stroke = chain.joints, _segments(chain), _strokes(chain.joints)
+    row = [0.0] * len(joints)
+    for m in range(joint + 1):
+        far = sum(seg[m:joint]) + sum(stroke[m + 1 : joint + 1]) + reach
+        row[m] = far if joints[m].type != "prismatic" else 1.0
+    return tuple(row)
 
 
 def _strokes(joints) -> list[float]:
@@ -213,48 +225,80 @@ def _reach(tree: SphereTree) -> float:
     return float(np.max(np.linalg.norm(tree.centers[tree.leaves], axis=1) + tree.radii[tree.leaves]))
 
 
-def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
-    """The bodies `chain` moves and the obstacles of `state`, with the joints outside the group at
-    the state's values."""
-    values = dict(state.robot_state)
+def outside_joints(state: World, chain: KinematicChain) -> tuple[tuple[str, float], ...]:
+    """The values of the joints outside the group in `state` (name, value), sorted by name."""
+    group = set(chain.joint_names)
+    return tuple(sorted((name, float(value)) for name, value in state.robot_state.items() if name not in group))
+
+
+@dataclass(frozen=True)
+class RobotPart:
+    """What an assembly takes from the robot alone, with the joints outside the group at given
+    values: the links' poses at the group's zero configuration, the frames, the bodies of the
+    links the group moves and the obstacles of those it does not. Shared by every assembly of
+    those joint values (`robot_part`), so nothing here is changed after it is made."""
+
+    poses: Mapping[str, np.ndarray]
+    root_base: np.ndarray
+    ref_frames: tuple[np.ndarray, ...]
+    to_ref: tuple[np.ndarray, ...]  # joint frames <- planning frame
+    bodies: tuple[Body, ...]
+    static: tuple[Obstacle, ...]
+
+
+def _moving(name: str, joint: int, offset: np.ndarray, shapes, padding: float, ignores, transient: bool) -> Body:
+    placed = [(g, offset @ o) for g, o in shapes]
+    return Body(
+        name,
+        joint,
+        [(fcl_geometry(g, padding), pose) for g, pose in placed],
+        ignores,
+        [fcl_hull(g, padding) for g, _ in shapes],
+        shapes_tree(placed, padding, transient),
+        transient,
+    )
+
+
+# a checker's build paid ~0.55 of its ~0.7 ms for these (UR5); few kept, since joints outside the
+# group that change with every grasp (the fingers) make a new part each time, trees and all
+@functools.lru_cache(maxsize=4)
+def robot_part(body: RobotBody, chain: KinematicChain, outside: tuple[tuple[str, float], ...]) -> RobotPart:
+    """The robot's part of every assembly of `chain` with the joints outside it at `outside`."""
+    values = dict(outside)
     values.update(dict.fromkeys(chain.joint_names, 0.0))
     poses = body.tree.link_poses(values)
     root_base = poses[chain.base]
-    ref_frames = [root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[:-1]]
+    ref_frames = tuple(root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[:-1])
+    to_ref = tuple(np.linalg.inv(f) for f in ref_frames)
     depends, loose = _dependencies(body, chain), _loose_links(body, chain)
-    to_ref = [np.linalg.inv(f) for f in ref_frames]  # joint frames <- planning frame
-    bodies: list[Body] = []
-    obstacles: list[Obstacle] = []
-
-    def add_moving(name, joint, offset, shapes, padding, ignores, transient):
-        placed = [(g, offset @ o) for g, o in shapes]
-        bodies.append(
-            Body(
-                name,
-                joint,
-                [(fcl_geometry(g, padding), pose) for g, pose in placed],
-                ignores,
-                [fcl_hull(g, padding) for g, _ in shapes],
-                shapes_tree(placed, padding, transient),
-                transient,
-            )
-        )
-
+    bodies, static = [], []
     for name, link in body.links.items():
         k = depends.get(name, -1)
         if k >= 0:
             offset = to_ref[k] @ poses[name]
-            add_moving(name, k, offset, link.shapes, link.padding, frozenset(), name in loose)
+            bodies.append(_moving(name, k, offset, link.shapes, link.padding, frozenset(), name in loose))
         else:
-            static = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding, name in loose)
-            static.robot_link = True
-            obstacles.append(static)
+            obstacle = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding, name in loose)
+            obstacle.robot_link = True
+            static.append(obstacle)
+    for frame in (root_base, *ref_frames, *to_ref, *poses.values()):
+        frame.setflags(write=False)
+    return RobotPart(MappingProxyType(poses), root_base, ref_frames, to_ref, tuple(bodies), tuple(static))
+
+
+def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
+    """The bodies `chain` moves and the obstacles of `state`, with the joints outside the group at
+    the state's values."""
+    robot = robot_part(body, chain, outside_joints(state, chain))
+    poses, depends = robot.poses, _dependencies(body, chain)
+    bodies: list[Body] = list(robot.bodies)
+    obstacles: list[Obstacle] = list(robot.static)
     for oid, att in state.attached.items():
         k = depends.get(att.link, -1)
         at = poses[att.link] @ att.object.pose
         if k >= 0:
-            offset = to_ref[k] @ at
-            add_moving(oid, k, offset, att.object.shapes, 0.0, att.touch_links | {att.link}, True)
+            offset = robot.to_ref[k] @ at
+            bodies.append(_moving(oid, k, offset, att.object.shapes, 0.0, att.touch_links | {att.link}, True))
         else:
             obstacles.append(_obstacle(oid, [(g, at @ o) for g, o in att.object.shapes], 0.0, True))
     for oid, obj in state.world.items():
@@ -274,8 +318,8 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
     ]
     return Assembly(
         chain,
-        root_base,
-        ref_frames,
+        robot.root_base,
+        list(robot.ref_frames),
         bodies,
         obstacles,
         octomap_index,

@@ -10,6 +10,9 @@ on hulls costs microseconds and settles most pairs).
 
 from __future__ import annotations
 
+import contextlib
+import threading
+
 import fcl
 import numpy as np
 
@@ -26,6 +29,38 @@ def homogeneous(frames: np.ndarray) -> np.ndarray:
     out[..., :3, :] = frames
     out[..., 3, 3] = 1.0
     return out
+
+
+class ObjectPool:
+    """FCL objects of moving bodies' shapes that no checker holds any more, by geometry: a new
+    checker's first contact queries take them instead of making their own (a mesh object costs
+    ~0.1 ms, and a world's new checker met 2-3 such bodies in its first UR5 cage plan)."""
+
+    #: objects kept per geometry
+    KEPT = 4
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._free: dict[int, list[tuple[fcl.CollisionGeometry, fcl.CollisionObject]]] = {}
+
+    def take(self, geometry: fcl.CollisionGeometry) -> fcl.CollisionObject:
+        """An object of `geometry`, at any pose."""
+        with self._lock:
+            free = self._free.get(id(geometry))
+            if free:  # the entry holds its geometry: no other can take its id meanwhile
+                return free.pop()[1]
+        return fcl.CollisionObject(geometry, fcl.Transform())
+
+    def give(self, geometry: fcl.CollisionGeometry, obj: fcl.CollisionObject) -> None:
+        """Takes back an object of `geometry` that its holder no longer uses."""
+        with self._lock:
+            free = self._free.setdefault(id(geometry), [])
+            if len(free) < self.KEPT:
+                free.append((geometry, obj))
+
+
+#: the process's pool of body objects
+OBJECTS = ObjectPool()
 
 
 class ExactQueries:
@@ -45,10 +80,25 @@ class ExactQueries:
         made = self._made[index]
         if made is None:
             body = self.assembly.bodies[index]
-            objects = [fcl.CollisionObject(g, fcl.Transform()) for g, _ in body.shapes]
-            hulls = [h and fcl.CollisionObject(h, fcl.Transform()) for h in body.hulls]
+            objects = [OBJECTS.take(g) for g, _ in body.shapes]
+            hulls = [h and OBJECTS.take(h) for h in body.hulls]
             made = self._made[index] = (objects, hulls)
         return made
+
+    def release(self) -> None:
+        """Gives the bodies' FCL objects back to the pool (`OBJECTS`); they are made anew if asked for again."""
+        for index, (body, made) in enumerate(zip(self.assembly.bodies, self._made)):
+            if made is not None:
+                self._made[index], self._at[index] = None, [None, None]
+                for (g, _), obj in zip(body.shapes, made[0]):
+                    OBJECTS.give(g, obj)
+                for h, obj in zip(body.hulls, made[1]):
+                    if h is not None:
+                        OBJECTS.give(h, obj)
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):  # at interpreter exit the pool may be gone already
+            self.release()
 
     def body_objects(self, index: int, frames: np.ndarray | None, hulls: bool = False) -> list:
         """FCL objects (or convex hulls, None for primitives) of body `index`, moved to the state

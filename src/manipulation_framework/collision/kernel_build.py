@@ -74,14 +74,17 @@ def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelM
     OctoMap's obstacle gets its distance grid, cropped to the group's workspace."""
     trees: list[SphereTree] = []
     layout = TreeLayout()
+    nodes_so_far, triangles_so_far = [0], [0]  # over the trees added
 
     def add(tree: SphereTree) -> int:
-        offset = sum(len(t.radii) for t in trees)
+        offset = nodes_so_far[0]
         trees.append(tree)
+        nodes_so_far[0] += len(tree.radii)
+        triangles_so_far[0] += 0 if tree.triangles is None else len(tree.triangles)
         return offset + tree.root
 
     def triangles() -> int:
-        return sum(0 if t.triangles is None else len(t.triangles) for t in trees)
+        return triangles_so_far[0]
 
     bodies, obstacles = assembly.bodies, assembly.obstacles
     body_roots = []

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
+from .assembly import outside_joints
 from .checker import CollisionChecker
 from .world import World
 
@@ -31,11 +32,6 @@ class _Entry:
     checker: CollisionChecker
 
 
-def _outside(state: World, chain: KinematicChain) -> tuple[tuple[str, float], ...]:
-    group = set(chain.joint_names)
-    return tuple(sorted((name, float(value)) for name, value in state.robot_state.items() if name not in group))
-
-
 class CheckerCache:
     """The checker of a (body, world, chain), reused while its dependencies are the same objects."""
 
@@ -48,7 +44,7 @@ class CheckerCache:
         """A checker for `state`: a kept one when nothing it depends on changed, else a new one."""
         entries: list[_Entry] = self._local.__dict__.setdefault("entries", [])
         parts = (state.world, state.attached, state.octomap, state.allowed)
-        outside = _outside(state, chain)
+        outside = outside_joints(state, chain)
         for index, entry in enumerate(entries):
             if (
                 entry.body is body
