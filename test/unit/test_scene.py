@@ -716,6 +716,22 @@ def test_the_triage_checks_whole_an_edge_whose_screened_samples_are_near_contact
     assert checker(ur10, scene).edge_check(resolution).triage(a, b) == 1  # nothing near: screened only
 
 
+def test_an_edge_check_gives_up_an_edge_once_its_race_is_over(ur10, scene):
+    # a racing search that lost ends within a state of the edge it is checking: its check answers
+    # blocked once the race's flag is up, and is itself again once the flag is taken away
+    a, b = HOME.copy(), HOME.copy()
+    b[0] += 1.0
+    edges = checker(ur10, scene).edge_check(0.01, parallel=False).compiled
+    stop = np.zeros(1, dtype=np.int32)
+    edges.give_up_on(stop)
+    assert edges(a, b)
+    stop[0] = 1
+    assert not edges(a, b) and edges.screened(a, b) == 0
+    edges.give_up_on(None)
+    assert edges(a, b)
+    edges.close()
+
+
 def test_a_timed_trajectory_is_certified_between_its_waypoints(ur10, scene):
     # the thin plate above, between two waypoints of a trajectory re-checked at 0.1 rad: its
     # samples are all free, the certified re-check is not fooled

@@ -1192,10 +1192,12 @@ static int compare_doubles(const void *x, const void *y)
  * started then are skipped: no rows, not near). */
 static void check_edge_range(const Model *m, const double *a, const double *b, const double *t, int from, int to,
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
-                             int per_state, int parallel, int *blocked)
+                             int per_state, int parallel, int *blocked, const int32_t *stop)
 {
 #pragma omp parallel for schedule(dynamic, 4) if (parallel && to - from >= PARALLEL_FROM)
     for (int i = from; i < to; ++i) {
+        if (stop && __atomic_load_n(stop, __ATOMIC_RELAXED))
+            __atomic_store_n(blocked, 1, __ATOMIC_RELAXED); /* the race is over: the edge is given up */
         if (__atomic_load_n(blocked, __ATOMIC_RELAXED)) {
             counts[i] = 0, near[i] = 0;
             continue;
@@ -1218,12 +1220,12 @@ static void check_edge_range(const Model *m, const double *a, const double *b, c
  * in parallel when `parallel` is set); 1 when one of them is in collision for certain. */
 static int check_edge_states(const Model *m, const double *a, const double *b, const double *t, int first, int count,
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
-                             int per_state, int parallel)
+                             int per_state, int parallel, const int32_t *stop)
 {
     int blocked = 0, head = parallel && count > SERIAL_HEAD ? SERIAL_HEAD : count;
-    check_edge_range(m, a, b, t, first, first + head, g, frames, out, counts, near, per_state, 0, &blocked);
+    check_edge_range(m, a, b, t, first, first + head, g, frames, out, counts, near, per_state, 0, &blocked, stop);
     check_edge_range(m, a, b, t, first + head, first + count, g, frames, out, counts, near, per_state,
-                     parallel && !blocked, &blocked); /* blocked: no threads woken to skip the rest */
+                     parallel && !blocked, &blocked, stop); /* blocked: no threads woken to skip the rest */
     return blocked;
 }
 
@@ -1269,7 +1271,7 @@ static int lay_out(double *t, int laid, int steps, int count, int stride, int sk
  * screen, whose edges on a path get the whole check later. */
 static int mf_edge(const Model *m, const double *a, const double *b, int steps, int split, int refine, int coarse,
                    double *t, double *frames, int32_t *out, int32_t *counts, uint8_t *near, int per_state,
-                   int capacity, int32_t *resume, int parallel)
+                   int capacity, int32_t *resume, int parallel, const int32_t *stop)
 {
     if (m->dof > 64 || steps + 1 > capacity)
         return -2;
@@ -1333,7 +1335,7 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
                     t[unique++] = t[i];
             end = unique;
         }
-        if (check_edge_states(m, a, b, t, begin, end - begin, &g, frames, out, counts, near, per_state, parallel))
+        if (check_edge_states(m, a, b, t, begin, end - begin, &g, frames, out, counts, near, per_state, parallel, stop))
             return -1;
         n = end;
         first = begin;
@@ -1371,6 +1373,7 @@ typedef struct {
     int32_t *out, *counts, *rows;
     uint8_t *near;
     int64_t edges, states, contact_calls, uncertified; /* what it did, for the caller's statistics */
+    const int32_t *stop; /* NULL, or a race's flag: once it is up, an edge in progress is given up (0) */
 } EdgeCheck;
 
 static int edge_check_grow(EdgeCheck *c, int capacity)
@@ -1396,6 +1399,10 @@ static int edge_check_grow(EdgeCheck *c, int capacity)
     c->capacity = capacity;
     return 0;
 }
+
+/* Makes the check give up an edge in progress (answering 0) once *stop is set (NULL: never): a
+ * racing search that lost ends within a state, not after its edge. */
+void mf_edge_check_stop(EdgeCheck *c, const int32_t *stop) { c->stop = stop; }
 
 void mf_edge_check_free(EdgeCheck *c)
 {
@@ -1468,7 +1475,7 @@ static int motion_check(EdgeCheck *c, const double *a, const double *b, int coar
         int decided = 0, n, screening = coarse;
         for (;;) {
             n = mf_edge(m, a, b, steps, split, c->refine, screening, c->t, c->frames, c->out, c->counts, c->near,
-                        c->per_state, c->capacity, resume, c->parallel);
+                        c->per_state, c->capacity, resume, c->parallel, c->stop);
             if (n < 0)
                 break;
             int rows = edge_check_rows(c, decided, n);

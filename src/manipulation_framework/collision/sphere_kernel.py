@@ -168,6 +168,8 @@ def library() -> ctypes.CDLL:
         lib.mf_path_free.argtypes = [_P, _P, ctypes.c_int]
         lib.mf_edge_check_free.restype = None
         lib.mf_edge_check_free.argtypes = [_P]
+        lib.mf_edge_check_stop.restype = None
+        lib.mf_edge_check_stop.argtypes = [_P, _P]
         lib.mf_witness.restype = ctypes.c_int64
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
         lib.mf_distance_transform.restype = ctypes.c_int
@@ -447,6 +449,14 @@ class CompiledEdges:
         answer = library().mf_motion_triage(*args)
         self._answer(answer)  # raises on an error
         return int(answer)
+
+    def give_up_on(self, stop: np.ndarray | None) -> None:
+        """Gives up an edge in progress (answering blocked) once the int32 flag `stop` is raised
+        (None: never); the flag must outlive its use here."""
+        if not self.pointer:
+            raise ValueError("the edge check is closed")
+        self._stop = stop
+        library().mf_edge_check_stop(self.pointer, None if stop is None else stop.ctypes.data)
 
     def path(self, states: np.ndarray) -> bool:
         """Is every straight edge between consecutive states (M, dof) free? One call into C."""

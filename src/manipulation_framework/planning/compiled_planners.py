@@ -338,12 +338,18 @@ class CompiledRRTConnect:
                 outcomes[k] = exc
                 stop[0] = 1
 
+        for check in checks:  # a racer that lost ends within a state of the edge it is checking
+            check.give_up_on(stop)
         threads = [threading.Thread(target=run, args=(k,), name=f"rrt_connect_{k}") for k in range(1, len(checks))]
-        for t in threads:
-            t.start()
-        run(0)
-        for t in threads:
-            t.join()
+        try:
+            for t in threads:
+                t.start()
+            run(0)
+            for t in threads:
+                t.join()
+        finally:
+            for check in checks:
+                check.give_up_on(None)
         for outcome in outcomes:
             if isinstance(outcome, BaseException):
                 raise outcome
