@@ -652,26 +652,35 @@ class TrapEdges:
     planners take (`function`, `screen`, `pointer`). Its screen sees the walls but `blind` ones
     (indices into TRAP) and answers 1: the whole check (`function`, counted in `calls`) decides
     (the screen's calls: `screens`).
-    With `raise_stop` (a race's flag), its first whole check raises it, as a racer's path would."""
+    With `raise_stop` (a race's flag), its first whole check raises it, as a racer's path would;
+    once a race's flag it was given (`give_up_on`) is up, it answers blocked, as the kernel's does."""
 
     def __init__(self, blocked: bool = False, blind: tuple[int, ...] = (), raise_stop=None) -> None:
         self.errors: list[BaseException] = []
         self.calls = self.screens = 0
+        self._stop = None
         seen = [w for k, w in enumerate(TRAP_WALLS) if k not in blind]
+
+        def given_up() -> bool:
+            return self._stop is not None and bool(self._stop[0])
 
         def motion(_context, a, b) -> int:
             self.calls += 1
             if raise_stop is not None:
                 raise_stop[0] = 1
-            return 0 if blocked else int(not crosses_trap(a, b))
+            return 0 if blocked or given_up() else int(not crosses_trap(a, b))
 
         def screen(_context, a, b) -> int:
             self.screens += 1
-            return 0 if blocked else int(not crosses_trap(a, b, seen))
+            return 0 if blocked or given_up() else int(not crosses_trap(a, b, seen))
 
         self._callbacks = MOTION_FN(motion), MOTION_FN(screen)
         self.function, self.screen = (ctypes.cast(f, ctypes.c_void_p).value for f in self._callbacks)
         self.pointer = None
+
+    def give_up_on(self, stop) -> None:
+        """Answers blocked once `stop` (a race's flag; None: never) is up."""
+        self._stop = stop
 
 
 def test_the_smaller_tree_grows_so_a_boxed_in_goal_gets_out():

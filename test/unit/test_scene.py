@@ -13,6 +13,7 @@ from conftest import ROOT
 from manipulation_framework.collision import CollisionChecker, ReferenceChecker
 from manipulation_framework.collision.exact import ObjectPool
 from manipulation_framework.collision.fcl_shapes import fcl_transform
+from manipulation_framework.collision.kernel_build import PROBES, probes
 from manipulation_framework.collision.sphere_kernel import GROUP_FROM, joint_groups
 from manipulation_framework.collision.swept import leaf_of_triangle, swept_solid
 from manipulation_framework.model.errors import InvalidNameError, UnknownLinkError
@@ -128,6 +129,26 @@ def test_a_new_checker_takes_the_fcl_objects_a_dropped_one_gave_back(ur10, scene
         answers.append((sorted((c.a, c.b) for c in check.contacts(HOME)), check.is_valid(HOME)))
         del check
     assert answers[0] == answers[1] and answers[0][0] and not answers[0][1]
+
+
+def test_a_mesh_vertex_inside_a_box_is_a_contact_found_without_a_descent(ur10, scene):
+    # each body carries a few of its mesh's vertices, spread over it: one strictly inside a solid
+    # box puts the surface in the box, a contact for certain (colliding states end there)
+    check = checker(ur10, scene)
+    frames = check.joint_frames(HOME[None])[0]
+    meshed = [b for b in check.bodies if b.tree.triangles is not None and len(b.tree.triangles)]
+    assert meshed
+    for body in meshed:
+        found = probes(body.tree)
+        vertices = {tuple(v) for v in np.asarray(body.tree.triangles).reshape(-1, 3)}
+        assert 1 < len(found) <= PROBES and all(tuple(v) in vertices for v in found)
+        spread = np.linalg.norm(found[:, None] - found[None], axis=2).max()
+        assert spread > 0.5 * np.ptp(np.asarray(body.tree.triangles).reshape(-1, 3), axis=0).max()
+    body = meshed[-1]
+    at = frames[body.joint] @ np.append(probes(body.tree)[0], 1.0)
+    scene.add_object(box("speck", at[:3], (0.002, 0.002, 0.002)))
+    check = checker(ur10, scene)
+    assert not check.is_valid(HOME) and ("speck" in {c.b for c in check.contacts(HOME)})
 
 
 def test_attach_moves_with_robot_and_detach_restores(ur10, scene):

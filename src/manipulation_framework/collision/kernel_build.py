@@ -69,6 +69,29 @@ def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
     return out
 
 
+#: vertices a body's probes hold (spread by farthest-point sampling)
+PROBES = 12
+
+
+def probes(tree: SphereTree) -> np.ndarray:
+    """Up to PROBES vertices of the tree's mesh triangles, spread over it (none without triangles)."""
+    return tree.derived("probes", _probes)
+
+
+def _probes(tree: SphereTree) -> np.ndarray:
+    if tree.triangles is None or not len(tree.triangles):
+        return np.zeros((0, 3))
+    vertices = np.unique(np.asarray(tree.triangles).reshape(-1, 3), axis=0)
+    chosen = [int(np.argmax(np.linalg.norm(vertices - vertices.mean(axis=0), axis=1)))]
+    distance = np.linalg.norm(vertices - vertices[chosen[0]], axis=1)
+    while len(chosen) < min(PROBES, len(vertices)):
+        chosen.append(int(np.argmax(distance)))
+        distance = np.minimum(distance, np.linalg.norm(vertices - vertices[chosen[-1]], axis=1))
+    out = np.ascontiguousarray(vertices[chosen])
+    out.setflags(write=False)
+    return out
+
+
 def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelModel, TreeLayout]:
     """The kernel's model of the assembly (without pair tables) and where its trees lie; the
     OctoMap's obstacle gets its distance grid, cropped to the group's workspace."""
@@ -120,6 +143,7 @@ def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelM
         body_joint=np.array([b.joint for b in bodies]),
         body_root=np.array(body_roots),
         body_capsule=np.array([capsule(b.tree) for b in bodies]).reshape(-1, 7),
+        body_probes=[probes(b.tree) for b in bodies],
         body_levers=assembly.levers,
         pair_levers=assembly.pair_levers,
         check=assembly.check,

@@ -18,7 +18,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 5
+#define MF_ABI_VERSION 6
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -40,6 +40,8 @@ typedef struct {
     const double *node_r;     /* N */
     const int32_t *node_l;
     const int32_t *node_rt;
+    const int32_t *body_probe_start, *body_probe_count; /* B: rows of `probe` */
+    const double *probe; /* P x 3: vertices of each body's mesh triangles, in its joint frame */
     const int32_t *node_tri_start; /* N: mesh leaves hold their triangles (owner frame) */
     const int32_t *node_tri_count; /* N: 0 for inner nodes and solid cells */
     const double *tri;             /* T x 9 */
@@ -920,6 +922,25 @@ static int body_part_touches(const Model *m, int b, const double *t, int p, doub
     return tree_touches(m, local, root, margin, p, sphere_touches_part);
 }
 
+/* Does a probe of body b (a vertex of its mesh, placed by t) lie inside box part p? Then its
+ * surface enters the solid box: a contact for certain, found without a descent. */
+static int probe_in_box(const Model *m, int b, const double *t, int p)
+{
+    int count = m->body_probe_count[b];
+    if (!count)
+        return 0;
+    double local[12];
+    relative(m->part_pose + 12 * p, t, local);
+    const double *size = m->part_size + 3 * p, *probe = m->probe + 3L * m->body_probe_start[b];
+    for (int k = 0; k < count; ++k, probe += 3) {
+        double x[3];
+        place(local, probe, x);
+        if (fabs(x[0]) < size[0] - 1e-9 && fabs(x[1]) < size[1] - 1e-9 && fabs(x[2]) < size[2] - 1e-9)
+            return 1;
+    }
+    return 0;
+}
+
 /* Body pair p within `margin` (as trees_touch answers), given its table's clearance `clear`
  * (-inf without one): beyond the margin the table clears its sweep, leaving the outlying leaves. */
 static int body_pair_touches(const Model *m, int p, const double *ta, const double *tb, double clear, double margin)
@@ -1045,6 +1066,8 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 if (clear <= 0.0 && some_witness_holds(m, t, IDENTITY, witness))
                     return -1;
             }
+            if (m->part_kind[p] == MF_PART_BOX && probe_in_box(m, b, t, p))
+                return -1;
             int hit = body_part_touches(m, b, t, p, margin);
             if (certified(hit, margin))
                 continue;

@@ -25,7 +25,7 @@ from .pair_tables import SUB as TABLE_SUB
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 5
+ABI_VERSION = 6
 
 
 class PartKind(IntEnum):
@@ -59,6 +59,9 @@ class _Model(ctypes.Structure):
         ("node_r", _P),
         ("node_l", _P),
         ("node_rt", _P),
+        ("body_probe_start", _P),
+        ("body_probe_count", _P),
+        ("probe", _P),
         ("node_tri_start", _P),
         ("node_tri_count", _P),
         ("tri", _P),
@@ -243,6 +246,7 @@ class KernelModel:
     # per pair: nodes of the outer body left out of its table's sweep, whether that body is pair_b,
     # and how far (m) those nodes reach beyond the sweep
     pair_residual: list[tuple[np.ndarray, bool, float]] | None = None
+    body_probes: list[np.ndarray] | None = None  # per body, (P, 3) mesh vertices (joint frame)
     # the ctypes view and the arrays it points into: made anew by dataclasses.replace
     _keep: list = field(default_factory=list, init=False, repr=False)
     _struct: _Model | None = field(default=None, init=False, repr=False)
@@ -269,6 +273,11 @@ class KernelModel:
         m.n_bodies = len(self.body_joint)
         m.body_joint, m.body_root = arr(self.body_joint, i32), arr(self.body_root, i32)
         m.body_capsule = arr(self.body_capsule, f64)
+        probes = self.body_probes or [np.zeros((0, 3))] * m.n_bodies
+        counts = np.array([len(p) for p in probes], dtype=np.int32)
+        m.body_probe_count = arr(counts, i32)
+        m.body_probe_start = arr(np.concatenate([[0], np.cumsum(counts)[:-1]]), i32)
+        m.probe = arr(np.concatenate(probes + [np.zeros((0, 3))]).reshape(-1, 3), f64)
         group_joint, group_sphere, body_group = joint_groups(self.body_joint, self.body_capsule)
         m.n_groups = len(group_joint)
         m.body_group, m.group_joint = arr(body_group, i32), arr(group_joint, i32)
