@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from manipulation_framework.collision import CHECKERS, CollisionChecker, EdgeCheck
+from manipulation_framework.collision import CHECKERS, CollisionChecker, EdgeCheck, path_free
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
@@ -480,6 +480,21 @@ def test_shortcuts_taken_on_a_screen_are_certified_before_they_are_kept():
             assert np.array_equal(short, plain) and not refused
         else:
             assert refused
+
+
+def test_shortcuts_on_a_screen_end_when_the_given_path_itself_is_blocked():
+    # the passes run again only while a pass refuses something new: an edge of the given path
+    # that is blocked (a planner's bug) cannot be shortcut away, and the caller's check of the
+    # path is left to report it
+    wall = [(0.5, -1.0, 0.5, 1.5)]  # across every edge from the left half to the right one
+    path = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]])
+
+    def valid(a, b):
+        return not crosses_trap(a, b, wall)
+
+    edges = RememberedEdges(valid, lambda a, b: 1)  # a screen that sees nothing
+    short = shorten(path, edges, 1.0, seed=4)
+    assert not path_free(edges, short) and edges.refused >= 1
 
 
 def test_shortened_path_stays_free_and_gets_shorter(context):

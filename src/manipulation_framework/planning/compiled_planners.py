@@ -9,7 +9,9 @@ waiting while the start's fills the free space. A state whose extension was trap
 samples within its dynamic domain (Yershova et al. 2005; `dd_radius`, decision 110): the far
 samples a boxed-in tree's walls block cost a nearest-neighbour scan, not an edge check. The
 search is lazy (`lazy`, decision 112): its trees grow over edges the kernel's screen passes (the
-end and every eighth sample), and only the edges of a path found get the whole certified check.
+end and every eighth sample), and only the edges of a path found get the whole certified check;
+when the plan simplifies, the path comes back with its waypoints reduced, and only the edges it
+keeps get that check (decision 116).
 
 Without a `random_seed`, a plan races one search per core this process may use (`searches`),
 each single-threaded over its own edge check, and keeps the first path found (decision 104):

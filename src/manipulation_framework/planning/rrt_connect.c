@@ -9,7 +9,8 @@
  * child, goal tree edges from child to parent, as OMPL does. A lazy search (a `screen` passed:
  * the kernel's look at an edge's end and every eighth sample) grows its trees over screened edges
  * and gives the whole check only to the edges of a path found (Bohlin and Kavraki's lazy
- * evaluation): a boxed-in tree's many edges never on the path skip it. Searches racing in threads
+ * evaluation): a boxed-in tree's many edges never on the path skip it; with `reduce`, the path's
+ * waypoints are reduced first and only the edges kept get it. Searches racing in threads
  * share a stop flag: the first to find a path raises it, and the others end at their next
  * iteration. */
 #include <math.h>

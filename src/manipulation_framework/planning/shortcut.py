@@ -56,6 +56,7 @@ def reduce_vertices(path: np.ndarray, valid: MotionCheck) -> np.ndarray:
     return path[kept]
 
 
+#: what a memory of checked edges knows of an edge (`RememberedEdges`)
 BLOCKED, SCREENED, FREE = 0, 1, 2
 
 #: a shortcut must shorten the path by at least this share of its length to count as progress
@@ -140,7 +141,10 @@ def shorten(
     screened = _Screened(valid)
     while True:
         short = _passes(path, screened, seed, deadline, weights, reduced)
-        if path_free(valid, short):
+        refused = valid.refused
+        # nothing newly refused: no pass can do better (an edge of the given path is blocked, which
+        # the caller's own check of the path reports)
+        if path_free(valid, short) or valid.refused == refused:
             return short
 
 
@@ -186,6 +190,7 @@ class RememberedEdges:
         self._level: dict[bytes, int] = {}  # edges checked or screened, and pieces of free ones
         self._origins: dict[bytes, tuple[bytes, ...]] = {}  # pieces of screened edges: those edges
         self._ends: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # the screened edges' ends
+        self.refused = 0  # edges found blocked so far
 
     def __call__(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Is the edge a -> b free (certified)?"""
@@ -233,5 +238,6 @@ class RememberedEdges:
         return level == FREE
 
     def _remember(self, a: np.ndarray, b: np.ndarray, level: int) -> None:
+        self.refused += level == BLOCKED
         self._level[a.tobytes() + b.tobytes()] = level
         self._level[b.tobytes() + a.tobytes()] = level
