@@ -138,6 +138,25 @@ typedef struct {
     int64_t checks, failures; /* whole checks a lazy search deferred and made; of those, failed */
 } Edges;
 
+/* The whole check of the edge that joins state i of tree t to its parent (ends a -> b, the way the
+ * tree's edges are checked): 1 when free (i is WHOLE from then on), 0 when not (i and the states
+ * below it are pruned, and its parent checks its children's edges whole at once), -1 on an error. */
+static int check_tree_edge(Tree *t, int i, const double *a, const double *b, Edges *e)
+{
+    int free = e->motion(e->context, a, b);
+    ++e->checks;
+    if (free == 1) {
+        t->flags[i] |= WHOLE;
+        return 1;
+    }
+    if (free == 0) {
+        ++e->failures;
+        t->flags[t->parent[i]] |= EAGER;
+        return tree_prune(t, i) < 0 ? -1 : 0;
+    }
+    return -1;
+}
+
 /* The whole check of each edge between state `leaf` and its root not checked whole yet, from the
  * root out (an edge near the root serves every later path through it): 1 when all are free, 0
  * when one is not (its state and those below it are pruned), 2 when the race ended first (a
@@ -163,17 +182,7 @@ static int verify_branch(Tree *t, int is_start, int leaf, Edges *e)
             break;
         }
         const double *q = t->q + (long)t->dof * i, *up = t->q + (long)t->dof * t->parent[i];
-        int free = is_start ? e->motion(e->context, up, q) : e->motion(e->context, q, up);
-        ++e->checks;
-        if (free == 1) {
-            t->flags[i] |= WHOLE;
-        } else if (free == 0) {
-            ++e->failures;
-            t->flags[t->parent[i]] |= EAGER;
-            result = tree_prune(t, i) < 0 ? -1 : 0;
-        } else {
-            result = -1;
-        }
+        result = check_tree_edge(t, i, is_start ? up : q, is_start ? q : up, e);
     }
     free(branch);
     return result;
@@ -263,17 +272,7 @@ static int reduce_path(Tree trees[2], int a, int b, Edges *e, double **path, int
                     result = 2;
                     break;
                 }
-                int free = e->motion(e->context, q[k], q[k + 1]);
-                ++e->checks;
-                if (free == 1) {
-                    t->flags[s] |= WHOLE;
-                } else if (free == 0) {
-                    ++e->failures;
-                    t->flags[t->parent[s]] |= EAGER;
-                    result = tree_prune(t, s) < 0 ? -1 : 0;
-                } else {
-                    result = -1;
-                }
+                result = check_tree_edge(t, s, q[k], q[k + 1], e);
             }
         }
         out[count++] = j;
