@@ -247,6 +247,7 @@ class RobotPart:
 
 
 def _moving(name: str, joint: int, offset: np.ndarray, shapes, padding: float, ignores, transient: bool) -> Body:
+    """A body moving with group joint `joint`, its shapes placed by `offset` (joint frame <- body)."""
     placed = [(g, offset @ o) for g, o in shapes]
     return Body(
         name,
