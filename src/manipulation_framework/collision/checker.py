@@ -26,6 +26,7 @@ from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
 from . import sphere_kernel
 from .assembly import Assembly, Body, Obstacle, Pair, assemble
+from .compiled_edges import CompiledEdges
 from .edges import REFINE_NEAR_CONTACT, SPLIT_EDGES_FROM, EdgeCheck
 from .exact import ExactQueries, homogeneous
 from .kernel_build import kernel_model
@@ -132,9 +133,7 @@ class CollisionChecker:
         contact (`edges.py`); `parallel`: each edge's rounds of states use all cores."""
         compiled = None
         if self._kernel is not None:
-            compiled = sphere_kernel.CompiledEdges(
-                self._kernel, resolution, refine, SPLIT_EDGES_FROM, self.any_contact, parallel
-            )
+            compiled = CompiledEdges(self._kernel, resolution, refine, SPLIT_EDGES_FROM, self.any_contact, parallel)
         unavailable = "" if compiled is not None else sphere_kernel.status().message
         return EdgeCheck(resolution, refine, compiled, self._near_classify, unavailable)
 

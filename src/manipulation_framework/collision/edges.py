@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..model.native import NativeBuildError
-from .sphere_kernel import CompiledEdges
+from .compiled_edges import CompiledEdges
 
 #: halvings of a sample's spacing and margin before a sample not certified fails its edge
 REFINE_NEAR_CONTACT = 4

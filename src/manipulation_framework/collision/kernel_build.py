@@ -97,22 +97,20 @@ def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelM
     OctoMap's obstacle gets its distance grid, cropped to the group's workspace."""
     trees: list[SphereTree] = []
     layout = TreeLayout()
-    nodes_so_far, triangles_so_far = [0], [0]  # over the trees added
+    nodes = triangles = 0  # over the trees added
 
     def add(tree: SphereTree) -> int:
-        offset = nodes_so_far[0]
+        nonlocal nodes, triangles
+        offset = nodes
         trees.append(tree)
-        nodes_so_far[0] += len(tree.radii)
-        triangles_so_far[0] += 0 if tree.triangles is None else len(tree.triangles)
+        nodes += len(tree.radii)
+        triangles += 0 if tree.triangles is None else len(tree.triangles)
         return offset + tree.root
-
-    def triangles() -> int:
-        return triangles_so_far[0]
 
     bodies, obstacles = assembly.bodies, assembly.obstacles
     body_roots = []
     for b in bodies:
-        layout.body_triangle.append(triangles())
+        layout.body_triangle.append(triangles)
         body_roots.append(add(b.tree))
         layout.body_node.append(body_roots[-1] - b.tree.root)
     if assembly.octomap_index >= 0:
@@ -123,7 +121,7 @@ def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelM
         obstacles[assembly.octomap_index].parts = [grid_part(grid, np.eye(4))]
     kinds, owners, poses, sizes, roots, bounds, grids = [], [], [], [], [], [], []
     for index, obs in enumerate(obstacles):
-        layout.obstacle_triangle.append(triangles())
+        layout.obstacle_triangle.append(triangles)
         for part in obs.parts:
             kinds.append(part.kind), owners.append(index), poses.append(part.pose)
             sizes.append(part.size), bounds.append(part.bound)

@@ -878,6 +878,29 @@ static double state_margin(const Model *m, const double *f, int b, const double 
     return min2(global, (0.5 * min2(capsule, sphere) + 0.5 * s * global) * (1.0 + 1e-9));
 }
 
+/* Half of what the joint step `step` can move something whose lever arms (the arm stretched out)
+ * are `lever` (dof): the margin that holds at every state. */
+static double stretched_margin(const double *lever, const double *step, int dof)
+{
+    double sum = 0.0;
+    for (int k = 0; k < dof; ++k)
+        sum += lever[k] * fabs(step[k]);
+    return 0.5 * sum;
+}
+
+/* `state_margin` of body pair p: the outer body's motion relative to the inner one, by the joints
+ * between them (capsule: every body's capsule ends at state frames f). */
+static double pair_state_margin(const Model *m, int p, const double *f, const double *capsule, const double *step,
+                                double global)
+{
+    int a = m->pair_a[p], b = m->pair_b[p];
+    int inner = m->body_joint[a] <= m->body_joint[b] ? a : b, outer = inner == a ? b : a;
+    double w[3];
+    place(f + 12 * m->body_joint[outer], m->node_c + 3 * m->body_root[outer], w);
+    return state_margin(m, f, outer, capsule + 6 * outer, w, step, m->body_joint[inner] + 1, m->body_joint[outer],
+                        global);
+}
+
 /* Does a test at `margin`, answering as trees_touch does, certify its pair farther apart than the
  * margin? (Without a margin, leaves that touched leave the pair free but not certified.) */
 static inline int certified(int hit, double margin) { return hit == 0 || (hit == 3 && margin > 0.0); }
@@ -1103,12 +1126,8 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         }
         if (pair_bounds_apart(m, a, b, capsule, gap, margin))
             continue;
-        if (g->step && margin > 0.0) { /* the outer body's motion by the joints between them, here */
-            int inner = m->body_joint[a] <= m->body_joint[b] ? a : b, outer = inner == a ? b : a;
-            double w[3];
-            place(f + 12 * m->body_joint[outer], m->node_c + 3 * m->body_root[outer], w);
-            margin = state_margin(m, f, outer, capsule + 6 * outer, w, g->step, m->body_joint[inner] + 1,
-                                  m->body_joint[outer], margin);
+        if (g->step && margin > 0.0) { /* near: the state's own margin, where smaller */
+            margin = pair_state_margin(m, p, f, capsule, g->step, margin);
             if (pair_bounds_apart(m, a, b, capsule, gap, margin))
                 continue;
         }
@@ -1155,7 +1174,7 @@ void mf_check(const Model *m, int n, const double *q, const Margins *g, double *
  * of the step can move each (`state_margin`). For tests of that bound. */
 void mf_state_margins(const Model *m, const double *q, const double *step, double *body, double *pair)
 {
-    double f[12 * 64], capsule[6 * (m->n_bodies > 0 ? m->n_bodies : 1)], w[3 * (m->n_bodies > 0 ? m->n_bodies : 1)];
+    double f[12 * 64], capsule[6 * (m->n_bodies > 0 ? m->n_bodies : 1)];
     if (m->dof > 64)
         return;
     forward(m, q, f);
@@ -1163,22 +1182,15 @@ void mf_state_margins(const Model *m, const double *q, const double *step, doubl
         const double *t = f + 12 * m->body_joint[b], *c = m->body_capsule + 7 * b;
         place(t, c, capsule + 6 * b);
         place(t, c + 3, capsule + 6 * b + 3);
-        place(t, m->node_c + 3 * m->body_root[b], w + 3 * b);
-        double global = 0.0;
-        for (int k = 0; k < m->dof; ++k)
-            global += 0.5 * m->body_levers[(long)b * m->dof + k] * fabs(step[k]);
-        body[b] = global > 0.0 ? state_margin(m, f, b, capsule + 6 * b, w + 3 * b, step, 0, m->body_joint[b], global)
-                               : 0.0;
+    }
+    for (int b = 0; b < m->n_bodies; ++b) {
+        double w[3], global = stretched_margin(m->body_levers + (long)b * m->dof, step, m->dof);
+        place(f + 12 * m->body_joint[b], m->node_c + 3 * m->body_root[b], w);
+        body[b] = global > 0.0 ? state_margin(m, f, b, capsule + 6 * b, w, step, 0, m->body_joint[b], global) : 0.0;
     }
     for (int p = 0; p < m->n_pairs; ++p) {
-        int a = m->pair_a[p], b = m->pair_b[p];
-        int inner = m->body_joint[a] <= m->body_joint[b] ? a : b, outer = inner == a ? b : a;
-        double global = 0.0;
-        for (int k = 0; k < m->dof; ++k)
-            global += 0.5 * m->pair_levers[(long)p * m->dof + k] * fabs(step[k]);
-        pair[p] = global > 0.0 ? state_margin(m, f, outer, capsule + 6 * outer, w + 3 * outer, step,
-                                              m->body_joint[inner] + 1, m->body_joint[outer], global)
-                               : 0.0;
+        double global = stretched_margin(m->pair_levers + (long)p * m->dof, step, m->dof);
+        pair[p] = global > 0.0 ? pair_state_margin(m, p, f, capsule, step, global) : 0.0;
     }
 }
 
@@ -1306,10 +1318,7 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
         step[k] = fabs(b[k] - a[k]) / steps;
     for (int i = 0; i < nb + np_; ++i) {
         const double *lever = i < nb ? m->body_levers + (long)i * m->dof : m->pair_levers + (long)(i - nb) * m->dof;
-        double sum = 0.0;
-        for (int k = 0; k < m->dof; ++k)
-            sum += lever[k] * step[k];
-        margin[i] = 0.5 * sum;
+        margin[i] = stretched_margin(lever, step, m->dof);
     }
     resume[3] = 0;
     if (round == 0) { /* lay out the main samples: the end and every eighth from it, then the rest */

@@ -18,6 +18,7 @@ raises NativeBuildError for it from then on without trying again.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 import logging
@@ -124,15 +125,13 @@ def processor_identity() -> str:
     """This machine's processor: its model and feature flags (/proc/cpuinfo), else its platform name."""
     wanted = ("model name", "flags", "features", "cpu part", "cpu implementer")
     fields = []
-    try:
+    with contextlib.suppress(OSError):  # no /proc/cpuinfo: the platform's name below
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
             for line in f:
                 if not line.strip():
                     break  # the first processor's block is everyone's (one model per machine)
                 if line.split(":", 1)[0].strip().lower() in wanted:
                     fields.append(line.strip())
-    except OSError:
-        pass
     return "\n".join(fields) if fields else f"{platform.machine()} {platform.processor()}"
 
 

@@ -39,7 +39,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..collision import sphere_kernel
-from ..collision.sphere_kernel import CompiledEdges
+from ..collision.compiled_edges import CompiledEdges
 from ..model import native
 from ..model.errors import ConfigError, ManipulationError
 from ..model.forked import free_cores
@@ -233,7 +233,7 @@ class CompiledRRTConnect:
             try:
                 seeds = [problem.rng.getrandbits(64) for _ in range(1 + racers)]
                 if racers == 0:  # alone: the plan's own check, its rounds on all cores
-                    path, stats = self.solve(plans_check, *args, seeds[0], problem.weights, None, p.simplify)
+                    path, stats = self.solve(plans_check, *args, seeds[0], problem.weights, reduce=p.simplify)
                 else:
                     while len(own) < 1 + racers:
                         own.append(
