@@ -1163,10 +1163,15 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
 void mf_check(const Model *m, int n, const double *q, const Margins *g, double *frames, int32_t *out, int32_t *counts,
               uint8_t *near, int per_state)
 {
-#pragma omp parallel for schedule(dynamic, 4) if (n >= PARALLEL_FROM)
-    for (int s = 0; s < n; ++s)
-        counts[s] = check_state(m, q + (long)s * m->dof, g, frames + (long)s * m->dof * 12, out + 3L * per_state * s,
-                                near + s);
+    long dof = m->dof;
+    if (n >= PARALLEL_FROM) {
+#pragma omp parallel for schedule(dynamic, 4)
+        for (int s = 0; s < n; ++s)
+            counts[s] = check_state(m, q + dof * s, g, frames + dof * 12 * s, out + 3L * per_state * s, near + s);
+    } else { /* not an `if` clause: libgomp enters even a region of one thread with a futex call */
+        for (int s = 0; s < n; ++s)
+            counts[s] = check_state(m, q + dof * s, g, frames + dof * 12 * s, out + 3L * per_state * s, near + s);
+    }
 }
 
 /* The margins the edge check certifies state q's sample at, for the joint step `step` (dof,
@@ -1222,6 +1227,26 @@ static int compare_doubles(const void *x, const void *y)
     return (a > b) - (a < b);
 }
 
+/* The state at t of the edge a -> b, as `check_state` (its count into *count); skipped (no rows, not
+ * near) once *blocked is set, which a certain contact or a raised `stop` sets. */
+static inline void check_edge_sample(const Model *m, const double *a, const double *b, double t, const Margins *g,
+                                     double *frames, int32_t *rows, int32_t *count, uint8_t *near, int *blocked,
+                                     const int32_t *stop)
+{
+    if (stop && __atomic_load_n(stop, __ATOMIC_RELAXED))
+        __atomic_store_n(blocked, 1, __ATOMIC_RELAXED); /* the race is over: the edge is given up */
+    if (__atomic_load_n(blocked, __ATOMIC_RELAXED)) {
+        *count = 0, *near = 0;
+        return;
+    }
+    double q[64];
+    for (int k = 0; k < m->dof; ++k)
+        q[k] = a[k] + t * (b[k] - a[k]);
+    *count = check_state(m, q, g, frames, rows, near);
+    if (*count < 0)
+        __atomic_store_n(blocked, 1, __ATOMIC_RELAXED);
+}
+
 /* Checks the states at t[from .. to) of the edge a -> b, in parallel when `parallel` is set and
  * they are many; sets *blocked when one of them is in collision for certain (the states not yet
  * started then are skipped: no rows, not near). */
@@ -1229,20 +1254,15 @@ static void check_edge_range(const Model *m, const double *a, const double *b, c
                              const Margins *g, double *frames, int32_t *out, int32_t *counts, uint8_t *near,
                              int per_state, int parallel, int *blocked, const int32_t *stop)
 {
-#pragma omp parallel for schedule(dynamic, 4) if (parallel && to - from >= PARALLEL_FROM)
-    for (int i = from; i < to; ++i) {
-        if (stop && __atomic_load_n(stop, __ATOMIC_RELAXED))
-            __atomic_store_n(blocked, 1, __ATOMIC_RELAXED); /* the race is over: the edge is given up */
-        if (__atomic_load_n(blocked, __ATOMIC_RELAXED)) {
-            counts[i] = 0, near[i] = 0;
-            continue;
-        }
-        double q[64];
-        for (int k = 0; k < m->dof; ++k)
-            q[k] = a[k] + t[i] * (b[k] - a[k]);
-        counts[i] = check_state(m, q, g, frames + (long)i * m->dof * 12, out + 3L * per_state * i, near + i);
-        if (counts[i] < 0)
-            __atomic_store_n(blocked, 1, __ATOMIC_RELAXED);
+    if (parallel && to - from >= PARALLEL_FROM) {
+#pragma omp parallel for schedule(dynamic, 4)
+        for (int i = from; i < to; ++i)
+            check_edge_sample(m, a, b, t[i], g, frames + (long)i * m->dof * 12, out + 3L * per_state * i, counts + i,
+                              near + i, blocked, stop);
+    } else { /* not an `if` clause: libgomp enters even a region of one thread with a futex call */
+        for (int i = from; i < to; ++i)
+            check_edge_sample(m, a, b, t[i], g, frames + (long)i * m->dof * 12, out + 3L * per_state * i, counts + i,
+                              near + i, blocked, stop);
     }
 }
 
