@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import logging
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
@@ -280,19 +281,10 @@ class KernelModel:
             m.grid_margin = arr([x.margin for x in g], f64)
             m.grid_dist = arr([arr(x.distance, np.float32) for x in g], np.uintp)
         if self.tables:
-            t = self.tables
-            m.table_count = arr([len(x.joints) for x in t], i32)
-            m.table_joints = arr([list(x.joints) + [0] * (2 - len(x.joints)) for x in t], i32)
-            m.table_lower = arr([list(x.lower) + [0.0] * (2 - len(x.joints)) for x in t], f64)
-            m.table_levers = arr([list(x.levers) + [0.0] * (2 - len(x.joints)) for x in t], f64)
-            m.table_step = arr([x.step for x in t], f64)
-            m.table_size = arr([x.size for x in t], i32)
-            for kind, dtype in (("distance", np.float32), ("child", i32), ("witness", np.int64)):
-                levels = [list(getattr(x, kind)) + [None] * (TABLE_LEVELS - len(x.distance)) for x in t]
-                pointers = [[0 if a is None else arr(a, dtype) or 0 for a in row] for row in levels]
-                setattr(m, f"table_{kind}", arr(pointers, np.uintp))
-            m.table_tri_a = arr(self.table_tri[:, 0], np.int64)
-            m.table_tri_b = arr(self.table_tri[:, 1], np.int64)
+            block = _table_block(self.tables, self.table_tri)
+            for name, value in block.fields.items():
+                setattr(m, name, value)
+            self._keep.append(block)
         pairs, shape = len(self.pair_a), (len(self.body_joint), self.check.shape[1])
         no_pair, no_bo = np.full(pairs, -1), np.full(shape, -1)
         m.pair_table = arr(no_pair if self.pair_table is None else self.pair_table, i32)
@@ -384,6 +376,55 @@ def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:
 
 #: joints carrying at least this many bodies get a group sphere (fewer: their own tests are cheaper)
 GROUP_FROM = 3
+
+
+@dataclass
+class _TableBlock:
+    """The ctypes fields of a set of pair tables and the arrays they point into."""
+
+    tables: tuple  # held: the key's ids stay theirs
+    fields: dict[str, int | None]
+    keep: list
+
+
+#: table blocks by their tables' identities: a robot's tables serve every world's checker
+_TABLE_BLOCKS: OrderedDict[tuple, _TableBlock] = OrderedDict()
+TABLE_BLOCKS_KEPT = 8
+
+
+def _table_block(tables: list, table_tri: np.ndarray) -> _TableBlock:
+    """The pair tables' part of the kernel's struct, made once per set of tables."""
+    key = (*map(id, tables), table_tri.tobytes())
+    block = _TABLE_BLOCKS.get(key)
+    if block is not None:
+        _TABLE_BLOCKS.move_to_end(key)
+        return block
+    keep: list = []
+
+    def arr(a, dtype):
+        a = np.ascontiguousarray(a, dtype=dtype)
+        keep.append(a)
+        return a.ctypes.data if a.size else None
+
+    f64, i32, t = np.float64, np.int32, tables
+    fields = {
+        "table_count": arr([len(x.joints) for x in t], i32),
+        "table_joints": arr([list(x.joints) + [0] * (2 - len(x.joints)) for x in t], i32),
+        "table_lower": arr([list(x.lower) + [0.0] * (2 - len(x.joints)) for x in t], f64),
+        "table_levers": arr([list(x.levers) + [0.0] * (2 - len(x.joints)) for x in t], f64),
+        "table_step": arr([x.step for x in t], f64),
+        "table_size": arr([x.size for x in t], i32),
+        "table_tri_a": arr(table_tri[:, 0], np.int64),
+        "table_tri_b": arr(table_tri[:, 1], np.int64),
+    }
+    for kind, dtype in (("distance", np.float32), ("child", i32), ("witness", np.int64)):
+        levels = [list(getattr(x, kind)) + [None] * (TABLE_LEVELS - len(x.distance)) for x in t]
+        pointers = [[0 if a is None else arr(a, dtype) or 0 for a in row] for row in levels]
+        fields[f"table_{kind}"] = arr(pointers, np.uintp)
+    block = _TABLE_BLOCKS[key] = _TableBlock(tuple(tables), fields, keep)
+    while len(_TABLE_BLOCKS) > TABLE_BLOCKS_KEPT:
+        _TABLE_BLOCKS.popitem(last=False)
+    return block
 
 
 def joint_groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
