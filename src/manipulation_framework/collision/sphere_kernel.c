@@ -1350,6 +1350,10 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
     }
     double scaled[nb + np_ > 0 ? nb + np_ : 1], scaled_step[64];
     Margins g = {nb ? scaled : NULL, np_ ? scaled + nb : NULL, scaled_step};
+    /* a screen certifies nothing: its samples at zero margin decide the same contacts (margins only
+     * decide which free states are near), with tighter bounds and shallower descents */
+    static const Margins none = {NULL, NULL, NULL};
+    const Margins *use = coarse == 1 && split ? &none : &g;
     int last = coarse && split ? 1 : rounds_main + refine;
     for (; round < last; ++round) {
         int level = round - rounds_main + 1; /* refinement level, < 1 for the main rounds */
@@ -1387,7 +1391,7 @@ static int mf_edge(const Model *m, const double *a, const double *b, int steps, 
                     t[unique++] = t[i];
             end = unique;
         }
-        if (check_edge_states(m, a, b, t, begin, end - begin, &g, frames, out, counts, near, per_state, parallel, stop))
+        if (check_edge_states(m, a, b, t, begin, end - begin, use, frames, out, counts, near, per_state, parallel, stop))
             return -1;
         n = end;
         first = begin;
