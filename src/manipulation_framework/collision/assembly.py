@@ -309,14 +309,9 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
         octomap_index = len(obstacles)
         obstacles.append(Obstacle(OCTOMAP, [state.octomap.fcl_object], [None]))
 
-    allowed = state.allowed
-    check = np.array([[_checked(b, o.name, allowed) for o in obstacles] for b in bodies], dtype=bool)
-    body_pairs = [
-        (i, j)
-        for i in range(len(bodies))
-        for j in range(i + 1, len(bodies))
-        if _checked(bodies[i], bodies[j].name, allowed) and _checked(bodies[j], bodies[i].name, allowed)
-    ]
+    check, body_pairs = _checked_pairs(
+        tuple((b.name, b.ignores) for b in bodies), tuple(o.name for o in obstacles), state.allowed
+    )
     return Assembly(
         chain,
         robot.root_base,
@@ -324,7 +319,7 @@ def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
         bodies,
         obstacles,
         octomap_index,
-        check.reshape(len(bodies), len(obstacles)),
+        check,
         body_pairs,
     )
 
@@ -361,5 +356,34 @@ def _loose_links(body: RobotBody, chain: KinematicChain) -> frozenset[str]:
     return frozenset(out)
 
 
-def _checked(body: Body, other: str, allowed: Allowed) -> bool:
-    return other not in body.ignores and not allowed.allowed(body.name, other)
+def _checked_pairs(
+    bodies: tuple[tuple[str, frozenset[str]], ...], obstacles: tuple[str, ...], allowed: Allowed
+) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Which body / obstacle pairs (B, O) and which body pairs are checked, for bodies given as
+    (name, names it may touch); kept per ACM when the ACM is hashable (a frozen one is: every
+    world's checker asks again, ~300 lookups on the UR5 with its gripper)."""
+    try:
+        check, pairs = _checked_pairs_kept(bodies, obstacles, allowed)
+    except TypeError:  # an ACM that cannot be hashed
+        check, pairs = _checked_pairs_of(bodies, obstacles, allowed)
+    return check, list(pairs)
+
+
+def _checked_pairs_of(
+    bodies: tuple[tuple[str, frozenset[str]], ...], obstacles: tuple[str, ...], allowed: Allowed
+) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    def checked(body: tuple[str, frozenset[str]], other: str) -> bool:
+        return other not in body[1] and not allowed.allowed(body[0], other)
+
+    check = np.array([[checked(b, o) for o in obstacles] for b in bodies], dtype=bool).reshape(len(bodies), -1)
+    check.setflags(write=False)
+    pairs = [
+        (i, j)
+        for i in range(len(bodies))
+        for j in range(i + 1, len(bodies))
+        if checked(bodies[i], bodies[j][0]) and checked(bodies[j], bodies[i][0])
+    ]
+    return check, pairs
+
+
+_checked_pairs_kept = functools.lru_cache(maxsize=64)(_checked_pairs_of)
