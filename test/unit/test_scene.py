@@ -11,6 +11,7 @@ import pytest
 from conftest import ROOT
 
 from manipulation_framework.collision import CollisionChecker, ReferenceChecker
+from manipulation_framework.collision.edges import SPLIT_EDGES_FROM
 from manipulation_framework.collision.exact import ObjectPool
 from manipulation_framework.collision.fcl_shapes import fcl_transform
 from manipulation_framework.collision.kernel_build import PROBES, probes
@@ -129,6 +130,26 @@ def test_a_new_checker_takes_the_fcl_objects_a_dropped_one_gave_back(ur10, scene
         answers.append((sorted((c.a, c.b) for c in check.contacts(HOME)), check.is_valid(HOME)))
         del check
     assert answers[0] == answers[1] and answers[0][0] and not answers[0][1]
+
+
+def test_which_pairs_are_checked_follows_the_acm_of_each_world(ur10, scene):
+    # what an assembly checks is kept per ACM: allowing a link / object pair drops that pair (and
+    # only it) from the next world's checker, checking it again brings it back, and another world
+    # with the first ACM's content gets the first answer
+    scene.add_object(box("crate", (0.6, 0.0, 0.3)))
+
+    def checked() -> set[tuple[str, str]]:
+        return {(p.a, p.b) for p in checker(ur10, scene).checked_pairs()}
+
+    before = checked()
+    link = next(a for a, b in sorted(before) if b == "crate")
+    scene.allow([(link, "crate")])
+    assert checked() == before - {(link, "crate")}
+    scene.edit([scene.allowing([(link, "crate")], allowed=False)])
+    assert checked() == before
+    other = PlanningScene(ur10[1], ur10[2])  # a new world, an equal ACM of its own
+    other.add_object(box("crate", (0.6, 0.0, 0.3)))
+    assert {(p.a, p.b) for p in checker(ur10, other).checked_pairs()} == before
 
 
 def test_a_mesh_vertex_inside_a_box_is_a_contact_found_without_a_descent(ur10, scene):
@@ -569,6 +590,29 @@ def test_the_edge_check_agrees_with_the_reference_at_its_samples(ur5_mbm):
     assert stats["edges"] == 2 * len(edges) and stats["contact_calls"] > 0  # FCL decided some suspects
     edge_check.close()
     edge_check.close()  # idempotent
+
+
+def test_the_lazy_screen_finds_a_contact_exactly_where_its_samples_collide(ur5_mbm):
+    # the screen (the end and every eighth sample) checks at zero margin, since it certifies
+    # nothing: it must still call an edge blocked exactly when one of those samples collides by
+    # the state check, on edges among the shelf's boards
+    chain = ur5_mbm[3]
+    check = mbm_checker(ur5_mbm, "bookshelf_small_scene0001.yaml")
+    q = chain.random_configurations(120, np.random.default_rng(11))
+    q = q[check.valid_states(q)]  # edges from free states, 0.3 or 0.6 rad long in their longest joint
+    edges = [(x, x + f * (y - x) / np.abs(y - x).max()) for (x, y), f in zip(zip(q[::2], q[1::2]), [0.3, 0.6] * 60)]
+    edge_check = check.edge_check(0.01)
+    outcomes = []
+    for a, b in edges:
+        steps = edge_check.steps(a, b)
+        assert steps >= SPLIT_EDGES_FROM  # split: the screen looks at the eighth samples only
+        t = 1.0 - 8.0 * np.arange(steps // 8 + 1) / steps
+        collides = not check.valid_states(a + t[:, None] * (b - a)).all()
+        screened = edge_check.compiled.screened(a, b)
+        assert screened == (0 if collides else 1)
+        outcomes.append(collides)
+    assert 0 < np.mean(outcomes) < 1  # both outcomes occur
+    edge_check.close()
 
 
 def boundary_points(check, chain, rng, n: int, objects: set[str]) -> list[tuple[np.ndarray, np.ndarray]]:
