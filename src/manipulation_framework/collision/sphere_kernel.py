@@ -238,9 +238,7 @@ class KernelModel:
             return self._struct
 
         def arr(a, dtype):
-            a = np.ascontiguousarray(a, dtype=dtype)
-            self._keep.append(a)
-            return a.ctypes.data if a.size else None
+            return _kept_address(self._keep, a, dtype)
 
         f64, i32 = np.float64, np.int32
         m = _Model()
@@ -378,6 +376,13 @@ def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:
 GROUP_FROM = 3
 
 
+def _kept_address(keep: list, a, dtype) -> int | None:
+    """The address of `a` as a contiguous array of `dtype`, which `keep` holds alive (None when empty)."""
+    a = np.ascontiguousarray(a, dtype=dtype)
+    keep.append(a)
+    return a.ctypes.data if a.size else None
+
+
 @dataclass
 class _TableBlock:
     """The ctypes fields of a set of pair tables and the arrays they point into."""
@@ -402,9 +407,7 @@ def _table_block(tables: list, table_tri: np.ndarray) -> _TableBlock:
     keep: list = []
 
     def arr(a, dtype):
-        a = np.ascontiguousarray(a, dtype=dtype)
-        keep.append(a)
-        return a.ctypes.data if a.size else None
+        return _kept_address(keep, a, dtype)
 
     f64, i32, t = np.float64, np.int32, tables
     fields = {
