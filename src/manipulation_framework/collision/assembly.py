@@ -363,9 +363,10 @@ def _checked_pairs(
     (name, names it may touch); kept per ACM when the ACM is hashable (a frozen one is: every
     world's checker asks again, ~300 lookups on the UR5 with its gripper)."""
     try:
-        check, pairs = _checked_pairs_kept(bodies, obstacles, allowed)
-    except TypeError:  # an ACM that cannot be hashed
-        check, pairs = _checked_pairs_of(bodies, obstacles, allowed)
+        hash(allowed)
+    except TypeError:  # an ACM that cannot be hashed: asked every time
+        return _checked_pairs_of(bodies, obstacles, allowed)
+    check, pairs = _checked_pairs_kept(bodies, obstacles, allowed)
     return check, list(pairs)
 
 

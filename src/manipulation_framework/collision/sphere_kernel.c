@@ -178,6 +178,12 @@ static inline double dist2(const double *a, const double *b)
     return dx * dx + dy * dy + dz * dz;
 }
 
+/* Is part p a primitive (box, sphere, cylinder), tested in its own frame? */
+static inline int primitive_part(const Model *m, int p)
+{
+    return m->part_kind[p] != MF_PART_TREE && m->part_kind[p] != MF_PART_GRID;
+}
+
 /* Does the sphere (centre l in part p's own frame, radius r) touch part p (a primitive)? */
 static inline int sphere_touches_part(const Model *m, int p, const double *l, double r)
 {
@@ -429,7 +435,7 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
 {
     int stack[STACK];
     int top = 0, grazed = 0;
-    int exact = m->part_kind[p] != MF_PART_TREE && m->part_kind[p] != MF_PART_GRID; /* primitives */
+    int exact = primitive_part(m, p);
     stack[top++] = root;
     while (top) {
         int n = stack[--top];
@@ -931,8 +937,9 @@ static int residual_touches(const Model *m, int p, const double *ta, const doubl
     return grazed ? 3 : 0;
 }
 
-/* Body b's tree (placed by t) against obstacle part p, within `margin` (as trees_touch answers). */
-static int body_part_touches(const Model *m, int b, const double *t, int p, double margin)
+/* Body b's tree (placed by t; by `local` in a primitive part's own frame, one transform per node,
+ * not two) against obstacle part p, within `margin` (as trees_touch answers). */
+static int body_part_touches(const Model *m, int b, const double *t, const double *local, int p, double margin)
 {
     int64_t found; /* contact witnesses found on the way are not needed here */
     int root = m->body_root[b], kind = m->part_kind[p];
@@ -940,20 +947,17 @@ static int body_part_touches(const Model *m, int b, const double *t, int p, doub
         return trees_touch(m, t, root, IDENTITY, m->part_root[p], margin, m->tri_budget, &found);
     if (kind == MF_PART_GRID)
         return tree_touches(m, t, root, margin, p, sphere_touches_grid);
-    double local[12]; /* the body in the primitive's own frame: one transform per node, not two */
-    relative(m->part_pose + 12 * p, t, local);
     return tree_touches(m, local, root, margin, p, sphere_touches_part);
 }
 
-/* Does a probe of body b (a vertex of its mesh, placed by t) lie inside box part p? Then its
- * surface enters the solid box: a contact for certain, found without a descent. */
-static int probe_in_box(const Model *m, int b, const double *t, int p)
+/* Does a probe of body b (a vertex of its mesh; `local` places the body in the box's frame) lie
+ * inside box part p? Then its surface enters the solid box: a contact for certain, found without a
+ * descent. */
+static int probe_in_box(const Model *m, int b, const double *local, int p)
 {
     int count = m->body_probe_count[b];
     if (!count)
         return 0;
-    double local[12];
-    relative(m->part_pose + 12 * p, t, local);
     const double *size = m->part_size + 3 * p, *probe = m->probe + 3L * m->body_probe_start[b];
     for (int k = 0; k < count; ++k, probe += 3) {
         double x[3];
@@ -1089,15 +1093,18 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 if (clear <= 0.0 && some_witness_holds(m, t, IDENTITY, witness))
                     return -1;
             }
-            if (m->part_kind[p] == MF_PART_BOX && probe_in_box(m, b, t, p))
+            double local[12]; /* the body in a primitive's frame: once for the probes and both tests */
+            if (primitive_part(m, p))
+                relative(m->part_pose + 12 * p, t, local);
+            if (m->part_kind[p] == MF_PART_BOX && probe_in_box(m, b, local, p))
                 return -1;
-            int hit = body_part_touches(m, b, t, p, margin);
+            int hit = body_part_touches(m, b, t, local, p, margin);
             if (certified(hit, margin))
                 continue;
             if (margin > 0.0) /* free or not, at zero (a positive table clearance, or the bounds, say free) */
                 hit = clear > 0.0 || body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, 0.0)
                           ? 0
-                          : body_part_touches(m, b, t, p, 0.0);
+                          : body_part_touches(m, b, t, local, p, 0.0);
             if (hit == 2)
                 return -1; /* a certain contact: the state is in collision */
             *near = 1;
