@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from manipulation_framework.collision import CollisionChecker, ReferenceChecker
+from manipulation_framework.collision import CollisionChecker, ReferenceChecker, pair_tables
 from manipulation_framework.collision.edges import SPLIT_EDGES_FROM
 from manipulation_framework.collision.exact import ObjectPool
 from manipulation_framework.collision.fcl_shapes import fcl_transform
@@ -474,6 +474,30 @@ def test_pair_tables_only_certify_pairs_that_are_apart(ur5_mbm):
         node_states = np.zeros((len(nodes), chain.dof))
         node_states[:, list(table.joints)] = table.lower + table.step * nodes
         assert np.all(distances(node_states) <= 0)  # FCL: 0 for touching meshes, -1 else
+
+
+def test_a_link_pair_near_in_a_fifth_of_states_gets_a_table_that_keeps_it_from_fcl():
+    """The Panda's hand is farther than 3 cm from its link5 in most states, near in a fifth of them
+    (decision 126): it gets a table, whose bound holds and which leaves the pair's free states to
+    no other test."""
+    config = parse_cell({"robot": {"urdf": "package://example-robot-data/robots/panda_description/urdf/panda.urdf"}})
+    urdf = compose_cell(config)
+    model = parse_urdf(urdf)
+    body = RobotBody(model)
+    chain = KinematicChain(model, "panda_link0", "panda_link8")
+    check = CollisionChecker(body, PlanningScene(body, default_allowed(body, urdf, samples=300)).snapshot(), chain)
+    states = chain.random_configurations(600, np.random.default_rng(5))
+    distance = check.pair_distances("panda_link5", "panda_hand", states)
+    assert np.median(distance) > pair_tables.NEAR  # the median rule would leave it without a table
+    assert np.mean((distance > 0) & (distance < 0.05)) > 0.3  # ... but within 5 cm in many
+    table = check.pair("panda_link5", "panda_hand").table
+    assert table is not None
+    bound = table.certified(states)
+    assert np.all(distance >= bound - 1e-9)
+    certified = states[bound > 0]
+    assert len(certified) > 0.5 * len(states)
+    pre = check.precheck(certified)
+    assert not any((a, b) == ("panda_link5", "panda_hand") for _, a, b in pre.suspects)
 
 
 def test_refined_table_levels_certify_states_next_to_contact(ur5_mbm):

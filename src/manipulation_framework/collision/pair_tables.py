@@ -29,8 +29,9 @@ from ..model.cache import cache_dir, cached, content_key
 
 log = logging.getLogger(__name__)
 
-#: a pair is tabulated when its median sampled distance is below this (m): farther pairs are
-#: cleared by the sphere trees near the root already (pairs near only in some poses: a quantile)
+#: a pair is tabulated when a quantile of its sampled distances is below this (m) unless told
+#: otherwise (`table_build` asks a fifth of the samples within 5 cm of a link pair, a tenth within
+#: this of a sweep): farther pairs are cleared by the sphere trees near the root already
 NEAR = 0.03
 #: the grid makes half a cell cost at most this share of the median distance ...
 LOSS_SHARE = 0.5
@@ -43,7 +44,7 @@ LEVELS = 3
 #: levels below which cells in contact are refined too (their sub-nodes' witnesses cover them
 #: better); deeper, only free cells are: free states near contact there are what FCL is asked
 REFINE_CONTACT_BELOW = 1
-SAMPLES = 24
+SAMPLES = 96
 #: the code a table's entries depend on: an edit to it is a new key (model/cache.content_key)
 SOURCES = tuple(
     Path(__file__).with_name(name)
@@ -133,13 +134,14 @@ def pair_table(
     samples: np.ndarray,
     key: str,
     near_share: float = 0.5,
+    near: float = NEAR,
 ) -> PairTable | None:
     """The pair's table over `joints`, or None when the pair is not near enough to need one.
 
     `measure(states) -> (distance, witness)` gives, per state, the pair's exact distance
     (<= 0 in contact) and, in contact, two intersecting triangles (else -1); `samples`
     are the states its nearness is judged on: the pair is near when at least `near_share`
-    of them are closer than NEAR (and the pair is not in contact in as many). Both outcomes
+    of them are closer than `near` (and the pair is not in contact in as many). Both outcomes
     are cached under `key` (checksum and load test, `model/cache.py`: a damaged file is logged
     and rebuilt once), so this runs once per robot.
     """
@@ -148,7 +150,7 @@ def pair_table(
 
     def build() -> dict[str, np.ndarray]:
         typical = float(np.quantile(measure(samples)[0], near_share))
-        if 0.0 < typical < NEAR:
+        if 0.0 < typical < near:
             return _tabulate(measure, joints, levers, samples.shape[1], grid_size(joints, levers, typical))
         return {"near": np.zeros(0)}  # "not near": no levels
 

@@ -23,6 +23,12 @@ from .sphere_kernel import KernelModel
 from .sphere_trees import tree_digest
 from .swept import SweptSolid, surface_pieces, swept_solid
 
+#: a link pair over at most two joints, or a link on the first two joints and a static link, gets
+#: a table when this share of pair_tables.SAMPLES random states brings them within this (m): the
+#: Panda's hand is 5.2 cm from its link5 in the median state, but within 3 cm in a fifth of them,
+#: and its sphere trees send such states to FCL (decision 126)
+TABLE_NEAR_SHARE = 0.2
+TABLE_NEAR = 0.05
 #: a link pair over three joints gets the table of its outer link's sweep when this share of
 #: these many random states brings them within pair_tables.NEAR
 SWEPT_NEAR_SHARE = 0.1
@@ -175,7 +181,8 @@ def _build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, 
             return -1
         key = table_key(geometry, np.round(relative, 9).tobytes(), f"{deps}", np.round(levers, 9).tobytes())
         if measure is None:
-            table = pair_table(functools.partial(measures.pair, pair), deps, levers, samples, key)
+            measure = functools.partial(measures.pair, pair)
+            table = pair_table(measure, deps, levers, samples, key, TABLE_NEAR_SHARE, TABLE_NEAR)
         else:  # a sweep: near in folded poses only, judged on more of them
             table = pair_table(measure, deps, levers, swept_samples, key, SWEPT_NEAR_SHARE)
         if table is None:
