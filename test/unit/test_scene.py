@@ -8,7 +8,7 @@ import threading
 import fcl
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import PANDA_URDF, ROOT
 
 from manipulation_framework.collision import CollisionChecker, ReferenceChecker, pair_tables
 from manipulation_framework.collision.edges import SPLIT_EDGES_FROM
@@ -480,7 +480,7 @@ def test_a_link_pair_near_in_a_fifth_of_states_gets_a_table_that_keeps_it_from_f
     """The Panda's hand is farther than 3 cm from its link5 in most states, near in a fifth of them
     (decision 126): it gets a table, whose bound holds and which leaves the pair's free states to
     no other test."""
-    config = parse_cell({"robot": {"urdf": "package://example-robot-data/robots/panda_description/urdf/panda.urdf"}})
+    config = parse_cell({"robot": {"urdf": PANDA_URDF}})
     urdf = compose_cell(config)
     model = parse_urdf(urdf)
     body = RobotBody(model)

@@ -29,11 +29,11 @@ from ..model.cache import cache_dir, cached, content_key
 
 log = logging.getLogger(__name__)
 
-#: a pair is tabulated when a quantile of its sampled distances is below this (m) unless told
-#: otherwise (`table_build` asks a fifth of the samples within 5 cm of a link pair, a tenth within
-#: this of a sweep): farther pairs are cleared by the sphere trees near the root already
+#: m: a pair this close in enough of its sampled states is near (`pair_table`; `table_build` asks a
+#: tenth of a sweep's states, and for a link pair a fifth within a wider 5 cm): farther pairs are
+#: cleared by the sphere trees near the root already
 NEAR = 0.03
-#: the grid makes half a cell cost at most this share of the median distance ...
+#: the grid makes half a cell cost at most this share of the distance that made the pair near ...
 LOSS_SHARE = 0.5
 #: ... within these grid sizes per joint (one-joint, two-joint tables)
 MAX_NODES = {0: 1, 1: 1024, 2: 128}
@@ -44,7 +44,6 @@ LEVELS = 3
 #: levels below which cells in contact are refined too (their sub-nodes' witnesses cover them
 #: better); deeper, only free cells are: free states near contact there are what FCL is asked
 REFINE_CONTACT_BELOW = 1
-SAMPLES = 96
 #: the code a table's entries depend on: an edit to it is a new key (model/cache.content_key)
 SOURCES = tuple(
     Path(__file__).with_name(name)
@@ -133,7 +132,7 @@ def pair_table(
     levers: np.ndarray,
     samples: np.ndarray,
     key: str,
-    near_share: float = 0.5,
+    near_share: float,
     near: float = NEAR,
 ) -> PairTable | None:
     """The pair's table over `joints`, or None when the pair is not near enough to need one.

@@ -18,15 +18,16 @@ from .assembly import Assembly, Pair
 from .exact import ExactQueries
 from .fcl_shapes import fcl_transform
 from .kernel_build import TreeLayout
-from .pair_tables import SAMPLES, PairTable, pair_table, table_key
+from .pair_tables import NEAR, PairTable, pair_table, table_key
 from .sphere_kernel import KernelModel
 from .sphere_trees import tree_digest
 from .swept import SweptSolid, surface_pieces, swept_solid
 
 #: a link pair over at most two joints, or a link on the first two joints and a static link, gets
-#: a table when this share of pair_tables.SAMPLES random states brings them within this (m): the
-#: Panda's hand is 5.2 cm from its link5 in the median state, but within 3 cm in a fifth of them,
-#: and its sphere trees send such states to FCL (decision 126)
+#: a table when this share of SAMPLES random states brings them within TABLE_NEAR (m): the Panda's
+#: hand is 5.2 cm from its link5 in the median state, but within 3 cm in a fifth of them, and its
+#: sphere trees send such states to FCL (decision 126)
+SAMPLES = 96
 TABLE_NEAR_SHARE = 0.2
 TABLE_NEAR = 0.05
 #: a link pair over three joints gets the table of its outer link's sweep when this share of
@@ -180,11 +181,11 @@ def _build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, 
         if any(joints[k].type == "prismatic" for k in deps):
             return -1
         key = table_key(geometry, np.round(relative, 9).tobytes(), f"{deps}", np.round(levers, 9).tobytes())
-        if measure is None:
-            measure = functools.partial(measures.pair, pair)
-            table = pair_table(measure, deps, levers, samples, key, TABLE_NEAR_SHARE, TABLE_NEAR)
-        else:  # a sweep: near in folded poses only, judged on more of them
-            table = pair_table(measure, deps, levers, swept_samples, key, SWEPT_NEAR_SHARE)
+        if measure is None:  # the pair itself
+            measure, judged, share, near = functools.partial(measures.pair, pair), samples, TABLE_NEAR_SHARE, TABLE_NEAR
+        else:  # a sweep: near in folded poses only
+            judged, share, near = swept_samples, SWEPT_NEAR_SHARE, NEAR
+        table = pair_table(measure, deps, levers, judged, key, share, near)
         if table is None:
             return -1
         out.tables.append(table)
