@@ -172,6 +172,34 @@ def test_a_mesh_vertex_inside_a_box_is_a_contact_found_without_a_descent(ur10, s
     assert not check.is_valid(HOME) and ("speck" in {c.b for c in check.contacts(HOME)})
 
 
+def test_a_box_turned_any_way_with_a_corner_at_a_link_is_decided_as_fcl_decides(ur10, scene):
+    # a link's capsule beside a box's edge or corner, where no face plane of the box separates
+    # them: the bounds must not clear it (the exact capsule-box distance), nor a descent miss it
+    cell = ur10[0]
+    chain = cell.group("manipulator").chain
+    rng = np.random.default_rng(11)
+    frames = checker(ur10, scene).joint_frames(HOME[None])[0]
+    meshed = [b for b in checker(ur10, scene).bodies if b.tree.triangles is not None and len(b.tree.triangles)]
+    answers = []
+    for trial in range(24):
+        body = meshed[trial % len(meshed)]
+        vertices = np.asarray(body.tree.triangles).reshape(-1, 3)
+        v = (frames[body.joint] @ np.append(vertices[rng.integers(len(vertices))], 1.0))[:3]
+        turn = rpy_to_matrix(*rng.uniform(-np.pi, np.pi, 3))
+        size = rng.uniform(0.02, 0.1, 3)
+        corner = v + rng.normal(size=3) / np.sqrt(3) * rng.uniform(-0.004, 0.004)
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = turn, corner + turn @ (size / 2)
+        world = PlanningScene(ur10[1], ur10[2])
+        world.add_object(make_object("corner", [(Box(tuple(size)), np.eye(4))], pose))
+        kernel = CollisionChecker(ur10[1], world.snapshot(), chain)
+        assert kernel.uses_kernel
+        reference = ReferenceChecker(ur10[1], world.snapshot(), chain)  # plain FCL
+        answers.append(kernel.is_valid(HOME))
+        assert answers[-1] == reference.valid(HOME), f"trial {trial}: {body.name}"
+    assert 0 < sum(answers) < len(answers)  # both answers occur
+
+
 def test_attach_moves_with_robot_and_detach_restores(ur10, scene):
     cell = ur10[0]
     tcp = tcp_world(ur10)

@@ -979,20 +979,62 @@ static int body_pair_touches(const Model *m, int p, const double *ta, const doub
                        &found);
 }
 
-/* Is the capsule (segment ends c, c + 3; radius r) wholly beyond one face plane of box part p?
- * (The walls of a cage or a shelf: a link beside a wall is cleared without a look at its tree.) */
+/* Is every point of segment a-b (in the box's frame) farther than r from the solid box [-h, h]?
+ * The squared distance to the box is a quadratic of t within each interval of the segment that no
+ * face plane crosses: its minimum over each such interval, exactly. */
+static __attribute__((noinline)) int segment_clears_box(const double *a, const double *b, const double *h, double r)
+{
+    double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, t[8] = {0.0, 1.0};
+    int n = 2;
+    for (int j = 0; j < 3; ++j)
+        for (int s = -1; s <= 1 && d[j] != 0.0; s += 2) {
+            double x = (s * h[j] - a[j]) / d[j];
+            if (x > 0.0 && x < 1.0)
+                t[n++] = x;
+        }
+    for (int i = 1; i < n; ++i) /* insertion sort: at most 8 */
+        for (int k = i; k > 0 && t[k] < t[k - 1]; --k) {
+            double x = t[k]; t[k] = t[k - 1]; t[k - 1] = x;
+        }
+    for (int i = 0; i + 1 < n; ++i) {
+        double mid = 0.5 * (t[i] + t[i + 1]), side[3], num = 0.0, den = 0.0;
+        int out[3];
+        for (int j = 0; j < 3; ++j) { /* which face's plane (if any) each axis measures to here */
+            double x = a[j] + mid * d[j];
+            out[j] = x > h[j] || x < -h[j];
+            side[j] = x > h[j] ? h[j] : -h[j];
+            if (out[j]) {
+                num += d[j] * (side[j] - a[j]);
+                den += d[j] * d[j];
+            }
+        }
+        double at = den > 0.0 ? min2(max2(num / den, t[i]), t[i + 1]) : t[i], f = 0.0;
+        for (int j = 0; j < 3; ++j)
+            if (out[j]) {
+                double e = a[j] + at * d[j] - side[j];
+                f += e * e;
+            }
+        if (f <= r * r)
+            return 0;
+    }
+    return 1;
+}
+
+/* Is the capsule (segment ends c, c + 3; radius r) farther than r from box part p? (The walls of
+ * a cage or a shelf: a link beside a wall, or past its edge, is cleared without a look at its tree.) */
 static inline int capsule_off_box(const Model *m, int p, const double *c, double r)
 {
-    const double *t = m->part_pose + 12 * p, *size = m->part_size + 3 * p;
+    const double *t = m->part_pose + 12 * p;
     double l[2][3];
     unplace(t, c, l[0]);
     unplace(t, c + 3, l[1]);
-    for (int k = 0; k < 3; ++k) {
+    const double *size = m->part_size + 3 * p;
+    for (int k = 0; k < 3; ++k) { /* beyond one face plane: the common case, and the cheap one */
         double reach = size[k] + r;
         if ((l[0][k] > reach && l[1][k] > reach) || (l[0][k] < -reach && l[1][k] < -reach))
             return 1;
     }
-    return 0;
+    return segment_clears_box(l[0], l[1], size, r);
 }
 
 /* Do body b's bounds (its group's sphere, `gap` away: -inf without one; its root's sphere, centred
@@ -1019,6 +1061,58 @@ static inline int pair_bounds_apart(const Model *m, int a, int b, const double *
 {
     return gap > margin || capsules_apart(capsule + 6 * a, m->body_capsule[7 * a + 6], capsule + 6 * b,
                                           m->body_capsule[7 * b + 6], margin);
+}
+
+/* a body / part test that passed every cheap test of `check_state`, its tree's descent to come */
+typedef struct {
+    int b, p;
+    double gap, clear, margin; /* as check_state found them: group gap, table clearance, margin */
+} Pending;
+
+/* the descents a state keeps before it makes them (more: the first ones are made then) */
+#define PENDING 128
+
+/* The descents of `pending` (in order; one body's tests together): suspect rows appended to rows
+ * (*count of them), *near set where one is not certified; 1 for a certain contact. `touched`
+ * (n_obstacles) holds the obstacles decided for body *body, kept from one call to the next. */
+static int descend(const Model *m, const double *f, const double *capsule, const Pending *pending, int n,
+                   uint8_t *touched, int *body, int *count, int32_t *rows, uint8_t *near)
+{
+    for (int k = 0; k < n; ++k) {
+        const Pending *e = pending + k;
+        int b = e->b, p = e->p, o = m->part_owner[p];
+        if (b != *body) {
+            memset(touched, 0, m->n_obstacles);
+            *body = b;
+        }
+        if (touched[o])
+            continue;
+        const double *t = f + 12 * m->body_joint[b];
+        double local[12], margin = e->margin;
+        if (primitive_part(m, p))
+            relative(m->part_pose + 12 * p, t, local);
+        int hit = body_part_touches(m, b, t, local, p, margin);
+        if (certified(hit, margin))
+            continue;
+        if (margin > 0.0) { /* free or not, at zero (a positive table clearance, or the bounds, say free) */
+            double w[3];
+            place(t, m->node_c + 3 * m->body_root[b], w);
+            hit = e->clear > 0.0 || body_bounds_apart(m, b, p, w, capsule + 6 * b, e->gap, 0.0)
+                      ? 0
+                      : body_part_touches(m, b, t, local, p, 0.0);
+        }
+        if (hit == 2)
+            return 1; /* a certain contact: the state is in collision */
+        *near = 1;
+        if (hit == 0 || hit == 3) {
+            touched[o] = e->clear > 0.0;
+            continue;
+        }
+        touched[o] = 1;
+        int32_t *row = rows + 3 * (*count)++;
+        row[0] = b; row[1] = o; row[2] = 0;
+    }
+    return 0;
 }
 
 /* One state: its joint frames into f, its suspect rows (body, other, other_is_body) into rows;
@@ -1050,7 +1144,12 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
     for (int k = 0; k < groups * m->n_bodies; ++k)
         body_gap[k] = NAN;
     /* the bodies from the tool in: they meet obstacles most often, and a colliding state ends at
-     * its first contact (a free one tests every body either way) */
+     * its first contact (a free one tests every body either way). The cheap tests of every body
+     * (bounds, tables, probes) come before any descent: three in four colliding cage states are
+     * found by a probe, most of them after the descents of the bodies tested before. */
+    Pending pending[PENDING];
+    int n_pending = 0, descended = -1; /* the body whose obstacles `decided` holds */
+    uint8_t decided[m->n_obstacles > 0 ? m->n_obstacles : 1];
     for (int b = m->n_bodies - 1; b >= 0; --b) {
         const double *t = f + 12 * m->body_joint[b];
         const uint8_t *check = m->check + (long)b * m->n_obstacles;
@@ -1093,30 +1192,22 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 if (clear <= 0.0 && some_witness_holds(m, t, IDENTITY, witness))
                     return -1;
             }
-            double local[12]; /* the body in a primitive's frame: once for the probes and both tests */
-            if (primitive_part(m, p))
+            if (m->part_kind[p] == MF_PART_BOX) {
+                double local[12];
                 relative(m->part_pose + 12 * p, t, local);
-            if (m->part_kind[p] == MF_PART_BOX && probe_in_box(m, b, local, p))
-                return -1;
-            int hit = body_part_touches(m, b, t, local, p, margin);
-            if (certified(hit, margin))
-                continue;
-            if (margin > 0.0) /* free or not, at zero (a positive table clearance, or the bounds, say free) */
-                hit = clear > 0.0 || body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, 0.0)
-                          ? 0
-                          : body_part_touches(m, b, t, local, p, 0.0);
-            if (hit == 2)
-                return -1; /* a certain contact: the state is in collision */
-            *near = 1;
-            if (hit == 0 || hit == 3) {
-                touched[o] = clear > 0.0;
-                continue;
+                if (probe_in_box(m, b, local, p))
+                    return -1;
             }
-            touched[o] = 1;
-            int32_t *row = rows + 3 * count++;
-            row[0] = b; row[1] = o; row[2] = 0;
+            if (n_pending == PENDING) { /* full: the descents so far now */
+                if (descend(m, f, capsule, pending, n_pending, decided, &descended, &count, rows, near))
+                    return -1;
+                n_pending = 0;
+            }
+            pending[n_pending++] = (Pending){b, p, gap, clear, margin};
         }
     }
+    if (descend(m, f, capsule, pending, n_pending, decided, &descended, &count, rows, near))
+        return -1;
     for (int p = 0; p < m->n_pairs; ++p) {
         int a = m->pair_a[p], b = m->pair_b[p];
         const double *ta = f + 12 * m->body_joint[a];
