@@ -15,7 +15,7 @@ from manipulation_framework.collision.edges import SPLIT_EDGES_FROM
 from manipulation_framework.collision.exact import ObjectPool
 from manipulation_framework.collision.fcl_shapes import fcl_transform
 from manipulation_framework.collision.kernel_build import PROBES, probes
-from manipulation_framework.collision.sphere_kernel import GROUP_FROM, joint_groups
+from manipulation_framework.collision.sphere_kernel import GROUP_FROM, HULL_SHARE, joint_groups
 from manipulation_framework.collision.swept import leaf_of_triangle, swept_solid
 from manipulation_framework.model.errors import InvalidNameError, UnknownLinkError
 from manipulation_framework.model.geometry import rpy_to_matrix, transform
@@ -198,6 +198,72 @@ def test_a_box_turned_any_way_with_a_corner_at_a_link_is_decided_as_fcl_decides(
         answers.append(kernel.is_valid(HOME))
         assert answers[-1] == reference.valid(HOME), f"trial {trial}: {body.name}"
     assert 0 < sum(answers) < len(answers)  # both answers occur
+
+
+def _primitive_link(name: str, shape: str, xyz: str) -> str:
+    return f'<link name="{name}"><collision><origin xyz="{xyz}"/><geometry>{shape}</geometry></collision></link>'
+
+
+def _primitive_joint(name: str, kind: str, parent: str, child: str, xyz: str, axis: str = "0 0 1") -> str:
+    limit = '<limit lower="-3.1" upper="3.1" effort="100" velocity="1"/>' if kind != "fixed" else ""
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz}"/><axis xyz="{axis}"/>{limit}</joint>'
+    )
+
+
+#: an arm of primitives whose wrist carries a long tool of five links (a flange, a palm, two
+#: fingers, a tip): a joint group whose capsule is much tighter than its sphere
+LONG_TOOL_ARM = "".join(
+    [
+        '<robot name="long_tool_arm"><link name="world"/>',
+        _primitive_link("column", '<cylinder radius="0.06" length="0.3"/>', "0 0 0.15"),
+        _primitive_joint("turn", "revolute", "world", "column", "0 0 0"),
+        _primitive_link("upper", '<box size="0.45 0.07 0.07"/>', "0.225 0 0"),
+        _primitive_joint("shoulder", "revolute", "column", "upper", "0 0 0.35", "0 1 0"),
+        _primitive_link("fore", '<box size="0.06 0.06 0.06"/>', "0 0 0"),
+        _primitive_joint("wrist", "revolute", "upper", "fore", "0.5 0 0", "1 0 0"),
+        _primitive_link("flange", '<cylinder radius="0.035" length="0.04"/>', "0.02 0 0"),
+        _primitive_joint("to_flange", "fixed", "fore", "flange", "0.04 0 0"),
+        _primitive_link("palm", '<box size="0.08 0.06 0.05"/>', "0.04 0 0"),
+        _primitive_joint("to_palm", "fixed", "flange", "palm", "0.04 0 0"),
+        _primitive_link("finger_a", '<box size="0.1 0.015 0.02"/>', "0.05 0.02 0"),
+        _primitive_joint("to_finger_a", "fixed", "palm", "finger_a", "0.08 0 0"),
+        _primitive_link("finger_b", '<box size="0.1 0.015 0.02"/>', "0.05 -0.02 0"),
+        _primitive_joint("to_finger_b", "fixed", "palm", "finger_b", "0.08 0 0"),
+        _primitive_link("tip", '<sphere radius="0.015"/>', "0 0 0"),
+        _primitive_joint("to_tip", "fixed", "palm", "tip", "0.2 0 0"),
+        "</robot>",
+    ]
+)
+
+
+def test_a_long_tools_group_capsule_clears_only_what_fcl_finds_free():
+    # the tool's links are cleared together where the group's capsule is farther from a box than
+    # its radius: random states among boxes must be decided as plain FCL decides them
+    model = parse_urdf(LONG_TOOL_ARM)
+    body = RobotBody(model)
+    chain = KinematicChain(model, "world", "fore")
+    allowed = default_allowed(body, LONG_TOOL_ARM, samples=300)
+    world = PlanningScene(body, allowed)
+    rng = np.random.default_rng(21)
+    for i in range(10):  # boards and posts about the tool's reach, turned any way
+        pose = np.eye(4)
+        pose[:3, :3] = rpy_to_matrix(*rng.uniform(-np.pi, np.pi, 3))
+        direction = rng.normal(size=3)
+        pose[:3, 3] = direction / np.linalg.norm(direction) * rng.uniform(0.4, 0.7) + np.array([0.0, 0.0, 0.35])
+        size = tuple(rng.choice([0.02, 0.15, 0.3], 3, replace=False))
+        world.add_object(make_object(f"board{i}", [(Box(size), np.eye(4))], pose))
+    check = CollisionChecker(body, world.snapshot(), chain)
+    assert check.uses_kernel
+    k = check.kernel
+    _, spheres, hulls, group = joint_groups(k.body_joint, k.body_capsule)
+    assert (group >= 0).sum() >= 5 and 0 <= hulls[0, 6] <= HULL_SHARE * spheres[0, 3]
+    states = chain.random_configurations(1500, rng)
+    reference = ReferenceChecker(body, world.snapshot(), chain)  # plain FCL
+    exact = np.array([reference.valid(q) for q in states])
+    assert np.array_equal(check.valid_states(states), exact)
+    assert 0.2 < exact.mean() < 0.9  # both answers occur
 
 
 def test_attach_moves_with_robot_and_detach_restores(ur10, scene):
@@ -920,7 +986,7 @@ def test_a_joint_group_sphere_holds_every_capsule_of_its_bodies(ur10):
     cell, body, allowed = ur10
     check = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), cell.group("manipulator").chain)
     k = check.kernel
-    joints, spheres, group = joint_groups(k.body_joint, k.body_capsule)
+    joints, spheres, _, group = joint_groups(k.body_joint, k.body_capsule)
     on_joint = np.bincount(k.body_joint)
     assert np.array_equal(group >= 0, on_joint[k.body_joint] >= GROUP_FROM)  # crowded joints only
     assert (group >= 0).any()  # the wrist carries the gripper's links
@@ -929,3 +995,25 @@ def test_a_joint_group_sphere_holds_every_capsule_of_its_bodies(ur10):
         ends, r = k.body_capsule[b, :6].reshape(2, 3), k.body_capsule[b, 6]
         assert joints[group[b]] == k.body_joint[b]
         assert np.all(np.linalg.norm(ends - centre, axis=1) + r <= radius)
+
+
+def test_a_long_joint_group_gets_a_capsule_holding_every_capsule_of_its_bodies():
+    rng = np.random.default_rng(3)
+    # a long group (a gripper's links along its axis) and a round one (a compact hand)
+    along = [np.r_[0.0, 0.0, 0.05 * i, 0.01, 0.0, 0.05 * i + 0.04, 0.02 + 0.005 * i] for i in range(6)]
+    round_ = [np.r_[rng.uniform(-0.03, 0.03, 6), 0.03] for _ in range(4)]
+    capsules = np.array(along + round_)
+    body_joint = np.array([5] * 6 + [3] * 4)
+    joints, spheres, hulls, group = joint_groups(body_joint, capsules)
+    assert list(joints) == [3, 5]
+    long_group, round_group = group[0], group[-1]
+    assert 0 <= hulls[long_group, 6] <= HULL_SHARE * spheres[long_group, 3]
+    assert hulls[round_group, 6] == -1.0  # hardly tighter than its sphere: none
+    hull, hull_r = hulls[long_group, :6].reshape(2, 3), hulls[long_group, 6]
+    chord = hull[1] - hull[0]
+    for c in along:  # every point of each member capsule lies in the group's
+        points = c[:3] + rng.uniform(0, 1, (400, 1)) * (c[3:6] - c[:3])
+        away = rng.normal(size=(400, 3))
+        points += c[6] * away / np.linalg.norm(away, axis=1, keepdims=True)
+        t = np.clip((points - hull[0]) @ chord / (chord @ chord), 0, 1)
+        assert np.all(np.linalg.norm(points - (hull[0] + t[:, None] * chord), axis=1) <= hull_r)

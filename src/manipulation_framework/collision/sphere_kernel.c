@@ -18,7 +18,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 6
+#define MF_ABI_VERSION 7
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -55,6 +55,7 @@ typedef struct {
     const int32_t *body_group;  /* B: group of the body, -1 none */
     const int32_t *group_joint; /* G */
     const double *group_sphere; /* G x 4: centre (joint frame), radius */
+    const double *group_capsule; /* G x 7: a capsule holding them all: segment ends (joint frame), radius (< 0: none) */
     int32_t n_obstacles;
     const uint8_t *check;      /* B x n_obstacles */
     int32_t n_parts;
@@ -979,12 +980,13 @@ static int body_pair_touches(const Model *m, int p, const double *ta, const doub
                        &found);
 }
 
-/* Is every point of segment a-b (in the box's frame) farther than r from the solid box [-h, h]?
- * The squared distance to the box is a quadratic of t within each interval of the segment that no
- * face plane crosses: its minimum over each such interval, exactly. */
-static __attribute__((noinline)) int segment_clears_box(const double *a, const double *b, const double *h, double r)
+/* The squared distance of segment a-b (in the box's frame) to the solid box [-h, h], or some value
+ * <= `stop` once it is known to be (0: exact). It is a quadratic of t within each interval of the
+ * segment that no face plane crosses: its minimum over each such interval, exactly. */
+static __attribute__((noinline)) double segment_box_distance2(const double *a, const double *b, const double *h,
+                                                              double stop)
 {
-    double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, t[8] = {0.0, 1.0};
+    double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, t[8] = {0.0, 1.0}, best = INFINITY;
     int n = 2;
     for (int j = 0; j < 3; ++j)
         for (int s = -1; s <= 1 && d[j] != 0.0; s += 2) {
@@ -996,7 +998,7 @@ static __attribute__((noinline)) int segment_clears_box(const double *a, const d
         for (int k = i; k > 0 && t[k] < t[k - 1]; --k) {
             double x = t[k]; t[k] = t[k - 1]; t[k - 1] = x;
         }
-    for (int i = 0; i + 1 < n; ++i) {
+    for (int i = 0; i + 1 < n && best > stop; ++i) {
         double mid = 0.5 * (t[i] + t[i + 1]), side[3], num = 0.0, den = 0.0;
         int out[3];
         for (int j = 0; j < 3; ++j) { /* which face's plane (if any) each axis measures to here */
@@ -1014,10 +1016,15 @@ static __attribute__((noinline)) int segment_clears_box(const double *a, const d
                 double e = a[j] + at * d[j] - side[j];
                 f += e * e;
             }
-        if (f <= r * r)
-            return 0;
+        best = min2(best, f);
     }
-    return 1;
+    return best;
+}
+
+/* Is every point of segment a-b (in the box's frame) farther than r from the solid box [-h, h]? */
+static inline int segment_clears_box(const double *a, const double *b, const double *h, double r)
+{
+    return segment_box_distance2(a, b, h, r * r) > r * r;
 }
 
 /* Is the capsule (segment ends c, c + 3; radius r) farther than r from box part p? (The walls of
@@ -1035,6 +1042,22 @@ static inline int capsule_off_box(const Model *m, int p, const double *c, double
             return 1;
     }
     return segment_clears_box(l[0], l[1], size, r);
+}
+
+/* A lower bound of the distance of a group (its sphere placed at `sphere`, its capsule's segment
+ * at `hull`, radius `radius`) to part p: the sphere's, and for a box the capsule's where the
+ * sphere does not clear it. */
+static double group_part_gap(const Model *m, int p, const double *sphere, const double *hull, double radius)
+{
+    const double *bound = m->part_bound + 4 * p;
+    double gap = sqrt(dist2(sphere, bound)) - sphere[3] - bound[3];
+    if (gap > 0.0 || radius < 0.0 || m->part_kind[p] != MF_PART_BOX)
+        return gap;
+    const double *t = m->part_pose + 12 * p;
+    double l[2][3];
+    unplace(t, hull, l[0]);
+    unplace(t, hull + 3, l[1]);
+    return max2(gap, sqrt(segment_box_distance2(l[0], l[1], m->part_size + 3 * p, 0.0)) - radius);
 }
 
 /* Do body b's bounds (its group's sphere, `gap` away: -inf without one; its root's sphere, centred
@@ -1131,13 +1154,16 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         place(t, c, capsule + 6 * b);
         place(t, c + 3, capsule + 6 * b + 3);
     }
-    /* group spheres, and their gaps to parts / bodies (NAN: not yet measured) */
+    /* group spheres and capsules, and their gaps to parts / bodies (NAN: not yet measured) */
     int groups = m->n_groups;
-    double sphere[groups > 0 ? 4 * groups : 1];
+    double sphere[groups > 0 ? 4 * groups : 1], hull[groups > 0 ? 6 * groups : 1];
     double part_gap[groups > 0 ? groups * m->n_parts : 1], body_gap[groups > 0 ? groups * m->n_bodies : 1];
     for (int k = 0; k < groups; ++k) {
-        place(f + 12 * m->group_joint[k], m->group_sphere + 4 * k, sphere + 4 * k);
+        const double *t = f + 12 * m->group_joint[k];
+        place(t, m->group_sphere + 4 * k, sphere + 4 * k);
         sphere[4 * k + 3] = m->group_sphere[4 * k + 3];
+        place(t, m->group_capsule + 7 * k, hull + 6 * k);
+        place(t, m->group_capsule + 7 * k + 3, hull + 6 * k + 3);
     }
     for (int k = 0; k < groups * m->n_parts; ++k)
         part_gap[k] = NAN;
@@ -1166,10 +1192,9 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
             double gap = -INFINITY;
             if (group >= 0) {
                 double *cached = part_gap + group * m->n_parts + p;
-                if (isnan(*cached)) {
-                    const double *bound = m->part_bound + 4 * p;
-                    *cached = sqrt(dist2(sphere + 4 * group, bound)) - sphere[4 * group + 3] - bound[3];
-                }
+                if (isnan(*cached))
+                    *cached = group_part_gap(m, p, sphere + 4 * group, hull + 6 * group,
+                                             m->group_capsule[7 * group + 6]);
                 gap = *cached;
             }
             if (body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, margin))
@@ -1217,9 +1242,14 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         double gap = -INFINITY;
         if (group >= 0 && group != m->body_group[a]) {
             double *cached = body_gap + group * m->n_bodies + a;
-            if (isnan(*cached))
-                *cached = sqrt(point_segment2(sphere + 4 * group, capsule + 6 * a, capsule + 6 * a + 3)) -
-                          sphere[4 * group + 3] - m->body_capsule[7 * a + 6];
+            if (isnan(*cached)) {
+                const double *c = capsule + 6 * a;
+                double r = m->body_capsule[7 * a + 6];
+                *cached = sqrt(point_segment2(sphere + 4 * group, c, c + 3)) - sphere[4 * group + 3] - r;
+                if (*cached <= 0.0 && m->group_capsule[7 * group + 6] >= 0.0) /* the group's capsule, if any */
+                    *cached = max2(*cached, sqrt(segments2(hull + 6 * group, hull + 6 * group + 3, c, c + 3)) -
+                                                m->group_capsule[7 * group + 6] - r);
+            }
             gap = *cached;
         }
         if (pair_bounds_apart(m, a, b, capsule, gap, margin))

@@ -25,7 +25,7 @@ from .pair_tables import SUB as TABLE_SUB
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 6
+ABI_VERSION = 7
 
 
 class PartKind(IntEnum):
@@ -73,6 +73,7 @@ class _Model(ctypes.Structure):
         ("body_group", _P),
         ("group_joint", _P),
         ("group_sphere", _P),
+        ("group_capsule", _P),
         ("n_obstacles", ctypes.c_int32),
         ("check", _P),
         ("n_parts", ctypes.c_int32),
@@ -257,10 +258,10 @@ class KernelModel:
         m.body_probe_count = arr(counts, i32)
         m.body_probe_start = arr(np.concatenate([[0], np.cumsum(counts)[:-1]]), i32)
         m.probe = arr(np.concatenate(probes + [np.zeros((0, 3))]).reshape(-1, 3), f64)
-        group_joint, group_sphere, body_group = joint_groups(self.body_joint, self.body_capsule)
+        group_joint, group_sphere, group_capsule, body_group = joint_groups(self.body_joint, self.body_capsule)
         m.n_groups = len(group_joint)
         m.body_group, m.group_joint = arr(body_group, i32), arr(group_joint, i32)
-        m.group_sphere = arr(group_sphere, f64)
+        m.group_sphere, m.group_capsule = arr(group_sphere, f64), arr(group_capsule, f64)
         m.n_obstacles = self.check.shape[1]
         m.check = arr(self.check, np.uint8)
         m.n_parts = len(self.part_kind)
@@ -374,6 +375,9 @@ def _suspects(out: np.ndarray, counts: np.ndarray) -> np.ndarray:
 
 #: joints carrying at least this many bodies get a group sphere (fewer: their own tests are cheaper)
 GROUP_FROM = 3
+#: a group's capsule is tested where the sphere does not clear a box or a body only when its
+#: radius is at most this share of the sphere's (the UR gripper's 0.55, the Panda hand's 0.79)
+HULL_SHARE = 2 / 3
 
 
 def _kept_address(keep: list, a, dtype) -> int | None:
@@ -430,14 +434,16 @@ def _table_block(tables: list, table_tri: np.ndarray) -> _TableBlock:
     return block
 
 
-def joint_groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Group joints (G,), spheres holding each group's capsules (G, 4: centre, radius) and each
-    body's group (B,), -1 for bodies on joints with fewer than GROUP_FROM bodies."""
+def joint_groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Group joints (G,), a sphere (G, 4: centre, radius) and a capsule (G, 7: segment ends,
+    radius; -1: none, where it would not be under HULL_SHARE of the sphere's) holding each
+    group's capsules, and each body's group (B,), -1 for bodies on joints with fewer than
+    GROUP_FROM bodies."""
     body_joint = np.asarray(body_joint, dtype=int)
     joints, counts = np.unique(body_joint, return_counts=True) if len(body_joint) else (np.zeros(0, int), [])
     joints = joints[np.asarray(counts) >= GROUP_FROM]
     body_group = np.full(len(body_joint), -1)
-    spheres = np.zeros((len(joints), 4))
+    spheres, group_capsules = np.zeros((len(joints), 4)), np.zeros((len(joints), 7))
     for k, joint in enumerate(joints):
         members = np.nonzero(body_joint == joint)[0]
         ends = capsules[members, :6].reshape(-1, 3)
@@ -446,5 +452,21 @@ def joint_groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarr
         reach = np.linalg.norm(capsules[members, :6].reshape(-1, 2, 3) - centre, axis=2).max(axis=1)
         spheres[k, :3] = centre
         spheres[k, 3] = float(np.max(reach + capsules[members, 6])) * (1 + 1e-9) + 1e-9
+        group_capsules[k] = _holding_capsule(ends, np.repeat(capsules[members, 6], 2))
+        if group_capsules[k, 6] > HULL_SHARE * spheres[k, 3]:
+            group_capsules[k, 6] = -1.0  # hardly tighter than the sphere: not worth its test
         body_group[members] = k
-    return joints, spheres, body_group
+    return joints, spheres, group_capsules, body_group
+
+
+def _holding_capsule(points: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """A capsule (7,) along the points' main axis holding the balls (points, radii): a member
+    capsule lies within it when both its ends' balls do (the distance to a segment is convex)."""
+    mean = points.mean(axis=0)
+    axis = np.linalg.svd(points - mean, full_matrices=False)[2][0] if len(points) > 1 else np.array([1.0, 0, 0])
+    along = (points - mean) @ axis
+    ends = mean + np.outer([along.min(), along.max()], axis)
+    chord = ends[1] - ends[0]
+    t = np.clip((points - ends[0]) @ chord / max(float(chord @ chord), 1e-18), 0, 1)
+    off = np.linalg.norm(points - (ends[0] + t[:, None] * chord), axis=1)
+    return np.concatenate([ends.ravel(), [float(np.max(off + radii)) * (1 + 1e-9) + 1e-9]])
