@@ -17,7 +17,7 @@ from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
 from .distance_grid import DistanceGrid
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
-from .sphere_kernel import PartKind
+from .sphere_kernel import PartKind, holding_capsule
 from .sphere_trees import SphereTree, shapes_tree
 from .world import Allowed, World
 
@@ -103,15 +103,7 @@ def capsule(tree: SphereTree) -> np.ndarray:
 
 
 def _capsule(tree: SphereTree) -> np.ndarray:
-    leaves = tree.leaves
-    centers, radii = tree.centers[leaves], tree.radii[leaves]
-    mean = centers.mean(axis=0)
-    axis = np.linalg.svd(centers - mean, full_matrices=False)[2][0] if len(leaves) > 1 else np.array([1.0, 0, 0])
-    along = (centers - mean) @ axis
-    ends = mean + np.outer([along.min(), along.max()], axis)
-    t = np.clip((centers - ends[0]) @ (ends[1] - ends[0]) / max(float(np.sum((ends[1] - ends[0]) ** 2)), 1e-18), 0, 1)
-    off_axis = np.linalg.norm(centers - (ends[0] + t[:, None] * (ends[1] - ends[0])), axis=1)
-    out = np.concatenate([ends.ravel(), [float(np.max(off_axis + radii)) * (1 + 1e-9)]])
+    out = holding_capsule(tree.centers[tree.leaves], tree.radii[tree.leaves])
     out.setflags(write=False)
     return out
 

@@ -452,21 +452,21 @@ def joint_groups(body_joint: np.ndarray, capsules: np.ndarray) -> tuple[np.ndarr
         reach = np.linalg.norm(capsules[members, :6].reshape(-1, 2, 3) - centre, axis=2).max(axis=1)
         spheres[k, :3] = centre
         spheres[k, 3] = float(np.max(reach + capsules[members, 6])) * (1 + 1e-9) + 1e-9
-        group_capsules[k] = _holding_capsule(ends, np.repeat(capsules[members, 6], 2))
+        group_capsules[k] = holding_capsule(ends, np.repeat(capsules[members, 6], 2))
         if group_capsules[k, 6] > HULL_SHARE * spheres[k, 3]:
             group_capsules[k, 6] = -1.0  # hardly tighter than the sphere: not worth its test
         body_group[members] = k
     return joints, spheres, group_capsules, body_group
 
 
-def _holding_capsule(points: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """A capsule (7,) along the points' main axis holding the balls (points, radii): a member
-    capsule lies within it when both its ends' balls do (the distance to a segment is convex)."""
-    mean = points.mean(axis=0)
-    axis = np.linalg.svd(points - mean, full_matrices=False)[2][0] if len(points) > 1 else np.array([1.0, 0, 0])
-    along = (points - mean) @ axis
+def holding_capsule(centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """A capsule (7,: segment ends, radius) along the balls' main axis holding every ball
+    (centers, radii). A capsule lies within it when both its ends' balls do (the distance to a
+    segment is convex)."""
+    mean = centers.mean(axis=0)
+    axis = np.linalg.svd(centers - mean, full_matrices=False)[2][0] if len(centers) > 1 else np.array([1.0, 0, 0])
+    along = (centers - mean) @ axis
     ends = mean + np.outer([along.min(), along.max()], axis)
-    chord = ends[1] - ends[0]
-    t = np.clip((points - ends[0]) @ chord / max(float(chord @ chord), 1e-18), 0, 1)
-    off = np.linalg.norm(points - (ends[0] + t[:, None] * chord), axis=1)
-    return np.concatenate([ends.ravel(), [float(np.max(off + radii)) * (1 + 1e-9) + 1e-9]])
+    t = np.clip((centers - ends[0]) @ (ends[1] - ends[0]) / max(float(np.sum((ends[1] - ends[0]) ** 2)), 1e-18), 0, 1)
+    off_axis = np.linalg.norm(centers - (ends[0] + t[:, None] * (ends[1] - ends[0])), axis=1)
+    return np.concatenate([ends.ravel(), [float(np.max(off_axis + radii)) * (1 + 1e-9)]])
