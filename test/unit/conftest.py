@@ -31,6 +31,29 @@ UR10_URDF = "package://example-robot-data/robots/ur_description/urdf/ur10_robot.
 PANDA_URDF = "package://example-robot-data/robots/panda_description/urdf/panda.urdf"
 
 
+def urdf_link(name: str, shape: str, xyz: str) -> str:
+    """A URDF link whose collision is one primitive (`shape`: its geometry element) at `xyz`."""
+    return f'<link name="{name}"><collision><origin xyz="{xyz}"/><geometry>{shape}</geometry></collision></link>'
+
+
+def urdf_joint(
+    name: str,
+    kind: str,
+    parent: str,
+    child: str,
+    xyz: str,
+    axis: str = "0 0 1",
+    lower: float = -3.1,
+    upper: float = 3.1,
+) -> str:
+    """A URDF joint (limits for every kind but a fixed one)."""
+    limit = f'<limit lower="{lower}" upper="{upper}" effort="100" velocity="1"/>' if kind != "fixed" else ""
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/><origin xyz="{xyz}"/>'
+        f'<axis xyz="{axis}"/>{limit}</joint>'
+    )
+
+
 @pytest.fixture(scope="session")
 def ur10_model():
     return load_urdf(UR10_URDF)

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import urdf_joint, urdf_link
 
 from manipulation_framework.collision import CHECKERS, CollisionChecker, EdgeCheck, path_free
 from manipulation_framework.model.codes import Code
@@ -908,29 +909,18 @@ def test_a_checker_is_reused_while_the_world_is_unchanged(context, cell):
 # ---- mixed units: a prismatic joint in the chain --------------------------------------------
 
 
-def _link(name: str, shape: str, xyz: str) -> str:
-    return f'<link name="{name}"><collision><origin xyz="{xyz}"/><geometry>{shape}</geometry></collision></link>'
-
-
-def _joint(name: str, kind: str, parent: str, child: str, xyz: str, axis: str, lower: float, upper: float) -> str:
-    return (
-        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/><origin xyz="{xyz}"/>'
-        f'<axis xyz="{axis}"/><limit lower="{lower}" upper="{upper}" effort="100" velocity="1"/></joint>'
-    )
-
-
 #: an arm of primitives on a torso lift (+-0.3 m): metres and radians in one chain
 LIFT_ARM = "".join(
     [
         '<robot name="lift_arm"><link name="world"/>',
-        _link("column", '<cylinder radius="0.08" length="0.4"/>', "0 0 0.2"),
-        _joint("lift", "prismatic", "world", "column", "0 0 0.3", "0 0 1", -0.3, 0.3),
-        _link("upper", '<box size="0.5 0.08 0.08"/>', "0.25 0 0"),
-        _joint("shoulder", "revolute", "column", "upper", "0 0 0.45", "0 0 1", -3.1416, 3.1416),
-        _link("fore", '<box size="0.4 0.06 0.06"/>', "0.2 0 0"),
-        _joint("elbow", "revolute", "upper", "fore", "0.5 0 0.1", "0 0 1", -2.8, 2.8),
-        _link("hand", '<box size="0.06 0.06 0.25"/>', "0 0 -0.1"),
-        _joint("wrist", "revolute", "fore", "hand", "0.4 0 0", "1 0 0", -3.1416, 3.1416),
+        urdf_link("column", '<cylinder radius="0.08" length="0.4"/>', "0 0 0.2"),
+        urdf_joint("lift", "prismatic", "world", "column", "0 0 0.3", "0 0 1", -0.3, 0.3),
+        urdf_link("upper", '<box size="0.5 0.08 0.08"/>', "0.25 0 0"),
+        urdf_joint("shoulder", "revolute", "column", "upper", "0 0 0.45", "0 0 1", -3.1416, 3.1416),
+        urdf_link("fore", '<box size="0.4 0.06 0.06"/>', "0.2 0 0"),
+        urdf_joint("elbow", "revolute", "upper", "fore", "0.5 0 0.1", "0 0 1", -2.8, 2.8),
+        urdf_link("hand", '<box size="0.06 0.06 0.25"/>', "0 0 -0.1"),
+        urdf_joint("wrist", "revolute", "fore", "hand", "0.4 0 0", "1 0 0", -3.1416, 3.1416),
         "</robot>",
     ]
 )

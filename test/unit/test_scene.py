@@ -8,7 +8,7 @@ import threading
 import fcl
 import numpy as np
 import pytest
-from conftest import PANDA_URDF, ROOT
+from conftest import PANDA_URDF, ROOT, urdf_joint, urdf_link
 
 from manipulation_framework.collision import CollisionChecker, ReferenceChecker, pair_tables
 from manipulation_framework.collision.edges import SPLIT_EDGES_FROM
@@ -178,8 +178,9 @@ def test_a_box_turned_any_way_with_a_corner_at_a_link_is_decided_as_fcl_decides(
     cell = ur10[0]
     chain = cell.group("manipulator").chain
     rng = np.random.default_rng(11)
-    frames = checker(ur10, scene).joint_frames(HOME[None])[0]
-    meshed = [b for b in checker(ur10, scene).bodies if b.tree.triangles is not None and len(b.tree.triangles)]
+    bare = checker(ur10, scene)
+    frames = bare.joint_frames(HOME[None])[0]
+    meshed = [b for b in bare.bodies if b.tree.triangles is not None and len(b.tree.triangles)]
     answers = []
     for trial in range(24):
         body = meshed[trial % len(meshed)]
@@ -200,39 +201,27 @@ def test_a_box_turned_any_way_with_a_corner_at_a_link_is_decided_as_fcl_decides(
     assert 0 < sum(answers) < len(answers)  # both answers occur
 
 
-def _primitive_link(name: str, shape: str, xyz: str) -> str:
-    return f'<link name="{name}"><collision><origin xyz="{xyz}"/><geometry>{shape}</geometry></collision></link>'
-
-
-def _primitive_joint(name: str, kind: str, parent: str, child: str, xyz: str, axis: str = "0 0 1") -> str:
-    limit = '<limit lower="-3.1" upper="3.1" effort="100" velocity="1"/>' if kind != "fixed" else ""
-    return (
-        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-        f'<origin xyz="{xyz}"/><axis xyz="{axis}"/>{limit}</joint>'
-    )
-
-
 #: an arm of primitives whose wrist carries a long tool of five links (a flange, a palm, two
 #: fingers, a tip): a joint group whose capsule is much tighter than its sphere
 LONG_TOOL_ARM = "".join(
     [
         '<robot name="long_tool_arm"><link name="world"/>',
-        _primitive_link("column", '<cylinder radius="0.06" length="0.3"/>', "0 0 0.15"),
-        _primitive_joint("turn", "revolute", "world", "column", "0 0 0"),
-        _primitive_link("upper", '<box size="0.45 0.07 0.07"/>', "0.225 0 0"),
-        _primitive_joint("shoulder", "revolute", "column", "upper", "0 0 0.35", "0 1 0"),
-        _primitive_link("fore", '<box size="0.06 0.06 0.06"/>', "0 0 0"),
-        _primitive_joint("wrist", "revolute", "upper", "fore", "0.5 0 0", "1 0 0"),
-        _primitive_link("flange", '<cylinder radius="0.035" length="0.04"/>', "0.02 0 0"),
-        _primitive_joint("to_flange", "fixed", "fore", "flange", "0.04 0 0"),
-        _primitive_link("palm", '<box size="0.08 0.06 0.05"/>', "0.04 0 0"),
-        _primitive_joint("to_palm", "fixed", "flange", "palm", "0.04 0 0"),
-        _primitive_link("finger_a", '<box size="0.1 0.015 0.02"/>', "0.05 0.02 0"),
-        _primitive_joint("to_finger_a", "fixed", "palm", "finger_a", "0.08 0 0"),
-        _primitive_link("finger_b", '<box size="0.1 0.015 0.02"/>', "0.05 -0.02 0"),
-        _primitive_joint("to_finger_b", "fixed", "palm", "finger_b", "0.08 0 0"),
-        _primitive_link("tip", '<sphere radius="0.015"/>', "0 0 0"),
-        _primitive_joint("to_tip", "fixed", "palm", "tip", "0.2 0 0"),
+        urdf_link("column", '<cylinder radius="0.06" length="0.3"/>', "0 0 0.15"),
+        urdf_joint("turn", "revolute", "world", "column", "0 0 0"),
+        urdf_link("upper", '<box size="0.45 0.07 0.07"/>', "0.225 0 0"),
+        urdf_joint("shoulder", "revolute", "column", "upper", "0 0 0.35", "0 1 0"),
+        urdf_link("fore", '<box size="0.06 0.06 0.06"/>', "0 0 0"),
+        urdf_joint("wrist", "revolute", "upper", "fore", "0.5 0 0", "1 0 0"),
+        urdf_link("flange", '<cylinder radius="0.035" length="0.04"/>', "0.02 0 0"),
+        urdf_joint("to_flange", "fixed", "fore", "flange", "0.04 0 0"),
+        urdf_link("palm", '<box size="0.08 0.06 0.05"/>', "0.04 0 0"),
+        urdf_joint("to_palm", "fixed", "flange", "palm", "0.04 0 0"),
+        urdf_link("finger_a", '<box size="0.1 0.015 0.02"/>', "0.05 0.02 0"),
+        urdf_joint("to_finger_a", "fixed", "palm", "finger_a", "0.08 0 0"),
+        urdf_link("finger_b", '<box size="0.1 0.015 0.02"/>', "0.05 -0.02 0"),
+        urdf_joint("to_finger_b", "fixed", "palm", "finger_b", "0.08 0 0"),
+        urdf_link("tip", '<sphere radius="0.015"/>', "0 0 0"),
+        urdf_joint("to_tip", "fixed", "palm", "tip", "0.2 0 0"),
         "</robot>",
     ]
 )

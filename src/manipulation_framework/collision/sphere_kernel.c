@@ -1021,42 +1021,40 @@ static __attribute__((noinline)) double segment_box_distance2(const double *a, c
     return best;
 }
 
-/* Is every point of segment a-b (in the box's frame) farther than r from the solid box [-h, h]? */
-static inline int segment_clears_box(const double *a, const double *b, const double *h, double r)
+/* The segment c - c + 3 (planning frame) in part p's own frame, into l */
+static inline void segment_in_part(const Model *m, int p, const double *c, double l[2][3])
 {
-    return segment_box_distance2(a, b, h, r * r) > r * r;
+    const double *t = m->part_pose + 12 * p;
+    unplace(t, c, l[0]);
+    unplace(t, c + 3, l[1]);
 }
 
 /* Is the capsule (segment ends c, c + 3; radius r) farther than r from box part p? (The walls of
  * a cage or a shelf: a link beside a wall, or past its edge, is cleared without a look at its tree.) */
 static inline int capsule_off_box(const Model *m, int p, const double *c, double r)
 {
-    const double *t = m->part_pose + 12 * p;
     double l[2][3];
-    unplace(t, c, l[0]);
-    unplace(t, c + 3, l[1]);
+    segment_in_part(m, p, c, l);
     const double *size = m->part_size + 3 * p;
     for (int k = 0; k < 3; ++k) { /* beyond one face plane: the common case, and the cheap one */
         double reach = size[k] + r;
         if ((l[0][k] > reach && l[1][k] > reach) || (l[0][k] < -reach && l[1][k] < -reach))
             return 1;
     }
-    return segment_clears_box(l[0], l[1], size, r);
+    return segment_box_distance2(l[0], l[1], size, r * r) > r * r;
 }
 
 /* A lower bound of the distance of a group (its sphere placed at `sphere`, its capsule's segment
- * at `hull`, radius `radius`) to part p: the sphere's, and for a box the capsule's where the
- * sphere does not clear it. */
+ * at `hull`, radius `radius`: < 0 none) to part p: the sphere's, and for a box the capsule's where
+ * the sphere does not clear it. */
 static double group_part_gap(const Model *m, int p, const double *sphere, const double *hull, double radius)
 {
     const double *bound = m->part_bound + 4 * p;
     double gap = sqrt(dist2(sphere, bound)) - sphere[3] - bound[3];
     if (gap > 0.0 || radius < 0.0 || m->part_kind[p] != MF_PART_BOX)
         return gap;
-    const double *t = m->part_pose + 12 * p;
     double l[2][3];
-    unplace(t, hull, l[0]);
-    unplace(t, hull + 3, l[1]);
+    segment_in_part(m, p, hull, l);
     return max2(gap, sqrt(segment_box_distance2(l[0], l[1], m->part_size + 3 * p, 0.0)) - radius);
 }
 
@@ -1090,6 +1088,7 @@ static inline int pair_bounds_apart(const Model *m, int a, int b, const double *
 typedef struct {
     int b, p;
     double gap, clear, margin; /* as check_state found them: group gap, table clearance, margin */
+    double local[12];          /* the body in a primitive part's frame */
 } Pending;
 
 /* the descents a state keeps before it makes them (more: the first ones are made then) */
@@ -1110,10 +1109,8 @@ static int descend(const Model *m, const double *f, const double *capsule, const
         }
         if (touched[o])
             continue;
-        const double *t = f + 12 * m->body_joint[b];
-        double local[12], margin = e->margin;
-        if (primitive_part(m, p))
-            relative(m->part_pose + 12 * p, t, local);
+        const double *t = f + 12 * m->body_joint[b], *local = e->local;
+        double margin = e->margin;
         int hit = body_part_touches(m, b, t, local, p, margin);
         if (certified(hit, margin))
             continue;
@@ -1162,8 +1159,10 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
         const double *t = f + 12 * m->group_joint[k];
         place(t, m->group_sphere + 4 * k, sphere + 4 * k);
         sphere[4 * k + 3] = m->group_sphere[4 * k + 3];
-        place(t, m->group_capsule + 7 * k, hull + 6 * k);
-        place(t, m->group_capsule + 7 * k + 3, hull + 6 * k + 3);
+        if (m->group_capsule[7 * k + 6] >= 0.0) { /* groups without a capsule never read theirs */
+            place(t, m->group_capsule + 7 * k, hull + 6 * k);
+            place(t, m->group_capsule + 7 * k + 3, hull + 6 * k + 3);
+        }
     }
     for (int k = 0; k < groups * m->n_parts; ++k)
         part_gap[k] = NAN;
@@ -1217,18 +1216,18 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 if (clear <= 0.0 && some_witness_holds(m, t, IDENTITY, witness))
                     return -1;
             }
-            if (m->part_kind[p] == MF_PART_BOX) {
-                double local[12];
-                relative(m->part_pose + 12 * p, t, local);
-                if (probe_in_box(m, b, local, p))
-                    return -1;
-            }
             if (n_pending == PENDING) { /* full: the descents so far now */
                 if (descend(m, f, capsule, pending, n_pending, decided, &descended, &count, rows, near))
                     return -1;
                 n_pending = 0;
             }
-            pending[n_pending++] = (Pending){b, p, gap, clear, margin};
+            Pending *e = pending + n_pending;
+            if (primitive_part(m, p)) /* the body in the part's frame: once for the probes and both descents */
+                relative(m->part_pose + 12 * p, t, e->local);
+            if (m->part_kind[p] == MF_PART_BOX && probe_in_box(m, b, e->local, p))
+                return -1;
+            e->b = b, e->p = p, e->gap = gap, e->clear = clear, e->margin = margin;
+            ++n_pending;
         }
     }
     if (descend(m, f, capsule, pending, n_pending, decided, &descended, &count, rows, near))
