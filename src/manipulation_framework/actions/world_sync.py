@@ -26,8 +26,8 @@ from ..locations.manager import LocationsManager
 from ..model.cache import atomic_write
 from ..model.errors import ConfigError
 from ..model.geometry import Pose
-from ..model.names import shown
 from ..model.world import Location
+from ..model.yaml_file import load_yaml
 from ..scene.objects import make_object
 from ..scene.planning_scene import Change, PlanningScene
 from .world_file import world_state_from_dict, world_state_to_dict
@@ -208,20 +208,19 @@ class SavedWorld:
 
 
 def load_world(path: Path) -> SavedWorld | None:
-    """The world model saved at `path`, or None when there is none; ConfigError when it is damaged."""
+    """The world model saved at `path`, or None when there is none; ConfigError (naming the file, line and
+    column) when it is damaged."""
     if not path.exists():
         return None
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: not YAML ({shown(str(exc))})") from None
+    document = load_yaml(path, "world model file")
+    data = document.data
     if not isinstance(data, Mapping):
         raise ConfigError(f"{path}: a mapping is expected")
     data = dict(data)
     fingerprint, user = str(data.pop("fingerprint", "")), data.pop("user", None) or {}
     if not isinstance(user, Mapping):
-        raise ConfigError(f"{path}: user: a mapping is expected")
-    return SavedWorld(world_state_from_dict(data, str(path)), fingerprint, user)
+        raise ConfigError(f"{document.where(['user'])}: user: a mapping is expected")
+    return SavedWorld(document.parse(lambda: world_state_from_dict(data, "")), fingerprint, user)
 
 
 def _set_aside(path: Path, why: str) -> Path:
@@ -231,17 +230,26 @@ def _set_aside(path: Path, why: str) -> Path:
 
 
 def open_world_model(
-    sync: WorldSync, initial: WorldState, resume: bool = True, fingerprint: str = ""
+    sync: WorldSync, initial: WorldState, resume: bool = True, fingerprint: str = "", discard_damaged: bool = False
 ) -> tuple[WorldModel, str]:
     """The world model over `sync`: the one saved at sync.path when there is one, `resume` is set and it
-    started from the same configuration (`fingerprint`), else `initial` (a file that is damaged or of
-    another configuration is set aside, never deleted); its scene objects and locations applied, written
-    back; `sync.user` holds the user's additions saved with it. Returns it and where it came from."""
+    started from the same configuration (`fingerprint`), else `initial`; its scene objects and locations
+    applied, written back; `sync.user` holds the user's additions saved with it. Returns it and where it
+    came from.
+
+    A file of another configuration is set aside (renamed beside it) and `initial` used. A damaged file
+    raises DamagedWorldModelError and stays where it is, unless `discard_damaged`: then it is set aside
+    too (never deleted) and `initial` used."""
     saved, source, aside = None, "initial world", ""
     if resume and sync.path is not None:
         try:
             saved = load_world(sync.path)
         except ConfigError as exc:
+            if not discard_damaged:
+                raise DamagedWorldModelError(
+                    f"the world model file is damaged and was left as it is: {exc}. Repair it, or start from the "
+                    "configured world with discard_damaged_world_model: true (the file is then kept beside it)"
+                ) from None
             aside = f"{sync.path} is damaged, set aside as {_set_aside(sync.path, 'damaged')}: {exc}"
         if saved is not None and fingerprint and saved.fingerprint != fingerprint:
             aside = f"the configuration changed since {sync.path} was written: set aside as "
@@ -257,3 +265,7 @@ def open_world_model(
     sync.fingerprint = fingerprint
     sync(WorldState(), state)
     return WorldModel(state, on_change=sync), source
+
+
+class DamagedWorldModelError(ConfigError):
+    """The persisted world model cannot be read; nothing was started from it and the file is unchanged."""

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from ..model.cache import cached_arrays, content_key
 from .assembly import Assembly, capsule, grid_part
 from .sphere_kernel import KernelModel
-from .sphere_trees import SphereTree
+from .sphere_trees import SphereTree, tree_digest
 from .world import Occupancy
 
 
@@ -74,8 +76,18 @@ PROBES = 12
 
 
 def probes(tree: SphereTree) -> np.ndarray:
-    """Up to PROBES vertices of the tree's mesh triangles, spread over it (none without triangles)."""
-    return tree.derived("probes", _probes)
+    """Up to PROBES vertices of the tree's mesh triangles, spread over it (none without triangles; cached
+    on disk per tree: finding the distinct vertices of a link's triangles takes ~0.1 s)."""
+    return tree.derived("probes", _cached_probes)
+
+
+def _cached_probes(tree: SphereTree) -> np.ndarray:
+    if tree.triangles is None or not len(tree.triangles):
+        return _probes(tree)
+    key = content_key("probes", tree_digest(tree), str(PROBES), sources=[Path(__file__)])
+    out = cached_arrays("probes", key, lambda: {"probes": _probes(tree)}, ["probes"])["probes"]
+    out.setflags(write=False)
+    return out
 
 
 def _probes(tree: SphereTree) -> np.ndarray:

@@ -16,7 +16,6 @@ third (`swept.py`).
 
 from __future__ import annotations
 
-import io
 import logging
 import math
 from collections.abc import Callable
@@ -25,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.cache import cache_dir, cached, content_key
+from ..model.cache import cache_dir, cached, content_key, npz_arrays, npz_bytes
 
 log = logging.getLogger(__name__)
 
@@ -154,21 +153,13 @@ def pair_table(
         return {"near": np.zeros(0)}  # "not near": no levels
 
     def load(data: bytes) -> dict[str, np.ndarray]:  # the load test: the arrays make a table
-        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-            arrays = {name: npz[name] for name in npz.files}
+        arrays = npz_arrays(data)
         _table(joints, levers, arrays)
         return arrays
 
-    arrays = cached(cache_dir("pair_tables") / f"{key}.npz", load, build, _npz_bytes)
+    arrays = cached(cache_dir("pair_tables") / f"{key}.npz", load, build, npz_bytes)
     _LOADED[key] = _table(joints, levers, arrays)
     return _LOADED[key]
-
-
-def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
-    """The arrays as an .npz file's bytes."""
-    out = io.BytesIO()
-    np.savez(out, **arrays)
-    return out.getvalue()
 
 
 def _tabulate(

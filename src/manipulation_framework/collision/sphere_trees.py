@@ -12,10 +12,12 @@ import functools
 import hashlib
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..model.cache import cached_arrays, content_key, file_digest
 from ..model.meshes import load_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 from .fcl_shapes import padded, vertex_normals
@@ -111,15 +113,28 @@ def build_tree(centers: np.ndarray, radii: np.ndarray) -> SphereTree:
 
 
 def _mesh_leaves(mesh: Mesh, cell: float, padding: float) -> tuple[np.ndarray, ...]:
-    """Triangles split to edges below `cell`, grouped by the cell of their centroid.
+    """Triangles split to edges below `cell`, grouped by the cell of their centroid (cached on disk per
+    mesh file, scale, cell and padding: a start-up reads them instead of splitting ~10^5 triangles).
 
     Returns leaf centres, radii, the triangles grouped by leaf (T, 3, 3) and each leaf's
     first triangle (k + 1 offsets). Vertices are pushed out along their normals by `padding`
     first, as fcl_geometry does, so the triangles are the padded surface FCL checks.
     """
+    data = load_mesh(mesh.filename, tuple(mesh.scale))  # checks the file first
+    key = content_key(
+        "mesh_leaves",
+        file_digest(Path(mesh.filename)),
+        repr((tuple(map(float, mesh.scale)), float(cell), float(padding))),
+        sources=[Path(__file__)],
+    )
+    names = ("centers", "radii", "tri", "start")
+    arrays = cached_arrays("mesh_leaves", key, lambda: dict(zip(names, _split_mesh(data, cell, padding))), names)
+    return tuple(arrays[n] for n in names)
+
+
+def _split_mesh(data, cell: float, padding: float) -> tuple[np.ndarray, ...]:
     import trimesh
 
-    data = load_mesh(mesh.filename, tuple(mesh.scale))
     vertices = data.vertices + padding * vertex_normals(data.vertices, data.triangles) if padding else data.vertices
     vertices, faces = trimesh.remesh.subdivide_to_size(vertices, data.triangles, max_edge=cell)
     tri = vertices[faces]  # (T, 3, 3)

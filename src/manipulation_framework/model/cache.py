@@ -13,12 +13,15 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import io
 import logging
 import os
 import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TypeVar
+
+import numpy as np
 
 from .errors import ManipulationError
 
@@ -152,3 +155,32 @@ def cached(path: Path, load: Callable[[bytes], T], build: Callable[[], T], dump:
     except OSError as exc:  # a read-only home only costs the build next time
         log.warning("cannot cache %s: %s", path, exc)
     return value
+
+
+def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """Arrays as an .npz file's bytes (the form array entries are cached in)."""
+    out = io.BytesIO()
+    np.savez(out, **arrays)
+    return out.getvalue()
+
+
+def npz_arrays(data: bytes) -> dict[str, np.ndarray]:
+    """The arrays of an .npz file's bytes (no pickles)."""
+    with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+        return {name: npz[name] for name in npz.files}
+
+
+def cached_arrays(
+    kind: str, key: str, build: Callable[[], dict[str, np.ndarray]], names: Iterable[str]
+) -> dict[str, np.ndarray]:
+    """Arrays cached as `<kind>/<key>.npz` (their load test: every name in `names` is there), else built."""
+    names = tuple(names)
+
+    def load(data: bytes) -> dict[str, np.ndarray]:
+        arrays = npz_arrays(data)
+        missing = [n for n in names if n not in arrays]
+        if missing:
+            raise DamagedEntryError(f"arrays {missing} missing")
+        return arrays
+
+    return cached(cache_dir(kind) / f"{key}.npz", load, build, npz_bytes)

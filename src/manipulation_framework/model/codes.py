@@ -72,6 +72,7 @@ _ERROR_CODES: list[tuple[type[Exception], Code]] = [
     (errors.UnknownMoveError, Code.UNKNOWN_MOVE),
     (errors.UnknownHeuristicError, Code.UNKNOWN_HEURISTIC),
     (errors.PipelineConfigError, Code.INVALID_PIPELINE),
+    (errors.ConfigError, Code.INVALID_REQUEST),  # a request's content refused by a file's parser
     (errors.UnknownSkillError, Code.UNKNOWN_SKILL),
     (errors.UnknownConfigurationError, Code.UNKNOWN_CONFIGURATION),
     (errors.UnknownControllerError, Code.UNKNOWN_CONTROLLER),

@@ -6,7 +6,12 @@ class ManipulationError(Exception):
 
 
 class ConfigError(ManipulationError):
-    """A configuration file or value is invalid."""
+    """A configuration file or value is invalid; `code` is the result code it has in a request (None:
+    INVALID_REQUEST), for the parts of files that requests carry too (a world model's objects)."""
+
+    def __init__(self, message: str = "", code=None) -> None:
+        super().__init__(message)
+        self.code = code
 
 
 class RobotModelError(ManipulationError):
