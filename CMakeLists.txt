@@ -53,6 +53,8 @@ add_service_files(FILES
   ListBoxes.srv
   ListObjects.srv
   ListSlotsGroups.srv
+  ReconcileWorldModel.srv
+  GetSimWorld.srv
 )
 
 add_action_files(FILES

@@ -14,3 +14,5 @@ float64 execution_time        # s from the goal's start to its outcome
 float64 path_length           # rad, joint space, executed motions
 float64 cost
 string[] skills               # the skills run, in order
+string holding                # what the gripper holds now the action ended ('' : nothing)
+string retreat                # the arm was left in contact at this location: the next action first leaves along its leave line ('' : free)

@@ -17,15 +17,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from .actions.base import ActionContext
-from .actions.manager import ActionManager, load_actions
-from .actions.world_file import world_state_from_dict
-from .actions.world_model import WorldModel, WorldState
-from .actions.world_sync import WorldSync, open_world_model
+from .actions.manager import ActionManager
+from .actions.world_model import WorldModel
+from .execution.interfaces import RobotInterfaces
 from .locations.manager import LocationsManager
-from .locations.world_yaml import world_from_dict
-from .model.yaml_file import read_yaml
-from .planning.params import PlanningParams
 from .robot.config import Robot, load_robot
 from .scene.planning_scene import PlanningScene
 from .sim.adapters import (
@@ -37,13 +32,13 @@ from .sim.adapters import (
 )
 from .sim.cell import SimCell, SimConfig
 from .sim.configuration_manager import ConfigurationManager, parse_configurations
-from .skills.context import SkillContext, SkillsConfig
 from .skills.manager import SkillsManager
+from .stack import Section, Stack, StackConfig, build_stack
 
 
 @dataclass
 class SimStack:
-    """The simulated cell stepping in its own thread, and the framework over it."""
+    """The simulated cell stepping in its own thread, and the framework over it (`stack.build_stack`)."""
 
     robot: Robot
     cell: SimCell
@@ -52,6 +47,7 @@ class SimStack:
     skills: SkillsManager
     world: WorldModel
     actions: ActionManager
+    stack: Stack
 
     @classmethod
     def from_files(
@@ -66,47 +62,53 @@ class SimStack:
         planning: dict | None = None,
         robot: Robot | None = None,
         acm_samples: int = 300,
+        discard_damaged_world_model: bool = False,
     ) -> SimStack:
         """Everything from the cell's YAML files (world: locations and scene objects; mission: its
-        `world:` section is the initial world model; world_model_file: where it is kept)."""
+        `world:` section is the initial world model, its `mission:` steps are checked; world_model_file:
+        where it is kept); ConfigError names the file, line, column and key of what is wrong."""
         robot = robot or load_robot(Path(cell))
-        sim_doc = read_yaml(sim)
-        sim_cell = SimCell(robot, SimConfig.from_dict(sim_doc["sim"], base_dir=Path(sim).parent))
-        configurations = ConfigurationManager(
-            parse_configurations(sim_doc["control_configurations"]), sim_cell.controllers
-        )
-        scene = PlanningScene.of_cell(robot, acm_samples=acm_samples)
-        locations = LocationsManager(scene, robot.groups, PlanningParams.from_dict(planning or {}, "planning"))
-        if world is not None:
-            stored, objects = world_from_dict(read_yaml(world), Path(world).parent)
-            for obj, frame in objects:
-                scene.add_object(obj, frame)
-            if stored:
-                locations.add_locations(stored)
-        skill_context = SkillContext(
-            SkillsConfig.from_dict(read_yaml(skills)["skills"]),
+        sim_cell, configurations = sim_cell_of(robot, sim)
+        interfaces = RobotInterfaces(
             SimTrajectoryExecutor(sim_cell),
             SimGripperDriver(sim_cell),
             SimToolDriver(sim_cell),
             SimConfigurationSwitcher(configurations),
             SimJointStates(sim_cell),
-            locations,
         )
-        skills_manager = SkillsManager(skill_context)
-        config, sequences, python = load_actions(read_yaml(actions).get("actions"), str(actions))
-        initial = (
-            world_state_from_dict(read_yaml(mission).get("world"), f"{mission}: world")
-            if mission is not None
-            else WorldState()
+        world_model = mission_steps = None
+        if mission is not None:
+            world_model = Section.of_file(mission, "world", "mission file")
+            if isinstance(world_model.document.data, dict) and "mission" in world_model.document.data:
+                mission_steps = Section(world_model.document.data["mission"], "mission", world_model.document)
+        config = StackConfig(
+            robot,
+            planning or {},
+            acm_samples,
+            world=Section.of_file(world, what="world file") if world is not None else None,
+            skills=Section.of_file(skills, "skills", "skills file"),
+            actions=Section.of_file(actions, "actions", "actions file"),
+            world_model=world_model,
+            mission=mission_steps,
+            world_model_file=world_model_file,
+            discard_damaged_world_model=discard_damaged_world_model,
         )
-        sync = WorldSync(scene, locations, config.links, world_model_file)
-        world_model, _ = open_world_model(sync, initial)
-        context = ActionContext(config, skills_manager, world_model, locations, scene)
+        stack = build_stack(config, interfaces)
         sim_cell.start()
-        return cls(
-            robot, sim_cell, scene, locations, skills_manager, world_model, ActionManager(context, sequences, python)
-        )
+        return cls(robot, sim_cell, stack.scene, stack.locations, stack.skills, stack.world, stack.actions, stack)
 
     def close(self) -> None:
         """Stops the simulated cell's thread."""
         self.cell.close()
+
+
+def sim_cell_of(robot: Robot, sim: str | Path) -> tuple[SimCell, ConfigurationManager]:
+    """The simulated cell of a sim YAML file and a configuration manager over its controllers."""
+    section = Section.of_file(sim, what="sim file")
+    doc = section.data if isinstance(section.data, dict) else {}
+    config = section.document.parse(lambda: SimConfig.from_dict(doc.get("sim"), "sim", section.base_dir))
+    cell = SimCell(robot, config)
+    configurations = section.document.parse(
+        lambda: parse_configurations(doc.get("control_configurations"), "control_configurations")
+    )
+    return cell, ConfigurationManager(configurations, cell.controllers)

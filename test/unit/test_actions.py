@@ -11,6 +11,7 @@ import yaml
 from conftest import ROOT
 
 from manipulation_framework.actions.manager import load_actions
+from manipulation_framework.actions.world_file import world_state_to_dict
 from manipulation_framework.actions.world_model import BoxState
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
@@ -70,13 +71,13 @@ def contents(stack):
 def unchanged(stack, call, code, *words):
     """`call` returns a failed result with `code` whose message names `words`; the world model and the
     scene stay as they were."""
-    world, scene = stack.world.snapshot(), contents(stack)
+    world, scene = world_state_to_dict(stack.world.snapshot()), contents(stack)
     result = call()
     assert result.code == code, f"{result.code.name}: {result.message}"
     assert not result and result.status is SkillStatus.FAILED
     for word in words:
         assert word.lower() in result.message.lower(), result.message
-    assert stack.world.snapshot() is world
+    assert world_state_to_dict(stack.world.snapshot()) == world
     assert contents(stack) == scene
     return result
 
@@ -226,10 +227,10 @@ def test_a_grasp_that_closes_on_nothing_is_GRASP_FAILED_and_nothing_is_taken(sta
     cube = stack.world.snapshot().objects["cube_1"].object
     ghost = WorldObject("ghost", "cube", cube.grasps, cube.shapes)
     stack.world.add_objects("box_a", [(ghost, transform(None, (0.42, 0.30, 0.82)))])
-    before = stack.world.snapshot()
+    before = world_state_to_dict(stack.world.snapshot())
     result = stack.actions.run("pick", {"object_names": ["ghost"]})
     assert result.code == Code.GRASP_FAILED and "closed on nothing" in result.message, result.message
-    assert stack.world.snapshot() is before and not stack.scene.snapshot().attached
+    assert world_state_to_dict(stack.world.snapshot()) == before and not stack.scene.snapshot().attached
     assert stack.cell.world.held() is None
     assert (
         stack.skills.context.joint_states.positions(["gripper_finger_joint"])[0] > 0.069

@@ -8,6 +8,7 @@ from conftest import ROOT
 from manipulation_framework.actions.world_file import world_state_from_dict, world_state_to_dict
 from manipulation_framework.actions.world_model import BoxState, WorldModel
 from manipulation_framework.actions.world_sync import (
+    DamagedWorldModelError,
     GripperLinks,
     WorldSync,
     grasp_name,
@@ -41,8 +42,9 @@ def refused(call, code, *words):
         assert word.lower() in str(info.value).lower(), str(info.value)
 
 
-def cube(name):
-    return WorldObject(name, "cube", (), ((Box((0.04, 0.04, 0.04)), np.eye(4)),))
+def cube(name, grasps=None):
+    grasps = world().objects["cube_1"].object.grasps if grasps is None else grasps
+    return WorldObject(name, "cube", grasps, ((Box((0.04, 0.04, 0.04)), np.eye(4)),))
 
 
 def test_the_mission_world_loads_with_one_place_per_object():
@@ -137,7 +139,8 @@ def test_the_world_model_is_mirrored_in_the_scene_the_locations_and_the_file(syn
     assert load_world(path).state.objects["cube_1"].held
     model.put("cube_1", "tray_0", transform(None, (0.3, -0.45, 0.822)))
     assert "cube_1" in scene.object_ids() and not scene.snapshot().attached
-    assert grasp_name("cube_1", 0) not in locations.names()  # placed: no longer picked from a box
+    # placed in a single slot: its grasps follow it there (a pick can take it back)
+    assert np.allclose(locations.get(grasp_name("cube_1", 0)).location.pose.position, [0.3, -0.45, 0.822], atol=1e-9)
     assert np.allclose(scene.get_object("cube_1").pose[:3, 3], [0.3, -0.45, 0.822])
     saved = load_world(path).state
     assert saved.objects["cube_1"].slot == "tray_0" and saved.slots["tray_0"].placed == 1
@@ -171,18 +174,18 @@ def reopen(ur10_cell, tmp_path):
     allowed = default_allowed(body, ur10_cell.urdf, srdf=ur10_cell.disabled_collisions, samples=300)
     path = tmp_path / "world_model.yaml"
 
-    def opened(fingerprint="", joints=None):
+    def opened(fingerprint="", joints=None, discard=False):
         scene = PlanningScene(body, allowed)
         if joints:
             scene.set_robot_state(joints)
         sync = WorldSync(scene, LocationsManager(scene, ur10_cell.groups), GripperLinks(), path)
-        model, source = open_world_model(sync, world(), fingerprint=fingerprint)
+        model, source = open_world_model(sync, world(), fingerprint=fingerprint, discard_damaged=discard)
         return scene, sync, model, source
 
     return opened, path
 
 
-def test_a_file_of_another_configuration_or_damaged_is_set_aside_and_the_initial_world_used(reopen, tmp_path):
+def test_a_file_of_another_configuration_is_set_aside_and_the_initial_world_used(reopen, tmp_path):
     opened, path = reopen
     _, sync, model, source = opened("a")
     assert source == "initial world"
@@ -197,11 +200,36 @@ def test_a_file_of_another_configuration_or_damaged_is_set_aside_and_the_initial
     _, sync, model, source = opened("b")
     assert "configuration changed" in source and model.snapshot().held() is None and not sync.user
     assert [p.name for p in tmp_path.iterdir() if "old-config" in p.name]
-    # damaged: set aside too
-    path.write_text("boxes: [unclosed")
-    _, sync, model, source = opened("b")
+
+
+@pytest.mark.parametrize(
+    "text, where, words",
+    [
+        ("boxes: [unclosed", ":1:17:", "not valid YAML"),
+        ("boxes: []\nobjects:\n\t- name: x\n", ":3:1:", "tab in the indentation"),
+        ("boxes: []\nboxes: []\n", ":2:1:", "given twice"),
+        (
+            "boxes:\n  - name: a\n    location: {frame: world, pose: [0, 0, nan, 0, 0, 0, 1]}\n",
+            ":3:30:",
+            "boxes[0].location.pose",
+        ),
+    ],
+)
+def test_a_damaged_file_is_refused_naming_its_line_and_kept_unless_told_to_set_it_aside(
+    reopen, tmp_path, text, where, words
+):
+    opened, path = reopen
+    path.write_text(text)
+    with pytest.raises(DamagedWorldModelError) as info:
+        opened("b")
+    message = str(info.value)
+    assert f"{path}{where}" in message and words in message and "discard_damaged_world_model" in message, message
+    assert path.read_text() == text and len(list(tmp_path.iterdir())) == 1  # left as it was, nothing else written
+    # told to: set aside (kept beside it) and the initial world used, said in one line
+    _, sync, model, source = opened("b", discard=True)
     assert "damaged" in source and model.snapshot().objects["cube_1"].box == "box_a"
-    assert [p.name for p in tmp_path.iterdir() if "damaged" in p.name]
+    kept = [p for p in tmp_path.iterdir() if "damaged" in p.name]
+    assert len(kept) == 1 and kept[0].read_text() == text
 
 
 def test_a_held_object_is_restored_where_the_gripper_holds_it_whatever_the_robot_state(reopen):

@@ -4,7 +4,10 @@
 one ActionResult: a skill that fails ends it with the skill's code and the phase it was in, a
 typed error with its code, any other exception ABORTED, a cancel PREEMPTED (the running skill
 stops the arm). The world model only changes at the moments an action commits to (the gripper
-closed on the object, opened in the slot), so a stopped action leaves it consistent.
+closed on the object, opened in the slot), so a stopped action leaves it consistent. Before anything
+moves, the gripper is checked against what the world model says it holds (`disagreement`); an action
+stopped inside a grasp's or a slot's straight lines leaves a retreat in the world model, which the
+next action makes first (`Action._leave_contact`).
 """
 
 from __future__ import annotations
@@ -13,13 +16,14 @@ import abc
 import logging
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from ..locations.manager import LocationsManager
 from ..model.codes import Code, code_for
-from ..model.errors import ConfigError, ManipulationError
+from ..model.errors import ConfigError, ManipulationError, WorldModelError
 from ..model.registry import Registry
 from ..scene.planning_scene import PlanningScene
 from ..skills.base import SkillOutcome, SkillStatus
@@ -124,6 +128,8 @@ class ActionResult:
     path_length: float = 0.0  # rad, joint space
     cost: float = 0.0
     skills: tuple[SkillOutcome, ...] = ()
+    holding: str = ""  # what the gripper holds now the action ended ("": nothing)
+    retreat: str = ""  # the arm was left in contact at this location: the next action first leaves it
 
     def __bool__(self) -> bool:
         return self.status is SkillStatus.SUCCEEDED
@@ -153,6 +159,9 @@ class Action(abc.ABC):
         self.phase = ""
         self.planning_time = 0.0  # s the action planned outside its skills (checks before it moves)
 
+    def prepare(self) -> None:  # noqa: B027  (a hook: actions without checks of their own have none)
+        """Checks the request against the world model before anything moves (raises to refuse it)."""
+
     @abc.abstractmethod
     def execute(self) -> str:
         """Does the action (through `skill`); returns its success message, raises to fail."""
@@ -173,13 +182,20 @@ class Action(abc.ABC):
         return outcome
 
     def run(self, cancel: threading.Event | None = None, feedback: Callable[[str], None] | None = None) -> ActionResult:
-        """execute -> cleanup; exactly one result."""
+        """The cell checked against the world model, prepare, a retreat an earlier action left, execute,
+        cleanup; exactly one result, which says what the gripper holds and whether the arm is left in
+        contact."""
         if cancel is not None:
             self.cancel = cancel
         if feedback is not None:
             self.feedback = feedback
         started = time.monotonic()
         try:
+            mismatch = disagreement(self.context)
+            if mismatch is not None:
+                raise WorldModelError(Code.WORLD_MODEL_MISMATCH, mismatch)
+            self.prepare()
+            self._leave_contact()
             message = self.execute()
             status, code = SkillStatus.SUCCEEDED, Code.SUCCESS
         except _Canceled:
@@ -200,6 +216,14 @@ class Action(abc.ABC):
             message += f"; cleanup failed: {type(exc).__name__}: {exc}"
             if status is SkillStatus.SUCCEEDED:
                 status, code = SkillStatus.ABORTED, Code.FAILURE
+        state = self.context.world.snapshot()
+        held = state.held()
+        holding = held.object.name if held is not None else ""
+        retreat = state.retreat.location if state.retreat is not None else ""
+        if status is not SkillStatus.SUCCEEDED and self.outcomes:  # it moved: say what it left
+            message += f"; the gripper holds {holding!r}" if holding else "; the gripper holds nothing"
+            if retreat:
+                message += f"; the arm is in contact at {retreat!r}: the next action first leaves along its leave line"
         moved = [o for o in self.outcomes if o.planned_duration > 0]
         return ActionResult(
             self.name,
@@ -212,8 +236,77 @@ class Action(abc.ABC):
             path_length=sum(float(o.data.get("length", 0.0)) for o in self.outcomes),
             cost=sum(float(o.data.get("length", 0.0)) for o in self.outcomes),
             skills=tuple(self.outcomes),
+            holding=holding,
+            retreat=retreat,
             **self.fields,
         )
+
+    def _leave_contact(self) -> None:
+        """An earlier action stopped with the arm in contact (inside a grasp's or a slot's straight lines):
+        out along that location's leave line first, those contacts allowed until it is out."""
+        world = self.context.world
+        retreat = world.snapshot().retreat
+        if retreat is None:
+            return
+        if retreat.location not in self.context.locations.names():  # removed since: nothing to leave along
+            log.warning("the retreat from %s is dropped: the location is gone", retreat.location)
+            world.set_retreat(None)
+            return
+        with allowing(self.context.scene, retreat.allowed):
+            self.skill(
+                f"leaving {retreat.location} first",
+                "move_to",
+                location=retreat.location,
+                phase="leave",
+                cartesian=True,
+                solution=retreat.solution,
+            )
+        world.set_retreat(None)
+
+
+def disagreement(context: ActionContext) -> str | None:
+    """How the world model and the gripper disagree about what the gripper holds (None: they agree).
+
+    A held object must still have the gripper closed on it: its opening within `holding_tolerance` of the
+    one it closed at (or, when that is not known, between closed and open). A gripper that holds something
+    the world model does not know cannot be told from one closed on nothing, and passes."""
+    held = context.world.snapshot().held()
+    if held is None:
+        return None
+    skills = context.skills.context
+    g = skills.config.gripper
+    try:
+        opening = skills.gripper_opening()
+    except ManipulationError as exc:
+        return f"the world model says the gripper holds {held.object.name!r}, and the gripper cannot be read: {exc}"
+    if opening is None:
+        return (
+            f"the world model says the gripper holds {held.object.name!r}; the gripper's joint state is not known yet"
+        )
+    if held.opening is not None:
+        if abs(opening - held.opening) <= g.holding_tolerance:
+            return None
+        expected = f"closed on it at {1000 * held.opening:.1f} mm"
+    else:
+        if g.min_opening + g.holding_tolerance < opening < g.max_opening - g.holding_tolerance:
+            return None
+        expected = "closed on it"
+    return (
+        f"the world model says the gripper holds {held.object.name!r} ({expected}); the gripper is at "
+        f"{1000 * opening:.1f} mm and holds nothing like it. Nothing moves until the two agree: call "
+        "reconcile_world_model with what the gripper holds ('' : nothing)"
+    )
+
+
+@contextmanager
+def allowing(scene: PlanningScene, pairs: Iterable[tuple[str, str]]) -> Iterator[None]:
+    """Contact between the pairs allowed in the scene while the block runs (checked again after)."""
+    pairs = list(pairs)
+    scene.edit([scene.allowing(pairs)])
+    try:
+        yield
+    finally:
+        scene.edit([scene.allowing(pairs, allowed=False)])
 
 
 class _Canceled(Exception):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -13,7 +13,8 @@ from ..model.errors import WorldModelError
 from ..model.names import check_names, listed, shown
 from ..model.world import Phase
 from ..skills.base import SkillStatus
-from .base import ACTIONS, Action
+from .base import ACTIONS, Action, allowing, disagreement
+from .world_model import Retreat
 from .world_sync import grasp_name, slot_name
 
 log = logging.getLogger(__name__)
@@ -48,15 +49,20 @@ def _gripper(action: Action, property_id: str, default: str) -> dict:
     return dict(properties[pid])
 
 
+def _allowed(action: Action, pairs: Iterable[tuple[str, str]]):
+    """Contact between the pairs allowed in the scene while the block runs (planning only)."""
+    return allowing(action.context.scene, pairs)
+
+
 @contextmanager
-def _allowed(action: Action, pairs: Iterable[tuple[str, str]]) -> Iterator[None]:
-    """Contact between the pairs allowed in the scene while the block runs (checked again after)."""
-    scene, pairs = action.context.scene, list(pairs)
-    scene.edit([scene.allowing(pairs)])
-    try:
-        yield
-    finally:
-        scene.edit([scene.allowing(pairs, allowed=False)])
+def _in_contact(action: Action, location: str, solution: int, pairs: list[tuple[str, str]]) -> Iterator[Callable]:
+    """The arm goes into contact at `location` (a grasp's or a slot's straight lines): the pairs allowed while
+    the block runs; until the block calls the function it is given (once out again), a stop leaves a
+    retreat in the world model, which the next action makes first."""
+    world = action.context.world
+    world.set_retreat(Retreat(location, solution, tuple(pairs)))
+    with allowing(action.context.scene, pairs):
+        yield lambda: world.set_retreat(None)
 
 
 def _contact_pairs(action: Action, obj: str, support: str) -> list[tuple[str, str]]:
@@ -89,7 +95,8 @@ class Pick(Action):
         property_post_exec_id: str = ""
 
     def candidates(self) -> list[str]:
-        """The grasp locations of the objects that may be picked (checked against the world model)."""
+        """The grasp locations of the objects that may be picked (checked against the world model): objects
+        in boxes (or the named boxes) and alone in single slots."""
         p, world = self.params, self.context.world.snapshot()
         held = world.held()
         if held is not None:
@@ -105,7 +112,8 @@ class Pick(Action):
         for name in names:
             if name not in world.objects:
                 raise WorldModelError(
-                    Code.INVALID_OBJECT_NAME, f"unknown object {shown(name)} (objects: {listed(sorted(world.objects))})"
+                    Code.INVALID_OBJECT_NAME,
+                    f"unknown object {shown(name)}: {world.where(name)} (objects: {listed(sorted(world.objects))})",
                 )
         known_types = {o.object.type for o in world.objects.values()}
         for kind in types:
@@ -113,16 +121,18 @@ class Pick(Action):
                 raise WorldModelError(
                     Code.NO_OBJECTS_FOUND, f"no object of type {shown(kind)} (types: {listed(sorted(known_types))})"
                 )
-        objects = [
+        matching = [
             o
             for n, o in sorted(world.objects.items())
-            if o.box
-            and (not boxes or o.box in boxes)
-            and ((not names and not types) or n in names or o.object.type in types)
+            if (not names and not types) or n in names or o.object.type in types
         ]
+        objects = [o for o in matching if world.pickable(o) and (not boxes or o.box in boxes)]
         if not objects:
-            where = f" in {listed(boxes)}" if boxes else " in a box"
+            where = f" in {listed(boxes)}" if boxes else " in a box or a single slot"
             what = listed(names + types) if names or types else "anything"
+            elsewhere = [o for o in matching if not o.held]
+            if elsewhere:
+                where += " (" + ", ".join(f"{shown(o.object.name)} lies in {_place(world, o)}" for o in elsewhere) + ")"
             raise WorldModelError(Code.NO_OBJECTS_FOUND, f"no object{where} matches {what}")
         tool = p.tool_id or self.context.config.tool_id
         stored = set(self.context.locations.names())
@@ -139,13 +149,21 @@ class Pick(Action):
             )
         return grasps
 
+    def prepare(self) -> None:
+        p = self.params
+        for pid, default in ((p.property_pre_exec_id, "open"), (p.property_exec_id, "close")):
+            _gripper(self, pid, default)  # an unknown property is refused before anything moves
+        if p.property_post_exec_id:
+            _gripper(self, p.property_post_exec_id, "")
+        self.grasps = self.candidates()
+
     def execute(self) -> str:
         p, ctx = self.params, self.context
-        grasps = self.candidates()
         self.skill("opening the gripper", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
-        chosen, k = SELECTIONS[ctx.config.grasp_selection](self, grasps)
+        chosen, k = SELECTIONS[ctx.config.grasp_selection](self, self.grasps)
         obj = chosen.rsplit("/grasp", 1)[0]
         state = ctx.world.snapshot().objects[obj]
+        source = f"box {state.box!r}" if state.box else f"slot {state.slot!r}"
         self.fields.update(object=obj, object_type=state.object.type, box=state.box, grasp=chosen)
         self.skill(
             "going to the approach",
@@ -155,8 +173,8 @@ class Pick(Action):
             solution=k,
             configuration=_configuration(self, p.approach_loc_ctrl_id, "approach"),
         )
-        # the fingers close around it; it rests on its support
-        with _allowed(self, _contact_pairs(self, obj, self._support(obj))):
+        # the fingers close around it; it rests on its support until it is out
+        with _in_contact(self, chosen, k, _contact_pairs(self, obj, self._support(obj))) as out:
             self.skill(
                 "approaching the grasp",
                 "move_to",
@@ -170,21 +188,24 @@ class Pick(Action):
             if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
                 self.skill("opening after a missed grasp", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
                 self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
+                out()
                 raise WorldModelError(
                     Code.GRASP_FAILED,
                     f"the gripper closed on nothing at {shown(chosen)}: {shown(obj)} is not where the world model "
                     "has it (the world model is unchanged)",
                 )
             ctx.skills.context.sync_scene()  # attached where the robot holds it now
-            ctx.world.take(obj)  # held from now on: attached in the scene, out of its box
+            ctx.world.take(obj, closed.data.get("position"))  # held from now on: attached, out of its box or slot
             _leave(self, chosen, k, p.leave_loc_ctrl_id)
+            out()
         if p.property_post_exec_id:
             self.skill("after the pick", "gripper", **_gripper(self, p.property_post_exec_id, ""))
-        return f"picked {obj!r} from box {self.fields['box']!r} at {chosen!r}"
+        return f"picked {obj!r} from {source} at {chosen!r}"
 
     def _support(self, obj: str) -> str:
         world = self.context.world.snapshot()
-        return world.boxes[world.objects[obj].box].support
+        o = world.objects[obj]
+        return world.boxes[o.box].support if o.box else world.slots[o.slot].slot.support
 
     def usable(self, candidates: list[str], tried: set[tuple[str, int]]) -> tuple[str, int] | None:
         """The grasp and IK solution of the cheapest plan to the candidates' approaches whose straight
@@ -307,9 +328,13 @@ class Place(Action):
             raise WorldModelError(Code.NO_IK_SOLUTION, f"no free slot of {listed(free)} is reachable")
         return held.object.name, reachable
 
+    def prepare(self) -> None:
+        _gripper(self, self.params.property_exec_id, "open")  # an unknown property is refused before anything moves
+        self.held, self.slots = self.candidates()
+
     def execute(self) -> str:
         p, ctx = self.params, self.context
-        obj, slots = self.candidates()
+        obj, slots = self.held, self.slots
         self.fields.update(object=obj, object_type=ctx.world.snapshot().objects[obj].object.type)
         approach = self.skill(
             "going to the approach",
@@ -322,7 +347,7 @@ class Place(Action):
         slot = chosen.removeprefix("slot/")
         self.fields["slot"] = slot
         support = ctx.world.snapshot().slots[slot].slot.support
-        with _allowed(self, _contact_pairs(self, obj, support)):
+        with _in_contact(self, chosen, k, _contact_pairs(self, obj, support)) as out:
             self.skill(
                 "going to the release",
                 "move_to",
@@ -332,13 +357,36 @@ class Place(Action):
                 solution=k,
                 configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
             )
+            mismatch = disagreement(ctx)
+            if mismatch is not None:  # lost on the way: nothing to release
+                raise WorldModelError(Code.WORLD_MODEL_MISMATCH, f"nothing was placed: {mismatch}")
             self.skill("releasing", "gripper", **_gripper(self, p.property_exec_id, "open"))
-            ctx.skills.context.sync_scene()  # released where the robot holds it now
-            attached = ctx.scene.snapshot().attached[obj]
-            pose = ctx.scene.frame_pose(attached.link) @ attached.object.pose
-            ctx.world.put(obj, slot, pose)  # in the slot from now on (counted; an infinite slot lets it go)
+            self._put(obj, slot)
             _leave(self, chosen, k, p.leave_loc_ctrl_id)
+            out()
         return f"placed {obj!r} in slot {slot!r}"
+
+    def _put(self, obj: str, slot: str) -> None:
+        """The released object in the slot, where the gripper let it go (counted; an infinite slot lets it go)."""
+        ctx = self.context
+        ctx.skills.context.sync_scene()  # released where the robot holds it now
+        attached = ctx.scene.snapshot().attached[obj]
+        ctx.world.put(obj, slot, ctx.scene.frame_pose(attached.link) @ attached.object.pose)
+
+    def cleanup(self, status: SkillStatus) -> None:
+        """Stopped while releasing: the gripper has let go (or is letting go) in the slot: it opens all the
+        way and the object is in the slot, as it is in the cell."""
+        obj, slot = self.fields.get("object"), self.fields.get("slot")
+        if status is SkillStatus.SUCCEEDED or self.phase != "releasing" or not obj or not slot:
+            return
+        held = self.context.world.snapshot().held()
+        if held is None or held.object.name != obj:
+            return
+        opened = self.context.skills.run("gripper", _gripper(self, self.params.property_exec_id, "open"))
+        if opened:
+            self._put(obj, slot)
+        else:
+            log.warning("place: the gripper did not open after a stop while releasing: %s", opened.message)
 
 
 @ACTIONS.register("go_to")
@@ -355,11 +403,14 @@ class GoTo(Action):
         tool_id: str = ""
         property_exec_id: str = ""
 
+    def prepare(self) -> None:
+        self.names = check_names(list(self.params.location_names), "location name")
+        if not self.names:
+            raise WorldModelError(Code.INVALID_REQUEST, "go_to: no location names given")
+
     def execute(self) -> str:
         p, ctx = self.params, self.context
-        names = check_names(list(p.location_names), "location name")
-        if not names:
-            raise WorldModelError(Code.INVALID_REQUEST, "go_to: no location names given")
+        names = self.names
         configuration = _configuration(self, p.to_loc_ctrl_id, "to")
         if names == ["home"] and "home" not in ctx.locations.names():
             if ctx.config.home is None:
@@ -372,3 +423,11 @@ class GoTo(Action):
         if p.tool_id:
             self.skill("tool", "tool", tool_id=p.tool_id, action="start", property_id=p.property_exec_id)
         return f"at {self.fields['location']!r}" + (f", tool {p.tool_id!r} started" if p.tool_id else "")
+
+
+def _place(world, o) -> str:
+    """Where an object lies, and why a pick cannot take it from there when it cannot."""
+    if world.pickable(o):
+        return o.place
+    slot = world.slots[o.slot].slot
+    return f"slot {slot.name!r}, a bin of {slot.size} (where it lies in it is not known: it cannot be picked)"

@@ -6,16 +6,18 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from ..model.codes import Code, code_for
 from ..model.errors import ConfigError, ManipulationError, WorldModelError
-from ..model.names import shown
+from ..model.geometry import invert
+from ..model.names import check_name, shown
 from ..skills.base import SkillStatus, parse_params
 from . import library  # noqa: F401  (registers pick, place, go_to)
 from .base import ACTIONS, Action, ActionContext, ActionResult, ActionsConfig
 from .custom import SequenceAction, SequenceSpec, parse_sequences, python_actions
+from .mission import MissionStep
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +51,17 @@ class ActionManager:
             )
         return cls(parse_params(cls.Params, params, name, "action"), self.context)
 
+    def check_mission(self, steps: Sequence[MissionStep], where: str = "mission") -> None:
+        """Every step names an action this manager runs, with parameters it has (ConfigError names the step)."""
+        for i, step in enumerate(steps):
+            calls = [(step.action, step.params, "params")] if step.action else []
+            calls += [] if step.action else [("pick", step.pick, "pick"), ("place", step.place, "place")]
+            for name, params, key in calls:
+                try:
+                    self.make(name, params)
+                except ManipulationError as exc:
+                    raise ConfigError(f"{where}[{i}].{key}: {exc}") from None
+
     def run(
         self,
         name: str,
@@ -60,14 +73,59 @@ class ActionManager:
         started = time.monotonic()
         try:
             action = self.make(name, params)
+            with self._lock:
+                result = action.run(cancel, feedback)
         except ManipulationError as exc:
-            return ActionResult(
+            result = ActionResult(
                 name, SkillStatus.FAILED, code_for(exc), str(exc), actual_duration=time.monotonic() - started
             )
-        with self._lock:
-            result = action.run(cancel, feedback)
+        except Exception as exc:  # noqa: BLE001  (one result, whatever happens)
+            log.exception("action %s raised", name)
+            result = ActionResult(
+                name,
+                SkillStatus.ABORTED,
+                Code.FAILURE,
+                f"aborted: {type(exc).__name__}: {exc}",
+                actual_duration=time.monotonic() - started,
+            )
         log.info("action %s: %s %s", name, result.code.name, result.message)
         return result
+
+    def reconcile(self, held: str) -> str:
+        """The world model told what the gripper really holds (`held`, '' : nothing), after it disagreed
+        with the cell; refused (and nothing changed) while an action runs, for an object it does not know,
+        or when the gripper is open or closed on nothing but `held` is named. Returns what changed."""
+        if not self._lock.acquire(blocking=False):
+            raise WorldModelError(Code.BUSY, "reconcile_world_model: an action is running; cancel it first")
+        try:
+            ctx = self.context
+            before = ctx.world.snapshot().held()
+            opening, grip = None, None
+            if held:
+                check_name(held, "object name")
+                g = ctx.skills.context.config.gripper
+                opening = ctx.skills.context.gripper_opening()
+                if (
+                    opening is None
+                    or not g.min_opening + g.holding_tolerance < opening < g.max_opening - g.holding_tolerance
+                ):
+                    shown_opening = "not known" if opening is None else f"at {1000 * opening:.1f} mm"
+                    raise WorldModelError(
+                        Code.WORLD_MODEL_MISMATCH,
+                        f"reconcile_world_model: the gripper is {shown_opening}: it cannot be holding {shown(held)} "
+                        "(open, or closed on nothing); nothing changed",
+                    )
+                state = ctx.world.snapshot().objects.get(held)
+                if state is not None and not state.held and state.object.grasps:
+                    grip = invert(state.object.grasps[0].location.pose.matrix())  # as its first grasp holds it
+            ctx.world.reconcile(held, grip, opening)
+            was = before.object.name if before is not None else ""
+            if was == held:
+                return f"the gripper holds {held!r}, as the world model had it" if held else "nothing held, as before"
+            gone = f"; {was!r} left the world model" if was else ""
+            return (f"the gripper holds {held!r} now" if held else "the gripper holds nothing now") + gone
+        finally:
+            self._lock.release()
 
 
 def load_actions(

@@ -4,10 +4,13 @@ boxes:        [{name, location: {frame, pose, approach, leave}, shapes: [...], s
 types:        {<type>: {shapes: [...], grasps: [...]}}     # defaults for the objects of a type
 objects:      [{name, type, box | slot | held: true, pose: [x, y, z, qx, qy, qz, qw] (world),
                 grip: [7] (held: gripper link -> object, written by the server),
+                opening: m (held: the gripper's opening when it closed on it, written by the server),
                 shapes: [{box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}],   # object frame
                 grasps: [{tool, pose: [7], approach: [7], leave: [7]}]}]               # object frame
 slots_groups: [{name, slots: [{name, size, location: {frame, pose, approach, leave}, support}]}]
 placed:       {<slot>: <count>}                            # written by the server
+retreat:      {location, solution, allowed: [[a, b], ...]}  # written by the server: the arm was left in contact
+departed:     {<object>: <where it was last>}              # written by the server
 """
 
 from __future__ import annotations
@@ -22,12 +25,13 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ..model.codes import Code
 from ..model.errors import ConfigError, ManipulationError
 from ..model.geometry import Pose, matrix_to_pose
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
 from ..model.world import Grasp, Location, Slot, WorldObject
 from ..model.yaml_file import read_yaml
-from .world_model import BoxState, ObjectState, SlotState, WorldState, check
+from .world_model import BoxState, ObjectState, Retreat, SlotState, WorldState, check
 
 IDENTITY = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
 
@@ -40,13 +44,13 @@ def _list(values: Any, where: str) -> list:
     return values
 
 
-def _pose(values: Any, where: str) -> Pose:
+def _pose(values: Any, where: str, code: Code = Code.INVALID_GOAL_CONSTRAINTS) -> Pose:
     try:
         pose = Pose.from_list([float(v) for v in values])
         pose.matrix()
         return pose
     except (TypeError, ValueError, ManipulationError) as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+        raise ConfigError(f"{where}: {exc}", code=code) from None
 
 
 def _location(data: Any, name: str, where: str) -> Location:
@@ -69,10 +73,10 @@ def _shapes(data: Any, where: str) -> tuple[tuple[Geometry, np.ndarray], ...]:
     for i, entry in enumerate(_list(data, where)):
         at = f"{where}[{i}]"
         if not isinstance(entry, Mapping):
-            raise ConfigError(f"{at}: a shape is a mapping")
+            raise ConfigError(f"{at}: a shape is a mapping", code=Code.INVALID_OBJECT)
         kinds = [k for k in ("box", "cylinder", "sphere") if k in entry]
         if len(kinds) != 1 or set(entry) - {"box", "cylinder", "sphere", "pose"}:
-            raise ConfigError(f"{at}: one of box, cylinder, sphere, and an optional pose")
+            raise ConfigError(f"{at}: one of box, cylinder, sphere, and an optional pose", code=Code.INVALID_OBJECT)
         try:
             if kinds[0] == "box":
                 shape: Geometry = Box(tuple(float(v) for v in entry["box"]))
@@ -84,10 +88,10 @@ def _shapes(data: Any, where: str) -> tuple[tuple[Geometry, np.ndarray], ...]:
                 shape = Sphere(float(entry["sphere"]))
                 ok = shape.radius > 0
         except (TypeError, ValueError) as exc:
-            raise ConfigError(f"{at}: {exc}") from None
+            raise ConfigError(f"{at}: {exc}", code=Code.INVALID_OBJECT) from None
         if not ok:
-            raise ConfigError(f"{at}: sizes must be positive")
-        out.append((shape, _pose(entry.get("pose", IDENTITY), f"{at}.pose").matrix()))
+            raise ConfigError(f"{at}: sizes must be positive", code=Code.INVALID_OBJECT)
+        out.append((shape, _pose(entry.get("pose", IDENTITY), f"{at}.pose", Code.INVALID_OBJECT).matrix()))
     return tuple(out)
 
 
@@ -96,10 +100,10 @@ def _grasps(data: Any, obj: str, where: str) -> tuple[Grasp, ...]:
     for i, entry in enumerate(_list(data, where)):
         at = f"{where}[{i}]"
         if not isinstance(entry, Mapping) or "tool" not in entry:
-            raise ConfigError(f"{at}: a grasp is a mapping with a tool")
+            raise ConfigError(f"{at}: a grasp is a mapping with a tool", code=Code.INVALID_OBJECT)
         unknown = set(entry) - {"tool", "pose", "approach", "leave"}
         if unknown:
-            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
+            raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}", code=Code.INVALID_OBJECT)
         location = _location({k: v for k, v in entry.items() if k != "tool"} | {"frame": obj}, f"{obj}/g{i}", at)
         out.append(Grasp(str(entry["tool"]), location))
     return tuple(out)
@@ -176,33 +180,44 @@ def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
     """One object of its YAML form (shapes and grasps its own or its type's), in one place."""
     if not isinstance(entry, Mapping) or not entry.get("name") or not entry.get("type"):
         raise ConfigError(f"{where}: an object needs a name and a type")
-    unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "grip", "shapes", "grasps"}
+    unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "grip", "opening", "shapes", "grasps"}
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
     name, kind = str(entry["name"]), str(entry["type"])
     defaults = types.get(kind) or {}
     shapes = _shapes(entry.get("shapes", defaults.get("shapes")), f"{where}.shapes")
     if not shapes:
-        raise ConfigError(f"{where}: an object needs shapes (its own, or its type's)")
+        raise ConfigError(f"{where}: an object needs shapes (its own, or its type's)", code=Code.INVALID_OBJECT)
     grasps = _grasps(entry.get("grasps", defaults.get("grasps")), name, f"{where}.grasps")
+    if not grasps:
+        raise ConfigError(
+            f"{where}: object {name!r} has no grasps (its own, or its type {kind!r}'s): it could never be picked",
+            code=Code.INVALID_OBJECT,
+        )
     box, slot, held = str(entry.get("box", "")), str(entry.get("slot", "")), bool(entry.get("held", False))
     if int(bool(box)) + int(bool(slot)) + int(held) != 1:
         raise ConfigError(f"{where}: an object is in one place: box, slot or held: true")
-    pose = _pose(entry.get("pose", IDENTITY), f"{where}.pose").matrix()
+    pose = _pose(entry.get("pose", IDENTITY), f"{where}.pose", Code.INVALID_OBJECT).matrix()
     pose.setflags(write=False)
-    grip = None
+    grip, opening = None, None
+    for key in ("grip", "opening"):
+        if key in entry and not held:
+            raise ConfigError(f"{where}.{key}: only a held object has a {key}")
     if "grip" in entry:
-        if not held:
-            raise ConfigError(f"{where}.grip: only a held object has a grip")
         grip = _pose(entry["grip"], f"{where}.grip").matrix()
         grip.setflags(write=False)
-    return ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held, grip)
+    if entry.get("opening") is not None:
+        try:
+            opening = float(entry["opening"])
+        except (TypeError, ValueError):
+            raise ConfigError(f"{where}.opening: a number (m) is expected, got {entry['opening']!r}") from None
+    return ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held, grip, opening)
 
 
 def world_state_from_dict(data: Mapping | None, where: str = "world model") -> WorldState:
     """A WorldState from its YAML form; ConfigError names the entry and key."""
     data = dict(data or {})
-    unknown = set(data) - {"boxes", "types", "objects", "slots_groups", "placed"}
+    unknown = set(data) - {"boxes", "types", "objects", "slots_groups", "placed", "retreat", "departed"}
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
     boxes = boxes_from_list(data.get("boxes"), f"{where}.boxes")
@@ -229,13 +244,38 @@ def world_state_from_dict(data: Mapping | None, where: str = "world model") -> W
         s = slots[sname]
         slots[sname] = replace(s, placed=max(int(count), len(s.objects)))
     state = WorldState(
-        MappingProxyType(boxes), MappingProxyType(objects), MappingProxyType(slots), MappingProxyType(groups)
+        MappingProxyType(boxes),
+        MappingProxyType(objects),
+        MappingProxyType(slots),
+        MappingProxyType(groups),
+        retreat=_retreat(data.get("retreat"), f"{where}.retreat"),
+        departed=MappingProxyType({str(k): str(v) for k, v in _mapping(data.get("departed"), f"{where}.departed")}),
     )
     try:
         check(state)
     except ManipulationError as exc:
         raise ConfigError(f"{where}: {exc}") from None
     return state
+
+
+def _mapping(data: Any, where: str) -> list[tuple[Any, Any]]:
+    if data is None:
+        return []
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where}: a mapping is expected, got {type(data).__name__}")
+    return list(data.items())
+
+
+def _retreat(data: Any, where: str) -> Retreat | None:
+    if data is None:
+        return None
+    if not isinstance(data, Mapping) or set(data) - {"location", "solution", "allowed"} or "location" not in data:
+        raise ConfigError(f"{where}: a retreat is {{location, solution, allowed: [[a, b], ...]}}")
+    try:
+        allowed = tuple((str(a), str(b)) for a, b in data.get("allowed") or ())
+        return Retreat(str(data["location"]), int(data.get("solution", -1)), allowed)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def load_world_state(path: str | Path) -> WorldState:
@@ -279,6 +319,8 @@ def world_state_to_dict(state: WorldState) -> dict:
         entry["pose"] = _pose_list(o.pose)
         if o.held and o.grip is not None:
             entry["grip"] = _pose_list(o.grip)
+        if o.held and o.opening is not None:
+            entry["opening"] = float(o.opening)
         entry["shapes"] = _shape_dicts(o.object.shapes)
         entry["grasps"] = [
             {"tool": g.tool_name, **{k: v for k, v in _location_dict(g.location).items() if k != "frame"}}
@@ -307,6 +349,18 @@ def world_state_to_dict(state: WorldState) -> dict:
             for g, slots in sorted(state.groups.items())
         ],
         "placed": {name: s.placed for name, s in sorted(state.slots.items()) if s.placed},
+        **(
+            {}
+            if state.retreat is None
+            else {
+                "retreat": {
+                    "location": state.retreat.location,
+                    "solution": state.retreat.solution,
+                    "allowed": [list(p) for p in state.retreat.allowed],
+                }
+            }
+        ),
+        **({"departed": dict(state.departed)} if state.departed else {}),
     }
 
 

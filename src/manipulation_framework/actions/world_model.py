@@ -34,6 +34,7 @@ class ObjectState:
     slot: str = ""
     held: bool = False
     grip: np.ndarray | None = None  # held: gripper link -> object, as attached (kept for a restart)
+    opening: float | None = None  # held: the gripper's opening (m) when it closed on it
 
     @property
     def place(self) -> str:
@@ -67,6 +68,21 @@ class SlotState:
 
 
 @dataclass(frozen=True)
+class Retreat:
+    """The arm was left in contact at a location (a grasp, or a slot: an action stopped inside its
+    straight lines): the next action first leaves along the location's leave line, its IK `solution`,
+    with the contacts of `allowed` allowed until it is out."""
+
+    location: str
+    solution: int
+    allowed: tuple[tuple[str, str], ...] = ()
+
+
+#: objects that left the world model whose last place is remembered (for "where is it?")
+DEPARTED = 256
+
+
+@dataclass(frozen=True)
 class WorldState:
     """One consistent view of the world model."""
 
@@ -75,6 +91,8 @@ class WorldState:
     slots: Mapping[str, SlotState] = field(default_factory=lambda: _EMPTY)
     groups: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: _EMPTY)
     version: int = 0
+    retreat: Retreat | None = None
+    departed: Mapping[str, str] = field(default_factory=lambda: _EMPTY)  # object -> where it was last
 
     def held(self) -> ObjectState | None:
         """The object the gripper holds, if any."""
@@ -83,6 +101,24 @@ class WorldState:
     def in_box(self, box: str) -> list[ObjectState]:
         """The objects in a box, by name."""
         return [o for _, o in sorted(self.objects.items()) if o.box == box]
+
+    def pickable(self, o: ObjectState) -> bool:
+        """Is the object where a pick can take it: in a box, or alone in a single slot (its pose known)?"""
+        return bool(o.box) or (bool(o.slot) and self.slots[o.slot].slot.size == 1)
+
+    def where(self, name: str) -> str:
+        """Where an object is, or, when it left the world model, where it was last (for messages)."""
+        if name in self.objects:
+            return self.objects[name].place
+        last = self.departed.get(name)
+        return f"not in the world model: {last}" if last else "not in the world model and never was"
+
+
+def _departed(s: WorldState, gone: Mapping[str, str]) -> Mapping[str, str]:
+    """s.departed with `gone` (object -> where it was last) added, the oldest dropped past DEPARTED."""
+    merged = {k: v for k, v in s.departed.items() if k not in gone}
+    merged.update(gone)
+    return MappingProxyType(dict(list(merged.items())[-DEPARTED:]))
 
 
 def _error(code: Code, message: str) -> WorldModelError:
@@ -157,6 +193,12 @@ class WorldModel:
             check_name(obj.type, f"object {shown(obj.name)} type")
             if not obj.shapes:
                 raise _error(Code.INVALID_OBJECT, f"object {shown(obj.name)} has no shapes: nothing added")
+            if not obj.grasps:
+                raise _error(
+                    Code.INVALID_OBJECT,
+                    f"object {shown(obj.name)} has no grasps (its own or its type's): it could never be picked; "
+                    "nothing added",
+                )
 
         def change(s: WorldState) -> WorldState:
             self._box(s, box)
@@ -164,7 +206,8 @@ class WorldModel:
             if taken:
                 raise _error(Code.DUPLICATE_NAME, f"object {shown(taken[0])} already exists: nothing added")
             added = {o.name: ObjectState(o, _pose(p, o.name), box=box) for o, p in objects}
-            return replace(s, objects=MappingProxyType({**s.objects, **added}))
+            departed = MappingProxyType({k: v for k, v in s.departed.items() if k not in added})
+            return replace(s, objects=MappingProxyType({**s.objects, **added}), departed=departed)
 
         return self._commit(change)
 
@@ -182,15 +225,22 @@ class WorldModel:
                     slot = slots[state.slot]
                     slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
             objects = {k: v for k, v in s.objects.items() if k not in names}
-            return replace(s, objects=MappingProxyType(objects), slots=MappingProxyType(slots))
+            gone = {n: f"removed by remove_objects from {s.objects[n].place}" for n in names}
+            return replace(
+                s, objects=MappingProxyType(objects), slots=MappingProxyType(slots), departed=_departed(s, gone)
+            )
 
         return self._commit(change)
 
     def reset_boxes(self) -> WorldState:
         """Empties every box (their objects leave the world); the held object and slots stay."""
-        return self._commit(
-            lambda s: replace(s, objects=MappingProxyType({k: v for k, v in s.objects.items() if not v.box}))
-        )
+
+        def change(s: WorldState) -> WorldState:
+            gone = {k: f"removed by reset_boxes from {v.place}" for k, v in s.objects.items() if v.box}
+            objects = {k: v for k, v in s.objects.items() if not v.box}
+            return replace(s, objects=MappingProxyType(objects), departed=_departed(s, gone))
+
+        return self._commit(change)
 
     # ---- slots ----------------------------------------------------------------------------
     def add_slots_groups(self, groups: Mapping[str, Iterable[Slot]]) -> WorldState:
@@ -278,7 +328,10 @@ class WorldModel:
         def change(s: WorldState) -> WorldState:
             slots = {k: replace(v, objects=(), placed=0) for k, v in s.slots.items()}
             objects = {k: v for k, v in s.objects.items() if not v.slot}
-            return replace(s, slots=MappingProxyType(slots), objects=MappingProxyType(objects))
+            gone = {k: f"removed by reset_slots from {v.place}" for k, v in s.objects.items() if v.slot}
+            return replace(
+                s, slots=MappingProxyType(slots), objects=MappingProxyType(objects), departed=_departed(s, gone)
+            )
 
         return self._commit(change)
 
@@ -301,7 +354,10 @@ class WorldModel:
                 slot = slots[state.slot]
                 slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
             objects = {k: v for k, v in s.objects.items() if k not in names}
-            return replace(s, slots=MappingProxyType(slots), objects=MappingProxyType(objects))
+            gone = {n: f"taken out of {s.objects[n].place} by remove_object_from_slot" for n in names}
+            return replace(
+                s, slots=MappingProxyType(slots), objects=MappingProxyType(objects), departed=_departed(s, gone)
+            )
 
         return self._commit(change)
 
@@ -310,19 +366,62 @@ class WorldModel:
         return self._commit(lambda s: state)
 
     # ---- what actions do ------------------------------------------------------------------
-    def take(self, name: str) -> WorldState:
-        """The gripper took `name` out of its box."""
+    def take(self, name: str, opening: float | None = None) -> WorldState:
+        """The gripper took `name` out of its box or single slot (closed at `opening` m on it)."""
 
         def change(s: WorldState) -> WorldState:
             state = self._object(s, name)
             held = s.held()
             if held is not None:
                 raise _error(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
-            if not state.box:
-                raise _error(Code.NO_OBJECTS_FOUND, f"object {shown(name)} is not in a box (it is in {state.place})")
-            return replace(s, objects=MappingProxyType({**s.objects, name: replace(state, box="", held=True)}))
+            if not s.pickable(state):
+                raise _error(Code.NO_OBJECTS_FOUND, f"object {shown(name)} cannot be taken from {state.place}")
+            slots = dict(s.slots)
+            if state.slot:
+                slot = slots[state.slot]
+                slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
+            taken = replace(state, box="", slot="", held=True, grip=None, opening=opening)
+            return replace(s, objects=MappingProxyType({**s.objects, name: taken}), slots=MappingProxyType(slots))
 
         return self._commit(change)
+
+    def reconcile(self, held: str, grip: np.ndarray | None = None, opening: float | None = None) -> WorldState:
+        """What the gripper really holds, as an operator says (after a disagreement with the cell): `held`
+        ('' : nothing) held at `grip` (gripper link -> object) closed at `opening`; an object the world
+        model had in the gripper and that is not `held` leaves it."""
+
+        def change(s: WorldState) -> WorldState:
+            was = s.held()
+            objects, gone = dict(s.objects), {}
+            if was is not None and was.object.name != held:
+                del objects[was.object.name]
+                gone[was.object.name] = "in the gripper, until reconcile_world_model said it no longer was"
+            slots = dict(s.slots)
+            if held and (was is None or was.object.name != held):
+                state = self._object(s, held)
+                if state.slot:
+                    slot = slots[state.slot]
+                    slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != held))
+                objects[held] = replace(
+                    state, box="", slot="", held=True, grip=None if grip is None else _pose(grip, held), opening=opening
+                )
+            elif held:
+                objects[held] = replace(objects[held], opening=opening)
+            return replace(
+                s,
+                objects=MappingProxyType(objects),
+                slots=MappingProxyType(slots),
+                departed=_departed(s, gone),
+                retreat=None,
+            )
+
+        return self._commit(change)
+
+    def set_retreat(self, retreat: Retreat | None) -> WorldState:
+        """The arm is in contact at a location from now on (None: it is free again)."""
+        if self._state.retreat == retreat:
+            return self._state
+        return self._commit(lambda s: replace(s, retreat=retreat))
 
     def put(self, name: str, slot: str, pose: np.ndarray) -> WorldState:
         """The held object `name` was released into `slot` at `pose` (an infinite slot lets it go)."""
@@ -334,13 +433,16 @@ class WorldModel:
             target = self._slot(s, slot)
             if not target.free:
                 raise _error(Code.FULL, f"slot {shown(slot)} is full ({target.slot.size})")
+            departed = s.departed
             if target.slot.size < 0:  # a conveyor: the object leaves the world, the count goes on
                 objects = {k: v for k, v in s.objects.items() if k != name}
                 slots = {**s.slots, slot: replace(target, placed=target.placed + 1)}
+                departed = _departed(s, {name: f"placed on slot {slot!r} (infinite: carried away)"})
             else:
-                objects = {**s.objects, name: replace(state, held=False, slot=slot, pose=_pose(pose, name))}
+                released = replace(state, held=False, slot=slot, pose=_pose(pose, name), grip=None, opening=None)
+                objects = {**s.objects, name: released}
                 slots = {**s.slots, slot: replace(target, objects=(*target.objects, name), placed=target.placed + 1)}
-            return replace(s, objects=MappingProxyType(objects), slots=MappingProxyType(slots))
+            return replace(s, objects=MappingProxyType(objects), slots=MappingProxyType(slots), departed=departed)
 
         return self._commit(change)
 
@@ -355,7 +457,7 @@ class WorldModel:
             return replace(
                 s,
                 objects=MappingProxyType(
-                    {**s.objects, name: replace(state, held=False, box=box, pose=_pose(pose, name))}
+                    {**s.objects, name: replace(state, held=False, box=box, pose=_pose(pose, name), grip=None)}
                 ),
             )
 
@@ -374,7 +476,8 @@ class WorldModel:
         if name not in s.objects:
             check_name(name, "object name")
             raise _error(
-                Code.INVALID_OBJECT_NAME, f"unknown object {shown(name)} (objects: {listed(sorted(s.objects))})"
+                Code.INVALID_OBJECT_NAME,
+                f"unknown object {shown(name)}: {s.where(name)} (objects: {listed(sorted(s.objects))})",
             )
         return s.objects[name]
 

@@ -64,7 +64,7 @@ def _locations(state: WorldState) -> dict[str, Location]:
     was taken: the pick leaves along them), and slots."""
     out = {}
     for name, o in state.objects.items():
-        if o.slot:
+        if not o.held and not state.pickable(o):
             continue
         for k, grasp in enumerate(o.object.grasps):
             loc = grasp.location
@@ -134,16 +134,24 @@ class WorldSync:
         save_world(self.path, state, self.fingerprint, self.user)
 
     def apply(self, old: WorldState, new: WorldState) -> None:
-        """The scene and locations of `old` turned into those of `new`."""
+        """The scene and locations of `old` turned into those of `new` (all or nothing)."""
         before, after = _locations(old), _locations(new)
-        gone = [n for n in before if n not in after or _key(after[n]) != _key(before[n])]
-        added = [after[n] for n in after if n not in before or _key(after[n]) != _key(before[n])]
-        stored = self.locations.add_locations(added, skip_unreachable=True) if added else []
+        moved = [n for n in before if n in after and _key(after[n]) != _key(before[n])]
+        gone = [n for n in before if n not in after]
+        added = [after[n] for n in after if n not in before or n in moved]
+        present = set(self.locations.names())
+        moved_out = [n for n in moved if n in present]  # a moved location is stored again at its new pose
+        if moved_out:
+            self.locations.remove_locations(moved_out)
+        stored = []
         try:
+            stored = self.locations.add_locations(added, skip_unreachable=True) if added else []
             self.scene.edit(self._changes(old, new))
         except Exception:
             if stored:
                 self.locations.remove_locations(stored)
+            if moved_out:
+                self.locations.add_locations([before[n] for n in moved_out], skip_unreachable=True)
             raise
         present = [n for n in gone if n in self.locations.names()]
         if present:
@@ -176,6 +184,12 @@ class WorldSync:
                 else:
                     changes.append(scene.removing([name]))
             elif was_world and is_held:
+                if b.grip is not None:  # held where an operator says the gripper holds it, not where it lay
+                    shapes = list(b.object.shapes)
+                    changes.append(scene.removing([name]))
+                    changes.append(
+                        scene.adding([make_object(name, shapes, scene.frame_pose(self.links.link) @ b.grip)])
+                    )
                 changes.append(scene.attaching(name, self.links.link, self.links.touch))
             elif was_world and not is_world:
                 changes.append(scene.removing([name]))

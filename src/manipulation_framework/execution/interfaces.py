@@ -58,7 +58,7 @@ class TrajectoryExecutor(Protocol):
     """Sends joint trajectories to trajectory controllers (control_msgs/FollowJointTrajectory)."""
 
     def controllers(self) -> list[str]:
-        """The trajectory controllers it can reach."""
+        """The trajectory controllers loaded (ControlError when the controller manager does not answer)."""
         ...
 
     def joints(self, controller: str) -> list[str] | None:
@@ -69,16 +69,28 @@ class TrajectoryExecutor(Protocol):
         """Sends a trajectory to `controller` (UnknownControllerError when it cannot be reached)."""
         ...
 
+    def reachable(self, controller: str) -> bool:
+        """Does `controller` take goals now (its action server answers)?"""
+        ...
+
 
 class GripperDriver(Protocol):
     """Commands grippers (control_msgs/GripperCommand: position is the opening, m)."""
 
     def grippers(self) -> list[str]:
-        """The gripper controllers it can reach."""
+        """The gripper controllers loaded (ControlError when the controller manager does not answer)."""
         ...
 
     def command(self, gripper: str, position: float, max_effort: float) -> GoalHandle:
         """Sends a GripperCommand; the result's values hold position, effort, stalled and reached_goal."""
+        ...
+
+    def joints(self, gripper: str) -> list[str] | None:
+        """The joints of a gripper controller (None: not known)."""
+        ...
+
+    def reachable(self, gripper: str) -> bool:
+        """Does `gripper` take goals now (its action server answers)?"""
         ...
 
 
@@ -100,12 +112,16 @@ class ToolDriver(Protocol):
         """One tool command."""
         ...
 
+    def reachable(self) -> bool:
+        """Does the tool interface answer now?"""
+        ...
+
 
 class ConfigurationSwitcher(Protocol):
     """Starts controller configurations (cnr_ros_control's configuration manager)."""
 
     def configurations(self) -> list[str]:
-        """The configurations it knows."""
+        """The configurations it knows (ControlError when it does not answer)."""
         ...
 
     def active(self) -> str | None:
@@ -127,3 +143,15 @@ class JointStates(Protocol):
     def velocities(self, names: Sequence[str]) -> np.ndarray | None:
         """The latest velocities of `names` (None: some are unknown)."""
         ...
+
+
+@dataclass
+class RobotInterfaces:
+    """One robot as skills reach it: an implementation of each protocol (the ROS clients of
+    `ros/execution_clients.py`, or the simulated cell's adapters of `sim/adapters.py`)."""
+
+    executor: TrajectoryExecutor
+    gripper: GripperDriver
+    tools: ToolDriver
+    configurations: ConfigurationSwitcher
+    joint_states: JointStates

@@ -62,6 +62,8 @@ class Code(IntEnum):
     UNKNOWN_MOVE = -129
     UNKNOWN_HEURISTIC = -130
     INVALID_PIPELINE = -131
+    BUSY = -132
+    WORLD_MODEL_MISMATCH = -133
 
 
 # Most specific first: the first matching class gives the code.

@@ -77,6 +77,9 @@ class SimTrajectoryExecutor:
         goal = TrajectoryGoal(tuple(trajectory.joint_names), points)
         return SimGoalHandle(target.submit(goal, self.cell.clock()))
 
+    def reachable(self, controller: str) -> bool:
+        return isinstance(self.cell.controllers.controller(controller), JointTrajectoryController)
+
 
 class SimGripperDriver:
     """GripperDriver over the cell's gripper controllers."""
@@ -93,6 +96,13 @@ class SimGripperDriver:
             raise UnknownControllerError(f"no gripper controller {gripper!r} is loaded (grippers: {self.grippers()})")
         return SimGoalHandle(target.submit(position, max_effort, self.cell.clock()))
 
+    def joints(self, gripper: str) -> list[str] | None:
+        target = self.cell.controllers.controller(gripper)
+        return list(target.joints) if isinstance(target, GripperActionController) else None
+
+    def reachable(self, gripper: str) -> bool:
+        return isinstance(self.cell.controllers.controller(gripper), GripperActionController)
+
 
 class SimToolDriver:
     """ToolDriver over the cell's tools."""
@@ -105,6 +115,9 @@ class SimToolDriver:
     ) -> ToolReply:
         answer = self.cell.tools.command(tool_id, action, property_id, torque, rpm)
         return ToolReply(answer.code, answer.message, answer.running)
+
+    def reachable(self) -> bool:
+        return True
 
 
 class SimConfigurationSwitcher:

@@ -9,10 +9,23 @@ from typing import Any
 
 import numpy as np
 
-from ..execution.interfaces import ConfigurationSwitcher, GripperDriver, JointStates, ToolDriver, TrajectoryExecutor
+from ..execution.interfaces import (
+    ConfigurationSwitcher,
+    GripperDriver,
+    JointStates,
+    RobotInterfaces,
+    ToolDriver,
+    TrajectoryExecutor,
+)
 from ..execution.monitor import ExecutionParams
 from ..locations.manager import LocationsManager
-from ..model.errors import ConfigError, InvalidJointStateError, UnknownConfigurationError, UnknownControllerError
+from ..model.errors import (
+    ConfigError,
+    ControlError,
+    InvalidJointStateError,
+    UnknownConfigurationError,
+    UnknownControllerError,
+)
 from ..model.names import listed
 from ..planning.context import PlanningContext
 
@@ -23,13 +36,19 @@ MOTION_SKILLS = ("move_to", "move_linear", "move_joints")
 
 @dataclass(frozen=True)
 class GripperConfig:
-    """The gripper skills command: its controller, opening range (m) and default effort (N)."""
+    """The gripper skills command: its controller, opening range (m) and default effort (N), and how its
+    opening is read from the joint states: `joint` (None: the controller's joint) times `joint_to_opening`
+    (2: each finger moves by the joint's value); it holds an object while its opening is within
+    `holding_tolerance` (m) of the opening it closed on it at."""
 
     controller: str = "gripper_controller"
     min_opening: float = 0.0
     max_opening: float = 0.14
     default_effort: float = 50.0
     max_effort: float = 140.0
+    joint: str | None = None
+    joint_to_opening: float = 2.0
+    holding_tolerance: float = 0.003
 
 
 @dataclass(frozen=True)
@@ -108,6 +127,13 @@ class SkillContext:
     joint_states: JointStates
     locations: LocationsManager
 
+    @classmethod
+    def over(cls, config: SkillsConfig, robot: RobotInterfaces, locations: LocationsManager) -> SkillContext:
+        """The context of skills configured by `config` on `robot`, planning with `locations`."""
+        return cls(
+            config, robot.executor, robot.gripper, robot.tools, robot.configurations, robot.joint_states, locations
+        )
+
     @property
     def group(self):
         """The move group the skills move."""
@@ -124,6 +150,66 @@ class SkillContext:
         if q is None:
             raise InvalidJointStateError(f"no joint state from the robot for {names}")
         return q
+
+    def gripper_joint(self) -> str:
+        """The joint whose position gives the gripper's opening; ControlError when it cannot be known."""
+        g = self.config.gripper
+        if g.joint:
+            return g.joint
+        joints = self.gripper.joints(g.controller)
+        if not joints:
+            raise ControlError(
+                f"the joint of gripper controller {g.controller!r} is not known (set skills.gripper.joint)"
+            )
+        return joints[0]
+
+    def gripper_opening(self) -> float | None:
+        """The gripper's opening now (m), from the joint states (None: not received yet)."""
+        q = self.joint_states.positions([self.gripper_joint()])
+        return None if q is None or not np.isfinite(q[0]) else float(q[0]) * self.config.gripper.joint_to_opening
+
+    def waiting_for(self) -> list[str]:
+        """What of the robot does not answer yet, in words ([]: everything the skills need answers):
+        the configuration manager, the controller manager, the gripper's and the arm's controllers and
+        their action servers, the tool, the joint states. A configuration or controller the skills name
+        that the robot does not have is a ConfigError (waiting would not bring it)."""
+        waiting: list[str] = []
+        try:
+            known = set(self.configurations.configurations())
+        except ControlError as exc:
+            waiting.append(str(exc))
+            known = None
+        if known is not None:
+            missing = sorted(set(self.config.configurations) - known)
+            if missing:
+                raise ConfigError(
+                    f"skills.configurations: {listed(missing)} not among the configuration manager's "
+                    f"configurations ({listed(sorted(known))})"
+                )
+        try:
+            trajectory = self.executor.controllers()
+            grippers = self.gripper.grippers()
+        except ControlError as exc:
+            return [*waiting, str(exc)]
+        g = self.config.gripper.controller
+        if g not in grippers:
+            waiting.append(f"gripper controller {g!r} to be loaded (gripper controllers: {listed(grippers)})")
+        elif not self.gripper.reachable(g):
+            waiting.append(f"the action server of gripper controller {g!r}")
+        if known is not None:
+            active = self.configurations.active() or self.config.default_configuration
+            arm = self.config.configurations.get(active) if active else None
+            if arm is not None and arm.arm_controller not in trajectory:
+                waiting.append(f"trajectory controller {arm.arm_controller!r} of configuration {active!r} to be loaded")
+            elif arm is not None and not self.executor.reachable(arm.arm_controller):
+                waiting.append(f"the action server of trajectory controller {arm.arm_controller!r}")
+        if not self.tools.reachable():
+            waiting.append("the tool service")
+        if not waiting:
+            names = [*self.group.joint_names, self.gripper_joint()]
+            if self.joint_states.positions(names) is None:
+                waiting.append(f"joint states of {listed(names)}")
+        return waiting
 
     def sync_scene(self) -> None:
         """Puts the robot's current joints (the group's and the others', e.g. fingers) into the scene."""

@@ -1,0 +1,181 @@
+"""Action servers whose goals move one arm: at most one goal of the arm runs at a time, over all of its
+servers (pick, place, go_to, execute_action, run_skill, plan_and_move).
+
+A goal that arrives while another goal of the arm runs is rejected at once, its result's code BUSY and
+a message naming the goal that runs and its phase; with `queue_goals` it is accepted and waits its turn
+instead, its feedback saying behind what. Unlike actionlib's SimpleActionServer, a new goal never
+preempts the one that runs, and no goal waits without a word. Every goal ends in exactly one terminal
+state, whatever its callback does; a cancel (or ROS shutting down) sets the running goal's cancel event.
+"""
+
+from __future__ import annotations
+
+import collections
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import actionlib
+import rospy
+from actionlib_msgs.msg import GoalStatus
+
+from ..model.codes import Code
+from ..model.names import shown
+
+#: the statuses a goal handle can no longer leave
+_TERMINAL = {
+    GoalStatus.SUCCEEDED,
+    GoalStatus.ABORTED,
+    GoalStatus.PREEMPTED,
+    GoalStatus.RECALLED,
+    GoalStatus.REJECTED,
+    GoalStatus.LOST,
+}
+
+
+@dataclass(eq=False)
+class Goal:
+    """One accepted goal: its handle, its server, its cancel event and what it is doing now."""
+
+    handle: Any  # actionlib ServerGoalHandle
+    server: GoalServer
+    cancel: threading.Event = field(default_factory=threading.Event)
+    phase: str = "starting"
+    started: float = field(default_factory=time.monotonic)
+    finished: bool = False
+
+    @property
+    def id(self) -> str:
+        return self.handle.get_goal_id().id
+
+    @property
+    def msg(self):
+        """The goal message."""
+        return self.handle.get_goal()
+
+    def feedback(self, message, phase: str = "") -> None:
+        """Publishes feedback; `phase` is what a rejected goal is told this one is doing."""
+        if phase:
+            self.phase = phase
+        self.handle.publish_feedback(message)
+
+    def finish(self, status: str, result, text: str) -> None:
+        """The goal's one terminal state: succeeded, preempted, else aborted (a second call is ignored)."""
+        if self.finished:
+            return
+        self.finished = True
+        if status == "succeeded":
+            self.handle.set_succeeded(result, text)
+        elif status == "preempted":
+            self.handle.set_canceled(result, text)
+        else:
+            self.handle.set_aborted(result, text)
+
+    def describe(self) -> str:
+        return f"{self.server.label} ({self.phase}, for {time.monotonic() - self.started:.1f} s)"
+
+
+class ArmGoals:
+    """The goals of one arm's servers: the one that runs, and those queued behind it."""
+
+    def __init__(self, arm: str, queue: bool = False) -> None:
+        self.arm, self.queue = arm, queue
+        self.running: Goal | None = None
+        self.waiting: collections.deque[Goal] = collections.deque()
+        self.lock = threading.Lock()
+        rospy.on_shutdown(self.stop)
+
+    def stop(self) -> None:
+        """Cancels every goal (ROS is shutting down)."""
+        with self.lock:
+            goals = ([self.running] if self.running else []) + list(self.waiting)
+        for goal in goals:
+            goal.cancel.set()
+
+
+class GoalServer:
+    """An action server of one arm: `execute(goal)` runs each goal (in a thread of its own) and ends it
+    through `goal.finish`; `result(code, message)` makes the result of a goal refused or canceled
+    before it ran, `feedback(text)` the feedback of a queued one."""
+
+    def __init__(
+        self,
+        name: str,
+        spec: type,
+        execute: Callable[[Goal], None],
+        arm: ArmGoals,
+        result: Callable[[Code, str], Any],
+        feedback: Callable[[str], Any],
+    ) -> None:
+        self.label = rospy.resolve_name(name).rsplit("/", 1)[-1]
+        self.execute, self.arm, self.result, self.queued_feedback = execute, arm, result, feedback
+        self.server = actionlib.ActionServer(name, spec, self._on_goal, self._on_cancel, auto_start=False)
+        self.server.start()
+
+    def _on_goal(self, handle) -> None:
+        goal = Goal(handle, self)
+        with self.arm.lock:
+            running = self.arm.running
+            if running is None:
+                self.arm.running = goal
+            elif self.arm.queue:
+                self.arm.waiting.append(goal)
+            else:
+                message = (
+                    f"{self.label}: refused, the arm {self.arm.arm!r} is busy with {running.describe()}; send it "
+                    "again when that goal ends, or cancel that goal (queue_goals: true queues goals instead)"
+                )
+                handle.set_rejected(self.result(Code.BUSY, message), message)
+                rospy.logwarn("%s", message)
+                return
+        if running is None:
+            handle.set_accepted("running")
+            self._start(goal)
+        else:
+            text = f"queued behind {running.describe()}"
+            handle.set_accepted(text)
+            goal.phase = "queued"
+            handle.publish_feedback(self.queued_feedback(text))
+            rospy.loginfo("%s: %s", self.label, text)
+
+    def _on_cancel(self, handle) -> None:
+        goal_id = handle.get_goal_id().id
+        with self.arm.lock:
+            queued = next((g for g in self.arm.waiting if g.id == goal_id), None)
+            if queued is not None:
+                self.arm.waiting.remove(queued)
+            running = self.arm.running if self.arm.running and self.arm.running.id == goal_id else None
+        if queued is not None:
+            queued.finish("preempted", self.result(Code.PREEMPTED, "canceled while queued"), "canceled while queued")
+        elif running is not None:
+            running.cancel.set()
+
+    def _start(self, goal: Goal) -> None:
+        threading.Thread(target=goal.server._run, args=(goal,), name=f"goal {goal.server.label}", daemon=True).start()
+
+    def _run(self, goal: Goal) -> None:
+        try:
+            if rospy.is_shutdown():
+                goal.cancel.set()
+            self.execute(goal)
+        except Exception as exc:  # noqa: BLE001  (the goal still ends, with what went wrong)
+            rospy.logerr("%s: internal error:\n%s", self.label, traceback.format_exc())
+            message = f"internal error in {self.label}: {type(exc).__name__}: {shown(str(exc))}"
+            goal.finish("aborted", self.result(Code.FAILURE, message), message)
+        finally:
+            if not goal.finished and goal.handle.get_goal_status().status not in _TERMINAL:
+                message = f"{self.label}: ended without a result"
+                goal.finish("aborted", self.result(Code.FAILURE, message), message)
+            self._next()
+
+    def _next(self) -> None:
+        with self.arm.lock:
+            self.arm.running = self.arm.waiting.popleft() if self.arm.waiting else None
+            following = self.arm.running
+        if following is not None:
+            following.phase = "starting"
+            following.started = time.monotonic()
+            following.server._start(following)

@@ -1,0 +1,154 @@
+"""The composition root: the framework's stack (one planning scene, the Locations Manager, the Skills
+Manager, the world model and the Action Manager) built one way, for the planning node (over ROS
+clients of the robot) and for `testing.SimStack` (over the simulated cell in process).
+
+Every configuration section is parsed here, whole, before anything serves: an error names the file,
+the line and column, the key path and the reason (`Section`), and nothing is half built.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from .actions.base import ActionContext
+from .actions.manager import ActionManager, load_actions
+from .actions.mission import MissionStep, parse_mission
+from .actions.world_file import fingerprint, world_state_from_dict
+from .actions.world_model import WorldModel, WorldState
+from .actions.world_sync import WorldSync, open_world_model
+from .execution.interfaces import RobotInterfaces
+from .locations.manager import LocationsManager
+from .locations.world_yaml import world_from_dict
+from .model.errors import ConfigError
+from .model.yaml_file import Document, load_yaml
+from .planning.params import PlanningParams
+from .robot.config import Robot
+from .scene.planning_scene import PlanningScene
+from .skills.context import SkillContext, SkillsConfig
+from .skills.manager import SkillsManager
+
+log = logging.getLogger(__name__)
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Section:
+    """One configuration section: its data, its key path in the file it came from and that file's
+    Document (so that errors name the line and column), or the name messages give it otherwise (a
+    rosparam name)."""
+
+    data: Any
+    key: str = ""
+    document: Document | None = None
+    name: str = ""
+
+    @classmethod
+    def of_file(cls, path: str | Path, key: str = "", what: str = "file") -> Section:
+        """The section `key` ('' : the whole file) of a YAML file, read strictly."""
+        document = load_yaml(path, what)
+        data = document.data
+        if key:
+            if data is not None and not isinstance(data, Mapping):
+                raise ConfigError(f"{path}: a mapping with {key!r} is expected at the top level")
+            data = (data or {}).get(key)
+        return cls(data, key, document)
+
+    @property
+    def base_dir(self) -> Path | None:
+        """The folder of its file (relative paths in it are resolved from there)."""
+        return self.document.path.parent if self.document is not None else None
+
+    def parse(self, parse: Callable[[Any, str], T]) -> T:
+        """`parse(data, where)`, its ConfigErrors naming the file, line and column when there is a file."""
+        if self.document is None:
+            return parse(self.data, self.name or self.key)
+        return self.document.parse(lambda: parse(self.data, self.key))
+
+
+@dataclass(frozen=True)
+class StackConfig:
+    """What a stack is made of: the cell and its configuration sections."""
+
+    robot: Robot
+    planning: Mapping[str, Any] = field(default_factory=dict)
+    acm_samples: int = 2000
+    padding: float = 0.0
+    world: Section | None = None  # locations and scene objects loaded at start (locations/world_yaml.py)
+    skills: Section | None = None  # the skills: section (skills/context.py)
+    actions: Section | None = None  # the actions: section (needs the skills)
+    world_model: Section | None = None  # the initial world model (actions/world_file.py)
+    mission: Section | None = None  # the mission's steps: checked against the actions at load
+    world_model_file: Path | None = None  # where the world model is kept across restarts
+    discard_damaged_world_model: bool = False  # a damaged file is set aside (else the stack is refused)
+
+
+@dataclass
+class Stack:
+    """The framework over one cell: what the planning node serves and SimStack runs in process."""
+
+    robot: Robot
+    scene: PlanningScene
+    locations: LocationsManager
+    skills: SkillsManager | None = None
+    world: WorldModel | None = None
+    actions: ActionManager | None = None
+    sync: WorldSync | None = None
+    initial: WorldState = field(default_factory=WorldState)
+    types: Mapping[str, Any] = field(default_factory=dict)  # the initial world's object types
+    world_source: str = ""  # where the world model came from (resumed from its file, or initial)
+    mission: list[MissionStep] = field(default_factory=list)
+
+
+def build_stack(config: StackConfig, robot_interfaces: RobotInterfaces | None = None) -> Stack:
+    """The stack of `config` (skills over `robot_interfaces`); ConfigError when any section is invalid."""
+    robot = config.robot
+    params = PlanningParams.from_dict(dict(config.planning), "planning")
+    scene = PlanningScene.of_cell(robot, config.padding, config.acm_samples)
+    locations = LocationsManager(scene, robot.groups, params)
+    if config.world is not None:
+        world = config.world
+        stored, objects = world.parse(lambda data, _: world_from_dict(data, world.base_dir))
+        for obj, frame in objects:
+            scene.add_object(obj, frame)
+        if stored:
+            locations.add_locations(stored)
+    stack = Stack(robot, scene, locations)
+    if config.skills is not None:
+        if robot_interfaces is None:
+            raise ConfigError(f"{config.skills.key or config.skills.name}: skills need the robot's interfaces")
+        skills = config.skills.parse(SkillsConfig.from_dict)
+        robot.group(skills.group)
+        stack.skills = SkillsManager(SkillContext.over(skills, robot_interfaces, locations))
+    if config.actions is not None:
+        _actions(stack, config)
+    return stack
+
+
+def _actions(stack: Stack, config: StackConfig) -> None:
+    """The world model (resumed from its file when it is of this configuration) and the Action Manager."""
+    where = config.actions.key or config.actions.name
+    if stack.skills is None:
+        raise ConfigError(f"{where}: actions need the skills (give a skills section)")
+    actions, sequences, python = config.actions.parse(load_actions)
+    stack.robot.group(actions.group)
+    initial_doc = config.world_model.data if config.world_model is not None else None
+    stack.initial = config.world_model.parse(world_state_from_dict) if config.world_model is not None else WorldState()
+    stack.types = dict((initial_doc or {}).get("types") or {})
+    sync = WorldSync(stack.scene, stack.locations, actions.links, config.world_model_file)
+    world_doc = config.world.data if config.world is not None else None
+    stack.world, stack.world_source = open_world_model(
+        sync,
+        stack.initial,
+        fingerprint=fingerprint({"world_model": initial_doc, "world": world_doc}),
+        discard_damaged=config.discard_damaged_world_model,
+    )
+    stack.sync = sync
+    context = ActionContext(actions, stack.skills, stack.world, stack.locations, stack.scene)
+    stack.actions = ActionManager(context, sequences, python)
+    if config.mission is not None:
+        stack.mission = config.mission.parse(parse_mission)
+        config.mission.parse(lambda _, where: stack.actions.check_mission(stack.mission, where))
