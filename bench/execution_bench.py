@@ -50,8 +50,10 @@ def run(count: int) -> dict:
     from control_msgs.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 
     from manipulation_framework.ros.conversions import trajectory_msg
+    from manipulation_framework.ros.execution_clients import ros_robot
     from manipulation_framework.ros.planning_service import JointStateMonitor
-    from manipulation_framework.ros.skills_service import skills_manager
+    from manipulation_framework.skills.context import SkillContext
+    from manipulation_framework.skills.manager import SkillsManager
 
     rospy.wait_for_service("/configuration_manager/start_configuration", timeout=120.0)
     robot = load_robot(CELL)
@@ -63,7 +65,7 @@ def run(count: int) -> dict:
 
     rospy.Subscriber("/joint_states", JointState, states.on_message, queue_size=1)
     config = SkillsConfig.from_dict(read_yaml(ROOT / "config" / "skills" / "ur10_skills.yaml")["skills"])
-    manager = skills_manager(config, locations, states, {})
+    manager = SkillsManager(SkillContext.over(config, ros_robot(states, {}), locations))
     group = robot.group(config.group)
     while states.positions(group.joint_names) is None:
         time.sleep(0.01)

@@ -12,8 +12,11 @@
     <param name="cell_file" value="$(arg cell)"/>
     <param name="sim_file" value="$(arg sim)"/>
   </node>
+  <arg name="initial_configuration" default="trajectory_tracking"
+       doc="the controller configuration started at start (before the configuration manager serves)"/>
   <node name="configuration_manager" pkg="manipulation_framework" type="configuration_manager" output="screen"
         required="true" clear_params="true">
     <rosparam command="load" file="$(arg sim)"/>
+    <param name="initial_configuration" value="$(arg initial_configuration)"/>
   </node>
 </launch>

@@ -8,6 +8,4 @@ if [ -f "$_mf_root/.ws/devel/setup.bash" ]; then
   # shellcheck disable=SC1091
   source "$_mf_root/.ws/devel/setup.bash"
 fi
-export ROS_HOME="${ROS_HOME:-$_mf_root/.cache/ros}"
-export ROS_LOG_DIR="${ROS_LOG_DIR:-$ROS_HOME/log}"
 unset _mf_root

@@ -103,8 +103,11 @@ class Stack:
     mission: list[MissionStep] = field(default_factory=list)
 
 
-def build_stack(config: StackConfig, robot_interfaces: RobotInterfaces | None = None) -> Stack:
-    """The stack of `config` (skills over `robot_interfaces`); ConfigError when any section is invalid."""
+def build_stack(
+    config: StackConfig, robot_interfaces: Callable[[PlanningScene], RobotInterfaces] | None = None
+) -> Stack:
+    """The stack of `config`, its skills over `robot_interfaces(scene)` (the robot's interfaces, given the
+    scene their joint states go into); ConfigError when any section is invalid."""
     robot = config.robot
     params = PlanningParams.from_dict(dict(config.planning), "planning")
     scene = PlanningScene.of_cell(robot, config.padding, config.acm_samples)
@@ -122,7 +125,7 @@ def build_stack(config: StackConfig, robot_interfaces: RobotInterfaces | None = 
             raise ConfigError(f"{config.skills.key or config.skills.name}: skills need the robot's interfaces")
         skills = config.skills.parse(SkillsConfig.from_dict)
         robot.group(skills.group)
-        stack.skills = SkillsManager(SkillContext.over(skills, robot_interfaces, locations))
+        stack.skills = SkillsManager(SkillContext.over(skills, robot_interfaces(scene), locations))
     if config.actions is not None:
         _actions(stack, config)
     return stack

@@ -93,7 +93,7 @@ class SimStack:
             world_model_file=world_model_file,
             discard_damaged_world_model=discard_damaged_world_model,
         )
-        stack = build_stack(config, interfaces)
+        stack = build_stack(config, lambda scene: interfaces)
         sim_cell.start()
         return cls(robot, sim_cell, stack.scene, stack.locations, stack.skills, stack.world, stack.actions, stack)
 

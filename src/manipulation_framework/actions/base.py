@@ -268,34 +268,38 @@ def disagreement(context: ActionContext) -> str | None:
     """How the world model and the gripper disagree about what the gripper holds (None: they agree).
 
     A held object must still have the gripper closed on it: its opening within `holding_tolerance` of the
-    one it closed at (or, when that is not known, between closed and open). A gripper that holds something
-    the world model does not know cannot be told from one closed on nothing, and passes."""
+    one it closed at (or, when that is not known, of the object's width at one of its grasps). A gripper
+    that holds something the world model does not know cannot be told from one closed on nothing, and
+    passes."""
     held = context.world.snapshot().held()
     if held is None:
         return None
-    skills = context.skills.context
-    g = skills.config.gripper
+    name = held.object.name
     try:
-        opening = skills.gripper_opening()
+        opening = context.skills.context.gripper_opening()
     except ManipulationError as exc:
-        return f"the world model says the gripper holds {held.object.name!r}, and the gripper cannot be read: {exc}"
+        return f"the world model says the gripper holds {name!r}, and the gripper cannot be read: {exc}"
     if opening is None:
-        return (
-            f"the world model says the gripper holds {held.object.name!r}; the gripper's joint state is not known yet"
-        )
-    if held.opening is not None:
-        if abs(opening - held.opening) <= g.holding_tolerance:
-            return None
-        expected = f"closed on it at {1000 * held.opening:.1f} mm"
-    else:
-        if g.min_opening + g.holding_tolerance < opening < g.max_opening - g.holding_tolerance:
-            return None
-        expected = "closed on it"
+        return f"the world model says the gripper holds {name!r}; the gripper's joint state is not known yet"
+    if holds(context, held.object, opening, held.opening) is not None:
+        return None
+    expected = f"at {1000 * held.opening:.1f} mm" if held.opening is not None else "on it"
     return (
-        f"the world model says the gripper holds {held.object.name!r} ({expected}); the gripper is at "
+        f"the world model says the gripper holds {name!r} (closed {expected}); the gripper is at "
         f"{1000 * opening:.1f} mm and holds nothing like it. Nothing moves until the two agree: call "
         "reconcile_world_model with what the gripper holds ('' : nothing)"
     )
+
+
+def holds(context: ActionContext, obj, opening: float, closed_at: float | None = None) -> int | None:
+    """Could a gripper at `opening` hold `obj`: the index of the grasp whose width it matches (-1: it
+    matches `closed_at`, the opening it closed on it at), or None."""
+    tolerance = context.skills.context.config.gripper.holding_tolerance
+    if closed_at is not None:
+        return -1 if abs(opening - closed_at) <= tolerance else None
+    fits = [(abs(opening - obj.width(g)), k) for k, g in enumerate(obj.grasps) if g.tool_name == context.config.tool_id]
+    best = min(fits, default=None)
+    return best[1] if best is not None and best[0] <= tolerance else None
 
 
 @contextmanager

@@ -96,7 +96,8 @@ class Pick(Action):
 
     def candidates(self) -> list[str]:
         """The grasp locations of the objects that may be picked (checked against the world model): objects
-        in boxes (or the named boxes) and alone in single slots."""
+        named wherever they lie (a box, or alone in a single slot), else objects of the types (or any) in
+        the boxes, or in the boxes and slots `box_names` names."""
         p, world = self.params, self.context.world.snapshot()
         held = world.held()
         if held is not None:
@@ -105,9 +106,11 @@ class Pick(Action):
         types = check_names(list(p.object_types), "object type")
         boxes = check_names(list(p.box_names), "box name")
         for box in boxes:
-            if box not in world.boxes:
+            if box not in world.boxes and box not in world.slots:
                 raise WorldModelError(
-                    Code.UNKNOWN_BOX, f"unknown box {shown(box)} (boxes: {listed(sorted(world.boxes))})"
+                    Code.UNKNOWN_BOX,
+                    f"unknown box {shown(box)} (boxes: {listed(sorted(world.boxes))}; a slot may be named too: "
+                    f"{listed(sorted(world.slots))})",
                 )
         for name in names:
             if name not in world.objects:
@@ -122,15 +125,21 @@ class Pick(Action):
                     Code.NO_OBJECTS_FOUND, f"no object of type {shown(kind)} (types: {listed(sorted(known_types))})"
                 )
         matching = [
-            o
+            (n, o)
             for n, o in sorted(world.objects.items())
             if (not names and not types) or n in names or o.object.type in types
         ]
-        objects = [o for o in matching if world.pickable(o) and (not boxes or o.box in boxes)]
+
+        def wanted(name: str, o) -> bool:  # by name: wherever it lies; else in a box, or a slot named as one
+            if not world.pickable(o):
+                return False
+            return (o.box or o.slot) in boxes if boxes else bool(o.box) or name in names
+
+        objects = [o for n, o in matching if wanted(n, o)]
         if not objects:
-            where = f" in {listed(boxes)}" if boxes else " in a box or a single slot"
+            where = f" in {listed(boxes)}" if boxes else " in a box"
             what = listed(names + types) if names or types else "anything"
-            elsewhere = [o for o in matching if not o.held]
+            elsewhere = [o for _, o in matching if not o.held]
             if elsewhere:
                 where += " (" + ", ".join(f"{shown(o.object.name)} lies in {_place(world, o)}" for o in elsewhere) + ")"
             raise WorldModelError(Code.NO_OBJECTS_FOUND, f"no object{where} matches {what}")

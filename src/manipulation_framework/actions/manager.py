@@ -15,7 +15,7 @@ from ..model.geometry import invert
 from ..model.names import check_name, shown
 from ..skills.base import SkillStatus, parse_params
 from . import library  # noqa: F401  (registers pick, place, go_to)
-from .base import ACTIONS, Action, ActionContext, ActionResult, ActionsConfig
+from .base import ACTIONS, Action, ActionContext, ActionResult, ActionsConfig, holds
 from .custom import SequenceAction, SequenceSpec, parse_sequences, python_actions
 from .mission import MissionStep
 
@@ -103,21 +103,18 @@ class ActionManager:
             opening, grip = None, None
             if held:
                 check_name(held, "object name")
-                g = ctx.skills.context.config.gripper
+                state = ctx.world.snapshot().objects.get(held)
                 opening = ctx.skills.context.gripper_opening()
-                if (
-                    opening is None
-                    or not g.min_opening + g.holding_tolerance < opening < g.max_opening - g.holding_tolerance
-                ):
+                grasp = None if state is None or opening is None else holds(ctx, state.object, opening)
+                if state is not None and grasp is None:
                     shown_opening = "not known" if opening is None else f"at {1000 * opening:.1f} mm"
                     raise WorldModelError(
                         Code.WORLD_MODEL_MISMATCH,
-                        f"reconcile_world_model: the gripper is {shown_opening}: it cannot be holding {shown(held)} "
-                        "(open, or closed on nothing); nothing changed",
+                        f"reconcile_world_model: the gripper is {shown_opening}, which fits no grasp of {shown(held)}: "
+                        "it cannot be holding it; nothing changed",
                     )
-                state = ctx.world.snapshot().objects.get(held)
-                if state is not None and not state.held and state.object.grasps:
-                    grip = invert(state.object.grasps[0].location.pose.matrix())  # as its first grasp holds it
+                if state is not None and not state.held:  # held as the grasp its width fits holds it
+                    grip = invert(state.object.grasps[grasp].location.pose.matrix())
             ctx.world.reconcile(held, grip, opening)
             was = before.object.name if before is not None else ""
             if was == held:

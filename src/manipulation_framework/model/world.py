@@ -10,6 +10,7 @@ import numpy as np
 from .errors import InvalidPoseError, InvalidRequestError
 from .geometry import Pose
 from .names import check_name, shown
+from .shapes import span_along
 
 
 class Phase(StrEnum):
@@ -74,6 +75,10 @@ class WorldObject:
     type: str
     grasps: tuple[Grasp, ...] = ()
     shapes: tuple = ()  # ((Geometry, 4x4), ...)
+
+    def width(self, grasp: Grasp) -> float:
+        """Its width between the fingers at `grasp`, for a gripper that closes along its tool frame's x axis (m)."""
+        return span_along(self.shapes, grasp.location.pose.matrix()[:3, 0])
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,11 @@
 """The Action Manager on ROS: the pick, place, go_to and execute_action servers of one move group
-(`~<group>/...`), and the world model's services (`~add_boxes`, `~list_objects`, ...)."""
+(`~<group>/...`, one goal of the arm at a time: `goal_server`), and the world model's services
+(`~add_boxes`, `~list_objects`, ..., `~reconcile_world_model`)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 
-import actionlib
 import rospy
 from std_srvs.srv import Trigger, TriggerResponse
 
@@ -40,19 +40,22 @@ from manipulation_framework.srv import (
     ListObjectsResponse,
     ListSlotsGroups,
     ListSlotsGroupsResponse,
+    ReconcileWorldModel,
+    ReconcileWorldModelResponse,
     RemoveNames,
     RemoveNamesResponse,
 )
 
-from ..actions.base import ActionResult
-from ..actions.manager import ActionManager
+from ..actions.base import ActionResult, disagreement
 from ..actions.world_file import boxes_from_list, object_from_dict, slots_from_list, slots_groups_from_list
 from ..actions.world_model import WorldModel, WorldState
 from ..model.codes import Code
 from ..model.errors import ManipulationError
 from ..model.names import listed, shown
-from .handlers import cancel_on_preempt, finish, guarded, respond, yaml_mapping
-from .world_conversions import Frames, box_entry, box_msg, object_entry, object_msg, slot_entry, slots_group_msgs
+from ..stack import Stack
+from .goal_server import ArmGoals, Goal, GoalServer
+from .handlers import guarded, respond, yaml_mapping
+from .world_conversions import box_entry, box_msg, object_entry, object_msg, slot_entry, slots_group_msgs
 
 # action name -> (action type, feedback, result); pick, place and go_to goals carry the action's parameters
 SERVERS = {
@@ -81,7 +84,15 @@ def outcome_msg(result: ActionResult) -> ActionOutcome:
         path_length=result.path_length,
         cost=result.cost,
         skills=[o.skill for o in result.skills],
+        holding=result.holding,
+        retreat=result.retreat,
     )
+
+
+def refused(code: Code, message: str) -> ActionOutcome:
+    """The outcome of a goal refused (or canceled) before its action ran."""
+    status = "preempted" if code is Code.PREEMPTED else "failed"
+    return ActionOutcome(code=ErrorCodes(int(code)), message=message, status=status)
 
 
 def goal_params(goal) -> dict:
@@ -92,29 +103,25 @@ def goal_params(goal) -> dict:
 
 
 class ActionsService:
-    """One robot's actions and world model on ROS; one goal runs at a time (the Action Manager's lock)."""
+    """One robot's actions and world model on ROS; its goals run one at a time with the arm's other goals."""
 
-    def __init__(
-        self,
-        manager: ActionManager,
-        initial: WorldState,
-        types: Mapping,
-        frames: Frames,
-        frame: str,
-    ) -> None:
-        self.manager = manager
-        self.world: WorldModel = manager.context.world
-        self.initial, self.types, self.frames, self.frame = initial, dict(types), frames, frame
-        group = manager.context.config.group
-        self.servers = {}
-        for name, (kind, _, _) in SERVERS.items():
-            holder: list = []  # the server, for its own execute callback
-            server = actionlib.SimpleActionServer(
-                f"~{group}/{name}", kind, lambda goal, h=holder, n=name: self._execute(n, h[0], goal), auto_start=False
+    def __init__(self, stack: Stack, planning, arm: ArmGoals) -> None:
+        self.manager = stack.actions
+        self.world: WorldModel = stack.world
+        self.initial, self.types = stack.initial, dict(stack.types)
+        self.frames, self.frame = planning.frames.in_planning_frame, stack.scene.frame
+        group = self.manager.context.config.group
+        self.servers = {
+            name: GoalServer(
+                f"~{group}/{name}",
+                kind,
+                lambda goal, n=name: self._execute(n, goal),
+                arm,
+                lambda code, message, r=result: r(refused(code, message)),
+                lambda text, f=feedback, n=name: f(n, text),
             )
-            holder.append(server)
-            self.servers[name] = server
-            server.start()
+            for name, (kind, feedback, result) in SERVERS.items()
+        }
         services = [
             ("add_boxes", AddBoxes, self.add_boxes),
             ("remove_boxes", RemoveNames, self._remove("box", self.world.remove_boxes)),
@@ -139,35 +146,41 @@ class ActionsService:
                 Trigger,
                 self._reset("the configured initial world model restored", lambda: self.world.reset(self.initial)),
             ),
+            ("reconcile_world_model", ReconcileWorldModel, self.reconcile),
         ]
         self._services = [
             rospy.Service("~" + name, kind, guarded(name, handler, kind._response_class))
             for name, kind, handler in services
         ]
+        mismatch = disagreement(self.manager.context)
+        if mismatch is not None:
+            rospy.logwarn("planning_server: the world model and the cell disagree: %s", mismatch)
 
     # ---- actions ---------------------------------------------------------------------------
-    def _execute(self, name: str, server, goal) -> None:
-        """One goal: the action run to its one result (preempt cancels it), feedback per phase."""
+    def _execute(self, name: str, goal: Goal) -> None:
+        """One goal: the action run to its one result (a cancel stops it), feedback per phase."""
         _, feedback_type, result_type = SERVERS[name]
-        with cancel_on_preempt(server) as cancel:
-            if name == "execute_action":
-                action, params = goal.name, yaml_mapping(goal.parameters)
-            else:
-                action, params = name, goal_params(goal)
-            if params is None:
-                message = (
-                    f"execute_action {shown(goal.name)}: parameters must be a YAML mapping, "
-                    f"got {shown(goal.parameters)}"
-                )
-                outcome = ActionOutcome(code=ErrorCodes(int(Code.INVALID_REQUEST)), message=message, status="failed")
-                server.set_aborted(result_type(outcome), message)
-                return
-            result = self.manager.run(
-                action, params, cancel, lambda phase: server.publish_feedback(feedback_type(action, phase))
+        msg = goal.msg
+        if name == "execute_action":
+            action, params = msg.name, yaml_mapping(msg.parameters)
+        else:
+            action, params = name, goal_params(msg)
+        if params is None:
+            message = (
+                f"execute_action {shown(msg.name)}: parameters must be a YAML mapping, got {shown(msg.parameters)}"
             )
-            if not result and result.code is not Code.PREEMPTED:
-                rospy.logwarn("%s: %s", action, result.message)
-            finish(server, result.status.value, result_type(outcome_msg(result)), result.message)
+            goal.finish("failed", result_type(refused(Code.INVALID_REQUEST, message)), message)
+            return
+        result = self.manager.run(
+            action, params, goal.cancel, lambda phase: goal.feedback(feedback_type(action, phase), phase)
+        )
+        if not result and result.code is not Code.PREEMPTED:
+            rospy.logwarn("%s: %s", action, result.message)
+        goal.finish(result.status.value, result_type(outcome_msg(result)), result.message)
+
+    def reconcile(self, req) -> ReconcileWorldModelResponse:
+        """The world model told what the gripper holds (after a WORLD_MODEL_MISMATCH)."""
+        return respond(ReconcileWorldModelResponse(), lambda: self.manager.reconcile(req.held))
 
     # ---- world model -----------------------------------------------------------------------
     def _remove(self, what: str, remove: Callable[[list[str]], WorldState]) -> Callable:

@@ -3,13 +3,15 @@ manager's services (the simulated cell's, or a real robot's).
 
 Parameters: `~control_configurations` (else `control_configurations`; a list of {name, components: [{hardware_interface,
 controller}], depends, hidden}), `~controller_manager` (namespace, /controller_manager),
-`~initial_configuration` (started at start, with BEST_EFFORT). Services:
-`~start_configuration`, `~stop_configuration`, `~list_configurations` (configuration_msgs).
+`~initial_configuration` (started at start, with BEST_EFFORT, before the services are advertised), and
+`~controller_manager_timeout` (s, 300). Services: `~start_configuration`, `~stop_configuration`,
+`~list_configurations` (configuration_msgs).
 """
 
 from __future__ import annotations
 
 import sys
+import time
 
 import rospy
 from configuration_msgs.msg import ConfigurationComponent
@@ -68,7 +70,8 @@ class ConfigurationService:
 
 
 def main() -> int:
-    """Serve until shutdown; exit 1 on an invalid configuration or no controller manager."""
+    """Serve until shutdown, once the initial configuration runs; exit 1 on an invalid configuration or
+    when the controller manager does not answer or refuses the initial configuration within the timeout."""
     rospy.init_node("configuration_manager")
     forward_core_logging()
     # the robot's driver may take minutes to come up (the simulated cell builds its pair tables on a
@@ -78,22 +81,38 @@ def main() -> int:
     try:
         name = "~control_configurations" if rospy.has_param("~control_configurations") else "control_configurations"
         configurations = parse_configurations(rospy.get_param(name, None), rospy.resolve_name(name))
+        rospy.loginfo("configuration_manager: waiting for the controller manager at %s", controllers.namespace)
         controllers.wait()
         manager = ConfigurationManager(configurations, controllers)
     except ManipulationError as exc:
-        rospy.logfatal("configuration_manager: invalid configuration: %s", exc)
-        return 1
+        return _fatal(f"invalid configuration: {exc}")
     except rospy.ROSException as exc:
-        rospy.logfatal("configuration_manager: no controller manager at %s: %s", controllers.namespace, exc)
-        return 1
-    ConfigurationService(manager)
+        return _fatal(f"no controller manager at {controllers.namespace}: {exc}")
     initial = rospy.get_param("~initial_configuration", "")
-    if initial:
-        ok, message = manager.start(initial, BEST_EFFORT)
-        (rospy.loginfo if ok else rospy.logerr)("configuration_manager: initial configuration: %s", message)
+    if initial:  # started before the services are advertised: whoever finds them finds it running
+        deadline = time.monotonic() + wait
+        while True:
+            try:
+                ok, message = manager.start(initial, BEST_EFFORT)
+            except ManipulationError as exc:
+                ok, message = False, str(exc)
+            if ok:
+                rospy.loginfo("configuration_manager: initial configuration: %s", message)
+                break
+            if time.monotonic() > deadline or rospy.is_shutdown():
+                return _fatal(f"the initial configuration {initial!r} did not start: {message}")
+            rospy.logwarn_throttle(5.0, f"configuration_manager: initial configuration not started yet: {message}")
+            time.sleep(0.5)
+    ConfigurationService(manager)
     rospy.loginfo("configuration_manager ready: %s", sorted(manager.configurations))
     rospy.spin()
     return 0
+
+
+def _fatal(message: str) -> int:
+    rospy.logfatal("configuration_manager: %s", message)
+    rospy.signal_shutdown(message)
+    return 1
 
 
 if __name__ == "__main__":

@@ -20,20 +20,9 @@ from typing import Any
 
 import actionlib
 import rospy
-from actionlib_msgs.msg import GoalStatus
 
 from ..model.codes import Code
 from ..model.names import shown
-
-#: the statuses a goal handle can no longer leave
-_TERMINAL = {
-    GoalStatus.SUCCEEDED,
-    GoalStatus.ABORTED,
-    GoalStatus.PREEMPTED,
-    GoalStatus.RECALLED,
-    GoalStatus.REJECTED,
-    GoalStatus.LOST,
-}
 
 
 @dataclass(eq=False)
@@ -63,16 +52,20 @@ class Goal:
         self.handle.publish_feedback(message)
 
     def finish(self, status: str, result, text: str) -> None:
-        """The goal's one terminal state: succeeded, preempted, else aborted (a second call is ignored)."""
+        """The goal's one terminal state: succeeded, preempted, else aborted (a second call is ignored). The
+        arm is free before the client hears of it, so a goal it sends next is not refused as busy."""
         if self.finished:
             return
         self.finished = True
+        following = self.server.arm.release(self)
         if status == "succeeded":
             self.handle.set_succeeded(result, text)
         elif status == "preempted":
             self.handle.set_canceled(result, text)
         else:
             self.handle.set_aborted(result, text)
+        if following is not None:
+            following.server._start(following)
 
     def describe(self) -> str:
         return f"{self.server.label} ({self.phase}, for {time.monotonic() - self.started:.1f} s)"
@@ -87,6 +80,18 @@ class ArmGoals:
         self.waiting: collections.deque[Goal] = collections.deque()
         self.lock = threading.Lock()
         rospy.on_shutdown(self.stop)
+
+    def release(self, goal: Goal) -> Goal | None:
+        """`goal` ended: the next queued goal runs (returned, to be started), else the arm is free."""
+        with self.lock:
+            if self.running is not goal:
+                return None
+            self.running = self.waiting.popleft() if self.waiting else None
+            following = self.running
+        if following is not None:
+            following.phase = "starting"
+            following.started = time.monotonic()
+        return following
 
     def stop(self) -> None:
         """Cancels every goal (ROS is shutting down)."""
@@ -166,16 +171,6 @@ class GoalServer:
             message = f"internal error in {self.label}: {type(exc).__name__}: {shown(str(exc))}"
             goal.finish("aborted", self.result(Code.FAILURE, message), message)
         finally:
-            if not goal.finished and goal.handle.get_goal_status().status not in _TERMINAL:
+            if not goal.finished:
                 message = f"{self.label}: ended without a result"
                 goal.finish("aborted", self.result(Code.FAILURE, message), message)
-            self._next()
-
-    def _next(self) -> None:
-        with self.arm.lock:
-            self.arm.running = self.arm.waiting.popleft() if self.arm.waiting else None
-            following = self.arm.running
-        if following is not None:
-            following.phase = "starting"
-            following.started = time.monotonic()
-            following.server._start(following)

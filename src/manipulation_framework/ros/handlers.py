@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import threading
 import traceback
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 
 import rospy
 import yaml
@@ -51,27 +49,6 @@ def guarded(name: str, handler: Callable, response_class: type) -> Callable:
     return serve
 
 
-@contextmanager
-def cancel_on_preempt(server) -> Iterator[threading.Event]:
-    """An event set when the action server's goal is preempted (or ROS shuts down), watched every 5 ms
-    until the block ends."""
-    cancel, done = threading.Event(), threading.Event()
-
-    def watch() -> None:
-        while not done.is_set():
-            if server.is_preempt_requested() or rospy.is_shutdown():
-                cancel.set()
-                return
-            done.wait(0.005)
-
-    watcher = threading.Thread(target=watch, daemon=True)
-    watcher.start()
-    try:
-        yield cancel
-    finally:
-        done.set()
-
-
 def yaml_mapping(text: str) -> dict | None:
     """A goal's `parameters` text as a mapping ('' is {}); None when it is not a YAML mapping."""
     try:
@@ -79,13 +56,3 @@ def yaml_mapping(text: str) -> dict | None:
     except yaml.YAMLError:
         return None
     return value if isinstance(value, dict) else None
-
-
-def finish(server, status: str, result, message: str) -> None:
-    """The goal's one terminal state, by its status (succeeded, preempted, else aborted)."""
-    if status == "succeeded":
-        server.set_succeeded(result, message)
-    elif status == "preempted":
-        server.set_preempted(result, message)
-    else:
-        server.set_aborted(result, message)

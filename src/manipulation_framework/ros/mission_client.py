@@ -73,6 +73,8 @@ def result_of(name: str, outcome) -> ActionResult:
         actual_duration=outcome.execution_time,
         path_length=outcome.path_length,
         cost=outcome.cost,
+        holding=outcome.holding,
+        retreat=outcome.retreat,
     )
 
 

@@ -7,7 +7,6 @@ import threading
 import time
 from pathlib import Path
 
-import actionlib
 import numpy as np
 import rospy
 import yaml
@@ -26,7 +25,7 @@ from ..pipeline.runner import MotionPipeline, MoveRequest, PipelineResult
 from .controller_clients import ControllerManagerClient
 from .conversions import trajectory_msg
 from .execution_clients import RosTrajectoryExecutor
-from .handlers import cancel_on_preempt, finish
+from .goal_server import ArmGoals, Goal, GoalServer
 from .point_cloud import cloud_points
 
 
@@ -66,7 +65,13 @@ class PipelineService:
     """plan_and_move for one move group over the planning server's shared scene."""
 
     def __init__(
-        self, service, group: str, path: Path, controller: str = "", joint_states_timeout: float = 5.0
+        self,
+        service,
+        group: str,
+        path: Path,
+        controller: str = "",
+        arm: ArmGoals | None = None,
+        joint_states_timeout: float = 5.0,
     ) -> None:
         self.path = path
         self.joint_states, self.joint_states_timeout = service.joint_states, joint_states_timeout
@@ -79,11 +84,15 @@ class PipelineService:
             self._mover(service, controller),
             lambda name, value: rospy.set_param(name, value),
         )
-        self.server = actionlib.SimpleActionServer(
-            f"~{group}/plan_and_move", PlanAndMoveAction, self.execute, auto_start=False
+        self.server = GoalServer(
+            f"~{group}/plan_and_move",
+            PlanAndMoveAction,
+            self.execute,
+            arm or ArmGoals(group),
+            lambda code, message: self._result_msg(PipelineResult(code, message)),
+            lambda text: PlanAndMoveFeedback(heuristic=text),
         )
         self.reload_service = rospy.Service("~reload_pipeline", Trigger, self.reload)
-        self.server.start()
 
     @staticmethod
     def _mover(service, controller: str):
@@ -109,8 +118,9 @@ class PipelineService:
         steps = ", ".join(s.name for s in config.steps)
         return TriggerResponse(True, f"pipeline from {path}: {steps}; moves {sorted(config.moves)}")
 
-    def execute(self, goal) -> None:
-        """One goal, one terminal state; preempt cancels the run and stops the arm."""
+    def execute(self, handle: Goal) -> None:
+        """One goal, one terminal state; a cancel stops the run and the arm."""
+        goal = handle.msg
         request = MoveRequest(
             mode=goal.mode or "NPC",
             move=goal.move_name,
@@ -125,16 +135,15 @@ class PipelineService:
         if self.joint_states.positions(names) is None:
             message = f"no /joint_states for {names} within {self.joint_states_timeout:g} s: the start is unknown"
             result = PipelineResult(Code.START_STATE_INVALID, message)
-            self.server.set_aborted(self._result_msg(result), message)
+            handle.finish("failed", self._result_msg(result), message)
             return
-        with cancel_on_preempt(self.server) as cancel:
-            result = self.pipeline.run(
-                request,
-                self.env,
-                lambda name: self.server.publish_feedback(PlanAndMoveFeedback(heuristic=name)),
-                cancel,
-            )
-            finish(self.server, _status(result), self._result_msg(result), result.message)
+        result = self.pipeline.run(
+            request,
+            self.env,
+            lambda name: handle.feedback(PlanAndMoveFeedback(heuristic=name), name),
+            handle.cancel,
+        )
+        handle.finish(_status(result), self._result_msg(result), result.message)
 
     @staticmethod
     def _target(goal) -> MoveSpec | None:

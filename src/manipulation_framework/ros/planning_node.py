@@ -1,165 +1,199 @@
-"""Node `planning_server`: the shared planning scene and the Locations Manager on ROS.
+"""Node `planning_server`: the shared planning scene and the Locations Manager on ROS, and, with skills
+and actions configured, the Skills Manager and the Action Manager over the robot's ROS interfaces.
 
-Parameters (private): `cell`, `move_groups` (the cell YAML), `planning` (PlanningParams
-keys), `world` (locations and scene objects to load at start, see locations/world_yaml.py),
-`tf_timeout` (s), `acm_samples`, `padding` (m), `skills` (config/skills/*.yaml: when set, the
-`~run_skill` action runs skills on the robot through `robot_interfaces`: {controller_manager,
-configuration_manager, tool_service, action_timeout}), `actions` (config/actions/*.yaml: the
-pick, place, go_to and execute_action servers at `~<group>/...` and the world model's services),
-`world_model` (the initial world model; else the `world` section of `mission`, a mission file),
-`world_model_file` (where the world model and what users added are kept and resumed from), and
-`pipeline_file` (config/pipeline/*.yaml: the `~<pipeline_group>/plan_and_move` action and
-`~reload_pipeline`; `pipeline_controller` executes when there are no skills), and
-`cell_file`, `world_file` (the YAML files
-those came from, set by the launch file: named in the start-up log, relative paths resolved
-from their folders).
+Parameters (private): `cell`, `move_groups` (the cell YAML), `planning` (PlanningParams keys), `world`
+(locations and scene objects to load at start, see locations/world_yaml.py), `tf_timeout` (s),
+`acm_samples`, `padding` (m), `skills` (config/skills/*.yaml: the `~run_skill` action runs skills on the
+robot through `robot_interfaces`: {controller_manager, configuration_manager, tool_service,
+action_timeout, ready_timeout}), `actions` (config/actions/*.yaml: the pick, place, go_to and
+execute_action servers at `~<group>/...` and the world model's services), `world_model` (the initial
+world model; else the `world` section of `mission`, a mission file, whose `mission` steps are checked
+against the actions), `world_model_file` (where the world model and what users added are kept and
+resumed from), `discard_damaged_world_model` (false: a damaged file stops the node), `queue_goals`
+(false: a goal for a busy arm is refused with BUSY), `pipeline_file` (config/pipeline/*.yaml: the
+`~<pipeline_group>/plan_and_move` action and `~reload_pipeline`; `pipeline_controller` executes when
+there are no skills), and `cell_file`, `world_file`, `skills_file`, `actions_file`, `mission_file` (the
+YAML files those came from, set by the launch file: read strictly, so errors name their line and column,
+and named in the start-up log).
+
+Start-up: the configuration is parsed whole (a bad one: FATAL naming file, line, key and reason, exit 1);
+the scene and its checkers are built and the planning services served; then the node waits, saying for
+what, until every robot interface the skills need answers, checks the gripper against the world model,
+and only then serves the skills, actions and world-model services and says it is ready.
 """
 
 from __future__ import annotations
 
 import sys
+import time
+import traceback
 from pathlib import Path
 
 import rospy
 
-from ..actions.base import ActionContext
-from ..actions.manager import ActionManager, load_actions
-from ..actions.world_file import fingerprint, world_state_from_dict
-from ..actions.world_sync import WorldSync, open_world_model
-from ..locations.manager import LocationsManager
-from ..locations.world_yaml import world_from_dict
 from ..model.errors import ConfigError, ManipulationError
 from ..model.memory import return_large_blocks
+from ..model.yaml_file import load_yaml
 from ..pipeline.cloud import prepare as prepare_filters
 from ..planning.compiled_planners import prepare_native
-from ..planning.params import PlanningParams
-from ..scene.planning_scene import PlanningScene
-from ..skills.context import SkillsConfig
+from ..stack import Section, Stack, StackConfig, build_stack
 from .actions_service import ActionsService
+from .execution_clients import ros_robot
+from .goal_server import ArmGoals
 from .logging_bridge import forward_core_logging
 from .params import cell_summary, robot_from_params
 from .pipeline_service import PipelineService
-from .planning_service import PlanningService
-from .skills_service import SkillsService, skills_manager
+from .planning_service import JointStateMonitor, PlanningService
+from .skills_service import SkillsService
+
+#: s the node waits for the robot's interfaces by default (a launch may take minutes on a first run)
+READY_TIMEOUT = 600.0
 
 
-def build(namespace: str = "~") -> PlanningService:
-    """Everything the node serves, from rosparam; raises ManipulationError on bad configuration."""
+def section(name: str, key: str, file_param: str, namespace: str = "~") -> Section | None:
+    """The rosparam `name` as a Section (None when unset), with the file `file_param` names read strictly,
+    so that errors name its line and column."""
+    if not rospy.has_param(namespace + name):
+        return None
+    path = rospy.get_param(namespace + file_param, "")
+    document = load_yaml(path) if path else None
+    return Section(rospy.get_param(namespace + name), key, document, rospy.resolve_name(namespace + name))
+
+
+def stack_config(namespace: str = "~") -> StackConfig:
+    """The stack's configuration from rosparam (and the files it came from); ConfigError when invalid."""
     robot = robot_from_params(namespace)
-    rospy.loginfo("planning_server: %s", cell_summary(robot, namespace))
-    samples = int(rospy.get_param(namespace + "acm_samples", 2000))
-    scene = PlanningScene.of_cell(robot, rospy.get_param(namespace + "padding", 0.0), samples)
-    params = PlanningParams.from_dict(rospy.get_param(namespace + "planning", {}), "~planning")
-    manager = LocationsManager(scene, robot.groups, params)
-    service = PlanningService(manager, float(rospy.get_param(namespace + "tf_timeout", 0.5)))
-    world_file = rospy.get_param(namespace + "world_file", "")
-    world = rospy.get_param(namespace + "world", None)
-    locations, objects = world_from_dict(world, Path(world_file).parent if world_file else None)
-    rospy.loginfo("planning_server: %s", world_summary(world, len(locations), len(objects), namespace, world_file))
-    for obj, frame in objects:
-        scene.add_object(obj, frame)
-    if locations:
-        manager.add_locations(locations)
-    service.markers.publish()
-    skills = rospy.get_param(namespace + "skills", None)
-    if skills is not None:  # the Skills Manager, over ROS clients of the robot
-        config = SkillsConfig.from_dict(skills, rospy.resolve_name(namespace + "skills"))
-        clients = rospy.get_param(namespace + "robot_interfaces", {})
-        service.skills = SkillsService(skills_manager(config, manager, service.joint_states, clients))
-        rospy.loginfo(
-            "planning_server: skills %s on group %s", ", ".join(service.skills.manager.skills()), config.group
-        )
-    actions = rospy.get_param(namespace + "actions", None)
-    if actions is not None:
-        service.actions = actions_service(service, actions, world, namespace)
-    pipeline_file = rospy.get_param(namespace + "pipeline_file", "")
-    if pipeline_file:  # the second paper's plan_and_move server
-        group = rospy.get_param(namespace + "pipeline_group", sorted(manager.groups)[0])
-        controller = rospy.get_param(namespace + "pipeline_controller", "")
-        manager.warm_up()  # before the server starts: a first goal does not wait for it
-        service.pipeline = PipelineService(service, group, Path(pipeline_file).expanduser(), controller)
-        config = service.pipeline.pipeline.config
-        rospy.loginfo(
-            "planning_server: %s/plan_and_move from %s: %s; moves %s",
-            group,
-            pipeline_file,
-            ", ".join(s.name for s in config.steps),
-            sorted(config.moves),
-        )
-    return service
-
-
-def actions_service(service: PlanningService, actions: dict, world: object, namespace: str) -> ActionsService:
-    """The Action Manager and the world model on ROS (`~actions`, `~world_model` or `~mission/world`,
-    `~world_model_file`); what users added before a restart is restored."""
-    if service.skills is None:
-        raise ConfigError(f"{rospy.resolve_name(namespace + 'actions')} needs the skills (set {namespace}skills)")
-    config, sequences, python = load_actions(actions, rospy.resolve_name(namespace + "actions"))
-    key = "world_model" if rospy.has_param(namespace + "world_model") else "mission/world"
-    initial_doc = rospy.get_param(namespace + key, None)
-    initial = world_state_from_dict(initial_doc, rospy.resolve_name(namespace + key))
+    world_model = section("world_model", "world", "mission_file", namespace)
+    if world_model is None:
+        world_model = section("mission/world", "world", "mission_file", namespace)
     path = rospy.get_param(namespace + "world_model_file", "")
-    manager = service.manager
-    sync = WorldSync(service.scene, manager, config.links, Path(path).expanduser() if path else None)
-    model, source = open_world_model(
-        sync, initial, fingerprint=fingerprint({"world_model": initial_doc, "world": world})
+    return StackConfig(
+        robot,
+        rospy.get_param(namespace + "planning", {}),
+        int(rospy.get_param(namespace + "acm_samples", 2000)),
+        float(rospy.get_param(namespace + "padding", 0.0)),
+        world=section("world", "", "world_file", namespace),
+        skills=section("skills", "skills", "skills_file", namespace),
+        actions=section("actions", "actions", "actions_file", namespace),
+        world_model=world_model,
+        mission=section("mission/mission", "mission", "mission_file", namespace),
+        world_model_file=Path(path).expanduser() if path else None,
+        discard_damaged_world_model=bool(rospy.get_param(namespace + "discard_damaged_world_model", False)),
     )
-    if sync.user:
-        rospy.loginfo("planning_server: %s", service.restore(sync.user))
-
-    def persist(user: dict) -> None:
-        sync.user = user
-        sync.save()
-
-    service.persist = persist
-    manager.warm_up()  # before the servers start: a first goal does not wait for it
-    context = ActionContext(config, service.skills.manager, model, manager, service.scene)
-    types = (initial_doc or {}).get("types") or {}
-    actions_ = ActionsService(
-        ActionManager(context, sequences, python), initial, types, service.frames.in_planning_frame, service.scene.frame
-    )
-    state = model.snapshot()
-    rospy.loginfo(
-        "planning_server: actions %s on group %s; world model %s (%d boxes, %d objects, %d slots)%s",
-        ", ".join(actions_.manager.actions()),
-        config.group,
-        source,
-        len(state.boxes),
-        len(state.objects),
-        len(state.slots),
-        f", kept in {path}" if path else " (not kept: ~world_model_file is not set)",
-    )
-    return actions_
 
 
-def world_summary(world: object, locations: int, objects: int, namespace: str, world_file: str) -> str:
-    """One line naming the world loaded: its counts, rosparam namespace and file."""
-    name = rospy.resolve_name(namespace + "world")
+class PlanningNode:
+    """The node's parts: the stack, its planning services, and the robot-facing servers once ready."""
+
+    def __init__(self, namespace: str = "~") -> None:
+        config = stack_config(namespace)
+        rospy.loginfo("planning_server: %s", cell_summary(config.robot, namespace))
+        monitor: list[JointStateMonitor] = []
+
+        def robot(scene):
+            monitor.append(JointStateMonitor(scene))
+            return ros_robot(monitor[0], rospy.get_param(namespace + "robot_interfaces", {}))
+
+        self.stack: Stack = build_stack(config, robot if config.skills is not None else None)
+        self.namespace = namespace
+        self.service = PlanningService(
+            self.stack.locations, float(rospy.get_param(namespace + "tf_timeout", 0.5)), monitor[0] if monitor else None
+        )
+        if self.stack.sync is not None:  # what users added is kept with the world model
+            if self.stack.sync.user:
+                rospy.loginfo("planning_server: %s", self.service.restore(self.stack.sync.user))
+            self.service.persist = self.keep_user
+        world = config.world
+        locations, objects = len(self.stack.locations.names()), len(self.stack.scene.object_ids())
+        rospy.loginfo("planning_server: %s", world_summary(world, locations, objects))
+
+    def keep_user(self, user: dict) -> None:
+        """Writes what users added into the world model's file."""
+        self.stack.sync.user = user
+        self.stack.sync.save()
+
+    def serve_robot(self) -> None:
+        """Waits until the robot answers, then serves the skills, the actions and the world model."""
+        stack, namespace = self.stack, self.namespace
+        group = stack.skills.context.config.group if stack.skills is not None else ""
+        arm = ArmGoals(group, bool(rospy.get_param(namespace + "queue_goals", False)))
+        if stack.skills is not None:
+            interfaces = rospy.get_param(namespace + "robot_interfaces", {})
+            timeout = float(interfaces.get("ready_timeout", READY_TIMEOUT))
+            waited = stack.skills.wait_for_robot(timeout, stopped=rospy.is_shutdown)
+            rospy.loginfo("planning_server: the robot answers (waited %.1f s)", waited)
+            self.service.skills = SkillsService(stack.skills, arm)
+        if stack.actions is not None:
+            self.service.actions = ActionsService(stack, self.service, arm)
+        pipeline_file = rospy.get_param(namespace + "pipeline_file", "")
+        if pipeline_file:  # the second paper's plan_and_move server
+            pipeline_group = rospy.get_param(namespace + "pipeline_group", sorted(stack.locations.groups)[0])
+            controller = rospy.get_param(namespace + "pipeline_controller", "")
+            path = Path(pipeline_file).expanduser()
+            self.service.pipeline = PipelineService(self.service, pipeline_group, path, controller, arm)
+            steps = ", ".join(s.name for s in self.service.pipeline.pipeline.config.steps)
+            rospy.loginfo("planning_server: %s/plan_and_move from %s: %s", pipeline_group, pipeline_file, steps)
+
+
+def world_summary(world: Section | None, locations: int, objects: int) -> str:
+    """One line naming the world loaded: its counts, rosparam name and file."""
     if world is None:
-        return f"no world: parameter {name} is not set (0 locations, 0 objects)"
-    source = f"rosparam {name}" + (f" (world_file {world_file})" if world_file else "")
+        return (
+            f"no world: parameter {rospy.resolve_name('~world')} is not set ({locations} locations, {objects} objects)"
+        )
+    source = f"rosparam {world.name}" + (f" ({world.document.path})" if world.document is not None else "")
     return f"world from {source}: {locations} locations, {objects} objects"
 
 
+def fatal(message: str) -> int:
+    """Logs FATAL, shuts rospy down (no thread of it keeps the process alive) and returns 1."""
+    rospy.logfatal("planning_server: %s", message)
+    rospy.signal_shutdown(message)
+    time.sleep(0.2)  # rosout takes the line before the process ends
+    return 1
+
+
 def main() -> int:
-    """Run until shutdown; exit 1 with a clear message on an invalid configuration."""
+    """Run until shutdown; exit 1, serving nothing, on an invalid configuration or a robot that never answers."""
     rospy.init_node("planning_server")
+    started = time.monotonic()
     return_large_blocks()  # a long-running process: checker arrays go back to the system
     forward_core_logging()
     engine = prepare_native()  # built or loaded and checked now, never inside a plan (a failure is logged)
     filters = prepare_filters()  # the same for the point-cloud filters of the pipeline
     try:
-        service = build()
+        node = PlanningNode()
+    except ConfigError as exc:
+        return fatal(f"invalid configuration, nothing is served: {exc}")
     except ManipulationError as exc:
-        rospy.logfatal("planning_server: invalid configuration: %s", exc)
-        return 1
-    manager = service.manager
-    warmed = manager.warm_up()
+        return fatal(f"cannot start, nothing is served: {exc}")
+    except Exception:  # noqa: BLE001  (a bug: said with its traceback, and the node still ends)
+        return fatal(f"internal error at start, nothing is served:\n{traceback.format_exc()}")
+    stack = node.stack
+    warmed = stack.locations.warm_up()  # before any server: a first goal does not wait for it
+    try:
+        node.serve_robot()
+    except ManipulationError as exc:
+        return fatal(f"{exc}; the skills and actions are not served")
+    if stack.actions is not None:
+        state = stack.world.snapshot()
+        rospy.loginfo(
+            "planning_server: actions %s on group %s; world model %s (%d boxes, %d objects, %d slots)%s",
+            ", ".join(stack.actions.actions()),
+            stack.actions.context.config.group,
+            stack.world_source,
+            len(state.boxes),
+            len(state.objects),
+            len(state.slots),
+            f", kept in {stack.sync.path}" if stack.sync.path else " (not kept: ~world_model_file is not set)",
+        )
     rospy.loginfo(
-        "planning_server ready: groups %s, %d locations, %d objects; %s; %s; collision checkers warmed up in %.1f s",
-        sorted(manager.groups),
-        len(manager.names()),
-        len(service.scene.object_ids()),
+        "planning_server ready in %.1f s: groups %s, %d locations, %d objects; %s; %s; collision checkers warmed "
+        "up in %.1f s",
+        time.monotonic() - started,
+        sorted(stack.locations.groups),
+        len(stack.locations.names()),
+        len(stack.scene.object_ids()),
         engine.message,
         filters.message,
         warmed,

@@ -159,7 +159,9 @@ class JointStateMonitor:
 class PlanningService:
     """Owns the scene's ROS side and the Locations Manager's services, under the node's namespace."""
 
-    def __init__(self, manager: LocationsManager, tf_timeout: float = 0.5) -> None:
+    def __init__(
+        self, manager: LocationsManager, tf_timeout: float = 0.5, joint_states: JointStateMonitor | None = None
+    ) -> None:
         self.manager = manager
         self.scene = manager.scene
         self.frames = TfFrames(self.scene, tf_timeout)
@@ -172,7 +174,7 @@ class PlanningService:
         self.persist: Callable[[dict], None] | None = None  # keeps `user` (the world model file's writer)
         self._stopping = threading.Event()
         rospy.on_shutdown(self.stop)
-        self.joint_states = JointStateMonitor(self.scene)
+        self.joint_states = joint_states or JointStateMonitor(self.scene)
         self._subscriber = rospy.Subscriber("joint_states", JointState, self.joint_states.on_message, queue_size=1)
         services = [
             ("add_locations", AddLocations, self.add_locations),

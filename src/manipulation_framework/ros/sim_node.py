@@ -6,7 +6,8 @@
 - `/<controller>/follow_joint_trajectory` (control_msgs/FollowJointTrajectory) per trajectory
   controller, `/<controller>/gripper_cmd` (control_msgs/GripperCommand) per gripper controller;
 - `~tool_command` (ToolCommand), `~set_fault` (SetFault, for tests), `~world` (MarkerArray of the
-  simulated world, the ground truth).
+  simulated world, the ground truth, held objects in orange), `~get_world` (GetSimWorld: the same as
+  data, for tests), `~reset_world` (Trigger).
 
 Parameters (private): `cell`, `move_groups` (the cell YAML), `sim` (config/sim/*.yaml), `sim_file`.
 """
@@ -47,7 +48,14 @@ from sensor_msgs.msg import JointState, PointCloud2
 from std_srvs.srv import Trigger, TriggerResponse
 from visualization_msgs.msg import Marker, MarkerArray
 
-from manipulation_framework.srv import SetFault, SetFaultResponse, ToolCommand, ToolCommandResponse
+from manipulation_framework.srv import (
+    GetSimWorld,
+    GetSimWorldResponse,
+    SetFault,
+    SetFaultResponse,
+    ToolCommand,
+    ToolCommandResponse,
+)
 
 from ..model.errors import ConfigError, ManipulationError
 from ..model.memory import return_large_blocks
@@ -101,6 +109,7 @@ class SimCellNode:
     def __init__(self, cell: SimCell) -> None:
         self.cell = cell
         self._active: list[tuple[object, Execution, str]] = []  # (goal handle, execution, kind)
+        self._shown_held: str | None = None  # the held object the last published markers show
         self._lock = threading.Lock()
         self.joint_states = rospy.Publisher("/joint_states", JointState, queue_size=10)
         self.world = rospy.Publisher("~world", MarkerArray, queue_size=1, latch=True)
@@ -114,6 +123,7 @@ class SimCellNode:
             ("~tool_command", ToolCommand, self.tool_command),
             ("~set_fault", SetFault, self.set_fault),
             ("~reset_world", Trigger, self.reset_world),
+            ("~get_world", GetSimWorld, self.get_world),
         ]
         self._services = [rospy.Service(n, k, guarded(n, h, k._response_class)) for n, k, h in services]
         self._servers = []
@@ -192,6 +202,18 @@ class SimCellNode:
         rospy.loginfo("simulated world reset: %d objects where they started", len(self.cell.world.objects()))
         return TriggerResponse(True, f"{len(self.cell.world.objects())} objects where they started")
 
+    def get_world(self, req) -> GetSimWorldResponse:
+        """The simulated world as it is (the ground truth tests compare the world model with)."""
+        objects = self.cell.world.objects()
+        held = self.cell.world.held()
+        return GetSimWorldResponse(
+            frame_id=self.cell.world.frame,
+            names=[o.name for o in objects],
+            poses=[pose_msg_from_matrix(o.pose) for o in objects],
+            held=held.name if held is not None else "",
+            opening=self.cell.gripper_opening(),
+        )
+
     # ---- action servers ---------------------------------------------------------------------
     def _on_goal(self, name: str, gh) -> None:
         controller = self.cell.controllers.controller(name)
@@ -255,8 +277,10 @@ class SimCellNode:
                         self._active = [a for a in self._active if a[0] != gh]
                 elif execution.feedback:
                     gh.publish_feedback(self._feedback(trajectory, execution))
-            if self.cell.world.held() is not None:
+            held = self.cell.world.held()
+            if held is not None or self._shown_held is not None:  # moving with the gripper, or just let go
                 self.publish_world()
+                self._shown_held = held.name if held is not None else None
             time.sleep(1.0 / MONITOR_RATE)
 
     def _feedback(self, trajectory: bool, execution: Execution):

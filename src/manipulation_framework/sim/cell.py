@@ -24,7 +24,7 @@ from ..scene.acm import default_allowed
 from ..scene.objects import make_object
 from ..scene.planning_scene import PlanningScene
 from .controller_manager import STRICT, ControllerManager
-from .controllers import SimContext
+from .controllers import GripperActionController, SimContext
 from .depth_camera import CameraConfig, DepthCamera
 from .faults import Faults
 from .hardware import SimHardware, joint_specs
@@ -181,6 +181,14 @@ class SimCell:
             positions.append(joint.mimic.multiplier * q[lead] + joint.mimic.offset)
             velocities.append(joint.mimic.multiplier * v[lead])
         return names, np.array(positions), np.array(velocities)
+
+    def gripper_opening(self) -> float:
+        """The opening between the fingers of its (first) gripper controller (m; 0 without one)."""
+        for info in self.controllers.list():
+            controller = self.controllers.controller(info.name)
+            if isinstance(controller, GripperActionController):
+                return controller.opening()
+        return 0.0
 
     def tcp_pose(self, q: np.ndarray) -> np.ndarray:
         """World -> the group's end link at hardware positions q."""

@@ -15,7 +15,7 @@ import numpy as np
 from ..model.errors import ConfigError, ManipulationError
 from ..model.geometry import Pose, invert
 from ..model.names import check_name
-from ..model.shapes import Box, Cylinder, Geometry, Sphere
+from ..model.shapes import Box, Cylinder, Geometry, Sphere, width_along
 from ..model.yaml_file import read_yaml
 
 
@@ -30,16 +30,7 @@ class SimObject:
 
     def extent_along(self, axis: np.ndarray) -> float:
         """The object's width along a unit direction given in the world frame (m)."""
-        local = self.pose[:3, :3].T @ axis
-        if isinstance(self.shape, Box):
-            return float(np.sum(np.abs(local) * np.asarray(self.shape.size)))
-        if isinstance(self.shape, Sphere):
-            return 2.0 * self.shape.radius
-        if isinstance(self.shape, Cylinder):  # axis z: radius across, length along
-            along = abs(float(local[2]))
-            across = float(np.sqrt(max(0.0, 1.0 - along * along)))
-            return 2.0 * self.shape.radius * across + self.shape.length * along
-        raise TypeError(f"no extent for {type(self.shape).__name__}")
+        return width_along(self.shape, self.pose[:3, :3].T @ axis)
 
     def half_extents(self) -> np.ndarray:
         """Half sizes along the object's own axes (a bounding box)."""
