@@ -14,11 +14,14 @@ cell's in-process adapters instead of ROS clients.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .actions.manager import ActionManager
-from .actions.world_model import WorldModel
+from .actions.world_model import WorldModel, WorldState
 from .execution.interfaces import RobotInterfaces
 from .locations.manager import LocationsManager
 from .robot.config import Robot, load_robot
@@ -112,3 +115,26 @@ def sim_cell_of(robot: Robot, sim: str | Path) -> tuple[SimCell, ConfigurationMa
         lambda: parse_configurations(doc.get("control_configurations"), "control_configurations")
     )
     return cell, ConfigurationManager(configurations, cell.controllers)
+
+
+def world_disagreements(
+    state: WorldState, objects: Iterable[tuple[str, np.ndarray]], held: str, tolerance: float = 0.01
+) -> list[str]:
+    """Where a world model and a simulated world's ground truth (`objects`: name and world pose; `held`: what
+    its gripper holds, '' nothing) disagree, in words ([] : they agree): what the gripper holds, and where
+    every object the model has in a box or a slot lies (within `tolerance` m). Objects the model no longer
+    has (carried away by an infinite slot) may lie anywhere."""
+    out = []
+    model_held = state.held()
+    if (model_held.object.name if model_held else "") != held:
+        out.append(f"held: the world model says {model_held.object.name if model_held else None!r}, the cell {held!r}")
+    poses = dict(objects)
+    for name, o in sorted(state.objects.items()):
+        if o.held:
+            continue
+        if name not in poses:
+            out.append(f"{name}: in {o.place} for the world model, not in the cell")
+        elif np.linalg.norm(poses[name][:3, 3] - o.pose[:3, 3]) > tolerance:
+            off = np.linalg.norm(poses[name][:3, 3] - o.pose[:3, 3])
+            out.append(f"{name}: in {o.place} for the world model, {1000 * off:.0f} mm from there in the cell")
+    return out

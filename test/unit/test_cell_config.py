@@ -91,7 +91,7 @@ def test_missing_and_invalid_files(tmp_path):
         load_robot(tmp_path / "nope.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("cell: [unclosed\n")
-    with pytest.raises(ConfigError, match="invalid YAML"):
+    with pytest.raises(ConfigError, match="not valid YAML"):
         load_robot(bad)
 
 

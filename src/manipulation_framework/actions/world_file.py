@@ -190,8 +190,9 @@ def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
         raise ConfigError(f"{where}: an object needs shapes (its own, or its type's)", code=Code.INVALID_OBJECT)
     grasps = _grasps(entry.get("grasps", defaults.get("grasps")), name, f"{where}.grasps")
     if not grasps:
+        at = f"{where}.grasps" if "grasps" in entry else where
         raise ConfigError(
-            f"{where}: object {name!r} has no grasps (its own, or its type {kind!r}'s): it could never be picked",
+            f"{at}: object {name!r} has no grasps (its own, or its type {kind!r}'s): it could never be picked",
             code=Code.INVALID_OBJECT,
         )
     box, slot, held = str(entry.get("box", "")), str(entry.get("slot", "")), bool(entry.get("held", False))

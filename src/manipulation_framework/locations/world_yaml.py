@@ -23,7 +23,9 @@ from ..scene.scene_yaml import collision_object_from_msg
 
 def _pose(values: Any, where: str) -> Pose:
     try:
-        return Pose.from_list([float(v) for v in values])
+        pose = Pose.from_list([float(v) for v in values])
+        pose.matrix()  # finite, a rotation
+        return pose
     except (TypeError, ValueError, InvalidPoseError) as exc:
         raise ConfigError(f"{where}: {exc}") from None
 

@@ -113,7 +113,15 @@ class SimCell:
         self._body = RobotBody(robot.model)
         self._allowed = default_allowed(self._body, robot.urdf, srdf=robot.disabled_collisions, samples=300)
         self._checker: tuple[tuple, CollisionChecker] | None = None
-        context = SimContext(self.hardware, clock, self.faults, self._touching, self._between_fingers, self._grasped)
+        context = SimContext(
+            self.hardware,
+            clock,
+            self.faults,
+            self._touching,
+            self._between_fingers,
+            self._grasped,
+            lambda: self.world.held() is not None,
+        )
         self.controllers = ControllerManager(config.controllers, context)
         for name in config.start_controllers:
             ok, message = self.controllers.load(name)

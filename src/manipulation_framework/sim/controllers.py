@@ -82,6 +82,7 @@ class SimContext:
     touching: Callable[[np.ndarray], str | None] = lambda q: None  # object the robot touches at q
     between_fingers: Callable[[np.ndarray, float], tuple[str, float] | None] = lambda q, opening: None
     grasped: Callable[[str | None], None] = lambda name: None  # the gripper holds `name` (None: released)
+    holding: Callable[[], bool] = lambda: False  # does the gripper hold an object now?
 
 
 class Controller:
@@ -367,6 +368,7 @@ class GripperActionController(Controller):
         self._setpoint: float | None = None  # the opening commanded now (moves at max_speed)
         self._effort = 0.0
         self._blocked_since: float | None = None
+        self._squeezing = False  # stalled on an object: the fingers keep closing if it goes
 
     def opening(self) -> float:
         """The current distance between the finger faces (m)."""
@@ -390,6 +392,7 @@ class GripperActionController(Controller):
             if self._execution is not None:
                 self._execution.finish(GoalStatus.PREEMPTED, message="preempted by a new goal")
             self._execution, self._target, self._blocked_since = execution, float(position), None
+            self._squeezing = False
             self._setpoint = self.opening()
             self._effort = min(float(max_effort) if max_effort > 0 else self.max_effort, self.max_effort)
             execution.accepted_at = now
@@ -408,6 +411,7 @@ class GripperActionController(Controller):
         with self._lock:
             execution = self._execution
             if execution is None:
+                self._squeeze(dt)
                 return
             opening = self.opening()
             if execution.cancel_requested.is_set():
@@ -437,6 +441,22 @@ class GripperActionController(Controller):
                 if now - self._blocked_since >= self.stall_timeout:
                     self.context.grasped(obstacle[0])
                     self._finish(GoalStatus.SUCCEEDED, opening, True, False)
+                    self._squeezing = True
+
+    def _squeeze(self, dt: float) -> None:
+        """After a stall the fingers keep their effort, as a gripper's do: when the object they hold is
+        taken from them, they close on to the goal (so a gripper that lost its object shows it)."""
+        if not self._squeezing or self.context.holding() or self._setpoint is None:
+            return
+        opening = self.opening()
+        obstacle = self.context.between_fingers(self.context.hardware.state()[0], opening)
+        limit = max(self._target, obstacle[1]) if obstacle is not None else self._target
+        new = self._setpoint + float(np.clip(limit - self._setpoint, -self.max_speed * dt, self.max_speed * dt))
+        velocity = (new - self._setpoint) / dt if dt > 0 else 0.0
+        self._setpoint = new
+        self.context.hardware.command(self.indices, np.array([0.5 * new]), np.array([0.5 * velocity]))
+        if new == limit:
+            self._squeezing = False
 
     def _finish(self, status: GoalStatus, position: float, stalled: bool, reached: bool, message: str = "") -> None:
         effort = self._effort if stalled else 0.0
