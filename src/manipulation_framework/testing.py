@@ -118,23 +118,30 @@ def sim_cell_of(robot: Robot, sim: str | Path) -> tuple[SimCell, ConfigurationMa
 
 
 def world_disagreements(
-    state: WorldState, objects: Iterable[tuple[str, np.ndarray]], held: str, tolerance: float = 0.01
+    model: Iterable[tuple[str, str, np.ndarray]], cell: Iterable[tuple[str, np.ndarray]], held: str, tolerance=0.01
 ) -> list[str]:
-    """Where a world model and a simulated world's ground truth (`objects`: name and world pose; `held`: what
-    its gripper holds, '' nothing) disagree, in words ([] : they agree): what the gripper holds, and where
-    every object the model has in a box or a slot lies (within `tolerance` m). Objects the model no longer
-    has (carried away by an infinite slot) may lie anywhere."""
-    out = []
-    model_held = state.held()
-    if (model_held.object.name if model_held else "") != held:
-        out.append(f"held: the world model says {model_held.object.name if model_held else None!r}, the cell {held!r}")
-    poses = dict(objects)
-    for name, o in sorted(state.objects.items()):
-        if o.held:
+    """Where a world model and a simulated world's ground truth disagree, in words ([] : they agree).
+
+    `model`: every object of the world model as (name, place as ObjectState.place says it, world pose);
+    `cell`: every object of the simulated world as (name, world pose); `held`: what its gripper holds ('' :
+    nothing). What the gripper holds must be the same, and every object the model has in a box or a slot must
+    lie within `tolerance` m of where the model has it. Objects the model no longer has (carried away by an
+    infinite slot) may lie anywhere."""
+    model, poses, out = list(model), dict(cell), []
+    model_held = next((name for name, place, _ in model if place == "the gripper"), "")
+    if model_held != held:
+        out.append(f"held: the world model says {model_held!r}, the cell {held!r}")
+    for name, place, pose in sorted(model, key=lambda entry: entry[0]):
+        if place == "the gripper":
             continue
         if name not in poses:
-            out.append(f"{name}: in {o.place} for the world model, not in the cell")
-        elif np.linalg.norm(poses[name][:3, 3] - o.pose[:3, 3]) > tolerance:
-            off = np.linalg.norm(poses[name][:3, 3] - o.pose[:3, 3])
-            out.append(f"{name}: in {o.place} for the world model, {1000 * off:.0f} mm from there in the cell")
+            out.append(f"{name}: in {place} for the world model, not in the cell")
+        elif np.linalg.norm(poses[name][:3, 3] - pose[:3, 3]) > tolerance:
+            off = np.linalg.norm(poses[name][:3, 3] - pose[:3, 3])
+            out.append(f"{name}: in {place} for the world model, {1000 * off:.0f} mm from there in the cell")
     return out
+
+
+def model_objects(state: WorldState) -> list[tuple[str, str, np.ndarray]]:
+    """A world state's objects as world_disagreements takes them."""
+    return [(name, o.place, o.pose) for name, o in state.objects.items()]

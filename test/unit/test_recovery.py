@@ -17,7 +17,7 @@ from manipulation_framework.model.errors import ManipulationError
 from manipulation_framework.model.geometry import transform
 from manipulation_framework.model.world import WorldObject
 from manipulation_framework.skills.base import SkillStatus
-from manipulation_framework.testing import SimStack, world_disagreements
+from manipulation_framework.testing import SimStack, model_objects, world_disagreements
 
 CONFIG = ROOT / "config"
 
@@ -51,7 +51,7 @@ def agrees(stack):
     """The world model is what the simulated cell holds, and where it has its objects."""
     held = stack.cell.world.held()
     truth = [(o.name, o.pose) for o in stack.cell.world.objects()]
-    problems = world_disagreements(stack.world.snapshot(), truth, held.name if held else "")
+    problems = world_disagreements(model_objects(stack.world.snapshot()), truth, held.name if held else "")
     assert not problems, problems
 
 

@@ -14,6 +14,7 @@ from manipulation_framework.execution.interfaces import GoalResult, GoalState
 from manipulation_framework.execution.monitor import ExecutionParams
 from manipulation_framework.locations.manager import LocationsManager
 from manipulation_framework.model.codes import Code
+from manipulation_framework.model.errors import ConfigError, ControlError
 from manipulation_framework.model.geometry import Pose, pose_error
 from manipulation_framework.model.world import Location
 from manipulation_framework.model.yaml_file import read_yaml
@@ -322,3 +323,55 @@ def test_execution_parameters_have_moveit_names_and_defaults():
     assert params.allowed_start_tolerance == 0.01
     with pytest.raises(Exception, match="unknown key"):
         ExecutionParams.from_dict({"allowed_start_tolerence": 0.1})
+
+
+class Silent:
+    """A configuration manager (or controller manager) that does not answer for its first `calls` calls."""
+
+    def __init__(self, inner, calls):
+        self.inner, self.calls = inner, calls
+
+    def __getattr__(self, name):
+        method = getattr(self.inner, name)
+
+        def call(*args, **kwargs):
+            if self.calls > 0:
+                self.calls -= 1
+                raise ControlError("the configuration manager at /configuration_manager did not answer: unavailable")
+            return method(*args, **kwargs)
+
+        return call
+
+
+def test_a_robot_interface_that_does_not_answer_is_an_outcome_never_an_exception(rig):
+    rig.context.configurations = Silent(rig.context.configurations, 1000)
+    outcome = rig.skills.run("move_joints", {"joints": joints(0.2)})
+    assert outcome.code == Code.CONTROL_FAILED and outcome.status is SkillStatus.FAILED, outcome.message
+    assert "did not answer" in outcome.message
+    rig.context.configurations = Silent(rig.context.configurations.inner, 0)
+    broken = rig.skills.run("gripper", {"action": "open", "width": float("nan")})
+    assert broken.code == Code.INVALID_GRIPPER_COMMAND  # still an outcome
+
+
+def test_waiting_for_the_robot_says_what_it_waits_for_and_ends_when_it_answers(rig, caplog):
+    late = Silent(rig.context.configurations, 6)
+    rig.context.configurations = late
+    with caplog.at_level("INFO", logger="manipulation_framework.skills.manager"):
+        waited = rig.skills.wait_for_robot(timeout=30, poll=0.05)
+    assert late.calls == 0 and waited > 0.1
+    said = [r.getMessage() for r in caplog.records]
+    assert any("waiting" in m and "configuration manager" in m for m in said), said
+    assert any("the robot answers" in m for m in said), said
+    assert rig.context.waiting_for() == []
+
+
+def test_a_robot_that_never_answers_is_named_after_the_timeout_and_a_missing_configuration_at_once(rig):
+    rig.context.configurations = Silent(rig.context.configurations, 10**6)
+    with pytest.raises(ControlError, match="still waiting for: the configuration manager"):
+        rig.skills.wait_for_robot(timeout=0.3, poll=0.05)
+    rig.context.configurations = rig.context.configurations.inner
+    skills = read_yaml(SKILLS_YAML)["skills"]
+    skills["configurations"]["fast"] = {"arm_controller": "pos_joint_traj_controller"}
+    rig.context.config = SkillsConfig.from_dict(skills)
+    with pytest.raises(ConfigError, match=r"'fast'.*not among the configuration manager's"):
+        rig.skills.wait_for_robot(timeout=5)

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from manipulation_framework.actions.world_file import world_state_from_dict, world_state_to_dict
+from manipulation_framework.actions.world_file import (
+    boxes_from_list,
+    object_from_dict,
+    slots_from_list,
+    world_state_from_dict,
+    world_state_to_dict,
+)
 from manipulation_framework.actions.world_model import BoxState, WorldModel
 from manipulation_framework.actions.world_sync import (
     DamagedWorldModelError,
@@ -241,3 +247,59 @@ def test_a_held_object_is_restored_where_the_gripper_holds_it_whatever_the_robot
     scene, _, model, _ = opened(joints={"shoulder_pan_joint": -1.0})
     assert model.snapshot().held().object.name == "cube_1"
     assert np.allclose(scene.snapshot().attached["cube_1"].object.pose, held_at, atol=1e-9)
+
+
+def test_requests_the_world_model_files_would_refuse_get_their_own_codes_and_change_nothing():
+    model = WorldModel(world())
+    before = model.snapshot()
+    refused(lambda: model.add_objects("box_a", [(cube("c9", grasps=()), np.eye(4))]), Code.INVALID_OBJECT, "no grasps")
+    spot = Location("s", "world", Pose((0.3, 0.4, 0.84)))
+    refused(lambda: model.add_slots("tray", [Slot("s", 0, spot)]), Code.INVALID_REQUEST, "size")
+    assert model.snapshot() is before
+    # the services parse their entries with the files' own functions: the same refusals, the same codes
+    cases = [
+        (lambda: slots_from_list([{"name": "s", "size": 0}], "slots"), Code.INVALID_REQUEST, "slots[0]: size"),
+        (lambda: slots_from_list([{"name": "s", "size": "big"}], "slots"), Code.INVALID_REQUEST, "slots[0].size"),
+        (
+            lambda: object_from_dict({"name": "c", "type": "cube", "box": "box_a"}, {}, "objects[0]"),
+            Code.INVALID_OBJECT,
+            "needs shapes",
+        ),
+        (
+            lambda: object_from_dict(
+                {"name": "c", "type": "t", "box": "box_a", "shapes": [{"box": [0.1, 0.1, 0.1]}]}, {}, "objects[0]"
+            ),
+            Code.INVALID_OBJECT,
+            "no grasps",
+        ),
+        (
+            lambda: object_from_dict(
+                {"name": "c", "type": "cube", "box": "box_a", "shapes": [{"box": [0.1, -1, 0.1]}]}, {}, "objects[0]"
+            ),
+            Code.INVALID_OBJECT,
+            "positive",
+        ),
+        (
+            lambda: boxes_from_list([{"name": "b", "location": {"pose": [0, 0, 0, 0, 0, 0, 0]}}], "boxes"),
+            Code.INVALID_GOAL_CONSTRAINTS,
+            "boxes[0].location.pose",
+        ),
+    ]
+    for call, code, words in cases:
+        refused(call, code, words)
+
+
+def test_objects_that_leave_the_world_model_are_remembered_with_where_they_were_last(tmp_path):
+    model = WorldModel(world())
+    model.take("cube_1")
+    model.put("cube_1", "conveyor", np.eye(4))
+    model.remove_objects(["bolt_1"])
+    model.reset_boxes()
+    state = model.snapshot()
+    assert state.where("cube_1") == "not in the world model: placed on slot 'conveyor' (infinite: carried away)"
+    assert state.where("bolt_1") == "not in the world model: removed by remove_objects from box 'box_a'"
+    assert state.where("cube_2") == "not in the world model: removed by reset_boxes from box 'box_a'"
+    assert "never was" in state.where("nothing")
+    again = world_state_from_dict(world_state_to_dict(state))  # kept in the file too
+    assert again.departed == state.departed
+    refused(lambda: model.take("cube_1"), Code.INVALID_OBJECT_NAME, "placed on slot 'conveyor'")

@@ -9,7 +9,7 @@ from typing import Any
 
 from ..model.errors import ConfigError, ManipulationError, UnknownGroupError
 from ..model.names import check_name, shown
-from ..model.yaml_file import read_yaml
+from ..model.yaml_file import load_yaml
 from .cell import CellConfig, PartSrdf, load_cell, parse_cell
 from .move_group import MoveGroup, MoveGroupConfig
 from .urdf_model import RobotModel
@@ -80,6 +80,7 @@ def build_robot(data: dict, base_dir: Path | None, source: str) -> Robot:
 
 
 def load_robot(path: str | Path) -> Robot:
-    """A Robot from a cell YAML file; errors name the file and key."""
+    """A Robot from a cell YAML file; errors name the file, the line and column, and the key."""
     path = Path(path)
-    return build_robot(read_yaml(path, "cell file"), path.parent, str(path))
+    document = load_yaml(path, "cell file")
+    return document.parse(lambda: build_robot(document.data, path.parent, str(path)), prefix=f"{path}: ")

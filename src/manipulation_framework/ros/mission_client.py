@@ -141,6 +141,8 @@ class ToolPath:
         self._thread.join(timeout=1.0)
 
 
+STARTED = time.monotonic()  # when this process imported the client (make demo starts it beside roslaunch)
+
 #: s a client started beside roslaunch waits for the launch's parameters (uploaded once its
 #: master answers, which is when this client's node can start: before them, they are unset)
 PARAM_WAIT = 20.0
@@ -178,6 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     call = lambda name, kind: rospy.ServiceProxy(f"{args.server}/{name}", kind)  # noqa: E731
     for name in ("reset_world_model", "list_objects", "list_slots_groups", "get_scene"):
         rospy.wait_for_service(f"{args.server}/{name}", timeout=300.0)
+    print(f"the planning node serves its actions {time.monotonic() - STARTED:.1f} s after this client started")
     if args.reset:
         answer = call("reset_world_model", Trigger)()
         if not answer.success:

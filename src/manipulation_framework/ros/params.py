@@ -7,6 +7,7 @@ from pathlib import Path
 import rospy
 
 from ..model.errors import ConfigError
+from ..model.yaml_file import load_yaml
 from ..robot.config import Robot, build_robot
 
 
@@ -21,7 +22,12 @@ def robot_from_params(namespace: str = "~") -> Robot:
         raise ConfigError(f"parameter {rospy.resolve_name(namespace + 'cell')} is not set (load a cell YAML)")
     cell_file = rospy.get_param(namespace + "cell_file", "")
     base_dir = Path(cell_file).parent if cell_file else None
-    robot = build_robot(data, base_dir, f"rosparam {rospy.resolve_name(namespace)}")
+    source = f"rosparam {rospy.resolve_name(namespace)}"
+    if cell_file:  # read strictly too: its errors name their line and column
+        document = load_yaml(cell_file, "cell file")
+        robot = document.parse(lambda: build_robot(data, base_dir, source), prefix=f"{source}: ")
+    else:
+        robot = build_robot(data, base_dir, source)
     publish_description(robot.urdf)
     return robot
 

@@ -60,6 +60,7 @@ from manipulation_framework.srv import (
 from ..model.errors import ConfigError, ManipulationError
 from ..model.memory import return_large_blocks
 from ..model.shapes import Box, Cylinder
+from ..model.yaml_file import load_yaml
 from ..robot.config import build_robot
 from ..sim.cell import SimCell, SimConfig
 from ..sim.controllers import (
@@ -361,9 +362,13 @@ def main() -> int:
         cell_file = rospy.get_param("~cell_file", "")
         robot = build_robot(data, Path(cell_file).parent if cell_file else None, f"rosparam {rospy.get_name()}")
         sim_file = rospy.get_param("~sim_file", "")
-        config = SimConfig.from_dict(
-            rospy.get_param("~sim", {}), f"{rospy.get_name()}/sim", Path(sim_file).parent if sim_file else None
-        )
+        base = Path(sim_file).parent if sim_file else None
+        sim = rospy.get_param("~sim", {})
+        if sim_file:  # read strictly too: its errors name their line and column
+            document = load_yaml(sim_file, "sim file")
+            config = document.parse(lambda: SimConfig.from_dict(sim, "sim", base))
+        else:
+            config = SimConfig.from_dict(sim, f"{rospy.get_name()}/sim", base)
         cell = SimCell(robot, config)
     except ManipulationError as exc:
         rospy.logfatal("sim_cell: invalid configuration: %s", exc)
