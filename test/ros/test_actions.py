@@ -142,7 +142,7 @@ class ActionsTest(unittest.TestCase):
     def unchanged(self, call, code, *words):
         before = (self.list_objects().objects, self.list_groups().groups, self.get_scene().objects)
         result = call()
-        self.assertEqual(result.code, code, result.message)
+        self.assertEqual(getattr(result.code, "val", result.code), code, result.message)  # an action's or a service's
         for word in words:
             self.assertIn(word, result.message)
         after = (self.list_objects().objects, self.list_groups().groups, self.get_scene().objects)
@@ -304,6 +304,14 @@ class ActionsTest(unittest.TestCase):
         self.assertIn("nowhere", answer.message)
         self.assertEqual(self.add_boxes([empty]).code.val, Code.DUPLICATE_NAME)
         self.assertEqual(self.list_objects().objects, before)
+        # refused at the door with their own codes, nothing changed: an object that could never be picked
+        # (no grasps of its own, and a type without any), a slot of size 0
+        flat = Object(name="flat", type="washer", frame_id="world", pose=pose(0.5, 0.0, 0.82))
+        flat.primitives = [SolidPrimitive(type=SolidPrimitive.BOX, dimensions=[0.03, 0.03, 0.005])]
+        flat.primitive_poses = [pose(0, 0, 0)]
+        self.unchanged(lambda: self.add_objects("empty", [flat]), Code.INVALID_OBJECT, "no grasps", "flat")
+        zero = Slot(name="zero", slot_size=0, location=Location(name="zero", frame="world", pose=pose(0.3, 0.4, 0.84)))
+        self.unchanged(lambda: self.add_groups([SlotsGroup("shelf", [zero])]), Code.INVALID_REQUEST, "size")
         self.assertEqual(self.remove_boxes(["empty", "far"]).code.val, Code.BOX_NOT_EMPTY)  # far holds far_cube
         # holding: a second pick is refused, an unknown slot or group named
         self.assertTrue(run("pick", object_names=["cube_1"]))

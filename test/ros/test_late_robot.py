@@ -3,14 +3,18 @@
 node says what it waits for, serves its actions only once they answer (and after its planning services),
 and the first action succeeds; with queue_goals a second goal waits its turn, its feedback saying so."""
 
-import threading
+import datetime
+import glob
+import os
+import re
 import time
 import unittest
+from pathlib import Path
 
 import actionlib
+import rospkg
 import rospy
 import rostest
-from rosgraph_msgs.msg import Log
 
 from manipulation_framework.model.codes import Code
 from manipulation_framework.msg import GoToAction, GoToGoal
@@ -19,37 +23,42 @@ from manipulation_framework.ros.mission_client import ActionsClient, result_of
 SERVER = "/planning_server"
 
 
+def logged(node: str) -> list[tuple[float, str]]:
+    """What a node of this launch logged, with the wall time of each line, from its log files."""
+    run_dir = os.path.join(rospkg.get_log_dir(), rospy.get_param("/run_id"))
+    out = []
+    for path in glob.glob(os.path.join(run_dir, f"{node}-*.log")):
+        for line in Path(path).read_text().splitlines():
+            found = re.match(r"\[rosout\]\[\w+\] (\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d+): (.*)", line)
+            if found:
+                stamp = datetime.datetime.strptime(found.group(1), "%Y-%m-%d %H:%M:%S,%f").timestamp()
+                out.append((stamp, found.group(2)))
+    return sorted(out)
+
+
 class LateRobotTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("late_robot_test")
-        cls.started = time.monotonic()
-        cls.lines, cls.lock = [], threading.Lock()
-        rospy.Subscriber("/rosout_agg", Log, cls._on_log, queue_size=1000)
-
-    @classmethod
-    def _on_log(cls, msg):
-        with cls.lock:
-            cls.lines.append((time.monotonic(), msg.name, msg.msg))
-
-    def said(self, node, words):
-        with self.lock:
-            return [(t, m) for t, n, m in self.lines if n == node and all(w in m for w in words)]
 
     def test_the_node_waits_for_the_robot_saying_what_for_and_the_first_action_succeeds(self):
         rospy.wait_for_service(f"{SERVER}/plan", timeout=120.0)  # planning needs no robot: served first
-        planning_at = time.monotonic()
+        planning_at = time.time()
         actions = ActionsClient(SERVER, "manipulator", wait=240.0)
-        served_at = time.monotonic()
-        waiting = self.said(SERVER, ["waiting", "for:"])
-        self.assertTrue(waiting, "the node never said what it waits for")
+        served_at = time.time()
+        said = logged("planning_server")
+        waiting = [(t, m) for t, m in said if "waiting" in m and "for:" in m]
+        self.assertTrue(waiting, f"the node never said what it waits for: {said[-5:]}")
         self.assertTrue(any("controller manager" in m or "configuration manager" in m for _, m in waiting), waiting)
-        cell_ready = self.said("/sim_cell", ["sim_cell ready"])
-        configuration_ready = self.said("/configuration_manager", ["configuration_manager ready"])
+        cell_ready = [t for t, m in logged("sim_cell") if "sim_cell ready" in m]
+        configuration_ready = [t for t, m in logged("configuration_manager") if "configuration_manager ready" in m]
         self.assertTrue(cell_ready and configuration_ready)
-        self.assertGreater(served_at, max(cell_ready[0][0], configuration_ready[0][0]), "served before the robot")
+        ready = [t for t, m in said if m.startswith("planning_server ready in")]
+        self.assertTrue(ready)
+        self.assertGreater(ready[0], max(cell_ready[0], configuration_ready[0]), "ready before the robot answered")
+        self.assertLess(waiting[0][0], cell_ready[0], "it did not wait")
         self.assertLess(planning_at, served_at)
-        self.assertTrue(self.said(SERVER, ["the robot answers"]))
+        self.assertTrue(any("the robot answers" in m for _, m in said))
         first = actions.run("go_to", {"location_names": ["home"]})
         self.assertTrue(first, first.message)
         picked = actions.run("pick", {"object_names": ["cube_1"]})

@@ -213,7 +213,11 @@ def test_srdf_pair_naming_an_absent_link_is_warned_and_dropped(tmp_path, caplog)
 @pytest.mark.parametrize(
     "srdf, content, fragment",
     [
-        ("missing.srdf", None, r"rc\.yaml: cell\.robot\.srdf: 'missing\.srdf' \(.*missing\.srdf\): cannot read"),
+        (
+            "missing.srdf",
+            None,
+            r"rc\.yaml:\d+:\d+: cell\.robot\.srdf: 'missing\.srdf' \(.*missing\.srdf\): cannot read",
+        ),
         ("bad.srdf", "<robot><disable_collisions", r"cell\.robot\.srdf: 'bad\.srdf'.*malformed SRDF XML"),
         ("half.srdf", '<robot><disable_collisions link1="r_base"/></robot>', r"#0: link1 and link2 are required"),
         ("package://no_such_pkg/r.srdf", None, r"cell\.robot\.srdf: .*package 'no_such_pkg' not found"),

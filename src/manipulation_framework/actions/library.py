@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -47,11 +47,6 @@ def _gripper(action: Action, property_id: str, default: str) -> dict:
             Code.INVALID_REQUEST, f"unknown gripper property {shown(pid)} (known: {listed(sorted(properties))})"
         )
     return dict(properties[pid])
-
-
-def _allowed(action: Action, pairs: Iterable[tuple[str, str]]):
-    """Contact between the pairs allowed in the scene while the block runs (planning only)."""
-    return allowing(action.context.scene, pairs)
 
 
 @contextmanager
@@ -233,7 +228,7 @@ class Pick(Action):
                 log.info("pick: no plan to the approaches of %s: %s", listed(candidates), plan.result.message)
                 return None
             obj = plan.location.rsplit("/grasp", 1)[0]
-            with _allowed(self, _contact_pairs(self, obj, self._support(obj))):
+            with allowing(ctx.scene, _contact_pairs(self, obj, self._support(obj))):
                 end = plan.result.path[-1]
                 line = ctx.locations.plan_to(
                     group, [plan.location], Phase.POSE, end, cartesian=True, solution=plan.solution

@@ -122,12 +122,19 @@ class GoalServer:
 
     def _on_goal(self, handle) -> None:
         goal = Goal(handle, self)
+        # accepted under the arm's lock: a goal queued here cannot be started (and ended) before it is
+        # accepted by the goal that ends meanwhile (actionlib holds this server's lock around this call)
         with self.arm.lock:
             running = self.arm.running
             if running is None:
                 self.arm.running = goal
+                handle.set_accepted("running")
             elif self.arm.queue:
                 self.arm.waiting.append(goal)
+                goal.phase = "queued"
+                text = f"queued behind {running.describe()}"
+                handle.set_accepted(text)
+                handle.publish_feedback(self.queued_feedback(text))
             else:
                 message = (
                     f"{self.label}: refused, the arm {self.arm.arm!r} is busy with {running.describe()}; send it "
@@ -137,13 +144,8 @@ class GoalServer:
                 rospy.logwarn("%s", message)
                 return
         if running is None:
-            handle.set_accepted("running")
             self._start(goal)
         else:
-            text = f"queued behind {running.describe()}"
-            handle.set_accepted(text)
-            goal.phase = "queued"
-            handle.publish_feedback(self.queued_feedback(text))
             rospy.loginfo("%s: %s", self.label, text)
 
     def _on_cancel(self, handle) -> None:

@@ -80,27 +80,33 @@ def result_of(name: str, outcome) -> ActionResult:
 
 class ActionsClient:
     """The actions of one move group on the planning node: typed goals for pick, place and go_to,
-    execute_action for the others (and for parameters a typed goal does not have)."""
+    execute_action for the others (and for parameters a typed goal does not have). Each goal is tracked
+    by its own handle (actionlib's low-level client), so goals may follow each other at once."""
 
     def __init__(self, server: str, group: str, wait: float = 300.0) -> None:
         self.clients = {}
         for name, (kind, _) in {**TYPED, "execute_action": (ExecuteActionAction, None)}.items():
-            client = actionlib.SimpleActionClient(f"{server}/{group}/{name}", kind)
+            client = actionlib.ActionClient(f"{server}/{group}/{name}", kind)
             if not client.wait_for_server(rospy.Duration(wait)):
                 raise RuntimeError(f"no action server {server}/{group}/{name} within {wait:.0f} s")
             self.clients[name] = client
 
     def run(self, name: str, params) -> ActionResult:
-        """One action to its end (its result whatever the terminal state)."""
+        """One action to its end (its result whatever the terminal state, a refusal included)."""
         kind = TYPED.get(name)
         if kind is not None and set(params) <= set(kind[1].__slots__):
             client, goal = self.clients[name], kind[1](**dict(params))
         else:
             client = self.clients["execute_action"]
             goal = ExecuteActionGoal(name, yaml.safe_dump(dict(params), default_flow_style=True))
-        client.send_goal(goal)
-        client.wait_for_result()
-        result = client.get_result()
+        done = threading.Event()
+        handle = client.send_goal(
+            goal, transition_cb=lambda h: done.set() if h.get_comm_state() == actionlib.CommState.DONE else None
+        )
+        while not done.wait(0.1):
+            if rospy.is_shutdown():
+                return ActionResult(name, SkillStatus.ABORTED, Code.SHUTTING_DOWN, "ROS shut down before the result")
+        result = handle.get_result()
         if result is None:
             return ActionResult(name, SkillStatus.ABORTED, Code.FAILURE, "the action server returned no result")
         return result_of(name, result.outcome)

@@ -141,7 +141,7 @@ def world_summary(world: Section | None, locations: int, objects: int) -> str:
         return (
             f"no world: parameter {rospy.resolve_name('~world')} is not set ({locations} locations, {objects} objects)"
         )
-    source = f"rosparam {world.name}" + (f" ({world.document.path})" if world.document is not None else "")
+    source = f"rosparam {world.name}" + (f" (world_file {world.document.path})" if world.document is not None else "")
     return f"world from {source}: {locations} locations, {objects} objects"
 
 
@@ -149,7 +149,7 @@ def fatal(message: str) -> int:
     """Logs FATAL, shuts rospy down (no thread of it keeps the process alive) and returns 1."""
     rospy.logfatal("planning_server: %s", message)
     rospy.signal_shutdown(message)
-    time.sleep(0.2)  # rosout takes the line before the process ends
+    time.sleep(1.0)  # rosout takes the line before the process ends
     return 1
 
 
