@@ -126,6 +126,7 @@ class SkillContext:
     configurations: ConfigurationSwitcher
     joint_states: JointStates
     locations: LocationsManager
+    _gripper_joint: str | None = field(default=None, init=False, repr=False)
 
     @classmethod
     def over(cls, config: SkillsConfig, robot: RobotInterfaces, locations: LocationsManager) -> SkillContext:
@@ -152,16 +153,19 @@ class SkillContext:
         return q
 
     def gripper_joint(self) -> str:
-        """The joint whose position gives the gripper's opening; ControlError when it cannot be known."""
+        """The joint whose position gives the gripper's opening (asked of the controller manager once);
+        ControlError when it cannot be known."""
         g = self.config.gripper
         if g.joint:
             return g.joint
-        joints = self.gripper.joints(g.controller)
-        if not joints:
-            raise ControlError(
-                f"the joint of gripper controller {g.controller!r} is not known (set skills.gripper.joint)"
-            )
-        return joints[0]
+        if self._gripper_joint is None:
+            joints = self.gripper.joints(g.controller)
+            if not joints:
+                raise ControlError(
+                    f"the joint of gripper controller {g.controller!r} is not known (set skills.gripper.joint)"
+                )
+            self._gripper_joint = joints[0]
+        return self._gripper_joint
 
     def gripper_opening(self) -> float | None:
         """The gripper's opening now (m), from the joint states (None: not received yet)."""
