@@ -117,6 +117,60 @@ def sim_cell_of(robot: Robot, sim: str | Path) -> tuple[SimCell, ConfigurationMa
     return cell, ConfigurationManager(configurations, cell.controllers)
 
 
+@dataclass(frozen=True)
+class Cancel:
+    """One step of the cancel tests: an action canceled `delay` s into `phase` (after `first` is run, when
+    given), what the gripper holds after the cancel, and the action that must then succeed."""
+
+    action: str
+    params: dict
+    phase: str
+    delay: float
+    holding: str
+    next_action: str
+    next_params: dict
+    first: tuple[str, dict] | None = None
+
+
+#: every phase of a pick (approach, close, lift) and of a place (transfer, release, leave), one after
+#: the other in the UR10 demo cell from its configured world
+CANCELS = (
+    Cancel(
+        "pick", {"object_names": ["cube_1"]}, "going to the approach", 0.5, "", "pick", {"object_names": ["cube_1"]}
+    ),
+    Cancel(
+        "place", {"slot_names": ["tray_0"]}, "going to the approach", 0.5, "cube_1", "place", {"slot_names": ["tray_0"]}
+    ),
+    Cancel(
+        "pick", {"object_names": ["cube_2"]}, "approaching the grasp", 0.3, "", "pick", {"object_names": ["cube_2"]}
+    ),
+    Cancel(
+        "place", {"slot_names": ["tray_1"]}, "going to the release", 0.3, "cube_2", "place", {"slot_names": ["tray_1"]}
+    ),
+    Cancel("pick", {"object_names": ["cube_3"]}, "grasping", 0.3, "", "pick", {"object_names": ["cube_3"]}),
+    Cancel("place", {"slot_names": ["tray_2"]}, "releasing", 0.2, "", "pick", {"object_names": ["bolt_1"]}),
+    Cancel(
+        "place",
+        {"slot_names": ["conveyor"]},
+        "returning to the approach",
+        0.2,
+        "",
+        "pick",
+        {"object_names": ["bolt_2"]},
+    ),
+    Cancel(
+        "pick",
+        {"object_names": ["bolt_3"]},
+        "returning to the approach",
+        0.2,
+        "bolt_3",
+        "place",
+        {"slot_names": ["conveyor"]},
+        first=("place", {"slot_names": ["conveyor"]}),
+    ),
+)
+
+
 def world_disagreements(
     model: Iterable[tuple[str, str, np.ndarray]], cell: Iterable[tuple[str, np.ndarray]], held: str, tolerance=0.01
 ) -> list[str]:

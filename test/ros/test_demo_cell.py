@@ -31,79 +31,11 @@ from manipulation_framework.msg import (
 )
 from manipulation_framework.ros.mission_client import ActionsClient, result_of
 from manipulation_framework.srv import GetSimWorld, ListObjects
-from manipulation_framework.testing import world_disagreements
+from manipulation_framework.testing import CANCELS, world_disagreements
 
 SERVER = "/planning_server"
 GROUP = "manipulator"
 KINDS = {"pick": (PickObjectsAction, PickObjectsGoal), "place": (PlaceObjectsAction, PlaceObjectsGoal)}
-
-# every phase of a pick and of a place, one after the other in one cell: (an action run first, or None; the
-# action; its goal; the phase it is canceled in; s after that phase starts; what the gripper holds after the
-# cancel; the next action and its parameters)
-CANCELS = [
-    (
-        None,
-        "pick",
-        {"object_names": ["cube_1"]},
-        "going to the approach",
-        0.5,
-        "",
-        "pick",
-        {"object_names": ["cube_1"]},
-    ),
-    (
-        None,
-        "place",
-        {"slot_names": ["tray_0"]},
-        "going to the approach",
-        0.5,
-        "cube_1",
-        "place",
-        {"slot_names": ["tray_0"]},
-    ),
-    (
-        None,
-        "pick",
-        {"object_names": ["cube_2"]},
-        "approaching the grasp",
-        0.3,
-        "",
-        "pick",
-        {"object_names": ["cube_2"]},
-    ),
-    (
-        None,
-        "place",
-        {"slot_names": ["tray_1"]},
-        "going to the release",
-        0.3,
-        "cube_2",
-        "place",
-        {"slot_names": ["tray_1"]},
-    ),
-    (None, "pick", {"object_names": ["cube_3"]}, "grasping", 0.3, "", "pick", {"object_names": ["cube_3"]}),
-    (None, "place", {"slot_names": ["tray_2"]}, "releasing", 0.2, "", "pick", {"object_names": ["bolt_1"]}),
-    (
-        None,
-        "place",
-        {"slot_names": ["conveyor"]},
-        "returning to the approach",
-        0.2,
-        "",
-        "pick",
-        {"object_names": ["bolt_2"]},
-    ),
-    (
-        ("place", {"slot_names": ["conveyor"]}),
-        "pick",
-        {"object_names": ["bolt_3"]},
-        "returning to the approach",
-        0.2,
-        "bolt_3",
-        "place",
-        {"slot_names": ["conveyor"]},
-    ),
-]
 
 
 def node_pid(name: str) -> int:
@@ -185,12 +117,13 @@ class DemoCellTest(unittest.TestCase):
     # ---- a cancel in every phase ---------------------------------------------------------------
     def test_1_a_cancel_in_any_phase_of_pick_and_place_leaves_a_cell_the_next_action_starts_from(self):
         self.fresh()
-        for first, kind, params, phase, delay, held, next_kind, next_params in CANCELS:
-            if first is not None:
-                self.assertTrue(self.actions.run(*first))
-            handle, seen = self.send(kind, params, phase)
+        for step in CANCELS:
+            kind, phase, held = step.action, step.phase, step.holding
+            if step.first is not None:
+                self.assertTrue(self.actions.run(*step.first))
+            handle, seen = self.send(kind, step.params, phase)
             self.assertTrue(seen.wait(60.0), f"{kind} never reported {phase!r}")
-            time.sleep(delay)
+            time.sleep(step.delay)
             handle.cancel()
             _, result = self.done(handle)
             result = result_of(kind, result.outcome)
@@ -199,9 +132,9 @@ class DemoCellTest(unittest.TestCase):
             self.assertLess(self.arm_speed(), 0.02, f"{kind} {phase}: the arm still moves")
             self.assertEqual(result.holding, held, f"{kind} {phase}: {result.message}")
             self.agrees(f"after a cancel of {kind} while {phase}")
-            after = self.actions.run(next_kind, next_params)
+            after = self.actions.run(step.next_action, step.next_params)
             self.assertTrue(after, f"after a cancel of {kind} while {phase}: {after.message}")
-            self.agrees(f"after the {next_kind} that followed a cancel of {kind} while {phase}")
+            self.agrees(f"after the {step.next_action} that followed a cancel of {kind} while {phase}")
 
     # ---- busy --------------------------------------------------------------------------------
     def test_2_a_goal_for_a_busy_arm_is_refused_at_once_naming_what_runs(self):

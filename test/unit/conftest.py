@@ -54,6 +54,12 @@ def urdf_joint(
     )
 
 
+def arm_speed(stack) -> float:
+    """The fastest joint of a SimStack's arm now (rad/s)."""
+    names = stack.robot.group("manipulator").joint_names
+    return float(np.max(np.abs(stack.skills.context.joint_states.velocities(names))))
+
+
 @pytest.fixture(scope="session")
 def ur10_model():
     return load_urdf(UR10_URDF)

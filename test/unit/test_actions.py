@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT
+from conftest import ROOT, arm_speed
 
 from manipulation_framework.actions.manager import load_actions
 from manipulation_framework.actions.world_file import world_state_to_dict
@@ -55,11 +55,6 @@ def stack(ur10_cell, tmp_path):
     s = make_stack(ur10_cell, tmp_path)
     yield s
     s.close()
-
-
-def arm_speed(stack):
-    names = stack.robot.group("manipulator").joint_names
-    return float(np.max(np.abs(stack.skills.context.joint_states.velocities(names))))
 
 
 def contents(stack):

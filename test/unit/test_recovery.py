@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, arm_speed
 
 from manipulation_framework.actions.world_file import world_state_to_dict
 from manipulation_framework.model.codes import Code
@@ -17,7 +17,7 @@ from manipulation_framework.model.errors import ManipulationError
 from manipulation_framework.model.geometry import transform
 from manipulation_framework.model.world import WorldObject
 from manipulation_framework.skills.base import SkillStatus
-from manipulation_framework.testing import SimStack, model_objects, world_disagreements
+from manipulation_framework.testing import CANCELS, SimStack, model_objects, world_disagreements
 
 CONFIG = ROOT / "config"
 
@@ -36,11 +36,6 @@ def stack(ur10_cell, tmp_path):
     )
     yield s
     s.close()
-
-
-def arm_speed(stack):
-    names = stack.robot.group("manipulator").joint_names
-    return float(np.max(np.abs(stack.skills.context.joint_states.velocities(names))))
 
 
 def arm(stack):
@@ -72,81 +67,13 @@ def cancel_in(stack, name, params, phase, delay):
     return out["r"]
 
 
-# every phase of a pick and of a place, one after the other in one cell: (an action run first, or None; the
-# action; its parameters; the phase it is canceled in; s after that phase starts; what the gripper holds
-# after the cancel; the next action and its parameters)
-CANCELS = [
-    (
-        None,
-        "pick",
-        {"object_names": ["cube_1"]},
-        "going to the approach",
-        0.5,
-        "",
-        "pick",
-        {"object_names": ["cube_1"]},
-    ),
-    (
-        None,
-        "place",
-        {"slot_names": ["tray_0"]},
-        "going to the approach",
-        0.5,
-        "cube_1",
-        "place",
-        {"slot_names": ["tray_0"]},
-    ),
-    (
-        None,
-        "pick",
-        {"object_names": ["cube_2"]},
-        "approaching the grasp",
-        0.3,
-        "",
-        "pick",
-        {"object_names": ["cube_2"]},
-    ),
-    (
-        None,
-        "place",
-        {"slot_names": ["tray_1"]},
-        "going to the release",
-        0.3,
-        "cube_2",
-        "place",
-        {"slot_names": ["tray_1"]},
-    ),
-    (None, "pick", {"object_names": ["cube_3"]}, "grasping", 0.3, "", "pick", {"object_names": ["cube_3"]}),
-    (None, "place", {"slot_names": ["tray_2"]}, "releasing", 0.2, "", "pick", {"object_names": ["bolt_1"]}),
-    (
-        None,
-        "place",
-        {"slot_names": ["conveyor"]},
-        "returning to the approach",
-        0.2,
-        "",
-        "pick",
-        {"object_names": ["bolt_2"]},
-    ),
-    (
-        ("place", {"slot_names": ["conveyor"]}),
-        "pick",
-        {"object_names": ["bolt_3"]},
-        "returning to the approach",
-        0.2,
-        "bolt_3",
-        "place",
-        {"slot_names": ["conveyor"]},
-    ),
-]
-
-
 def test_a_cancel_in_any_phase_of_pick_and_place_leaves_a_cell_the_next_action_starts_from(stack):
     in_contact = set()
-    for first, name, params, phase, delay, held, next_name, next_params in CANCELS:
-        if first is not None:
-            assert stack.actions.run(*first)
-        result = cancel_in(stack, name, params, phase, delay)
+    for step in CANCELS:
+        name, phase, held = step.action, step.phase, step.holding
+        if step.first is not None:
+            assert stack.actions.run(*step.first)
+        result = cancel_in(stack, name, step.params, phase, step.delay)
         assert result.code == Code.PREEMPTED and result.status is SkillStatus.PREEMPTED, (phase, result.message)
         assert phase in result.message, result.message
         time.sleep(0.3)
@@ -157,7 +84,7 @@ def test_a_cancel_in_any_phase_of_pick_and_place_leaves_a_cell_the_next_action_s
         if result.retreat:
             in_contact.add(f"{name} {phase}")
             assert "first leaves along its leave line" in result.message
-        after = stack.actions.run(next_name, next_params)
+        after = stack.actions.run(step.next_action, step.next_params)
         assert after, f"after a cancel while {phase}: {after.message}"
         if result.retreat:  # it left the contact first, along the location's leave line
             assert after.skills[0].skill == "move_to" and after.skills[0].data["location"] == result.retreat

@@ -18,7 +18,7 @@ FILES = {
 }
 
 
-def stack(robot, tmp_path, **files):
+def stack(robot, tmp_path, discard_damaged_world_model=False, **files):
     """The UR10 stack of the shipped files, some replaced by `files` (kind -> path)."""
     paths = {**FILES, **files}
     return SimStack.from_files(
@@ -30,6 +30,7 @@ def stack(robot, tmp_path, **files):
         mission=paths["mission"],
         world_model_file=files.get("world_model_file"),
         robot=robot,
+        discard_damaged_world_model=discard_damaged_world_model,
     )
 
 
@@ -115,17 +116,7 @@ def test_a_damaged_world_model_file_is_refused_and_kept_unless_told_to_set_it_as
     with pytest.raises(DamagedWorldModelError, match=r"world_model\.yaml:\d+:\d+: key 'name' is given twice"):
         stack(ur10_cell, tmp_path, world_model_file=model)
     assert model.read_text() == damaged  # left as it is: a restart refuses again until it is repaired
-    told = SimStack.from_files(
-        CONFIG / "cells" / "ur10_cell.yaml",
-        CONFIG / "sim" / "ur10_sim.yaml",
-        FILES["skills"],
-        FILES["actions"],
-        world=FILES["world"],
-        mission=FILES["mission"],
-        world_model_file=model,
-        robot=ur10_cell,
-        discard_damaged_world_model=True,
-    )
+    told = stack(ur10_cell, tmp_path, discard_damaged_world_model=True, world_model_file=model)
     try:
         assert "damaged" in told.stack.world_source and "set aside" in told.stack.world_source
         assert told.world.snapshot().objects["cube_1"].box == "box_a"

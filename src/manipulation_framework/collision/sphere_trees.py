@@ -226,10 +226,51 @@ def _build_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> Sp
     )
 
 
+_TREE_ARRAYS = ("centers", "radii", "left", "right", "root", "source", "tri_start", "tri_count", "triangles")
+
+
+def _stored_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> SphereTree:
+    """_build_tree, cached on disk when a mesh is among the parts (a link's tree takes ~0.1 s to build;
+    trees of primitives alone are built in far less, and there are as many as users add objects)."""
+    meshes = [shape for shape, _ in parts if isinstance(shape, Mesh)]
+    if not meshes:
+        return _build_tree(parts, padding)
+    described = [
+        (
+            f"mesh {file_digest(Path(shape.filename))} {tuple(map(float, shape.scale))}"
+            if isinstance(shape, Mesh)
+            else repr(shape)
+        )
+        for shape, _ in parts
+    ]
+    key = content_key(
+        "sphere_tree", *described, *(pose for _, pose in parts), repr(float(padding)), sources=[Path(__file__)]
+    )
+
+    def build() -> dict[str, np.ndarray]:
+        tree = _build_tree(parts, padding)
+        return {name: np.asarray(getattr(tree, name)) for name in _TREE_ARRAYS}
+
+    a = cached_arrays("sphere_trees", key, build, _TREE_ARRAYS)
+    for name in _TREE_ARRAYS:
+        a[name].setflags(write=False)
+    return SphereTree(
+        a["centers"],
+        a["radii"],
+        a["left"],
+        a["right"],
+        int(a["root"]),
+        a["source"],
+        a["tri_start"],
+        a["tri_count"],
+        a["triangles"],
+    )
+
+
 #: trees of shapes at poses that stay (robot links, world objects), and of shapes at poses that
 #: change with every grasp (fingers, held objects): the second kind is kept only a little while,
-#: or a long-running server would keep a tree for every grip it ever made
-_lasting_tree = functools.lru_cache(maxsize=1024)(_build_tree)
+#: or a long-running server would keep a tree for every grip it ever made (and never on disk)
+_lasting_tree = functools.lru_cache(maxsize=1024)(_stored_tree)
 _recent_tree = functools.lru_cache(maxsize=16)(_build_tree)
 
 

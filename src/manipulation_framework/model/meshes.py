@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .cache import cached_arrays, content_key, file_digest
 from .errors import InvalidObjectError
 
 
@@ -40,12 +41,23 @@ def _unreadable(filename: str) -> str | None:
 
 @functools.lru_cache(maxsize=256)
 def load_mesh(filename: str, scale: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> TriangleMesh:
-    """The triangles of a mesh file (one shared, read-only copy per file and scale); MeshLoadError says why not."""
-    import trimesh  # imported here: loading it costs ~0.2 s and only meshes need it
-
+    """The triangles of a mesh file (one shared, read-only copy per file and scale; parsed once per
+    machine, then read from the cache); MeshLoadError says why not."""
     problem = _unreadable(filename)
     if problem is not None:
         raise MeshLoadError(f"mesh {filename!r} {problem}")
+    key = content_key("mesh", file_digest(Path(filename)), repr(tuple(map(float, scale))), sources=[Path(__file__)])
+    arrays = cached_arrays("meshes", key, lambda: _parsed(filename, scale), ("vertices", "triangles"))
+    vertices, triangles = arrays["vertices"], arrays["triangles"]
+    vertices.setflags(write=False)
+    triangles.setflags(write=False)
+    return TriangleMesh(vertices, triangles)
+
+
+def _parsed(filename: str, scale: tuple[float, float, float]) -> dict[str, np.ndarray]:
+    """The vertices and triangles of a mesh file, checked (MeshLoadError)."""
+    import trimesh  # imported here: loading it costs ~0.2 s and only meshes need it
+
     try:
         loaded = trimesh.load(filename, force="mesh", process=False)
         vertices = np.asarray(loaded.vertices, dtype=float) * np.asarray(scale, dtype=float)
@@ -58,6 +70,4 @@ def load_mesh(filename: str, scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
         raise MeshLoadError(f"mesh {filename!r} has vertices with NaN or inf")
     if triangles.min() < 0 or triangles.max() >= len(vertices):
         raise MeshLoadError(f"mesh {filename!r} has triangles with vertex indices out of range")
-    vertices.setflags(write=False)
-    triangles.setflags(write=False)
-    return TriangleMesh(vertices, triangles)
+    return {"vertices": vertices, "triangles": triangles}
