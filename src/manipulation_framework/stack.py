@@ -18,7 +18,8 @@ from .actions.base import ActionContext
 from .actions.manager import ActionManager, load_actions
 from .actions.mission import MissionStep, parse_mission
 from .actions.world_file import fingerprint, world_state_from_dict
-from .actions.world_model import WorldModel, WorldState
+from .actions.world_model import WorldModel
+from .actions.world_state import WorldState
 from .actions.world_sync import WorldSync, open_world_model
 from .execution.interfaces import RobotInterfaces
 from .locations.manager import LocationsManager

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from .actions.manager import ActionManager
-from .actions.world_model import WorldModel, WorldState
+from .actions.world_model import WorldModel
+from .actions.world_state import WorldState
 from .execution.interfaces import RobotInterfaces
 from .locations.manager import LocationsManager
 from .robot.config import Robot, load_robot

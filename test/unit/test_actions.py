@@ -12,7 +12,7 @@ from conftest import ROOT, arm_speed
 
 from manipulation_framework.actions.manager import load_actions
 from manipulation_framework.actions.world_file import world_state_to_dict
-from manipulation_framework.actions.world_model import BoxState
+from manipulation_framework.actions.world_state import BoxState
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform

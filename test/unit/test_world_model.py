@@ -12,7 +12,8 @@ from manipulation_framework.actions.world_file import (
     world_state_from_dict,
     world_state_to_dict,
 )
-from manipulation_framework.actions.world_model import BoxState, WorldModel
+from manipulation_framework.actions.world_model import WorldModel
+from manipulation_framework.actions.world_state import BoxState
 from manipulation_framework.actions.world_sync import (
     DamagedWorldModelError,
     GripperLinks,

@@ -14,7 +14,7 @@ from ..model.names import check_names, listed, shown
 from ..model.world import Phase
 from ..skills.base import SkillStatus
 from .base import ACTIONS, Action, allowing, disagreement
-from .world_model import Retreat
+from .world_state import Retreat
 from .world_sync import grasp_name, slot_name
 
 log = logging.getLogger(__name__)

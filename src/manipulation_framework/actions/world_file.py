@@ -31,7 +31,7 @@ from ..model.geometry import Pose, matrix_to_pose
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
 from ..model.world import Grasp, Location, Slot, WorldObject
 from ..model.yaml_file import read_yaml
-from .world_model import BoxState, ObjectState, Retreat, SlotState, WorldState, check
+from .world_state import BoxState, ObjectState, Retreat, SlotState, WorldState, check
 
 IDENTITY = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
 

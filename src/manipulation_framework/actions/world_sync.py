@@ -31,7 +31,8 @@ from ..model.yaml_file import load_yaml
 from ..scene.objects import make_object
 from ..scene.planning_scene import Change, PlanningScene
 from .world_file import world_state_from_dict, world_state_to_dict
-from .world_model import ObjectState, WorldModel, WorldState
+from .world_model import WorldModel
+from .world_state import ObjectState, WorldState
 
 log = logging.getLogger(__name__)
 

@@ -48,7 +48,8 @@ from manipulation_framework.srv import (
 
 from ..actions.base import ActionResult, disagreement
 from ..actions.world_file import boxes_from_list, object_from_dict, slots_from_list, slots_groups_from_list
-from ..actions.world_model import WorldModel, WorldState
+from ..actions.world_model import WorldModel
+from ..actions.world_state import WorldState
 from ..model.codes import Code
 from ..model.errors import ManipulationError
 from ..model.names import listed, shown

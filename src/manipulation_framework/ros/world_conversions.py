@@ -15,7 +15,7 @@ from manipulation_framework.msg import Object as ObjectMsg
 from manipulation_framework.msg import Slot as SlotMsg
 from manipulation_framework.msg import SlotsGroup as SlotsGroupMsg
 
-from ..actions.world_model import BoxState, ObjectState, SlotState, WorldState
+from ..actions.world_state import BoxState, ObjectState, SlotState, WorldState
 from ..model.errors import ConfigError, InvalidPoseError
 from ..model.geometry import matrix_to_pose
 from ..model.world import Location
