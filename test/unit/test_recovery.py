@@ -22,9 +22,9 @@ from manipulation_framework.testing import CANCELS, SimStack, model_objects, wor
 CONFIG = ROOT / "config"
 
 
-@pytest.fixture
-def stack(ur10_cell, tmp_path):
-    s = SimStack.from_files(
+def demo_stack(robot, tmp_path):
+    """The demo cell in process, its world model kept in tmp_path (a second one resumes it)."""
+    return SimStack.from_files(
         CONFIG / "cells" / "ur10_cell.yaml",
         CONFIG / "sim" / "ur10_sim.yaml",
         CONFIG / "skills" / "ur10_skills.yaml",
@@ -32,8 +32,13 @@ def stack(ur10_cell, tmp_path):
         world=CONFIG / "worlds" / "cell_demo.yaml",
         mission=CONFIG / "missions" / "ur10_mission.yaml",
         world_model_file=tmp_path / "world_model.yaml",
-        robot=ur10_cell,
+        robot=robot,
     )
+
+
+@pytest.fixture
+def stack(ur10_cell, tmp_path):
+    s = demo_stack(ur10_cell, tmp_path)
     yield s
     s.close()
 
@@ -104,16 +109,7 @@ def test_a_retreat_survives_a_restart(ur10_cell, tmp_path, stack):
     result = cancel_in(stack, "pick", {"object_names": ["cube_1"]}, "approaching the grasp", 0.3)
     assert result.retreat == result.grasp and result.grasp.startswith("cube_1/grasp"), result.message
     stack.close()
-    again = SimStack.from_files(
-        CONFIG / "cells" / "ur10_cell.yaml",
-        CONFIG / "sim" / "ur10_sim.yaml",
-        CONFIG / "skills" / "ur10_skills.yaml",
-        CONFIG / "actions" / "ur10_actions.yaml",
-        world=CONFIG / "worlds" / "cell_demo.yaml",
-        mission=CONFIG / "missions" / "ur10_mission.yaml",
-        world_model_file=tmp_path / "world_model.yaml",
-        robot=ur10_cell,
-    )
+    again = demo_stack(ur10_cell, tmp_path)
     try:
         assert again.world.snapshot().retreat.location == result.retreat
     finally:
