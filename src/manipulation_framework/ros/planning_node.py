@@ -115,7 +115,7 @@ class PlanningNode:
     def serve_robot(self) -> None:
         """Waits until the robot answers, then serves the skills, the actions and the world model."""
         stack, namespace = self.stack, self.namespace
-        group = stack.skills.context.config.group if stack.skills is not None else ""
+        group = stack.skills.context.config.group if stack.skills is not None else sorted(stack.locations.groups)[0]
         arm = ArmGoals(group, bool(rospy.get_param(namespace + "queue_goals", False)))
         if stack.skills is not None:
             interfaces = rospy.get_param(namespace + "robot_interfaces", {})
