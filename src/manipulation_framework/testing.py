@@ -46,12 +46,27 @@ class SimStack:
 
     robot: Robot
     cell: SimCell
-    scene: PlanningScene
-    locations: LocationsManager
-    skills: SkillsManager
-    world: WorldModel
-    actions: ActionManager
     stack: Stack
+
+    @property
+    def scene(self) -> PlanningScene:
+        return self.stack.scene
+
+    @property
+    def locations(self) -> LocationsManager:
+        return self.stack.locations
+
+    @property
+    def skills(self) -> SkillsManager:
+        return self.stack.skills
+
+    @property
+    def world(self) -> WorldModel:
+        return self.stack.world
+
+    @property
+    def actions(self) -> ActionManager:
+        return self.stack.actions
 
     @classmethod
     def from_files(
@@ -99,7 +114,7 @@ class SimStack:
         )
         stack = build_stack(config, lambda scene: interfaces)
         sim_cell.start()
-        return cls(robot, sim_cell, stack.scene, stack.locations, stack.skills, stack.world, stack.actions, stack)
+        return cls(robot, sim_cell, stack)
 
     def close(self) -> None:
         """Stops the simulated cell's thread."""

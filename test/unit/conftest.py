@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT / "src") not in sys.path:
@@ -26,6 +27,7 @@ if not os.environ.get("MANIPULATION_FRAMEWORK_CACHE"):
 from manipulation_framework.robot.chain import KinematicChain  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402
 from manipulation_framework.robot.urdf_model import load_urdf  # noqa: E402
+from manipulation_framework.testing import SimStack  # noqa: E402
 
 UR10_URDF = "package://example-robot-data/robots/ur_description/urdf/ur10_robot.urdf"
 PANDA_URDF = "package://example-robot-data/robots/panda_description/urdf/panda.urdf"
@@ -58,6 +60,30 @@ def arm_speed(stack) -> float:
     """The fastest joint of a SimStack's arm now (rad/s)."""
     names = stack.robot.group("manipulator").joint_names
     return float(np.max(np.abs(stack.skills.context.joint_states.velocities(names))))
+
+
+def demo_stack(robot, tmp_path, actions=None, world=None):
+    """The UR10 demo cell in process (SimStack) over the mission's world (or `world`, its `world:` section),
+    with its actions configuration (or `actions`, its `actions:` section), the world model kept in
+    tmp_path (a second stack over the same tmp_path resumes it)."""
+    config = ROOT / "config"
+    mission, actions_file = config / "missions" / "ur10_mission.yaml", config / "actions" / "ur10_actions.yaml"
+    if world is not None:
+        mission = tmp_path / "mission.yaml"
+        mission.write_text(yaml.safe_dump({"world": world}))
+    if actions is not None:
+        actions_file = tmp_path / "actions.yaml"
+        actions_file.write_text(yaml.safe_dump({"actions": actions}))
+    return SimStack.from_files(
+        config / "cells" / "ur10_cell.yaml",
+        config / "sim" / "ur10_sim.yaml",
+        config / "skills" / "ur10_skills.yaml",
+        actions_file,
+        world=config / "worlds" / "cell_demo.yaml",
+        mission=mission,
+        world_model_file=tmp_path / "world_model.yaml",
+        robot=robot,
+    )
 
 
 @pytest.fixture(scope="session")

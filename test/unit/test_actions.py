@@ -7,8 +7,7 @@ import time
 
 import numpy as np
 import pytest
-import yaml
-from conftest import ROOT, arm_speed
+from conftest import ROOT, arm_speed, demo_stack
 
 from manipulation_framework.actions.manager import load_actions
 from manipulation_framework.actions.world_file import world_state_to_dict
@@ -21,38 +20,15 @@ from manipulation_framework.model.world import Location, WorldObject
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.skills.base import SkillStatus
-from manipulation_framework.testing import SimStack
 
 CONFIG = ROOT / "config"
 MISSION = CONFIG / "missions" / "ur10_mission.yaml"
 ACTIONS = CONFIG / "actions" / "ur10_actions.yaml"
 
 
-def make_stack(robot, tmp_path, actions=None, world=None):
-    """The UR10 stack over the mission's world (or `world`, its `world:` section), with its actions
-    configuration (or `actions`, its `actions:` section)."""
-    mission, actions_file = MISSION, ACTIONS
-    if world is not None:
-        mission = tmp_path / "mission.yaml"
-        mission.write_text(yaml.safe_dump({"world": world}))
-    if actions is not None:
-        actions_file = tmp_path / "actions.yaml"
-        actions_file.write_text(yaml.safe_dump({"actions": actions}))
-    return SimStack.from_files(
-        CONFIG / "cells" / "ur10_cell.yaml",
-        CONFIG / "sim" / "ur10_sim.yaml",
-        CONFIG / "skills" / "ur10_skills.yaml",
-        actions_file,
-        world=CONFIG / "worlds" / "cell_demo.yaml",
-        mission=mission,
-        world_model_file=tmp_path / "world_model.yaml",
-        robot=robot,
-    )
-
-
 @pytest.fixture
 def stack(ur10_cell, tmp_path):
-    s = make_stack(ur10_cell, tmp_path)
+    s = demo_stack(ur10_cell, tmp_path)
     yield s
     s.close()
 
@@ -120,7 +96,7 @@ def test_a_full_group_is_FULL_and_a_bin_slot_takes_its_capacity(ur10_cell, tmp_p
     ]
     world["objects"] = [o for o in world["objects"] if o["name"] not in ("cube_2", "bolt_1")]
     tray[2]["size"] = 2
-    stack = make_stack(ur10_cell, tmp_path, world=world)
+    stack = demo_stack(ur10_cell, tmp_path, world=world)
     try:
         for _ in range(2):
             assert stack.actions.run("pick", {"object_types": ["cube"]})
@@ -236,7 +212,7 @@ def test_a_grasp_that_closes_on_nothing_is_GRASP_FAILED_and_nothing_is_taken(sta
 
 def test_a_grasp_whose_straight_line_in_is_blocked_is_not_chosen(ur10_cell, tmp_path):
     actions = {**read_yaml(ACTIONS)["actions"], "grasp_selection": "first"}  # grasp 0 is tried first
-    stack = make_stack(ur10_cell, tmp_path, actions=actions)
+    stack = demo_stack(ur10_cell, tmp_path, actions=actions)
     try:
         # two posts beside cube_1 along x: the fingers of grasp 0 (closing along x) come down on them,
         # those of grasp 1 (turned 90 degrees) clear them; the approaches above are free
@@ -256,12 +232,12 @@ def test_a_grasp_whose_straight_line_in_is_blocked_is_not_chosen(ur10_cell, tmp_
 
 
 def test_the_mission_world_survives_a_restart_with_the_object_in_the_gripper(ur10_cell, tmp_path):
-    stack = make_stack(ur10_cell, tmp_path)
+    stack = demo_stack(ur10_cell, tmp_path)
     try:
         assert stack.actions.run("pick", {"object_names": ["bolt_1"]})
     finally:
         stack.close()
-    again = make_stack(ur10_cell, tmp_path)  # the same world model file: resumed
+    again = demo_stack(ur10_cell, tmp_path)  # the same world model file: resumed
     try:
         state = again.world.snapshot()
         assert state.held().object.name == "bolt_1" and "bolt_1" not in state.boxes["box_a"].name
@@ -284,7 +260,7 @@ def test_actions_added_by_configuration_alone_run(ur10_cell, tmp_path):
         ],
     }
     actions["python"] = {"report": "custom_action_example:ReportHeld"}
-    stack = make_stack(ur10_cell, tmp_path, actions=actions)
+    stack = demo_stack(ur10_cell, tmp_path, actions=actions)
     try:
         phases = []
         waved = stack.actions.run("wave", {}, feedback=phases.append)

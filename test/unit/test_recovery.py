@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROOT, arm_speed
+from conftest import arm_speed, demo_stack
 
 from manipulation_framework.actions.world_file import world_state_to_dict
 from manipulation_framework.model.codes import Code
@@ -17,23 +17,7 @@ from manipulation_framework.model.errors import ManipulationError
 from manipulation_framework.model.geometry import transform
 from manipulation_framework.model.world import WorldObject
 from manipulation_framework.skills.base import SkillStatus
-from manipulation_framework.testing import CANCELS, SimStack, model_objects, world_disagreements
-
-CONFIG = ROOT / "config"
-
-
-def demo_stack(robot, tmp_path):
-    """The demo cell in process, its world model kept in tmp_path (a second one resumes it)."""
-    return SimStack.from_files(
-        CONFIG / "cells" / "ur10_cell.yaml",
-        CONFIG / "sim" / "ur10_sim.yaml",
-        CONFIG / "skills" / "ur10_skills.yaml",
-        CONFIG / "actions" / "ur10_actions.yaml",
-        world=CONFIG / "worlds" / "cell_demo.yaml",
-        mission=CONFIG / "missions" / "ur10_mission.yaml",
-        world_model_file=tmp_path / "world_model.yaml",
-        robot=robot,
-    )
+from manipulation_framework.testing import CANCELS, model_objects, world_disagreements
 
 
 @pytest.fixture

@@ -154,9 +154,9 @@ class WorldSync:
             if moved_out:
                 self.locations.add_locations([before[n] for n in moved_out], skip_unreachable=True)
             raise
-        present = [n for n in gone if n in self.locations.names()]
-        if present:
-            self.locations.remove_locations(present)
+        leaving = [n for n in gone if n in self.locations.names()]
+        if leaving:
+            self.locations.remove_locations(leaving)
         skipped = len(added) - len(stored)
         if skipped:
             log.info("world model: %d of %d new locations are out of reach and left out", skipped, len(added))

@@ -24,6 +24,7 @@ and only then serves the skills, actions and world-model services and says it is
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 import traceback
@@ -50,33 +51,35 @@ from .skills_service import SkillsService
 READY_TIMEOUT = 600.0
 
 
-def section(name: str, key: str, file_param: str, namespace: str = "~") -> Section | None:
-    """The rosparam `name` as a Section (None when unset), with the file `file_param` names read strictly,
-    so that errors name its line and column."""
+def section(name: str, key: str, file_param: str, namespace: str = "~", read=load_yaml) -> Section | None:
+    """The rosparam `name` as a Section (None when unset), with the file `file_param` names read strictly
+    (by `read`), so that errors name its line and column."""
     if not rospy.has_param(namespace + name):
         return None
     path = rospy.get_param(namespace + file_param, "")
-    document = load_yaml(path) if path else None
+    document = read(path) if path else None
     return Section(rospy.get_param(namespace + name), key, document, rospy.resolve_name(namespace + name))
 
 
 def stack_config(namespace: str = "~") -> StackConfig:
-    """The stack's configuration from rosparam (and the files it came from); ConfigError when invalid."""
+    """The stack's configuration from rosparam (and the files it came from, each read once); ConfigError
+    when invalid."""
     robot = robot_from_params(namespace)
-    world_model = section("world_model", "world", "mission_file", namespace)
+    read = functools.lru_cache(maxsize=None)(load_yaml)  # the mission file holds two sections
+    world_model = section("world_model", "world", "mission_file", namespace, read)
     if world_model is None:
-        world_model = section("mission/world", "world", "mission_file", namespace)
+        world_model = section("mission/world", "world", "mission_file", namespace, read)
     path = rospy.get_param(namespace + "world_model_file", "")
     return StackConfig(
         robot,
         rospy.get_param(namespace + "planning", {}),
         int(rospy.get_param(namespace + "acm_samples", 2000)),
         float(rospy.get_param(namespace + "padding", 0.0)),
-        world=section("world", "", "world_file", namespace),
-        skills=section("skills", "skills", "skills_file", namespace),
-        actions=section("actions", "actions", "actions_file", namespace),
+        world=section("world", "", "world_file", namespace, read),
+        skills=section("skills", "skills", "skills_file", namespace, read),
+        actions=section("actions", "actions", "actions_file", namespace, read),
         world_model=world_model,
-        mission=section("mission/mission", "mission", "mission_file", namespace),
+        mission=section("mission/mission", "mission", "mission_file", namespace, read),
         world_model_file=Path(path).expanduser() if path else None,
         discard_damaged_world_model=bool(rospy.get_param(namespace + "discard_damaged_world_model", False)),
     )
