@@ -38,7 +38,7 @@ from manipulation_framework.scene.acm import default_allowed  # noqa: E402
 from manipulation_framework.scene.objects import make_object  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
 
-CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
+CELL = ROOT / "config" / "cells" / "ur10" / "cell.yaml"
 GROUP = "manipulator"
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 WALL = (0.02, 0.35, 0.35)  # m: thin walls, where a graze shows

@@ -38,7 +38,7 @@ from manipulation_framework.scene.acm import default_allowed  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
 from manipulation_framework.skills.context import SkillsConfig  # noqa: E402
 
-CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
+CELL = ROOT / "config" / "cells" / "ur10" / "cell.yaml"
 A = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 B = A + np.array([0.4, 0.15, -0.2, 0.1, 0.2, 0.3])
 
@@ -64,7 +64,7 @@ def run(count: int) -> dict:
     from sensor_msgs.msg import JointState
 
     rospy.Subscriber("/joint_states", JointState, states.on_message, queue_size=1)
-    config = SkillsConfig.from_dict(read_yaml(ROOT / "config" / "skills" / "ur10_skills.yaml")["skills"])
+    config = SkillsConfig.from_dict(read_yaml(ROOT / "config" / "cells" / "ur10" / "skills.yaml")["skills"])
     manager = SkillsManager(SkillContext.over(config, ros_robot(states, {}), locations))
     group = robot.group(config.group)
     while states.positions(group.joint_names) is None:

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Locations Manager benchmark (issue 4): the first paper's cell of 100 objects x 8 grasps.
 
-UR10 cell (config/cells/ur10_cell.yaml): 100 objects on a grid on the table, each with 8
+UR10 cell (config/cells/ur10/cell.yaml): 100 objects on a grid on the table, each with 8
 top-down grasps (yaw every 45 deg), approach 10 cm and leave 15 cm above along the tool
 axis: 800 locations. Measured in one run:
 - add all 800 in one call (IK of 2,400 poses cached, index-paired), against the baseline of
@@ -60,7 +60,7 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--plans", type=int, default=20)
     args = parser.parse_args()
-    robot = load_robot(ROOT / "config" / "cells" / "ur10_cell.yaml")
+    robot = load_robot(ROOT / "config" / "cells" / "ur10" / "cell.yaml")
     body = RobotBody(robot.model)
     allowed = default_allowed(body, robot.urdf)
     params = PlanningParams(planning_time=1.0, random_seed=7)

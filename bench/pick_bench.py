@@ -75,8 +75,8 @@ def grasps(count: int) -> list[dict]:
 
 def worlds(objects: int, grasp_count: int) -> tuple[dict, dict]:
     """The world model (boxes, types, objects, slots) and the simulated world holding the same objects."""
-    mission = read_yaml(CONFIG / "missions" / "ur10_mission.yaml")["world"]
-    sim = read_yaml(CONFIG / "sim" / "ur10_world.yaml")
+    mission = read_yaml(CONFIG / "cells" / "ur10" / "mission.yaml")["world"]
+    sim = read_yaml(CONFIG / "cells" / "ur10" / "sim_world.yaml")
     # 13 cm x 15 cm apart: the open fingers (14 cm) clear the neighbours at every yaw
     spots = [(x, y) for y in (0.30, 0.45, -0.30, -0.45) for x in (0.36, 0.49, 0.62, 0.75, 0.88)]
     if objects > len(spots):
@@ -102,19 +102,19 @@ def worlds(objects: int, grasp_count: int) -> tuple[dict, dict]:
 
 def stack(folder: Path, world: dict, sim_world: dict, selection: str) -> SimStack:
     """The in-process framework over a simulated cell holding `sim_world`."""
-    sim = read_yaml(CONFIG / "sim" / "ur10_sim.yaml")
+    sim = read_yaml(CONFIG / "cells" / "ur10" / "sim.yaml")
     sim["sim"]["world"] = sim_world
-    actions = read_yaml(CONFIG / "actions" / "ur10_actions.yaml")
+    actions = read_yaml(CONFIG / "cells" / "ur10" / "actions.yaml")
     actions["actions"]["grasp_selection"] = selection
     files = {"sim.yaml": sim, "actions.yaml": actions, "mission.yaml": {"world": world}}
     for name, doc in files.items():
         (folder / name).write_text(yaml.safe_dump(doc))
     return SimStack.from_files(
-        CONFIG / "cells" / "ur10_cell.yaml",
+        CONFIG / "cells" / "ur10" / "cell.yaml",
         folder / "sim.yaml",
-        CONFIG / "skills" / "ur10_skills.yaml",
+        CONFIG / "cells" / "ur10" / "skills.yaml",
         folder / "actions.yaml",
-        world=CONFIG / "worlds" / "cell_demo.yaml",
+        world=CONFIG / "cells" / "ur10" / "world.yaml",
         mission=folder / "mission.yaml",
     )
 

@@ -46,8 +46,8 @@ from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E
 from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera  # noqa: E402
 from manipulation_framework.sim.world import SimObject, SimWorld  # noqa: E402
 
-PIPELINE = ROOT / "config" / "pipeline" / "ur10_pipeline.yaml"
-CAMERA_FILE = ROOT / "config" / "sim" / "ur10_camera.yaml"
+PIPELINE = ROOT / "config" / "cells" / "ur10" / "pipeline.yaml"
+CAMERA_FILE = ROOT / "config" / "cells" / "ur10" / "camera.yaml"
 CLOUD_STAGES = ["PointCloudRetrieval", "PointCloudDownsamplingFilter", "PointCloudOutliersFilter",
                 "PointCloudCentroid", "PointCloudOctomap"]  # fmt: skip
 
@@ -73,7 +73,7 @@ class MessageSource:
 
 
 def setup():
-    robot = load_robot(ROOT / "config" / "cells" / "ur10_cell.yaml")
+    robot = load_robot(ROOT / "config" / "cells" / "ur10" / "cell.yaml")
     body = RobotBody(robot.model)
     scene = PlanningScene(body, default_allowed(body, robot.urdf, samples=300))
     crate = SimObject("crate", Box((0.2, 0.2, 0.3)), transform(None, (0.7, 0.0, 0.95)))

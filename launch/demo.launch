@@ -5,8 +5,8 @@
        The planning node is respawned when it dies, its world model resumed from world_model_file: the
        cell, which holds the robot's state, stays up. -->
   <arg name="rviz" default="false" doc="open RViz"/>
-  <arg name="cell" default="$(find manipulation_framework)/config/cells/ur10_cell.yaml" doc="cell YAML"/>
-  <arg name="mission" default="$(find manipulation_framework)/config/missions/ur10_mission.yaml"
+  <arg name="cell" default="$(find manipulation_framework)/config/cells/ur10/cell.yaml" doc="cell YAML"/>
+  <arg name="mission" default="$(find manipulation_framework)/config/cells/ur10/mission.yaml"
        doc="mission YAML: its world section is the initial world model, its steps the job"/>
   <arg name="world_model_file" default="$(optenv ROS_HOME ~/.ros)/manipulation_framework/demo_world_model.yaml"
        doc="where the world model is kept across restarts of the planning node (none: not kept)"/>
@@ -17,9 +17,9 @@
   </include>
   <include file="$(find manipulation_framework)/launch/planning_server.launch">
     <arg name="cell" value="$(arg cell)"/>
-    <arg name="world" value="$(find manipulation_framework)/config/worlds/cell_demo.yaml"/>
-    <arg name="skills" value="$(find manipulation_framework)/config/skills/ur10_skills.yaml"/>
-    <arg name="actions" value="$(find manipulation_framework)/config/actions/ur10_actions.yaml"/>
+    <arg name="world" value="$(find manipulation_framework)/config/cells/ur10/world.yaml"/>
+    <arg name="skills" value="$(find manipulation_framework)/config/cells/ur10/skills.yaml"/>
+    <arg name="actions" value="$(find manipulation_framework)/config/cells/ur10/actions.yaml"/>
     <arg name="mission" value="$(arg mission)"/>
     <arg name="world_model_file" value="$(arg world_model_file)"/>
     <arg name="respawn" value="true"/>

@@ -1,17 +1,17 @@
 <launch>
   <!-- The planning node (shared scene + Locations Manager; with skills and actions, the Skills Manager and
        the Action Manager over the robot's interfaces), robot_state_publisher, optional RViz. -->
-  <arg name="cell" default="$(find manipulation_framework)/config/cells/ur10_cell.yaml"
+  <arg name="cell" default="$(find manipulation_framework)/config/cells/ur10/cell.yaml"
        doc="cell YAML: cell + move_groups sections"/>
   <arg name="world" default="$(find manipulation_framework)/config/worlds/empty.yaml"
        doc="locations and scene objects loaded at start"/>
-  <arg name="skills" default="none" doc="skills YAML (config/skills/*.yaml): serve ~run_skill on the robot (none: plan only)"/>
-  <arg name="actions" default="none" doc="actions YAML (config/actions/*.yaml): serve pick, place, go_to, execute_action and the world model (needs skills; none: not served)"/>
-  <arg name="mission" default="none" doc="mission YAML (config/missions/*.yaml): its world section is the initial world model, its steps are checked at start (none: no mission)"/>
+  <arg name="skills" default="none" doc="skills YAML (config/cells/*/skills.yaml): serve ~run_skill on the robot (none: plan only)"/>
+  <arg name="actions" default="none" doc="actions YAML (config/cells/*/actions.yaml): serve pick, place, go_to, execute_action and the world model (needs skills; none: not served)"/>
+  <arg name="mission" default="none" doc="mission YAML (config/cells/*/mission.yaml): its world section is the initial world model, its steps are checked at start (none: no mission)"/>
   <arg name="world_model_file" default="none" doc="where the world model and what users added are kept across restarts (none: not kept)"/>
   <arg name="discard_damaged_world_model" default="false" doc="a damaged world_model_file is set aside and the initial world used (false: the node refuses to start, the file untouched)"/>
   <arg name="queue_goals" default="false" doc="a goal for a busy arm waits its turn (false: refused at once with BUSY)"/>
-  <arg name="pipeline" default="none" doc="pipeline YAML (config/pipeline/*.yaml): serve ~manipulator/plan_and_move and ~reload_pipeline (none: not served)"/>
+  <arg name="pipeline" default="none" doc="pipeline YAML (config/cells/*/pipeline.yaml): serve ~manipulator/plan_and_move and ~reload_pipeline (none: not served)"/>
   <arg name="respawn" default="false" doc="restart the node when it dies, its world model resumed from world_model_file (false: it is required: the launch ends with it)"/>
   <arg name="rviz" default="false"
        doc="open RViz with config/planning_server.rviz (Debian package rviz, in config/apt-packages.txt: make setup installs it)"/>

@@ -2,9 +2,9 @@
   <!-- The simulated cell (the robot and its driver): sim_cell (joints, controller manager,
        control_msgs action servers, gripper, tool) and the cnr-style configuration manager.
        A real robot's bringup replaces this file; nothing else changes. -->
-  <arg name="cell" default="$(find manipulation_framework)/config/cells/ur10_cell.yaml"
+  <arg name="cell" default="$(find manipulation_framework)/config/cells/ur10/cell.yaml"
        doc="cell YAML: the robot model the simulation moves"/>
-  <arg name="sim" default="$(find manipulation_framework)/config/sim/ur10_sim.yaml"
+  <arg name="sim" default="$(find manipulation_framework)/config/cells/ur10/sim.yaml"
        doc="sim YAML: controllers, world, tools, faults; control_configurations"/>
   <node name="sim_cell" pkg="manipulation_framework" type="sim_cell" output="screen" required="true" clear_params="true">
     <rosparam command="load" file="$(arg cell)"/>

@@ -52,7 +52,7 @@ rostests() {
 # so that their nodes start at once (pytest's UR10 tests use the same ones).
 echo "=== caches of the rostests' cell"
 start=$SECONDS
-python tools/warm_cache.py config/cells/ur10_cell.yaml --acm-samples 300 || status=1
+python tools/warm_cache.py config/cells/ur10/cell.yaml --acm-samples 300 || status=1
 echo "caches: $((SECONDS - start)) s"
 
 if [ "${1:-}" != "--rostest-only" ]; then

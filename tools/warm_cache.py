@@ -1,7 +1,7 @@
 """Builds (or loads) a cell's caches as the planning node does at start: the compiled engine, the
 ACM and every group's pair tables, in MANIPULATION_FRAMEWORK_CACHE (else the user's cache).
 
-    python tools/warm_cache.py config/cells/ur10_cell.yaml --acm-samples 300
+    python tools/warm_cache.py config/cells/ur10/cell.yaml --acm-samples 300
 
 The suite runs it before starting the rostests beside pytest: a node building pair tables from
 nothing, on a machine busy with pytest, would not answer within the tests' waits.

@@ -1,9 +1,9 @@
 """The whole framework over the simulated cell in one process, without ROS: for tests, benches and
 users who try their own actions before they run them on a robot.
 
-    stack = SimStack.from_files("config/cells/ur10_cell.yaml", "config/sim/ur10_sim.yaml",
-                                "config/skills/ur10_skills.yaml", "config/actions/ur10_actions.yaml",
-                                world="config/worlds/cell_demo.yaml", mission="config/missions/ur10_mission.yaml")
+    stack = SimStack.from_files("config/cells/ur10/cell.yaml", "config/cells/ur10/sim.yaml",
+                                "config/cells/ur10/skills.yaml", "config/cells/ur10/actions.yaml",
+                                world="config/cells/ur10/world.yaml", mission="config/cells/ur10/mission.yaml")
     print(stack.actions.run("pick", {"object_types": ["cube"]}))
     stack.close()
 

@@ -1,4 +1,4 @@
-# A copy of config/actions/ur10_actions.yaml with one typo (propety_id), for test/ros/bad_config.test.
+# A copy of config/cells/ur10/actions.yaml with one typo (propety_id), for test/ros/bad_config.test.
 # The Action Manager of the UR10 cell: defaults of pick and place, the gripper's properties, where a
 # held object hangs, home, and custom actions (YAML sequences of skills; Python ones by module:Class).
 actions:

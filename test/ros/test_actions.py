@@ -51,7 +51,7 @@ from manipulation_framework.srv import (
 )
 
 ROOT = Path(__file__).resolve().parents[2]
-MISSION = ROOT / "config" / "missions" / "ur10_mission.yaml"
+MISSION = ROOT / "config" / "cells" / "ur10" / "mission.yaml"
 SERVER = "/planning_server"
 GROUP = "manipulator"
 
@@ -326,7 +326,7 @@ class ActionsTest(unittest.TestCase):
         tap = self.run_action("tap", location="screw_spot")  # declared in actions.test's parameters only
         self.assertTrue(tap, tap.message)
         self.assertGreater(tap.path_length, 0.0)
-        screw = self.run_action("screw", location="screw_spot")  # declared in config/actions YAML
+        screw = self.run_action("screw", location="screw_spot")  # declared in config/cells/ur10/actions.yaml
         self.assertTrue(screw, screw.message)
         self.assertEqual(self.assert_consistent(), before)  # neither touches the world model
         self.unchanged(lambda: self.run_action("tap"), Code.INVALID_REQUEST, "location")

@@ -53,9 +53,9 @@ class ExecutionTest(unittest.TestCase):
         cls.fault = rospy.ServiceProxy("/sim_cell/set_fault", SetFault)
         cls.list_controllers = rospy.ServiceProxy("/controller_manager/list_controllers", ListControllers)
         cls.switch = rospy.ServiceProxy("/controller_manager/switch_controller", SwitchController)
-        cls.robot = load_robot(ROOT / "config" / "cells" / "ur10_cell.yaml")
+        cls.robot = load_robot(ROOT / "config" / "cells" / "ur10" / "cell.yaml")
         cls.group = cls.robot.group(GROUP)
-        cls.world = yaml.safe_load((ROOT / "config" / "worlds" / "cell_demo.yaml").read_text())
+        cls.world = yaml.safe_load((ROOT / "config" / "cells" / "ur10" / "world.yaml").read_text())
         cls.state = None
         cls.lock = threading.Lock()
         rospy.Subscriber("/joint_states", JointState, cls._on_state, queue_size=50)

@@ -21,7 +21,7 @@ from manipulation_framework.robot.config import load_robot
 from manipulation_framework.ros.mission_client import wait_for_param
 
 ROOT = Path(__file__).resolve().parents[2]
-CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
+CELL = ROOT / "config" / "cells" / "ur10" / "cell.yaml"
 GROUP = "manipulator"
 Q = [0.3, -1.2, 1.4, -1.7, -1.5, 0.4]
 FINGER = ("gripper_finger_joint", 0.03)

@@ -55,7 +55,7 @@ from manipulation_framework.srv import (
 NS = "/planning_server/"
 GROUP = "manipulator"
 HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
-CELL = Path(__file__).resolve().parents[2] / "config" / "cells" / "ur10_cell.yaml"
+CELL = Path(__file__).resolve().parents[2] / "config" / "cells" / "ur10" / "cell.yaml"
 FLOATS = [math.nan, math.inf, 1e300, -1.0]
 STRINGS = ["", "x" * 10_000, "a\x00b", "a\nb", "/"]
 INTEGERS = {"int32": [-1, 2**31 - 1, -(2**31)], "uint32": [2**32 - 1], "uint8": [0, 4, 255]}

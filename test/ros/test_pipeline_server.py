@@ -35,8 +35,8 @@ from manipulation_framework.scene.planning_scene import PlanningScene
 from manipulation_framework.sim.world import SimWorld
 
 ROOT = Path(__file__).resolve().parents[2]
-PIPELINE = ROOT / "config" / "pipeline" / "ur10_pipeline.yaml"
-CAMERA = read_yaml(ROOT / "config" / "sim" / "ur10_camera.yaml")
+PIPELINE = ROOT / "config" / "cells" / "ur10" / "pipeline.yaml"
+CAMERA = read_yaml(ROOT / "config" / "cells" / "ur10" / "camera.yaml")
 SERVER = "/planning_server"
 
 
@@ -46,14 +46,14 @@ class PipelineServerTest(unittest.TestCase):
         rospy.init_node("pipeline_test")
         cls.client = actionlib.SimpleActionClient(f"{SERVER}/manipulator/plan_and_move", PlanAndMoveAction)
         assert cls.client.wait_for_server(rospy.Duration(240.0)), "plan_and_move did not come up"
-        cls.robot = load_robot(ROOT / "config" / "cells" / "ur10_cell.yaml")
+        cls.robot = load_robot(ROOT / "config" / "cells" / "ur10" / "cell.yaml")
         cls.group = cls.robot.group("manipulator")
         cls.joints, cls.lock, cls.recording = None, threading.Lock(), None
         rospy.Subscriber("/joint_states", JointState, cls._on_joints, queue_size=50)
         body = RobotBody(cls.robot.model)
         allowed = default_allowed(body, cls.robot.urdf, samples=300)
         truth = PlanningScene(body, allowed)
-        for obj in SimWorld.from_yaml(ROOT / "config" / "sim" / "ur10_barrier_world.yaml").objects():
+        for obj in SimWorld.from_yaml(ROOT / "config" / "cells" / "ur10" / "barrier_world.yaml").objects():
             truth.add_object(make_object(obj.name, [(obj.shape, np.eye(4))], obj.pose))
         cls.truth = CollisionChecker(body, truth.snapshot(), cls.group.chain)  # the simulated world as it is
         cls.moves = read_yaml(PIPELINE)["moves"]

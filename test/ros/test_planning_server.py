@@ -30,7 +30,7 @@ from manipulation_framework.srv import (
 NS = "/planning_server/"
 GROUP = "manipulator"
 HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
-CELL = Path(__file__).resolve().parents[2] / "config" / "cells" / "ur10_cell.yaml"
+CELL = Path(__file__).resolve().parents[2] / "config" / "cells" / "ur10" / "cell.yaml"
 
 
 def pose_msg(position, quat=(0.0, 0.0, 0.0, 1.0)):

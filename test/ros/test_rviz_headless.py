@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 from manipulation_framework.robot.config import load_robot
 
 ROOT = Path(__file__).resolve().parents[2]
-CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
+CELL = ROOT / "config" / "cells" / "ur10" / "cell.yaml"
 OUT = ROOT / ".cache" / "rviz"
 GROUP = "manipulator"
 HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

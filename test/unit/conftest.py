@@ -67,7 +67,7 @@ def demo_stack(robot, tmp_path, actions=None, world=None):
     with its actions configuration (or `actions`, its `actions:` section), the world model kept in
     tmp_path (a second stack over the same tmp_path resumes it)."""
     config = ROOT / "config"
-    mission, actions_file = config / "missions" / "ur10_mission.yaml", config / "actions" / "ur10_actions.yaml"
+    mission, actions_file = config / "cells" / "ur10" / "mission.yaml", config / "cells" / "ur10" / "actions.yaml"
     if world is not None:
         mission = tmp_path / "mission.yaml"
         mission.write_text(yaml.safe_dump({"world": world}))
@@ -75,11 +75,11 @@ def demo_stack(robot, tmp_path, actions=None, world=None):
         actions_file = tmp_path / "actions.yaml"
         actions_file.write_text(yaml.safe_dump({"actions": actions}))
     return SimStack.from_files(
-        config / "cells" / "ur10_cell.yaml",
-        config / "sim" / "ur10_sim.yaml",
-        config / "skills" / "ur10_skills.yaml",
+        config / "cells" / "ur10" / "cell.yaml",
+        config / "cells" / "ur10" / "sim.yaml",
+        config / "cells" / "ur10" / "skills.yaml",
         actions_file,
-        world=config / "worlds" / "cell_demo.yaml",
+        world=config / "cells" / "ur10" / "world.yaml",
         mission=mission,
         world_model_file=tmp_path / "world_model.yaml",
         robot=robot,
@@ -108,12 +108,12 @@ def panda_chain(panda_model):
 
 @pytest.fixture(scope="session")
 def ur10_cell():
-    return load_robot(ROOT / "config" / "cells" / "ur10_cell.yaml")
+    return load_robot(ROOT / "config" / "cells" / "ur10" / "cell.yaml")
 
 
 @pytest.fixture(scope="session")
 def panda_cell():
-    return load_robot(ROOT / "config" / "cells" / "panda_cell.yaml")
+    return load_robot(ROOT / "config" / "cells" / "panda" / "cell.yaml")
 
 
 @pytest.fixture

@@ -22,8 +22,8 @@ from manipulation_framework.scene.objects import make_object
 from manipulation_framework.skills.base import SkillStatus
 
 CONFIG = ROOT / "config"
-MISSION = CONFIG / "missions" / "ur10_mission.yaml"
-ACTIONS = CONFIG / "actions" / "ur10_actions.yaml"
+MISSION = CONFIG / "cells" / "ur10" / "mission.yaml"
+ACTIONS = CONFIG / "cells" / "ur10" / "actions.yaml"
 
 
 @pytest.fixture

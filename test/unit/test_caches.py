@@ -27,7 +27,7 @@ from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
 
 KINDS = ("acm", "pair_tables", "native")
-CELL = ROOT / "config" / "cells" / "ur10_cell.yaml"
+CELL = ROOT / "config" / "cells" / "ur10" / "cell.yaml"
 LIBRARIES = {"sphere_kernel": sphere_kernel, "rrt_connect": compiled_planners}  # modules with SOURCE, FLAGS, ABI
 
 # the UR10 cell with a wall between HOME and GOAL (as in test_planning.py), after prepare_native()

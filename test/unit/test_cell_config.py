@@ -16,7 +16,7 @@ from manipulation_framework.robot.chain import KinematicChain
 from manipulation_framework.robot.config import build_robot, load_robot
 from manipulation_framework.robot.urdf_model import Box, parse_urdf
 
-CELL_FILE = ROOT / "config" / "cells" / "ur10_cell.yaml"
+CELL_FILE = ROOT / "config" / "cells" / "ur10" / "cell.yaml"
 
 
 @pytest.fixture

@@ -38,7 +38,7 @@ from manipulation_framework.sim.cell import SimCell, SimConfig
 from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera, look_at
 from manipulation_framework.sim.world import SimObject, SimWorld
 
-PIPELINE = ROOT / "config" / "pipeline" / "ur10_pipeline.yaml"
+PIPELINE = ROOT / "config" / "cells" / "ur10" / "pipeline.yaml"
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 #: the barrier only the camera sees: a wall across the way from `scan` to `goal`
 BARRIER = SimObject("barrier", Box((0.7, 0.04, 0.6)), transform(None, (0.55, 0.0, 1.1)))
@@ -392,7 +392,7 @@ def test_the_goal_names_the_planner(env):
 
 def test_move_robot_straight_to_the_controller_on_the_simulated_cell(cell, env):
     robot = cell[0]
-    sim_doc = read_yaml(ROOT / "config" / "sim" / "ur10_sim.yaml")
+    sim_doc = read_yaml(ROOT / "config" / "cells" / "ur10" / "sim.yaml")
     sim = SimCell(robot, SimConfig.from_dict(sim_doc["sim"], base_dir=ROOT / "config" / "sim"))
     sim.start()
     try:

@@ -23,7 +23,7 @@ from manipulation_framework.sim.controllers import GoalStatus
 from manipulation_framework.sim.tool import OUT_OF_RANGE, TOOL_FAULT, TOOL_SUCCESS, UNKNOWN_PROPERTY, UNKNOWN_TOOL
 from manipulation_framework.sim.trajectory import TrajectoryGoal, TrajectoryPoint
 
-SIM = ROOT / "config" / "sim" / "ur10_sim.yaml"
+SIM = ROOT / "config" / "cells" / "ur10" / "sim.yaml"
 ARM = "pos_joint_traj_controller"
 SOFT = "compliant_traj_controller"
 GRIPPER = "gripper_controller"
@@ -326,10 +326,23 @@ def test_tools_answer_with_their_own_codes(cell):
 def test_sim_configuration_errors_name_the_key(ur10_cell):
     with pytest.raises(ConfigError, match="unknown key"):
         SimConfig.from_dict({"rte": 500})
+    with pytest.raises(ConfigError, match=r"sim\.group: required"):
+        SimConfig.from_dict({"rate": 500})
     with pytest.raises(ConfigError, match="250 Hz"):
-        SimConfig.from_dict({"rate": 100})
+        SimConfig.from_dict({"rate": 100, "group": "manipulator"})
+    gripper = {"type": "position_controllers/GripperActionController", "joint": "gripper_finger_joint"}
+    with pytest.raises(ConfigError, match=r"sim\.gripper: required with the gripper controller 'g'"):
+        SimConfig.from_dict({"group": "manipulator", "controllers": {"g": gripper}})
+    with pytest.raises(ConfigError, match=r"sim\.gripper\.closing_axis: closing_axis is zero"):
+        SimConfig.from_dict({"group": "manipulator", "gripper": {"closing_axis": [0, 0, 0]}})
+    with pytest.raises(ConfigError, match="not perpendicular"):
+        SimConfig.from_dict({"group": "manipulator", "gripper": {"closing_axis": [0, 0.2, 1]}})
     bad = SimConfig.from_dict(
-        {"controllers": {"x": {"type": "nope/Nothing", "joints": []}}, "start_controllers": ["x"]}
+        {
+            "group": "manipulator",
+            "controllers": {"x": {"type": "nope/Nothing", "joints": []}},
+            "start_controllers": ["x"],
+        }
     )
     with pytest.raises(ConfigError, match="unknown controller type"):
         SimCell(ur10_cell, bad)

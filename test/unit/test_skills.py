@@ -35,8 +35,8 @@ from manipulation_framework.skills.base import SKILLS, Skill, SkillStatus, Step
 from manipulation_framework.skills.context import SkillContext, SkillsConfig
 from manipulation_framework.skills.manager import SkillsManager
 
-SIM = ROOT / "config" / "sim" / "ur10_sim.yaml"
-SKILLS_YAML = ROOT / "config" / "skills" / "ur10_skills.yaml"
+SIM = ROOT / "config" / "cells" / "ur10" / "sim.yaml"
+SKILLS_YAML = ROOT / "config" / "cells" / "ur10" / "skills.yaml"
 HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
 
 

@@ -11,10 +11,10 @@ from manipulation_framework.testing import SimStack
 
 CONFIG = ROOT / "config"
 FILES = {
-    "skills": CONFIG / "skills" / "ur10_skills.yaml",
-    "actions": CONFIG / "actions" / "ur10_actions.yaml",
-    "world": CONFIG / "worlds" / "cell_demo.yaml",
-    "mission": CONFIG / "missions" / "ur10_mission.yaml",
+    "skills": CONFIG / "cells" / "ur10" / "skills.yaml",
+    "actions": CONFIG / "cells" / "ur10" / "actions.yaml",
+    "world": CONFIG / "cells" / "ur10" / "world.yaml",
+    "mission": CONFIG / "cells" / "ur10" / "mission.yaml",
 }
 
 
@@ -22,8 +22,8 @@ def stack(robot, tmp_path, discard_damaged_world_model=False, **files):
     """The UR10 stack of the shipped files, some replaced by `files` (kind -> path)."""
     paths = {**FILES, **files}
     return SimStack.from_files(
-        CONFIG / "cells" / "ur10_cell.yaml",
-        CONFIG / "sim" / "ur10_sim.yaml",
+        CONFIG / "cells" / "ur10" / "cell.yaml",
+        CONFIG / "cells" / "ur10" / "sim.yaml",
         paths["skills"],
         paths["actions"],
         world=paths["world"],

@@ -34,7 +34,7 @@ from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.planning_scene import PlanningScene
 
-MISSION = ROOT / "config" / "missions" / "ur10_mission.yaml"
+MISSION = ROOT / "config" / "cells" / "ur10" / "mission.yaml"
 
 
 def world():

@@ -36,7 +36,7 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class ActionsConfig:
-    """The `actions:` section (config/actions/*.yaml): defaults the actions fall back on."""
+    """The `actions:` section (config/cells/*/actions.yaml): defaults the actions fall back on."""
 
     group: str = "manipulator"
     tool_id: str = "gripper"  # the tool grasps are made with (Grasp.tool_name)
@@ -294,10 +294,15 @@ def disagreement(context: ActionContext) -> str | None:
 def holds(context: ActionContext, obj, opening: float, closed_at: float | None = None) -> int | None:
     """Could a gripper at `opening` hold `obj`: the index of the grasp whose width it matches (-1: it
     matches `closed_at`, the opening it closed on it at), or None."""
-    tolerance = context.skills.context.config.gripper.holding_tolerance
+    gripper = context.skills.context.config.gripper
+    tolerance = gripper.holding_tolerance
     if closed_at is not None:
         return -1 if abs(opening - closed_at) <= tolerance else None
-    fits = [(abs(opening - obj.width(g)), k) for k, g in enumerate(obj.grasps) if g.tool_name == context.config.tool_id]
+    fits = [
+        (abs(opening - obj.width(g, gripper.closing_axis)), k)
+        for k, g in enumerate(obj.grasps)
+        if g.tool_name == context.config.tool_id
+    ]
     best = min(fits, default=None)
     return best[1] if best is not None and best[0] <= tolerance else None
 

@@ -65,6 +65,15 @@ def _finite_vector(values: Sequence[float], size: int, what: str) -> np.ndarray:
     return vec
 
 
+def unit_vector(values: Sequence[float], what: str = "axis") -> tuple[float, float, float]:
+    """The unit 3-vector along `values`; InvalidPoseError for a zero, short or non-finite one."""
+    vec = _finite_vector(values, 3, what)
+    norm = float(np.linalg.norm(vec))
+    if norm < 1e-9:
+        raise InvalidPoseError(f"{what} is zero: it gives no direction")
+    return tuple(float(v) for v in vec / norm)
+
+
 def normalized_quaternion(quat: Sequence[float]) -> np.ndarray:
     """The unit quaternion (x, y, z, w) of `quat`; zero or non-finite quaternions are rejected."""
     q = _finite_vector(quat, 4, "quaternion")

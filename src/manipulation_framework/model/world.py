@@ -76,9 +76,9 @@ class WorldObject:
     grasps: tuple[Grasp, ...] = ()
     shapes: tuple = ()  # ((Geometry, 4x4), ...)
 
-    def width(self, grasp: Grasp) -> float:
-        """Its width between the fingers at `grasp`, for a gripper that closes along its tool frame's x axis (m)."""
-        return span_along(self.shapes, grasp.location.pose.matrix()[:3, 0])
+    def width(self, grasp: Grasp, closing_axis=(1.0, 0.0, 0.0)) -> float:
+        """Its width between the fingers at `grasp`, for fingers closing along `closing_axis` of the tool frame (m)."""
+        return span_along(self.shapes, grasp.location.pose.matrix()[:3, :3] @ np.asarray(closing_axis, dtype=float))
 
 
 @dataclass(frozen=True)

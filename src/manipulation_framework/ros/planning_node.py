@@ -3,14 +3,14 @@ and actions configured, the Skills Manager and the Action Manager over the robot
 
 Parameters (private): `cell`, `move_groups` (the cell YAML), `planning` (PlanningParams keys), `world`
 (locations and scene objects to load at start, see locations/world_yaml.py), `tf_timeout` (s),
-`acm_samples`, `padding` (m), `skills` (config/skills/*.yaml: the `~run_skill` action runs skills on the
+`acm_samples`, `padding` (m), `skills` (config/cells/*/skills.yaml: the `~run_skill` action runs skills on the
 robot through `robot_interfaces`: {controller_manager, configuration_manager, tool_service,
-action_timeout, ready_timeout}), `actions` (config/actions/*.yaml: the pick, place, go_to and
+action_timeout, ready_timeout}), `actions` (config/cells/*/actions.yaml: the pick, place, go_to and
 execute_action servers at `~<group>/...` and the world model's services), `world_model` (the initial
 world model; else the `world` section of `mission`, a mission file, whose `mission` steps are checked
 against the actions), `world_model_file` (where the world model and what users added are kept and
 resumed from), `discard_damaged_world_model` (false: a damaged file stops the node), `queue_goals`
-(false: a goal for a busy arm is refused with BUSY), `pipeline_file` (config/pipeline/*.yaml: the
+(false: a goal for a busy arm is refused with BUSY), `pipeline_file` (config/cells/*/pipeline.yaml: the
 `~<pipeline_group>/plan_and_move` action and `~reload_pipeline`; `pipeline_controller` executes when
 there are no skills), and `cell_file`, `world_file`, `skills_file`, `actions_file`, `mission_file` (the
 YAML files those came from, set by the launch file: read strictly, so errors name their line and column,

@@ -9,7 +9,7 @@
   simulated world, the ground truth, held objects in orange), `~get_world` (GetSimWorld: the same as
   data, for tests), `~reset_world` (Trigger).
 
-Parameters (private): `cell`, `move_groups` (the cell YAML), `sim` (config/sim/*.yaml), `sim_file`.
+Parameters (private): `cell`, `move_groups` (the cell YAML), `sim` (config/cells/*/sim.yaml), `sim_file`.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from .depth_camera import CameraConfig, DepthCamera
 from .faults import Faults
 from .hardware import SimHardware, joint_specs
 from .tool import ToolBox, parse_tools
-from .world import SimWorld
+from .world import GraspRegion, SimWorld
 
 log = logging.getLogger(__name__)
 
@@ -46,15 +46,16 @@ _KEYS = {
     "faults",
     "time_constant",
     "camera",
+    "gripper",
 }
 
 
 @dataclass
 class SimConfig:
-    """The `sim:` section of a simulated cell's YAML (see config/sim/ur10_sim.yaml)."""
+    """The `sim:` section of a simulated cell's YAML (see config/cells/ur10/sim.yaml)."""
 
     rate: float = 500.0  # Hz of the control loop
-    group: str = "manipulator"  # the move group whose end link carries the gripper
+    group: str = ""  # the move group whose end link (the TCP) carries the gripper
     initial_positions: dict[str, float] = field(default_factory=dict)
     world: Mapping[str, Any] = field(default_factory=dict)
     controllers: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -63,6 +64,7 @@ class SimConfig:
     faults: dict[str, Any] = field(default_factory=dict)
     time_constant: float = 0.004  # s: how stiffly the joints track their commands
     camera: CameraConfig | None = None  # a depth camera looking at the simulated world
+    gripper: GraspRegion | None = None  # where an object lies between the fingers (None: no gripper)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None, where: str = "sim", base_dir: Path | None = None) -> SimConfig:
@@ -71,6 +73,8 @@ class SimConfig:
         unknown = set(data) - _KEYS
         if unknown:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(_KEYS)})")
+        if not isinstance(data.get("group"), str) or not data["group"]:
+            raise ConfigError(f"{where}.group: required (the move group whose end link carries the gripper)")
         world = data.get("world") or {}
         if isinstance(world, str):  # a file, relative to the configuration's folder
             from ..model.yaml_file import read_yaml
@@ -79,7 +83,7 @@ class SimConfig:
             world = read_yaml(path, "simulated world") or {}
         config = cls(
             rate=float(data.get("rate", 500.0)),
-            group=str(data.get("group", "manipulator")),
+            group=data["group"],
             initial_positions={str(k): float(v) for k, v in (data.get("initial_positions") or {}).items()},
             world=world,
             controllers={str(k): dict(v or {}) for k, v in (data.get("controllers") or {}).items()},
@@ -88,7 +92,14 @@ class SimConfig:
             faults=dict(data.get("faults") or {}),
             time_constant=float(data.get("time_constant", 0.004)),
             camera=CameraConfig.from_dict(data["camera"], f"{where}.camera") if data.get("camera") else None,
+            gripper=GraspRegion.from_dict(data["gripper"], f"{where}.gripper") if "gripper" in data else None,
         )
+        grippers = [n for n, c in config.controllers.items() if c.get("type") == GripperActionController.type_name]
+        if grippers and config.gripper is None:
+            raise ConfigError(
+                f"{where}.gripper: required with the gripper controller {grippers[0]!r} "
+                "({closing_axis: [x, y, z], approach_axis, depth, reach} in the TCP frame)"
+            )
         if not config.rate >= 250.0:
             raise ConfigError(f"{where}.rate: the control loop runs at 250 Hz or more, got {config.rate}")
         return config
@@ -204,10 +215,12 @@ class SimCell:
 
     # ---- probes the controllers use --------------------------------------------------------
     def _between_fingers(self, q: np.ndarray, opening: float) -> tuple[str, float] | None:
-        obj = self.world.between_fingers(self.tcp_pose(q), opening)
+        region = self.config.gripper or GraspRegion()
+        tcp = self.tcp_pose(q)
+        obj = self.world.between_fingers(tcp, opening, region)
         if obj is None or obj.held:
             return None
-        return obj.name, obj.extent_along(self.tcp_pose(q)[:3, 0])
+        return obj.name, obj.extent_along(tcp[:3, :3] @ np.asarray(region.closing_axis))
 
     def _grasped(self, name: str | None) -> None:
         if name is None:

@@ -343,26 +343,35 @@ class CompliantTrajectoryController(JointTrajectoryController):
 
 @CONTROLLER_TYPES.register("position_controllers/GripperActionController")
 class GripperActionController(Controller):
-    """A parallel gripper on one finger joint (each finger's travel; the opening is twice it), as
-    ros_control's gripper_action_controller: GripperCommand goals (position = opening, m) that move
-    at `max_speed`, stall on an object between the fingers (then held) and reach their goal on nothing.
-    Parameters: `joint`, `max_speed` (m/s of the opening, 0.1), `stall_timeout` (s, 0.05),
-    `goal_tolerance` (m, 0.001), `max_effort` (N, 140)."""
+    """A parallel gripper, as ros_control's gripper_action_controller: GripperCommand goals (position =
+    opening, m) that move at `max_speed`, stall on an object between the fingers (then held) and reach
+    their goal on nothing. Its `joint` (or `joints`: two fingers driven apart, both commanded alike)
+    gives the opening as `opening_offset + joint_to_opening * position` (2: each finger moves by the
+    joint's value; negative for fingers that close as the joint grows). Parameters: `max_speed` (m/s of
+    the opening, 0.1), `stall_timeout` (s, 0.05), `goal_tolerance` (m, 0.001), `max_effort` (N, 140)."""
 
     type_name = "position_controllers/GripperActionController"
     hardware_interface = "hardware_interface::PositionJointInterface"
 
     def __init__(self, name: str, params: Mapping[str, Any], context: SimContext) -> None:
         super().__init__(name, params, context)
-        if len(self.joints) != 1:
-            raise ConfigError(f"controller {name!r}: a gripper controller needs one joint (the finger joint)")
+        if len(self.joints) not in (1, 2):
+            raise ConfigError(
+                f"controller {name!r}: a gripper controller drives one finger joint or two (joint or joints), "
+                f"got {list(self.joints)}"
+            )
         self.max_speed = float(self.params.get("max_speed", 0.1))
         self.stall_timeout = float(self.params.get("stall_timeout", 0.05))
         self.goal_tolerance = float(self.params.get("goal_tolerance", 0.001))
         self.max_effort = float(self.params.get("max_effort", 140.0))
+        self.scale = float(self.params.get("joint_to_opening", 2.0))
+        self.offset = float(self.params.get("opening_offset", 0.0))
+        if not np.isfinite(self.scale) or abs(self.scale) < 1e-9:
+            raise ConfigError(f"controller {name!r}: joint_to_opening must be non-zero, got {self.scale}")
         hardware = context.hardware
-        i = self.indices[0]
-        self.min_opening, self.max_opening = 2 * hardware.lower[i], 2 * hardware.upper[i]
+        lower = max(float(hardware.lower[i]) for i in self.indices)
+        upper = min(float(hardware.upper[i]) for i in self.indices)
+        self.min_opening, self.max_opening = sorted((self._opening_of(lower), self._opening_of(upper)))
         self._execution: Execution | None = None
         self._target = 0.0
         self._setpoint: float | None = None  # the opening commanded now (moves at max_speed)
@@ -370,10 +379,19 @@ class GripperActionController(Controller):
         self._blocked_since: float | None = None
         self._squeezing = False  # stalled on an object: the fingers keep closing if it goes
 
+    def _opening_of(self, position: float) -> float:
+        return self.offset + self.scale * position
+
+    def _command(self, opening: float, velocity: float) -> None:
+        """Every finger joint to the position of `opening` (m), moving at `velocity` (m/s of the opening)."""
+        n = len(self.indices)
+        position = (opening - self.offset) / self.scale
+        self.context.hardware.command(self.indices, np.full(n, position), np.full(n, velocity / self.scale))
+
     def opening(self) -> float:
         """The current distance between the finger faces (m)."""
         q, _ = self.context.hardware.state()
-        return 2.0 * float(q[self.indices[0]])
+        return self._opening_of(float(q[self.indices[0]]))
 
     def submit(self, position: float, max_effort: float, now: float) -> Execution:
         """Accepts a GripperCommand (opening in m) or rejects it with its reason."""
@@ -432,7 +450,7 @@ class GripperActionController(Controller):
             new = setpoint + float(np.clip(limit - setpoint, -step, step))
             velocity = (new - setpoint) / dt if dt > 0 else 0.0
             self._setpoint = new
-            self.context.hardware.command(self.indices, np.array([0.5 * new]), np.array([0.5 * velocity]))
+            self._command(new, velocity)
             execution.feedback = {"position": opening, "effort": 0.0}
             if new == self._target and abs(opening - self._target) <= self.goal_tolerance:
                 self._finish(GoalStatus.SUCCEEDED, opening, False, True)
@@ -454,7 +472,7 @@ class GripperActionController(Controller):
         new = self._setpoint + float(np.clip(limit - self._setpoint, -self.max_speed * dt, self.max_speed * dt))
         velocity = (new - self._setpoint) / dt if dt > 0 else 0.0
         self._setpoint = new
-        self.context.hardware.command(self.indices, np.array([0.5 * new]), np.array([0.5 * velocity]))
+        self._command(new, velocity)
         if new == limit:
             self._squeezing = False
 

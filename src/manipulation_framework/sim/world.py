@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..model.errors import ConfigError, ManipulationError
-from ..model.geometry import Pose, invert
+from ..model.geometry import Pose, invert, unit_vector
 from ..model.names import check_name
 from ..model.shapes import Box, Cylinder, Geometry, Sphere, width_along
 from ..model.yaml_file import read_yaml
@@ -43,12 +43,56 @@ class SimObject:
 
 @dataclass(frozen=True)
 class GraspRegion:
-    """Where an object must be, in the TCP frame, to lie between the fingers: the fingers close
-    along x, are `depth` wide along y and reach from `z_min` to `z_max` along z."""
+    """Where an object must be, in the TCP frame, to lie between the fingers: the fingers close along
+    `closing_axis`, are `depth` wide across it and reach from `reach[0]` to `reach[1]` along
+    `approach_axis` (the direction the gripper points). The `gripper:` section of a simulated cell."""
 
+    closing_axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    approach_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     depth: float = 0.03
-    z_min: float = -0.07
-    z_max: float = 0.01
+    reach: tuple[float, float] = (-0.07, 0.01)
+
+    @classmethod
+    def from_dict(cls, data: Mapping | None, where: str = "sim.gripper") -> GraspRegion:
+        """The region of `{closing_axis, approach_axis, depth, reach}`; closing_axis is required."""
+        data = dict(data or {})
+        unknown = set(data) - {"closing_axis", "approach_axis", "depth", "reach"}
+        if unknown:
+            raise ConfigError(
+                f"{where}: unknown key(s) {sorted(unknown)} (known: approach_axis, closing_axis, depth, reach)"
+            )
+        if "closing_axis" not in data:
+            raise ConfigError(
+                f"{where}.closing_axis: required (the direction the fingers close along, in the TCP frame)"
+            )
+        axes = {}
+        for key, default in (("closing_axis", None), ("approach_axis", (0.0, 0.0, 1.0))):
+            try:
+                axes[key] = unit_vector(data.get(key, default), key)
+            except ManipulationError as exc:
+                raise ConfigError(f"{where}.{key}: {exc}") from None
+        if abs(float(np.dot(axes["closing_axis"], axes["approach_axis"]))) > 1e-6:
+            raise ConfigError(
+                f"{where}: closing_axis {list(axes['closing_axis'])} is not perpendicular to "
+                f"approach_axis {list(axes['approach_axis'])}"
+            )
+        try:
+            depth = float(data.get("depth", 0.03))
+            reach = tuple(float(v) for v in data.get("reach", (-0.07, 0.01)))
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        if not depth > 0 or len(reach) != 2 or not reach[0] < reach[1]:
+            raise ConfigError(
+                f"{where}: depth > 0 and reach [low, high] with low < high (m), got {depth}, {list(reach)}"
+            )
+        return cls(axes["closing_axis"], axes["approach_axis"], depth, reach)
+
+    def frame(self) -> np.ndarray:
+        """TCP -> the region's frame (x closing, z approach, y across)."""
+        x, z = np.asarray(self.closing_axis), np.asarray(self.approach_axis)
+        out = np.eye(4)
+        out[:3, 0], out[:3, 1], out[:3, 2] = x, np.cross(z, x), z
+        return out
 
 
 class SimWorld:
@@ -108,7 +152,8 @@ class SimWorld:
     def between_fingers(self, tcp: np.ndarray, opening: float, region: GraspRegion = GraspRegion()) -> SimObject | None:
         """The object lying between the fingers of a gripper at `tcp` (world -> TCP) opened to
         `opening` (m between the finger faces): its centre within the closing region, nearest first."""
-        inverse = invert(tcp)
+        fingers = tcp @ region.frame()  # world -> x closing, y across, z approach
+        inverse = invert(fingers)
         best, best_distance = None, np.inf
         with self._lock:
             candidates = list(self._objects.values())
@@ -116,10 +161,10 @@ class SimWorld:
             centre = inverse[:3, :3] @ obj.pose[:3, 3] + inverse[:3, 3]
             if abs(centre[0]) > 0.5 * opening:  # its centre lies between the finger faces
                 continue
-            if abs(centre[1]) > 0.5 * region.depth + obj.extent_along(tcp[:3, 1]) * 0.5:
+            if abs(centre[1]) > 0.5 * region.depth + obj.extent_along(fingers[:3, 1]) * 0.5:
                 continue
-            reach = 0.5 * obj.extent_along(tcp[:3, 2])
-            if centre[2] + reach < region.z_min or centre[2] - reach > region.z_max:
+            reach = 0.5 * obj.extent_along(fingers[:3, 2])
+            if centre[2] + reach < region.reach[0] or centre[2] - reach > region.reach[1]:
                 continue
             distance = float(np.linalg.norm(centre))
             if distance < best_distance:

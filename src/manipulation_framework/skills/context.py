@@ -23,9 +23,11 @@ from ..model.errors import (
     ConfigError,
     ControlError,
     InvalidJointStateError,
+    ManipulationError,
     UnknownConfigurationError,
     UnknownControllerError,
 )
+from ..model.geometry import unit_vector
 from ..model.names import listed
 from ..planning.context import PlanningContext
 
@@ -37,9 +39,10 @@ MOTION_SKILLS = ("move_to", "move_linear", "move_joints")
 @dataclass(frozen=True)
 class GripperConfig:
     """The gripper skills command: its controller, opening range (m) and default effort (N), and how its
-    opening is read from the joint states: `joint` (None: the controller's joint) times `joint_to_opening`
-    (2: each finger moves by the joint's value); it holds an object while its opening is within
-    `holding_tolerance` (m) of the opening it closed on it at."""
+    opening is read from the joint states: `opening_offset` + `joint` (None: the controller's first joint)
+    times `joint_to_opening` (2: each finger moves by the joint's value); its fingers close along
+    `closing_axis` of the tool frame (an object's width between them is measured along it); it holds an
+    object while its opening is within `holding_tolerance` (m) of the opening it closed on it at."""
 
     controller: str = "gripper_controller"
     min_opening: float = 0.0
@@ -48,6 +51,8 @@ class GripperConfig:
     max_effort: float = 140.0
     joint: str | None = None
     joint_to_opening: float = 2.0
+    opening_offset: float = 0.0
+    closing_axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
     holding_tolerance: float = 0.003
 
 
@@ -62,7 +67,7 @@ class ArmConfiguration:
 
 @dataclass(frozen=True)
 class SkillsConfig:
-    """The `skills:` section of a cell's YAML (see config/skills/ur10_skills.yaml)."""
+    """The `skills:` section of a cell's YAML (see config/cells/ur10/skills.yaml)."""
 
     group: str = "manipulator"
     default_configuration: str | None = None
@@ -80,8 +85,10 @@ class SkillsConfig:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(_KEYS)})")
         gripper = dict(data.get("gripper") or {})
         try:
+            if "closing_axis" in gripper:
+                gripper["closing_axis"] = unit_vector(gripper["closing_axis"], "closing_axis")
             gripper_config = GripperConfig(**gripper)
-        except TypeError as exc:
+        except (TypeError, ManipulationError) as exc:
             raise ConfigError(f"{where}.gripper: {exc}") from None
         arm = {}
         for name, entry in (data.get("configurations") or {}).items():
@@ -170,7 +177,8 @@ class SkillContext:
     def gripper_opening(self) -> float | None:
         """The gripper's opening now (m), from the joint states (None: not received yet)."""
         q = self.joint_states.positions([self.gripper_joint()])
-        return None if q is None or not np.isfinite(q[0]) else float(q[0]) * self.config.gripper.joint_to_opening
+        g = self.config.gripper
+        return None if q is None or not np.isfinite(q[0]) else g.opening_offset + float(q[0]) * g.joint_to_opening
 
     def waiting_for(self) -> list[str]:
         """What of the robot does not answer yet, in words ([]: everything the skills need answers):

@@ -1,6 +1,6 @@
 # The main job of the UR10 cell: its world model (two boxes of cubes and bolts, a tray of three single
 # slots and an infinite conveyor), then the mission: every cube into the tray, every bolt onto the
-# conveyor, one screw, home. The simulated world (config/sim/ur10_world.yaml) holds the same objects.
+# conveyor, one screw, home. The simulated world (config/cells/ur10/sim_world.yaml) holds the same objects.
 world:
   boxes:
   - name: box_a

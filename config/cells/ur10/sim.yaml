@@ -1,4 +1,4 @@
-# The simulated UR10 cell (sim_cell node): the robot and driver side of config/cells/ur10_cell.yaml.
+# The simulated UR10 cell (sim_cell node): the robot and driver side of config/cells/ur10/cell.yaml.
 # Controllers are declared as on a real robot's parameter server; start_controllers is what a
 # spawner starts at launch. control_configurations is read by the configuration manager.
 sim:
@@ -7,7 +7,9 @@ sim:
   initial_positions: {shoulder_pan_joint: 0.0, shoulder_lift_joint: -1.5708, elbow_joint: 1.5708,
                       wrist_1_joint: -1.5708, wrist_2_joint: -1.5708, wrist_3_joint: 0.0,
                       gripper_finger_joint: 0.04}
-  world: ur10_world.yaml    # the simulated world (ground truth), relative to this file
+  # where an object lies between the fingers, in the TCP frame (gripper_tcp): they close along x
+  gripper: {closing_axis: [1, 0, 0], approach_axis: [0, 0, 1], depth: 0.03, reach: [-0.07, 0.01]}
+  world: sim_world.yaml     # the simulated world (ground truth), relative to this file
   controllers:
     joint_state_controller:
       type: joint_state_controller/JointStateController

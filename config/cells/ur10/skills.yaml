@@ -1,7 +1,7 @@
 # The Skills Manager of the UR10 cell: which configuration each skill needs, what moves the arm in
 # each configuration (its trajectory controller, and the joint speed it follows: trajectories are
 # timed for it), the gripper, and MoveIt-style execution monitoring. Controller and configuration
-# names as in config/sim/ur10_sim.yaml, or a real robot's.
+# names as in config/cells/ur10/sim.yaml, or a real robot's.
 skills:
   group: manipulator
   default_configuration: trajectory_tracking      # move_to, move_linear, move_joints run under it

@@ -1,5 +1,5 @@
 # The demo's world (planning side) for the UR10 cell: the crate the planner avoids, two bins, and
-# the places of the two parts that the simulated world (config/sim/ur10_world.yaml) holds. The
+# the places of the two parts that the simulated world (config/cells/ur10/sim_world.yaml) holds. The
 # parts themselves are not in the planning scene: the gripper finds them (as in issue 12's demo).
 locations:
   - {name: bin_left, frame: world, pose: [0.6, 0.45, 1.0, 1.0, 0.0, 0.0, 0.0],
