@@ -74,7 +74,8 @@ def grasps(count: int) -> list[dict]:
 
 
 def worlds(objects: int, grasp_count: int) -> tuple[dict, dict]:
-    """The world model (boxes, types, objects, slots) and the simulated world holding the same objects."""
+    """The world model (boxes, types, objects, slots) and what the simulated world holds beside its objects
+    (the crate; the simulation takes the world model's objects from the mission file)."""
     mission = read_yaml(CONFIG / "cells" / "ur10" / "mission.yaml")["world"]
     sim = read_yaml(CONFIG / "cells" / "ur10" / "sim_world.yaml")
     # 13 cm x 15 cm apart: the open fingers (14 cm) clear the neighbours at every yaw
@@ -84,11 +85,10 @@ def worlds(objects: int, grasp_count: int) -> tuple[dict, dict]:
     entries, sim_objects = [], [o for o in sim["objects"] if o["name"] == "crate"]
     for i, (x, y) in enumerate(spots[:objects]):
         kind = ("cube", "bolt")[i % 2]
-        shape, z = SHAPES[kind]
+        _, z = SHAPES[kind]
         name = f"{kind}_{i:02d}"
         pose = [x, y, z, 0, 0, 0, 1]
         entries.append({"name": name, "type": kind, "box": "box_a" if y > 0 else "box_b", "pose": pose})
-        sim_objects.append({"name": name, **shape, "pose": pose})
     tray_1 = next(s for g in mission["slots_groups"] for s in g["slots"] if s["name"] == "tray_1")
     conveyor = next(g for g in mission["slots_groups"] if g["name"] == "conveyor")
     world = {

@@ -10,6 +10,7 @@
   <arg name="mission" default="none" doc="mission YAML (config/cells/*/mission.yaml): its world section is the initial world model, its steps are checked at start (none: no mission)"/>
   <arg name="world_model_file" default="none" doc="where the world model and what users added are kept across restarts (none: not kept)"/>
   <arg name="discard_damaged_world_model" default="false" doc="a damaged world_model_file is set aside and the initial world used (false: the node refuses to start, the file untouched)"/>
+  <arg name="reset_services" default="none" doc="std_srvs/Trigger services ~reset_world_model calls first, apart by spaces (the simulated cell's /sim_cell/reset_world; none: no other)"/>
   <arg name="queue_goals" default="false" doc="a goal for a busy arm waits its turn (false: refused at once with BUSY)"/>
   <arg name="pipeline" default="none" doc="pipeline YAML (config/cells/*/pipeline.yaml): serve ~manipulator/plan_and_move and ~reload_pipeline (none: not served)"/>
   <arg name="respawn" default="false" doc="restart the node when it dies, its world model resumed from world_model_file (false: it is required: the launch ends with it)"/>
@@ -34,6 +35,7 @@
     <param name="world_model_file" value="$(eval '' if world_model_file == 'none' else world_model_file)"/>
     <param name="discard_damaged_world_model" value="$(arg discard_damaged_world_model)"/>
     <param name="queue_goals" value="$(arg queue_goals)"/>
+    <param name="reset_services" value="$(eval '' if reset_services == 'none' else reset_services)"/>
     <param if="$(eval pipeline not in ('', 'none'))" name="pipeline_file" value="$(arg pipeline)"/>
   </node>
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">

@@ -6,11 +6,14 @@
        doc="cell YAML: the robot model the simulation moves"/>
   <arg name="sim" default="$(find manipulation_framework)/config/cells/ur10/sim.yaml"
        doc="sim YAML: controllers, world, tools, faults; control_configurations"/>
+  <arg name="world_model" default="none"
+       doc="a mission or world-model file whose world section's objects the simulation holds (none: sim.world_model)"/>
   <node name="sim_cell" pkg="manipulation_framework" type="sim_cell" output="screen" required="true" clear_params="true">
     <rosparam command="load" file="$(arg cell)"/>
     <rosparam command="load" file="$(arg sim)"/>
     <param name="cell_file" value="$(arg cell)"/>
     <param name="sim_file" value="$(arg sim)"/>
+    <param name="world_model_file" value="$(eval '' if world_model == 'none' else world_model)"/>
   </node>
   <arg name="initial_configuration" default="trajectory_tracking"
        doc="the controller configuration started at start (before the configuration manager serves)"/>

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .actions.manager import ActionManager
+from .actions.world_file import world_state_from_dict
 from .actions.world_model import WorldModel
 from .actions.world_state import WorldState
 from .execution.interfaces import RobotInterfaces
@@ -87,7 +88,13 @@ class SimStack:
         `world:` section is the initial world model, its `mission:` steps are checked; world_model_file:
         where it is kept); ConfigError names the file, line, column and key of what is wrong."""
         robot = robot or load_robot(Path(cell))
-        sim_cell, configurations = sim_cell_of(robot, sim)
+        world_model = mission_steps = None
+        if mission is not None:
+            world_model = Section.of_file(mission, "world", "mission file")
+            if isinstance(world_model.document.data, dict) and "mission" in world_model.document.data:
+                mission_steps = Section(world_model.document.data["mission"], "mission", world_model.document)
+        initial = world_model.parse(world_state_from_dict) if world_model is not None else None
+        sim_cell, configurations = sim_cell_of(robot, sim, initial)
         interfaces = RobotInterfaces(
             SimTrajectoryExecutor(sim_cell),
             SimGripperDriver(sim_cell),
@@ -95,11 +102,6 @@ class SimStack:
             SimConfigurationSwitcher(configurations),
             SimJointStates(sim_cell),
         )
-        world_model = mission_steps = None
-        if mission is not None:
-            world_model = Section.of_file(mission, "world", "mission file")
-            if isinstance(world_model.document.data, dict) and "mission" in world_model.document.data:
-                mission_steps = Section(world_model.document.data["mission"], "mission", world_model.document)
         config = StackConfig(
             robot,
             planning or {},
@@ -121,11 +123,17 @@ class SimStack:
         self.cell.close()
 
 
-def sim_cell_of(robot: Robot, sim: str | Path) -> tuple[SimCell, ConfigurationManager]:
-    """The simulated cell of a sim YAML file and a configuration manager over its controllers."""
+def sim_cell_of(
+    robot: Robot, sim: str | Path, world_model: WorldState | None = None
+) -> tuple[SimCell, ConfigurationManager]:
+    """The simulated cell of a sim YAML file and a configuration manager over its controllers; the
+    objects of `world_model` (None: those of the sim file's world_model) are simulated."""
     section = Section.of_file(sim, what="sim file")
     doc = section.data if isinstance(section.data, dict) else {}
-    config = section.document.parse(lambda: SimConfig.from_dict(doc.get("sim"), "sim", section.base_dir))
+    data = dict(doc.get("sim") or {})
+    if world_model is not None:
+        data["world_model"] = world_model
+    config = section.document.parse(lambda: SimConfig.from_dict(data, "sim", section.base_dir))
     cell = SimCell(robot, config)
     configurations = section.document.parse(
         lambda: parse_configurations(doc.get("control_configurations"), "control_configurations")

@@ -393,7 +393,7 @@ def test_the_goal_names_the_planner(env):
 def test_move_robot_straight_to_the_controller_on_the_simulated_cell(cell, env):
     robot = cell[0]
     sim_doc = read_yaml(ROOT / "config" / "cells" / "ur10" / "sim.yaml")
-    sim = SimCell(robot, SimConfig.from_dict(sim_doc["sim"], base_dir=ROOT / "config" / "sim"))
+    sim = SimCell(robot, SimConfig.from_dict(sim_doc["sim"], base_dir=ROOT / "config" / "cells" / "ur10"))
     sim.start()
     try:
         env.move = direct_mover(SimTrajectoryExecutor(sim), SimJointStates(sim), "pos_joint_traj_controller")

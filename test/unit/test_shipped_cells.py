@@ -14,8 +14,8 @@ from manipulation_framework.scene.planning_scene import PlanningScene
 
 #: cell file -> (group, the hand's driving finger joint (the other mimics it), closed, open)
 CELLS = {
-    "panda_cell": ("panda_arm", "panda_finger_joint1", 0.0, 0.04),
-    "ur10_cell": ("manipulator", "gripper_finger_joint", 0.0, 0.07),
+    "panda": ("panda_arm", "panda_finger_joint1", 0.0, 0.04),
+    "ur10": ("manipulator", "gripper_finger_joint", 0.0, 0.07),
 }
 #: a nearby joint goal: the preferred configuration moved by this much (rad) on the first joints
 NUDGE = (0.25, -0.15, 0.1)
@@ -24,7 +24,7 @@ NUDGE = (0.25, -0.15, 0.1)
 @pytest.fixture(scope="module", params=sorted(CELLS))
 def cell(request):
     """A shipped cell's robot, body and allowed-collision matrix (small sample count)."""
-    robot = load_robot(ROOT / "config" / "cells" / f"{request.param}.yaml")
+    robot = load_robot(ROOT / "config" / "cells" / request.param / "cell.yaml")
     body = RobotBody(robot.model)
     return request.param, robot, body, default_allowed(body, robot.urdf, srdf=robot.disabled_collisions, samples=300)
 

@@ -9,7 +9,8 @@ sim:
                       gripper_finger_joint: 0.04}
   # where an object lies between the fingers, in the TCP frame (gripper_tcp): they close along x
   gripper: {closing_axis: [1, 0, 0], approach_axis: [0, 0, 1], depth: 0.03, reach: [-0.07, 0.01]}
-  world: sim_world.yaml     # the simulated world (ground truth), relative to this file
+  world: sim_world.yaml     # what else the simulated world holds (ground truth), relative to this file
+  world_model: mission.yaml # its world section's objects are simulated too (sim_cell's world_model_file overrides)
   controllers:
     joint_state_controller:
       type: joint_state_controller/JointStateController

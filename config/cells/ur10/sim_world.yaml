@@ -1,5 +1,6 @@
-# The simulated world of the UR10 cell: what the gripper closes on and the compliant controller
-# touches (ground truth; the planning side is config/worlds/ and the mission's world model).
+# What the simulated world of the UR10 cell holds beside the world model's objects (sim.yaml's
+# world_model: the mission's): the crate the planner knows from world.yaml and a part only the gripper
+# finds. Ground truth: what the gripper closes on and the compliant controller touches.
 frame: world
 objects:
 - name: crate
@@ -8,21 +9,3 @@ objects:
 - name: part_a
   box: [0.04, 0.04, 0.06]
   pose: [0.4, 0.6, 0.83, 0, 0, 0, 1]
-- name: cube_1
-  box: [0.04, 0.04, 0.04]
-  pose: [0.5, 0.36, 0.82, 0, 0, 0, 1]
-- name: cube_2
-  box: [0.04, 0.04, 0.04]
-  pose: [0.62, 0.48, 0.82, 0, 0, 0, 1]
-- name: bolt_1
-  cylinder: [0.015, 0.06]
-  pose: [0.5, 0.5, 0.83, 0, 0, 0, 1]
-- name: bolt_2
-  cylinder: [0.015, 0.06]
-  pose: [0.5, -0.36, 0.83, 0, 0, 0, 1]
-- name: bolt_3
-  cylinder: [0.015, 0.06]
-  pose: [0.62, -0.48, 0.83, 0, 0, 0, 1]
-- name: cube_3
-  box: [0.04, 0.04, 0.04]
-  pose: [0.5, -0.5, 0.82, 0, 0, 0, 1]

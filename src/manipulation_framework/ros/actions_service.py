@@ -51,7 +51,7 @@ from ..actions.world_file import boxes_from_list, object_from_dict, slots_from_l
 from ..actions.world_model import WorldModel
 from ..actions.world_state import WorldState
 from ..model.codes import Code
-from ..model.errors import ManipulationError
+from ..model.errors import ControlError, ManipulationError
 from ..model.names import listed, shown
 from ..stack import Stack
 from .goal_server import ArmGoals, Goal, GoalServer
@@ -106,8 +106,9 @@ def goal_params(goal) -> dict:
 class ActionsService:
     """One robot's actions and world model on ROS; its goals run one at a time with the arm's other goals."""
 
-    def __init__(self, stack: Stack, planning, arm: ArmGoals) -> None:
+    def __init__(self, stack: Stack, planning, arm: ArmGoals, reset_services: list[str] | None = None) -> None:
         self.manager = stack.actions
+        self.reset_services = list(reset_services or [])  # Trigger services reset with the world model
         self.world: WorldModel = stack.world
         self.initial, self.types = stack.initial, dict(stack.types)
         self.frames, self.frame = planning.frames.in_planning_frame, stack.scene.frame
@@ -145,7 +146,7 @@ class ActionsService:
             (
                 "reset_world_model",
                 Trigger,
-                self._reset("the configured initial world model restored", lambda: self.world.reset(self.initial)),
+                self._reset("the configured initial world model restored", self.reset_world_model),
             ),
             ("reconcile_world_model", ReconcileWorldModel, self.reconcile),
         ]
@@ -193,6 +194,19 @@ class ActionsService:
             return respond(RemoveNamesResponse(), run)
 
         return handler
+
+    def reset_world_model(self) -> WorldState:
+        """The initial world model restored, after each of `reset_services` (the simulated cell's world)
+        answered; the first that does not leaves the world model as it was."""
+        for name in self.reset_services:
+            try:
+                rospy.wait_for_service(name, timeout=2.0)
+                answer = rospy.ServiceProxy(name, Trigger)()
+            except (rospy.ROSException, rospy.ServiceException) as exc:
+                raise ControlError(f"reset_world_model: {name} did not answer ({exc}); the world model is unchanged")
+            if not answer.success:
+                raise ControlError(f"reset_world_model: {name} refused: {answer.message}; the world model is unchanged")
+        return self.world.reset(self.initial)
 
     def _reset(self, message: str, reset: Callable[[], WorldState]) -> Callable:
         def handler(req) -> TriggerResponse:

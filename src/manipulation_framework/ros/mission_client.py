@@ -172,8 +172,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="demo_output", help="where report.json and mission.png go")
     parser.add_argument("--reset", action="store_true", help="restore the configured world model first")
     parser.add_argument("--server", default="/planning_server")
-    parser.add_argument("--group", default="")
-    parser.add_argument("--tool-frame", default="gripper_tcp")
+    parser.add_argument("--group", default="", help="the arm (default: the node's actions/group)")
+    parser.add_argument("--tool-frame", default="", help="the frame drawn (default: the node's actions/links/link)")
     args = parser.parse_args(rospy.myargv(argv if argv is not None else sys.argv)[1:])
     rospy.init_node("run_mission", anonymous=True)
     mission_file = args.mission or wait_for_param(f"{args.server}/mission_file")
@@ -181,7 +181,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"no mission: give a file or set {args.server}/mission_file")
         return 2
     steps = parse_mission(read_yaml(mission_file).get("mission"), f"{mission_file}: mission")
-    group = args.group or rospy.get_param(f"{args.server}/actions/group", "manipulator")
+    group = args.group or wait_for_param(f"{args.server}/actions/group")
+    tool_frame = args.tool_frame or rospy.get_param(f"{args.server}/actions/links/link", "")
+    if not group or not tool_frame:
+        print(
+            f"no {'group' if not group else 'tool frame'}: give --group and --tool-frame or set {args.server}/actions"
+        )
+        return 2
     client = ActionsClient(args.server, group)
     call = lambda name, kind: rospy.ServiceProxy(f"{args.server}/{name}", kind)  # noqa: E731
     for name in ("reset_world_model", "list_objects", "list_slots_groups", "get_scene"):
@@ -195,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     objects = call("list_objects", ListObjects)().objects
     groups = call("list_slots_groups", ListSlotsGroups)().groups
     scene = call("get_scene", GetScene)()
-    path = ToolPath(scene.frame_id, args.tool_frame)
+    path = ToolPath(scene.frame_id, tool_frame)
     path.start()
     print(f"mission {mission_file}: {len(steps)} steps, {len(objects)} objects in the world model")
 

@@ -9,7 +9,8 @@ action_timeout, ready_timeout}), `actions` (config/cells/*/actions.yaml: the pic
 execute_action servers at `~<group>/...` and the world model's services), `world_model` (the initial
 world model; else the `world` section of `mission`, a mission file, whose `mission` steps are checked
 against the actions), `world_model_file` (where the world model and what users added are kept and
-resumed from), `discard_damaged_world_model` (false: a damaged file stops the node), `queue_goals`
+resumed from), `reset_services` (std_srvs/Trigger services `~reset_world_model` calls first, such as
+the simulated cell's `/sim_cell/reset_world`: a reset resets both), `discard_damaged_world_model` (false: a damaged file stops the node), `queue_goals`
 (false: a goal for a busy arm is refused with BUSY), `pipeline_file` (config/cells/*/pipeline.yaml: the
 `~<pipeline_group>/plan_and_move` action and `~reload_pipeline`; `pipeline_controller` executes when
 there are no skills), and `cell_file`, `world_file`, `skills_file`, `actions_file`, `mission_file` (the
@@ -127,7 +128,9 @@ class PlanningNode:
             rospy.loginfo("planning_server: the robot answers (waited %.1f s)", waited)
             self.service.skills = SkillsService(stack.skills, arm)
         if stack.actions is not None:
-            self.service.actions = ActionsService(stack, self.service, arm)
+            resets = rospy.get_param(namespace + "reset_services", [])  # a list, or names apart by spaces
+            resets = resets.split() if isinstance(resets, str) else [str(r) for r in resets or []]
+            self.service.actions = ActionsService(stack, self.service, arm, resets)
         pipeline_file = rospy.get_param(namespace + "pipeline_file", "")
         if pipeline_file:  # the second paper's plan_and_move server
             pipeline_group = rospy.get_param(namespace + "pipeline_group", sorted(stack.locations.groups)[0])

@@ -364,6 +364,9 @@ def main() -> int:
         sim_file = rospy.get_param("~sim_file", "")
         base = Path(sim_file).parent if sim_file else None
         sim = rospy.get_param("~sim", {})
+        world_model_file = rospy.get_param("~world_model_file", "")
+        if world_model_file:  # the world model's file (the mission's) gives the simulated objects
+            sim = dict(sim, world_model=str(Path(world_model_file).expanduser().resolve()))
         if sim_file:  # read strictly too: its errors name their line and column
             document = load_yaml(sim_file, "sim file")
             config = document.parse(lambda: SimConfig.from_dict(sim, "sim", base))

@@ -17,7 +17,10 @@ from typing import Any
 import numpy as np
 
 from ..collision import CollisionChecker
+from ..actions.world_file import world_state_from_dict
+from ..actions.world_state import WorldState
 from ..model.errors import ConfigError
+from ..model.yaml_file import load_yaml, read_yaml
 from ..robot.body import RobotBody
 from ..robot.config import Robot
 from ..scene.acm import default_allowed
@@ -29,7 +32,7 @@ from .depth_camera import CameraConfig, DepthCamera
 from .faults import Faults
 from .hardware import SimHardware, joint_specs
 from .tool import ToolBox, parse_tools
-from .world import GraspRegion, SimWorld
+from .world import GraspRegion, SimWorld, objects_of
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +50,7 @@ _KEYS = {
     "time_constant",
     "camera",
     "gripper",
+    "world_model",
 }
 
 
@@ -57,7 +61,8 @@ class SimConfig:
     rate: float = 500.0  # Hz of the control loop
     group: str = ""  # the move group whose end link (the TCP) carries the gripper
     initial_positions: dict[str, float] = field(default_factory=dict)
-    world: Mapping[str, Any] = field(default_factory=dict)
+    world: Mapping[str, Any] = field(default_factory=dict)  # objects the world model does not hold (fixtures)
+    world_model: WorldState | None = None  # the world model: its objects are simulated too (one truth)
     controllers: dict[str, dict[str, Any]] = field(default_factory=dict)
     start_controllers: list[str] = field(default_factory=list)
     tools: dict[str, Any] = field(default_factory=dict)
@@ -77,15 +82,16 @@ class SimConfig:
             raise ConfigError(f"{where}.group: required (the move group whose end link carries the gripper)")
         world = data.get("world") or {}
         if isinstance(world, str):  # a file, relative to the configuration's folder
-            from ..model.yaml_file import read_yaml
-
-            path = Path(world) if Path(world).is_absolute() or base_dir is None else base_dir / world
-            world = read_yaml(path, "simulated world") or {}
+            world = read_yaml(_relative(world, base_dir), "simulated world") or {}
+        world_model = data.get("world_model")
+        if isinstance(world_model, str | Path):  # a mission or world-model file: its world section's objects
+            world_model = read_world_model(_relative(str(world_model), base_dir))
         config = cls(
             rate=float(data.get("rate", 500.0)),
             group=data["group"],
             initial_positions={str(k): float(v) for k, v in (data.get("initial_positions") or {}).items()},
             world=world,
+            world_model=world_model,
             controllers={str(k): dict(v or {}) for k, v in (data.get("controllers") or {}).items()},
             start_controllers=[str(c) for c in data.get("start_controllers") or []],
             tools=dict(data.get("tools") or {}),
@@ -105,6 +111,19 @@ class SimConfig:
         return config
 
 
+def read_world_model(path: Path) -> WorldState:
+    """The world section of a mission file (or a whole world-model file); errors at their line and column."""
+    document = load_yaml(path, "world model")
+    data = document.data
+    if isinstance(data, Mapping) and "world" in data:
+        return document.parse(lambda: world_state_from_dict(data["world"], "world"))
+    return document.parse(lambda: world_state_from_dict(data, "world model"))
+
+
+def _relative(path: str, base_dir: Path | None) -> Path:
+    return Path(path) if Path(path).is_absolute() or base_dir is None else base_dir / path
+
+
 class SimCell:
     """The simulated robot of a cell, stepped by `step()` (tests) or its own thread (`start()`)."""
 
@@ -115,7 +134,8 @@ class SimCell:
         self.group = robot.group(config.group)
         self.hardware = SimHardware(joint_specs(robot.model), config.initial_positions, config.time_constant)
         self.faults = Faults(config.faults)
-        self.world = SimWorld.from_dict(config.world)
+        also = objects_of(config.world_model) if config.world_model is not None else ()
+        self.world = SimWorld.from_dict(config.world, also=also)
         self.camera = DepthCamera(config.camera, self.world) if config.camera is not None else None
         self.tools = ToolBox(parse_tools(config.tools), self.faults)
         self._arm = self.hardware.indices(self.group.joint_names)

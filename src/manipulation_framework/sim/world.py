@@ -5,10 +5,10 @@ is the framework's belief and is never read here (a real robot does not read it 
 from __future__ import annotations
 
 import threading
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,6 +17,9 @@ from ..model.geometry import Pose, invert, unit_vector
 from ..model.names import check_name
 from ..model.shapes import Box, Cylinder, Geometry, Sphere, width_along
 from ..model.yaml_file import read_yaml
+
+if TYPE_CHECKING:
+    from ..actions.world_state import WorldState
 
 
 @dataclass(frozen=True)
@@ -116,13 +119,22 @@ class SimWorld:
             self._held_offset = None
 
     @classmethod
-    def from_dict(cls, data: Mapping | None, where: str = "sim world") -> SimWorld:
-        """A world from `{frame, objects: [{name, box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}]}`."""
+    def from_dict(cls, data: Mapping | None, where: str = "sim world", also: Iterable[SimObject] = ()) -> SimWorld:
+        """A world from `{frame, objects: [{name, box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}]}`
+        and the objects `also` (those of the world model); an object named twice is a ConfigError."""
         data = dict(data or {})
         unknown = set(data) - {"frame", "objects"}
         if unknown:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
         objects = [_object(entry, f"{where}.objects[{i}]") for i, entry in enumerate(data.get("objects") or [])]
+        own = {o.name for o in objects}
+        for obj in also:
+            if obj.name in own:
+                raise ConfigError(
+                    f"{where}: object {obj.name!r} is in the world model already: the simulated world takes it "
+                    "from there (remove it here)"
+                )
+            objects.append(obj)
         return cls(objects, str(data.get("frame", "world")))
 
     @classmethod
@@ -195,6 +207,23 @@ class SimWorld:
                     self._held_offset = None
                     return self._objects[name]
         return None
+
+
+def objects_of(state: WorldState, where: str = "world model") -> list[SimObject]:
+    """The simulated objects of a world model's boxed and slotted objects (one primitive each, at its pose)."""
+    out = []
+    for name, o in sorted(state.objects.items()):
+        if o.held:
+            continue
+        shapes = [(shape, pose) for shape, pose in o.object.shapes]
+        if len(shapes) != 1 or not isinstance(shapes[0][0], Box | Cylinder | Sphere):
+            raise ConfigError(
+                f"{where}: object {name!r} (type {o.object.type!r}): the simulated world takes one box, cylinder "
+                f"or sphere per object, its type has {len(shapes)} shape(s)"
+            )
+        shape, offset = shapes[0]
+        out.append(SimObject(name, shape, np.asarray(o.pose) @ np.asarray(offset)))
+    return out
 
 
 def _object(data: Any, where: str) -> SimObject:
