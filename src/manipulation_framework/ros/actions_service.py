@@ -203,7 +203,9 @@ class ActionsService:
                 rospy.wait_for_service(name, timeout=2.0)
                 answer = rospy.ServiceProxy(name, Trigger)()
             except (rospy.ROSException, rospy.ServiceException) as exc:
-                raise ControlError(f"reset_world_model: {name} did not answer ({exc}); the world model is unchanged")
+                raise ControlError(
+                    f"reset_world_model: {name} did not answer ({exc}); the world model is unchanged"
+                ) from None
             if not answer.success:
                 raise ControlError(f"reset_world_model: {name} refused: {answer.message}; the world model is unchanged")
         return self.world.reset(self.initial)

@@ -10,7 +10,8 @@ execute_action servers at `~<group>/...` and the world model's services), `world
 world model; else the `world` section of `mission`, a mission file, whose `mission` steps are checked
 against the actions), `world_model_file` (where the world model and what users added are kept and
 resumed from), `reset_services` (std_srvs/Trigger services `~reset_world_model` calls first, such as
-the simulated cell's `/sim_cell/reset_world`: a reset resets both), `discard_damaged_world_model` (false: a damaged file stops the node), `queue_goals`
+the simulated cell's `/sim_cell/reset_world`: a reset resets both), `discard_damaged_world_model`
+(false: a damaged file stops the node), `queue_goals`
 (false: a goal for a busy arm is refused with BUSY), `pipeline_file` (config/cells/*/pipeline.yaml: the
 `~<pipeline_group>/plan_and_move` action and `~reload_pipeline`; `pipeline_controller` executes when
 there are no skills), and `cell_file`, `world_file`, `skills_file`, `actions_file`, `mission_file` (the

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from ..collision import CollisionChecker
 from ..actions.world_file import world_state_from_dict
 from ..actions.world_state import WorldState
+from ..collision import CollisionChecker
 from ..model.errors import ConfigError
 from ..model.yaml_file import load_yaml, read_yaml
 from ..robot.body import RobotBody
