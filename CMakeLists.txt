@@ -80,6 +80,7 @@ catkin_install_python(PROGRAMS
   scripts/configuration_manager
   scripts/skills_demo
   scripts/run_mission
+  scripts/make_cell
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

@@ -1,8 +1,10 @@
-"""SRDF files: the link pairs they disable collision checking for (`<disable_collisions>`)."""
+"""SRDF files: the link pairs they disable collision checking for (`<disable_collisions>`), and their
+groups, named states and end effectors (what `make_cell` reads of a robot's semantics)."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..model.errors import ConfigError
@@ -25,3 +27,52 @@ def disabled_pairs(path: str | Path, where: str = "") -> set[tuple[str, str]]:
             raise ConfigError(f"{where}: disable_collisions #{i}: link1 and link2 are required")
         pairs.add((a, b))
     return pairs
+
+
+@dataclass(frozen=True)
+class SrdfGroup:
+    """A planning group of an SRDF: its joints, its chain (base, tip) and the groups it includes."""
+
+    name: str
+    joints: tuple[str, ...] = ()
+    chain: tuple[str, str] | None = None
+    subgroups: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Semantics:
+    """What an SRDF says of a robot beyond collisions: its groups, named states and end effectors."""
+
+    groups: dict[str, SrdfGroup] = field(default_factory=dict)
+    states: dict[str, tuple[str, dict[str, float]]] = field(default_factory=dict)  # name -> (group, values)
+    end_effectors: dict[str, tuple[str, str]] = field(default_factory=dict)  # name -> (parent_link, group)
+
+
+def semantics(path: str | Path) -> Semantics:
+    """The groups, group states and end effectors of an SRDF; ConfigError names what is wrong."""
+    try:
+        root = ET.fromstring(Path(path).read_text())
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the SRDF: {exc.strerror}") from None
+    except ET.ParseError as exc:
+        raise ConfigError(f"{path}: malformed SRDF XML: {exc}") from None
+    groups = {}
+    for g in root.findall("group"):
+        chain = g.find("chain")
+        groups[g.get("name", "")] = SrdfGroup(
+            g.get("name", ""),
+            tuple(j.get("name", "") for j in g.findall("joint")),
+            (chain.get("base_link", ""), chain.get("tip_link", "")) if chain is not None else None,
+            tuple(s.get("name", "") for s in g.findall("group")),
+        )
+    states = {}
+    for s in root.findall("group_state"):
+        try:
+            values = {j.get("name", ""): float(j.get("value", "nan")) for j in s.findall("joint")}
+        except ValueError as exc:
+            raise ConfigError(f"{path}: group_state {s.get('name')!r}: {exc}") from None
+        states[s.get("name", "")] = (s.get("group", ""), values)
+    effectors = {
+        e.get("name", ""): (e.get("parent_link", ""), e.get("group", "")) for e in root.findall("end_effector")
+    }
+    return Semantics(groups, states, effectors)
