@@ -5,7 +5,7 @@ sim:
   rate: 500
   group: manipulator
   initial_positions: {shoulder_pan_joint: -0.295553, shoulder_lift_joint: -1.427011, elbow_joint: 1.4211, wrist_1_joint: 1.576707,
-    wrist_2_joint: 1.570796, wrist_3_joint: -0.295552, tfg_left_finger_joint: 0.0425, tfg_right_finger_joint: 0.0425}
+    wrist_2_joint: 1.570796, wrist_3_joint: -0.295552, tfg_left_finger_joint: 0.04245, tfg_right_finger_joint: 0.04245}
   gripper:
     closing_axis: [1.0, 0.0, 0.0]
     approach_axis: [0.0, 0.0, 1.0]
@@ -40,7 +40,7 @@ sim:
       type: position_controllers/GripperActionController
       joints: [tfg_left_finger_joint, tfg_right_finger_joint]
       joint_to_opening: 2.0
-      opening_offset: -0.0
+      opening_offset: 0.0
       max_speed: 0.2
       stall_timeout: 0.05
   start_controllers: [joint_state_controller, pos_joint_traj_controller, gripper_controller]

@@ -119,6 +119,23 @@ def hand_link(model: RobotModel, fingers: list[str]) -> str:
     return common[0]
 
 
+def tcp_of(model: RobotModel, hand: str, semantics: Semantics | None, given: str | None) -> str | None:
+    """The tool centre point link: as given, else an SRDF end effector's parent link fixed to the hand,
+    else a link fixed to the hand named like a TCP; None when there is none (one is to be made)."""
+    if given:
+        return given
+    fixed = [hand]
+    for joint in _below(model, hand):
+        if joint.type == "fixed" and joint.parent in fixed:
+            fixed.append(joint.child)
+    if semantics is not None:
+        for _, (parent, _) in sorted(semantics.end_effectors.items()):
+            if parent in fixed[1:]:
+                return parent
+    named = [link for link in fixed[1:] if "tcp" in link.lower()]
+    return named[0] if named else None
+
+
 def arm_of(model: RobotModel, hand: str, semantics: Semantics | None, name: str | None) -> Arm:
     """The actuated joints from the root to the hand: the arm (named as the SRDF's group of them)."""
     chain = [
@@ -249,7 +266,9 @@ def gripper_of(model: RobotModel, fingers: list[str], tcp: str | None) -> Grippe
 
     g_low, g_high = gap(closed), gap(opened)
     scale = (g_high - g_low) / (upper - lower)
-    offset = g_low - scale * lower
+    if abs(scale - round(2 * scale) / 2) < 0.005 * abs(scale):  # meshes blur a 1:1 or 2:1 map: snap it
+        scale = round(2 * scale) / 2
+    offset = round(float(g_low - scale * lower) * 1e4) / 1e4 + 0.0  # to 0.1 mm
     middle = 0.5 * (lower + upper)
     bend = abs(gap(cloud(middle, frame)) - (offset + scale * middle))
     if bend > 0.002:
@@ -264,6 +283,7 @@ def gripper_of(model: RobotModel, fingers: list[str], tcp: str | None) -> Grippe
     reach = (float((pads @ approach).min()), float((pads @ approach).max()))
     speed = min(abs(scale) * model.joints[f].limits.velocity for f in fingers)
     effort = min(model.joints[f].limits.effort for f in fingers)
+    scale = float(scale)
     return Gripper(
         tuple(fingers),
         tuple(finger_links),
@@ -274,8 +294,8 @@ def gripper_of(model: RobotModel, fingers: list[str], tcp: str | None) -> Grippe
         tuple(float(v) for v in approach),
         float(scale),
         float(offset),
-        max(0.0, min(g_low, g_high)),
-        max(g_low, g_high),
+        max(0.0, float(np.ceil(min(g_low, g_high) * 1e4)) / 1e4),  # within what the fingers reach, to 0.1 mm
+        float(np.floor(max(g_low, g_high) * 1e4)) / 1e4,
         depth,
         reach,
         float(speed if np.isfinite(speed) else 0.1),

@@ -25,7 +25,7 @@ from ..robot.resources import conventional_srdf, resolve_uri
 from ..robot.srdf import Semantics, semantics
 from ..scene.acm import default_allowed
 from ..scene.planning_scene import PlanningScene
-from .inference import Arm, Gripper, arm_of, finger_joints, gripper_of, hand_link, home_of
+from .inference import Arm, Gripper, arm_of, finger_joints, gripper_of, hand_link, home_of, tcp_of
 
 log = logging.getLogger(__name__)
 
@@ -206,7 +206,8 @@ def make(request: Request) -> Made:
             "no finger joints found (actuated leaf joints that are prismatic, lead a mimic joint or are named "
             "finger/knuckle/jaw): name them with --fingers"
         )
-    gripper = gripper_of(bare.model, fingers, request.tcp)
+    tcp = tcp_of(bare.model, hand_link(bare.model, fingers), srdf, request.tcp)
+    gripper = gripper_of(bare.model, fingers, tcp)
     extra = []
     files: dict[str, str] = {}
     if gripper.tcp_in_hand is not None:  # a one-link URDF for the TCP, mounted on the hand

@@ -1,0 +1,21 @@
+# The Skills Manager of the panda cell (Made by make_cell from package://example-robot-data/robots/panda_description/urdf/panda.urdf): configurations, the gripper (its opening
+# = 0.0000 + 2.0000 * panda_finger_joint1), execution monitoring.
+skills:
+  group: panda_arm
+  default_configuration: trajectory_tracking
+  configurations:
+    trajectory_tracking: {arm_controller: pos_joint_traj_controller}
+    compliant: {arm_controller: compliant_traj_controller, max_velocity: 0.25}
+  skill_configurations: {}
+  gripper:
+    controller: gripper_controller
+    joint: panda_finger_joint1
+    joint_to_opening: 2.0
+    opening_offset: 0.0
+    closing_axis: [0.0, 1.0, 0.0]
+    min_opening: 0.0
+    max_opening: 0.0799
+    default_effort: 50.0
+    max_effort: 100.0
+  execution: {allowed_execution_duration_scaling: 1.2, allowed_goal_duration_margin: 0.5, allowed_start_tolerance: 0.01,
+    allowed_goal_tolerance: 0.01}
