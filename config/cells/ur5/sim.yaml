@@ -5,7 +5,7 @@ sim:
   rate: 500
   group: manipulator
   initial_positions: {shoulder_pan_joint: -0.295553, shoulder_lift_joint: -1.427011, elbow_joint: 1.4211, wrist_1_joint: 1.576707,
-    wrist_2_joint: 1.570796, wrist_3_joint: -0.295552, tfg_left_finger_joint: 0.04245, tfg_right_finger_joint: 0.04245}
+    wrist_2_joint: 1.570796, wrist_3_joint: -0.295552, tfg_left_finger_joint: 0.0425, tfg_right_finger_joint: 0.0425}
   gripper:
     closing_axis: [1.0, 0.0, 0.0]
     approach_axis: [0.0, 0.0, 1.0]

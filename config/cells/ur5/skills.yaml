@@ -14,7 +14,7 @@ skills:
     opening_offset: 0.0
     closing_axis: [1.0, 0.0, 0.0]
     min_opening: 0.0
-    max_opening: 0.0849
+    max_opening: 0.085
     default_effort: 50.0
     max_effort: 100.0
   execution: {allowed_execution_duration_scaling: 1.2, allowed_goal_duration_margin: 0.5, allowed_start_tolerance: 0.01,

@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         f"  gripper: {', '.join(g.joints)} (fingers {', '.join(g.finger_links)}), opening {1000 * g.min_opening:.1f}-"
-        f"{1000 * g.max_opening:.1f} mm = {round(g.offset, 6) + 0.0:.4f} + {g.scale:.4f} * {g.joints[0]}; closing along "
+        f"{1000 * g.max_opening:.1f} mm = {g.offset:.4f} + {g.scale:.4f} * {g.joints[0]}; closing along "
         f"{[round(v, 3) for v in g.closing_axis]}, approach {[round(v, 3) for v in g.approach_axis]} (TCP frame)"
         + ("; TCP made (tcp.urdf)" if g.tcp_in_hand is not None else "")
     )

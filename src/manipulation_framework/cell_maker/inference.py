@@ -294,8 +294,8 @@ def gripper_of(model: RobotModel, fingers: list[str], tcp: str | None) -> Grippe
         tuple(float(v) for v in approach),
         float(scale),
         float(offset),
-        max(0.0, float(np.ceil(min(g_low, g_high) * 1e4)) / 1e4),  # within what the fingers reach, to 0.1 mm
-        float(np.floor(max(g_low, g_high) * 1e4)) / 1e4,
+        max(0.0, float(np.ceil(min(g_low, g_high) * 1e4 - 1e-6)) / 1e4),  # within what the fingers reach, to 0.1 mm
+        float(np.floor(max(g_low, g_high) * 1e4 + 1e-6)) / 1e4,
         depth,
         reach,
         float(speed if np.isfinite(speed) else 0.1),
