@@ -2,7 +2,8 @@
 """rostest on make demo's launch file (issue 34): a cancel in every phase of a pick and of a place, each
 followed by the next action, the world model compared with the simulated world after each; busy servers
 refuse at once, or queue when asked; SIGKILL of the planning node while it holds an object: the cell stays
-up, the node comes back with the world as it was, and the place that follows releases the object."""
+up, the node comes back with the world as it was, and the place that follows releases the object;
+reset_world_model resets the simulated world too (issue 35: one world)."""
 
 import os
 import signal
@@ -62,7 +63,6 @@ class DemoCellTest(unittest.TestCase):
         cls.list_objects = rospy.ServiceProxy(f"{SERVER}/list_objects", ListObjects)
         rospy.wait_for_service("/sim_cell/get_world", timeout=60.0)
         cls.sim_world = rospy.ServiceProxy("/sim_cell/get_world", GetSimWorld)
-        cls.reset_sim = rospy.ServiceProxy("/sim_cell/reset_world", Trigger)
 
     @classmethod
     def _on_joints(cls, msg):
@@ -77,8 +77,7 @@ class DemoCellTest(unittest.TestCase):
         """The simulated world and the world model as configured, nothing held, the arm home."""
         if any(o.place == "the gripper" for o in self.list_objects().objects):
             self.actions.run("place", {"slot_names": ["conveyor"]})
-        self.assertTrue(self.reset_sim().success)
-        self.assertTrue(self.reset_model().success)
+        self.assertTrue(self.reset_model().success)  # demo.launch: it resets the simulated world first
         self.assertTrue(self.actions.run("go_to", {"location_names": ["home"]}))
 
     def agrees(self, when: str):
@@ -184,6 +183,21 @@ class DemoCellTest(unittest.TestCase):
         self.assertTrue(placed, placed.message)
         self.assertEqual(self.sim_world().held, "")  # released for real
         self.agrees("after the place that followed the respawn")
+
+    # ---- one world ---------------------------------------------------------------------------
+    def test_4_reset_world_model_resets_the_simulated_world_so_the_mission_runs_again(self):
+        self.fresh()
+        start = {n: p.position for n, p in zip(self.sim_world().names, self.sim_world().poses)}
+        for _ in range(2):  # the issue's second run: GRASP_FAILED ... not where the world model has it
+            self.assertTrue(self.actions.run("pick", {"object_names": ["cube_1"]}))
+            self.assertTrue(self.actions.run("place", {"slot_names": ["tray_0"]}))
+            moved = dict(zip(self.sim_world().names, self.sim_world().poses))["cube_1"].position
+            self.assertGreater(abs(moved.y - start["cube_1"].y), 0.3, "cube_1 did not move in the simulation")
+            answer = self.reset_model()
+            self.assertTrue(answer.success, answer.message)
+            back = dict(zip(self.sim_world().names, self.sim_world().poses))["cube_1"].position
+            self.assertAlmostEqual(back.y, start["cube_1"].y, places=6)
+            self.agrees("after reset_world_model")
 
 
 def _xyz(p):

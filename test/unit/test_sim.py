@@ -346,3 +346,22 @@ def test_sim_configuration_errors_name_the_key(ur10_cell):
     )
     with pytest.raises(ConfigError, match="unknown controller type"):
         SimCell(ur10_cell, bad)
+
+
+def test_the_simulated_world_takes_the_world_models_objects_and_refuses_one_named_twice(cell, tmp_path):
+    mission = read_yaml(ROOT / "config" / "cells" / "ur10" / "mission.yaml")
+    names = {o.name for o in cell.world.objects()}
+    assert {o["name"] for o in mission["world"]["objects"]} <= names and {"crate", "part_a"} <= names
+    bolt = cell.world.get("bolt_1")
+    np.testing.assert_allclose(bolt.pose[:3, 3], [0.5, 0.5, 0.83])
+    assert bolt.shape.radius == 0.015 and bolt.shape.length == 0.06
+    doc = dict(cell.doc["sim"], world={"objects": [{"name": "cube_1", "box": [0.1, 0.1, 0.1]}]})
+    with pytest.raises(ConfigError, match=r"object 'cube_1' is in the world model already"):
+        SimCell(cell.robot, SimConfig.from_dict(doc, base_dir=Path(SIM).parent))
+    # a mission file with an error is named at its line when the simulation reads it
+    bad = tmp_path / "mission.yaml"
+    bad.write_text(
+        (ROOT / "config" / "cells" / "ur10" / "mission.yaml").read_text().replace("box: box_b", "box: box_z", 1)
+    )
+    with pytest.raises(ConfigError, match=r"mission\.yaml:\d+:\d+: .*unknown box 'box_z'"):
+        SimConfig.from_dict(dict(cell.doc["sim"], world_model=str(bad)), base_dir=Path(SIM).parent)

@@ -127,7 +127,9 @@ def synced(ur10_cell, tmp_path):
     scene = PlanningScene(body, default_allowed(body, ur10_cell.urdf, srdf=ur10_cell.disabled_collisions, samples=300))
     locations = LocationsManager(scene, ur10_cell.groups)
     path = tmp_path / "world_model.yaml"
-    sync = WorldSync(scene, locations, GripperLinks(), path)
+    sync = WorldSync(
+        scene, locations, GripperLinks("gripper_tcp", ("gripper_left_finger", "gripper_right_finger")), path
+    )
     state = world()
     sync(world_state_from_dict({}), state)
     return WorldModel(state, sync), scene, locations, path
@@ -185,7 +187,12 @@ def reopen(ur10_cell, tmp_path):
         scene = PlanningScene(body, allowed)
         if joints:
             scene.set_robot_state(joints)
-        sync = WorldSync(scene, LocationsManager(scene, ur10_cell.groups), GripperLinks(), path)
+        sync = WorldSync(
+            scene,
+            LocationsManager(scene, ur10_cell.groups),
+            GripperLinks("gripper_tcp", ("gripper_left_finger", "gripper_right_finger")),
+            path,
+        )
         model, source = open_world_model(sync, world(), fingerprint=fingerprint, discard_damaged=discard)
         return scene, sync, model, source
 

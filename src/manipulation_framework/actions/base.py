@@ -34,19 +34,21 @@ from .world_sync import GripperLinks
 log = logging.getLogger(__name__)
 
 
+#: the gripper properties pick and place use when the actions file gives none
+GRIPPER_PROPERTIES = {"open": {"action": "open"}, "close": {"action": "close"}}
+
+
 @dataclass(frozen=True)
 class ActionsConfig:
     """The `actions:` section (config/cells/*/actions.yaml): defaults the actions fall back on."""
 
-    group: str = "manipulator"
+    group: str
     tool_id: str = "gripper"  # the tool grasps are made with (Grasp.tool_name)
     # per phase of pick and place: the controller configuration (empty: the skill's default)
     configurations: Mapping[str, str] = field(default_factory=dict)
     # gripper properties by id: the gripper skill's parameters (action, width, effort)
-    gripper_properties: Mapping[str, Mapping[str, Any]] = field(
-        default_factory=lambda: {"open": {"action": "open"}, "close": {"action": "close"}}
-    )
-    links: GripperLinks = field(default_factory=GripperLinks)
+    gripper_properties: Mapping[str, Mapping[str, Any]] = field(default_factory=lambda: dict(GRIPPER_PROPERTIES))
+    links: GripperLinks = field(default_factory=lambda: GripperLinks(""))
     home: tuple[float, ...] | None = None  # joints of the home configuration (go_to "home")
     support: str = ""  # what objects rest on where a box or slot names nothing (a link or scene object)
     grasp_selection: str = "best"  # pick: "best" (cheapest plan over all grasps) or "first" (first that plans)
@@ -70,14 +72,16 @@ class ActionsConfig:
         unknown = set(data) - known
         if unknown:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(known)})")
+        if not isinstance(data.get("group"), str) or not data["group"]:
+            raise ConfigError(f"{where}.group: required (the move group the actions move)")
         links = dict(data.get("links") or {})
+        if not isinstance(links.get("link"), str) or not links["link"]:
+            raise ConfigError(f"{where}.links.link: required (the gripper's link a held object hangs from: its TCP)")
         try:
-            gripper_links = GripperLinks(
-                str(links.get("link", "gripper_tcp")), tuple(links.get("touch", GripperLinks().touch))
-            )
+            gripper_links = GripperLinks(str(links["link"]), tuple(links.get("touch") or ()))
         except TypeError as exc:
             raise ConfigError(f"{where}.links: {exc}") from None
-        properties = dict(data.get("gripper_properties") or cls().gripper_properties)
+        properties = dict(data.get("gripper_properties") or GRIPPER_PROPERTIES)
         for pid, value in properties.items():
             if not isinstance(value, Mapping) or value.get("action") not in ("open", "close"):
                 raise ConfigError(f"{where}.gripper_properties.{pid}: a mapping with action open or close")
@@ -86,7 +90,7 @@ class ActionsConfig:
         if selection not in ("best", "first"):
             raise ConfigError(f"{where}.grasp_selection: {selection!r} (best or first)")
         return cls(
-            str(data.get("group", "manipulator")),
+            data["group"],
             str(data.get("tool_id", "gripper")),
             {str(k): str(v) for k, v in (data.get("configurations") or {}).items()},
             properties,

@@ -306,6 +306,7 @@ class Place(Action):
             raise WorldModelError(
                 Code.NOTHING_HELD, f"the gripper holds {shown(held.object.name)}, not {shown(p.object_name)}"
             )
+        self.fields.update(object=held.object.name, object_type=held.object.type)  # named by every result
         groups = check_names(list(p.slots_group_names), "slots group name")
         named = check_names(list(p.slot_names), "slot name")
         if not groups and not named:
@@ -325,6 +326,7 @@ class Place(Action):
             slots.append(slot)
         free = [s for s in dict.fromkeys(slots) if world.slots[s].free]
         if not free:
+            self.fields.update(slot=", ".join(groups + named))
             raise WorldModelError(Code.FULL, f"every slot of {listed(groups + named)} is full")
         stored = set(self.context.locations.names())
         reachable = [slot_name(s) for s in free if slot_name(s) in stored]

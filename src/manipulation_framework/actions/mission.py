@@ -7,9 +7,20 @@ mission:
   place: {slots_group_names: [tray]}
   repeat: true
 
+- pick: {object_types: [cube]}        # the tray first; when its place fails (FULL), the bin
+  place: {slots_group_names: [tray, bin]}
+  repeat: true
+  on_failure: next_group
+- action: screw                        # a failed screw is reported and the mission goes on
+  params: {location: screw_spot}
+  on_failure: next
+
 A repeated pick-and-place ends well when its pick finds nothing (NO_OBJECTS_FOUND) after at least one
-round; any other failure ends the mission. The runner takes any `run(name, params) -> ActionResult`,
-the Action Manager in process or an actionlib client.
+round. What a failure does is the step's `on_failure`: `stop` (the default: the mission ends, failed),
+`next` (the failure is reported and the mission goes on with the next step) or, for a pick and place
+naming several slots groups, `next_group` (its place tries the groups one at a time, in order; a group
+that answered FULL is not tried again in the step; when none takes the object, the mission stops). The
+runner takes any `run(name, params) -> ActionResult`, the Action Manager in process or an actionlib client.
 """
 
 from __future__ import annotations
@@ -26,6 +37,8 @@ from ..model.errors import ConfigError
 from .base import ActionResult
 
 MAX_ROUNDS = 1000  # a repeated step that never runs out of objects stops here
+#: what a step's failure does
+ON_FAILURE = ("stop", "next", "next_group")
 
 
 @dataclass(frozen=True)
@@ -37,6 +50,19 @@ class MissionStep:
     pick: Mapping[str, Any] | None = None
     place: Mapping[str, Any] | None = None
     repeat: bool = False
+    on_failure: str = "stop"  # one of ON_FAILURE
+
+
+def _on_failure(entry: Mapping, at: str, groups: int | None) -> str:
+    value = entry.get("on_failure", "stop")
+    if value not in ON_FAILURE:
+        raise ConfigError(f"{at}.on_failure: {value!r} is not one of {', '.join(ON_FAILURE)}")
+    if value == "next_group" and (groups is None or groups < 2):
+        raise ConfigError(
+            f"{at}.on_failure: next_group needs a pick and place whose place names two slots groups or more "
+            f"(slots_group_names)"
+        )
+    return value
 
 
 def parse_mission(data: Any, where: str = "mission") -> list[MissionStep]:
@@ -49,19 +75,28 @@ def parse_mission(data: Any, where: str = "mission") -> list[MissionStep]:
         if not isinstance(entry, Mapping):
             raise ConfigError(f"{at}: a step is a mapping")
         if "action" in entry:
-            unknown = set(entry) - {"action", "params"}
+            unknown = set(entry) - {"action", "params", "on_failure"}
             params = entry.get("params") or {}
             if unknown or not isinstance(params, Mapping):
-                raise ConfigError(f"{at}: an action step is {{action, params}} (params a mapping)")
-            steps.append(MissionStep(str(entry["action"]), dict(params)))
+                raise ConfigError(f"{at}: an action step is {{action, params, on_failure}} (params a mapping)")
+            steps.append(MissionStep(str(entry["action"]), dict(params), on_failure=_on_failure(entry, at, None)))
             continue
-        unknown = set(entry) - {"pick", "place", "repeat"}
+        unknown = set(entry) - {"pick", "place", "repeat", "on_failure"}
         if unknown or "pick" not in entry or "place" not in entry:
-            raise ConfigError(f"{at}: a step is {{action, params}} or {{pick, place, repeat}}")
+            raise ConfigError(f"{at}: a step is {{action, params, on_failure}} or {{pick, place, repeat, on_failure}}")
         pick, place = entry["pick"] or {}, entry["place"] or {}
         if not isinstance(pick, Mapping) or not isinstance(place, Mapping):
             raise ConfigError(f"{at}: pick and place take mappings of their parameters")
-        steps.append(MissionStep(pick=dict(pick), place=dict(place), repeat=bool(entry.get("repeat", False))))
+        groups = place.get("slots_group_names")
+        count = len(groups) if isinstance(groups, list) else 0
+        steps.append(
+            MissionStep(
+                pick=dict(pick),
+                place=dict(place),
+                repeat=bool(entry.get("repeat", False)),
+                on_failure=_on_failure(entry, at, count),
+            )
+        )
     return steps
 
 
@@ -71,6 +106,7 @@ class Record:
 
     action: str
     object: str
+    box: str
     grasp: str
     slot: str
     location: str
@@ -87,6 +123,7 @@ class Record:
         return cls(
             result.action,
             result.object,
+            result.box,
             result.grasp,
             result.slot,
             result.location,
@@ -107,15 +144,17 @@ class MissionReport:
     ok: bool = False
     duration: float = 0.0
     message: str = ""
+    handled: list[str] = field(default_factory=list)  # failures a step's on_failure went on from
 
     def table(self) -> str:
         """A table of the actions, one row each."""
-        head = ("#", "action", "object", "grasp", "slot / location", "result", "planning ms", "execution s")
+        head = ("#", "action", "object", "from", "grasp", "slot / location", "result", "planning ms", "execution s")
         rows = [
             (
                 str(i + 1),
                 r.action,
                 r.object or "-",
+                r.box or "-",
                 r.grasp or "-",
                 r.slot or r.location or "-",
                 r.result,
@@ -132,15 +171,22 @@ class MissionReport:
         """One line: the outcome, counts and times."""
         planning = sum(r.planning_ms for r in self.records)
         state = "SUCCEEDED" if self.ok else "FAILED"
+        handled = f", {len(self.handled)} failure(s) gone on from" if self.handled else ""
         return (
-            f"mission {state}: {len(self.records)} actions ({sum(r.ok for r in self.records)} succeeded) in "
-            f"{self.duration:.1f} s, {planning / 1000.0:.2f} s planning; {self.message}"
+            f"mission {state}: {len(self.records)} actions ({sum(r.ok for r in self.records)} succeeded{handled}) "
+            f"in {self.duration:.1f} s, {planning / 1000.0:.2f} s planning; {self.message}"
         )
 
     def write_json(self, path: Path, extra: Mapping[str, Any] | None = None) -> None:
         """The report as JSON (records, outcome, times, and `extra`)."""
         path.parent.mkdir(parents=True, exist_ok=True)
-        document = {"ok": self.ok, "duration_s": self.duration, "message": self.message, **(extra or {})}
+        document = {
+            "ok": self.ok,
+            "duration_s": self.duration,
+            "message": self.message,
+            "handled_failures": self.handled,
+            **(extra or {}),
+        }
         document["actions"] = [asdict(r) for r in self.records]
         path.write_text(json.dumps(document, indent=2))
 
@@ -149,7 +195,7 @@ Run = Callable[[str, Mapping[str, Any]], ActionResult]
 
 
 def run_mission(steps: list[MissionStep], run: Run, on_record: Callable[[Record], None] | None = None) -> MissionReport:
-    """Runs the steps in order; stops at the first failure (the report says which)."""
+    """Runs the steps in order; a failure does what its step's on_failure says (the report says which)."""
     report = MissionReport()
     started = time.monotonic()
 
@@ -160,31 +206,49 @@ def run_mission(steps: list[MissionStep], run: Run, on_record: Callable[[Record]
             on_record(record)
         return result
 
-    def do(name: str, params: Mapping[str, Any]) -> ActionResult:
-        return keep(run(name, params))
-
     try:
         for i, step in enumerate(steps):
-            if step.action:
-                result = do(step.action, step.params)
-                if not result:
-                    report.message = f"step {i + 1} ({step.action}) failed: {result.message}"
-                    return report
+            failure = _run_step(step, run, keep)
+            if failure is None:
                 continue
-            for round_ in range(MAX_ROUNDS if step.repeat else 1):
-                picked = run("pick", step.pick or {})
-                if step.repeat and round_ > 0 and picked.code is Code.NO_OBJECTS_FOUND:
-                    break  # nothing left to pick: the step is done (not a failed action)
-                keep(picked)
-                if not picked:
-                    report.message = f"step {i + 1} (pick, round {round_ + 1}) failed: {picked.message}"
-                    return report
-                placed = do("place", {"object_name": picked.object, **(step.place or {})})
-                if not placed:
-                    report.message = f"step {i + 1} (place {picked.object}) failed: {placed.message}"
-                    return report
+            failure = f"step {i + 1} ({failure})"
+            if step.on_failure != "next":
+                report.message = f"{failure} failed"
+                return report
+            report.handled.append(failure)
         report.ok = True
         report.message = f"all {len(steps)} steps done"
         return report
     finally:
         report.duration = time.monotonic() - started
+
+
+def _run_step(step: MissionStep, run: Run, keep: Callable[[ActionResult], ActionResult]) -> str | None:
+    """One step; what failed, in words (None: the step is done)."""
+    if step.action:
+        result = keep(run(step.action, step.params))
+        return None if result else f"{step.action}: {result.message}"
+    full: set[str] = set()  # next_group: groups that answered FULL are not tried again
+    for round_ in range(MAX_ROUNDS if step.repeat else 1):
+        picked = run("pick", step.pick or {})
+        if step.repeat and round_ > 0 and picked.code is Code.NO_OBJECTS_FOUND:
+            return None  # nothing left to pick: the step is done (not a failed action)
+        keep(picked)
+        if not picked:
+            return f"pick, round {round_ + 1}: {picked.message}"
+        place = {"object_name": picked.object, **(step.place or {})}
+        if step.on_failure != "next_group":
+            placed = keep(run("place", place))
+            if not placed:
+                return f"place {picked.object}: {placed.message}"
+            continue
+        groups = [g for g in place["slots_group_names"] if g not in full]
+        for group in groups:
+            placed = keep(run("place", {**place, "slots_group_names": [group]}))
+            if placed:
+                break
+            if placed.code is Code.FULL:
+                full.add(group)
+        else:
+            return f"place {picked.object}: no slots group of {', '.join(place['slots_group_names'])} took it"
+    return None

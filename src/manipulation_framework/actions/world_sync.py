@@ -41,8 +41,8 @@ log = logging.getLogger(__name__)
 class GripperLinks:
     """Where a held object hangs (a robot link) and which links may touch it."""
 
-    link: str = "gripper_tcp"
-    touch: tuple[str, ...] = ("gripper_left_finger", "gripper_right_finger")
+    link: str
+    touch: tuple[str, ...] = ()
 
 
 def grasp_name(obj: str, k: int) -> str:

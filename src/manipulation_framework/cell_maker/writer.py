@@ -119,6 +119,14 @@ def _quaternion(rotation: np.ndarray) -> list[float]:
     return _round(matrix_to_quaternion(rotation), 9)
 
 
+def reach(robot: Robot, arm: str) -> float:
+    """How far the tool reaches from the arm's base, across (m): the 90th percentile over random states."""
+    group = robot.group(arm)
+    low, high = np.maximum(group.chain.lower, -math.pi), np.minimum(group.chain.upper, math.pi)
+    tcp = group.fk(np.random.default_rng(0).uniform(low, high, size=(2000, len(low))))[:, :3, 3]
+    return float(np.percentile(np.linalg.norm(tcp[:, :2], axis=1), 90))
+
+
 class _Layout:
     """Where the generated mission's box and tray go: spots the arm reaches from above, collision-free."""
 
@@ -131,12 +139,8 @@ class _Layout:
         scene.set_robot_state(dict.fromkeys(gripper.joints, gripper.position(gripper.max_opening)))
         self.checker = CollisionChecker(body, scene.snapshot(), self.group.chain)
         self.home_free = bool(self.checker.is_valid(np.asarray(home)))
-        rng = np.random.default_rng(0)
-        low, high = self.group.chain.lower, self.group.chain.upper
-        low, high = np.maximum(low, -math.pi), np.minimum(high, math.pi)
-        tcp = self.group.fk(rng.uniform(low, high, size=(2000, len(low))))[:, :3, 3]
         self.base = robot.model.rigid_transform("world", self.group.config.base_link)
-        self.reach = float(np.percentile(np.linalg.norm(tcp[:, :2], axis=1), 90))
+        self.reach = reach(robot, arm)
 
     def ready(self) -> list[float] | None:
         """A collision-free configuration with the tool pointing down over the table ahead (half the reach

@@ -69,7 +69,7 @@ class ArmConfiguration:
 class SkillsConfig:
     """The `skills:` section of a cell's YAML (see config/cells/ur10/skills.yaml)."""
 
-    group: str = "manipulator"
+    group: str
     default_configuration: str | None = None
     configurations: Mapping[str, ArmConfiguration] = field(default_factory=dict)  # by configuration name
     skill_configurations: Mapping[str, str] = field(default_factory=dict)  # skill -> configuration it needs
@@ -83,6 +83,8 @@ class SkillsConfig:
         unknown = set(data) - _KEYS
         if unknown:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(_KEYS)})")
+        if not isinstance(data.get("group"), str) or not data["group"]:
+            raise ConfigError(f"{where}.group: required (the move group the skills move)")
         gripper = dict(data.get("gripper") or {})
         try:
             if "closing_axis" in gripper:
@@ -107,7 +109,7 @@ class SkillsConfig:
             if configuration not in arm:
                 raise ConfigError(f"{where}.skill_configurations.{skill}: {configuration!r} is not in configurations")
         return cls(
-            str(data.get("group", "manipulator")),
+            data["group"],
             default,
             arm,
             per_skill,
