@@ -80,7 +80,7 @@ class FreshMasterTest(unittest.TestCase):
         text = "".join(Path(p).read_text() for p in logs)
         self.assertRegex(
             text,
-            r"cell 'ur10_cell' from rosparam /planning_server/ \(cell_file \S+/config/cells/ur10_cell\.yaml\): "
+            r"cell 'ur10_cell' from rosparam /planning_server/ \(cell_file \S+/config/cells/ur10/cell\.yaml\): "
             r"robot URDF package://example-robot-data/\S+/ur10_robot\.urdf, tools \S+parallel_gripper_2f140\.urdf, "
             r"SRDF none",
         )

@@ -273,6 +273,17 @@ def test_actions_added_by_configuration_alone_run(ur10_cell, tmp_path):
         stack.close()
 
 
+#: the keys an actions section cannot do without
+BASICS = {"group": "manipulator", "links": {"link": "gripper_tcp"}}
+
+
+def test_the_group_and_the_held_objects_link_are_required_by_key():
+    with pytest.raises(ConfigError, match=r"actions\.group: required"):
+        load_actions({"links": {"link": "gripper_tcp"}})
+    with pytest.raises(ConfigError, match=r"actions\.links\.link: required"):
+        load_actions({"group": "manipulator"})
+
+
 @pytest.mark.parametrize(
     "custom, words",
     [
@@ -289,13 +300,13 @@ def test_actions_added_by_configuration_alone_run(ur10_cell, tmp_path):
 )
 def test_a_custom_action_with_an_unknown_skill_or_parameter_is_refused_at_load(custom, words):
     with pytest.raises(ConfigError) as info:
-        load_actions({"custom": custom}, "actions")
+        load_actions({**BASICS, "custom": custom}, "actions")
     for word in words:
         assert word in str(info.value), str(info.value)
 
 
 def test_python_actions_must_name_an_action_class():
     with pytest.raises(ConfigError, match=r"actions.python.x: cannot load 'no_such_module:X'"):
-        load_actions({"python": {"x": "no_such_module:X"}})
+        load_actions({**BASICS, "python": {"x": "no_such_module:X"}})
     with pytest.raises(ConfigError, match="not an Action subclass"):
-        load_actions({"python": {"x": "json:dumps"}})
+        load_actions({**BASICS, "python": {"x": "json:dumps"}})

@@ -66,7 +66,7 @@ def test_unknown_group(ur10_cell):
         (lambda d: d["move_groups"]["manipulator"].update(ik_solver="magic"), "unknown IK solver 'magic'"),
         (lambda d: d["move_groups"]["manipulator"].update(tool_link="gripper_left_finger"), "not rigid"),
         (lambda d: d.pop("move_groups"), "at least one move group"),
-        (lambda d: d["cell"].pop("robot"), "cell.robot: required"),
+        (lambda d: d["cell"].pop("robot"), "cell: give robot .* or robots"),
         (lambda d: d["cell"]["fixtures"][0].update(box=[1, -1, 1]), r"fixtures\[0\].box: dimensions must be positive"),
         (lambda d: d["cell"]["fixtures"][0].update(sphere=0.3), r"fixtures\[0\]: give exactly one"),
         (lambda d: d["cell"]["robot"].update(xyz=[0, 0]), "robot.xyz: expected a list of 3"),
@@ -245,3 +245,68 @@ def test_composed_meshes_are_file_uris(ur10_cell):
     meshes = [m.get("filename") for m in ET.fromstring(ur10_cell.urdf).iter("mesh")]
     assert meshes and all(m.startswith("file:///") for m in meshes)
     assert all(Path(unquote(urlparse(m).path)).is_file() for m in meshes)
+
+
+def _two_robots(folder, prefixes: tuple[str, str], mimic: bool = False):
+    urdf = _arm_urdf(root="world")
+    if mimic:  # a second joint that mimics the first: its reference is renamed too
+        urdf = urdf.replace(
+            '<axis xyz="0 1 0"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>',
+            '<axis xyz="0 1 0"/><limit lower="-1" upper="1" velocity="1" effort="1"/><mimic joint="r_j1"/></joint>',
+        )
+    (folder / "r.urdf").write_text(urdf)
+    (folder / "r.srdf").write_text(_srdf(("r_base", "r_link2"), ("world", "r_link1")))
+    robots = [
+        {"urdf": "r.urdf", "srdf": "r.srdf", "parent": "world", "xyz": [0.0, y, 0.0], **({"prefix": p} if p else {})}
+        for p, y in zip(prefixes, (0.5, -0.5))
+    ]
+    doc = {
+        "cell": {"name": "two", "robots": robots},
+        "move_groups": {
+            f"{p}arm": {"base_link": f"{p}r_base", "tip_link": f"{p}r_link1"} for p in prefixes if p is not None
+        },
+    }
+    path = folder / "two.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_robots_mounted_with_prefixes_keep_their_names_apart_and_their_srdf_pairs(tmp_path):
+    robot = load_robot(_two_robots(tmp_path, ("left_", "right_"), mimic=True))
+    assert sorted(robot.groups) == ["left_arm", "right_arm"]
+    assert {"left_r_j1", "left_r_j2", "right_r_j1", "right_r_j2"} <= set(robot.model.joints)
+    assert robot.model.joints["right_r_j2"].mimic.joint == "right_r_j1"
+    assert robot.model.parent_joint("left_r_base").parent == "world"  # the part's own world is the cell's
+    np.testing.assert_allclose(robot.model.rigid_transform("world", "right_r_base")[:3, 3], [0.0, -0.5, 0.0])
+    assert robot.disabled_collisions == {
+        ("left_r_base", "left_r_link2"),
+        ("right_r_base", "right_r_link2"),
+        ("world", "left_r_link1"),
+        ("world", "right_r_link1"),
+    }
+
+
+@pytest.mark.parametrize("prefixes, fragment", [(("", ""), "this one has no prefix"), (("a_", "a_"), "as another")])
+def test_two_robots_without_prefixes_are_refused_by_key(tmp_path, prefixes, fragment):
+    with pytest.raises(ConfigError, match=rf"cell\.robots\[\d\]\.prefix: 2 robots need a prefix each.*{fragment}"):
+        load_robot(_two_robots(tmp_path, prefixes))
+
+
+def test_the_two_arm_cell_plans_each_arm_around_the_other(ur10_cell):
+    robot = load_robot(ROOT / "config" / "cells" / "two_arm" / "cell.yaml")
+    from manipulation_framework.planning.context import PlanningContext
+    from manipulation_framework.planning.params import PlanningParams
+    from manipulation_framework.robot.body import RobotBody
+    from manipulation_framework.scene.acm import default_allowed
+    from manipulation_framework.scene.planning_scene import PlanningScene
+
+    body = RobotBody(robot.model)
+    scene = PlanningScene(body, default_allowed(body, robot.urdf, samples=300))
+    left, right = robot.group("left_arm"), robot.group("right_arm")
+    # the right arm reaches over to the left side; the left arm's links are obstacles of its plan
+    goal = np.array([1.2, -1.2, 1.2, -1.57, -1.57, 0.0])
+    scene.set_robot_state(dict(zip(left.joint_names, left.preferred)))
+    context = PlanningContext(scene, right, PlanningParams(planning_time=2.0, random_seed=3))
+    result = context.plan_to_joints([goal], start=np.asarray(right.preferred))
+    assert result, result.message
+    assert robot.model.joints["left_tfg_left_finger_joint"].limits.upper == 0.0425

@@ -23,7 +23,7 @@ log = logging.getLogger(__name__)
 #: primitive fixture shapes and how many dimensions each takes
 _SHAPES = {"box": 3, "cylinder": 2, "sphere": 1}
 #: the keys of a robot or tool part
-_PART_KEYS = {"urdf", "srdf", "parent", "xyz", "rpy"}
+_PART_KEYS = {"urdf", "srdf", "parent", "xyz", "rpy", "prefix"}
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,7 @@ class Part:
     mount: Mount
     srdf: str | bool | None = None
     where: str = field(default="", compare=False)
+    prefix: str = ""  # put before every link, joint and material name of the part (and its SRDF's pairs)
 
 
 @dataclass(frozen=True)
@@ -78,11 +79,16 @@ class CellConfig:
     """The parts of a cell, as read from the `cell:` section of a cell YAML file."""
 
     name: str
-    robot: Part
+    robots: list[Part]
     world_link: str = "world"
     fixtures: list[Fixture] = field(default_factory=list)
     tools: list[Part] = field(default_factory=list)
     base_dir: Path | None = None
+
+    @property
+    def robot(self) -> Part:
+        """The first robot (the only one of a one-arm cell)."""
+        return self.robots[0]
 
 
 def _vector(data: dict, key: str, size: int, where: str) -> tuple[float, ...]:
@@ -111,7 +117,10 @@ def _part(data: Any, where: str, world: str) -> Part:
     srdf = data.get("srdf")
     if not (srdf is None or srdf is False or (isinstance(srdf, str) and srdf)):
         raise ConfigError(f"{where}.srdf: expected an SRDF path, package:// or file:// URI, or false; got {srdf!r}")
-    return Part(data["urdf"], _mount(data, where, world), srdf, where)
+    prefix = data.get("prefix", "")
+    if not isinstance(prefix, str) or (prefix and not all(c.isalnum() or c == "_" for c in prefix)):
+        raise ConfigError(f"{where}.prefix: letters, digits and underscores (such as left_), got {prefix!r}")
+    return Part(data["urdf"], _mount(data, where, world), srdf, where, prefix)
 
 
 def _fixture(data: Any, where: str, world: str) -> Fixture:
@@ -134,13 +143,27 @@ def parse_cell(data: Any, base_dir: Path | None = None, where: str = "cell") -> 
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: expected a mapping")
     world = data.get("world_link", "world")
-    if "robot" not in data:
-        raise ConfigError(f"{where}.robot: required")
+    if ("robot" in data) == ("robots" in data):
+        raise ConfigError(
+            f"{where}: give robot (one robot) or robots (a list, each with its prefix), not both or neither"
+        )
+    if "robot" in data:
+        robots = [_part(data["robot"], f"{where}.robot", world)]
+    else:
+        if not isinstance(data["robots"], list) or not data["robots"]:
+            raise ConfigError(f"{where}.robots: a list of robots ({{urdf, prefix, parent, xyz, rpy, srdf}})")
+        robots = [_part(r, f"{where}.robots[{i}]", world) for i, r in enumerate(data["robots"])]
+        prefixes = [r.prefix for r in robots]
+        for i, r in enumerate(robots):
+            if len(robots) > 1 and (not r.prefix or prefixes.count(r.prefix) > 1):
+                shown = "no prefix" if not r.prefix else f"prefix {r.prefix!r}, as another robot has"
+                raise ConfigError(
+                    f"{where}.robots[{i}].prefix: {len(robots)} robots need a prefix each, different (such as "
+                    f"left_ and right_); this one has {shown}"
+                )
     fixtures = [_fixture(f, f"{where}.fixtures[{i}]", world) for i, f in enumerate(data.get("fixtures") or [])]
     tools = [_part(t, f"{where}.tools[{i}]", world) for i, t in enumerate(data.get("tools") or [])]
-    return CellConfig(
-        str(data.get("name", "cell")), _part(data["robot"], f"{where}.robot", world), world, fixtures, tools, base_dir
-    )
+    return CellConfig(str(data.get("name", "cell")), robots, world, fixtures, tools, base_dir)
 
 
 def _origin_element(matrix: np.ndarray) -> ET.Element:
@@ -193,6 +216,23 @@ def _absolute_meshes(root: ET.Element, base_dir: Path) -> None:
             mesh.set("filename", Path(os.path.abspath(resolve_uri(uri, base_dir))).as_uri())
 
 
+def _prefixed(root: ET.Element, prefix: str, world: str) -> None:
+    """Every link, joint and material name of a part, and every reference to one, with `prefix` (its
+    own world link stays the cell's)."""
+    if not prefix:
+        return
+    name = lambda value: value if value == world else prefix + value  # noqa: E731
+    for elem in root.iter():
+        if elem.tag in ("link", "joint") and elem.get("name") and elem in list(root):
+            elem.set("name", name(elem.get("name")))
+        elif elem.tag in ("parent", "child") and elem.get("link"):
+            elem.set("link", name(elem.get("link")))
+        elif elem.tag == "mimic" and elem.get("joint"):
+            elem.set("joint", prefix + elem.get("joint"))
+        elif elem.tag == "material" and elem.get("name"):
+            elem.set("name", prefix + elem.get("name"))
+
+
 def _merge(cell: ET.Element, names: set[str], part: ET.Element, mount: Mount, world: str, source: str) -> str:
     """Appends the part's links and joints to `cell`; returns the part's root link."""
     links = [e for e in part if e.tag == "link"]
@@ -240,9 +280,10 @@ def _compose(config: CellConfig) -> tuple[str, list[tuple[Part, Path, str]]]:
         cell.append(_fixture_link(fixture))
         cell.append(_fixed_joint(f"{fixture.name}_joint", fixture.mount.parent, fixture.name, fixture.mount.matrix()))
     parts = []
-    for part in [config.robot, *config.tools]:
+    for part in [*config.robots, *config.tools]:
         root, path = _read_part(part, config.base_dir)
         _absolute_meshes(root, path.parent)
+        _prefixed(root, part.prefix, config.world_link)
         parts.append((part, path, _merge(cell, names, root, part.mount, config.world_link, str(path))))
     ET.indent(cell)
     return ET.tostring(cell, encoding="unicode"), parts
@@ -280,7 +321,8 @@ def _read_srdf(part: Part, urdf_path: Path, root: str, config: CellConfig) -> Pa
     path, key = found
     # compose_cell drops a part's own world link and hangs its children on the mount's parent
     renamed = {config.world_link: part.mount.parent} if root == config.world_link else {}
-    pairs = {(renamed.get(a, a), renamed.get(b, b)) for a, b in disabled_pairs(path, key)}
+    name = lambda link: renamed.get(link, link if link == config.world_link else part.prefix + link)  # noqa: E731
+    pairs = {(name(a), name(b)) for a, b in disabled_pairs(path, key)}
     return PartSrdf(part.urdf, path, part.srdf is not None, frozenset(pairs))
 
 

@@ -61,4 +61,5 @@ def cell_summary(robot: Robot, namespace: str = "~") -> str:
         f"{s.path} ({'srdf: key' if s.explicit else 'found next to ' + s.urdf}, {len(s.disabled)} disabled pairs)"
         for s in robot.srdfs
     )
-    return f"cell {cell.name!r} from {where}: robot URDF {cell.robot.urdf}, tools {tools}, SRDF {srdfs or 'none'}"
+    robots = ", ".join(f"{r.prefix}{r.urdf}" if r.prefix else r.urdf for r in cell.robots)
+    return f"cell {cell.name!r} from {where}: robot URDF {robots}, tools {tools}, SRDF {srdfs or 'none'}"
