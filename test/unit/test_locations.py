@@ -222,3 +222,27 @@ def test_several_groups_in_one_manager_and_managers_sharing_one_scene(cell):
     for manager, group in ((both, "manipulator"), (other, "flange")):
         blocked = manager.plan_to(group, ["spot"], Phase.POSE, start=HOME)
         assert not blocked and blocked.code == Code.GOAL_IN_COLLISION, blocked.message
+
+
+def test_a_location_only_one_arm_reaches_is_kept_for_that_arm_and_said_so(caplog):
+    from conftest import ROOT
+
+    from manipulation_framework.robot.config import load_robot
+
+    robot = load_robot(ROOT / "config" / "cells" / "two_arm" / "cell.yaml")
+    body = RobotBody(robot.model)
+    scene = PlanningScene(body, default_allowed(body, robot.urdf, samples=300))
+    manager = LocationsManager(scene, robot.groups, PlanningParams(random_seed=2))
+    down = [1.0, 0.0, 0.0, 0.0]  # the tool pointing down
+    far_left = Location("far_left", "world", Pose.from_list([0.3, 1.15, 0.1, *down]))
+    middle = Location("middle", "world", Pose.from_list([0.35, 0.0, 0.1, *down]))
+    with pytest.raises(UnreachableError, match="right_arm"):
+        manager.add_locations([far_left, middle])  # all or nothing: neither is added
+    assert manager.names() == []
+    caplog.set_level("WARNING", logger="manipulation_framework.locations.manager")
+    assert sorted(manager.add_locations([far_left, middle], skip_unreachable=True)) == ["far_left", "middle"]
+    assert "location 'far_left' kept for left_arm only (right_arm reach none of its poses)" in caplog.text
+    assert manager.ik("far_left", "left_arm") and manager.ik("middle", "right_arm")
+    with pytest.raises(ManipulationError, match="not solved for group 'right_arm'"):
+        manager.ik("far_left", "right_arm")
+    assert manager.plan_to("left_arm", ["far_left"]).result

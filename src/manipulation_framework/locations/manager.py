@@ -159,8 +159,8 @@ class LocationsManager:
         self, locations: Sequence[Location], groups: Iterable[str] | None = None, skip_unreachable: bool = False
     ) -> list[str]:
         """Resolve, solve and store all `locations`, or none of them (the error names the one that failed).
-        With `skip_unreachable`, locations with no IK solution for a group are left out instead (the
-        names returned are those stored)."""
+        With `skip_unreachable`, a location is kept for the groups that reach it (logged when some do not)
+        and left out when none does (the names returned are those stored)."""
         if not locations:
             raise InvalidRequestError("no locations given: nothing added")
         group_names = list(self.groups) if groups is None else check_names(groups, "group name")
@@ -169,11 +169,20 @@ class LocationsManager:
         names = check_names([loc.name for loc in locations], "location name")
         targets = [self._targets(loc) for loc in locations]
         solved = {g: self._solve(self.groups[g], locations, targets, skip_unreachable) for g in group_names}
-        stored = {
-            loc.name: StoredLocation(loc, MappingProxyType(t), MappingProxyType({g: solved[g][i] for g in group_names}))
-            for i, (loc, t) in enumerate(zip(locations, targets))
-            if all(solved[g][i] is not None for g in group_names)
-        }
+        stored = {}
+        for i, (loc, t) in enumerate(zip(locations, targets)):
+            reached = {g: solved[g][i] for g in group_names if solved[g][i] is not None}
+            if not reached:
+                continue
+            stored[loc.name] = StoredLocation(loc, MappingProxyType(t), MappingProxyType(reached))
+            if len(reached) < len(group_names):
+                missed = [g for g in group_names if g not in reached]
+                log.warning(
+                    "location %r kept for %s only (%s reach none of its poses)",
+                    loc.name,
+                    ", ".join(sorted(reached)),
+                    ", ".join(missed),
+                )
         names = [n for n in names if n in stored]
         with self._lock:
             taken = [n for n in names if n in self._locations]
