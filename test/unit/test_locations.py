@@ -232,6 +232,8 @@ def test_a_location_only_one_arm_reaches_is_kept_for_that_arm_and_said_so(caplog
     robot = load_robot(ROOT / "config" / "cells" / "two_arm" / "cell.yaml")
     body = RobotBody(robot.model)
     scene = PlanningScene(body, default_allowed(body, robot.urdf, samples=300))
+    for group in robot.groups.values():  # both arms at home, over the table
+        scene.set_robot_state(dict(zip(group.joint_names, group.preferred)))
     manager = LocationsManager(scene, robot.groups, PlanningParams(random_seed=2))
     down = [1.0, 0.0, 0.0, 0.0]  # the tool pointing down
     far_left = Location("far_left", "world", Pose.from_list([0.3, 1.15, 0.1, *down]))
@@ -243,6 +245,9 @@ def test_a_location_only_one_arm_reaches_is_kept_for_that_arm_and_said_so(caplog
     assert sorted(manager.add_locations([far_left, middle], skip_unreachable=True)) == ["far_left", "middle"]
     assert "location 'far_left' kept for left_arm only (right_arm reach none of its poses)" in caplog.text
     assert manager.ik("far_left", "left_arm") and manager.ik("middle", "right_arm")
-    with pytest.raises(ManipulationError, match="not solved for group 'right_arm'"):
+    with pytest.raises(UnknownNameError, match="not solved for group 'right_arm'"):
         manager.ik("far_left", "right_arm")
+    with pytest.raises(UnreachableError, match="location 'far_left' was not solved for group 'right_arm'"):
+        manager.plan_to("right_arm", ["far_left"])
+    assert manager.plan_to("right_arm", ["far_left", "middle"]).location == "middle"  # the other arm's is skipped
     assert manager.plan_to("left_arm", ["far_left"]).result

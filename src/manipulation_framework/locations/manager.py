@@ -290,9 +290,11 @@ class LocationsManager:
         if not names:
             raise InvalidRequestError("plan_to needs at least one candidate location")
         stored = [self.get(n) for n in check_names(names, "location name")]
-        for s in stored:
-            if group not in s.ik:
-                raise UnknownNameError(f"location {shown(s.location.name)} was not solved for group {shown(group)}")
+        solved = [s for s in stored if group in s.ik]  # candidates another arm reaches are not this one's
+        if not solved:
+            what = f"location {shown(stored[0].location.name)} was not" if len(stored) == 1 else "no candidate was"
+            raise UnreachableError(f"{what} solved for group {shown(group)}: it reaches none of the poses")
+        stored = solved
         context = self._contexts[group]
         if cartesian:
             return self._plan_cartesian(context, move_group, stored, phase, start, solution, t0)
