@@ -1,6 +1,7 @@
-"""The composition root: the framework's stack (one planning scene, the Locations Manager, the Skills
-Manager, the world model and the Action Manager) built one way, for the planning node (over ROS
-clients of the robot) and for `testing.SimStack` (over the simulated cell in process).
+"""The composition root: the framework's stack (one planning scene, the Locations Manager and the world
+model shared by every arm; per arm, its Skills Manager and its Action Manager) built one way, for the
+planning node (over ROS clients of the robot) and for `testing.SimStack` (over the simulated cell in
+process).
 
 Every configuration section is parsed here, whole, before anything serves: an error names the file,
 the line and column, the key path and the reason (`Section`), and nothing is half built.
@@ -71,6 +72,14 @@ class Section:
 
 
 @dataclass(frozen=True)
+class ArmSections:
+    """One arm's sections: its skills (skills/context.py) and its actions (actions/base.py, needing skills)."""
+
+    skills: Section
+    actions: Section | None = None
+
+
+@dataclass(frozen=True)
 class StackConfig:
     """What a stack is made of: the cell and its configuration sections."""
 
@@ -79,12 +88,20 @@ class StackConfig:
     acm_samples: int = 2000
     padding: float = 0.0
     world: Section | None = None  # locations and scene objects loaded at start (locations/world_yaml.py)
-    skills: Section | None = None  # the skills: section (skills/context.py)
-    actions: Section | None = None  # the actions: section (needs the skills)
+    arms: tuple[ArmSections, ...] = ()  # the arms the robot's interfaces move (none: plan only)
     world_model: Section | None = None  # the initial world model (actions/world_file.py)
     mission: Section | None = None  # the mission's steps: checked against the actions at load
     world_model_file: Path | None = None  # where the world model is kept across restarts
     discard_damaged_world_model: bool = False  # a damaged file is set aside (else the stack is refused)
+
+
+@dataclass
+class Arm:
+    """One arm of a stack: its move group, Skills Manager and Action Manager (None: skills only)."""
+
+    group: str
+    skills: SkillsManager
+    actions: ActionManager | None = None
 
 
 @dataclass
@@ -94,14 +111,23 @@ class Stack:
     robot: Robot
     scene: PlanningScene
     locations: LocationsManager
-    skills: SkillsManager | None = None
+    arms: dict[str, Arm] = field(default_factory=dict)  # by move group, in the configuration's order
     world: WorldModel | None = None
-    actions: ActionManager | None = None
     sync: WorldSync | None = None
     initial: WorldState = field(default_factory=WorldState)
     types: Mapping[str, Any] = field(default_factory=dict)  # the initial world's object types
     world_source: str = ""  # where the world model came from (resumed from its file, or initial)
     mission: list[MissionStep] = field(default_factory=list)
+
+    @property
+    def skills(self) -> SkillsManager | None:
+        """The first arm's Skills Manager (a one-arm cell's), if any."""
+        return next(iter(self.arms.values())).skills if self.arms else None
+
+    @property
+    def actions(self) -> ActionManager | None:
+        """The first arm's Action Manager (a one-arm cell's), if any."""
+        return next(iter(self.arms.values())).actions if self.arms else None
 
 
 def build_stack(
@@ -121,28 +147,46 @@ def build_stack(
         if stored:
             locations.add_locations(stored)
     stack = Stack(robot, scene, locations)
-    if config.skills is not None:
-        if robot_interfaces is None:
-            raise ConfigError(f"{config.skills.key or config.skills.name}: skills need the robot's interfaces")
-        skills = config.skills.parse(SkillsConfig.from_dict)
+    if config.arms and robot_interfaces is None:
+        raise ConfigError(f"{_where(config.arms[0].skills)}: skills need the robot's interfaces")
+    for sections in config.arms:
+        skills = sections.skills.parse(SkillsConfig.from_dict)
         robot.group(skills.group)
-        stack.skills = SkillsManager(SkillContext.over(skills, robot_interfaces(scene), locations))
-    if config.actions is not None:
+        if skills.group in stack.arms:
+            raise ConfigError(f"{_where(sections.skills)}.group: {skills.group!r} has skills already (one per arm)")
+        manager = SkillsManager(SkillContext.over(skills, robot_interfaces(scene), locations))
+        stack.arms[skills.group] = Arm(skills.group, manager)
+    if any(sections.actions is not None for sections in config.arms):
         _actions(stack, config)
     return stack
 
 
+def _where(section: Section) -> str:
+    return section.key or section.name
+
+
 def _actions(stack: Stack, config: StackConfig) -> None:
-    """The world model (resumed from its file when it is of this configuration) and the Action Manager."""
-    where = config.actions.key or config.actions.name
-    if stack.skills is None:
-        raise ConfigError(f"{where}: actions need the skills (give a skills section)")
-    actions, sequences, python = config.actions.parse(load_actions)
-    stack.robot.group(actions.group)
+    """The world model (resumed from its file when it is of this configuration), shared by every arm, and
+    each arm's Action Manager."""
+    parsed = []
+    for sections in config.arms:
+        if sections.actions is None:
+            continue
+        actions, sequences, python = sections.actions.parse(load_actions)
+        stack.robot.group(actions.group)
+        arm = next((a for a in stack.arms.values() if a.group == actions.group), None)
+        if arm is None:
+            raise ConfigError(
+                f"{_where(sections.actions)}.group: {actions.group!r} has no skills (its arm's skills group is "
+                f"{sections.skills.parse(SkillsConfig.from_dict).group!r})"
+            )
+        parsed.append((arm, actions, sequences, python))
+    several = len(parsed) > 1
+    links = {a.links.link: a.links for _, a, _, _ in parsed} if several else parsed[0][1].links
     initial_doc = config.world_model.data if config.world_model is not None else None
     stack.initial = config.world_model.parse(world_state_from_dict) if config.world_model is not None else WorldState()
     stack.types = dict((initial_doc or {}).get("types") or {})
-    sync = WorldSync(stack.scene, stack.locations, actions.links, config.world_model_file)
+    sync = WorldSync(stack.scene, stack.locations, links, config.world_model_file)
     world_doc = config.world.data if config.world is not None else None
     stack.world, stack.world_source = open_world_model(
         sync,
@@ -151,8 +195,10 @@ def _actions(stack: Stack, config: StackConfig) -> None:
         discard_damaged=config.discard_damaged_world_model,
     )
     stack.sync = sync
-    context = ActionContext(actions, stack.skills, stack.world, stack.locations, stack.scene)
-    stack.actions = ActionManager(context, sequences, python)
+    for arm, actions, sequences, python in parsed:
+        gripper = actions.links.link if several else ""
+        context = ActionContext(actions, arm.skills, stack.world, stack.locations, stack.scene, gripper)
+        arm.actions = ActionManager(context, sequences, python)
     if config.mission is not None:
         stack.mission = config.mission.parse(parse_mission)
         config.mission.parse(lambda _, where: stack.actions.check_mission(stack.mission, where))

@@ -38,7 +38,7 @@ from .sim.adapters import (
 from .sim.cell import SimCell, SimConfig
 from .sim.configuration_manager import ConfigurationManager, parse_configurations
 from .skills.manager import SkillsManager
-from .stack import Section, Stack, StackConfig, build_stack
+from .stack import ArmSections, Section, Stack, StackConfig, build_stack
 
 
 @dataclass
@@ -107,8 +107,12 @@ class SimStack:
             planning or {},
             acm_samples,
             world=Section.of_file(world, what="world file") if world is not None else None,
-            skills=Section.of_file(skills, "skills", "skills file"),
-            actions=Section.of_file(actions, "actions", "actions file"),
+            arms=(
+                ArmSections(
+                    Section.of_file(skills, "skills", "skills file"),
+                    Section.of_file(actions, "actions", "actions file"),
+                ),
+            ),
             world_model=world_model,
             mission=mission_steps,
             world_model_file=world_model_file,

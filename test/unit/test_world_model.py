@@ -13,7 +13,7 @@ from manipulation_framework.actions.world_file import (
     world_state_to_dict,
 )
 from manipulation_framework.actions.world_model import WorldModel
-from manipulation_framework.actions.world_state import BoxState
+from manipulation_framework.actions.world_state import BoxState, Retreat
 from manipulation_framework.actions.world_sync import (
     DamagedWorldModelError,
     GripperLinks,
@@ -311,3 +311,28 @@ def test_objects_that_leave_the_world_model_are_remembered_with_where_they_were_
     again = world_state_from_dict(world_state_to_dict(state))  # kept in the file too
     assert again.departed == state.departed
     refused(lambda: model.take("cube_1"), Code.INVALID_OBJECT_NAME, "placed on slot 'conveyor'")
+
+
+def test_two_grippers_hold_one_object_each_with_a_retreat_each_and_the_file_keeps_both():
+    model = WorldModel(world())
+    model.take("cube_1", 0.04, "left_tcp")
+    model.take("bolt_2", 0.03, "right_tcp")
+    state = model.snapshot()
+    assert state.held("left_tcp").object.name == "cube_1" and state.held("right_tcp").object.name == "bolt_2"
+    refused(lambda: model.take("cube_2", 0.04, "left_tcp"), Code.ALREADY_HOLDING, "cube_1")
+    model.set_retreat(Retreat("cube_1/grasp0", 1, (("left_tcp", "cube_1"),), "left_tcp"))
+    model.set_retreat(Retreat("tray_0", 0, (), "right_tcp"))
+    model.set_retreat(None, "right_tcp")  # the right arm left its slot: the left one's retreat stays
+    state = model.snapshot()
+    assert state.retreat_of("left_tcp").location == "cube_1/grasp0" and state.retreat_of("right_tcp") is None
+    again = world_state_from_dict(world_state_to_dict(state))
+    assert again.held("right_tcp").object.name == "bolt_2" and again.held("right_tcp").gripper == "right_tcp"
+    assert again.retreats == state.retreats
+    model.reconcile("", gripper="left_tcp")  # the left gripper holds nothing after all: its object and retreat go
+    state = model.snapshot()
+    assert state.held("left_tcp") is None and state.retreat_of("left_tcp") is None
+    assert state.held("right_tcp").object.name == "bolt_2" and "cube_1" not in state.objects
+    bad = world_state_to_dict(state)
+    bad["objects"] = [dict(o, gripper="right_tcp") if o["name"] == "cube_2" else o for o in bad["objects"]]
+    with pytest.raises(ConfigError, match=r"gripper: only a held object has a gripper"):
+        world_state_from_dict(bad)

@@ -110,6 +110,11 @@ class ActionContext:
     world: WorldModel
     locations: LocationsManager
     scene: PlanningScene
+    gripper: str = ""  # the arm's gripper in the world model: its link when the cell has several arms
+
+    def held(self):
+        """The object this arm's gripper holds in the world model, if any."""
+        return self.world.snapshot().held(self.gripper)
 
 
 @dataclass(frozen=True)
@@ -221,9 +226,10 @@ class Action(abc.ABC):
             if status is SkillStatus.SUCCEEDED:
                 status, code = SkillStatus.ABORTED, Code.FAILURE
         state = self.context.world.snapshot()
-        held = state.held()
+        held = state.held(self.context.gripper)
         holding = held.object.name if held is not None else ""
-        retreat = state.retreat.location if state.retreat is not None else ""
+        left = state.retreat_of(self.context.gripper)
+        retreat = left.location if left is not None else ""
         if status is not SkillStatus.SUCCEEDED and self.outcomes:  # it moved: say what it left
             message += f"; the gripper holds {holding!r}" if holding else "; the gripper holds nothing"
             if retreat:
@@ -248,13 +254,13 @@ class Action(abc.ABC):
     def _leave_contact(self) -> None:
         """An earlier action stopped with the arm in contact (inside a grasp's or a slot's straight lines):
         out along that location's leave line first, those contacts allowed until it is out."""
-        world = self.context.world
-        retreat = world.snapshot().retreat
+        world, gripper = self.context.world, self.context.gripper
+        retreat = world.snapshot().retreat_of(gripper)
         if retreat is None:
             return
         if retreat.location not in self.context.locations.names():  # removed since: nothing to leave along
             log.warning("the retreat from %s is dropped: the location is gone", retreat.location)
-            world.set_retreat(None)
+            world.set_retreat(None, retreat.gripper)
             return
         with allowing(self.context.scene, retreat.allowed):
             self.skill(
@@ -265,7 +271,7 @@ class Action(abc.ABC):
                 cartesian=True,
                 solution=retreat.solution,
             )
-        world.set_retreat(None)
+        world.set_retreat(None, retreat.gripper)
 
 
 def disagreement(context: ActionContext) -> str | None:
@@ -275,7 +281,7 @@ def disagreement(context: ActionContext) -> str | None:
     one it closed at (or, when that is not known, of the object's width at one of its grasps). A gripper
     that holds something the world model does not know cannot be told from one closed on nothing, and
     passes."""
-    held = context.world.snapshot().held()
+    held = context.held()
     if held is None:
         return None
     name = held.object.name

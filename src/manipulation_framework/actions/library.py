@@ -54,10 +54,10 @@ def _in_contact(action: Action, location: str, solution: int, pairs: list[tuple[
     """The arm goes into contact at `location` (a grasp's or a slot's straight lines): the pairs allowed while
     the block runs; until the block calls the function it is given (once out again), a stop leaves a
     retreat in the world model, which the next action makes first."""
-    world = action.context.world
-    world.set_retreat(Retreat(location, solution, tuple(pairs)))
+    world, gripper = action.context.world, action.context.gripper
+    world.set_retreat(Retreat(location, solution, tuple(pairs), gripper))
     with allowing(action.context.scene, pairs):
-        yield lambda: world.set_retreat(None)
+        yield lambda: world.set_retreat(None, gripper)
 
 
 def _contact_pairs(action: Action, obj: str, support: str) -> list[tuple[str, str]]:
@@ -94,7 +94,7 @@ class Pick(Action):
         named wherever they lie (a box, or alone in a single slot), else objects of the types (or any) in
         the boxes, or in the boxes and slots `box_names` names."""
         p, world = self.params, self.context.world.snapshot()
-        held = world.held()
+        held = world.held(self.context.gripper)
         if held is not None:
             raise WorldModelError(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
         names = check_names(list(p.object_names), "object name")
@@ -199,7 +199,9 @@ class Pick(Action):
                     "has it (the world model is unchanged)",
                 )
             ctx.skills.context.sync_scene()  # attached where the robot holds it now
-            ctx.world.take(obj, closed.data.get("position"))  # held from now on: attached, out of its box or slot
+            ctx.world.take(
+                obj, closed.data.get("position"), ctx.gripper
+            )  # held from now on: attached, out of its box or slot
             _leave(self, chosen, k, p.leave_loc_ctrl_id)
             out()
         if p.property_post_exec_id:
@@ -247,7 +249,7 @@ class Pick(Action):
 
     def cleanup(self, status: SkillStatus) -> None:
         if status is not SkillStatus.SUCCEEDED and self.fields.get("object"):
-            held = self.context.world.snapshot().held()
+            held = self.context.held()
             if held is None:  # not taken: open again, so the next pick starts open
                 self.context.skills.run("gripper", {"action": "open"})
 
@@ -299,7 +301,7 @@ class Place(Action):
     def candidates(self) -> tuple[str, list[str]]:
         """The held object and the locations of the free slots it may go to."""
         p, world = self.params, self.context.world.snapshot()
-        held = world.held()
+        held = world.held(self.context.gripper)
         if held is None:
             raise WorldModelError(Code.NOTHING_HELD, "the gripper holds nothing to place")
         if p.object_name and p.object_name != held.object.name:
@@ -385,7 +387,7 @@ class Place(Action):
         obj, slot = self.fields.get("object"), self.fields.get("slot")
         if status is SkillStatus.SUCCEEDED or self.phase != "releasing" or not obj or not slot:
             return
-        held = self.context.world.snapshot().held()
+        held = self.context.held()
         if held is None or held.object.name != obj:
             return
         opened = self.context.skills.run("gripper", _gripper(self, self.params.property_exec_id, "open"))

@@ -99,7 +99,7 @@ class ActionManager:
             raise WorldModelError(Code.BUSY, "reconcile_world_model: an action is running; cancel it first")
         try:
             ctx = self.context
-            before = ctx.world.snapshot().held()
+            before = ctx.held()
             opening, grip = None, None
             if held:
                 check_name(held, "object name")
@@ -115,7 +115,7 @@ class ActionManager:
                     )
                 if state is not None and not state.held:  # held as the grasp its width fits holds it
                     grip = invert(state.object.grasps[grasp].location.pose.matrix())
-            ctx.world.reconcile(held, grip, opening)
+            ctx.world.reconcile(held, grip, opening, ctx.gripper)
             was = before.object.name if before is not None else ""
             if was == held:
                 return f"the gripper holds {held!r}, as the world model had it" if held else "nothing held, as before"

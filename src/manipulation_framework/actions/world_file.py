@@ -5,11 +5,12 @@ types:        {<type>: {shapes: [...], grasps: [...]}}     # defaults for the ob
 objects:      [{name, type, box | slot | held: true, pose: [x, y, z, qx, qy, qz, qw] (world),
                 grip: [7] (held: gripper link -> object, written by the server),
                 opening: m (held: the gripper's opening when it closed on it, written by the server),
+                gripper: <link> (held: the gripper holding it, when the cell has several),
                 shapes: [{box: [x, y, z] | cylinder: [r, l] | sphere: r, pose: [7]}],   # object frame
                 grasps: [{tool, pose: [7], approach: [7], leave: [7]}]}]               # object frame
 slots_groups: [{name, slots: [{name, size, location: {frame, pose, approach, leave}, support}]}]
 placed:       {<slot>: <count>}                            # written by the server
-retreat:      {location, solution, allowed: [[a, b], ...]}  # written by the server: the arm was left in contact
+retreats:     [{location, solution, allowed: [[a, b], ...], gripper}]  # written by the server: an arm left in contact
 departed:     {<object>: <where it was last>}              # written by the server
 """
 
@@ -180,7 +181,19 @@ def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
     """One object of its YAML form (shapes and grasps its own or its type's), in one place."""
     if not isinstance(entry, Mapping) or not entry.get("name") or not entry.get("type"):
         raise ConfigError(f"{where}: an object needs a name and a type")
-    unknown = set(entry) - {"name", "type", "box", "slot", "held", "pose", "grip", "opening", "shapes", "grasps"}
+    unknown = set(entry) - {
+        "name",
+        "type",
+        "box",
+        "slot",
+        "held",
+        "gripper",
+        "pose",
+        "grip",
+        "opening",
+        "shapes",
+        "grasps",
+    }
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
     name, kind = str(entry["name"]), str(entry["type"])
@@ -201,7 +214,7 @@ def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
     pose = _pose(entry.get("pose", IDENTITY), f"{where}.pose", Code.INVALID_OBJECT).matrix()
     pose.setflags(write=False)
     grip, opening = None, None
-    for key in ("grip", "opening"):
+    for key in ("grip", "opening", "gripper"):
         if key in entry and not held:
             raise ConfigError(f"{where}.{key}: only a held object has a {key}")
     if "grip" in entry:
@@ -212,13 +225,14 @@ def object_from_dict(entry: Any, types: Mapping, where: str) -> ObjectState:
             opening = float(entry["opening"])
         except (TypeError, ValueError):
             raise ConfigError(f"{where}.opening: a number (m) is expected, got {entry['opening']!r}") from None
-    return ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held, grip, opening)
+    gripper = str(entry.get("gripper") or "")
+    return ObjectState(WorldObject(name, kind, grasps, shapes), pose, box, slot, held, grip, opening, gripper)
 
 
 def world_state_from_dict(data: Mapping | None, where: str = "world model") -> WorldState:
     """A WorldState from its YAML form; ConfigError names the entry and key."""
     data = dict(data or {})
-    unknown = set(data) - {"boxes", "types", "objects", "slots_groups", "placed", "retreat", "departed"}
+    unknown = set(data) - {"boxes", "types", "objects", "slots_groups", "placed", "retreat", "retreats", "departed"}
     if unknown:
         raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}")
     boxes = boxes_from_list(data.get("boxes"), f"{where}.boxes")
@@ -249,7 +263,7 @@ def world_state_from_dict(data: Mapping | None, where: str = "world model") -> W
         MappingProxyType(objects),
         MappingProxyType(slots),
         MappingProxyType(groups),
-        retreat=_retreat(data.get("retreat"), f"{where}.retreat"),
+        retreats=MappingProxyType(_retreats(data, where)),
         departed=MappingProxyType({str(k): str(v) for k, v in _mapping(data.get("departed"), f"{where}.departed")}),
     )
     try:
@@ -267,16 +281,26 @@ def _mapping(data: Any, where: str) -> list[tuple[Any, Any]]:
     return list(data.items())
 
 
-def _retreat(data: Any, where: str) -> Retreat | None:
-    if data is None:
-        return None
-    if not isinstance(data, Mapping) or set(data) - {"location", "solution", "allowed"} or "location" not in data:
-        raise ConfigError(f"{where}: a retreat is {{location, solution, allowed: [[a, b], ...]}}")
-    try:
-        allowed = tuple((str(a), str(b)) for a, b in data.get("allowed") or ())
-        return Retreat(str(data["location"]), int(data.get("solution", -1)), allowed)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+def _retreats(data: Mapping, where: str) -> dict[str, Retreat]:
+    """The retreats of `retreat` (one) or `retreats` (a list, one per arm), by gripper."""
+    entries = [(f"{where}.retreat", data["retreat"])] if data.get("retreat") is not None else []
+    entries += [(f"{where}.retreats[{i}]", r) for i, r in enumerate(_list(data.get("retreats"), f"{where}.retreats"))]
+    out = {}
+    for at, entry in entries:
+        keys = {"location", "solution", "allowed", "gripper"}
+        if not isinstance(entry, Mapping) or set(entry) - keys or "location" not in entry:
+            raise ConfigError(f"{at}: a retreat is {{location, solution, allowed: [[a, b], ...], gripper}}")
+        try:
+            allowed = tuple((str(a), str(b)) for a, b in entry.get("allowed") or ())
+            retreat = Retreat(
+                str(entry["location"]), int(entry.get("solution", -1)), allowed, str(entry.get("gripper") or "")
+            )
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{at}: {exc}") from None
+        if retreat.gripper in out:
+            raise ConfigError(f"{at}: a second retreat of gripper {retreat.gripper!r}")
+        out[retreat.gripper] = retreat
+    return out
 
 
 def load_world_state(path: str | Path) -> WorldState:
@@ -322,6 +346,8 @@ def world_state_to_dict(state: WorldState) -> dict:
             entry["grip"] = _pose_list(o.grip)
         if o.held and o.opening is not None:
             entry["opening"] = float(o.opening)
+        if o.held and o.gripper:
+            entry["gripper"] = o.gripper
         entry["shapes"] = _shape_dicts(o.object.shapes)
         entry["grasps"] = [
             {"tool": g.tool_name, **{k: v for k, v in _location_dict(g.location).items() if k != "frame"}}
@@ -352,13 +378,17 @@ def world_state_to_dict(state: WorldState) -> dict:
         "placed": {name: s.placed for name, s in sorted(state.slots.items()) if s.placed},
         **(
             {}
-            if state.retreat is None
+            if not state.retreats
             else {
-                "retreat": {
-                    "location": state.retreat.location,
-                    "solution": state.retreat.solution,
-                    "allowed": [list(p) for p in state.retreat.allowed],
-                }
+                "retreats": [
+                    {
+                        "location": r.location,
+                        "solution": r.solution,
+                        "allowed": [list(p) for p in r.allowed],
+                        **({"gripper": r.gripper} if r.gripper else {}),
+                    }
+                    for _, r in sorted(state.retreats.items())
+                ]
             }
         ),
         **({"departed": dict(state.departed)} if state.departed else {}),

@@ -275,12 +275,13 @@ class WorldModel:
         return self._commit(lambda s: state)
 
     # ---- what actions do ------------------------------------------------------------------
-    def take(self, name: str, opening: float | None = None) -> WorldState:
-        """The gripper took `name` out of its box or single slot (closed at `opening` m on it)."""
+    def take(self, name: str, opening: float | None = None, gripper: str = "") -> WorldState:
+        """A gripper (its link; '' : a one-arm world's) took `name` out of its box or single slot (closed at
+        `opening` m on it)."""
 
         def change(s: WorldState) -> WorldState:
             state = self._object(s, name)
-            held = s.held()
+            held = s.held(gripper)
             if held is not None:
                 raise _error(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
             if not s.pickable(state):
@@ -289,18 +290,20 @@ class WorldModel:
             if state.slot:
                 slot = slots[state.slot]
                 slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
-            taken = replace(state, box="", slot="", held=True, grip=None, opening=opening)
+            taken = replace(state, box="", slot="", held=True, grip=None, opening=opening, gripper=gripper)
             return replace(s, objects=MappingProxyType({**s.objects, name: taken}), slots=MappingProxyType(slots))
 
         return self._commit(change)
 
-    def reconcile(self, held: str, grip: np.ndarray | None = None, opening: float | None = None) -> WorldState:
-        """What the gripper really holds, as an operator says (after a disagreement with the cell): `held`
+    def reconcile(
+        self, held: str, grip: np.ndarray | None = None, opening: float | None = None, gripper: str = ""
+    ) -> WorldState:
+        """What a gripper really holds, as an operator says (after a disagreement with the cell): `held`
         ('' : nothing) held at `grip` (gripper link -> object) closed at `opening`; an object the world
-        model had in the gripper and that is not `held` leaves it."""
+        model had in that gripper and that is not `held` leaves it. The arm's retreat goes too."""
 
         def change(s: WorldState) -> WorldState:
-            was = s.held()
+            was = s.held(gripper)
             objects, gone = dict(s.objects), {}
             if was is not None and was.object.name != held:
                 del objects[was.object.name]
@@ -311,9 +314,8 @@ class WorldModel:
                 if state.slot:
                     slot = slots[state.slot]
                     slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != held))
-                objects[held] = replace(
-                    state, box="", slot="", held=True, grip=None if grip is None else _pose(grip, held), opening=opening
-                )
+                at = None if grip is None else _pose(grip, held)
+                objects[held] = replace(state, box="", slot="", held=True, grip=at, opening=opening, gripper=gripper)
             elif held:
                 objects[held] = replace(objects[held], opening=opening)
             return replace(
@@ -321,16 +323,20 @@ class WorldModel:
                 objects=MappingProxyType(objects),
                 slots=MappingProxyType(slots),
                 departed=_departed(s, gone),
-                retreat=None,
+                retreats=MappingProxyType({k: v for k, v in s.retreats.items() if k not in ("", gripper)}),
             )
 
         return self._commit(change)
 
-    def set_retreat(self, retreat: Retreat | None) -> WorldState:
-        """The arm is in contact at a location from now on (None: it is free again)."""
-        if self._state.retreat == retreat:
+    def set_retreat(self, retreat: Retreat | None, gripper: str = "") -> WorldState:
+        """The arm of `gripper` is in contact at a location from now on (None: it is free again)."""
+        if retreat is not None:
+            gripper = retreat.gripper
+        if self._state.retreats.get(gripper) == retreat:
             return self._state
-        return self._commit(lambda s: replace(s, retreat=retreat))
+        others = {k: v for k, v in self._state.retreats.items() if k != gripper}
+        retreats = others if retreat is None else {**others, gripper: retreat}
+        return self._commit(lambda s: replace(s, retreats=MappingProxyType(retreats)))
 
     def put(self, name: str, slot: str, pose: np.ndarray) -> WorldState:
         """The held object `name` was released into `slot` at `pose` (an infinite slot lets it go)."""
@@ -348,7 +354,9 @@ class WorldModel:
                 slots = {**s.slots, slot: replace(target, placed=target.placed + 1)}
                 departed = _departed(s, {name: f"placed on slot {slot!r} (infinite: carried away)"})
             else:
-                released = replace(state, held=False, slot=slot, pose=_pose(pose, name), grip=None, opening=None)
+                released = replace(
+                    state, held=False, slot=slot, pose=_pose(pose, name), grip=None, opening=None, gripper=""
+                )
                 objects = {**s.objects, name: released}
                 slots = {**s.slots, slot: replace(target, objects=(*target.objects, name), placed=target.placed + 1)}
             return replace(s, objects=MappingProxyType(objects), slots=MappingProxyType(slots), departed=departed)
@@ -366,7 +374,10 @@ class WorldModel:
             return replace(
                 s,
                 objects=MappingProxyType(
-                    {**s.objects, name: replace(state, held=False, box=box, pose=_pose(pose, name), grip=None)}
+                    {
+                        **s.objects,
+                        name: replace(state, held=False, box=box, pose=_pose(pose, name), grip=None, gripper=""),
+                    }
                 ),
             )
 

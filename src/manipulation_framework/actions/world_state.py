@@ -29,6 +29,7 @@ class ObjectState:
     held: bool = False
     grip: np.ndarray | None = None  # held: gripper link -> object, as attached (kept for a restart)
     opening: float | None = None  # held: the gripper's opening (m) when it closed on it
+    gripper: str = ""  # held: the gripper's link holding it ('' : the one gripper of a one-arm world)
 
     @property
     def place(self) -> str:
@@ -70,6 +71,7 @@ class Retreat:
     location: str
     solution: int
     allowed: tuple[tuple[str, str], ...] = ()
+    gripper: str = ""  # the arm's gripper link ('' : the one arm of a one-arm world)
 
 
 #: objects that left the world model whose last place is remembered (for "where is it?")
@@ -85,12 +87,24 @@ class WorldState:
     slots: Mapping[str, SlotState] = field(default_factory=lambda: _EMPTY)
     groups: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: _EMPTY)
     version: int = 0
-    retreat: Retreat | None = None
+    retreats: Mapping[str, Retreat] = field(default_factory=lambda: _EMPTY)  # by gripper ('' : the one arm's)
     departed: Mapping[str, str] = field(default_factory=lambda: _EMPTY)  # object -> where it was last
 
-    def held(self) -> ObjectState | None:
-        """The object the gripper holds, if any."""
-        return next((o for o in self.objects.values() if o.held), None)
+    @property
+    def retreat(self) -> Retreat | None:
+        """The one retreat left (of any arm), if any: what a one-arm world has."""
+        return next(iter(self.retreats.values()), None)
+
+    def held(self, gripper: str | None = None) -> ObjectState | None:
+        """The object a gripper holds (None: any gripper), if any; an object held by '' (a one-arm world's
+        gripper) is held by every gripper's name."""
+        return next(
+            (o for o in self.objects.values() if o.held and (gripper is None or o.gripper in ("", gripper))), None
+        )
+
+    def retreat_of(self, gripper: str) -> Retreat | None:
+        """The retreat an arm was left with, if any ('' : a one-arm world's, which is every gripper's)."""
+        return self.retreats.get(gripper) or self.retreats.get("")
 
     def in_box(self, box: str) -> list[ObjectState]:
         """The objects in a box, by name."""
@@ -110,9 +124,14 @@ class WorldState:
 
 def check(s: WorldState) -> None:
     """The invariants: every object in exactly one place that exists; a slot's objects are in it."""
-    held = [o.object.name for o in s.objects.values() if o.held]
-    if len(held) > 1:
-        raise WorldModelError(Code.ALREADY_HOLDING, f"the gripper would hold {held}")
+    by_gripper: dict[str, list[str]] = {}
+    for o in s.objects.values():
+        if o.held:
+            by_gripper.setdefault(o.gripper, []).append(o.object.name)
+    for gripper, held in by_gripper.items():
+        if len(held) > 1 or ("" in by_gripper and len(by_gripper) > 1):
+            which = f"gripper {gripper!r}" if gripper else "the gripper"
+            raise WorldModelError(Code.ALREADY_HOLDING, f"{which} would hold {sorted(held + by_gripper.get('', []))}")
     for name, o in s.objects.items():
         places = int(bool(o.box)) + int(bool(o.slot)) + int(o.held)
         if places != 1:

@@ -103,9 +103,15 @@ class WorldSync:
     `fingerprint`: of the configuration the world model started from."""
 
     def __init__(
-        self, scene: PlanningScene, locations: LocationsManager, links: GripperLinks, path: Path | None = None
+        self,
+        scene: PlanningScene,
+        locations: LocationsManager,
+        links: GripperLinks | dict[str, GripperLinks],
+        path: Path | None = None,
     ) -> None:
-        self.scene, self.locations, self.links, self.path = scene, locations, links, path
+        """`links`: the one gripper's, or every gripper's by its link (several arms)."""
+        self.scene, self.locations, self.path = scene, locations, path
+        self.grippers = dict(links) if isinstance(links, dict) else {"": links}
         self.fingerprint = ""
         self.user: dict = {}
         self._state = WorldState()
@@ -123,15 +129,19 @@ class WorldSync:
         """Writes the file again (after `user` changed); raises OSError."""
         self._write(self._state)
 
+    def links_of(self, gripper: str) -> GripperLinks:
+        """The links of a gripper ('' : the one of a one-arm world)."""
+        return self.grippers.get(gripper) or next(iter(self.grippers.values()))
+
     def _write(self, state: WorldState) -> None:
         if self.path is None:
             return
-        held = state.held()
-        if held is not None and held.grip is None:  # where the gripper holds it, for a restart
-            attached = self.scene.snapshot().attached.get(held.object.name)
-            if attached is not None:
-                objects = {**state.objects, held.object.name: replace(held, grip=attached.object.pose)}
-                state = replace(state, objects=MappingProxyType(objects))
+        attached = self.scene.snapshot().attached
+        objects = dict(state.objects)
+        for name, held in state.objects.items():  # where each gripper holds its object, for a restart
+            if held.held and held.grip is None and name in attached:
+                objects[name] = replace(held, grip=attached[name].object.pose)
+        state = replace(state, objects=MappingProxyType(objects))
         save_world(self.path, state, self.fingerprint, self.user)
 
     def apply(self, old: WorldState, new: WorldState) -> None:
@@ -178,6 +188,7 @@ class WorldSync:
             was_held = a is not None and a.held
             is_world = b is not None and _in_scene(b, new)
             is_held = b is not None and b.held
+            links = self.links_of(b.gripper if b is not None else "")
             if was_held and not is_held:
                 changes.append(scene.detaching(name))
                 if is_world:
@@ -188,18 +199,16 @@ class WorldSync:
                 if b.grip is not None:  # held where an operator says the gripper holds it, not where it lay
                     shapes = list(b.object.shapes)
                     changes.append(scene.removing([name]))
-                    changes.append(
-                        scene.adding([make_object(name, shapes, scene.frame_pose(self.links.link) @ b.grip)])
-                    )
-                changes.append(scene.attaching(name, self.links.link, self.links.touch))
+                    changes.append(scene.adding([make_object(name, shapes, scene.frame_pose(links.link) @ b.grip)]))
+                changes.append(scene.attaching(name, links.link, links.touch))
             elif was_world and not is_world:
                 changes.append(scene.removing([name]))
             elif not was_world and not was_held and (is_world or is_held):
                 # restored in the gripper: where the gripper holds it now, whatever the robot's state
-                pose = b.pose if not is_held or b.grip is None else scene.frame_pose(self.links.link) @ b.grip
+                pose = b.pose if not is_held or b.grip is None else scene.frame_pose(links.link) @ b.grip
                 changes.append(scene.adding([make_object(name, list(b.object.shapes), pose)]))
                 if is_held:
-                    changes.append(scene.attaching(name, self.links.link, self.links.touch))
+                    changes.append(scene.attaching(name, links.link, links.touch))
             elif was_world and is_world and not np.allclose(a.pose, b.pose):
                 changes.append(scene.moving(name, b.pose))
         return changes

@@ -39,7 +39,7 @@ from ..model.memory import return_large_blocks
 from ..model.yaml_file import load_yaml
 from ..pipeline.cloud import prepare as prepare_filters
 from ..planning.compiled_planners import prepare_native
-from ..stack import Section, Stack, StackConfig, build_stack
+from ..stack import ArmSections, Section, Stack, StackConfig, build_stack
 from .actions_service import ActionsService
 from .execution_clients import ros_robot
 from .goal_server import ArmGoals
@@ -72,14 +72,17 @@ def stack_config(namespace: str = "~") -> StackConfig:
     if world_model is None:
         world_model = section("mission/world", "world", "mission_file", namespace, read)
     path = rospy.get_param(namespace + "world_model_file", "")
+    skills = section("skills", "skills", "skills_file", namespace, read)
+    actions = section("actions", "actions", "actions_file", namespace, read)
+    if actions is not None and skills is None:
+        raise ConfigError(f"{actions.key or actions.name}: actions need the skills (give a skills section)")
     return StackConfig(
         robot,
         rospy.get_param(namespace + "planning", {}),
         int(rospy.get_param(namespace + "acm_samples", 2000)),
         float(rospy.get_param(namespace + "padding", 0.0)),
         world=section("world", "", "world_file", namespace, read),
-        skills=section("skills", "skills", "skills_file", namespace, read),
-        actions=section("actions", "actions", "actions_file", namespace, read),
+        arms=(ArmSections(skills, actions),) if skills is not None else (),
         world_model=world_model,
         mission=section("mission/mission", "mission", "mission_file", namespace, read),
         world_model_file=Path(path).expanduser() if path else None,
@@ -96,10 +99,11 @@ class PlanningNode:
         monitor: list[JointStateMonitor] = []
 
         def robot(scene):
-            monitor.append(JointStateMonitor(scene))
+            if not monitor:  # one joint-state monitor of the scene, whatever the arms
+                monitor.append(JointStateMonitor(scene))
             return ros_robot(monitor[0], rospy.get_param(namespace + "robot_interfaces", {}))
 
-        self.stack: Stack = build_stack(config, robot if config.skills is not None else None)
+        self.stack: Stack = build_stack(config, robot if config.arms else None)
         self.namespace = namespace
         self.service = PlanningService(
             self.stack.locations, float(rospy.get_param(namespace + "tf_timeout", 0.5)), monitor[0] if monitor else None

@@ -50,8 +50,17 @@ _KEYS = {
     "time_constant",
     "camera",
     "gripper",
+    "grippers",
     "world_model",
 }
+
+
+@dataclass(frozen=True)
+class Holder:
+    """A simulated gripper: the move group whose end link (its TCP) carries it, and its contact region."""
+
+    group: str
+    region: GraspRegion
 
 
 @dataclass
@@ -70,6 +79,7 @@ class SimConfig:
     time_constant: float = 0.004  # s: how stiffly the joints track their commands
     camera: CameraConfig | None = None  # a depth camera looking at the simulated world
     gripper: GraspRegion | None = None  # where an object lies between the fingers (None: no gripper)
+    grippers: dict[str, Holder] = field(default_factory=dict)  # by gripper controller (several arms)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None, where: str = "sim", base_dir: Path | None = None) -> SimConfig:
@@ -78,6 +88,9 @@ class SimConfig:
         unknown = set(data) - _KEYS
         if unknown:
             raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)} (known: {sorted(_KEYS)})")
+        holders = _holders(data.get("grippers"), f"{where}.grippers")
+        if holders and "group" not in data:
+            data["group"] = next(iter(holders.values())).group
         if not isinstance(data.get("group"), str) or not data["group"]:
             raise ConfigError(f"{where}.group: required (the move group whose end link carries the gripper)")
         world = data.get("world") or {}
@@ -99,16 +112,45 @@ class SimConfig:
             time_constant=float(data.get("time_constant", 0.004)),
             camera=CameraConfig.from_dict(data["camera"], f"{where}.camera") if data.get("camera") else None,
             gripper=GraspRegion.from_dict(data["gripper"], f"{where}.gripper") if "gripper" in data else None,
+            grippers=holders,
         )
         grippers = [n for n, c in config.controllers.items() if c.get("type") == GripperActionController.type_name]
-        if grippers and config.gripper is None:
+        if holders:
+            missing = sorted(set(grippers) - set(holders))
+            unknown = sorted(set(holders) - set(grippers))
+            if missing or unknown:
+                raise ConfigError(
+                    f"{where}.grippers: one entry per gripper controller ({', '.join(grippers) or 'none'}); "
+                    + (f"missing {missing}" if missing else f"not a gripper controller: {unknown}")
+                )
+        elif len(grippers) > 1:
+            raise ConfigError(f"{where}.grippers: required with several gripper controllers ({', '.join(grippers)})")
+        elif grippers and config.gripper is None:
             raise ConfigError(
                 f"{where}.gripper: required with the gripper controller {grippers[0]!r} "
                 "({closing_axis: [x, y, z], approach_axis, depth, reach} in the TCP frame)"
             )
+        elif grippers:
+            config.grippers = {grippers[0]: Holder(config.group, config.gripper)}
         if not config.rate >= 250.0:
             raise ConfigError(f"{where}.rate: the control loop runs at 250 Hz or more, got {config.rate}")
         return config
+
+
+def _holders(data: Any, where: str) -> dict[str, Holder]:
+    """`grippers: {<controller>: {group, closing_axis, approach_axis, depth, reach}}`."""
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping) or not data:
+        raise ConfigError(f"{where}: a mapping of gripper controller -> {{group, closing_axis, ...}}")
+    out = {}
+    for name, entry in data.items():
+        entry = dict(entry or {})
+        group = entry.pop("group", None)
+        if not isinstance(group, str) or not group:
+            raise ConfigError(f"{where}.{name}.group: required (the move group whose end link carries it)")
+        out[str(name)] = Holder(group, GraspRegion.from_dict(entry, f"{where}.{name}"))
+    return out
 
 
 def read_world_model(path: Path) -> WorldState:
@@ -140,6 +182,11 @@ class SimCell:
         self.tools = ToolBox(parse_tools(config.tools), self.faults)
         self._arm = self.hardware.indices(self.group.joint_names)
         self._base = robot.model.rigid_transform(robot.model.root, self.group.config.base_link)
+        self._holders = {}  # gripper controller -> (its arm's group, joint indices, root -> base, region)
+        for name, holder in config.grippers.items():
+            group = robot.group(holder.group)
+            base = robot.model.rigid_transform(robot.model.root, group.config.base_link)
+            self._holders[name] = (group, self.hardware.indices(group.joint_names), base, holder.region)
         self._mimic = [j for j in robot.model.joints.values() if j.mimic is not None]
         self._body = RobotBody(robot.model)
         self._allowed = default_allowed(self._body, robot.urdf, srdf=robot.disabled_collisions, samples=300)
@@ -151,7 +198,7 @@ class SimCell:
             self._touching,
             self._between_fingers,
             self._grasped,
-            lambda: self.world.held() is not None,
+            lambda gripper: self.world.held(gripper) is not None,
         )
         self.controllers = ControllerManager(config.controllers, context)
         for name in config.start_controllers:
@@ -181,7 +228,9 @@ class SimCell:
             self.controllers.update(now - dt * (cycles - k) / cycles, dt / cycles)
             self.hardware.step(dt / cycles)
         if self.world.held() is not None:
-            self.world.follow(self.tcp_pose(self.hardware.state()[0]))
+            q = self.hardware.state()[0]
+            for name in self._holders:
+                self.world.follow(self._tcp(name, q), name)
         self.steps += 1
 
     def start(self) -> None:
@@ -221,11 +270,11 @@ class SimCell:
             velocities.append(joint.mimic.multiplier * v[lead])
         return names, np.array(positions), np.array(velocities)
 
-    def gripper_opening(self) -> float:
-        """The opening between the fingers of its (first) gripper controller (m; 0 without one)."""
+    def gripper_opening(self, gripper: str | None = None) -> float:
+        """The opening between the fingers of a gripper controller (None: the first) (m; 0 without one)."""
         for info in self.controllers.list():
             controller = self.controllers.controller(info.name)
-            if isinstance(controller, GripperActionController):
+            if isinstance(controller, GripperActionController) and gripper in (None, info.name):
                 return controller.opening()
         return 0.0
 
@@ -233,23 +282,30 @@ class SimCell:
         """World -> the group's end link at hardware positions q."""
         return self._base @ self.group.fk(q[self._arm])
 
+    def _tcp(self, gripper: str, q: np.ndarray) -> np.ndarray:
+        """World -> the TCP of a gripper's arm at hardware positions q."""
+        group, arm, base, _ = self._holders[gripper]
+        return base @ group.fk(q[arm])
+
     # ---- probes the controllers use --------------------------------------------------------
-    def _between_fingers(self, q: np.ndarray, opening: float) -> tuple[str, float] | None:
-        region = self.config.gripper or GraspRegion()
-        tcp = self.tcp_pose(q)
+    def _between_fingers(self, gripper: str, q: np.ndarray, opening: float) -> tuple[str, float] | None:
+        if gripper not in self._holders:
+            return None
+        region = self._holders[gripper][3]
+        tcp = self._tcp(gripper, q)
         obj = self.world.between_fingers(tcp, opening, region)
         if obj is None or obj.held:
             return None
         return obj.name, obj.extent_along(tcp[:3, :3] @ np.asarray(region.closing_axis))
 
-    def _grasped(self, name: str | None) -> None:
+    def _grasped(self, gripper: str, name: str | None) -> None:
         if name is None:
-            released = self.world.release()
+            released = self.world.release(gripper)
             if released is not None:
-                log.info("gripper released %r", released.name)
+                log.info("%s released %r", gripper, released.name)
             return
-        self.world.grasp(name, self.tcp_pose(self.hardware.state()[0]))
-        log.info("gripper holds %r", name)
+        self.world.grasp(name, self._tcp(gripper, self.hardware.state()[0]), gripper)
+        log.info("%s holds %r", gripper, name)
 
     def _touching(self, q: np.ndarray) -> str | None:
         """The first world object (not held) or fixture the robot touches at q, if any."""

@@ -80,9 +80,10 @@ class SimContext:
     clock: Callable[[], float]  # the controllers' time (s)
     faults: Faults = field(default_factory=Faults)
     touching: Callable[[np.ndarray], str | None] = lambda q: None  # object the robot touches at q
-    between_fingers: Callable[[np.ndarray, float], tuple[str, float] | None] = lambda q, opening: None
-    grasped: Callable[[str | None], None] = lambda name: None  # the gripper holds `name` (None: released)
-    holding: Callable[[], bool] = lambda: False  # does the gripper hold an object now?
+    # the gripper controller named first: what lies between its fingers at q and an opening (name, width)
+    between_fingers: Callable[[str, np.ndarray, float], tuple[str, float] | None] = lambda g, q, opening: None
+    grasped: Callable[[str, str | None], None] = lambda g, name: None  # gripper g holds `name` (None: released)
+    holding: Callable[[str], bool] = lambda g: False  # does gripper g hold an object now?
 
 
 class Controller:
@@ -415,7 +416,7 @@ class GripperActionController(Controller):
             self._effort = min(float(max_effort) if max_effort > 0 else self.max_effort, self.max_effort)
             execution.accepted_at = now
             if position > self.opening():
-                self.context.grasped(None)  # opening lets go of what it held
+                self.context.grasped(self.name, None)  # opening lets go of what it held
         return execution
 
     def stop(self, now: float) -> None:
@@ -443,7 +444,7 @@ class GripperActionController(Controller):
                 return
             setpoint = opening if self._setpoint is None else self._setpoint
             limit = self._target
-            obstacle = self.context.between_fingers(self.context.hardware.state()[0], opening)
+            obstacle = self.context.between_fingers(self.name, self.context.hardware.state()[0], opening)
             if obstacle is not None and self._target < opening:
                 limit = max(limit, obstacle[1])  # the object stops the fingers at its width
             step = self.max_speed * dt
@@ -457,17 +458,17 @@ class GripperActionController(Controller):
             elif obstacle is not None and new == limit and abs(opening - limit) <= self.goal_tolerance:
                 self._blocked_since = now if self._blocked_since is None else self._blocked_since
                 if now - self._blocked_since >= self.stall_timeout:
-                    self.context.grasped(obstacle[0])
+                    self.context.grasped(self.name, obstacle[0])
                     self._finish(GoalStatus.SUCCEEDED, opening, True, False)
                     self._squeezing = True
 
     def _squeeze(self, dt: float) -> None:
         """After a stall the fingers keep their effort, as a gripper's do: when the object they hold is
         taken from them, they close on to the goal (so a gripper that lost its object shows it)."""
-        if not self._squeezing or self.context.holding() or self._setpoint is None:
+        if not self._squeezing or self.context.holding(self.name) or self._setpoint is None:
             return
         opening = self.opening()
-        obstacle = self.context.between_fingers(self.context.hardware.state()[0], opening)
+        obstacle = self.context.between_fingers(self.name, self.context.hardware.state()[0], opening)
         limit = max(self._target, obstacle[1]) if obstacle is not None else self._target
         new = self._setpoint + float(np.clip(limit - self._setpoint, -self.max_speed * dt, self.max_speed * dt))
         velocity = (new - self._setpoint) / dt if dt > 0 else 0.0

@@ -29,7 +29,8 @@ class SimObject:
     name: str
     shape: Geometry
     pose: np.ndarray  # world -> object
-    held: bool = False  # carried by the gripper (its pose then follows the TCP)
+    held: bool = False  # carried by a gripper (its pose then follows the TCP)
+    holder: str = ""  # held: the gripper (its controller) carrying it
 
     def extent_along(self, axis: np.ndarray) -> float:
         """The object's width along a unit direction given in the world frame (m)."""
@@ -105,7 +106,7 @@ class SimWorld:
         self.frame = frame
         self._lock = threading.Lock()
         self._objects: dict[str, SimObject] = {}
-        self._held_offset: np.ndarray | None = None  # TCP -> held object
+        self._held_offset: dict[str, np.ndarray] = {}  # gripper -> (TCP -> its held object)
         for obj in objects or []:
             if obj.name in self._objects:
                 raise ConfigError(f"simulated world: object {obj.name!r} is declared twice")
@@ -116,7 +117,7 @@ class SimWorld:
         """Every object back where the world started (an operator refilling the cell); nothing held."""
         with self._lock:
             self._objects = dict(self._initial)
-            self._held_offset = None
+            self._held_offset = {}
 
     @classmethod
     def from_dict(cls, data: Mapping | None, where: str = "sim world", also: Iterable[SimObject] = ()) -> SimWorld:
@@ -156,10 +157,10 @@ class SimWorld:
             except KeyError:
                 raise KeyError(f"no object {name!r} in the simulated world ({sorted(self._objects)})") from None
 
-    def held(self) -> SimObject | None:
-        """The object the gripper holds, if any."""
+    def held(self, gripper: str | None = None) -> SimObject | None:
+        """The object a gripper holds (None: any gripper), if any."""
         with self._lock:
-            return next((o for o in self._objects.values() if o.held), None)
+            return next((o for o in self._objects.values() if o.held and gripper in (None, o.holder)), None)
 
     def between_fingers(self, tcp: np.ndarray, opening: float, region: GraspRegion = GraspRegion()) -> SimObject | None:
         """The object lying between the fingers of a gripper at `tcp` (world -> TCP) opened to
@@ -184,27 +185,28 @@ class SimWorld:
         return best
 
     # ---- the gripper carries objects -----------------------------------------------------
-    def grasp(self, name: str, tcp: np.ndarray) -> None:
+    def grasp(self, name: str, tcp: np.ndarray, gripper: str = "") -> None:
         """The gripper at `tcp` holds `name` from now on (it moves with the TCP)."""
         with self._lock:
             obj = self._objects[name]
-            self._held_offset = invert(tcp) @ obj.pose
-            self._objects[name] = replace(obj, held=True)
+            self._held_offset[gripper] = invert(tcp) @ obj.pose
+            self._objects[name] = replace(obj, held=True, holder=gripper)
 
-    def follow(self, tcp: np.ndarray) -> None:
-        """Moves the held object with the TCP (called every step)."""
+    def follow(self, tcp: np.ndarray, gripper: str = "") -> None:
+        """Moves the object a gripper holds with its TCP (called every step)."""
+        with self._lock:
+            offset = self._held_offset.get(gripper)
+            for name, obj in self._objects.items():
+                if obj.held and obj.holder == gripper and offset is not None:
+                    self._objects[name] = replace(obj, pose=tcp @ offset)
+
+    def release(self, gripper: str = "") -> SimObject | None:
+        """A gripper lets go: the object it held stays where it is now."""
         with self._lock:
             for name, obj in self._objects.items():
-                if obj.held and self._held_offset is not None:
-                    self._objects[name] = replace(obj, pose=tcp @ self._held_offset)
-
-    def release(self) -> SimObject | None:
-        """The gripper lets go: the held object stays where it is now."""
-        with self._lock:
-            for name, obj in self._objects.items():
-                if obj.held:
-                    self._objects[name] = replace(obj, held=False)
-                    self._held_offset = None
+                if obj.held and obj.holder == gripper:
+                    self._objects[name] = replace(obj, held=False, holder="")
+                    self._held_offset.pop(gripper, None)
                     return self._objects[name]
         return None
 
