@@ -79,6 +79,43 @@ class ArmSections:
     actions: Section | None = None
 
 
+def arm_sections(skills: Section | None, actions: Section | None) -> tuple[ArmSections, ...]:
+    """The arms of a skills and an actions section: one arm each, or a list of arms each (matched by their
+    `group`); ConfigError for actions without skills or an arm named twice."""
+    if skills is None:
+        if actions is not None:
+            raise ConfigError(f"{_where(actions)}: actions need the skills (give a skills section)")
+        return ()
+    skill_list, action_list = _entries(skills), _entries(actions) if actions is not None else []
+    groups = [e.data.get("group") if isinstance(e.data, Mapping) else None for e in skill_list]
+    out = []
+    for entry, group in zip(skill_list, groups):
+        if group is not None and groups.count(group) > 1:
+            raise ConfigError(f"{_where(entry)}.group: {group!r} is given skills twice (one entry per arm)")
+        mine = [a for a in action_list if isinstance(a.data, Mapping) and a.data.get("group") == group]
+        out.append(ArmSections(entry, mine[0] if mine else None))
+        if len(mine) > 1:
+            raise ConfigError(f"{_where(mine[1])}.group: {group!r} is given actions twice (one entry per arm)")
+    if len(skill_list) == 1 and len(action_list) == 1:  # one arm: its actions, whatever group they name
+        return (ArmSections(skill_list[0], action_list[0]),)
+    for entry in action_list:
+        group = entry.data.get("group") if isinstance(entry.data, Mapping) else None
+        if group not in groups:
+            raise ConfigError(f"{_where(entry)}.group: {group!r} has no skills (arms with skills: {groups})")
+    return tuple(out)
+
+
+def _entries(section: Section) -> list[Section]:
+    """A section, or each entry of a section that is a list (one per arm)."""
+    if not isinstance(section.data, list):
+        return [section]
+    name = section.name or section.key
+    return [
+        Section(entry, f"{section.key}[{i}]", section.document, f"{name}[{i}]" if section.name else "")
+        for i, entry in enumerate(section.data)
+    ]
+
+
 @dataclass(frozen=True)
 class StackConfig:
     """What a stack is made of: the cell and its configuration sections."""
@@ -129,12 +166,21 @@ class Stack:
         """The first arm's Action Manager (a one-arm cell's), if any."""
         return next(iter(self.arms.values())).actions if self.arms else None
 
+    def check_mission(self, steps: list[MissionStep], where: str = "mission") -> None:
+        """Every step names an arm with actions ('' : the first) and an action it runs with parameters it has."""
+        for i, step in enumerate(steps):
+            arm = self.arms.get(step.arm) if step.arm else next(iter(self.arms.values()), None)
+            if arm is None or arm.actions is None:
+                served = [g for g, a in self.arms.items() if a.actions is not None]
+                raise ConfigError(f"{where}[{i}].arm: {step.arm!r} is not an arm with actions (arms: {served})")
+            arm.actions.check_step(step, f"{where}[{i}]")
+
 
 def build_stack(
-    config: StackConfig, robot_interfaces: Callable[[PlanningScene], RobotInterfaces] | None = None
+    config: StackConfig, robot_interfaces: Callable[[PlanningScene, str], RobotInterfaces] | None = None
 ) -> Stack:
-    """The stack of `config`, its skills over `robot_interfaces(scene)` (the robot's interfaces, given the
-    scene their joint states go into); ConfigError when any section is invalid."""
+    """The stack of `config`, each arm's skills over `robot_interfaces(scene, group)` (the robot's interfaces
+    for that arm, given the scene their joint states go into); ConfigError when any section is invalid."""
     robot = config.robot
     params = PlanningParams.from_dict(dict(config.planning), "planning")
     scene = PlanningScene.of_cell(robot, config.padding, config.acm_samples)
@@ -154,7 +200,7 @@ def build_stack(
         robot.group(skills.group)
         if skills.group in stack.arms:
             raise ConfigError(f"{_where(sections.skills)}.group: {skills.group!r} has skills already (one per arm)")
-        manager = SkillsManager(SkillContext.over(skills, robot_interfaces(scene), locations))
+        manager = SkillsManager(SkillContext.over(skills, robot_interfaces(scene, skills.group), locations))
         stack.arms[skills.group] = Arm(skills.group, manager)
     if any(sections.actions is not None for sections in config.arms):
         _actions(stack, config)
@@ -201,4 +247,4 @@ def _actions(stack: Stack, config: StackConfig) -> None:
         arm.actions = ActionManager(context, sequences, python)
     if config.mission is not None:
         stack.mission = config.mission.parse(parse_mission)
-        config.mission.parse(lambda _, where: stack.actions.check_mission(stack.mission, where))
+        config.mission.parse(lambda _, where: stack.check_mission(stack.mission, where))

@@ -38,7 +38,7 @@ from .sim.adapters import (
 from .sim.cell import SimCell, SimConfig
 from .sim.configuration_manager import ConfigurationManager, parse_configurations
 from .skills.manager import SkillsManager
-from .stack import ArmSections, Section, Stack, StackConfig, build_stack
+from .stack import Section, Stack, StackConfig, arm_sections, build_stack
 
 
 @dataclass
@@ -94,31 +94,32 @@ class SimStack:
             if isinstance(world_model.document.data, dict) and "mission" in world_model.document.data:
                 mission_steps = Section(world_model.document.data["mission"], "mission", world_model.document)
         initial = world_model.parse(world_state_from_dict) if world_model is not None else None
-        sim_cell, configurations = sim_cell_of(robot, sim, initial)
-        interfaces = RobotInterfaces(
-            SimTrajectoryExecutor(sim_cell),
-            SimGripperDriver(sim_cell),
-            SimToolDriver(sim_cell),
-            SimConfigurationSwitcher(configurations),
-            SimJointStates(sim_cell),
-        )
+        sim_cell, managers = sim_cell_of(robot, sim, initial)
+
+        def interfaces(scene: PlanningScene, group: str) -> RobotInterfaces:
+            """The arm's interfaces: the cell's, with the arm's own configuration manager when it has one."""
+            return RobotInterfaces(
+                SimTrajectoryExecutor(sim_cell),
+                SimGripperDriver(sim_cell),
+                SimToolDriver(sim_cell),
+                SimConfigurationSwitcher(managers.get(group) or managers[""]),
+                SimJointStates(sim_cell),
+            )
+
         config = StackConfig(
             robot,
             planning or {},
             acm_samples,
             world=Section.of_file(world, what="world file") if world is not None else None,
-            arms=(
-                ArmSections(
-                    Section.of_file(skills, "skills", "skills file"),
-                    Section.of_file(actions, "actions", "actions file"),
-                ),
+            arms=arm_sections(
+                Section.of_file(skills, "skills", "skills file"), Section.of_file(actions, "actions", "actions file")
             ),
             world_model=world_model,
             mission=mission_steps,
             world_model_file=world_model_file,
             discard_damaged_world_model=discard_damaged_world_model,
         )
-        stack = build_stack(config, lambda scene: interfaces)
+        stack = build_stack(config, interfaces)
         sim_cell.start()
         return cls(robot, sim_cell, stack)
 
@@ -129,9 +130,10 @@ class SimStack:
 
 def sim_cell_of(
     robot: Robot, sim: str | Path, world_model: WorldState | None = None
-) -> tuple[SimCell, ConfigurationManager]:
-    """The simulated cell of a sim YAML file and a configuration manager over its controllers; the
-    objects of `world_model` (None: those of the sim file's world_model) are simulated."""
+) -> tuple[SimCell, dict[str, ConfigurationManager]]:
+    """The simulated cell of a sim YAML file and the configuration managers over its controllers: one
+    ('' : every arm's) for a list of `control_configurations`, one per arm for a mapping of them by move
+    group; the objects of `world_model` (None: those of the sim file's world_model) are simulated."""
     section = Section.of_file(sim, what="sim file")
     doc = section.data if isinstance(section.data, dict) else {}
     data = dict(doc.get("sim") or {})
@@ -139,10 +141,14 @@ def sim_cell_of(
         data["world_model"] = world_model
     config = section.document.parse(lambda: SimConfig.from_dict(data, "sim", section.base_dir))
     cell = SimCell(robot, config)
-    configurations = section.document.parse(
-        lambda: parse_configurations(doc.get("control_configurations"), "control_configurations")
-    )
-    return cell, ConfigurationManager(configurations, cell.controllers)
+    entries = doc.get("control_configurations")
+    per_arm = entries.items() if isinstance(entries, dict) else [("", entries)]
+    managers = {}
+    for group, data in per_arm:
+        where = f"control_configurations.{group}" if group else "control_configurations"
+        configurations = section.document.parse(lambda d=data, w=where: parse_configurations(d, w))
+        managers[group] = ConfigurationManager(configurations, cell.controllers)
+    return cell, managers
 
 
 @dataclass(frozen=True)

@@ -243,7 +243,7 @@ def test_a_location_only_one_arm_reaches_is_kept_for_that_arm_and_said_so(caplog
     assert manager.names() == []
     caplog.set_level("WARNING", logger="manipulation_framework.locations.manager")
     assert sorted(manager.add_locations([far_left, middle], skip_unreachable=True)) == ["far_left", "middle"]
-    assert "location 'far_left' kept for left_arm only (right_arm reach none of its poses)" in caplog.text
+    assert "1 location(s) kept for left_arm only (right_arm reach none of their poses): far_left" in caplog.text
     assert manager.ik("far_left", "left_arm") and manager.ik("middle", "right_arm")
     with pytest.raises(UnknownNameError, match="not solved for group 'right_arm'"):
         manager.ik("far_left", "right_arm")

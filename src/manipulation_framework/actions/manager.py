@@ -54,13 +54,17 @@ class ActionManager:
     def check_mission(self, steps: Sequence[MissionStep], where: str = "mission") -> None:
         """Every step names an action this manager runs, with parameters it has (ConfigError names the step)."""
         for i, step in enumerate(steps):
-            calls = [(step.action, step.params, "params")] if step.action else []
-            calls += [] if step.action else [("pick", step.pick, "pick"), ("place", step.place, "place")]
-            for name, params, key in calls:
-                try:
-                    self.make(name, params)
-                except ManipulationError as exc:
-                    raise ConfigError(f"{where}[{i}].{key}: {exc}") from None
+            self.check_step(step, f"{where}[{i}]")
+
+    def check_step(self, step: MissionStep, where: str) -> None:
+        """The step names an action this manager runs, with parameters it has (ConfigError names the key)."""
+        calls = [(step.action, step.params, "params")] if step.action else []
+        calls += [] if step.action else [("pick", step.pick, "pick"), ("place", step.place, "place")]
+        for name, params, key in calls:
+            try:
+                self.make(name, params)
+            except ManipulationError as exc:
+                raise ConfigError(f"{where}.{key}: {exc}") from None
 
     def run(
         self,

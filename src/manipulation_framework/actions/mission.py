@@ -51,6 +51,7 @@ class MissionStep:
     place: Mapping[str, Any] | None = None
     repeat: bool = False
     on_failure: str = "stop"  # one of ON_FAILURE
+    arm: str = ""  # the move group whose actions run it ('' : the first arm's)
 
 
 def _on_failure(entry: Mapping, at: str, groups: int | None) -> str:
@@ -74,14 +75,19 @@ def parse_mission(data: Any, where: str = "mission") -> list[MissionStep]:
         at = f"{where}[{i}]"
         if not isinstance(entry, Mapping):
             raise ConfigError(f"{at}: a step is a mapping")
+        arm = entry.get("arm", "")
+        if not isinstance(arm, str):
+            raise ConfigError(f"{at}.arm: the name of an arm's move group, got {arm!r}")
         if "action" in entry:
-            unknown = set(entry) - {"action", "params", "on_failure"}
+            unknown = set(entry) - {"action", "params", "on_failure", "arm"}
             params = entry.get("params") or {}
             if unknown or not isinstance(params, Mapping):
                 raise ConfigError(f"{at}: an action step is {{action, params, on_failure}} (params a mapping)")
-            steps.append(MissionStep(str(entry["action"]), dict(params), on_failure=_on_failure(entry, at, None)))
+            steps.append(
+                MissionStep(str(entry["action"]), dict(params), on_failure=_on_failure(entry, at, None), arm=arm)
+            )
             continue
-        unknown = set(entry) - {"pick", "place", "repeat", "on_failure"}
+        unknown = set(entry) - {"pick", "place", "repeat", "on_failure", "arm"}
         if unknown or "pick" not in entry or "place" not in entry:
             raise ConfigError(f"{at}: a step is {{action, params, on_failure}} or {{pick, place, repeat, on_failure}}")
         pick, place = entry["pick"] or {}, entry["place"] or {}
@@ -95,6 +101,7 @@ def parse_mission(data: Any, where: str = "mission") -> list[MissionStep]:
                 place=dict(place),
                 repeat=bool(entry.get("repeat", False)),
                 on_failure=_on_failure(entry, at, count),
+                arm=arm,
             )
         )
     return steps
@@ -194,8 +201,14 @@ class MissionReport:
 Run = Callable[[str, Mapping[str, Any]], ActionResult]
 
 
-def run_mission(steps: list[MissionStep], run: Run, on_record: Callable[[Record], None] | None = None) -> MissionReport:
-    """Runs the steps in order; a failure does what its step's on_failure says (the report says which)."""
+def run_mission(
+    steps: list[MissionStep],
+    run: Run,
+    on_record: Callable[[Record], None] | None = None,
+    arms: Mapping[str, Run] | None = None,
+) -> MissionReport:
+    """Runs the steps in order, each through `run` or, when it names an arm, through `arms[arm]`; a
+    failure does what its step's on_failure says (the report says which)."""
     report = MissionReport()
     started = time.monotonic()
 
@@ -208,7 +221,7 @@ def run_mission(steps: list[MissionStep], run: Run, on_record: Callable[[Record]
 
     try:
         for i, step in enumerate(steps):
-            failure = _run_step(step, run, keep)
+            failure = _run_step(step, (arms or {}).get(step.arm, run), keep)
             if failure is None:
                 continue
             failure = f"step {i + 1} ({failure})"

@@ -169,20 +169,23 @@ class LocationsManager:
         names = check_names([loc.name for loc in locations], "location name")
         targets = [self._targets(loc) for loc in locations]
         solved = {g: self._solve(self.groups[g], locations, targets, skip_unreachable) for g in group_names}
-        stored = {}
+        stored, partial = {}, {}
         for i, (loc, t) in enumerate(zip(locations, targets)):
             reached = {g: solved[g][i] for g in group_names if solved[g][i] is not None}
             if not reached:
                 continue
             stored[loc.name] = StoredLocation(loc, MappingProxyType(t), MappingProxyType(reached))
             if len(reached) < len(group_names):
-                missed = [g for g in group_names if g not in reached]
-                log.warning(
-                    "location %r kept for %s only (%s reach none of its poses)",
-                    loc.name,
-                    ", ".join(sorted(reached)),
-                    ", ".join(missed),
-                )
+                partial.setdefault(tuple(sorted(reached)), []).append(loc.name)
+        for reached, kept in partial.items():  # said once per set of groups: a world model adds many
+            missed = [g for g in group_names if g not in reached]
+            log.warning(
+                "%d location(s) kept for %s only (%s reach none of their poses): %s",
+                len(kept),
+                ", ".join(reached),
+                ", ".join(missed),
+                ", ".join(capped(kept)),
+            )
         names = [n for n in names if n in stored]
         with self._lock:
             taken = [n for n in names if n in self._locations]

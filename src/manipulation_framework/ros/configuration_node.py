@@ -2,7 +2,8 @@
 manager's services (the simulated cell's, or a real robot's).
 
 Parameters: `~control_configurations` (else `control_configurations`; a list of {name, components: [{hardware_interface,
-controller}], depends, hidden}), `~controller_manager` (namespace, /controller_manager),
+controller}], depends, hidden}, or one such list per arm by move group, this manager's named by `~arm`),
+`~controller_manager` (namespace, /controller_manager),
 `~initial_configuration` (started at start, with BEST_EFFORT, before the services are advertised), and
 `~controller_manager_timeout` (s, 300). Services: `~start_configuration`, `~stop_configuration`,
 `~list_configurations` (configuration_msgs).
@@ -24,7 +25,7 @@ from configuration_msgs.srv import (
     StopConfigurationResponse,
 )
 
-from ..model.errors import ManipulationError
+from ..model.errors import ConfigError, ManipulationError
 from ..sim.configuration_manager import BEST_EFFORT, ConfigurationManager, parse_configurations
 from .controller_clients import ControllerManagerClient
 from .handlers import guarded
@@ -80,7 +81,13 @@ def main() -> int:
     controllers = ControllerManagerClient(rospy.get_param("~controller_manager", "/controller_manager"), wait)
     try:
         name = "~control_configurations" if rospy.has_param("~control_configurations") else "control_configurations"
-        configurations = parse_configurations(rospy.get_param(name, None), rospy.resolve_name(name))
+        data = rospy.get_param(name, None)
+        if isinstance(data, dict):  # one list per arm: this manager's arm is ~arm
+            arm = rospy.get_param("~arm", "")
+            if arm not in data:
+                raise ConfigError(f"{rospy.resolve_name(name)}: configurations per arm {sorted(data)}: set ~arm to one")
+            name, data = f"{name}/{arm}", data[arm]
+        configurations = parse_configurations(data, rospy.resolve_name(name))
         rospy.loginfo("configuration_manager: waiting for the controller manager at %s", controllers.namespace)
         controllers.wait()
         manager = ConfigurationManager(configurations, controllers)

@@ -39,7 +39,7 @@ from ..model.memory import return_large_blocks
 from ..model.yaml_file import load_yaml
 from ..pipeline.cloud import prepare as prepare_filters
 from ..planning.compiled_planners import prepare_native
-from ..stack import ArmSections, Section, Stack, StackConfig, build_stack
+from ..stack import Section, Stack, StackConfig, arm_sections, build_stack
 from .actions_service import ActionsService
 from .execution_clients import ros_robot
 from .goal_server import ArmGoals
@@ -74,20 +74,26 @@ def stack_config(namespace: str = "~") -> StackConfig:
     path = rospy.get_param(namespace + "world_model_file", "")
     skills = section("skills", "skills", "skills_file", namespace, read)
     actions = section("actions", "actions", "actions_file", namespace, read)
-    if actions is not None and skills is None:
-        raise ConfigError(f"{actions.key or actions.name}: actions need the skills (give a skills section)")
     return StackConfig(
         robot,
         rospy.get_param(namespace + "planning", {}),
         int(rospy.get_param(namespace + "acm_samples", 2000)),
         float(rospy.get_param(namespace + "padding", 0.0)),
         world=section("world", "", "world_file", namespace, read),
-        arms=(ArmSections(skills, actions),) if skills is not None else (),
+        arms=arm_sections(skills, actions),
         world_model=world_model,
         mission=section("mission/mission", "mission", "mission_file", namespace, read),
         world_model_file=Path(path).expanduser() if path else None,
         discard_damaged_world_model=bool(rospy.get_param(namespace + "discard_damaged_world_model", False)),
     )
+
+
+def interfaces_of(group: str, namespace: str = "~") -> dict:
+    """The `robot_interfaces` parameters of an arm: the node's, with the arm's own entries over them
+    (`robot_interfaces/arms/<group>`: its configuration manager, for one)."""
+    params = dict(rospy.get_param(namespace + "robot_interfaces", {}) or {})
+    own = dict((params.pop("arms", None) or {}).get(group) or {})
+    return {**params, **own}
 
 
 class PlanningNode:
@@ -98,10 +104,10 @@ class PlanningNode:
         rospy.loginfo("planning_server: %s", cell_summary(config.robot, namespace))
         monitor: list[JointStateMonitor] = []
 
-        def robot(scene):
+        def robot(scene, group: str):
             if not monitor:  # one joint-state monitor of the scene, whatever the arms
                 monitor.append(JointStateMonitor(scene))
-            return ros_robot(monitor[0], rospy.get_param(namespace + "robot_interfaces", {}))
+            return ros_robot(monitor[0], interfaces_of(group, namespace))
 
         self.stack: Stack = build_stack(config, robot if config.arms else None)
         self.namespace = namespace
