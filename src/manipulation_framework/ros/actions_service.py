@@ -51,7 +51,7 @@ from ..actions.world_file import boxes_from_list, object_from_dict, slots_from_l
 from ..actions.world_model import WorldModel
 from ..actions.world_state import WorldState
 from ..model.codes import Code
-from ..model.errors import ControlError, ManipulationError
+from ..model.errors import ControlError, InvalidRequestError, ManipulationError
 from ..model.names import listed, shown
 from ..stack import Stack
 from .goal_server import ArmGoals, Goal, GoalServer
@@ -106,22 +106,27 @@ def goal_params(goal) -> dict:
 class ActionsService:
     """One robot's actions and world model on ROS; its goals run one at a time with the arm's other goals."""
 
-    def __init__(self, stack: Stack, planning, arm: ArmGoals, reset_services: list[str] | None = None) -> None:
-        self.manager = stack.actions
+    def __init__(
+        self, stack: Stack, planning, arms: dict[str, ArmGoals], reset_services: list[str] | None = None
+    ) -> None:
+        """Every arm's action servers at `~<group>/...` (its goals one at a time with its `arms` entry's
+        other goals) and the world model's services, once."""
+        self.managers = {g: a.actions for g, a in stack.arms.items() if a.actions is not None}
+        self.first = next(iter(self.managers))
         self.reset_services = list(reset_services or [])  # Trigger services reset with the world model
         self.world: WorldModel = stack.world
         self.initial, self.types = stack.initial, dict(stack.types)
         self.frames, self.frame = planning.frames.in_planning_frame, stack.scene.frame
-        group = self.manager.context.config.group
         self.servers = {
-            name: GoalServer(
+            (group, name): GoalServer(
                 f"~{group}/{name}",
                 kind,
-                lambda goal, n=name: self._execute(n, goal),
-                arm,
+                lambda goal, g=group, n=name: self._execute(g, n, goal),
+                arms[group],
                 lambda code, message, r=result: r(refused(code, message)),
                 lambda text, f=feedback, n=name: f(n, text),
             )
+            for group in self.managers
             for name, (kind, feedback, result) in SERVERS.items()
         }
         services = [
@@ -154,12 +159,13 @@ class ActionsService:
             rospy.Service("~" + name, kind, guarded(name, handler, kind._response_class))
             for name, kind, handler in services
         ]
-        mismatch = disagreement(self.manager.context)
-        if mismatch is not None:
-            rospy.logwarn("planning_server: the world model and the cell disagree: %s", mismatch)
+        for group, manager in self.managers.items():
+            mismatch = disagreement(manager.context)
+            if mismatch is not None:
+                rospy.logwarn("planning_server: %s: the world model and the cell disagree: %s", group, mismatch)
 
     # ---- actions ---------------------------------------------------------------------------
-    def _execute(self, name: str, goal: Goal) -> None:
+    def _execute(self, group: str, name: str, goal: Goal) -> None:
         """One goal: the action run to its one result (a cancel stops it), feedback per phase."""
         _, feedback_type, result_type = SERVERS[name]
         msg = goal.msg
@@ -173,7 +179,7 @@ class ActionsService:
             )
             goal.finish("failed", result_type(refused(Code.INVALID_REQUEST, message)), message)
             return
-        result = self.manager.run(
+        result = self.managers[group].run(
             action, params, goal.cancel, lambda phase: goal.feedback(feedback_type(action, phase), phase)
         )
         if not result and result.code is not Code.PREEMPTED:
@@ -182,7 +188,16 @@ class ActionsService:
 
     def reconcile(self, req) -> ReconcileWorldModelResponse:
         """The world model told what the gripper holds (after a WORLD_MODEL_MISMATCH)."""
-        return respond(ReconcileWorldModelResponse(), lambda: self.manager.reconcile(req.held))
+
+        def run() -> str:
+            manager = self.managers.get(req.group or self.first)
+            if manager is None:
+                raise InvalidRequestError(
+                    f"reconcile_world_model: {shown(req.group)} is not an arm with actions ({listed(self.managers)})"
+                )
+            return manager.reconcile(req.held)
+
+        return respond(ReconcileWorldModelResponse(), run)
 
     # ---- world model -----------------------------------------------------------------------
     def _remove(self, what: str, remove: Callable[[list[str]], WorldState]) -> Callable:

@@ -2,8 +2,8 @@
 manager's services (the simulated cell's, or a real robot's).
 
 Parameters: `~control_configurations` (else `control_configurations`; a list of {name, components: [{hardware_interface,
-controller}], depends, hidden}, or one such list per arm by move group, this manager's named by `~arm`),
-`~controller_manager` (namespace, /controller_manager),
+controller}], depends, hidden}, or one such list per arm by move group: one manager per arm, its services
+under `~<arm>/`, switched independently), `~controller_manager` (namespace, /controller_manager),
 `~initial_configuration` (started at start, with BEST_EFFORT, before the services are advertised), and
 `~controller_manager_timeout` (s, 300). Services: `~start_configuration`, `~stop_configuration`,
 `~list_configurations` (configuration_msgs).
@@ -25,7 +25,7 @@ from configuration_msgs.srv import (
     StopConfigurationResponse,
 )
 
-from ..model.errors import ConfigError, ManipulationError
+from ..model.errors import ManipulationError
 from ..sim.configuration_manager import BEST_EFFORT, ConfigurationManager, parse_configurations
 from .controller_clients import ControllerManagerClient
 from .handlers import guarded
@@ -35,12 +35,12 @@ from .logging_bridge import forward_core_logging
 class ConfigurationService:
     """The configuration_msgs services of a ConfigurationManager."""
 
-    def __init__(self, manager: ConfigurationManager) -> None:
+    def __init__(self, manager: ConfigurationManager, namespace: str = "~") -> None:
         self.manager = manager
         services = [
-            ("~start_configuration", StartConfiguration, self.start),
-            ("~stop_configuration", StopConfiguration, self.stop),
-            ("~list_configurations", ListConfigurations, self.list),
+            (namespace + "start_configuration", StartConfiguration, self.start),
+            (namespace + "stop_configuration", StopConfiguration, self.stop),
+            (namespace + "list_configurations", ListConfigurations, self.list),
         ]
         self._services = [rospy.Service(n, k, guarded(n, h, k._response_class)) for n, k, h in services]
 
@@ -82,15 +82,14 @@ def main() -> int:
     try:
         name = "~control_configurations" if rospy.has_param("~control_configurations") else "control_configurations"
         data = rospy.get_param(name, None)
-        if isinstance(data, dict):  # one list per arm: this manager's arm is ~arm
-            arm = rospy.get_param("~arm", "")
-            if arm not in data:
-                raise ConfigError(f"{rospy.resolve_name(name)}: configurations per arm {sorted(data)}: set ~arm to one")
-            name, data = f"{name}/{arm}", data[arm]
-        configurations = parse_configurations(data, rospy.resolve_name(name))
+        # one list per arm (by move group): one manager each, at ~<arm>/, switched independently
+        per_arm = sorted(data.items()) if isinstance(data, dict) else [("", data)]
+        lists = {
+            arm: parse_configurations(d, rospy.resolve_name(f"{name}/{arm}" if arm else name)) for arm, d in per_arm
+        }
         rospy.loginfo("configuration_manager: waiting for the controller manager at %s", controllers.namespace)
         controllers.wait()
-        manager = ConfigurationManager(configurations, controllers)
+        managers = {arm: ConfigurationManager(c, controllers) for arm, c in lists.items()}
     except ManipulationError as exc:
         return _fatal(f"invalid configuration: {exc}")
     except rospy.ROSException as exc:
@@ -98,21 +97,28 @@ def main() -> int:
     initial = rospy.get_param("~initial_configuration", "")
     if initial:  # started before the services are advertised: whoever finds them finds it running
         deadline = time.monotonic() + wait
-        while True:
-            try:
-                ok, message = manager.start(initial, BEST_EFFORT)
-            except ManipulationError as exc:
-                ok, message = False, str(exc)
-            if ok:
-                rospy.loginfo("configuration_manager: initial configuration: %s", message)
-                break
-            if time.monotonic() > deadline or rospy.is_shutdown():
-                return _fatal(f"the initial configuration {initial!r} did not start: {message}")
-            rospy.logwarn_throttle(5.0, f"configuration_manager: initial configuration not started yet: {message}")
-            time.sleep(0.5)
-    ConfigurationService(manager)
-    rospy.loginfo("configuration_manager ready: %s", sorted(manager.configurations))
+        for arm, manager in managers.items():
+            while True:
+                try:
+                    ok, message = manager.start(initial, BEST_EFFORT)
+                except ManipulationError as exc:
+                    ok, message = False, str(exc)
+                if ok:
+                    rospy.loginfo(
+                        "configuration_manager: %sinitial configuration: %s", f"{arm}: " if arm else "", message
+                    )
+                    break
+                if time.monotonic() > deadline or rospy.is_shutdown():
+                    return _fatal(f"the initial configuration {initial!r} did not start: {message}")
+                rospy.logwarn_throttle(5.0, f"configuration_manager: initial configuration not started yet: {message}")
+                time.sleep(0.5)
+    services = [ConfigurationService(m, f"~{arm}/" if arm else "~") for arm, m in managers.items()]
+    rospy.loginfo(
+        "configuration_manager ready: %s",
+        "; ".join(f"{a or 'every arm'}: {sorted(m.configurations)}" for a, m in managers.items()),
+    )
     rospy.spin()
+    del services
     return 0
 
 

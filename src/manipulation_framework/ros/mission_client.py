@@ -181,14 +181,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"no mission: give a file or set {args.server}/mission_file")
         return 2
     steps = parse_mission(read_yaml(mission_file).get("mission"), f"{mission_file}: mission")
-    group = args.group or wait_for_param(f"{args.server}/actions/group")
-    tool_frame = args.tool_frame or rospy.get_param(f"{args.server}/actions/links/link", "")
-    if not group or not tool_frame:
-        print(
-            f"no {'group' if not group else 'tool frame'}: give --group and --tool-frame or set {args.server}/actions"
-        )
+    configured = wait_for_param(f"{args.server}/actions")  # one arm's mapping, or a list of them
+    entries = [e for e in (configured if isinstance(configured, list) else [configured]) if isinstance(e, dict)]
+    arms = {str(e.get("group", "")): str((e.get("links") or {}).get("link", "")) for e in entries}
+    if args.group or args.tool_frame or not arms:
+        arms = {args.group or next(iter(arms), ""): args.tool_frame or next(iter(arms.values()), "")}
+    if not all(arms) or not all(arms.values()):
+        print(f"no group or tool frame: give --group and --tool-frame or set {args.server}/actions")
         return 2
-    client = ActionsClient(args.server, group)
+    clients = {group: ActionsClient(args.server, group) for group in arms}
     call = lambda name, kind: rospy.ServiceProxy(f"{args.server}/{name}", kind)  # noqa: E731
     for name in ("reset_world_model", "list_objects", "list_slots_groups", "get_scene"):
         rospy.wait_for_service(f"{args.server}/{name}", timeout=300.0)
@@ -201,13 +202,19 @@ def main(argv: list[str] | None = None) -> int:
     objects = call("list_objects", ListObjects)().objects
     groups = call("list_slots_groups", ListSlotsGroups)().groups
     scene = call("get_scene", GetScene)()
-    path = ToolPath(scene.frame_id, tool_frame)
-    path.start()
+    paths = {group: ToolPath(scene.frame_id, frame) for group, frame in arms.items()}
+    for path in paths.values():
+        path.start()
     print(f"mission {mission_file}: {len(steps)} steps, {len(objects)} objects in the world model")
 
-    def run(name, params) -> ActionResult:
-        path.action(name)
-        return client.run(name, params)
+    def runner(group: str):
+        def run(name, params) -> ActionResult:
+            paths[group].action(name if len(arms) == 1 else f"{group} {name}")
+            return clients[group].run(name, params)
+
+        return run
+
+    runs = {group: runner(group) for group in arms}
 
     def show(r: Record) -> None:
         what = r.object or r.location or "-"
@@ -217,20 +224,21 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
 
-    report: MissionReport = run_mission(steps, run, show)
+    report: MissionReport = run_mission(steps, runs[next(iter(arms))], show, arms=runs)
     time.sleep(0.2)
-    path.stop()
+    for path in paths.values():
+        path.stop()
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    paths = [(label, np.array(points)) for label, points in path.paths if points]
+    drawn = [(label, np.array(points)) for path in paths.values() for label, points in path.paths if points]
     report.write_json(
         out / "report.json",
         {
             "mission": str(mission_file),
-            "tool_paths": {f"{i}:{label}": p.round(4).tolist() for i, (label, p) in enumerate(paths)},
+            "tool_paths": {f"{i}:{label}": p.round(4).tolist() for i, (label, p) in enumerate(drawn)},
         },
     )
-    draw_mission(out / "mission.png", scene.objects, objects, groups, paths, report.summary())
+    draw_mission(out / "mission.png", scene.objects, objects, groups, drawn, report.summary())
     print()
     print(report.table())
     print()

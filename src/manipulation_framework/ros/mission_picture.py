@@ -1,5 +1,5 @@
 """The mission's picture: the cell from above and from the side (scene objects, boxes' objects,
-slots) with the tool paths the robot executed, one colour per action kind."""
+slots) with the tool paths the robot executed, one colour per action kind (one line style per arm)."""
 
 from __future__ import annotations
 
@@ -74,13 +74,16 @@ def draw_mission(path: Path, scene_objects, objects, groups, tool_paths, title: 
                 if view is top:
                     view.annotate(s.name, (xyz[0], xyz[1]), fontsize=7, xytext=(3, 3), textcoords="offset points")
         shown = set()
+        arms = sorted({label.split(" ")[0] for label in (lb for lb, _ in tool_paths) if " " in label})
         for label, points in tool_paths:
-            kind = label if label in COLOURS else "other"
-            colour = COLOURS.get(label, "tab:red")
+            arm, _, action = label.rpartition(" ")  # "left_arm pick" of several arms, "pick" of one
+            kind = action if action in COLOURS else "other"
+            kind = f"{arm} {kind}" if arm else kind
+            colour = COLOURS.get(action, "tab:red")
             view.plot(
                 points[:, axes[0]],
                 points[:, axes[1]],
-                "-",
+                "-" if not arm or arms.index(arm) == 0 else "--",  # every arm its own line style
                 color=colour,
                 linewidth=1.1,
                 alpha=0.85,

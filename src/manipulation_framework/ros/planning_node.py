@@ -88,11 +88,14 @@ def stack_config(namespace: str = "~") -> StackConfig:
     )
 
 
-def interfaces_of(group: str, namespace: str = "~") -> dict:
+def interfaces_of(group: str, several: bool, namespace: str = "~") -> dict:
     """The `robot_interfaces` parameters of an arm: the node's, with the arm's own entries over them
-    (`robot_interfaces/arms/<group>`: its configuration manager, for one)."""
+    (`robot_interfaces/arms/<group>`); of several arms, each has its own configuration manager, by default
+    the configuration manager's for that arm (`/configuration_manager/<group>`)."""
     params = dict(rospy.get_param(namespace + "robot_interfaces", {}) or {})
     own = dict((params.pop("arms", None) or {}).get(group) or {})
+    if several and "configuration_manager" not in own:
+        own["configuration_manager"] = f"{params.get('configuration_manager', '/configuration_manager')}/{group}"
     return {**params, **own}
 
 
@@ -107,7 +110,7 @@ class PlanningNode:
         def robot(scene, group: str):
             if not monitor:  # one joint-state monitor of the scene, whatever the arms
                 monitor.append(JointStateMonitor(scene))
-            return ros_robot(monitor[0], interfaces_of(group, namespace))
+            return ros_robot(monitor[0], interfaces_of(group, len(config.arms) > 1, namespace))
 
         self.stack: Stack = build_stack(config, robot if config.arms else None)
         self.namespace = namespace
@@ -130,24 +133,30 @@ class PlanningNode:
     def serve_robot(self) -> None:
         """Waits until the robot answers, then serves the skills, the actions and the world model."""
         stack, namespace = self.stack, self.namespace
-        group = stack.skills.context.config.group if stack.skills is not None else sorted(stack.locations.groups)[0]
-        arm = ArmGoals(group, bool(rospy.get_param(namespace + "queue_goals", False)))
-        if stack.skills is not None:
+        queue = bool(rospy.get_param(namespace + "queue_goals", False))
+        groups = list(stack.arms) or sorted(stack.locations.groups)[:1]
+        arms = {g: ArmGoals(g, queue) for g in groups}  # every server that moves an arm, one goal at a time
+        if stack.arms:
             interfaces = rospy.get_param(namespace + "robot_interfaces", {})
             timeout = float(interfaces.get("ready_timeout", READY_TIMEOUT))
-            waited = stack.skills.wait_for_robot(timeout, stopped=rospy.is_shutdown)
-            rospy.loginfo("planning_server: the robot answers (waited %.1f s)", waited)
-            self.service.skills = SkillsService(stack.skills, arm)
+            started = time.monotonic()
+            for arm in stack.arms.values():
+                arm.skills.wait_for_robot(max(1.0, timeout - (time.monotonic() - started)), stopped=rospy.is_shutdown)
+            rospy.loginfo("planning_server: the robot answers (waited %.1f s)", time.monotonic() - started)
+            # ~run_skill: the first arm's (a one-arm cell's); ~<group>/run_skill: every arm's
+            self.arm_skills = [SkillsService(a.skills, arms[g], f"~{g}/run_skill") for g, a in stack.arms.items()]
+            self.service.skills = SkillsService(stack.arms[groups[0]].skills, arms[groups[0]])
         if stack.actions is not None:
             resets = rospy.get_param(namespace + "reset_services", [])  # a list, or names apart by spaces
             resets = resets.split() if isinstance(resets, str) else [str(r) for r in resets or []]
-            self.service.actions = ActionsService(stack, self.service, arm, resets)
+            self.service.actions = ActionsService(stack, self.service, arms, resets)
         pipeline_file = rospy.get_param(namespace + "pipeline_file", "")
         if pipeline_file:  # the second paper's plan_and_move server
             pipeline_group = rospy.get_param(namespace + "pipeline_group", sorted(stack.locations.groups)[0])
             controller = rospy.get_param(namespace + "pipeline_controller", "")
             path = Path(pipeline_file).expanduser()
-            self.service.pipeline = PipelineService(self.service, pipeline_group, path, controller, arm)
+            goals = arms.get(pipeline_group) or ArmGoals(pipeline_group, queue)
+            self.service.pipeline = PipelineService(self.service, pipeline_group, path, controller, goals)
             steps = ", ".join(s.name for s in self.service.pipeline.pipeline.config.steps)
             rospy.loginfo("planning_server: %s/plan_and_move from %s: %s", pipeline_group, pipeline_file, steps)
 
@@ -197,7 +206,7 @@ def main() -> int:
         rospy.loginfo(
             "planning_server: actions %s on group %s; world model %s (%d boxes, %d objects, %d slots)%s",
             ", ".join(stack.actions.actions()),
-            stack.actions.context.config.group,
+            ", ".join(g for g, a in stack.arms.items() if a.actions is not None),
             stack.world_source,
             len(state.boxes),
             len(state.objects),

@@ -206,13 +206,17 @@ class SimCellNode:
     def get_world(self, req) -> GetSimWorldResponse:
         """The simulated world as it is (the ground truth tests compare the world model with)."""
         objects = self.cell.world.objects()
-        held = self.cell.world.held()
+        grippers = list(self.cell.config.grippers)
+        holding = [getattr(self.cell.world.held(g), "name", "") for g in grippers]
+        first = grippers[0] if grippers else None
         return GetSimWorldResponse(
             frame_id=self.cell.world.frame,
             names=[o.name for o in objects],
             poses=[pose_msg_from_matrix(o.pose) for o in objects],
-            held=held.name if held is not None else "",
-            opening=self.cell.gripper_opening(),
+            held=holding[0] if holding else "",
+            opening=self.cell.gripper_opening(first),
+            grippers=grippers,
+            holding=holding,
         )
 
     # ---- action servers ---------------------------------------------------------------------

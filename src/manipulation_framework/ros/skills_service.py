@@ -36,10 +36,10 @@ class SkillsService:
     """`~run_skill` (RunSkill): one skill per goal, one terminal state per goal; a cancel stops it. Its
     goals run one at a time with the arm's other goals (`goal_server`)."""
 
-    def __init__(self, manager: SkillsManager, arm: ArmGoals) -> None:
+    def __init__(self, manager: SkillsManager, arm: ArmGoals, name: str = "~run_skill") -> None:
         self.manager = manager
         self.server = GoalServer(
-            "~run_skill",
+            name,
             RunSkillAction,
             self.execute,
             arm,
