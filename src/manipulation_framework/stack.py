@@ -22,7 +22,9 @@ from .actions.world_file import fingerprint, world_state_from_dict
 from .actions.world_model import WorldModel
 from .actions.world_state import WorldState
 from .actions.world_sync import WorldSync, open_world_model
+from .collision.crossing import CrossingCheck
 from .execution.interfaces import RobotInterfaces
+from .execution.traffic import Traffic
 from .locations.manager import LocationsManager
 from .locations.world_yaml import world_from_dict
 from .model.errors import ConfigError
@@ -193,6 +195,10 @@ def build_stack(
         if stored:
             locations.add_locations(stored)
     stack = Stack(robot, scene, locations)
+    traffic = None
+    if len(config.arms) > 1:  # arms that move at once: each motion admitted among the others' under way
+        groups = [s.skills.parse(SkillsConfig.from_dict).group for s in config.arms]
+        traffic = Traffic(CrossingCheck(scene.body, {g: robot.group(g).joint_names for g in groups}))
     if config.arms and robot_interfaces is None:
         raise ConfigError(f"{_where(config.arms[0].skills)}: skills need the robot's interfaces")
     for sections in config.arms:
@@ -200,7 +206,8 @@ def build_stack(
         robot.group(skills.group)
         if skills.group in stack.arms:
             raise ConfigError(f"{_where(sections.skills)}.group: {skills.group!r} has skills already (one per arm)")
-        manager = SkillsManager(SkillContext.over(skills, robot_interfaces(scene, skills.group), locations))
+        context = SkillContext.over(skills, robot_interfaces(scene, skills.group), locations, traffic)
+        manager = SkillsManager(context)
         stack.arms[skills.group] = Arm(skills.group, manager)
     if any(sections.actions is not None for sections in config.arms):
         _actions(stack, config)

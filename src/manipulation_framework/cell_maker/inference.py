@@ -9,8 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.errors import ConfigError
-from ..model.meshes import load_mesh
-from ..model.shapes import Box, Cylinder, Mesh, Sphere
+from ..robot.body import collision_points
 from ..robot.srdf import Semantics
 from ..robot.tree import TreeKinematics
 from ..robot.urdf_model import Joint, RobotModel
@@ -157,27 +156,6 @@ def arm_of(model: RobotModel, hand: str, semantics: Semantics | None, name: str 
     return Arm(group or "arm", joints, actuated[0].parent, actuated[-1].child)
 
 
-def _points(model: RobotModel, link: str) -> np.ndarray:
-    """Points of a link's collision shapes (corners, rims, vertices) in the link frame."""
-    out = []
-    for collision in model.links[link].collisions:
-        g = collision.geometry
-        if isinstance(g, Box):
-            local = 0.5 * np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * g.size
-        elif isinstance(g, Cylinder):
-            a = np.linspace(0, 2 * np.pi, 16, endpoint=False)
-            ring = np.stack([g.radius * np.cos(a), g.radius * np.sin(a)], axis=1)
-            local = np.vstack([np.column_stack([ring, np.full(16, z)]) for z in (-0.5 * g.length, 0.5 * g.length)])
-        elif isinstance(g, Sphere):
-            local = g.radius * np.vstack([np.eye(3), -np.eye(3)])
-        elif isinstance(g, Mesh):
-            local = np.asarray(load_mesh(g.filename, g.scale).vertices)
-        else:
-            continue
-        out.append(local @ collision.origin[:3, :3].T + collision.origin[:3, 3])
-    return np.vstack(out) if out else np.zeros((0, 3))
-
-
 def _snap(axis: np.ndarray) -> np.ndarray:
     axis = axis / np.linalg.norm(axis)
     k = int(np.argmax(np.abs(axis)))
@@ -208,7 +186,7 @@ def gripper_of(model: RobotModel, fingers: list[str], tcp: str | None) -> Grippe
         inverse = np.linalg.inv(frame)
         out = {}
         for link in finger_links:
-            pts = _points(model, link)
+            pts = collision_points(model, link)
             if len(pts):
                 world = pts @ poses[link][:3, :3].T + poses[link][:3, 3]
                 out[link] = world @ inverse[:3, :3].T + inverse[:3, 3]

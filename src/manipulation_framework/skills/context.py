@@ -18,6 +18,7 @@ from ..execution.interfaces import (
     TrajectoryExecutor,
 )
 from ..execution.monitor import ExecutionParams
+from ..execution.traffic import Traffic
 from ..locations.manager import LocationsManager
 from ..model.errors import (
     ConfigError,
@@ -135,13 +136,27 @@ class SkillContext:
     configurations: ConfigurationSwitcher
     joint_states: JointStates
     locations: LocationsManager
+    traffic: Traffic | None = None  # the other arms' motions under way (a cell of several arms)
     _gripper_joint: str | None = field(default=None, init=False, repr=False)
 
     @classmethod
-    def over(cls, config: SkillsConfig, robot: RobotInterfaces, locations: LocationsManager) -> SkillContext:
+    def over(
+        cls,
+        config: SkillsConfig,
+        robot: RobotInterfaces,
+        locations: LocationsManager,
+        traffic: Traffic | None = None,
+    ) -> SkillContext:
         """The context of skills configured by `config` on `robot`, planning with `locations`."""
         return cls(
-            config, robot.executor, robot.gripper, robot.tools, robot.configurations, robot.joint_states, locations
+            config,
+            robot.executor,
+            robot.gripper,
+            robot.tools,
+            robot.configurations,
+            robot.joint_states,
+            locations,
+            traffic,
         )
 
     @property

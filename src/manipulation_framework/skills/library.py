@@ -41,6 +41,10 @@ class PlanFailure(ManipulationError):
         self.code = code
 
 
+#: times a motion waits for another arm's motion it crosses (then plans again) before it gives up
+MAX_WAITS = 5
+
+
 class MotionSkill(Skill):
     """A skill that plans a trajectory in `initialise` and executes it under monitoring in `update`."""
 
@@ -53,35 +57,74 @@ class MotionSkill(Skill):
 
     def initialise(self) -> None:
         self.running_configuration = self.configuration() or self.context.configurations.active() or ""
-        arm = self.context.arm(self.running_configuration or None)
-        self.controller = arm.arm_controller
+        self.arm_configuration = self.context.arm(self.running_configuration or None)
+        self.controller = self.arm_configuration.arm_controller
+        self.planning_time, self.waited = 0.0, 0.0
+        self._plan_now()
+
+    def _plan_now(self) -> None:
+        """The plan from where the arm is, in the scene as it is now; PlanFailure when there is none."""
         self.context.sync_scene()
         t0 = time.monotonic()
         result = self.plan(self.context.current())
-        if result and arm.max_velocity is not None:  # timed for the speed this configuration follows
+        cap = self.arm_configuration.max_velocity
+        if result and cap is not None:  # timed for the speed this configuration follows
             planning = self.context.planning()
-            trajectory = planning.parameterize(result.path, planning.checker(), max_velocity=arm.max_velocity)
+            trajectory = planning.parameterize(result.path, planning.checker(), max_velocity=cap)
             result = replace(result, trajectory=trajectory)
-        self.planning_time = time.monotonic() - t0
+        self.planning_time += time.monotonic() - t0
         if not result:
             raise _plan_error(result)
         self.result = result
         self.planned_duration = result.trajectory.duration
 
+    def _enter(self) -> Step | None:
+        """Admitted among the other arms' motions under way (None), after waiting for those it crosses and
+        planning again; a Step when it cannot be (canceled, or still crossing after MAX_WAITS)."""
+        ctx = self.context
+        for _ in range(MAX_WAITS):
+            entry = ctx.traffic.enter(
+                ctx.config.group, self.result.trajectory, ctx.locations.scene.snapshot().robot_state, self.cancel
+            )
+            if entry.admitted:
+                return None
+            self.waited += entry.waited
+            if self.cancel.is_set():
+                return Step(Code.PREEMPTED, f"{self.describe()}: canceled while waiting for {entry.crossing.groups}")
+            try:
+                self._plan_now()  # the arm it waited for stands elsewhere now
+            except PlanFailure as exc:
+                return Step(exc.code, f"{self.describe()}: after waiting {self.waited:.1f} s for another arm: {exc}")
+        crossing = entry.crossing
+        return Step(
+            Code.PLANNING_FAILED,
+            f"{self.describe()}: still crossing {crossing.groups[1]}'s motion ({', '.join(crossing.links)}) "
+            f"after {MAX_WAITS} waits",
+        )
+
     def update(self) -> Step:
         ctx = self.context
-        report = execute(
-            ctx.executor,
-            ctx.joint_states,
-            self.controller,
-            self.result.trajectory,
-            ctx.config.execution,
-            self.cancel,
-            self.track,
-        )
+        if ctx.traffic is not None:
+            refused = self._enter()
+            if refused is not None:
+                return refused
+        try:
+            report = execute(
+                ctx.executor,
+                ctx.joint_states,
+                self.controller,
+                self.result.trajectory,
+                ctx.config.execution,
+                self.cancel,
+                self.track,
+            )
+        finally:
+            if ctx.traffic is not None:
+                ctx.traffic.leave(ctx.config.group)
         self.result_at = report.result_at
         data = {
             "controller": self.controller,
+            "waited": self.waited,  # s waiting for other arms' motions to end
             "planner": self.result.planner,
             "waypoints": len(self.result.path),
             "length": self.result.length,
