@@ -171,6 +171,9 @@ class Stack:
     def check_mission(self, steps: list[MissionStep], where: str = "mission") -> None:
         """Every step names an arm with actions ('' : the first) and an action it runs with parameters it has."""
         for i, step in enumerate(steps):
+            if step.together:
+                self.check_mission(list(step.together), f"{where}[{i}].together")
+                continue
             arm = self.arms.get(step.arm) if step.arm else next(iter(self.arms.values()), None)
             if arm is None or arm.actions is None:
                 served = [g for g, a in self.arms.items() if a.actions is not None]

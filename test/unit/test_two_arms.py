@@ -57,13 +57,16 @@ def test_each_arm_runs_its_own_steps_over_one_world_model_and_the_simulation_agr
 
 def test_a_step_naming_an_arm_without_actions_is_refused_at_load(tmp_path):
     doc = read_yaml(FOLDER / "mission.yaml")
-    doc["mission"][0]["arm"] = "middle_arm"
+    doc["mission"][0]["together"][0]["arm"] = "middle_arm"
     bad = tmp_path / "mission.yaml"
     bad.write_text(__import__("yaml").safe_dump(doc))
-    with pytest.raises(ConfigError, match=r"mission\[0\]\.arm: 'middle_arm' is not an arm with actions"):
+    with pytest.raises(ConfigError, match=r"mission\[0\]\.together\[0\]\.arm: 'middle_arm' is not an arm with"):
         two_arm_stack(bad)
     steps = parse_mission(doc["mission"])
-    assert steps[0].arm == "middle_arm" and steps[2].arm == "left_arm"
+    assert steps[0].together[0].arm == "middle_arm" and steps[1].together[1].arm == "right_arm"
+    doc["mission"][1]["together"][1]["arm"] = "left_arm"  # two steps of one arm cannot run at once
+    with pytest.raises(ConfigError, match=r"mission\[1\]\.together: two steps or more, each naming a different arm"):
+        parse_mission(doc["mission"])
 
 
 def test_an_arm_waits_for_the_other_arms_motion_it_would_cross_and_the_arms_never_touch():

@@ -1,6 +1,7 @@
-# The two-arm cell's mission: each arm takes the cubes of its own box (on its outer side) into its own
-# tray (between the arms), then both go home. Steps name their arm (arm: left_arm). Written by hand from
-# config/cells/ur5/mission.yaml, mirrored for the right arm.
+# The two-arm cell's mission: both arms at the same time (together: one step per arm), each taking the
+# cubes of its own box (on its outer side) into its own tray (between the arms), then both home. A motion
+# starts only when it crosses none of the other arm's motions under way (else it waits, then plans again).
+# Written by hand from config/cells/ur5/mission.yaml, mirrored for the right arm.
 world:
   boxes:
   - name: box_left
@@ -105,31 +106,34 @@ world:
         approach: [0.0, 0.0, -0.12, 0, 0, 0, 1]
         leave: [0.0, 0.0, -0.12, 0, 0, 0, 1]
 mission:
-- action: go_to
-  arm: left_arm
-  params:
-    location_names: [home]
-- action: go_to
-  arm: right_arm
-  params:
-    location_names: [home]
-- arm: left_arm
-  pick:
-    box_names: [box_left]
-  place:
-    slots_group_names: [tray_left]
-  repeat: true
-- arm: right_arm
-  pick:
-    box_names: [box_right]
-  place:
-    slots_group_names: [tray_right]
-  repeat: true
-- action: go_to
-  arm: left_arm
-  params:
-    location_names: [home]
-- action: go_to
-  arm: right_arm
-  params:
-    location_names: [home]
+- together:
+  - action: go_to
+    arm: left_arm
+    params:
+      location_names: [home]
+  - action: go_to
+    arm: right_arm
+    params:
+      location_names: [home]
+- together:
+  - arm: left_arm
+    pick:
+      box_names: [box_left]
+    place:
+      slots_group_names: [tray_left]
+    repeat: true
+  - arm: right_arm
+    pick:
+      box_names: [box_right]
+    place:
+      slots_group_names: [tray_right]
+    repeat: true
+- together:
+  - action: go_to
+    arm: left_arm
+    params:
+      location_names: [home]
+  - action: go_to
+    arm: right_arm
+    params:
+      location_names: [home]

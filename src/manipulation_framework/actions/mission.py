@@ -14,6 +14,9 @@ mission:
 - action: screw                        # a failed screw is reported and the mission goes on
   params: {location: screw_spot}
   on_failure: next
+- together:                            # two arms at the same time (each step names its arm)
+  - {arm: left_arm, pick: {box_names: [box_left]}, place: {slots_group_names: [tray_left]}, repeat: true}
+  - {arm: right_arm, pick: {box_names: [box_right]}, place: {slots_group_names: [tray_right]}, repeat: true}
 
 A repeated pick-and-place ends well when its pick finds nothing (NO_OBJECTS_FOUND) after at least one
 round. What a failure does is the step's `on_failure`: `stop` (the default: the mission ends, failed),
@@ -26,6 +29,7 @@ runner takes any `run(name, params) -> ActionResult`, the Action Manager in proc
 from __future__ import annotations
 
 import json
+import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
@@ -52,6 +56,7 @@ class MissionStep:
     repeat: bool = False
     on_failure: str = "stop"  # one of ON_FAILURE
     arm: str = ""  # the move group whose actions run it ('' : the first arm's)
+    together: tuple[MissionStep, ...] = ()  # steps of different arms run at the same time (this step is them)
 
 
 def _on_failure(entry: Mapping, at: str, groups: int | None) -> str:
@@ -66,7 +71,7 @@ def _on_failure(entry: Mapping, at: str, groups: int | None) -> str:
     return value
 
 
-def parse_mission(data: Any, where: str = "mission") -> list[MissionStep]:
+def parse_mission(data: Any, where: str = "mission", nested: bool = False) -> list[MissionStep]:
     """The steps of a `mission:` list; ConfigError names the step and key."""
     if not isinstance(data, list) or not data:
         raise ConfigError(f"{where}: a non-empty list of steps is expected")
@@ -75,6 +80,17 @@ def parse_mission(data: Any, where: str = "mission") -> list[MissionStep]:
         at = f"{where}[{i}]"
         if not isinstance(entry, Mapping):
             raise ConfigError(f"{at}: a step is a mapping")
+        if "together" in entry:
+            if nested or set(entry) != {"together"}:
+                raise ConfigError(f"{at}: a together step is {{together: [steps of different arms]}}, not nested")
+            inner = parse_mission(entry["together"], f"{at}.together", nested=True)
+            arms = [s.arm for s in inner]
+            if len(inner) < 2 or "" in arms or len(set(arms)) < len(arms):
+                raise ConfigError(
+                    f"{at}.together: two steps or more, each naming a different arm (arm: ...), got {arms}"
+                )
+            steps.append(MissionStep(together=tuple(inner)))
+            continue
         arm = entry.get("arm", "")
         if not isinstance(arm, str):
             raise ConfigError(f"{at}.arm: the name of an arm's move group, got {arm!r}")
@@ -219,21 +235,53 @@ def run_mission(
             on_record(record)
         return result
 
+    lock = threading.Lock()
+
+    def kept(result: ActionResult) -> ActionResult:  # steps run at once record in turn
+        with lock:
+            return keep(result)
+
     try:
         for i, step in enumerate(steps):
-            failure = _run_step(step, (arms or {}).get(step.arm, run), keep)
-            if failure is None:
-                continue
-            failure = f"step {i + 1} ({failure})"
-            if step.on_failure != "next":
-                report.message = f"{failure} failed"
+            if step.together:
+                failures = _run_together(step.together, run, arms or {}, kept)
+            else:
+                failure = _run_step(step, (arms or {}).get(step.arm, run), keep)
+                failures = [] if failure is None else [(step, failure)]
+            stop = False
+            for inner, failure in failures:
+                failure = f"step {i + 1} ({inner.arm + ' ' if inner.arm else ''}{failure})"
+                if inner.on_failure != "next":
+                    report.message = f"{failure} failed"
+                    stop = True
+                else:
+                    report.handled.append(failure)
+            if stop:
                 return report
-            report.handled.append(failure)
         report.ok = True
         report.message = f"all {len(steps)} steps done"
         return report
     finally:
         report.duration = time.monotonic() - started
+
+
+def _run_together(
+    steps: tuple[MissionStep, ...], run: Run, arms: Mapping[str, Run], keep: Callable[[ActionResult], ActionResult]
+) -> list[tuple[MissionStep, str]]:
+    """Each step on its own arm at the same time; what failed, once all have ended."""
+    failures: list[tuple[MissionStep, str]] = []
+    workers = [
+        threading.Thread(
+            target=lambda s=step: failures.extend([(s, f)] if (f := _run_step(s, arms.get(s.arm, run), keep)) else []),
+            name=f"mission {step.arm}",
+        )
+        for step in steps
+    ]
+    for worker in workers:
+        worker.start()
+    for worker in workers:
+        worker.join()
+    return failures
 
 
 def _run_step(step: MissionStep, run: Run, keep: Callable[[ActionResult], ActionResult]) -> str | None:

@@ -18,7 +18,7 @@ from ..robot.chain import KinematicChain
 from .distance_grid import DistanceGrid
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .sphere_kernel import PartKind, holding_capsule
-from .sphere_trees import SphereTree, shapes_tree
+from .sphere_trees import SphereTree, posed_tree, shapes_tree
 from .world import Allowed, World
 
 OCTOMAP = "<octomap>"
@@ -61,9 +61,12 @@ class Obstacle:
     hulls: list[fcl.CollisionObject | None] = field(default_factory=list)  # convex hulls of mesh objects
     parts: list[Part] = field(default_factory=list)
     robot_link: bool = False  # a link the group does not move (its geometry is the robot's)
+    transient: bool = False  # at a pose that will not come back (a held object, another arm's link)
 
 
-def _part(shape: Geometry, pose: np.ndarray, padding: float, transient: bool) -> Part:
+def _part(shape: Geometry, pose: np.ndarray, padding: float, transient: bool, frame: np.ndarray | None = None) -> Part:
+    """A shape at `pose` in the planning frame, or, with `frame` (planning frame <- its link), in the link's."""
+    local, pose = pose, pose if frame is None else frame @ pose
     grown = padded(shape, padding)
     center = pose[:3, 3]
     if isinstance(grown, Box):
@@ -74,7 +77,10 @@ def _part(shape: Geometry, pose: np.ndarray, padding: float, transient: bool) ->
         return Part(PartKind.CYLINDER, pose, size, np.append(center, math.hypot(size[0], size[1])))
     if isinstance(grown, Sphere):
         return Part(PartKind.SPHERE, pose, np.array([grown.radius, 0.0, 0.0]), np.append(center, grown.radius))
-    tree = shapes_tree([(shape, pose)], padding, transient)
+    if frame is None:
+        tree = shapes_tree([(shape, pose)], padding, transient)
+    else:  # a link's shape, its tree kept in the link's frame and moved to where the link is now
+        tree = posed_tree([(shape, local)], frame, padding)
     bound = np.append(tree.centers[tree.root], tree.radii[tree.root])
     return Part(PartKind.TREE, np.eye(4), np.zeros(3), bound, tree=tree)
 
@@ -85,15 +91,23 @@ def grid_part(grid: DistanceGrid, pose: np.ndarray) -> Part:
     return Part(PartKind.GRID, pose, np.zeros(3), np.append(pose[:3, :3] @ center + pose[:3, 3], radius), grid=grid)
 
 
-def _obstacle(name: str, parts: list[tuple[Geometry, np.ndarray]], padding: float, transient: bool = False) -> Obstacle:
+def _obstacle(
+    name: str,
+    parts: list[tuple[Geometry, np.ndarray]],
+    padding: float,
+    transient: bool = False,
+    frame: np.ndarray | None = None,
+) -> Obstacle:
     """An obstacle from shapes posed in the planning frame (`transient`: at a pose that will not
-    come back, as a held object's or a finger's)."""
-    obs = Obstacle(name)
+    come back, as a held object's or a finger's), or, with `frame`, posed in the frame of the link they
+    belong to (planning frame <- link), whose trees are kept in its frame and moved."""
+    obs = Obstacle(name, transient=transient)
     for shape, pose in parts:
-        obs.objects.append(fcl.CollisionObject(fcl_geometry(shape, padding), fcl_transform(pose)))
+        placed = pose if frame is None else frame @ pose
+        obs.objects.append(fcl.CollisionObject(fcl_geometry(shape, padding), fcl_transform(placed)))
         hull = fcl_hull(shape, padding)
-        obs.hulls.append(None if hull is None else fcl.CollisionObject(hull, fcl_transform(pose)))
-        obs.parts.append(_part(shape, pose, padding, transient))
+        obs.hulls.append(None if hull is None else fcl.CollisionObject(hull, fcl_transform(placed)))
+        obs.parts.append(_part(shape, pose, padding, transient, frame))
     return obs
 
 
@@ -271,7 +285,9 @@ def robot_part(body: RobotBody, chain: KinematicChain, outside: tuple[tuple[str,
             offset = to_ref[k] @ poses[name]
             bodies.append(_moving(name, k, offset, link.shapes, link.padding, frozenset(), name in loose))
         else:
-            obstacle = _obstacle(name, [(g, poses[name] @ o) for g, o in link.shapes], link.padding, name in loose)
+            loose_link = name in loose  # another arm's: its trees kept in its frame, moved to its pose
+            parts = list(link.shapes) if loose_link else [(g, poses[name] @ o) for g, o in link.shapes]
+            obstacle = _obstacle(name, parts, link.padding, loose_link, poses[name] if loose_link else None)
             obstacle.robot_link = True
             static.append(obstacle)
     for frame in (root_base, *ref_frames, *to_ref, *poses.values()):

@@ -91,19 +91,32 @@ class CrossingCheck:
 
     def clearance(self, values: Mapping[str, float]) -> tuple[float, tuple[str, str]]:
         """The smallest distance between links of different groups at joint values (m; 0 in contact), and
-        the two links."""
+        the two links: exact (FCL) for the pairs whose bounding spheres come nearest, the spheres' gap (a
+        lower bound) for the others."""
         known = {k: v for k, v in values.items() if k in self.body.tree.defaults}
         poses = self.body.tree.link_poses(known)
-        place_links(self.body, self.objects, poses)
-        best, pair = np.inf, ("", "")
+        centre = {n: (poses[n] @ np.append(c, 1.0))[:3] for n, (c, _) in self.spheres.items()}
+        gaps = []
         groups = list(self.links)
         for i, a in enumerate(groups):
             for b in groups[i + 1 :]:
                 for la in self.links[a]:
                     for lb in self.links[b]:
-                        d = _distance(self.objects[la], self.objects[lb])
-                        if d < best:
-                            best, pair = d, (la, lb)
+                        gap = np.linalg.norm(centre[la] - centre[lb]) - self.spheres[la][1] - self.spheres[lb][1]
+                        gaps.append((float(gap), la, lb))
+        gaps.sort()
+        best, pair = np.inf, ("", "")
+        placed = set()
+        for gap, la, lb in gaps:
+            if gap >= best:
+                break  # every remaining pair is farther apart than the nearest found
+            for link in (la, lb):
+                if link not in placed:
+                    place_links(self.body, {link: self.objects[link]}, poses)
+                    placed.add(link)
+            d = _distance(self.objects[la], self.objects[lb])
+            if d < best:
+                best, pair = d, (la, lb)
         return float(best), pair
 
     def first_crossing(self, motions: Sequence[Motion], others: Mapping[str, float] | None = None) -> Crossing | None:

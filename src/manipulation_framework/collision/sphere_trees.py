@@ -281,6 +281,25 @@ def shapes_tree(shapes: list[tuple[Geometry, np.ndarray]], padding: float = 0.0,
     return (_recent_tree if transient else _lasting_tree)(key, float(padding))
 
 
+def posed_tree(shapes: list[tuple[Geometry, np.ndarray]], frame: np.ndarray, padding: float = 0.0) -> SphereTree:
+    """The tree of shapes posed in a link's frame (kept, as any lasting tree), moved rigidly by `frame`
+    (planning frame <- link): a link whose pose changes with every plan (another arm's) is not built again."""
+    tree = shapes_tree(shapes, padding)  # moved copies are not kept: every plan of the other arm makes one
+    rotation, offset = np.asarray(frame[:3, :3], dtype=float), np.asarray(frame[:3, 3], dtype=float)
+    triangles = None if tree.triangles is None else tree.triangles @ rotation.T + offset
+    return SphereTree(
+        np.ascontiguousarray(tree.centers @ rotation.T + offset),
+        tree.radii,
+        tree.left,
+        tree.right,
+        tree.root,
+        tree.source,
+        tree.tri_start,
+        tree.tri_count,
+        None if triangles is None else np.ascontiguousarray(triangles),
+    )
+
+
 def _digest(tree: SphereTree) -> bytes:
     digest = hashlib.sha256(tree.centers.tobytes() + tree.radii.tobytes())
     if tree.triangles is not None:

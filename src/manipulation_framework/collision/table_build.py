@@ -140,7 +140,13 @@ def build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, l
         tuple(None if tree is None else id(tree) for tree in trees),
         id(assembly.chain),
         tuple(b.joint for b in assembly.bodies),
-        b"".join(p.pose.tobytes() + p.size.tobytes() for o in assembly.obstacles[:n_robot] for p in o.parts),
+        # a loose link's pose (another arm's, moved by joints outside the group) has no table: not in the key
+        b"".join(
+            p.pose.tobytes() + p.size.tobytes()
+            for o in assembly.obstacles[:n_robot]
+            if not o.transient
+            for p in o.parts
+        ),
         assembly.check[:, :n_robot].tobytes(),
         tuple(assembly.body_pairs),
         tuple(layout.body_node),
@@ -219,8 +225,8 @@ def _build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, 
                 out.pair_residual[p] = (nodes, outer == j, solid.outlier_reach)
     origin = assembly.ref_frames[0][:3, 3]
     for o, obs in enumerate(obstacles):
-        if not obs.robot_link:
-            continue
+        if not obs.robot_link or obs.transient:
+            continue  # tables of lasting poses only: another arm's links move with every plan (its trees decide)
         static_reach = max(float(np.linalg.norm(part.bound[:3] - origin) + part.bound[3]) for part in obs.parts)
         parts = b"".join(part.pose.tobytes() + part.size.tobytes() + part.bound.tobytes() for part in obs.parts)
         for b, body in enumerate(bodies):
