@@ -82,14 +82,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--runs", type=int, default=3)
     args = parser.parse_args()
-    stack = SimStack.from_files(
-        FOLDER / "cell.yaml",
-        FOLDER / "sim.yaml",
-        FOLDER / "skills.yaml",
-        FOLDER / "actions.yaml",
-        world=FOLDER / "world.yaml",
-        mission=FOLDER / "mission.yaml",
-    )
+    stack = SimStack.of_cell(FOLDER)
     try:
         together = stack.stack.mission
         apart = flattened(together)

@@ -7,6 +7,9 @@ users who try their own actions before they run them on a robot.
     print(stack.actions.run("pick", {"object_types": ["cube"]}))
     stack.close()
 
+`SimStack.of_cell("config/cells/two_arm")` takes a cell folder's files; of several arms, `stack.stack.arms`
+holds each arm's Skills Manager and Action Manager by move group.
+
 The framework side is what the planning node builds (one scene, the Locations Manager, the Skills
 Manager, the world model and the Action Manager); the execution interfaces are the simulated
 cell's in-process adapters instead of ROS clients.
@@ -122,6 +125,16 @@ class SimStack:
         stack = build_stack(config, interfaces)
         sim_cell.start()
         return cls(robot, sim_cell, stack)
+
+    @classmethod
+    def of_cell(cls, folder: str | Path, mission: str | Path | None = None, **options) -> SimStack:
+        """Everything from a cell's folder (config/cells/<name>/: cell, sim, skills, actions, world and
+        mission YAML files; `mission`: another mission file), `options` as from_files takes them."""
+        folder = Path(folder)
+        files = [folder / f"{kind}.yaml" for kind in ("cell", "sim", "skills", "actions")]
+        return cls.from_files(
+            *files, world=folder / "world.yaml", mission=mission or folder / "mission.yaml", **options
+        )
 
     def close(self) -> None:
         """Stops the simulated cell's thread."""

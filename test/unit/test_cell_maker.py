@@ -90,14 +90,7 @@ def test_bad_fingers_and_a_robot_without_a_hand_are_refused_by_name(tmp_path, ca
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_a_made_cell_runs_its_mission_in_the_simulated_cell(name):
     folder = ROOT / "config" / "cells" / name
-    stack = SimStack.from_files(
-        folder / "cell.yaml",
-        folder / "sim.yaml",
-        folder / "skills.yaml",
-        folder / "actions.yaml",
-        world=folder / "world.yaml",
-        mission=folder / "mission.yaml",
-    )
+    stack = SimStack.of_cell(folder)
     try:
         steps = parse_mission(read_yaml(folder / "mission.yaml")["mission"])
         report = run_mission(steps, lambda action, params: stack.actions.run(action, params))

@@ -16,14 +16,7 @@ FOLDER = ROOT / "config" / "cells" / "two_arm"
 
 
 def two_arm_stack(mission: Path = FOLDER / "mission.yaml") -> SimStack:
-    return SimStack.from_files(
-        FOLDER / "cell.yaml",
-        FOLDER / "sim.yaml",
-        FOLDER / "skills.yaml",
-        FOLDER / "actions.yaml",
-        world=FOLDER / "world.yaml",
-        mission=mission,
-    )
+    return SimStack.of_cell(FOLDER, mission)
 
 
 def test_each_arm_runs_its_own_steps_over_one_world_model_and_the_simulation_agrees():

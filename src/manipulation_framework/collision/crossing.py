@@ -106,18 +106,22 @@ class CrossingCheck:
                         gaps.append((float(gap), la, lb))
         gaps.sort()
         best, pair = np.inf, ("", "")
-        placed = set()
+        placed: set[str] = set()
         for gap, la, lb in gaps:
             if gap >= best:
                 break  # every remaining pair is farther apart than the nearest found
-            for link in (la, lb):
-                if link not in placed:
-                    place_links(self.body, {link: self.objects[link]}, poses)
-                    placed.add(link)
-            d = _distance(self.objects[la], self.objects[lb])
+            d = self._exact(la, lb, poses, placed)
             if d < best:
                 best, pair = d, (la, lb)
         return float(best), pair
+
+    def _exact(self, a: str, b: str, poses: Mapping[str, np.ndarray], placed: set[str]) -> float:
+        """FCL's distance between two links at `poses` (their objects moved there once per check)."""
+        for link in (a, b):
+            if link not in placed:
+                place_links(self.body, {link: self.objects[link]}, poses)
+                placed.add(link)
+        return _distance(self.objects[a], self.objects[b])
 
     def first_crossing(self, motions: Sequence[Motion], others: Mapping[str, float] | None = None) -> Crossing | None:
         """The first time two of the motions (of different groups) come within their margin, from the first
@@ -170,11 +174,7 @@ class CrossingCheck:
                         pa, pb = poses[la] @ np.append(ca, 1.0), poses[lb] @ np.append(cb, 1.0)
                         if np.linalg.norm(pa[:3] - pb[:3]) - ra - rb > margin:
                             continue  # their bounding spheres are apart by more than the margin
-                        for link in (la, lb):
-                            if link not in placed:
-                                place_links(self.body, {link: self.objects[link]}, poses)
-                                placed.add(link)
-                        distance = _distance(self.objects[la], self.objects[lb])
+                        distance = self._exact(la, lb, poses, placed)
                         if distance <= margin:
                             return Crossing(t, (a.group, b.group), (la, lb), distance, margin)
         return None

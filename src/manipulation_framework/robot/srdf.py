@@ -10,16 +10,21 @@ from pathlib import Path
 from ..model.errors import ConfigError
 
 
-def disabled_pairs(path: str | Path, where: str = "") -> set[tuple[str, str]]:
-    """The (link1, link2) pairs of an SRDF's `<disable_collisions>` elements; ConfigError names
-    `where` (default: the file) and what is wrong."""
-    where = where or str(path)
+def _root(path: str | Path, where: str) -> ET.Element:
+    """An SRDF's XML root; ConfigError naming `where` when it cannot be read or parsed."""
     try:
-        root = ET.fromstring(Path(path).read_text())
+        return ET.fromstring(Path(path).read_text())
     except OSError as exc:
         raise ConfigError(f"{where}: cannot read the SRDF: {exc.strerror}") from None
     except ET.ParseError as exc:
         raise ConfigError(f"{where}: malformed SRDF XML: {exc}") from None
+
+
+def disabled_pairs(path: str | Path, where: str = "") -> set[tuple[str, str]]:
+    """The (link1, link2) pairs of an SRDF's `<disable_collisions>` elements; ConfigError names
+    `where` (default: the file) and what is wrong."""
+    where = where or str(path)
+    root = _root(path, where)
     pairs = set()
     for i, element in enumerate(root.iter("disable_collisions")):
         a, b = element.get("link1"), element.get("link2")
@@ -50,12 +55,7 @@ class Semantics:
 
 def semantics(path: str | Path) -> Semantics:
     """The groups, group states and end effectors of an SRDF; ConfigError names what is wrong."""
-    try:
-        root = ET.fromstring(Path(path).read_text())
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the SRDF: {exc.strerror}") from None
-    except ET.ParseError as exc:
-        raise ConfigError(f"{path}: malformed SRDF XML: {exc}") from None
+    root = _root(path, str(path))
     groups = {}
     for g in root.findall("group"):
         chain = g.find("chain")
