@@ -198,20 +198,18 @@ def build_stack(
         if stored:
             locations.add_locations(stored)
     stack = Stack(robot, scene, locations)
+    parsed = [sections.skills.parse(SkillsConfig.from_dict) for sections in config.arms]
     traffic = None
-    if len(config.arms) > 1:  # arms that move at once: each motion admitted among the others' under way
-        groups = [s.skills.parse(SkillsConfig.from_dict).group for s in config.arms]
-        traffic = Traffic(CrossingCheck(scene.body, {g: robot.group(g).joint_names for g in groups}))
+    if len(parsed) > 1:  # arms that move at once: each motion admitted among the others' under way
+        traffic = Traffic(CrossingCheck(scene.body, {s.group: robot.group(s.group).joint_names for s in parsed}))
     if config.arms and robot_interfaces is None:
         raise ConfigError(f"{_where(config.arms[0].skills)}: skills need the robot's interfaces")
-    for sections in config.arms:
-        skills = sections.skills.parse(SkillsConfig.from_dict)
+    for sections, skills in zip(config.arms, parsed):
         robot.group(skills.group)
         if skills.group in stack.arms:
             raise ConfigError(f"{_where(sections.skills)}.group: {skills.group!r} has skills already (one per arm)")
         context = SkillContext.over(skills, robot_interfaces(scene, skills.group), locations, traffic)
-        manager = SkillsManager(context)
-        stack.arms[skills.group] = Arm(skills.group, manager)
+        stack.arms[skills.group] = Arm(skills.group, SkillsManager(context))
     if any(sections.actions is not None for sections in config.arms):
         _actions(stack, config)
     return stack
@@ -225,16 +223,15 @@ def _actions(stack: Stack, config: StackConfig) -> None:
     """The world model (resumed from its file when it is of this configuration), shared by every arm, and
     each arm's Action Manager."""
     parsed = []
-    for sections in config.arms:
+    for sections, arm in zip(config.arms, stack.arms.values()):  # in order: an arm's sections and its skills
         if sections.actions is None:
             continue
         actions, sequences, python = sections.actions.parse(load_actions)
         stack.robot.group(actions.group)
-        arm = next((a for a in stack.arms.values() if a.group == actions.group), None)
-        if arm is None:
+        if actions.group != arm.group:
             raise ConfigError(
                 f"{_where(sections.actions)}.group: {actions.group!r} has no skills (its arm's skills group is "
-                f"{sections.skills.parse(SkillsConfig.from_dict).group!r})"
+                f"{arm.group!r})"
             )
         parsed.append((arm, actions, sequences, python))
     several = len(parsed) > 1
