@@ -218,6 +218,13 @@ CANCELS = (
 )
 
 
+#: the two-arm cell's both_arms group (config/cells/two_arm): a start and a goal whose straight line runs
+#: the left forearm through the right one while it moves away (found by search over tool-down poses);
+#: free of the cell's fixtures and of the mission's boxes and trays
+BOTH_ARMS_START = (-1.1098, -1.1461, 1.3719, 1.345, 1.5708, -1.1098, -2.3264, -2.6697, 0.6222, 3.6182, 1.5708, -2.3264)
+BOTH_ARMS_GOAL = (-0.7181, -1.2702, 1.0505, 1.7905, 1.5708, -0.7181, -2.1185, -3.1482, 0.9279, 3.791, 1.5708, -2.1185)
+
+
 def world_disagreements(
     model: Iterable[tuple[str, str, np.ndarray]], cell: Iterable[tuple[str, np.ndarray]], held: str, tolerance=0.01
 ) -> list[str]:

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import urdf_joint, urdf_link
+from conftest import ROOT, urdf_joint, urdf_link
 
 from manipulation_framework.collision import CHECKERS, CollisionChecker, EdgeCheck, path_free
 from manipulation_framework.model.codes import Code
@@ -30,8 +30,9 @@ from manipulation_framework.planning.shortcut import (
 from manipulation_framework.planning.time_parameterization import grid, rest_to_rest, time_optimal
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.chain import KinematicChain
+from manipulation_framework.robot.config import load_robot
 from manipulation_framework.robot.urdf_model import parse_urdf
-from manipulation_framework.scene.acm import default_allowed
+from manipulation_framework.scene.acm import AllowedCollisions, default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
 
@@ -975,25 +976,34 @@ def farthest_motion(checker: CollisionChecker, q: np.ndarray, step: np.ndarray) 
         points.append(np.einsum("sij,nj->sni", joint[:, :3, :3], local) + joint[:, None, :3, 3])
     moved = np.array([np.linalg.norm(p - p[middle], axis=2).max() for p in points])
     apart = []
+    chain = checker.chain
     for i, j in checker.body_pairs:
         inner, outer = sorted((i, j), key=lambda k: checker.bodies[k].joint)
+        if checker.bodies[inner].joint not in chain.ancestors(checker.bodies[outer].joint):
+            apart.append(moved[i] + moved[j])  # two branches (two arms of one group): each moves on its own
+            continue
         t = frames[:, checker.bodies[inner].joint]
         rel = np.einsum("sji,snj->sni", t[:, :3, :3], points[outer] - t[:, None, :3, 3])  # in the inner frame
         apart.append(np.linalg.norm(rel - rel[middle], axis=2).max())
     return moved, np.array(apart)
 
 
-@pytest.mark.parametrize("robot", ["ur10", "lift_arm"])
+@pytest.mark.parametrize("robot", ["ur10", "lift_arm", "both_arms"])
 def test_a_samples_margin_bounds_how_far_half_a_step_moves_each_body(robot, cell, lift_arm):
     # the edge check certifies a sample when every pair is farther apart than its margin: how far
     # half the step to a neighbour can move the pair. The kernel takes each state's own bound (the
     # body's speed there, its joints' motions adding as vectors); it must hold for every point of
-    # the body, and it should not be loose
+    # the body, and it should not be loose. both_arms: a group of two chains (the two-arm cell's)
     if robot == "ur10":
         cell_robot, body, allowed = cell
         chain = cell_robot.group("manipulator").chain
-    else:
+    elif robot == "lift_arm":
         body, allowed, chain = lift_arm
+    else:
+        two_arms = load_robot(ROOT / "config" / "cells" / "two_arm" / "cell.yaml")
+        body, allowed = RobotBody(two_arms.model), AllowedCollisions()
+        chain = two_arms.group("both_arms").chain
+        assert chain.parents[6] == -1  # the right arm's first joint hangs from the base, not the left wrist
     checker = CollisionChecker(body, PlanningScene(body, allowed).snapshot(), chain)
     rng = np.random.default_rng(7)
     lower, upper = np.maximum(chain.lower, -np.pi), np.minimum(chain.upper, np.pi)

@@ -10,7 +10,7 @@ from conftest import ROOT
 from manipulation_framework.actions.mission import parse_mission, run_mission
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.yaml_file import read_yaml
-from manipulation_framework.testing import SimStack
+from manipulation_framework.testing import BOTH_ARMS_GOAL, BOTH_ARMS_START, SimStack
 
 FOLDER = ROOT / "config" / "cells" / "two_arm"
 
@@ -65,11 +65,11 @@ def test_a_step_naming_an_arm_without_actions_is_refused_at_load(tmp_path):
 def test_an_arm_waits_for_the_other_arms_motion_it_would_cross_and_the_arms_never_touch():
     """The right arm sweeps over the middle of the table and back; the left arm is sent to the middle while
     it moves: its plan (made with the right arm where it stood) would cross the right arm's motion, so it
-    waits for it to end, plans again and goes. The simulated joints, sampled every 10 ms, keep the arms apart."""
+    waits for it to end, plans again and goes. The simulated cell's ground truth, every control cycle
+    checked, keeps the arms apart."""
     import threading
     import time
 
-    from manipulation_framework.collision.crossing import CrossingCheck
     from manipulation_framework.model.geometry import Pose
     from manipulation_framework.model.world import Location
 
@@ -89,18 +89,7 @@ def test_an_arm_waits_for_the_other_arms_motion_it_would_cross_and_the_arms_neve
         stack.locations.add_locations(
             [Location("middle_left", "world", Pose.from_list([0.45, 0.14, 0.30, *down]))], groups=["left_arm"]
         )
-        check = CrossingCheck(stack.scene.body, {g: robot.group(g).joint_names for g in arms})
-        names = [*robot.group("left_arm").joint_names, *right.joint_names]
-        closest, done = [np.inf], threading.Event()
-
-        def watch():  # the ground truth: the simulated cell's joints, every 10 ms
-            while not done.is_set():
-                names_now, q, _ = stack.cell.joint_state()
-                values = dict(zip(names_now, q.tolist()))
-                closest[0] = min(closest[0], check.clearance({n: values[n] for n in names})[0])
-                time.sleep(0.01)
-
-        watcher = threading.Thread(target=watch)
+        before = stack.cell.arms_clearance(settle=10.0)
         swept = {}
         mover = threading.Thread(
             target=lambda: swept.update(
@@ -108,19 +97,18 @@ def test_an_arm_waits_for_the_other_arms_motion_it_would_cross_and_the_arms_neve
             )
         )
         traffic = arms["left_arm"].skills.context.traffic
-        watcher.start()
         mover.start()
         deadline = time.monotonic() + 10.0
         while "right_arm" not in traffic.under_way() and time.monotonic() < deadline:
             time.sleep(0.01)  # the sweep is under way
         went = arms["left_arm"].skills.run("move_to", {"location": "middle_left"})
         mover.join()
-        done.set()
-        watcher.join()
         assert swept["r"], swept["r"].message
         assert went, went.message
         assert went.data["waited"] > 0.5, went.data  # it waited for the right arm's sweep
-        assert closest[0] > 0.0, closest[0]
+        seen = stack.cell.arms_clearance(settle=10.0)  # the ground truth: every control cycle checked
+        assert seen.ticks - before.ticks > 500 * 2.0 and seen.pending == 0, seen  # the sweep's seconds at 500 Hz
+        assert seen.contacts == 0 and 0.0 < seen.closest < 0.3, seen
     finally:
         stack.close()
 
@@ -147,3 +135,132 @@ def test_the_crossing_check_finds_two_motions_that_meet_and_none_once_one_has_pa
     assert check.first_crossing([sweep, later], dict(zip(right.joint_names, home))) is None
     distance, _ = check.clearance({**dict(zip(left.joint_names, home)), **dict(zip(right.joint_names, home))})
     assert distance > 0.3
+
+
+BOTH_START, BOTH_GOAL = np.array(BOTH_ARMS_START), np.array(BOTH_ARMS_GOAL)
+
+
+@pytest.fixture(scope="module")
+def both_arms():
+    from manipulation_framework.robot.config import load_robot
+    from manipulation_framework.scene.planning_scene import PlanningScene
+
+    robot = load_robot(FOLDER / "cell.yaml")
+    return robot, PlanningScene.of_cell(robot)
+
+
+def test_a_group_of_both_arms_plans_as_one_around_the_other_arm_free_between_its_samples(both_arms):
+    """both_arms (groups: [left_arm, right_arm]) is one group of 12 joints: its checker moves both arms'
+    links, checks them against each other, agrees with plain FCL state by state, and its plans pass the
+    re-check that single-arm plans pass (every 0.001 rad of the timed trajectory, and FCL alone)."""
+    from manipulation_framework.collision.fcl_reference import ReferenceChecker
+    from manipulation_framework.planning.context import PlanningContext
+    from manipulation_framework.planning.params import PlanningParams
+    from manipulation_framework.planning.paths import densify
+
+    robot, scene = both_arms
+    group = robot.group("both_arms")
+    left, right = robot.group("left_arm"), robot.group("right_arm")
+    assert group.joint_names == left.joint_names + right.joint_names and group.config.base_link == "world"
+    assert np.array_equal(group.preferred, np.r_[left.preferred, right.preferred])
+    context = PlanningContext(scene, group, PlanningParams(random_seed=7))
+    checker = context.checker()
+    reference = ReferenceChecker(scene.body, scene.snapshot(), group.chain)  # plain FCL, none of the kernel
+    rng = np.random.default_rng(4)
+    along = rng.uniform(0.0, 1.0, (150, 1))  # about the straight line, where the forearms meet
+    states = np.concatenate(
+        [
+            BOTH_START + along * (BOTH_GOAL - BOTH_START) + 0.1 * rng.uniform(-1.0, 1.0, (150, 12)),
+            group.preferred + rng.uniform(-1.0, 1.0, (100, 12)),
+        ]
+    )
+    valid = checker.valid_states(states)
+    assert np.array_equal(valid, [reference.valid(q) for q in states])
+    assert 0.1 < valid.mean() < 0.9  # both answers occur, contacts between the arms among them
+    assert any(
+        c.a.startswith("left") and c.b.startswith("right") for q in states[~valid][:40] for c in checker.contacts(q)
+    )
+
+    assert checker.is_valid(BOTH_START) and checker.is_valid(BOTH_GOAL)
+    line = densify(np.array([BOTH_START, BOTH_GOAL]), 0.01)
+    hits = {(c.a, c.b) for q in line[~checker.valid_states(line)] for c in checker.contacts(q)}
+    assert hits and all({a.split("_")[0], b.split("_")[0]} == {"left", "right"} for a, b in hits), hits
+    result = context.plan_to_joints(BOTH_GOAL[None], BOTH_START)
+    assert result, result.message
+    assert result.trajectory.joint_names == group.joint_names
+    assert np.allclose(result.path[0], BOTH_START) and np.allclose(result.path[-1], BOTH_GOAL)
+    assert checker.valid_states(densify(result.trajectory.positions, 0.001)).all()
+    assert all(reference.valid(q) for q in densify(result.path, 0.02))
+
+
+def test_a_group_of_groups_has_no_ik_of_its_own_and_a_bad_one_is_refused_at_load(both_arms, tmp_path):
+    import yaml
+
+    from manipulation_framework.model.codes import Code
+    from manipulation_framework.model.errors import InvalidRequestError
+    from manipulation_framework.planning.context import PlanningContext
+    from manipulation_framework.robot.config import load_robot
+
+    robot, scene = both_arms
+    group = robot.group("both_arms")
+    with pytest.raises(InvalidRequestError, match=r"'both_arms' is made of groups \['left_arm', 'right_arm'\]"):
+        group.ik(np.eye(4))
+    outcome = PlanningContext(scene, group).plan_to_pose(np.eye(4))
+    assert outcome.code == Code.INVALID_GOAL_CONSTRAINTS and "ask IK of left_arm or right_arm" in outcome.message
+    tips = [frames[:, :3, 3] for frames in group.end_frames(np.array([group.preferred]))]
+    assert np.allclose(tips[0], robot.group("left_arm").fk(group.preferred[:6])[None, :3, 3] + [0.0, 0.45, 0.0])
+    cell = read_yaml(FOLDER / "cell.yaml")
+    for groups, extra, message in [
+        (["left_arm", "middle_arm"], {}, r"both_arms\.groups: 'middle_arm' is not a move group of one chain"),
+        (["left_arm"], {}, r"both_arms\.groups: a list of at least two group names"),
+        (["left_arm", "left_arm"], {}, r"both_arms\.groups: a group is listed twice"),
+        (["left_arm", "right_arm"], {"tip_link": "left_tool0"}, r"\['tip_link'\] do not apply to a group of groups"),
+    ]:
+        doc = {**cell, "move_groups": {**cell["move_groups"], "both_arms": {"groups": groups, **extra}}}
+        doc["cell"] = {
+            **doc["cell"],
+            "tools": [
+                {**t, "urdf": t["urdf"].replace("../ur5", str(FOLDER.parent / "ur5"))} for t in doc["cell"]["tools"]
+            ],
+        }
+        bad = tmp_path / "cell.yaml"
+        bad.write_text(yaml.safe_dump(doc))
+        with pytest.raises(ConfigError, match=message):
+            load_robot(bad)
+
+
+def test_the_simulated_cells_watch_of_two_arms_counts_every_cycle_they_touch(both_arms):
+    """ArmsWatch (the sim's ground truth of several arms): every recorded control cycle is checked, a
+    cycle repeating the last positions counted as it; contacts between two arms are counted and named."""
+    from manipulation_framework.collision import CollisionChecker
+    from manipulation_framework.planning.paths import densify
+    from manipulation_framework.robot.body import RobotBody
+    from manipulation_framework.sim.arms_watch import ArmsWatch
+    from manipulation_framework.sim.hardware import joint_specs
+
+    robot, scene = both_arms
+    names = [spec.name for spec in joint_specs(robot.model)]
+    group = robot.group("both_arms")
+    checker = CollisionChecker(RobotBody(robot.model), scene.snapshot(), group.chain)
+    line = densify(np.array([BOTH_START, BOTH_GOAL]), 0.02)
+    touching = line[~checker.valid_states(line)]
+    assert len(touching)
+
+    def hardware(q12):
+        values = dict(zip(group.joint_names, q12))
+        return np.array([values.get(n, 0.0) for n in names])
+
+    watch = ArmsWatch(robot, ["left_arm", "right_arm"], names)
+    try:
+        for _ in range(3):
+            watch.record(hardware(group.preferred))  # still: three cycles, one check
+        apart = watch.settle()
+        assert (apart.ticks, apart.contacts, apart.pending) == (3, 0, 0) and 0.3 < apart.closest < 2.0, apart
+        for q in touching:
+            watch.record(hardware(q))
+        watch.record(hardware(touching[-1]))
+        seen = watch.settle()
+        assert seen.ticks == 3 + len(touching) + 1 and seen.contacts == len(touching) + 1, seen
+        assert seen.closest == 0.0 and {side.split("_")[0] for side in seen.links} == {"left", "right"}, seen
+    finally:
+        watch.close()

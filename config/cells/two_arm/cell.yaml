@@ -31,3 +31,5 @@ move_groups:
     ik_solver: auto
     ik_timeout: 0.005
     max_ik_solutions: 8
+  both_arms:  # both chains as one group, as MoveIt's both_arms: planned as one (joint goals; IK is per arm)
+    groups: [left_arm, right_arm]

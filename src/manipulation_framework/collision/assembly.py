@@ -135,9 +135,8 @@ class Assembly:
     octomap_index: int  # the OctoMap's obstacle, or -1
     check: np.ndarray  # (B, O) bool: the body / obstacle pairs checked
     body_pairs: list[tuple[int, int]]  # the body pairs checked
-    # derived in __post_init__: distances between consecutive joint origins, each body's reach
-    # from its joint's origin, lever arms (B, dof) and pair lever arms (pairs, dof)
-    segments: list[float] = field(init=False)
+    # derived in __post_init__: each body's reach from its joint's origin, lever arms (B, dof) and
+    # pair lever arms (pairs, dof)
     reach: list[float] = field(init=False)
     levers: np.ndarray = field(init=False)
     pair_levers: np.ndarray = field(init=False)
@@ -150,7 +149,7 @@ class Assembly:
 
     def joint_frames(self, states: np.ndarray) -> np.ndarray:
         """Planning frame -> joint frames, (S, dof, 4, 4)."""
-        frames = self.chain.fk_frames(states)[:-1]
+        frames = self.chain.fk_frames(states)[: self.chain.dof]
         return self.root_base @ np.stack(frames, axis=-3)
 
     def is_link(self, index: int) -> bool:
@@ -170,41 +169,63 @@ class Assembly:
         step = np.abs(np.asarray(step, dtype=float))
         return 0.5 * self.levers @ step, 0.5 * self.pair_levers @ step
 
+    def between(self, a: int, b: int) -> tuple[int, ...]:
+        """The joints above `b` (with it) and below `a`, `a` one of those above `b` (or -1: all)."""
+        return _after(self.chain, a, b)
+
+    def span(self, a: int, b: int) -> float:
+        """How far apart joint `a`'s origin and joint `b`'s can be: the segments between them, `a`
+        one of the joints above `b` (a chain of several branches: on b's branch)."""
+        return _span(self.chain, a, b)
+
     def workspace(self) -> tuple[np.ndarray, float] | None:
-        """A sphere (planning frame) holding every moving body at every configuration of the group: the
-        first joint's origin, and the segments after it, prismatic strokes and each body's reach;
-        None when a stroke is unbounded."""
-        joints = self.chain.joints
-        centre = (self.root_base @ joints[0].pre)[:3, 3]
-        stroke = _strokes(joints)
-        radius = (
-            max(
-                sum(self.segments[: b.joint]) + sum(stroke[: b.joint + 1]) + reach
-                for b, reach in zip(self.bodies, self.reach)
-            )
-            if self.bodies
-            else 0.0
-        )
+        """A sphere (planning frame) holding every moving body at every configuration of the group:
+        around the first joint's origin of each branch, the segments after it, prismatic strokes and
+        each body's reach (branches: one sphere holding theirs); None when a stroke is unbounded."""
+        if not self.bodies:
+            return (self.root_base @ self.chain.joints[0].pre)[:3, 3], 0.0
+        stroke = _strokes(self.chain.joints)
+        spheres = []
+        for b, reach in zip(self.bodies, self.reach):
+            path = self.chain.ancestors(b.joint)
+            centre = (self.root_base @ self.chain.joints[path[0]].pre)[:3, 3]
+            spheres.append((centre, self.span(path[0], b.joint) + sum(stroke[k] for k in path) + reach))
+        centres = np.array([c for c, _ in spheres])
+        centre = 0.5 * (centres.min(axis=0) + centres.max(axis=0))
+        radius = max(float(np.linalg.norm(c - centre)) + r for c, r in spheres)
         return (centre, radius) if np.isfinite(radius) else None
 
     def _lever_arms(self) -> None:
-        self.segments = list(_segments(self.chain))
         self.reach = [b.tree.derived("reach", _reach) for b in self.bodies]
         self.levers = np.zeros((len(self.bodies), self.chain.dof))
         for b, body in enumerate(self.bodies):
             self.levers[b] = _lever_row(self.chain, body.joint, self.reach[b])
+        # a pair's relative pose changes with the joints above one of its bodies and not the other
         self.pair_levers = np.zeros((len(self.body_pairs), self.chain.dof))
         for p, (i, j) in enumerate(self.body_pairs):
-            inner, outer = sorted((i, j), key=lambda k: self.bodies[k].joint)
-            between = slice(self.bodies[inner].joint + 1, self.bodies[outer].joint + 1)
-            self.pair_levers[p, between] = self.levers[outer, between]
+            above_i = set(self.chain.ancestors(self.bodies[i].joint))
+            above_j = set(self.chain.ancestors(self.bodies[j].joint))
+            for k in above_i - above_j:
+                self.pair_levers[p, k] = self.levers[i, k]
+            for k in above_j - above_i:
+                self.pair_levers[p, k] = self.levers[j, k]
 
 
 @functools.lru_cache(maxsize=16)
-def _segments(chain: KinematicChain) -> tuple[float, ...]:
-    """The distances between consecutive joint origins of the chain."""
-    joints = chain.joints
-    return tuple(float(np.linalg.norm(joints[m + 1].pre[:3, 3])) for m in range(len(joints) - 1))
+def _lengths(chain: KinematicChain) -> tuple[float, ...]:
+    """Per joint, the distance of its origin from its parent joint's (from the base for the first)."""
+    return tuple(float(np.linalg.norm(j.pre[:3, 3])) for j in chain.joints)
+
+
+def _after(chain: KinematicChain, a: int, b: int) -> tuple[int, ...]:
+    """The joints above `b` (with it) that are below `a` (all of them for a = -1)."""
+    path = chain.ancestors(b)
+    return path if a < 0 else path[path.index(a) + 1 :]
+
+
+def _span(chain: KinematicChain, a: int, b: int) -> float:
+    lengths = _lengths(chain)
+    return sum(lengths[k] for k in _after(chain, a, b))
 
 
 @functools.lru_cache(maxsize=1024)
@@ -212,10 +233,10 @@ def _lever_row(chain: KinematicChain, joint: int, reach: float) -> tuple[float, 
     """How far a unit motion of each joint can move a body below `joint` reaching `reach` from its
     origin, the arm stretched out: a point is at most this far from joint m's axis (a prismatic
     joint moves every point by its own travel: 1 m per m)."""
-    joints, seg, stroke = chain.joints, _segments(chain), _strokes(chain.joints)
+    joints, stroke = chain.joints, _strokes(chain.joints)
     row = [0.0] * len(joints)
-    for m in range(joint + 1):
-        far = sum(seg[m:joint]) + sum(stroke[m + 1 : joint + 1]) + reach
+    for m in chain.ancestors(joint):
+        far = _span(chain, m, joint) + sum(stroke[k] for k in _after(chain, m, joint)) + reach
         row[m] = far if joints[m].type != "prismatic" else 1.0
     return tuple(row)
 
@@ -275,7 +296,7 @@ def robot_part(body: RobotBody, chain: KinematicChain, outside: tuple[tuple[str,
     values.update(dict.fromkeys(chain.joint_names, 0.0))
     poses = body.tree.link_poses(values)
     root_base = poses[chain.base]
-    ref_frames = tuple(root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[:-1])
+    ref_frames = tuple(root_base @ f for f in chain.fk_frames(np.zeros(chain.dof))[: chain.dof])
     to_ref = tuple(np.linalg.inv(f) for f in ref_frames)
     depends, loose = _dependencies(body, chain), _loose_links(body, chain)
     bodies, static = [], []

@@ -119,6 +119,16 @@ class CollisionChecker:
         (`stop_at_first`: states after the first colliding one are False, not examined)."""
         return self._classify(states, stop_at_first)[0]
 
+    def clear_of(self, states: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+        """valid_states, and which states have every checked pair certified farther apart than
+        `margin` (m; with FCL alone, none is)."""
+        states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
+        if self._kernel is None:
+            return self._exact.classify(states)[0], np.zeros(len(states), dtype=bool)
+        bodies, pairs = len(self.bodies), len(self._assembly.body_pairs)
+        valid, near = self._classify(states, margins=(np.full(bodies, margin), np.full(pairs, margin)))
+        return valid, valid & ~near
+
     def is_valid(self, q: np.ndarray) -> bool:
         """True when configuration q is collision-free."""
         return bool(self.valid_states(q)[0])
@@ -155,16 +165,22 @@ class CollisionChecker:
         return self._classify(states, True, spacing)
 
     def _classify(
-        self, states: np.ndarray, stop_at_first: bool = False, spacing: np.ndarray | None = None
+        self,
+        states: np.ndarray,
+        stop_at_first: bool = False,
+        spacing: np.ndarray | None = None,
+        margins: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """valid_states, and which states are near contact: without `spacing`, leaves touched (the
         triangles or FCL cleared the pair); with `spacing` (the joint change to the neighbouring
         samples), some pair is not certified farther apart than half of what that change can move
-        it (edges.py: a certified state keeps the pair apart halfway to each neighbour)."""
+        it (edges.py: a certified state keeps the pair apart halfway to each neighbour); with
+        `margins` (per body against obstacles, per body pair), farther apart than those."""
         states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
         if self._kernel is None:
             return self._exact.classify(states, stop_at_first, spacing)
-        frames, suspects, colliding, near = self._kernel.check_states(states, *self._assembly.margins(spacing))
+        margins = self._assembly.margins(spacing) if margins is None else margins
+        frames, suspects, colliding, near = self._kernel.check_states(states, *margins)
         valid = ~colliding
         if stop_at_first and colliding.any():
             valid[int(np.argmax(colliding)) :] = False  # what follows the first contact is not examined

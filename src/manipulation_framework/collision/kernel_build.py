@@ -149,6 +149,7 @@ def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelM
         pre=np.array([j.pre for j in joints]),
         axis=np.array([j.axis for j in joints], dtype=float),
         prismatic=np.array([j.type == "prismatic" for j in joints]),
+        parent=np.array(assembly.chain.parents),
         **merged,
         body_joint=np.array([b.joint for b in bodies]),
         body_root=np.array(body_roots),

@@ -1,6 +1,7 @@
 /* Conservative sphere-tree collision pre-check of many states of one move group.
  *
- * For every state: forward kinematics of the chain, then each moving body's sphere tree
+ * For every state: forward kinematics of the group's joints (a chain, or chains below one base:
+ * each joint's parent by index, parents first), then each moving body's sphere tree
  * against every obstacle part it is checked with (exact boxes, cylinders, spheres; static
  * sphere trees; the OctoMap's distance grid) and against every checked moving body. Near robot
  * link pairs look up their pair table first (a certified clearance, or a contact witness); a
@@ -18,7 +19,7 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 7
+#define MF_ABI_VERSION 8
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
@@ -35,6 +36,7 @@ typedef struct {
     const double *pre;        /* dof x 12: fixed transform before each joint */
     const double *axis;       /* dof x 3 */
     const int32_t *prismatic; /* dof */
+    const int32_t *parent;    /* dof: the joint each joint's frame hangs from, -1 the base; parents come first */
     /* all sphere-tree nodes; a node's children are left/right, both -1 at a leaf */
     const double *node_c;     /* N x 3, in the owner's frame */
     const double *node_r;     /* N */
@@ -145,13 +147,24 @@ static void joint_motion(const double *axis, double q, int prismatic, double *m)
 static void forward(const Model *m, const double *q, double *frames)
 {
     double tmp[12], motion[12];
-    const double *prev = m->root;
     for (int i = 0; i < m->dof; ++i) {
+        const double *prev = m->parent[i] < 0 ? m->root : frames + 12 * m->parent[i];
         compose(prev, m->pre + 12 * i, tmp);
         joint_motion(m->axis + 3 * i, q[i], m->prismatic[i], motion);
         compose(tmp, motion, frames + 12 * i);
-        prev = frames + 12 * i;
     }
+}
+
+/* The lowest joint above both joints a and b, each counted above itself (-1: the base). */
+static int common_above(const Model *m, int a, int b)
+{
+    while (a != b) {
+        if (a > b)
+            a = m->parent[a];
+        else
+            b = m->parent[b];
+    }
+    return a;
 }
 
 static inline void place(const double *t, const double *c, double *out)
@@ -832,14 +845,15 @@ typedef struct {
 } Margins;
 
 /* The velocity v of the points p0, p1, p2 and the angular velocity w of the body moved by
- * joints from .. to at state frames f, for the joint velocities `step` (as v += step_k u_k x (p -
- * o_k) for a revolute joint k of axis u_k through o_k, v += step_k u_k for a prismatic one). */
-static void body_twist(const Model *m, const double *f, const double *step, int from, int to, const double *p[3],
+ * joint `to` and those above it up to `stop` (not included; -1: all) at state frames f, for the
+ * joint velocities `step` (as v += step_k u_k x (p - o_k) for a revolute joint k of axis u_k
+ * through o_k, v += step_k u_k for a prismatic one). */
+static void body_twist(const Model *m, const double *f, const double *step, int to, int stop, const double *p[3],
                        double v[3][3], double *w)
 {
     memset(v, 0, sizeof(double) * 9);
     w[0] = w[1] = w[2] = 0.0;
-    for (int k = from; k <= to; ++k) {
+    for (int k = to; k != stop && k >= 0; k = m->parent[k]) {
         const double *t = f + 12 * k, *axis = m->axis + 3 * k;
         double u[3];
         for (int i = 0; i < 3; ++i)
@@ -862,8 +876,9 @@ static void body_twist(const Model *m, const double *f, const double *step, int 
 }
 
 /* How far half of the joint step `step` can move body b (capsule ends c, root sphere centred at
- * w; at state frames f) by joints from .. to: all those upstream of it (against obstacles), or
- * those between a pair's bodies (the outer one, relative to the inner one). `global` is that
+ * w; at state frames f) by joint `to` and those above it up to `stop` (not included): all those
+ * upstream of it (stop -1, against obstacles), or those between a pair's bodies (the outer one,
+ * relative to the inner one). `global` is that
  * bound for the arm stretched out (the Model's levers: half of M = sum |step_k| lever_k), which
  * holds everywhere. Here the body's velocity field is v(p) = v(e) + w x (p - e), so its points
  * move at most V0 = max |v| over the capsule's ends plus |w| times its radius (or over the root
@@ -872,12 +887,12 @@ static void body_twist(const Model *m, const double *f, const double *step, int 
  * revolute steps) and the point moves in its parent's frame (by at most s M), so the speed stays
  * below V0 + 2 s S M and the half step moves the body at most V0 / 2 + S M / 4, at most `global`. */
 static double state_margin(const Model *m, const double *f, int b, const double *c, const double *w,
-                           const double *step, int from, int to, double global)
+                           const double *step, int to, int stop, double global)
 {
     const double *p[3] = {c, c + 3, w};
     double v[3][3], omega[3], s = 0.0;
-    body_twist(m, f, step, from, to, p, v, omega);
-    for (int k = from; k <= to; ++k)
+    body_twist(m, f, step, to, stop, p, v, omega);
+    for (int k = to; k != stop && k >= 0; k = m->parent[k])
         s += m->prismatic[k] ? 0.0 : fabs(step[k]);
     double turn = sqrt(dot3(omega, omega));
     double capsule = sqrt(max2(dot3(v[0], v[0]), dot3(v[1], v[1]))) + turn * m->body_capsule[7 * b + 6];
@@ -896,16 +911,23 @@ static double stretched_margin(const double *lever, const double *step, int dof)
 }
 
 /* `state_margin` of body pair p: the outer body's motion relative to the inner one, by the joints
- * between them (capsule: every body's capsule ends at state frames f). */
+ * between them; bodies on two branches (two arms of one group): each one's motion relative to the
+ * joint above both, added (capsule: every body's capsule ends at state frames f). */
 static double pair_state_margin(const Model *m, int p, const double *f, const double *capsule, const double *step,
                                 double global)
 {
     int a = m->pair_a[p], b = m->pair_b[p];
-    int inner = m->body_joint[a] <= m->body_joint[b] ? a : b, outer = inner == a ? b : a;
-    double w[3];
-    place(f + 12 * m->body_joint[outer], m->node_c + 3 * m->body_root[outer], w);
-    return state_margin(m, f, outer, capsule + 6 * outer, w, step, m->body_joint[inner] + 1, m->body_joint[outer],
-                        global);
+    int top = common_above(m, m->body_joint[a], m->body_joint[b]);
+    double sum = 0.0;
+    for (int side = 0; side < 2; ++side) {
+        int body = side ? b : a, joint = m->body_joint[body];
+        if (joint == top)
+            continue; /* the inner body of a chain: the outer one's motion is the relative one */
+        double w[3];
+        place(f + 12 * joint, m->node_c + 3 * m->body_root[body], w);
+        sum += state_margin(m, f, body, capsule + 6 * body, w, step, joint, top, global);
+    }
+    return min2(global, sum);
 }
 
 /* Does a test at `margin`, answering as trees_touch does, certify its pair farther apart than the
@@ -1200,7 +1222,7 @@ static int check_state(const Model *m, const double *q, const Margins *g, double
                 continue;
             if (!own) { /* near something: the state's own margin, where smaller */
                 own = 1;
-                margin = state_margin(m, f, b, capsule + 6 * b, w, g->step, 0, m->body_joint[b], margin);
+                margin = state_margin(m, f, b, capsule + 6 * b, w, g->step, m->body_joint[b], -1, margin);
                 if (body_bounds_apart(m, b, p, w, capsule + 6 * b, gap, margin))
                     continue;
             }
@@ -1318,7 +1340,7 @@ void mf_state_margins(const Model *m, const double *q, const double *step, doubl
     for (int b = 0; b < m->n_bodies; ++b) {
         double w[3], global = stretched_margin(m->body_levers + (long)b * m->dof, step, m->dof);
         place(f + 12 * m->body_joint[b], m->node_c + 3 * m->body_root[b], w);
-        body[b] = global > 0.0 ? state_margin(m, f, b, capsule + 6 * b, w, step, 0, m->body_joint[b], global) : 0.0;
+        body[b] = global > 0.0 ? state_margin(m, f, b, capsule + 6 * b, w, step, m->body_joint[b], -1, global) : 0.0;
     }
     for (int p = 0; p < m->n_pairs; ++p) {
         double global = stretched_margin(m->pair_levers + (long)p * m->dof, step, m->dof);

@@ -25,7 +25,7 @@ from .pair_tables import SUB as TABLE_SUB
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 7
+ABI_VERSION = 8
 
 
 class PartKind(IntEnum):
@@ -55,6 +55,7 @@ class _Model(ctypes.Structure):
         ("pre", _P),
         ("axis", _P),
         ("prismatic", _P),
+        ("parent", _P),
         ("node_c", _P),
         ("node_r", _P),
         ("node_l", _P),
@@ -198,6 +199,7 @@ class KernelModel:
     pre: np.ndarray  # (dof, 4, 4)
     axis: np.ndarray  # (dof, 3)
     prismatic: np.ndarray  # (dof,)
+    parent: np.ndarray  # (dof,) each joint's parent joint, -1 the base
     node_c: np.ndarray
     node_r: np.ndarray
     node_l: np.ndarray
@@ -246,6 +248,7 @@ class KernelModel:
         m.dof = len(self.prismatic)
         m.root, m.pre = arr(_affine(self.root), f64), arr(_affine(self.pre), f64)
         m.axis, m.prismatic = arr(self.axis, f64), arr(self.prismatic, i32)
+        m.parent = arr(self.parent, i32)
         m.node_c, m.node_r = arr(self.node_c, f64), arr(self.node_r, f64)
         m.node_l, m.node_rt = arr(self.node_l, i32), arr(self.node_rt, i32)
         m.node_tri_start, m.node_tri_count = arr(self.node_tri_start, i32), arr(self.node_tri_count, i32)

@@ -171,22 +171,25 @@ def _build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, 
     """The assembly's pair tables (read from the disk cache, or built and stored there)."""
     bodies, obstacles, chain = assembly.bodies, assembly.obstacles, assembly.chain
     joints = chain.joints
-    seg, reach, levers_of = assembly.segments, assembly.reach, assembly.levers
+    span, reach, levers_of = assembly.span, assembly.reach, assembly.levers
     measures = _Measures(assembly, exact, kernel, layout)
     out = TableSet(
         pair_table=np.full(len(assembly.body_pairs), -1, dtype=np.int32),
         bo_table=np.full((len(bodies), len(obstacles)), -1, dtype=np.int32),
         pair_residual=[(np.zeros(0, dtype=np.int64), False, 0.0)] * len(assembly.body_pairs),
     )
-    samples = chain.random_configurations(SAMPLES, np.random.default_rng(0))
-    swept_samples = chain.random_configurations(SWEPT_SAMPLES, np.random.default_rng(2))
-    probes = chain.random_configurations(3, np.random.default_rng(1))
+    # drawn by each joint's place on its branch, and keyed so: an arm's tables are the same whether it
+    # is a group of its own or one of a group of groups
+    samples = chain.branch_samples(SAMPLES, 0)
+    swept_samples = chain.branch_samples(SWEPT_SAMPLES, 2)
+    probes = chain.branch_samples(3, 1)
     probe_frames = assembly.joint_frames(probes)
 
     def tabulate(pair, deps, levers, geometry: bytes, relative: np.ndarray, measure=None) -> int:
         if any(joints[k].type == "prismatic" for k in deps):
             return -1
-        key = table_key(geometry, np.round(relative, 9).tobytes(), f"{deps}", np.round(levers, 9).tobytes())
+        places = tuple(chain.depths[k] for k in deps)
+        key = table_key(geometry, np.round(relative, 9).tobytes(), f"{places}", np.round(levers, 9).tobytes())
         if measure is None:  # the pair itself
             measure, judged, share, near = functools.partial(measures.pair, pair), samples, TABLE_NEAR_SHARE, TABLE_NEAR
         else:  # a sweep: near in folded poses only
@@ -201,11 +204,13 @@ def _build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, 
     for p, (i, j) in enumerate(assembly.body_pairs):
         inner, outer = sorted((i, j), key=lambda k: bodies[k].joint)
         ji, jj = bodies[inner].joint, bodies[outer].joint
-        deps = tuple(range(ji + 1, jj + 1))
+        if ji not in chain.ancestors(jj):
+            continue  # on two branches (two arms of one group): their trees decide
+        deps = assembly.between(ji, jj)
         if len(deps) > 3 or not assembly.is_link(i) or not assembly.is_link(j):
             continue
         # relative motion: the smaller of the two bodies' lever arms about each joint bounds it
-        levers = np.array([min(reach[inner] + sum(seg[ji:k]), levers_of[outer, k]) for k in deps])
+        levers = np.array([min(reach[inner] + span(ji, k), levers_of[outer, k]) for k in deps])
         relative = np.linalg.inv(probe_frames[:, ji]) @ probe_frames[:, jj]
         geometry = tree_digest(bodies[i].tree) + tree_digest(bodies[j].tree)  # cached with the trees
         if len(deps) <= 2:
@@ -217,23 +222,23 @@ def _build_tables(assembly: Assembly, exact: ExactQueries, kernel: KernelModel, 
             measure = functools.partial(measures.swept, inner, outer, solid)
             # the solid reaches a little farther from the joint than the body (slabs, polygons)
             solid_reach = max(reach[outer], float(np.max(np.linalg.norm(solid.vertices, axis=1))))
-            levers = np.array([min(reach[inner] + sum(seg[ji:k]), sum(seg[k:jj]) + solid_reach) for k in deps[:2]])
+            levers = np.array([min(reach[inner] + span(ji, k), span(k, jj) + solid_reach) for k in deps[:2]])
             geometry += f"swept, near {SWEPT_NEAR_SHARE} of {SWEPT_SAMPLES}".encode() + solid.vertices.tobytes()
             out.pair_table[p] = tabulate((i, j, True), deps[:2], levers, geometry, relative, measure)
             if out.pair_table[p] >= 0 and len(solid.outliers):
                 nodes = layout.body_node[outer] + solid.outliers
                 out.pair_residual[p] = (nodes, outer == j, solid.outlier_reach)
-    origin = assembly.ref_frames[0][:3, 3]
     for o, obs in enumerate(obstacles):
         if not obs.robot_link or obs.transient:
             continue  # tables of lasting poses only: another arm's links move with every plan (its trees decide)
-        static_reach = max(float(np.linalg.norm(part.bound[:3] - origin) + part.bound[3]) for part in obs.parts)
         parts = b"".join(part.pose.tobytes() + part.size.tobytes() + part.bound.tobytes() for part in obs.parts)
         for b, body in enumerate(bodies):
-            deps = tuple(range(body.joint + 1))
+            deps = chain.ancestors(body.joint)
             if not assembly.check[b, o] or len(deps) > 2 or not assembly.is_link(b):
                 continue
-            levers = np.array([min(static_reach + sum(seg[0:k]), levers_of[b, k]) for k in deps])
+            origin = assembly.ref_frames[deps[0]][:3, 3]  # the first joint of the body's branch
+            static_reach = max(float(np.linalg.norm(part.bound[:3] - origin) + part.bound[3]) for part in obs.parts)
+            levers = np.array([min(static_reach + span(deps[0], k), levers_of[b, k]) for k in deps])
             geometry = parts + tree_digest(body.tree)
             out.bo_table[b, o] = tabulate((b, o, False), deps, levers, geometry, probe_frames[:, body.joint])
     return out

@@ -163,7 +163,10 @@ class LocationsManager:
         and left out when none does (the names returned are those stored)."""
         if not locations:
             raise InvalidRequestError("no locations given: nothing added")
-        group_names = list(self.groups) if groups is None else check_names(groups, "group name")
+        if groups is None:  # every group with an end link of its own (a group of groups is solved as its members)
+            group_names = [name for name, group in self.groups.items() if not group.members]
+        else:
+            group_names = check_names(groups, "group name")
         for g in group_names:
             self.group(g)
         names = check_names([loc.name for loc in locations], "location name")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -65,14 +66,11 @@ MIN_REACH = 0.1
 
 
 class KinematicChain:
-    """The actuated joints from a base link to a tip link, with fixed segments folded in."""
+    """The actuated joints from a base link to a tip link, with fixed segments folded in; or, made by
+    `joined`, several such chains below one base as one group (each joint's parent by index)."""
 
     def __init__(self, model: RobotModel, base: str, tip: str) -> None:
         path = model.chain(base, tip)
-        self.model = model
-        self.base = base
-        self.tip = tip
-        self.urdf_joints: list[Joint] = path
         joints: list[ChainJoint] = []
         pending = np.eye(4)
         for joint in path:
@@ -94,14 +92,57 @@ class KinematicChain:
             pending = np.eye(4)
         if not joints:
             raise ChainError(f"{base!r} -> {tip!r} has no actuated joint")
+        self._set(model, base, path, joints, tuple(range(-1, len(joints) - 1)), ((tip, len(joints) - 1, pending),))
+        self.members: tuple[KinematicChain, ...] = ()
+
+    @classmethod
+    def joined(cls, model: RobotModel, base: str, chains: list[KinematicChain]) -> KinematicChain:
+        """The chains as one group below `base`, their joints one after the other (each chain's base
+        must be rigidly connected to `base`; no joint may be in two chains)."""
+        if len(chains) < 2:
+            raise ChainError(f"joining chains below {base!r} needs at least two, got {len(chains)}")
+        joints: list[ChainJoint] = []
+        parents: list[int] = []
+        ends = []
+        for chain in chains:
+            offset = model.rigid_transform(base, chain.base)
+            shift = len(joints)
+            repeated = sorted(set(chain.joint_names) & {j.name for j in joints})
+            if repeated:
+                raise ChainError(f"joint(s) {repeated} are in more than one of the chains joined below {base!r}")
+            joints += [dataclasses.replace(chain.joints[0], pre=offset @ chain.joints[0].pre), *chain.joints[1:]]
+            parents += [p + shift if p >= 0 else -1 for p in chain.parents]
+            ends += [(tip, j + shift, post) for tip, j, post in chain.ends]
+        out = cls.__new__(cls)
+        out._set(model, base, [j for c in chains for j in c.urdf_joints], joints, tuple(parents), tuple(ends))
+        out.members = tuple(chains)
+        return out
+
+    def _set(self, model: RobotModel, base: str, path: list[Joint], joints: list[ChainJoint], parents, ends) -> None:
+        self.model = model
+        self.base = base
+        self.urdf_joints: list[Joint] = path
         self.joints = tuple(joints)
-        self.post = pending
+        self.parents: tuple[int, ...] = parents  # each joint's parent joint, -1 for the base
+        self.ends: tuple[tuple[str, int, np.ndarray], ...] = ends  # per tip: link, last joint, its frame -> tip
+        self.tips = tuple(tip for tip, _, _ in ends)
+        self.tip = self.tips[0]
+        self.post = ends[0][2]
         self.joint_names = [j.name for j in joints]
         self.lower = np.array([j.lower for j in joints])
         self.upper = np.array([j.upper for j in joints])
         self.velocity_limits = np.array([j.velocity for j in joints])
         self.revolute = np.array([j.type != "prismatic" for j in joints])
         self._limit_rows = tuple(zip(self.lower.tolist(), self.upper.tolist(), self.revolute.tolist()))
+        above = []
+        for parent in parents:
+            above.append((above[parent] if parent >= 0 else ()) + (len(above),))
+        self._ancestors = tuple(above)
+        self.depths = tuple(len(path) - 1 for path in above)  # each joint's place on its branch
+
+    def ancestors(self, joint: int) -> tuple[int, ...]:
+        """The joints that move joint `joint`'s frame, from the base down, `joint` last."""
+        return self._ancestors[joint]
 
     @property
     def dof(self) -> int:
@@ -114,6 +155,8 @@ class KinematicChain:
         1 for a revolute joint (rad); for a prismatic one 1 / reach (rad per m), the reach being the
         chain's length after its first revolute joint: a metre of travel counts as the turn that
         moves the arm's far end a metre."""
+        if self.members:
+            return np.concatenate([c.distance_weights for c in self.members])
         first = int(np.argmax(self.revolute)) if self.revolute.any() else self.dof
         lengths = [float(np.linalg.norm(j.pre[:3, 3])) for j in self.joints[first + 1 :]]
         reach = max(sum(lengths) + float(np.linalg.norm(self.post[:3, 3])), MIN_REACH)
@@ -155,13 +198,14 @@ class KinematicChain:
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Base->tip transform (4, 4) for one configuration, or (N, 4, 4) for N configurations."""
+        self._one_tip("FK")
         return self.fk_frames(q)[-1]
 
     def fk_frames(self, q: np.ndarray) -> list[np.ndarray]:
-        """Base->frame transforms after each joint, then base->tip, as (..., 4, 4) arrays."""
+        """Base->frame transforms after each joint, then base->tip (one per tip), as (..., 4, 4) arrays."""
         arr = self.check_configuration(q)
         batch = arr.shape[:-1]
-        current = np.broadcast_to(np.eye(4), batch + (4, 4))
+        base = np.broadcast_to(np.eye(4), batch + (4, 4))
         frames = []
         for i, joint in enumerate(self.joints):
             motion = np.broadcast_to(np.eye(4), batch + (4, 4)).copy()
@@ -169,13 +213,18 @@ class KinematicChain:
                 motion[..., :3, 3] = arr[..., i, None] * joint.axis
             else:
                 motion[..., :3, :3] = rotations(joint.axis, arr[..., i])
-            current = current @ joint.pre @ motion
-            frames.append(current)
-        frames.append(current @ self.post)
+            parent = self.parents[i]
+            frames.append((base if parent < 0 else frames[parent]) @ joint.pre @ motion)
+        frames.extend(frames[last] @ post for _, last, post in self.ends)
         return frames
+
+    def _one_tip(self, what: str) -> None:
+        if len(self.ends) > 1:
+            raise ChainError(f"{what} needs one tip: {self.base!r} -> {list(self.tips)} has {len(self.ends)}")
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Geometric Jacobian (6, dof) of the tip in the base frame, rows (v, w)."""
+        self._one_tip("a Jacobian")
         frames = self.fk_frames(q)
         tip = frames[-1][..., :3, 3]
         jac = np.zeros(tip.shape[:-1] + (6, self.dof))
@@ -228,9 +277,23 @@ class KinematicChain:
 
     def random_configurations(self, count: int, rng: np.random.Generator) -> np.ndarray:
         """`count` uniform samples within limits (continuous joints in [-pi, pi])."""
-        lo = np.where(np.isfinite(self.lower), self.lower, -math.pi)
-        hi = np.where(np.isfinite(self.upper), self.upper, math.pi)
+        lo, hi = self._sampled_limits()
         return rng.uniform(lo, hi, size=(count, self.dof))
+
+    def branch_samples(self, count: int, seed: int) -> np.ndarray:
+        """`count` uniform samples within limits drawn from `seed`, a joint's value by its place on
+        its branch: a chain's joints get the same values as a group of their own and as one branch
+        of a joined group (what is measured on them, and cached, is the same); for a lone chain,
+        `random_configurations(count, default_rng(seed))`."""
+        lo, hi = self._sampled_limits()
+        u = np.random.default_rng(seed).random((count, max(self.depths) + 1))
+        return lo + (hi - lo) * u[:, list(self.depths)]
+
+    def _sampled_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        return (
+            np.where(np.isfinite(self.lower), self.lower, -math.pi),
+            np.where(np.isfinite(self.upper), self.upper, math.pi),
+        )
 
     def middle_configuration(self) -> np.ndarray:
         """The middle of the joint limits (0 for unbounded joints)."""

@@ -1,10 +1,11 @@
-"""A move group: a named chain with its IK solver, preferred configuration and joint weights."""
+"""A move group: a named chain with its IK solver, preferred configuration and joint weights; or
+a group of groups (both arms), planned as one."""
 
 from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -26,9 +27,10 @@ class MoveGroupConfig:
     """YAML settings of a move group (see README, `move_groups`)."""
 
     name: str
-    base_link: str
-    tip_link: str
+    base_link: str = ""
+    tip_link: str = ""
     tool_link: str | None = None
+    groups: tuple[str, ...] = ()  # a group of these groups (their joints in this order), as MoveIt's both_arms
     preferred_configuration: tuple[float, ...] | None = None
     joint_weights: tuple[float, ...] | None = None
     ik_solver: str = "auto"
@@ -54,31 +56,61 @@ class IkResult:
 
 
 class MoveGroup:
-    """FK, Jacobian and IK of one move group, on the frame of its tool link (or tip link)."""
+    """FK, Jacobian and IK of one move group, on the frame of its tool link (or tip link); a group of
+    groups (`members`) has their joints, their preferred configurations and weights, and no IK."""
 
-    def __init__(self, model: RobotModel, config: MoveGroupConfig) -> None:
-        self.config = config
+    def __init__(self, model: RobotModel, config: MoveGroupConfig, members: tuple[MoveGroup, ...] = ()) -> None:
         self.name = config.name
         self.model = model
-        end = config.tool_link or config.tip_link
-        model.link(config.tip_link)
-        if config.tool_link:
-            model.fixed_transform(config.tip_link, config.tool_link)  # the TCP must be rigid on the tip
-        self.chain = KinematicChain(model, config.base_link, end)
-        self.end_link = end
+        self.members = members
+        if members:
+            if not config.base_link:  # the link above every member's base
+                config = replace(config, base_link=model.common_ancestor([g.config.base_link for g in members]))
+            self.chain = KinematicChain.joined(model, config.base_link, [g.chain for g in members])
+            self.end_links = tuple(g.end_link for g in members)
+            default_preferred = np.concatenate([g.preferred for g in members])
+            default_weights = np.concatenate([g.weights for g in members])
+        else:
+            end = config.tool_link or config.tip_link
+            model.link(config.tip_link)
+            if config.tool_link:
+                model.fixed_transform(config.tip_link, config.tool_link)  # the TCP must be rigid on the tip
+            self.chain = KinematicChain(model, config.base_link, end)
+            self.end_links = (end,)
+            default_preferred, default_weights = self.chain.middle_configuration(), np.ones(self.chain.dof)
+        self.config = config
+        self.end_link = self.end_links[0]
         self.joint_names = list(self.chain.joint_names)
         dof = self.chain.dof
-        self.preferred = self._vector(
-            config.preferred_configuration, dof, "preferred_configuration", self.chain.middle_configuration()
-        )
-        self.weights = self._vector(config.joint_weights, dof, "joint_weights", np.ones(dof))
+        self.preferred = self._vector(config.preferred_configuration, dof, "preferred_configuration", default_preferred)
+        self.weights = self._vector(config.joint_weights, dof, "joint_weights", default_weights)
         if np.any(self.weights < 0):
             raise ConfigError(f"group {config.name!r}: joint_weights must be >= 0")
         if not self.chain.within_limits(self.preferred):
             raise ConfigError(f"group {config.name!r}: preferred_configuration is outside the joint limits")
         self._frames: dict[str, np.ndarray] = {}
-        self.solver = select_solver(config.ik_solver, self.chain, **config.ik_parameters)
-        log.info("group %s: %s -> %s, %d joints, IK solver %s", self.name, config.base_link, end, dof, self.solver.name)
+        self.solver = None if members else select_solver(config.ik_solver, self.chain, **config.ik_parameters)
+        log.info(
+            "group %s: %s -> %s, %d joints, IK solver %s",
+            self.name,
+            config.base_link,
+            ", ".join(self.end_links),
+            dof,
+            self.solver.name if self.solver else "none (a group of groups)",
+        )
+
+    def _single(self, what: str) -> None:
+        if self.members:
+            names = [g.name for g in self.members]
+            raise InvalidRequestError(
+                f"group {self.name!r} is made of groups {names}: it has no one end link for {what}; "
+                f"plan it to joint values, or ask {what} of {' or '.join(names)}"
+            )
+
+    def end_frames(self, q: np.ndarray) -> list[np.ndarray]:
+        """Base->end-link transform(s) of configuration(s) q, one entry per end link (a group of
+        groups has one per member)."""
+        return self.chain.fk_frames(q)[self.chain.dof :]
 
     def _vector(self, values, size: int, key: str, default: np.ndarray) -> np.ndarray:
         if values is None:
@@ -95,10 +127,12 @@ class MoveGroup:
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Base->end-link transform(s) of configuration(s) q."""
+        self._single("FK")
         return self.chain.fk(q)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Geometric Jacobian (6, dof) of the end link in the base frame."""
+        self._single("a Jacobian")
         return self.chain.jacobian(q)
 
     def frame_transform(self, frame: str) -> np.ndarray:
@@ -142,6 +176,7 @@ class MoveGroup:
         frame: str = "",
     ) -> IkResult:
         """Distinct solutions for a target pose, nearest the preferred configuration first."""
+        self._single("IK")
         target = self.target_matrix(pose, frame)
         start = self.preferred if seed is None else self.chain.check_seed(seed)
         if timeout is not None and not 0 < timeout <= MAX_IK_TIMEOUT:
@@ -157,6 +192,7 @@ class MoveGroup:
         self, poses: np.ndarray, max_solutions: int | None = None, timeout: float | None = None, frame: str = ""
     ) -> list[IkResult]:
         """IK of many base-frame targets (N, 4, 4) at once (vectorised where the solver allows)."""
+        self._single("IK")
         targets = np.asarray(poses, dtype=float)
         if targets.ndim != 3 or targets.shape[1:] != (4, 4) or not np.all(np.isfinite(targets)):
             raise InvalidPoseError(f"batch targets must be finite (N, 4, 4) transforms, got shape {targets.shape}")

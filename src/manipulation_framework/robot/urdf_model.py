@@ -137,6 +137,11 @@ class RobotModel:
                 f"{frame_a!r} and {frame_b!r} are not rigidly connected (a joint between them moves)"
             ) from None
 
+    def common_ancestor(self, links: list[str]) -> str:
+        """The lowest link above (or one of) all `links`."""
+        paths = [self._ancestors(link) for link in links]
+        return next(link for link in paths[0] if all(link in path for path in paths[1:]))
+
     def _ancestors(self, link: str) -> list[str]:
         self.link(link)
         out = [link]

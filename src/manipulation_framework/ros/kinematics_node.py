@@ -22,7 +22,9 @@ def main() -> int:
         rospy.logfatal("invalid cell configuration: %s", exc)
         return 1
     KinematicsService(robot)
-    groups = ", ".join(f"{g.name} ({g.solver.name})" for g in robot.groups.values())
+    groups = ", ".join(
+        f"{g.name} ({g.solver.name if g.solver else 'no IK: a group of groups'})" for g in robot.groups.values()
+    )
     rospy.loginfo("kinematics_server ready: groups %s", groups)
     rospy.spin()
     return 0

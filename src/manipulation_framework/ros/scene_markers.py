@@ -25,14 +25,14 @@ class SceneMarkers:
     def __init__(self, manager: LocationsManager) -> None:
         self.manager = manager
         self.frame = manager.scene.frame
-        self._path: list[Point] = []
+        self._paths: list[list[Point]] = []
         self._pub = rospy.Publisher("~markers", MarkerArray, queue_size=1, latch=True)
 
     def set_path(self, group: MoveGroup, path: np.ndarray) -> None:
-        """Show the end-link path of a planned joint path."""
+        """Show the end-link paths (one per end link) of a planned joint path."""
         base = self.manager.scene.frame_pose(group.config.base_link)
-        points = (base @ group.fk(np.asarray(path)))[..., :3, 3] if len(path) else np.zeros((0, 3))
-        self._path = [Point(*map(float, p)) for p in np.atleast_2d(points)]
+        ends = group.end_frames(np.asarray(path)) if len(path) else []
+        self._paths = [[Point(*map(float, p)) for p in np.atleast_2d((base @ end)[..., :3, 3])] for end in ends]
         self.publish()
 
     def _marker(self, ns: str, ident: int, kind: int) -> Marker:
@@ -83,9 +83,9 @@ class SceneMarkers:
             label.pose.position = Point(*map(float, target[:3, 3] + [0, 0, 0.03]))
             label.scale.z, label.text, label.color = 0.03, name, ColorRGBA(1, 1, 1, 1)
             out.markers.append(label)
-        if self._path:
-            m = self._marker("last_path", 0, Marker.LINE_STRIP)
-            m.points, m.scale.x, m.color = self._path, 0.005, _PATH
+        for k, points in enumerate(self._paths):
+            m = self._marker("last_path", k, Marker.LINE_STRIP)
+            m.points, m.scale.x, m.color = points, 0.005, _PATH
             out.markers.append(m)
         return out
 

@@ -209,7 +209,7 @@ class SimCellNode:
         grippers = list(self.cell.config.grippers)
         holding = [getattr(self.cell.world.held(g), "name", "") for g in grippers]
         first = grippers[0] if grippers else None
-        return GetSimWorldResponse(
+        response = GetSimWorldResponse(
             frame_id=self.cell.world.frame,
             names=[o.name for o in objects],
             poses=[pose_msg_from_matrix(o.pose) for o in objects],
@@ -217,7 +217,13 @@ class SimCellNode:
             opening=self.cell.gripper_opening(first),
             grippers=grippers,
             holding=holding,
+            arms_closest=float("nan"),
         )
+        arms = self.cell.arms_clearance(settle=2.0)  # the cycles recorded so far, checked
+        if arms is not None:
+            response.arms_ticks, response.arms_contacts = arms.ticks, arms.contacts
+            response.arms_closest, response.arms_closest_links = arms.closest, list(arms.links)
+        return response
 
     # ---- action servers ---------------------------------------------------------------------
     def _on_goal(self, name: str, gh) -> None:

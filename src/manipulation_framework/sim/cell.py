@@ -26,6 +26,7 @@ from ..robot.config import Robot
 from ..scene.acm import default_allowed
 from ..scene.objects import make_object
 from ..scene.planning_scene import PlanningScene
+from .arms_watch import ArmsClearance, ArmsWatch
 from .controller_manager import STRICT, ControllerManager
 from .controllers import GripperActionController, SimContext
 from .depth_camera import CameraConfig, DepthCamera
@@ -209,6 +210,9 @@ class SimCell:
         if not ok:
             raise ConfigError(f"sim.start_controllers: {message}")
         self._contact_checker(self.hardware.state()[0])  # built now, not in the first control cycle
+        arms = list(dict.fromkeys([config.group, *(h.group for h in config.grippers.values())]))
+        # the ground truth of several arms: every control cycle checked for two arms' links in contact
+        self.arms_watch = ArmsWatch(robot, arms, self.hardware.names) if len(arms) > 1 else None
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._last = clock()
@@ -227,6 +231,8 @@ class SimCell:
         for k in range(1, cycles + 1):
             self.controllers.update(now - dt * (cycles - k) / cycles, dt / cycles)
             self.hardware.step(dt / cycles)
+            if self.arms_watch is not None:
+                self.arms_watch.record(self.hardware.state()[0])
         if self.world.held() is not None:
             q = self.hardware.state()[0]
             for name in self._holders:
@@ -244,6 +250,15 @@ class SimCell:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+        if self.arms_watch is not None:
+            self.arms_watch.close()
+
+    def arms_clearance(self, settle: float = 0.0) -> ArmsClearance | None:
+        """What the watch of several arms saw (None with one arm); with `settle`, waits up to that
+        many seconds for every recorded cycle to be checked."""
+        if self.arms_watch is None:
+            return None
+        return self.arms_watch.settle(settle) if settle > 0 else self.arms_watch.report()
 
     def _run(self) -> None:
         period = 1.0 / self.config.rate
