@@ -11,7 +11,7 @@ import os
 import signal
 import socket
 import subprocess
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -32,13 +32,13 @@ def _free_port() -> int:
 
 
 @contextlib.contextmanager
-def launched(launch_file: str, log_name: str) -> Iterator[None]:
-    """`roslaunch manipulation_framework <launch_file>` on a new master (its output in .cache/<log_name>)."""
+def launched(launch_file: str, log_name: str, args: Sequence[str] = ()) -> Iterator[None]:
+    """`roslaunch manipulation_framework <launch_file> [args]` on a new master (its output in .cache/<log_name>)."""
     os.environ["ROS_MASTER_URI"] = f"http://127.0.0.1:{_free_port()}"
     (ROOT / ".cache").mkdir(exist_ok=True)
     with open(ROOT / ".cache" / log_name, "w") as log:
         launch = subprocess.Popen(
-            ["roslaunch", "manipulation_framework", launch_file],
+            ["roslaunch", "manipulation_framework", launch_file, *args],
             stdout=log,
             stderr=subprocess.STDOUT,
             start_new_session=True,

@@ -29,6 +29,7 @@ from .actions.world_model import WorldModel
 from .actions.world_state import WorldState
 from .execution.interfaces import RobotInterfaces
 from .locations.manager import LocationsManager
+from .model.geometry import pose_to_matrix
 from .robot.config import Robot, load_robot
 from .scene.planning_scene import PlanningScene
 from .sim.adapters import (
@@ -248,6 +249,18 @@ def world_disagreements(
             off = np.linalg.norm(poses[name][:3, 3] - pose[:3, 3])
             out.append(f"{name}: in {place} for the world model, {1000 * off:.0f} mm from there in the cell")
     return out
+
+
+def answer_disagreements(objects, truth) -> list[str]:
+    """world_disagreements of two ROS answers: the planning node's list_objects objects and the simulated
+    cell's get_world response."""
+
+    def matrix(pose) -> np.ndarray:
+        p, q = pose.position, pose.orientation
+        return pose_to_matrix((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+
+    model = [(o.name, o.place, matrix(o.pose)) for o in objects]
+    return world_disagreements(model, [(n, matrix(p)) for n, p in zip(truth.names, truth.poses)], truth.held)
 
 
 def model_objects(state: WorldState) -> list[tuple[str, str, np.ndarray]]:

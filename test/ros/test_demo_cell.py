@@ -21,7 +21,6 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from manipulation_framework.model.codes import Code
-from manipulation_framework.model.geometry import pose_to_matrix
 from manipulation_framework.msg import (
     PickObjectsAction,
     PickObjectsGoal,
@@ -32,7 +31,7 @@ from manipulation_framework.msg import (
 )
 from manipulation_framework.ros.mission_client import ActionsClient, result_of
 from manipulation_framework.srv import GetSimWorld, ListObjects
-from manipulation_framework.testing import CANCELS, world_disagreements
+from manipulation_framework.testing import CANCELS, answer_disagreements
 
 SERVER = "/planning_server"
 GROUP = "manipulator"
@@ -82,15 +81,7 @@ class DemoCellTest(unittest.TestCase):
 
     def agrees(self, when: str):
         """The world model (list_objects) is the simulated world's ground truth (get_world)."""
-        model = [
-            (o.name, o.place, pose_to_matrix(_xyz(o.pose.position), _xyzw(o.pose.orientation)))
-            for o in self.list_objects().objects
-        ]
-        truth = self.sim_world()
-        cell = [
-            (name, pose_to_matrix(_xyz(p.position), _xyzw(p.orientation))) for name, p in zip(truth.names, truth.poses)
-        ]
-        problems = world_disagreements(model, cell, truth.held)
+        problems = answer_disagreements(self.list_objects().objects, self.sim_world())
         self.assertEqual(problems, [], f"{when}: the world model and the simulated world disagree")
 
     def send(self, kind, params, phase=None):
@@ -198,14 +189,6 @@ class DemoCellTest(unittest.TestCase):
             back = dict(zip(self.sim_world().names, self.sim_world().poses))["cube_1"].position
             self.assertAlmostEqual(back.y, start["cube_1"].y, places=6)
             self.agrees("after reset_world_model")
-
-
-def _xyz(p):
-    return (p.x, p.y, p.z)
-
-
-def _xyzw(q):
-    return (q.x, q.y, q.z, q.w)
 
 
 if __name__ == "__main__":

@@ -45,6 +45,8 @@ class PlanningContext:
         self.scene = scene
         self.group = group
         self.params = params or PlanningParams()
+        if group.config.planning_time is not None:  # the group's own limit (a group of groups: more joints)
+            self.params = replace(self.params, planning_time=float(group.config.planning_time))
         chain = group.chain
         self._vmax = np.where(np.isfinite(chain.velocity_limits), chain.velocity_limits, 1.0)
         acc = self.params.default_acceleration_limit if acceleration_limits is None else acceleration_limits

@@ -16,7 +16,7 @@ from .urdf_model import RobotModel
 
 _GROUP_KEYS = {f.name for f in dataclasses.fields(MoveGroupConfig)} - {"name"}
 #: the keys a group of groups takes (its IK is its members')
-_JOINED_KEYS = {"groups", "base_link", "preferred_configuration", "joint_weights"}
+_JOINED_KEYS = {"groups", "base_link", "preferred_configuration", "joint_weights", "planning_time"}
 
 
 @dataclass

@@ -37,6 +37,7 @@ class MoveGroupConfig:
     ik_parameters: dict[str, Any] = field(default_factory=dict)
     ik_timeout: float = 0.005
     max_ik_solutions: int = 8
+    planning_time: float | None = None  # s per plan attempt for this group (None: the planning parameters')
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,10 @@ class MoveGroup:
             raise ConfigError(f"group {config.name!r}: joint_weights must be >= 0")
         if not self.chain.within_limits(self.preferred):
             raise ConfigError(f"group {config.name!r}: preferred_configuration is outside the joint limits")
+        if config.planning_time is not None and not (
+            isinstance(config.planning_time, (int, float)) and config.planning_time > 0
+        ):
+            raise ConfigError(f"group {config.name!r}: planning_time must be a number of seconds > 0")
         self._frames: dict[str, np.ndarray] = {}
         self.solver = None if members else select_solver(config.ik_solver, self.chain, **config.ik_parameters)
         log.info(

@@ -58,11 +58,41 @@ def _in_collision(a: list[fcl.CollisionObject], b: list[fcl.CollisionObject]) ->
     return any(fcl.collide(x, y, request, fcl.CollisionResult()) > 0 for x in a for y in b)
 
 
+def related_joints(body: RobotBody) -> dict[str, frozenset[str]]:
+    """Per link, the actuated joints that move it and those below it (an arm's base: its arm's)."""
+    model = body.model
+    above: dict[str, set[str]] = {}
+    for name in model.links:
+        joints, link = set(), name
+        while (joint := model.parent_joint(link)) is not None:
+            if joint.type != "fixed":
+                joints.add(joint.name)
+            link = joint.parent
+        above[name] = joints
+    below: dict[str, set[str]] = {name: set() for name in model.links}
+    for joint in model.joints.values():
+        if joint.type == "fixed":
+            continue
+        link = joint.child
+        while (parent := model.parent_joint(link)) is not None:  # every link above the joint's child
+            link = parent.parent
+            below[link].add(joint.name)
+    return {name: frozenset(above[name] | below[name]) for name in body.links}
+
+
 def sampled_pairs(body: RobotBody, samples: int, seed: int = 0) -> set[tuple[str, str]]:
-    """Link pairs that never touch, or always touch, over `samples` random joint states."""
+    """Link pairs that never touch, or always touch, over `samples` random joint states. Two links of
+    independent branches (no joint moves both or is below both: two arms, or an arm and the other's
+    base) are never called apart by sampling: random states of two arms seldom bring them together
+    where their tasks do."""
     rng = np.random.default_rng(seed)
     names = sorted(body.links)
-    pairs = list(itertools.combinations(names, 2))
+    related = related_joints(body)
+    pairs = [
+        (a, b)
+        for a, b in itertools.combinations(names, 2)
+        if not (related[a] and related[b] and related[a].isdisjoint(related[b]))
+    ]
     hits = dict.fromkeys(pairs, 0)
     objects = link_objects(body)
     joints = [body.model.joints[j] for j in body.tree.variable_joints]
