@@ -16,7 +16,14 @@ from genmsg.msg_loader import load_depends, load_msg_by_type, load_srv_by_type
 
 INTERFACES = ROOT / "interfaces"
 SELECT = ROOT / "tools" / "interface_packages.sh"
-PACKAGES = ("configuration_msgs", "control_msgs", "controller_manager_msgs")
+PACKAGES = (
+    "configuration_msgs",
+    "control_msgs",
+    "controller_manager_msgs",
+    "moveit_msgs",
+    "object_recognition_msgs",
+    "octomap_msgs",
+)
 DEFAULT_PREFIXES = ("/usr", "/opt/ros/noetic")
 GENACTION = Path("/usr/lib/actionlib_msgs/genaction.py")
 
@@ -28,6 +35,31 @@ REQUIRED_MD5 = {
     "controller_manager_msgs/SwitchController": "b29a7abc673b2c54c14b54e50f8d06a5",
     "configuration_msgs/StartConfiguration": "6bd7c90acf879d2b8d10607df1da00f5",
     "configuration_msgs/StopConfiguration": "41f8066f503a2db2f1a5f775355b619b",
+    # moveit_msgs 0.11.4, octomap_msgs 0.3.5 (issue 36: MoveIt's clients)
+    "moveit_msgs/MoveGroupActionGoal": "b7138704cefd43a8dd9758d697350b85",
+    "moveit_msgs/MoveGroupActionResult": "7f1341e9f8cc6a2ed67dc4bd2603cf59",
+    "moveit_msgs/MoveGroupActionFeedback": "12232ef97486c7962f264c105aae2958",
+    "moveit_msgs/ExecuteTrajectoryActionGoal": "36f350977c67bc94e8cd408452bad0f0",
+    "moveit_msgs/ExecuteTrajectoryActionResult": "2a052ef9772722c8338e057a61e60639",
+    "moveit_msgs/PickupActionGoal": "83bb430d120a16fadf2ea3aad239f1d1",
+    "moveit_msgs/PlaceActionGoal": "3f3419319ea8d2af4e18a600962d0cf5",
+    "moveit_msgs/CollisionObject": "dbba710596087da521c07564160dfccb",
+    "moveit_msgs/AttachedCollisionObject": "30199ef516f64c8bc1edb1084ce4584e",
+    "moveit_msgs/PlanningScene": "acfc50bcfd6c7b978066bfa7c786002c",
+    "moveit_msgs/RobotState": "968156f4aa4cb4018f1f2293eebcea8f",
+    "moveit_msgs/RobotTrajectory": "dfa9556423d709a3729bcef664bddf67",
+    "moveit_msgs/DisplayTrajectory": "41936b74e168ba754279ae683ce3f121",
+    "moveit_msgs/MoveItErrorCodes": "d6cfe51b76ea17850d7116c666a7d0f1",
+    "moveit_msgs/GetMotionPlan": "110dffa73f82b9b8644f525e7fbd9fc4",
+    "moveit_msgs/ApplyPlanningScene": "d4d1599e0b6f71a6a8a10cb34780619c",
+    "moveit_msgs/GetPlanningScene": "65cf69d3e7a0342e16374024d4eeef65",
+    "moveit_msgs/GetPositionIK": "efb729a4de517c3ff2c8a1e540017b30",
+    "moveit_msgs/GetPositionFK": "640cee2210976d68ab32b7aac3c1858e",
+    "moveit_msgs/GetCartesianPath": "c54b9430d97ea6816e0f7c7ffd3779b8",
+    "moveit_msgs/GetStateValidity": "06ea62db671e4dbf878eaca241db51ad",
+    "moveit_msgs/QueryPlannerInterfaces": "5876081117e7cad85cc165e937798753",
+    "octomap_msgs/Octomap": "9a45536b45c5e409cd49f04bb2d9999f",
+    "octomap_msgs/OctomapWithPose": "20b380aca6a508a657e95526cddaf618",
 }
 # Further upstream sums (control_msgs 1.5, ros_control 0.20).
 KNOWN_MD5 = {
@@ -81,7 +113,7 @@ def search_path(tmp_path_factory: pytest.TempPathFactory) -> dict[str, list[str]
             subprocess.run(cmd, check=True, capture_output=True, timeout=30)
             path[pkg].append(str(out))
     packs = rospkg.RosPack()
-    for dep in ("std_msgs", "geometry_msgs", "trajectory_msgs", "actionlib_msgs"):
+    for dep in ("std_msgs", "geometry_msgs", "trajectory_msgs", "actionlib_msgs", "sensor_msgs", "shape_msgs"):
         path[dep] = [str(Path(packs.get_path(dep)) / "msg")]
     return path
 
@@ -134,8 +166,9 @@ def test_system_copy_is_not_selected(tmp_path: Path) -> None:
     (tmp_path / "share" / "control_msgs").mkdir(parents=True)
     (tmp_path / "share" / "control_msgs" / "package.xml").write_text("<package/>")
     (tmp_path / "share" / "configuration_msgs").mkdir(parents=True)  # a folder without package.xml
-    assert _select(str(tmp_path)) == ["configuration_msgs", "controller_manager_msgs"]
-    assert _select(f"/nonexistent:{tmp_path}") == ["configuration_msgs", "controller_manager_msgs"]
+    rest = [p for p in PACKAGES if p not in ("control_msgs", "configuration_msgs")] + ["configuration_msgs"]
+    assert _select(str(tmp_path)) == sorted(rest)
+    assert _select(f"/nonexistent:{tmp_path}") == sorted(rest)
 
 
 def test_empty_prefixes_select_everything(tmp_path: Path) -> None:
@@ -191,8 +224,8 @@ def test_interface_package_is_named_as_its_folder_and_has_no_code(pkg: str) -> N
         assert all(name.endswith(suffix) for name in on_disk)
 
 
-def test_interfaces_folder_holds_exactly_the_three_packages() -> None:
-    """interfaces/ holds the three packages, and our package declares each as a run dependency."""
+def test_interfaces_folder_holds_exactly_the_interface_packages() -> None:
+    """interfaces/ holds the interface packages, and our package declares each as a run dependency."""
     assert sorted(p.name for p in INTERFACES.iterdir() if p.is_dir()) == list(PACKAGES)
     root = ET.parse(ROOT / "package.xml").getroot()
     assert set(PACKAGES) <= {e.text for e in root.findall("exec_depend")}

@@ -193,6 +193,29 @@ def test_a_group_of_both_arms_plans_as_one_around_the_other_arm_free_between_its
     assert all(reference.valid(q) for q in densify(result.path, 0.02))
 
 
+def test_an_arm_after_the_group_of_both_arms_reads_the_shared_tables_at_its_own_joints(both_arms):
+    """The right arm's tables are the same files as both_arms' right branch (keyed by place on the branch),
+    read at joints 2-5 of the arm but 8-11 of both_arms: an arm's checker made after the group's reads each
+    at its own (a planning node warms both_arms first; read at the group's, the kernel read past the arm's
+    joints and crashed)."""
+    from manipulation_framework.collision import CollisionChecker
+    from manipulation_framework.collision.fcl_reference import ReferenceChecker
+
+    robot, scene = both_arms
+    state = scene.snapshot()
+    joined = CollisionChecker(scene.body, state, robot.group("both_arms").chain)
+    right = robot.group("right_arm")
+    checker = CollisionChecker(scene.body, state, right.chain)
+    tables = [info.table for info in checker.checked_pairs() if info.table is not None]
+    joined_tables = [info.table for info in joined.checked_pairs() if info.table is not None]
+    assert tables and max(j for t in tables for j in t.joints) < 6
+    assert max(j for t in joined_tables for j in t.joints) >= 6  # the right branch's, at the group's indices
+    reference = ReferenceChecker(scene.body, state, right.chain)
+    rng = np.random.default_rng(5)
+    states = right.preferred + rng.uniform(-2.0, 2.0, (200, 6))
+    assert np.array_equal(checker.valid_states(states), [reference.valid(q) for q in states])
+
+
 def test_a_group_of_groups_has_no_ik_of_its_own_and_a_bad_one_is_refused_at_load(both_arms, tmp_path):
     import yaml
 

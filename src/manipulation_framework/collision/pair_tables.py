@@ -56,7 +56,9 @@ SOURCES = tuple(
         "sphere_kernel.c",
     )
 )
-_LOADED: dict[str, PairTable | None] = {}  # tables (or "not near") by key, for this process
+# tables (or "not near") by key and the joints they are read at, for this process: one cached table
+# serves an arm as a group of its own and as a branch of a group of groups, at that group's joint indices
+_LOADED: dict[tuple[str, tuple[int, ...]], PairTable | None] = {}
 
 
 @dataclass(frozen=True)
@@ -143,8 +145,9 @@ def pair_table(
     are cached under `key` (checksum and load test, `model/cache.py`: a damaged file is logged
     and rebuilt once), so this runs once per robot.
     """
-    if key in _LOADED:  # every checker of a robot asks again: answer from memory
-        return _LOADED[key]
+    memo = (key, tuple(joints))
+    if memo in _LOADED:  # every checker of a robot asks again: answer from memory
+        return _LOADED[memo]
 
     def build() -> dict[str, np.ndarray]:
         typical = float(np.quantile(measure(samples)[0], near_share))
@@ -158,8 +161,8 @@ def pair_table(
         return arrays
 
     arrays = cached(cache_dir("pair_tables") / f"{key}.npz", load, build, npz_bytes)
-    _LOADED[key] = _table(joints, levers, arrays)
-    return _LOADED[key]
+    _LOADED[memo] = _table(joints, levers, arrays)
+    return _LOADED[memo]
 
 
 def _tabulate(

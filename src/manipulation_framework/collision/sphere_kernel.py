@@ -239,6 +239,7 @@ class KernelModel:
         """The ctypes view (built once)."""
         if self._struct is not None:
             return self._struct
+        self._check_sizes()
 
         def arr(a, dtype):
             return _kept_address(self._keep, a, dtype)
@@ -305,6 +306,41 @@ class KernelModel:
         m.residual_node = arr(np.concatenate([nodes for nodes, _, _ in residual] + [[0]]), i32)
         self._struct = m
         return m
+
+    def _check_sizes(self) -> None:
+        """Every per-joint, per-body, per-part and per-pair array has its count (C reads them unchecked:
+        a short one would be read past its end)."""
+        dof, bodies, parts, pairs = len(self.prismatic), len(self.body_joint), len(self.part_kind), len(self.pair_a)
+        obstacles = self.check.shape[1] if self.check.ndim == 2 else 0
+        expected = {
+            "pre": (self.pre, dof),
+            "axis": (self.axis, dof),
+            "parent": (self.parent, dof),
+            "body_root": (self.body_root, bodies),
+            "body_capsule": (self.body_capsule, bodies),
+            "check": (self.check, bodies),
+            "part_owner": (self.part_owner, parts),
+            "part_pose": (self.part_pose, parts),
+            "part_size": (self.part_size, parts),
+            "part_root": (self.part_root, parts),
+            "part_bound": (self.part_bound, parts),
+            "pair_b": (self.pair_b, pairs),
+            "pair_table": (self.pair_table, pairs),
+            "pair_residual": (self.pair_residual, pairs),
+            "body_levers": (self.body_levers, bodies),
+            "pair_levers": (self.pair_levers, pairs),
+        }
+        wrong = [f"{k} {len(a)} (expected {n})" for k, (a, n) in expected.items() if a is not None and len(a) != n]
+        if self.bo_table is not None and np.shape(self.bo_table) != (bodies, obstacles):
+            wrong.append(f"bo_table {np.shape(self.bo_table)} (expected {(bodies, obstacles)})")
+        read = [j for t in self.tables for j in t.joints]
+        if read and not 0 <= min(read) <= max(read) < dof:
+            wrong.append(f"a pair table read at joints {sorted(set(read))} of {dof}")
+        parents = np.asarray(self.parent)
+        if np.any(parents >= np.arange(dof)) or np.any(parents < -1):
+            wrong.append(f"parent {parents.tolist()} (each joint's parent comes before it)")
+        if wrong:
+            raise ValueError("kernel model: " + "; ".join(wrong))
 
     def witness(self, states: np.ndarray, body: int, other: int, other_is_body: bool) -> np.ndarray:
         """Per state, two intersecting triangles of the pair (global a << 32 | b), or -1 when none do."""

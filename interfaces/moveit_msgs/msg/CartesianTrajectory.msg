@@ -1,0 +1,3 @@
+Header header
+string tracked_frame
+CartesianTrajectoryPoint[] points

@@ -1,0 +1,2 @@
+CartesianPoint point
+duration time_from_start

@@ -1,0 +1,3 @@
+RobotState state
+ObjectColor[] highlight_links
+bool hide

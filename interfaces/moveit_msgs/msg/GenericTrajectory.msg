@@ -1,0 +1,3 @@
+Header header
+trajectory_msgs/JointTrajectory[] joint_trajectory
+moveit_msgs/CartesianTrajectory[] cartesian_trajectory

@@ -1,0 +1,5 @@
+Header header
+bool binary
+string id
+float64 resolution
+int8[] data

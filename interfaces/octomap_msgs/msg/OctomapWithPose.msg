@@ -1,0 +1,3 @@
+Header header
+geometry_msgs/Pose origin
+octomap_msgs/Octomap octomap
