@@ -1,8 +1,11 @@
-"""Mesh files (STL, OBJ, DAE) loaded once into vertices and triangles, cached by path and scale."""
+"""Mesh files (STL, OBJ, DAE) loaded once into vertices and triangles, cached by path and scale; meshes
+sent inline (vertices and triangles, as shape_msgs/Mesh) written once as files of the node's host."""
 
 from __future__ import annotations
 
 import functools
+import hashlib
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,3 +74,50 @@ def _parsed(filename: str, scale: tuple[float, float, float]) -> dict[str, np.nd
     if triangles.min() < 0 or triangles.max() >= len(vertices):
         raise MeshLoadError(f"mesh {filename!r} has triangles with vertex indices out of range")
     return {"vertices": vertices, "triangles": triangles}
+
+
+#: the most vertices and triangles an inline mesh may have (a scanned part is ~100k triangles)
+MAX_INLINE_VERTICES = 1_000_000
+MAX_INLINE_TRIANGLES = 2_000_000
+
+
+def write_inline_mesh(vertices, triangles, folder: Path, what: str = "mesh") -> str:
+    """The path of a binary STL file in `folder` holding the mesh (named by its content: the same mesh
+    sent twice is one file); MeshLoadError naming `what` and the first problem when it is not a mesh."""
+    try:
+        v = np.asarray(vertices, dtype=float).reshape(-1, 3)
+        t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    except (TypeError, ValueError):
+        raise MeshLoadError(
+            f"{what}: vertices must be points (x, y, z) and triangles three vertex indices each"
+        ) from None
+    if not len(t):
+        raise MeshLoadError(f"{what}: no triangles")
+    if len(v) > MAX_INLINE_VERTICES or len(t) > MAX_INLINE_TRIANGLES:
+        raise MeshLoadError(
+            f"{what}: {len(v)} vertices and {len(t)} triangles "
+            f"(at most {MAX_INLINE_VERTICES} and {MAX_INLINE_TRIANGLES})"
+        )
+    if not np.all(np.isfinite(v)):
+        raise MeshLoadError(f"{what}: vertex {int(np.argmax(~np.all(np.isfinite(v), axis=1)))} has NaN or inf")
+    bad = np.nonzero((t < 0) | (t >= len(v)))
+    if len(bad[0]):
+        k = int(bad[0][0])
+        raise MeshLoadError(
+            f"{what}: triangle {k} has vertex index {int(t[k, bad[1][0]])} out of range (vertices: {len(v)})"
+        )
+    corners = v[t].astype(np.float32)  # (T, 3, 3)
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.where(length > 0, normals / np.where(length > 0, length, 1.0), 0.0).astype(np.float32)
+    record = np.zeros(len(t), dtype=[("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+    record["normal"], record["corners"] = normals, corners
+    body = np.uint32(len(t)).tobytes() + record.tobytes()
+    name = hashlib.sha256(body).hexdigest()[:24] + ".stl"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / name
+    if not path.exists():  # written whole, then renamed: a reader never sees half a file
+        partial = folder / f".{name}.{os.getpid()}"
+        partial.write_bytes(b"inline mesh".ljust(80, b" ") + body)
+        partial.replace(path)
+    return str(path)
