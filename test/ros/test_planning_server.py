@@ -176,6 +176,44 @@ class PlanningServerTest(unittest.TestCase):
         res = self.plan(group=GROUP, start=HOME, solution=-1)
         self.assertEqual(res.code.val, ErrorCodes.INVALID_GOAL_CONSTRAINTS, res.message)
 
+    def test_moveits_plan_kinematic_path_plans_a_joint_goal_and_refuses_an_unknown_planner(self):
+        # MoveIt's name and messages (issue 36): /plan_kinematic_path beside our own plan
+        from moveit_msgs.msg import Constraints, JointConstraint, MotionPlanRequest, MoveItErrorCodes
+        from moveit_msgs.srv import GetMotionPlan, QueryPlannerInterfaces
+
+        rospy.wait_for_service("/plan_kinematic_path", timeout=30.0)
+        plan = rospy.ServiceProxy("/plan_kinematic_path", GetMotionPlan)
+        group = self.robot.group(GROUP)
+        goal = self.joints(0.5)
+        request = MotionPlanRequest(group_name=GROUP, allowed_planning_time=2.0)
+        request.start_state.joint_state.name, request.start_state.joint_state.position = group.joint_names, HOME
+        request.goal_constraints = [
+            Constraints(
+                joint_constraints=[
+                    JointConstraint(joint_name=n, position=v, tolerance_above=1e-3, tolerance_below=1e-3, weight=1.0)
+                    for n, v in zip(group.joint_names, goal)
+                ]
+            )
+        ]
+        answer = plan(request).motion_plan_response
+        self.assertEqual(answer.error_code.val, MoveItErrorCodes.SUCCESS)
+        trajectory = answer.trajectory.joint_trajectory
+        self.assertEqual(list(trajectory.joint_names), group.joint_names)
+        self.assertTrue(np.allclose(trajectory.points[0].positions, HOME, atol=1e-6))
+        self.assertTrue(np.allclose(trajectory.points[-1].positions, goal, atol=1e-6))
+        self.assertEqual(
+            dict(zip(answer.trajectory_start.joint_state.name, answer.trajectory_start.joint_state.position))[
+                group.joint_names[1]
+            ],
+            HOME[1],
+        )
+        request.planner_id = "MagicPlannerkConfigDefault"
+        self.assertEqual(plan(request).motion_plan_response.error_code.val, MoveItErrorCodes.INVALID_GROUP_NAME)
+        request.planner_id, request.group_name = "", "left_arm"
+        self.assertEqual(plan(request).motion_plan_response.error_code.val, MoveItErrorCodes.INVALID_GROUP_NAME)
+        interfaces = rospy.ServiceProxy("/query_planner_interface", QueryPlannerInterfaces)().planner_interfaces
+        self.assertIn("CompiledRRTConnect", interfaces[0].planner_ids)
+
     def test_a_plan_during_shutdown_is_refused_with_its_code(self):
         # the service object in this process, stopped as rospy's shutdown stops it
         from manipulation_framework.locations.manager import LocationsManager

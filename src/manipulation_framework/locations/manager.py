@@ -26,7 +26,7 @@ from ..model.errors import (
 )
 from ..model.names import capped, check_name, check_names, listed, shown
 from ..model.world import Location, Phase
-from ..planning.context import PlanningContext
+from ..planning.context import PlanningContext, group_params
 from ..planning.params import PlanningParams
 from ..planning.paths import path_length
 from ..planning.result import PlanResult
@@ -105,7 +105,9 @@ class LocationsManager:
         self.max_pair_jump = (
             max_pair_jump  # rad: an approach/leave solution farther from its pose solution is not paired
         )
-        self._contexts = {name: PlanningContext(scene, group, self.params) for name, group in self.groups.items()}
+        self._contexts = {
+            name: PlanningContext(scene, group, group_params(self.params, group)) for name, group in self.groups.items()
+        }
         self._locations: Mapping[str, StoredLocation] = MappingProxyType({})
         self._lock = threading.Lock()
 

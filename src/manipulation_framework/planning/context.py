@@ -32,6 +32,13 @@ class CartesianResult:
     message: str
 
 
+def group_params(params: PlanningParams, group: MoveGroup) -> PlanningParams:
+    """`params` with the group's own planning_time where it has one (a group of groups: more joints)."""
+    if group.config.planning_time is None:
+        return params
+    return replace(params, planning_time=float(group.config.planning_time))
+
+
 class PlanningContext:
     """Plans `group` motions; every plan works on the scene snapshot taken when it starts."""
 
@@ -45,8 +52,6 @@ class PlanningContext:
         self.scene = scene
         self.group = group
         self.params = params or PlanningParams()
-        if group.config.planning_time is not None:  # the group's own limit (a group of groups: more joints)
-            self.params = replace(self.params, planning_time=float(group.config.planning_time))
         chain = group.chain
         self._vmax = np.where(np.isfinite(chain.velocity_limits), chain.velocity_limits, 1.0)
         acc = self.params.default_acceleration_limit if acceleration_limits is None else acceleration_limits

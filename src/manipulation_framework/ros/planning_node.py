@@ -44,6 +44,7 @@ from .actions_service import ActionsService
 from .execution_clients import ros_robot
 from .goal_server import ArmGoals
 from .logging_bridge import forward_core_logging
+from .moveit_service import MoveItPlanning
 from .params import cell_summary, robot_from_params
 from .pipeline_service import PipelineService
 from .planning_service import JointStateMonitor, PlanningService
@@ -117,6 +118,7 @@ class PlanningNode:
         self.service = PlanningService(
             self.stack.locations, float(rospy.get_param(namespace + "tf_timeout", 0.5)), monitor[0] if monitor else None
         )
+        self.moveit = MoveItPlanning(self.stack.locations, config.robot, self.service.frames)  # move_group's names
         if self.stack.sync is not None:  # what users added is kept with the world model
             if self.stack.sync.user:
                 rospy.loginfo("planning_server: %s", self.service.restore(self.stack.sync.user))
