@@ -285,5 +285,6 @@ def test_the_simulated_cells_watch_of_two_arms_counts_every_cycle_they_touch(bot
         seen = watch.settle()
         assert seen.ticks == 3 + len(touching) + 1 and seen.contacts == len(touching) + 1, seen
         assert seen.closest == 0.0 and {side.split("_")[0] for side in seen.links} == {"left", "right"}, seen
+        assert seen.dropped == 0
     finally:
         watch.close()

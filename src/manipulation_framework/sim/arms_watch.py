@@ -55,13 +55,15 @@ class _Arms:
 @dataclass(frozen=True)
 class ArmsClearance:
     """What the watch saw: control cycles checked, those with two arms in contact, the smallest
-    distance between two arms' links over them (m; inf before any) and its two links, cycles waiting."""
+    distance between two arms' links over them (m; inf before any) and its two links, cycles waiting,
+    and cycles left unchecked (the checking thread fell a whole BACKLOG behind)."""
 
     ticks: int
     contacts: int
     closest: float
     links: tuple[str, str]
     pending: int
+    dropped: int = 0
 
 
 class ArmsWatch:
@@ -107,6 +109,8 @@ class ArmsWatch:
                 self._last = np.array(q, dtype=float)
                 self._queue.append((self._last, 1))
                 if len(self._queue) > BACKLOG:
+                    if not self._dropped:
+                        log.warning("arms watch: %d cycles behind, the oldest go unchecked", BACKLOG)
                     self._dropped += self._queue.pop(0)[1]
                 self._wake.notify()
 
@@ -114,7 +118,8 @@ class ArmsWatch:
         """What the watch has seen so far."""
         with self._lock:
             pending = sum(c for _, c in self._queue)
-            return ArmsClearance(self._ticks, self._contacts, float(self._closest), self._links, pending)
+            closest = float(self._closest)
+            return ArmsClearance(self._ticks, self._contacts, closest, self._links, pending, self._dropped)
 
     def settle(self, timeout: float = 10.0) -> ArmsClearance:
         """The report once every recorded cycle is checked (or `timeout` s have passed)."""
