@@ -214,6 +214,63 @@ class PlanningServerTest(unittest.TestCase):
         interfaces = rospy.ServiceProxy("/query_planner_interface", QueryPlannerInterfaces)().planner_interfaces
         self.assertIn("CompiledRRTConnect", interfaces[0].planner_ids)
 
+    def test_moveits_compute_fk_and_compute_ik_agree_with_each_other_and_refuse_with_moveits_codes(self):
+        from moveit_msgs.msg import MoveItErrorCodes, RobotState
+        from moveit_msgs.srv import GetPositionFK, GetPositionIK, GetPositionIKRequest
+
+        rospy.wait_for_service("/compute_ik", timeout=30.0)
+        fk, ik = rospy.ServiceProxy("/compute_fk", GetPositionFK), rospy.ServiceProxy("/compute_ik", GetPositionIK)
+        group = self.robot.group(GROUP)
+        state = RobotState()
+        state.joint_state.name, state.joint_state.position = group.joint_names, self.joints(0.4)
+        answer = fk(fk_link_names=[group.end_link], robot_state=state, header=rospy.Header(frame_id="world"))
+        self.assertEqual(answer.error_code.val, MoveItErrorCodes.SUCCESS)
+        expected = self.robot.model.rigid_transform("world", "base_link") @ group.fk(np.array(self.joints(0.4)))
+        got = answer.pose_stamped[0].pose.position
+        self.assertTrue(np.allclose([got.x, got.y, got.z], expected[:3, 3], atol=1e-6))
+        request = GetPositionIKRequest()
+        request.ik_request.group_name, request.ik_request.pose_stamped = GROUP, answer.pose_stamped[0]
+        request.ik_request.robot_state, request.ik_request.avoid_collisions = state, True
+        solved = ik(request)
+        self.assertEqual(solved.error_code.val, MoveItErrorCodes.SUCCESS)
+        q = dict(zip(solved.solution.joint_state.name, solved.solution.joint_state.position))
+        self.assertTrue(np.allclose([q[n] for n in group.joint_names], self.joints(0.4), atol=1e-6))  # nearest the seed
+        self.assertEqual(
+            fk(fk_link_names=["no_link"], robot_state=state).error_code.val, MoveItErrorCodes.INVALID_LINK_NAME
+        )
+        request.ik_request.group_name = "left_arm"
+        self.assertEqual(ik(request).error_code.val, MoveItErrorCodes.INVALID_GROUP_NAME)
+        request.ik_request.group_name = GROUP
+        request.ik_request.pose_stamped.pose.orientation.x = float("nan")
+        self.assertEqual(ik(request).error_code.val, MoveItErrorCodes.INVALID_GOAL_CONSTRAINTS)
+        request.ik_request.pose_stamped.pose.orientation.x = 0.0
+        request.ik_request.pose_stamped.pose.position.x = 9.0  # out of reach
+        self.assertEqual(ik(request).error_code.val, MoveItErrorCodes.NO_IK_SOLUTION)
+
+    def test_moveits_check_state_validity_lists_the_contacts_of_a_state_in_the_crate(self):
+        from moveit_msgs.msg import ContactInformation, RobotState
+        from moveit_msgs.srv import GetStateValidity
+
+        rospy.wait_for_service("/check_state_validity", timeout=30.0)
+        check = rospy.ServiceProxy("/check_state_validity", GetStateValidity)
+        group = self.robot.group(GROUP)
+        state = RobotState()
+        state.joint_state.name, state.joint_state.position = group.joint_names, HOME
+        self.assertTrue(check(robot_state=state, group_name=GROUP).valid)
+        low = list(HOME)
+        low[1] = 0.6  # the shoulder down: the arm in the table
+        state.joint_state.position = low
+        answer = check(robot_state=state, group_name=GROUP)
+        self.assertFalse(answer.valid)
+        self.assertTrue(answer.contacts)
+        self.assertTrue(
+            all(
+                c.body_type_1 in (ContactInformation.ROBOT_LINK, ContactInformation.ROBOT_ATTACHED)
+                for c in answer.contacts
+            )
+        )
+        self.assertFalse(check(robot_state=state, group_name="left_arm").valid)
+
     def test_a_plan_during_shutdown_is_refused_with_its_code(self):
         # the service object in this process, stopped as rospy's shutdown stops it
         from manipulation_framework.locations.manager import LocationsManager

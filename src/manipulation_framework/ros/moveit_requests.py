@@ -198,6 +198,45 @@ def _pose_target(position, orientation, where: str, group: MoveGroup, planning_f
         raise RequestRefused(
             Code.INVALID_GOAL_CONSTRAINTS, f"{where}: position on {link!r} but orientation on {orientation.link_name!r}"
         )
+    region = position.constraint_region
+    if len(region.primitive_poses) != 1 or region.meshes:
+        raise RequestRefused(
+            Code.INVALID_GOAL_CONSTRAINTS,
+            f"{where}: the position constraint's region must be one primitive (a tolerance)",
+        )
+    p, offset = region.primitive_poses[0].position, position.target_point_offset
+    frames = {position.header.frame_id, orientation.header.frame_id} - {""}
+    if len(frames) > 1:
+        raise RequestRefused(
+            Code.INVALID_GOAL_CONSTRAINTS, f"{where}: position and orientation in two frames {sorted(frames)}"
+        )
+    link_pose = _link_pose((p.x, p.y, p.z), orientation.orientation, (offset.x, offset.y, offset.z), where)
+    return end_target(link, link_pose, next(iter(frames), ""), group, planning_from, where)
+
+
+def pose_matrix_of(stamped, link: str, group: MoveGroup, planning_from, where: str) -> np.ndarray:
+    """The group's end-link target in its base frame for a geometry_msgs/PoseStamped of `link` (the end
+    link or a link rigidly on it)."""
+    p = stamped.pose.position
+    link_pose = _link_pose((p.x, p.y, p.z), stamped.pose.orientation, (0.0, 0.0, 0.0), where)
+    return end_target(link, link_pose, stamped.header.frame_id, group, planning_from, where)
+
+
+def _link_pose(position, q, offset, where: str) -> np.ndarray:
+    """The link's pose whose point `offset` (link frame) lies at `position`, oriented by quaternion q."""
+    numbers = [*position, *offset, q.x, q.y, q.z, q.w]
+    if not all(math.isfinite(x) for x in numbers):
+        raise RequestRefused(Code.INVALID_GOAL_CONSTRAINTS, f"{where}: the pose has NaN or inf")
+    if (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 0.0):
+        raise RequestRefused(Code.INVALID_GOAL_CONSTRAINTS, f"{where}: the orientation is a zero quaternion")
+    pose = np.eye(4)
+    pose[:3, :3] = quaternion_to_matrix((q.x, q.y, q.z, q.w))
+    pose[:3, 3] = np.asarray(position, dtype=float) - pose[:3, :3] @ np.asarray(offset, dtype=float)
+    return pose
+
+
+def end_target(link: str, link_pose: np.ndarray, frame: str, group: MoveGroup, planning_from, where: str) -> np.ndarray:
+    """The group's end-link target in its base frame of `link` at `link_pose` in `frame`."""
     if group.members or link not in group.model.links:
         known = "its members' end links" if group.members else f"the group's end link {group.end_link!r}"
         raise RequestRefused(Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not {known} nor rigidly on it")
@@ -210,30 +249,9 @@ def _pose_target(position, orientation, where: str, group: MoveGroup, planning_f
             raise RequestRefused(
                 Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not rigidly attached to {group.end_link!r}"
             ) from None
-    region = position.constraint_region
-    if len(region.primitive_poses) != 1 or region.meshes:
-        raise RequestRefused(
-            Code.INVALID_GOAL_CONSTRAINTS,
-            f"{where}: the position constraint's region must be one primitive (a tolerance)",
-        )
-    p, offset = region.primitive_poses[0].position, position.target_point_offset
-    q = orientation.orientation
-    numbers = [p.x, p.y, p.z, offset.x, offset.y, offset.z, q.x, q.y, q.z, q.w]
-    if not all(math.isfinite(x) for x in numbers):
-        raise RequestRefused(Code.INVALID_GOAL_CONSTRAINTS, f"{where}: the pose has NaN or inf")
-    if (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 0.0):
-        raise RequestRefused(Code.INVALID_GOAL_CONSTRAINTS, f"{where}: the orientation is a zero quaternion")
-    frames = {position.header.frame_id, orientation.header.frame_id} - {""}
-    if len(frames) > 1:
-        raise RequestRefused(
-            Code.INVALID_GOAL_CONSTRAINTS, f"{where}: position and orientation in two frames {sorted(frames)}"
-        )
     try:
-        frame = planning_from(next(iter(frames), ""))
+        in_planning = planning_from(frame)
     except ManipulationError as exc:
         raise RequestRefused(Code.FRAME_TRANSFORM_FAILURE, f"{where}: {exc}") from None
-    link_pose = np.eye(4)
-    link_pose[:3, :3] = quaternion_to_matrix((q.x, q.y, q.z, q.w))
-    link_pose[:3, 3] = np.array([p.x, p.y, p.z]) - link_pose[:3, :3] @ np.array([offset.x, offset.y, offset.z])
     base = planning_from(group.config.base_link)
-    return np.linalg.inv(base) @ frame @ link_pose @ np.linalg.inv(end_to_link)
+    return np.linalg.inv(base) @ in_planning @ link_pose @ np.linalg.inv(end_to_link)

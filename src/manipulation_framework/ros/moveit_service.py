@@ -1,27 +1,40 @@
 """move_group's planning interfaces, with MoveIt's names and messages, over our Locations Manager's
-scene and planning: `plan_kinematic_path` (GetMotionPlan) and `query_planner_interface`. Advertised
-with names relative to the node's namespace, as move_group advertises them (`/plan_kinematic_path` for a
-node in the root namespace)."""
+scene and planning: `plan_kinematic_path` (GetMotionPlan), `query_planner_interface`, `compute_fk`,
+`compute_ik` and `check_state_validity`. Advertised with names relative to the node's namespace, as
+move_group advertises them (`/plan_kinematic_path` for a node in the root namespace)."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from types import MappingProxyType
 
+import numpy as np
 import rospy
-from moveit_msgs.msg import MoveItErrorCodes, PlannerInterfaceDescription, RobotState
+from geometry_msgs.msg import PoseStamped
+from moveit_msgs.msg import ContactInformation, MoveItErrorCodes, PlannerInterfaceDescription, RobotState
 from moveit_msgs.srv import (
     GetMotionPlan,
     GetMotionPlanResponse,
+    GetPositionFK,
+    GetPositionFKResponse,
+    GetPositionIK,
+    GetPositionIKResponse,
+    GetStateValidity,
+    GetStateValidityResponse,
     QueryPlannerInterfaces,
     QueryPlannerInterfacesResponse,
 )
 
+from ..collision import CHECKERS
 from ..model.codes import Code
+from ..model.errors import ManipulationError
+from ..model.names import frame_name
 from ..planning.context import PlanningContext
 from ..planning.planners import PLANNERS
-from .conversions import trajectory_msg
+from .conversions import pose_msg_from_matrix, trajectory_msg
 from .handlers import guarded
-from .moveit_requests import RequestRefused, motion_request
+from .moveit_requests import RequestRefused, motion_request, pose_matrix_of, start_values
 
 #: MoveIt's name of our planning pipeline (move_group's planning_plugin answers with its own)
 PIPELINE = "manipulation_framework"
@@ -49,6 +62,13 @@ class MoveItPlanning:
                 "query_planner_interface",
                 QueryPlannerInterfaces,
                 guarded("query_planner_interface", self.query_planner_interface, QueryPlannerInterfacesResponse),
+            ),
+            rospy.Service("compute_fk", GetPositionFK, guarded("compute_fk", self.compute_fk, GetPositionFKResponse)),
+            rospy.Service("compute_ik", GetPositionIK, guarded("compute_ik", self.compute_ik, GetPositionIKResponse)),
+            rospy.Service(
+                "check_state_validity",
+                GetStateValidity,
+                guarded("check_state_validity", self.check_state_validity, GetStateValidityResponse),
             ),
         ]
 
@@ -83,6 +103,115 @@ class MoveItPlanning:
         """Our pipeline and the planners it takes by name."""
         names = sorted(PLANNERS.names())
         return QueryPlannerInterfacesResponse([PlannerInterfaceDescription(PIPELINE, PIPELINE, names)])
+
+    def compute_fk(self, req) -> GetPositionFKResponse:
+        """The poses of the links asked, at the request's robot state (over the current one), in its frame."""
+        response = GetPositionFKResponse()
+        try:
+            values = start_values(req.robot_state, self.robot, self.scene.snapshot().robot_state)
+            frame = frame_name(req.header.frame_id) or self.scene.frame
+            unknown = [n for n in req.fk_link_names if n not in self.scene.body.model.links]
+            if unknown:
+                raise RequestRefused(Code.INVALID_LINK_NAME, f"link(s) {unknown} are not in the robot")
+            poses = self.scene.body.tree.link_poses(values)  # robot root <- link
+            planning_from_root = self.scene.frame_pose(self.scene.body.model.root)
+            to_frame = np.linalg.inv(self.transforms.in_planning_frame(frame)) @ planning_from_root
+        except RequestRefused as refused:
+            response.error_code.val = moveit_code(refused.code)
+            rospy.logwarn("compute_fk refused: %s", refused.message)
+            return response
+        except ManipulationError as exc:
+            response.error_code.val = MoveItErrorCodes.FRAME_TRANSFORM_FAILURE
+            rospy.logwarn("compute_fk: %s", exc)
+            return response
+        for name in req.fk_link_names:
+            stamped = PoseStamped(pose=pose_msg_from_matrix(to_frame @ poses[name]))
+            stamped.header.frame_id, stamped.header.stamp = frame, rospy.Time.now()
+            response.pose_stamped.append(stamped)
+        response.fk_link_names = list(req.fk_link_names)
+        response.error_code.val = MoveItErrorCodes.SUCCESS
+        return response
+
+    def compute_ik(self, req) -> GetPositionIKResponse:
+        """The IK solution nearest the seed (the request's robot state) of the group's end link at the pose
+        (or a link rigidly on it); with `avoid_collisions`, the nearest one free in the scene."""
+        response = GetPositionIKResponse()
+        ik = req.ik_request
+        try:
+            group = self.manager.group(ik.group_name) if ik.group_name in self.manager.groups else None
+            if group is None:
+                raise RequestRefused(Code.INVALID_GROUP_NAME, f"unknown move group {ik.group_name!r}")
+            if ik.pose_stamped_vector or ik.ik_link_names:
+                raise RequestRefused(Code.FAILURE, "IK of several links at once is not supported: one pose_stamped")
+            values = start_values(ik.robot_state, self.robot, self.scene.snapshot().robot_state)
+            link = ik.ik_link_name or group.end_link
+            target = pose_matrix_of(ik.pose_stamped, link, group, self.transforms.in_planning_frame, "ik_request")
+            timeout = ik.timeout.to_sec() if ik.timeout.to_sec() > 0 else None
+            result = group.ik(target, max_solutions=16, timeout=timeout)
+        except RequestRefused as refused:
+            response.error_code.val = moveit_code(refused.code)
+            rospy.logwarn("compute_ik refused: %s", refused.message)
+            return response
+        seed = np.array([values[n] for n in group.joint_names])
+        solutions = sorted(result.solutions, key=lambda q: float(np.linalg.norm(q - seed)))
+        if ik.avoid_collisions and solutions:
+            free = self.manager.context(group.name).checker().valid_states(np.array(solutions))
+            solutions = [q for q, ok in zip(solutions, free) if ok]
+        if not solutions:
+            response.error_code.val = MoveItErrorCodes.NO_IK_SOLUTION
+            return response
+        response.solution = robot_state(self.robot.model.joints, values, group.joint_names, solutions[0])
+        response.error_code.val = MoveItErrorCodes.SUCCESS
+        return response
+
+    def check_state_validity(self, req) -> GetStateValidityResponse:
+        """Whether the robot state (over the current one) is free in the scene, with every contact: of the
+        group's links, or of every group's when no group is named (MoveIt: the whole robot)."""
+        response = GetStateValidityResponse(valid=False)
+        if req.group_name and req.group_name not in self.manager.groups:
+            rospy.logwarn("check_state_validity: unknown move group %r", req.group_name)
+            return response
+        if (
+            req.constraints.joint_constraints
+            or req.constraints.position_constraints
+            or req.constraints.orientation_constraints
+        ):
+            rospy.logwarn("check_state_validity: constraints are not evaluated; the state is not called valid")
+            return response
+        try:
+            values = start_values(req.robot_state, self.robot, self.scene.snapshot().robot_state)
+        except RequestRefused as refused:
+            rospy.logwarn("check_state_validity refused: %s", refused.message)
+            return response
+        snapshot = self.scene.snapshot()
+        state = dataclasses.replace(snapshot, robot_state=MappingProxyType(values))
+        names = [req.group_name] if req.group_name else [n for n, g in self.manager.groups.items() if not g.members]
+        seen = set()
+        for name in names:
+            group = self.manager.groups[name]
+            checker = CHECKERS.checker(self.scene.body, state, group.chain)
+            q = np.array([values[n] for n in group.joint_names])
+            for contact in checker.contacts(q):
+                pair = tuple(sorted((contact.a, contact.b)))
+                if pair not in seen:
+                    seen.add(pair)
+                    response.contacts.append(self._contact(contact.a, contact.b, state))
+        response.valid = not response.contacts
+        return response
+
+    def _contact(self, a: str, b: str, state) -> ContactInformation:
+        def kind(name: str) -> int:
+            if name in state.attached:
+                return ContactInformation.ROBOT_ATTACHED
+            return (
+                ContactInformation.ROBOT_LINK
+                if name in self.scene.body.model.links
+                else ContactInformation.WORLD_OBJECT
+            )
+
+        info = ContactInformation(contact_body_1=a, body_type_1=kind(a), contact_body_2=b, body_type_2=kind(b))
+        info.header.frame_id = self.scene.frame
+        return info
 
 
 def robot_state(joints, values, group_joints, start) -> RobotState:
