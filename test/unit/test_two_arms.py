@@ -163,7 +163,7 @@ def test_a_group_of_both_arms_plans_as_one_around_the_other_arm_free_between_its
     left, right = robot.group("left_arm"), robot.group("right_arm")
     assert group.joint_names == left.joint_names + right.joint_names and group.config.base_link == "world"
     assert np.array_equal(group.preferred, np.r_[left.preferred, right.preferred])
-    context = PlanningContext(scene, group, group_params(PlanningParams(random_seed=7), group))  # its own 3 s
+    context = PlanningContext(scene, group, group_params(PlanningParams(random_seed=7), group))  # its own 5 s
     checker = context.checker()
     reference = ReferenceChecker(scene.body, scene.snapshot(), group.chain)  # plain FCL, none of the kernel
     rng = np.random.default_rng(4)

@@ -33,4 +33,4 @@ move_groups:
     max_ik_solutions: 8
   both_arms:  # both chains as one group, as MoveIt's both_arms: planned as one (joint goals; IK is per arm)
     groups: [left_arm, right_arm]
-    planning_time: 3.0  # s: twelve joints search longer (the arms' crossing in the tests: 7 of 10 in 1 s, 10 of 10 in 3)
+    planning_time: 5.0  # s, as MoveIt's default: twelve joints search longer (the tests' crossing: 7 of 10 in 1 s, 10 of 10 in 3 s unloaded; 3 s ran out once beside the suite)

@@ -17,7 +17,8 @@ from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
 from .distance_grid import DistanceGrid
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
-from .sphere_kernel import PartKind, holding_capsule
+from .kernel_bounds import holding_capsule
+from .sphere_kernel import PartKind
 from .sphere_trees import SphereTree, posed_tree, shapes_tree
 from .world import Allowed, World
 

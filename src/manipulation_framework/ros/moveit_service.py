@@ -138,7 +138,7 @@ class MoveItPlanning:
         response = GetPositionIKResponse()
         ik = req.ik_request
         try:
-            group = self.manager.group(ik.group_name) if ik.group_name in self.manager.groups else None
+            group = self.manager.groups.get(ik.group_name)
             if group is None:
                 raise RequestRefused(Code.INVALID_GROUP_NAME, f"unknown move group {ik.group_name!r}")
             if ik.pose_stamped_vector or ik.ik_link_names:
@@ -178,12 +178,12 @@ class MoveItPlanning:
         ):
             rospy.logwarn("check_state_validity: constraints are not evaluated; the state is not called valid")
             return response
+        snapshot = self.scene.snapshot()  # one view: the state checked and the world it is checked in
         try:
-            values = start_values(req.robot_state, self.robot, self.scene.snapshot().robot_state)
+            values = start_values(req.robot_state, self.robot, snapshot.robot_state)
         except RequestRefused as refused:
             rospy.logwarn("check_state_validity refused: %s", refused.message)
             return response
-        snapshot = self.scene.snapshot()
         state = dataclasses.replace(snapshot, robot_state=MappingProxyType(values))
         names = [req.group_name] if req.group_name else [n for n, g in self.manager.groups.items() if not g.members]
         seen = set()
