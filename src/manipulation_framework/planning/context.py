@@ -121,13 +121,14 @@ class PlanningContext:
         max_step: float = 0.01,
         jump_threshold: float = 0.5,
         checker: CollisionChecker | None = None,
+        avoid_collisions: bool = True,
     ) -> CartesianResult:
         """The end link moved on a straight line to `target` (base frame, 4x4), as far as possible.
 
         Steps of at most `max_step` metres (orientation slerped alongside); each step's IK is
         the solution nearest the previous configuration; the move stops at a joint jump larger
-        than `jump_threshold` rad, at a collision, or where IK fails. `checker` (default: one on
-        the current snapshot) lets several lines be checked on one snapshot.
+        than `jump_threshold` rad, at a collision (unless not `avoid_collisions`), or where IK fails.
+        `checker` (default: one on the current snapshot) lets several lines be checked on one snapshot.
         """
         group = self.group
         checker = checker or self.checker()
@@ -138,7 +139,7 @@ class PlanningContext:
         steps = max(1, math.ceil(max(distance / max_step, angle / (max_step * 10.0))))
         path = [q]
         p = self.params
-        edges = checker.edge_check(p.longest_valid_segment, p.near_contact_refinement)  # the line's one check
+        edges = checker.edge_check(p.longest_valid_segment, p.near_contact_refinement) if avoid_collisions else None
         try:
             q0, q1 = matrix_to_quaternion(begin[:3, :3]), matrix_to_quaternion(target[:3, :3])
             for k in range(1, steps + 1):
@@ -152,11 +153,12 @@ class PlanningContext:
                 nearest = ik.solutions[np.argmin(np.max(np.abs(ik.solutions - path[-1]), axis=1))]
                 if np.max(np.abs(nearest - path[-1])) > jump_threshold:
                     return CartesianResult(np.array(path), (k - 1) / steps, f"joint jump at {t:.0%} of the line")
-                if not edges(path[-1], nearest):
+                if edges is not None and not edges(path[-1], nearest):
                     return CartesianResult(np.array(path), (k - 1) / steps, f"collision at {t:.0%} of the line")
                 path.append(nearest)
         finally:
-            edges.close()
+            if edges is not None:
+                edges.close()
         return CartesianResult(np.array(path), 1.0, f"straight line of {distance:.3f} m in {steps} steps")
 
 

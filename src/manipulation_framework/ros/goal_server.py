@@ -35,6 +35,7 @@ class Goal:
     phase: str = "starting"
     started: float = field(default_factory=time.monotonic)
     finished: bool = False
+    arm: ArmGoals | None = None  # the arm whose goals this one waits behind (set when it arrives)
 
     @property
     def id(self) -> str:
@@ -57,7 +58,8 @@ class Goal:
         if self.finished:
             return
         self.finished = True
-        following = self.server.arm.release(self)
+        self.server.live.pop(self.id, None)
+        following = self.arm.release(self)
         if status == "succeeded":
             self.handle.set_succeeded(result, text)
         elif status == "preempted":
@@ -74,12 +76,13 @@ class Goal:
 class ArmGoals:
     """The goals of one arm's servers: the one that runs, and those queued behind it."""
 
-    def __init__(self, arm: str, queue: bool = False) -> None:
+    def __init__(self, arm: str, queue: bool = False, watch_shutdown: bool = True) -> None:
         self.arm, self.queue = arm, queue
         self.running: Goal | None = None
         self.waiting: collections.deque[Goal] = collections.deque()
         self.lock = threading.Lock()
-        rospy.on_shutdown(self.stop)
+        if watch_shutdown:  # a lane made for one goal is left to its server's shutdown
+            rospy.on_shutdown(self.stop)
 
     def release(self, goal: Goal) -> Goal | None:
         """`goal` ended: the next queued goal runs (returned, to be started), else the arm is free."""
@@ -102,7 +105,8 @@ class ArmGoals:
 
 
 class GoalServer:
-    """An action server of one arm: `execute(goal)` runs each goal (in a thread of its own) and ends it
+    """An action server of one arm (`arm`, or a function of the goal message that says which: several
+    arms' goals on one server): `execute(goal)` runs each goal (in a thread of its own) and ends it
     through `goal.finish`; `result(code, message)` makes the result of a goal refused or canceled
     before it ran, `feedback(text)` the feedback of a queued one."""
 
@@ -111,33 +115,44 @@ class GoalServer:
         name: str,
         spec: type,
         execute: Callable[[Goal], None],
-        arm: ArmGoals,
+        arm: ArmGoals | Callable[[Any], ArmGoals],
         result: Callable[[Code, str], Any],
         feedback: Callable[[str], Any],
     ) -> None:
         self.label = rospy.resolve_name(name).rsplit("/", 1)[-1]
-        self.execute, self.arm, self.result, self.queued_feedback = execute, arm, result, feedback
+        self.execute, self.result, self.queued_feedback = execute, result, feedback
+        self.arm_of = (lambda _msg: arm) if isinstance(arm, ArmGoals) else arm
+        self.live: dict[str, Goal] = {}  # accepted goals not yet ended, by id
+        self._stopping = False
+        rospy.on_shutdown(self._stop)
         self.server = actionlib.ActionServer(name, spec, self._on_goal, self._on_cancel, auto_start=False)
         self.server.start()
 
+    def _stop(self) -> None:
+        for goal in list(self.live.values()):
+            goal.cancel.set()
+
     def _on_goal(self, handle) -> None:
-        goal = Goal(handle, self)
+        arm = self.arm_of(handle.get_goal())
+        goal = Goal(handle, self, arm=arm)
         # accepted under the arm's lock: a goal queued here cannot be started (and ended) before it is
         # accepted by the goal that ends meanwhile (actionlib holds this server's lock around this call)
-        with self.arm.lock:
-            running = self.arm.running
+        with arm.lock:
+            running = arm.running
             if running is None:
-                self.arm.running = goal
+                arm.running = goal
+                self.live[goal.id] = goal
                 handle.set_accepted("running")
-            elif self.arm.queue:
-                self.arm.waiting.append(goal)
+            elif arm.queue:
+                arm.waiting.append(goal)
+                self.live[goal.id] = goal
                 goal.phase = "queued"
                 text = f"queued behind {running.describe()}"
                 handle.set_accepted(text)
                 handle.publish_feedback(self.queued_feedback(text))
             else:
                 message = (
-                    f"{self.label}: refused, the arm {self.arm.arm!r} is busy with {running.describe()}; send it "
+                    f"{self.label}: refused, the arm {arm.arm!r} is busy with {running.describe()}; send it "
                     "again when that goal ends, or cancel that goal (queue_goals: true queues goals instead)"
                 )
                 handle.set_rejected(self.result(Code.BUSY, message), message)
@@ -150,11 +165,15 @@ class GoalServer:
 
     def _on_cancel(self, handle) -> None:
         goal_id = handle.get_goal_id().id
-        with self.arm.lock:
-            queued = next((g for g in self.arm.waiting if g.id == goal_id), None)
+        goal = self.live.get(goal_id)
+        if goal is None:
+            return
+        arm = goal.arm
+        with arm.lock:
+            queued = goal if goal in arm.waiting else None
             if queued is not None:
-                self.arm.waiting.remove(queued)
-            running = self.arm.running if self.arm.running and self.arm.running.id == goal_id else None
+                arm.waiting.remove(queued)
+            running = goal if arm.running is goal else None
         if queued is not None:
             queued.finish("preempted", self.result(Code.PREEMPTED, "canceled while queued"), "canceled while queued")
         elif running is not None:

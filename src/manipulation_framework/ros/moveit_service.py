@@ -6,14 +6,25 @@ move_group advertises them (`/plan_kinematic_path` for a node in the root namesp
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from types import MappingProxyType
 
 import numpy as np
 import rospy
 from geometry_msgs.msg import PoseStamped
-from moveit_msgs.msg import ContactInformation, MoveItErrorCodes, PlannerInterfaceDescription, RobotState
+from moveit_msgs.msg import (
+    ContactInformation,
+    DisplayTrajectory,
+    MotionPlanResponse,
+    MoveItErrorCodes,
+    PlannerInterfaceDescription,
+    RobotState,
+    RobotTrajectory,
+)
 from moveit_msgs.srv import (
+    GetCartesianPath,
+    GetCartesianPathResponse,
     GetMotionPlan,
     GetMotionPlanResponse,
     GetPositionFK,
@@ -32,10 +43,15 @@ from ..model.errors import ManipulationError
 from ..model.names import frame_name
 from ..planning.context import PlanningContext
 from ..planning.planners import PLANNERS
+from ..planning.result import PlanResult
+from ..robot.move_group import MoveGroup
 from .conversions import pose_msg_from_matrix, trajectory_msg
 from .handlers import guarded
 from .moveit_requests import RequestRefused, motion_request, pose_matrix_of, start_values
 
+#: rad: the largest joint step of a Cartesian path when the request sets no revolute_jump_threshold (a
+#: step of max_step metres never needs more; MoveIt would take any step, we never do)
+CARTESIAN_JUMP = 0.5
 #: MoveIt's name of our planning pipeline (move_group's planning_plugin answers with its own)
 PIPELINE = "manipulation_framework"
 
@@ -52,6 +68,7 @@ class MoveItPlanning:
 
     def __init__(self, manager, robot, transforms) -> None:
         self.manager, self.scene, self.robot, self.transforms = manager, manager.scene, robot, transforms
+        self._display = rospy.Publisher("move_group/display_planned_path", DisplayTrajectory, queue_size=4)
         self._services = [
             rospy.Service(
                 "plan_kinematic_path",
@@ -66,6 +83,11 @@ class MoveItPlanning:
             rospy.Service("compute_fk", GetPositionFK, guarded("compute_fk", self.compute_fk, GetPositionFKResponse)),
             rospy.Service("compute_ik", GetPositionIK, guarded("compute_ik", self.compute_ik, GetPositionIKResponse)),
             rospy.Service(
+                "compute_cartesian_path",
+                GetCartesianPath,
+                guarded("compute_cartesian_path", self.compute_cartesian_path, GetCartesianPathResponse),
+            ),
+            rospy.Service(
                 "check_state_validity",
                 GetStateValidity,
                 guarded("check_state_validity", self.check_state_validity, GetStateValidityResponse),
@@ -74,11 +96,14 @@ class MoveItPlanning:
 
     def plan_kinematic_path(self, req) -> GetMotionPlanResponse:
         """A plan of the request (not executed), or MoveIt's code of why not (logged with the reason)."""
+        out, _ = self.motion_plan(req.motion_plan_request, "plan_kinematic_path")
+        return GetMotionPlanResponse(motion_plan_response=out)
+
+    def motion_plan(self, msg, caller: str) -> tuple[MotionPlanResponse, PlanResult | None]:
+        """The MotionPlanResponse of a MotionPlanRequest and our result (None: refused); a plan is shown on
+        move_group/display_planned_path. `caller` names who asked in the log."""
         t0 = time.perf_counter()
-        response = GetMotionPlanResponse()
-        out = response.motion_plan_response
-        msg = req.motion_plan_request
-        out.group_name = msg.group_name
+        out = MotionPlanResponse(group_name=msg.group_name)
         state = self.scene.snapshot().robot_state
         known = msg.group_name in self.manager.groups  # its planning parameters (the group's own time)
         base = self.manager.context(msg.group_name).params if known else self.manager.params
@@ -86,18 +111,24 @@ class MoveItPlanning:
             request = motion_request(msg, self.robot, base, state, self.transforms.in_planning_frame)
         except RequestRefused as refused:
             out.error_code.val = moveit_code(refused.code)
-            rospy.logwarn("plan_kinematic_path refused: %s", refused.message)
-            return response
+            rospy.logwarn("%s refused: %s", caller, refused.message)
+            return out, None
         out.trajectory_start = robot_state(self.robot.model.joints, state, request.group.joint_names, request.start)
         result = PlanningContext(self.scene, request.group, request.params).plan_to_joints(request.goals, request.start)
         out.planning_time = time.perf_counter() - t0
         out.error_code.val = moveit_code(result.code)
         if not result:
-            rospy.logwarn("plan_kinematic_path: %s", result.message)
-            return response
+            rospy.logwarn("%s: %s", caller, result.message)
+            return out, result
         out.trajectory.joint_trajectory = trajectory_msg(result.trajectory)
         out.trajectory.joint_trajectory.header.frame_id = self.scene.frame
-        return response
+        self.display(out.trajectory_start, out.trajectory)
+        return out, result
+
+    def display(self, start: RobotState, trajectory: RobotTrajectory) -> None:
+        """A planned trajectory on move_group/display_planned_path (RViz's Planned Path)."""
+        shown_msg = DisplayTrajectory(model_id=self.robot.model.name, trajectory=[trajectory], trajectory_start=start)
+        self._display.publish(shown_msg)
 
     def query_planner_interface(self, req) -> QueryPlannerInterfacesResponse:
         """Our pipeline and the planners it takes by name."""
@@ -164,6 +195,78 @@ class MoveItPlanning:
         response.error_code.val = MoveItErrorCodes.SUCCESS
         return response
 
+    def compute_cartesian_path(self, req) -> GetCartesianPathResponse:
+        """The end link (or a link rigidly on it) on straight lines through the waypoints, as far as it
+        goes: the timed trajectory of the part achieved and its fraction (-1 when refused, as MoveIt)."""
+        response = GetCartesianPathResponse(fraction=-1.0)
+        try:
+            group, start, targets = self._cartesian_request(req)
+        except RequestRefused as refused:
+            response.error_code.val = moveit_code(refused.code)
+            rospy.logwarn("compute_cartesian_path refused: %s", refused.message)
+            return response
+        context = self.manager.context(group.name)
+        checker = context.checker()
+        revolute = req.revolute_jump_threshold if req.revolute_jump_threshold > 0 else CARTESIAN_JUMP
+        path, fraction = [start], 1.0
+        for k, target in enumerate(targets):
+            line = context.cartesian_path(target, path[-1], req.max_step, revolute, checker, req.avoid_collisions)
+            path.extend(line.path[1:])
+            if line.fraction < 1.0:
+                fraction = (k + line.fraction) / len(targets)
+                rospy.loginfo("compute_cartesian_path: waypoint %d: %s", k, line.message)
+                break
+        path = np.array(path)
+        if req.jump_threshold > 0 and len(path) > 2:
+            kept = relative_jump_cut(path, req.jump_threshold)
+            fraction *= (kept - 1) / (len(path) - 1)
+            path = path[:kept]
+        values = start_values(req.start_state, self.robot, self.scene.snapshot().robot_state)
+        response.start_state = robot_state(self.robot.model.joints, values, group.joint_names, start)
+        if len(path) > 1:
+            response.solution.joint_trajectory = trajectory_msg(context.parameterize(path, checker))
+            response.solution.joint_trajectory.header.frame_id = self.scene.frame
+        response.fraction = float(fraction)
+        response.error_code.val = MoveItErrorCodes.SUCCESS
+        return response
+
+    def _cartesian_request(self, req) -> tuple[MoveGroup, np.ndarray, list[np.ndarray]]:
+        group = self.manager.groups.get(req.group_name)
+        if group is None or group.members:
+            what = "a group of groups (ask one of its members)" if group is not None else "an unknown move group"
+            raise RequestRefused(Code.INVALID_GROUP_NAME, f"group_name {req.group_name!r} is {what}")
+        unsupported = req.path_constraints
+        if unsupported.joint_constraints or unsupported.position_constraints or unsupported.orientation_constraints:
+            raise RequestRefused(Code.FAILURE, "path_constraints are not supported: a straight line holds its own")
+        if req.cartesian_speed_limited_link or req.max_cartesian_speed > 0:
+            raise RequestRefused(Code.FAILURE, "a Cartesian speed limit is not supported: scale the joint velocities")
+        if not req.waypoints:
+            raise RequestRefused(Code.INVALID_GOAL_CONSTRAINTS, "no waypoints")
+        numbers = {
+            "max_step": req.max_step,
+            "jump_threshold": req.jump_threshold,
+            "prismatic_jump_threshold": req.prismatic_jump_threshold,
+            "revolute_jump_threshold": req.revolute_jump_threshold,
+        }
+        bad = {k: v for k, v in numbers.items() if not math.isfinite(v) or v < 0} or (
+            {"max_step": req.max_step} if req.max_step <= 0 else {}
+        )
+        if bad:
+            raise RequestRefused(Code.FAILURE, f"{bad}: max_step must be > 0 (m), the jump thresholds >= 0")
+        values = start_values(req.start_state, self.robot, self.scene.snapshot().robot_state)
+        link = req.link_name or group.end_link
+        targets = [
+            pose_matrix_of(
+                PoseStamped(header=req.header, pose=w),
+                link,
+                group,
+                self.transforms.in_planning_frame,
+                f"waypoints[{k}]",
+            )
+            for k, w in enumerate(req.waypoints)
+        ]
+        return group, np.array([values[n] for n in group.joint_names]), targets
+
     def check_state_validity(self, req) -> GetStateValidityResponse:
         """Whether the robot state (over the current one) is free in the scene, with every contact: of the
         group's links, or of every group's when no group is named (MoveIt: the whole robot)."""
@@ -212,6 +315,14 @@ class MoveItPlanning:
         info = ContactInformation(contact_body_1=a, body_type_1=kind(a), contact_body_2=b, body_type_2=kind(b))
         info.header.frame_id = self.scene.frame
         return info
+
+
+def relative_jump_cut(path: np.ndarray, threshold: float) -> int:
+    """How many waypoints of `path` to keep: up to the first step longer than `threshold` times the mean
+    step (MoveIt's relative jump_threshold, joint-space distance)."""
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    jumps = np.nonzero(steps > threshold * float(np.mean(steps)))[0]
+    return int(jumps[0]) + 1 if len(jumps) else len(path)
 
 
 def robot_state(joints, values, group_joints, start) -> RobotState:

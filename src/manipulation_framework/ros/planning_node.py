@@ -44,6 +44,8 @@ from .actions_service import ActionsService
 from .execution_clients import ros_robot
 from .goal_server import ArmGoals
 from .logging_bridge import forward_core_logging
+from .moveit_actions import MoveItActions, movers_of
+from .moveit_scene_service import MoveItScene
 from .moveit_service import MoveItPlanning
 from .params import cell_summary, robot_from_params
 from .pipeline_service import PipelineService
@@ -119,6 +121,7 @@ class PlanningNode:
             self.stack.locations, float(rospy.get_param(namespace + "tf_timeout", 0.5)), monitor[0] if monitor else None
         )
         self.moveit = MoveItPlanning(self.stack.locations, config.robot, self.service.frames)  # move_group's names
+        self.moveit_scene = MoveItScene(self.service, config.robot)
         if self.stack.sync is not None:  # what users added is kept with the world model
             if self.stack.sync.user:
                 rospy.loginfo("planning_server: %s", self.service.restore(self.stack.sync.user))
@@ -152,6 +155,10 @@ class PlanningNode:
             resets = rospy.get_param(namespace + "reset_services", [])  # a list, or names apart by spaces
             resets = resets.split() if isinstance(resets, str) else [str(r) for r in resets or []]
             self.service.actions = ActionsService(stack, self.service, arms, resets)
+        movers = movers_of(stack, lambda _group: None)
+        for group in movers:
+            arms.setdefault(group, ArmGoals(group, queue))
+        self.moveit_actions = MoveItActions(self.moveit, self.moveit_scene, arms, movers)
         pipeline_file = rospy.get_param(namespace + "pipeline_file", "")
         if pipeline_file:  # the second paper's plan_and_move server
             pipeline_group = rospy.get_param(namespace + "pipeline_group", sorted(stack.locations.groups)[0])

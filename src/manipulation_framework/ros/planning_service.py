@@ -206,7 +206,7 @@ class PlanningService:
         return message
 
     # ---- what users added, kept across restarts (in the world model file, when there is one) ----
-    def _keep(self, kind: str, entries: dict | None = None, gone: list[str] | None = None) -> None:
+    def keep(self, kind: str, entries: dict | None = None, gone: list[str] | None = None) -> None:
         """Records user additions (`entries` by name) or removals under `kind` (locations or
         scene_objects) and hands the whole record to `persist`."""
         self.user.setdefault(kind, {}).update(entries or {})
@@ -239,12 +239,12 @@ class PlanningService:
                 rospy.logerr("user location %s not restored: out of reach now", loc.name)
         self.user = {
             "locations": {loc.name: location_dict(loc) for loc in locations},
-            "scene_objects": {obj.id: self._object_dict(obj) for obj, _ in objects},
+            "scene_objects": {obj.id: self.object_dict(obj) for obj, _ in objects},
         }
         self.markers.publish()
         return f"{len(stored)} location(s) and {restored} scene object(s) added by users restored"
 
-    def _object_dict(self, obj) -> dict:
+    def object_dict(self, obj) -> dict:
         return {
             **collision_object_dict(collision_object_msg(obj, self.scene.frame)),
             "header": {"frame_id": self.scene.frame},
@@ -259,7 +259,7 @@ class PlanningService:
             locations = [location_from_msg(m) for m in req.locations]
             names = self.manager.add_locations(locations, list(req.groups) or None)
             response.added = names
-            self._keep("locations", {loc.name: location_dict(loc) for loc in locations})
+            self.keep("locations", {loc.name: location_dict(loc) for loc in locations})
             return self._changed(f"added {len(names)} location(s): {listed(names)}")
 
         return respond(response, run)
@@ -270,7 +270,7 @@ class PlanningService:
 
         def run() -> str:
             self.manager.remove_locations(list(req.names))
-            self._keep("locations", gone=list(req.names))
+            self.keep("locations", gone=list(req.names))
             return self._changed(f"removed {len(req.names)} location(s): {listed(req.names)}")
 
         return respond(response, run)
@@ -313,7 +313,7 @@ class PlanningService:
                 obj = collision_object_from_msg(collision_object_dict(msg), f"objects[{i}] ({shown(msg.id)})")
                 objects.append(obj.moved(self._frame(msg.frame_id) @ obj.pose))
             self.scene.add_objects(objects)
-            self._keep("scene_objects", {o.id: self._object_dict(o) for o in objects})
+            self.keep("scene_objects", {o.id: self.object_dict(o) for o in objects})
             return self._changed(f"added {len(objects)} object(s): {listed(o.id for o in objects)}")
 
         return respond(response, run)
@@ -324,7 +324,7 @@ class PlanningService:
 
         def run() -> str:
             self.scene.remove_objects(list(req.ids))
-            self._keep("scene_objects", gone=list(req.ids))
+            self.keep("scene_objects", gone=list(req.ids))
             return self._changed(f"removed {len(req.ids)} object(s): {listed(req.ids)}")
 
         return respond(response, run)

@@ -26,6 +26,7 @@ class SceneMarkers:
         self.manager = manager
         self.frame = manager.scene.frame
         self._paths: list[list[Point]] = []
+        self.colors: dict[str, tuple[float, float, float, float]] = {}  # by object id (MoveIt's object_colors)
         self._pub = rospy.Publisher("~markers", MarkerArray, queue_size=1, latch=True)
 
     def set_path(self, group: MoveGroup, path: np.ndarray) -> None:
@@ -41,7 +42,7 @@ class SceneMarkers:
         m.pose.orientation.w = 1.0
         return m
 
-    def _shape(self, ident: int, shape, pose: np.ndarray) -> Marker:
+    def _shape(self, ident: int, shape, pose: np.ndarray, color: ColorRGBA = _OBJECT) -> Marker:
         if isinstance(shape, Box):
             m = self._marker("objects", ident, Marker.CUBE)
             m.scale.x, m.scale.y, m.scale.z = shape.size
@@ -58,7 +59,7 @@ class SceneMarkers:
             m.mesh_resource = "file://" + shape.filename
             m.scale.x, m.scale.y, m.scale.z = shape.scale
         m.pose = pose_msg_from_matrix(pose)
-        m.color = _OBJECT
+        m.color = color
         return m
 
     def build(self) -> MarkerArray:
@@ -67,8 +68,9 @@ class SceneMarkers:
         state = self.manager.scene.snapshot()
         ident = 0
         for obj in state.world.values():
+            color = ColorRGBA(*self.colors[obj.id]) if obj.id in self.colors else _OBJECT
             for (shape, _), pose in zip(obj.shapes, obj.shape_poses()):
-                out.markers.append(self._shape(ident, shape, pose))
+                out.markers.append(self._shape(ident, shape, pose, color))
                 ident += 1
         for k, name in enumerate(self.manager.names()):
             target = self.manager.get(name).targets[Phase.POSE]

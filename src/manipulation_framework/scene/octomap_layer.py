@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import functools
 import math
+import os
+import tempfile
 
 import fcl
 import numpy as np
@@ -74,6 +76,22 @@ class OctomapLayer:
                 centers.append(leaf.getCoordinate())
                 halves.append(0.5 * leaf.getSize())
         return np.asarray(centers, dtype=float).reshape(-1, 3), np.asarray(halves, dtype=float)
+
+    def binary_data(self) -> bytes:
+        """The tree in OctoMap's binary stream (what octomap_msgs/Octomap's `data` holds: the .bt file
+        without its text header)."""
+        handle, path = tempfile.mkstemp(suffix=".bt")
+        os.close(handle)
+        try:
+            self._tree.writeBinary(path.encode())
+            with open(path, "rb") as f:
+                raw = f.read()
+        finally:
+            os.unlink(path)
+        marker = raw.find(b"\ndata\n")
+        if marker < 0:
+            raise SceneError("octomap: the binary file has no data section")
+        return raw[marker + len(b"\ndata\n") :]
 
     @property
     def occupied_count(self) -> int:
