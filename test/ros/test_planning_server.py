@@ -230,6 +230,7 @@ class PlanningServerTest(unittest.TestCase):
         self.assertTrue(np.allclose([got.x, got.y, got.z], expected[:3, 3], atol=1e-6))
         request = GetPositionIKRequest()
         request.ik_request.group_name, request.ik_request.pose_stamped = GROUP, answer.pose_stamped[0]
+        request.ik_request.ik_link_name = group.end_link  # the TCP, rigidly on the chain's tip (MoveIt's default)
         request.ik_request.robot_state, request.ik_request.avoid_collisions = state, True
         solved = ik(request)
         self.assertEqual(solved.error_code.val, MoveItErrorCodes.SUCCESS)

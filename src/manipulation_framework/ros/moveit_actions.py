@@ -117,14 +117,13 @@ class MoveItActions:
             if goal.cancel.is_set():
                 return end("preempted", MoveItErrorCodes.PREEMPTED, "canceled before planning")
             goal.feedback(MoveGroupFeedback(state=PLANNING), PLANNING)
-            planned, plan = self.planning.motion_plan(msg.request, "move_group")
+            planned, plan, why = self.planning.motion_plan(msg.request, "move_group")
             result.trajectory_start, result.planned_trajectory = planned.trajectory_start, planned.trajectory
             result.planning_time = planned.planning_time
             if planned.error_code.val != MoveItErrorCodes.SUCCESS:
-                why = plan.message if plan is not None else "refused (the node's log says why)"
                 return end("aborted", planned.error_code.val, f"planning failed: {why}")
             if options.plan_only:
-                return end("succeeded", MoveItErrorCodes.SUCCESS, plan.message)
+                return end("succeeded", MoveItErrorCodes.SUCCESS, why)
             goal.feedback(MoveGroupFeedback(state=MONITOR), MONITOR)
             code, text = self.movers[msg.request.group_name](plan.trajectory, goal.cancel)
             if code == Code.SUCCESS:

@@ -194,10 +194,13 @@ def moveit_object(obj: SceneObject, frame: str) -> CollisionObject:
     for shape, local in obj.shapes:
         if isinstance(shape, Mesh):
             mesh = load_mesh(shape.filename, tuple(shape.scale))
+            # an STL repeats each corner per triangle: each vertex once, as the client sent it
+            vertices, index = np.unique(mesh.vertices, axis=0, return_inverse=True)
+            triangles = index.reshape(-1)[mesh.triangles]
             msg.meshes.append(
                 MeshMsg(
-                    triangles=[MeshTriangle(vertex_indices=list(map(int, t))) for t in mesh.triangles],
-                    vertices=[Point(*map(float, v)) for v in mesh.vertices],
+                    triangles=[MeshTriangle(vertex_indices=list(map(int, t))) for t in triangles],
+                    vertices=[Point(*map(float, v)) for v in vertices],
                 )
             )
             msg.mesh_poses.append(pose_msg_from_matrix(local))

@@ -96,12 +96,12 @@ class MoveItPlanning:
 
     def plan_kinematic_path(self, req) -> GetMotionPlanResponse:
         """A plan of the request (not executed), or MoveIt's code of why not (logged with the reason)."""
-        out, _ = self.motion_plan(req.motion_plan_request, "plan_kinematic_path")
+        out, _, _ = self.motion_plan(req.motion_plan_request, "plan_kinematic_path")
         return GetMotionPlanResponse(motion_plan_response=out)
 
-    def motion_plan(self, msg, caller: str) -> tuple[MotionPlanResponse, PlanResult | None]:
-        """The MotionPlanResponse of a MotionPlanRequest and our result (None: refused); a plan is shown on
-        move_group/display_planned_path. `caller` names who asked in the log."""
+    def motion_plan(self, msg, caller: str) -> tuple[MotionPlanResponse, PlanResult | None, str]:
+        """The MotionPlanResponse of a MotionPlanRequest, our result (None: refused) and what happened; a
+        plan is shown on move_group/display_planned_path. `caller` names who asked in the log."""
         t0 = time.perf_counter()
         out = MotionPlanResponse(group_name=msg.group_name)
         state = self.scene.snapshot().robot_state
@@ -112,18 +112,18 @@ class MoveItPlanning:
         except RequestRefused as refused:
             out.error_code.val = moveit_code(refused.code)
             rospy.logwarn("%s refused: %s", caller, refused.message)
-            return out, None
+            return out, None, refused.message
         out.trajectory_start = robot_state(self.robot.model.joints, state, request.group.joint_names, request.start)
         result = PlanningContext(self.scene, request.group, request.params).plan_to_joints(request.goals, request.start)
         out.planning_time = time.perf_counter() - t0
         out.error_code.val = moveit_code(result.code)
         if not result:
             rospy.logwarn("%s: %s", caller, result.message)
-            return out, result
+            return out, result, result.message
         out.trajectory.joint_trajectory = trajectory_msg(result.trajectory)
         out.trajectory.joint_trajectory.header.frame_id = self.scene.frame
         self.display(out.trajectory_start, out.trajectory)
-        return out, result
+        return out, result, result.message
 
     def display(self, start: RobotState, trajectory: RobotTrajectory) -> None:
         """A planned trajectory on move_group/display_planned_path (RViz's Planned Path)."""
@@ -175,15 +175,19 @@ class MoveItPlanning:
             if ik.pose_stamped_vector or ik.ik_link_names:
                 raise RequestRefused(Code.FAILURE, "IK of several links at once is not supported: one pose_stamped")
             values = start_values(ik.robot_state, self.robot, self.scene.snapshot().robot_state)
-            link = ik.ik_link_name or group.end_link
+            link = ik.ik_link_name or group.config.tip_link  # MoveIt: the chain's tip, not our TCP
             target = pose_matrix_of(ik.pose_stamped, link, group, self.transforms.in_planning_frame, "ik_request")
             timeout = ik.timeout.to_sec() if ik.timeout.to_sec() > 0 else None
-            result = group.ik(target, max_solutions=16, timeout=timeout)
+            seed = np.array([values[n] for n in group.joint_names])
+            result = group.ik(target, max_solutions=16, seed=seed, timeout=timeout)
         except RequestRefused as refused:
             response.error_code.val = moveit_code(refused.code)
             rospy.logwarn("compute_ik refused: %s", refused.message)
             return response
-        seed = np.array([values[n] for n in group.joint_names])
+        except ManipulationError as exc:  # a seed outside the joint limits
+            response.error_code.val = MoveItErrorCodes.INVALID_ROBOT_STATE
+            rospy.logwarn("compute_ik refused: robot_state: %s", exc)
+            return response
         solutions = sorted(result.solutions, key=lambda q: float(np.linalg.norm(q - seed)))
         if ik.avoid_collisions and solutions:
             free = self.manager.context(group.name).checker().valid_states(np.array(solutions))
@@ -254,7 +258,7 @@ class MoveItPlanning:
         if bad:
             raise RequestRefused(Code.FAILURE, f"{bad}: max_step must be > 0 (m), the jump thresholds >= 0")
         values = start_values(req.start_state, self.robot, self.scene.snapshot().robot_state)
-        link = req.link_name or group.end_link
+        link = req.link_name or group.config.tip_link
         targets = [
             pose_matrix_of(
                 PoseStamped(header=req.header, pose=w),
