@@ -54,8 +54,10 @@ class PlanningContext:
         self.params = params or PlanningParams()
         chain = group.chain
         self._vmax = np.where(np.isfinite(chain.velocity_limits), chain.velocity_limits, 1.0)
-        acc = self.params.default_acceleration_limit if acceleration_limits is None else acceleration_limits
-        self._amax = np.broadcast_to(np.asarray(acc, dtype=float), (chain.dof,)).copy()
+        if acceleration_limits is None:  # the joints' own (a MoveIt config's joint_limits.yaml), else the default
+            given = chain.acceleration_limits
+            acceleration_limits = np.where(np.isfinite(given), given, self.params.default_acceleration_limit)
+        self._amax = np.broadcast_to(np.asarray(acceleration_limits, dtype=float), (chain.dof,)).copy()
 
     def checker(self) -> CollisionChecker:
         """A collision checker on the current snapshot (the kept one while the world is unchanged)."""

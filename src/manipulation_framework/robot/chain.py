@@ -59,6 +59,7 @@ class ChainJoint:
     lower: float
     upper: float
     velocity: float
+    acceleration: float = float("inf")  # rad/s^2 (m/s^2) from MoveIt's joint_limits.yaml, else unknown
 
 
 #: m: the reach below which a chain's prismatic joints are weighted as if it were this long
@@ -86,7 +87,14 @@ class KinematicChain:
             lim = joint.limits
             joints.append(
                 ChainJoint(
-                    joint.name, joint.type, joint.axis, pending @ joint.origin, lim.lower, lim.upper, lim.velocity
+                    joint.name,
+                    joint.type,
+                    joint.axis,
+                    pending @ joint.origin,
+                    lim.lower,
+                    lim.upper,
+                    lim.velocity,
+                    lim.acceleration,
                 )
             )
             pending = np.eye(4)
@@ -132,6 +140,7 @@ class KinematicChain:
         self.lower = np.array([j.lower for j in joints])
         self.upper = np.array([j.upper for j in joints])
         self.velocity_limits = np.array([j.velocity for j in joints])
+        self.acceleration_limits = np.array([j.acceleration for j in joints])  # inf: not given
         self.revolute = np.array([j.type != "prismatic" for j in joints])
         self._limit_rows = tuple(zip(self.lower.tolist(), self.upper.tolist(), self.revolute.tolist()))
         above = []

@@ -13,9 +13,15 @@ from ..model.errors import ConfigError
 def _root(path: str | Path, where: str) -> ET.Element:
     """An SRDF's XML root; ConfigError naming `where` when it cannot be read or parsed."""
     try:
-        return ET.fromstring(Path(path).read_text())
+        text = Path(path).read_text()
     except OSError as exc:
         raise ConfigError(f"{where}: cannot read the SRDF: {exc.strerror}") from None
+    return _parsed(text, where)
+
+
+def _parsed(text: str, where: str) -> ET.Element:
+    try:
+        return ET.fromstring(text)
     except ET.ParseError as exc:
         raise ConfigError(f"{where}: malformed SRDF XML: {exc}") from None
 
@@ -51,11 +57,23 @@ class Semantics:
     groups: dict[str, SrdfGroup] = field(default_factory=dict)
     states: dict[str, tuple[str, dict[str, float]]] = field(default_factory=dict)  # name -> (group, values)
     end_effectors: dict[str, tuple[str, str]] = field(default_factory=dict)  # name -> (parent_link, group)
+    #: name -> (type, parent_frame, child_link): how the robot's root is placed in the world
+    virtual_joints: dict[str, tuple[str, str, str]] = field(default_factory=dict)
+    passive_joints: tuple[str, ...] = ()
 
 
 def semantics(path: str | Path) -> Semantics:
     """The groups, group states and end effectors of an SRDF; ConfigError names what is wrong."""
-    root = _root(path, str(path))
+    return semantics_of(_root(path, str(path)), str(path))
+
+
+def semantics_of_text(text: str, where: str) -> Semantics:
+    """`semantics` of an SRDF's text (robot_description_semantic); ConfigError naming `where`."""
+    return semantics_of(_parsed(text, where), where)
+
+
+def semantics_of(root: ET.Element, path: str) -> Semantics:
+    """The semantics of a parsed SRDF (`path` names it in errors)."""
     groups = {}
     for g in root.findall("group"):
         chain = g.find("chain")
@@ -75,4 +93,9 @@ def semantics(path: str | Path) -> Semantics:
     effectors = {
         e.get("name", ""): (e.get("parent_link", ""), e.get("group", "")) for e in root.findall("end_effector")
     }
-    return Semantics(groups, states, effectors)
+    virtual = {
+        v.get("name", ""): (v.get("type", ""), v.get("parent_frame", ""), v.get("child_link", ""))
+        for v in root.findall("virtual_joint")
+    }
+    passive = tuple(p.get("name", "") for p in root.findall("passive_joint"))
+    return Semantics(groups, states, effectors, virtual, passive)

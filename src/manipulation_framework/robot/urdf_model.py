@@ -39,12 +39,14 @@ class Link:
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Position, velocity and effort limits of a joint (positions infinite when unbounded)."""
+    """Position, velocity, effort and acceleration limits of a joint (infinite when not given). URDF has no
+    acceleration: `<limit acceleration=...>` carries MoveIt's joint_limits.yaml value (moveit_config.py)."""
 
     lower: float = -math.inf
     upper: float = math.inf
     velocity: float = math.inf
     effort: float = math.inf
+    acceleration: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -234,12 +236,15 @@ def _joint(elem: ET.Element) -> Joint:
             _number(lim, "upper", 0.0, where),
             _number(lim, "velocity", math.inf, where),
             _number(lim, "effort", math.inf, where),
+            _number(lim, "acceleration", math.inf, where),
         )
         if limits.lower > limits.upper:
             raise RobotModelError(f"{where}: lower limit {limits.lower} > upper limit {limits.upper}")
     elif jtype == "continuous" and lim is not None:
         limits = JointLimits(
-            velocity=_number(lim, "velocity", math.inf, where), effort=_number(lim, "effort", math.inf, where)
+            velocity=_number(lim, "velocity", math.inf, where),
+            effort=_number(lim, "effort", math.inf, where),
+            acceleration=_number(lim, "acceleration", math.inf, where),
         )
     mimic = None
     mim = elem.find("mimic")

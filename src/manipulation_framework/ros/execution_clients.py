@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import actionlib
 import rospy
@@ -78,22 +78,27 @@ class ActionGoalHandle:
 class _ActionClients:
     """ActionClients by controller name, each made once."""
 
-    def __init__(self, action: str, spec, wait: float) -> None:
+    def __init__(self, action: str, spec, wait: float, names: Mapping[str, str] | None = None) -> None:
         self.action, self.spec, self.wait = action, spec, wait
+        self.names = dict(names or {})  # controller -> its action's name, where not /<controller>/<action>
         self._clients: dict[str, actionlib.ActionClient] = {}
         self._lock = threading.Lock()
+
+    def name(self, controller: str) -> str:
+        """The action's name of `controller`."""
+        return self.names.get(controller) or f"/{controller}/{self.action}"
 
     def _client(self, controller: str) -> actionlib.ActionClient:
         with self._lock:
             if controller not in self._clients:
-                self._clients[controller] = actionlib.ActionClient(f"/{controller}/{self.action}", self.spec)
+                self._clients[controller] = actionlib.ActionClient(self.name(controller), self.spec)
             return self._clients[controller]
 
     def get(self, controller: str) -> actionlib.ActionClient:
         """The client of `controller`, its server connected (UnknownControllerError after `wait` s)."""
         client = self._client(controller)
         if not client.wait_for_server(rospy.Duration(self.wait)):
-            raise UnknownControllerError(f"no action server /{controller}/{self.action} within {self.wait:g} s")
+            raise UnknownControllerError(f"no action server {self.name(controller)} within {self.wait:g} s")
         return client
 
     def reachable(self, controller: str) -> bool:
@@ -122,6 +127,27 @@ class RosTrajectoryExecutor:
 
     def reachable(self, controller: str) -> bool:
         return self._clients.reachable(controller)
+
+    def action_name(self, controller: str) -> str:
+        """The FollowJointTrajectory action of `controller`."""
+        return self._clients.name(controller)
+
+
+class DeclaredTrajectoryExecutor(RosTrajectoryExecutor):
+    """TrajectoryExecutor over the FollowJointTrajectory controllers a MoveIt controllers file declares
+    (MoveIt's simple controller manager: their joints and actions as declared, no controller manager)."""
+
+    def __init__(self, declared: Mapping[str, tuple[str, Sequence[str]]], wait: float = 5.0) -> None:
+        self.declared = {name: (action, list(joints)) for name, (action, joints) in declared.items()}
+        names = {name: "/" + action.lstrip("/") for name, (action, _) in self.declared.items()}
+        self._clients = _ActionClients("follow_joint_trajectory", FollowJointTrajectoryAction, wait, names)
+
+    def controllers(self) -> list[str]:
+        return list(self.declared)
+
+    def joints(self, controller: str) -> list[str] | None:
+        entry = self.declared.get(controller)
+        return list(entry[1]) if entry is not None else None
 
 
 class RosGripperDriver:

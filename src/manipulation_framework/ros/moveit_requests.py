@@ -17,6 +17,7 @@ from ..model.errors import ChainError, ManipulationError, UnknownNameError
 from ..model.geometry import quaternion_to_matrix
 from ..planning.motion_planner import check_planner
 from ..planning.params import PlanningParams
+from ..planning.planners import PLANNERS
 from ..robot.config import Robot
 from ..robot.move_group import MoveGroup
 
@@ -46,9 +47,11 @@ def motion_request(
     params: PlanningParams,
     current: Mapping[str, float],
     planning_from: Callable[[str], np.ndarray],
+    planner_configs: Mapping[str, tuple[str, dict]] | None = None,
 ) -> MotionRequest:
     """The request `msg` for `robot`, from the `current` joint values (`planning_from(frame)`: planning
-    frame <- frame); RequestRefused with MoveIt's code when it cannot be served."""
+    frame <- frame; `planner_configs`: a MoveIt config's, by name); RequestRefused with MoveIt's code when
+    it cannot be served."""
     group = _group(robot, msg.group_name)
     values = start_values(msg.start_state, robot, current)
     start = np.array([values[n] for n in group.joint_names])
@@ -58,7 +61,7 @@ def motion_request(
     goals = [row for k, c in enumerate(msg.goal_constraints) for row in _goals(c, k, group, values, planning_from)]
     if not goals:
         raise RequestRefused(Code.NO_IK_SOLUTION, "no IK solution for any of the pose goals within the joint limits")
-    return MotionRequest(group, start, np.array(goals), plan_params(msg, params))
+    return MotionRequest(group, start, np.array(goals), plan_params(msg, params, planner_configs))
 
 
 def _group(robot: Robot, name: str) -> MoveGroup:
@@ -114,17 +117,22 @@ def _refuse_unsupported(msg) -> None:
         )
 
 
-def plan_params(msg, params: PlanningParams) -> PlanningParams:
-    """The node's planning parameters with the request's planner, time, attempts and scaling (0: the
-    node's, as MoveIt reads 0); RequestRefused for an unknown planner (MoveIt's INVALID_GROUP_NAME: it has
-    no planning configuration of that name) or a factor outside [0, 1]."""
+def plan_params(msg, params: PlanningParams, planner_configs: Mapping[str, tuple[str, dict]] | None = None):
+    """The node's planning parameters with the request's planner (a planner, or a configuration of
+    `planner_configs` by name: its type with its settings), time, attempts and scaling (0: the node's, as
+    MoveIt reads 0); RequestRefused for an unknown planner (MoveIt's INVALID_GROUP_NAME: it has no planning
+    configuration of that name) or a factor outside [0, 1]."""
     changes: dict = {}
     if msg.planner_id:
+        planner, settings = (planner_configs or {}).get(msg.planner_id, (msg.planner_id, None))
         try:
-            check_planner(msg.planner_id)
+            name = check_planner(planner)
         except UnknownNameError as exc:
-            raise RequestRefused(Code.INVALID_GROUP_NAME, f"planner_id: {exc}") from None
-        changes["planner_id"] = msg.planner_id
+            raise RequestRefused(Code.INVALID_GROUP_NAME, f"planner_id {msg.planner_id!r}: {exc}") from None
+        changes["planner_id"] = planner
+        if settings is not None:
+            taken = PLANNERS.get(name).settings
+            changes["planner_settings"] = {k: v for k, v in settings.items() if k in taken}
     for key in ("allowed_planning_time", "num_planning_attempts"):
         value = getattr(msg, key)
         if not math.isfinite(value) or value < 0:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Mapping
 from types import MappingProxyType
 
 import numpy as np
@@ -66,8 +67,11 @@ class MoveItPlanning:
     """MoveIt's planning services over the Locations Manager (`manager`: its scene, groups and planning
     parameters) and the frames (`transforms`: TF beside the robot's links)."""
 
-    def __init__(self, manager, robot, transforms) -> None:
+    def __init__(
+        self, manager, robot, transforms, planner_configs: Mapping[str, tuple[str, dict]] | None = None
+    ) -> None:
         self.manager, self.scene, self.robot, self.transforms = manager, manager.scene, robot, transforms
+        self.planner_configs = dict(planner_configs or {})  # a MoveIt config's, by name: (type, settings)
         self._display = rospy.Publisher("move_group/display_planned_path", DisplayTrajectory, queue_size=4)
         self._services = [
             rospy.Service(
@@ -108,7 +112,9 @@ class MoveItPlanning:
         known = msg.group_name in self.manager.groups  # its planning parameters (the group's own time)
         base = self.manager.context(msg.group_name).params if known else self.manager.params
         try:
-            request = motion_request(msg, self.robot, base, state, self.transforms.in_planning_frame)
+            request = motion_request(
+                msg, self.robot, base, state, self.transforms.in_planning_frame, self.planner_configs
+            )
         except RequestRefused as refused:
             out.error_code.val = moveit_code(refused.code)
             rospy.logwarn("%s refused: %s", caller, refused.message)
@@ -132,7 +138,7 @@ class MoveItPlanning:
 
     def query_planner_interface(self, req) -> QueryPlannerInterfacesResponse:
         """Our pipeline and the planners it takes by name."""
-        names = sorted(PLANNERS.names())
+        names = sorted({*PLANNERS.names(), *self.planner_configs})
         return QueryPlannerInterfacesResponse([PlannerInterfaceDescription(PIPELINE, PIPELINE, names)])
 
     def compute_fk(self, req) -> GetPositionFKResponse:

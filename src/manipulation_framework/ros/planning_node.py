@@ -27,6 +27,7 @@ and only then serves the skills, actions and world-model services and says it is
 from __future__ import annotations
 
 import functools
+import math
 import sys
 import time
 import traceback
@@ -38,13 +39,15 @@ from ..model.errors import ConfigError, ManipulationError
 from ..model.memory import return_large_blocks
 from ..model.yaml_file import load_yaml
 from ..pipeline.cloud import prepare as prepare_filters
+from ..pipeline.movers import direct_mover
 from ..planning.compiled_planners import prepare_native
 from ..stack import Section, Stack, StackConfig, arm_sections, build_stack
 from .actions_service import ActionsService
-from .execution_clients import ros_robot
+from .execution_clients import DeclaredTrajectoryExecutor, ros_robot
 from .goal_server import ArmGoals
 from .logging_bridge import forward_core_logging
 from .moveit_actions import MoveItActions, movers_of
+from .moveit_params import moveit_robot
 from .moveit_scene_service import MoveItScene
 from .moveit_service import MoveItPlanning
 from .params import cell_summary, robot_from_params
@@ -66,10 +69,11 @@ def section(name: str, key: str, file_param: str, namespace: str = "~", read=loa
     return Section(rospy.get_param(namespace + name), key, document, rospy.resolve_name(namespace + name))
 
 
-def stack_config(namespace: str = "~") -> StackConfig:
-    """The stack's configuration from rosparam (and the files it came from, each read once); ConfigError
-    when invalid."""
-    robot = robot_from_params(namespace)
+def stack_config(namespace: str = "~", moveit: tuple | None = None) -> StackConfig:
+    """The stack's configuration from rosparam (and the files it came from, each read once), of the
+    MoveIt config `moveit` (robot, LoadedConfig) when there is one; ConfigError when invalid."""
+    robot = moveit[0] if moveit is not None else robot_from_params(namespace)
+    planning = {**(moveit[1].planning if moveit is not None else {}), **rospy.get_param(namespace + "planning", {})}
     read = functools.lru_cache(maxsize=None)(load_yaml)  # the mission file holds two sections
     world_model = section("world_model", "world", "mission_file", namespace, read)
     if world_model is None:
@@ -79,7 +83,7 @@ def stack_config(namespace: str = "~") -> StackConfig:
     actions = section("actions", "actions", "actions_file", namespace, read)
     return StackConfig(
         robot,
-        rospy.get_param(namespace + "planning", {}),
+        planning,
         int(rospy.get_param(namespace + "acm_samples", 2000)),
         float(rospy.get_param(namespace + "padding", 0.0)),
         world=section("world", "", "world_file", namespace, read),
@@ -106,7 +110,9 @@ class PlanningNode:
     """The node's parts: the stack, its planning services, and the robot-facing servers once ready."""
 
     def __init__(self, namespace: str = "~") -> None:
-        config = stack_config(namespace)
+        moveit = moveit_robot(namespace)  # a MoveIt config package instead of a cell YAML
+        self.moveit_config = moveit[1] if moveit is not None else None
+        config = stack_config(namespace, moveit)
         rospy.loginfo("planning_server: %s", cell_summary(config.robot, namespace))
         monitor: list[JointStateMonitor] = []
 
@@ -120,7 +126,8 @@ class PlanningNode:
         self.service = PlanningService(
             self.stack.locations, float(rospy.get_param(namespace + "tf_timeout", 0.5)), monitor[0] if monitor else None
         )
-        self.moveit = MoveItPlanning(self.stack.locations, config.robot, self.service.frames)  # move_group's names
+        configs = self.moveit_config.planner_configs if self.moveit_config is not None else {}
+        self.moveit = MoveItPlanning(self.stack.locations, config.robot, self.service.frames, configs)
         self.moveit_scene = MoveItScene(self.service, config.robot)
         if self.stack.sync is not None:  # what users added is kept with the world model
             if self.stack.sync.user:
@@ -155,7 +162,7 @@ class PlanningNode:
             resets = rospy.get_param(namespace + "reset_services", [])  # a list, or names apart by spaces
             resets = resets.split() if isinstance(resets, str) else [str(r) for r in resets or []]
             self.service.actions = ActionsService(stack, self.service, arms, resets)
-        movers = movers_of(stack, lambda _group: None)
+        movers = movers_of(stack, self._declared_movers())
         for group in movers:
             arms.setdefault(group, ArmGoals(group, queue))
         self.moveit_actions = MoveItActions(self.moveit, self.moveit_scene, arms, movers)
@@ -168,6 +175,54 @@ class PlanningNode:
             self.service.pipeline = PipelineService(self.service, pipeline_group, path, controller, goals)
             steps = ", ".join(s.name for s in self.service.pipeline.pipeline.config.steps)
             rospy.loginfo("planning_server: %s/plan_and_move from %s: %s", pipeline_group, pipeline_file, steps)
+
+    def _declared_movers(self):
+        """The groups' movers over a MoveIt config's FollowJointTrajectory controllers (none without one),
+        once every such controller's action server and the joints' states answer."""
+        loaded = self.moveit_config
+        declared = {
+            c.name: (c.action, c.joints)
+            for c in (loaded.controllers.values() if loaded is not None else ())
+            if c.type == "FollowJointTrajectory"
+        }
+        if not declared:
+            return lambda _group: None
+        executor = DeclaredTrajectoryExecutor(declared)
+        timeout = float(rospy.get_param(self.namespace + "robot_interfaces/ready_timeout", READY_TIMEOUT))
+        wait_for_controllers(executor, self.service.joint_states, timeout)
+        groups = self.stack.locations.groups
+
+        def mover(group: str):
+            joints = set(groups[group].joint_names)
+            fits = [c for c in loaded.controllers.values() if c.name in declared and joints <= set(c.joints)]
+            if not fits:
+                return None
+            chosen = sorted(fits, key=lambda c: (not c.default, len(c.joints)))[0]
+            return direct_mover(executor, self.service.joint_states, chosen.name)
+
+        return mover
+
+
+def wait_for_controllers(executor, joint_states, timeout: float) -> None:
+    """Waits, saying for what, until every declared controller's action server answers and every joint
+    they drive has a state; ManipulationError naming what never answered."""
+    started = time.monotonic()
+    joints = sorted({j for c in executor.controllers() for j in executor.joints(c)})
+    last_said = -math.inf
+    while not rospy.is_shutdown():
+        missing = [executor.action_name(c) for c in executor.controllers() if not executor.reachable(c)]
+        if joint_states.positions(joints) is None:
+            missing.append(f"/joint_states of {joints}")
+        if not missing:
+            rospy.loginfo("planning_server: the controllers answer (waited %.1f s)", time.monotonic() - started)
+            return
+        waited = time.monotonic() - started
+        if waited > timeout:
+            raise ManipulationError(f"no answer within {timeout:g} s from {', '.join(missing)}")
+        if waited - last_said >= 10.0:
+            rospy.loginfo("planning_server: waiting for %s", ", ".join(missing))
+            last_said = waited
+        time.sleep(0.1)
 
 
 def world_summary(world: Section | None, locations: int, objects: int) -> str:

@@ -74,6 +74,7 @@ from ..sim.trajectory import TrajectoryGoal, TrajectoryPoint
 from .conversions import pose_msg_from_matrix, transform_stamped
 from .handlers import guarded
 from .logging_bridge import forward_core_logging
+from .moveit_params import moveit_robot, sim_section
 from .point_cloud import cloud_msg
 
 #: Hz at which goals' feedback is published and their ends are reported
@@ -368,12 +369,16 @@ def main() -> int:
     return_large_blocks()  # a long-running process: checker arrays go back to the system
     forward_core_logging()
     try:
-        data = {key: rospy.get_param("~" + key, None) for key in ("cell", "move_groups")}
-        cell_file = rospy.get_param("~cell_file", "")
-        robot = build_robot(data, Path(cell_file).parent if cell_file else None, f"rosparam {rospy.get_name()}")
+        moveit = moveit_robot("~")  # a MoveIt config package's robot and controllers instead of a cell YAML
+        if moveit is not None:
+            robot = moveit[0]
+        else:
+            data = {key: rospy.get_param("~" + key, None) for key in ("cell", "move_groups")}
+            cell_file = rospy.get_param("~cell_file", "")
+            robot = build_robot(data, Path(cell_file).parent if cell_file else None, f"rosparam {rospy.get_name()}")
         sim_file = rospy.get_param("~sim_file", "")
         base = Path(sim_file).parent if sim_file else None
-        sim = rospy.get_param("~sim", {})
+        sim = rospy.get_param("~sim", None) or (sim_section(moveit[1], robot) if moveit is not None else {})
         world_model_file = rospy.get_param("~world_model_file", "")
         if world_model_file:  # the world model's file (the mission's) gives the simulated objects
             sim = dict(sim, world_model=str(Path(world_model_file).expanduser().resolve()))
