@@ -53,6 +53,9 @@ class DemoCellTest(unittest.TestCase):
         rospy.Subscriber("/joint_states", JointState, cls._on_joints, queue_size=1)
         cls.connect()
         cls.clients = []  # low-level clients (and their goal handles) live as long as the test
+        # made long before its goal: a client's result subscription made just before a goal that is refused at
+        # once may connect after the result is published (actionlib), leaving the goal LOST
+        cls.skill = actionlib.SimpleActionClient(f"{SERVER}/run_skill", RunSkillAction)
 
     @classmethod
     def connect(cls):
@@ -134,7 +137,7 @@ class DemoCellTest(unittest.TestCase):
         started = time.monotonic()
         second = self.actions.run("pick", {"object_names": ["cube_2"]})
         go_to = self.actions.run("go_to", {"location_names": ["home"]})
-        skill = actionlib.SimpleActionClient(f"{SERVER}/run_skill", RunSkillAction)
+        skill = self.skill
         self.assertTrue(skill.wait_for_server(rospy.Duration(10.0)))
         skill.send_goal_and_wait(RunSkillGoal(skill="wait", parameters="{duration: 0.1}"), rospy.Duration(10.0))
         waited = time.monotonic() - started

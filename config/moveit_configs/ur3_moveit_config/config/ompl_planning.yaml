@@ -5,7 +5,7 @@ planner_configs:
     hybridize: true
     max_hybrid_paths: 24
     num_planners: 4
-    planners: 
+    planners: ""
   SBL:
     type: geometric::SBL
     range: 0.0
