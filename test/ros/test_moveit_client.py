@@ -59,6 +59,7 @@ UR_JOINTS = [
 ]
 UR_HOME = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
 TIMEOUT = 120.0  # s for one goal (a plan and a motion of the simulated cell in real time)
+HELD_AHEAD = 0.1  # m along the TCP's z where a carried sphere is held (clear of the tool on any robot)
 
 
 def pose(x=0.0, y=0.0, z=0.0, q=(0.0, 0.0, 0.0, 1.0)) -> Pose:
@@ -66,6 +67,13 @@ def pose(x=0.0, y=0.0, z=0.0, q=(0.0, 0.0, 0.0, 1.0)) -> Pose:
     p.position.x, p.position.y, p.position.z = x, y, z
     p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
     return p
+
+
+def ahead(p: Pose, distance: float):
+    """The point `distance` along a pose's z axis."""
+    x, y, z, w = p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w
+    axis = (2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y))
+    return tuple(c + distance * a for c, a in zip((p.position.x, p.position.y, p.position.z), axis))
 
 
 def box_object(oid: str, frame: str, at: Pose, size=(0.1, 0.1, 0.1)) -> CollisionObject:
@@ -384,7 +392,7 @@ class MoveItClient(unittest.TestCase):
             self.skipTest("joint and pose goals only")
         self.go_home()
         carried = AttachedCollisionObject(link_name=self.link)
-        carried.object = CollisionObject(id="carried", operation=CollisionObject.ADD, pose=pose())
+        carried.object = CollisionObject(id="carried", operation=CollisionObject.ADD, pose=pose(z=HELD_AHEAD))
         carried.object.header.frame_id = self.tcp
         carried.object.primitives = [SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[0.02])]
         carried.object.primitive_poses = [pose()]
@@ -405,9 +413,10 @@ class MoveItClient(unittest.TestCase):
         self.assertTrue(self.apply_scene(scene=diff(attached=[drop])).success)
         scene = self.scene_now(PlanningSceneComponents.WORLD_OBJECT_GEOMETRY)
         left = {o.id: o for o in scene.world.collision_objects}["carried"]  # back in the world, where it was carried
-        tcp = self.fk_of(target, self.tcp).pose.position
+        tcp = self.fk_of(target, self.tcp).pose
+        held = ahead(tcp, HELD_AHEAD)
         at = left.pose.position
-        self.assertLess(math.dist((at.x, at.y, at.z), (tcp.x, tcp.y, tcp.z)), 1e-3)
+        self.assertLess(math.dist((at.x, at.y, at.z), held), 1e-3)
         self.assertTrue(
             self.apply_scene(scene=diff([CollisionObject(id="carried", operation=CollisionObject.REMOVE)])).success
         )
@@ -426,7 +435,7 @@ class MoveItClient(unittest.TestCase):
         self.assertEqual(self.move.get_state(), GoalStatus.PREEMPTED)
         self.assertEqual(self.move.get_result().error_code.val, MoveItErrorCodes.PREEMPTED)
         self.assertEqual(states[0], "PLANNING")
-        self.assertEqual(states[-1], "IDLE")
+        self.wait_for(lambda: states[-1] == "IDLE", "IDLE feedback (a topic apart from the result's)", timeout=3.0)
         time.sleep(1.0)
         self.assertLess(float(np.max(np.abs(self.current(velocity=True)))), 1e-3, "the arm did not stop")
         self.assertGreater(abs(self.current()[0] - target[0]), 0.2, "it ran to the goal")
