@@ -7,7 +7,8 @@ get_planning_scene read-backs, a preempted execution, and bad inputs answered wi
 
 Private parameters: `group`, `joints`, `link` (the group's end link), `tcp` (a link rigidly on it, where
 a carried object is held), `frame` (the planning frame), `full` (false: the joint and pose goals only,
-for a robot brought by a MoveIt config package), `home` (joint values the run starts from)."""
+for a robot brought by a MoveIt config package), `home` (joint values the run starts from), `pick` (an
+object the cell's gripper can take: {id, size, at, to, support}: pickup and place run)."""
 
 import math
 import threading
@@ -26,12 +27,18 @@ from moveit_msgs.msg import (
     Constraints,
     ExecuteTrajectoryAction,
     ExecuteTrajectoryGoal,
+    Grasp,
     JointConstraint,
     MoveGroupAction,
     MoveGroupGoal,
     MoveItErrorCodes,
     ObjectColor,
     OrientationConstraint,
+    PickupAction,
+    PickupGoal,
+    PlaceAction,
+    PlaceGoal,
+    PlaceLocation,
     PlanningScene,
     PlanningSceneComponents,
     PositionConstraint,
@@ -95,6 +102,27 @@ def mesh_object(oid: str, frame: str, at: Pose, bad_index: bool = False) -> Coll
     ]
     obj.mesh_poses = [pose()]
     return obj
+
+
+def matrix_of(p: Pose) -> np.ndarray:
+    x, y, z, w = p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w
+    m = np.eye(4)
+    m[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    m[:3, 3] = p.position.x, p.position.y, p.position.z
+    return m
+
+
+def pose_of(m: np.ndarray) -> Pose:
+    r = m[:3, :3]
+    w = math.sqrt(max(0.0, 1 + r[0, 0] + r[1, 1] + r[2, 2])) / 2
+    x = math.copysign(math.sqrt(max(0.0, 1 + r[0, 0] - r[1, 1] - r[2, 2])) / 2, r[2, 1] - r[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1 - r[0, 0] + r[1, 1] - r[2, 2])) / 2, r[0, 2] - r[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1 - r[0, 0] - r[1, 1] + r[2, 2])) / 2, r[1, 0] - r[0, 1])
+    return pose(*m[:3, 3], (x, y, z, w))
 
 
 def diff(objects=(), attached=()) -> PlanningScene:
@@ -478,6 +506,69 @@ class MoveItClient(unittest.TestCase):
         goal.planning_options.planning_scene_diff = diff([bad])
         self.assert_refused(goal, MoveItErrorCodes.FAILURE, "out of range")
         self.assertEqual(self.world_names(), before)
+
+    def test_10_pickup_and_place_a_scene_object(self):
+        spec = rospy.get_param("~pick", None)
+        if not spec:
+            self.skipTest("no object the cell's gripper can take (~pick)")
+        self.go_home()
+        oid, frame = spec["id"], self.frame
+        at, to = spec["at"], spec["to"]
+        part = box_object(oid, frame, pose(*at), tuple(spec["size"]))
+        self.assertTrue(self.apply_scene(scene=diff([part])).success)
+        tip, tcp = matrix_of(self.fk_of(self.home).pose), matrix_of(self.fk_of(self.home, self.tcp).pose)
+        tip_to_tcp = np.linalg.inv(tip) @ tcp
+        down = matrix_of(pose(*at, (1.0, 0.0, 0.0, 0.0)))  # the TCP at the part's centre, pointing down
+        pickup = actionlib.SimpleActionClient("pickup", PickupAction)
+        place = actionlib.SimpleActionClient("place", PlaceAction)
+        self.assertTrue(pickup.wait_for_server(rospy.Duration(30.0)) and place.wait_for_server(rospy.Duration(30.0)))
+        goal = PickupGoal(target_name=oid, group_name=self.group, support_surface_name=spec.get("support", ""))
+        grasp = Grasp(id="top", grasp_quality=1.0)
+        grasp.grasp_pose.header.frame_id = frame
+        grasp.grasp_pose.pose = pose_of(down @ np.linalg.inv(tip_to_tcp))  # of the tip link, as MoveIt's
+        grasp.pre_grasp_approach.direction.header.frame_id = self.link
+        grasp.pre_grasp_approach.direction.vector.z = 1.0
+        grasp.pre_grasp_approach.desired_distance, grasp.pre_grasp_approach.min_distance = 0.12, 0.1
+        grasp.post_grasp_retreat.direction.header.frame_id = frame
+        grasp.post_grasp_retreat.direction.vector.z = 1.0
+        grasp.post_grasp_retreat.desired_distance, grasp.post_grasp_retreat.min_distance = 0.15, 0.1
+        side = Grasp(id="unreachable", grasp_quality=0.1, grasp_pose=PoseStamped(pose=pose(9.0, 0.0, 1.0)))
+        side.grasp_pose.header.frame_id = frame
+        goal.possible_grasps = [side, grasp]  # the better one is tried first
+        bad = PickupGoal(target_name="ghost", group_name=self.group, possible_grasps=[grasp])
+        state, result, text = self.send(bad, pickup)
+        self.assertEqual((state, result.error_code.val), (GoalStatus.ABORTED, MoveItErrorCodes.INVALID_OBJECT_NAME))
+        self.assertIn("ghost", text)
+        goal.planning_options.plan_only = True
+        state, result, text = self.send(goal, pickup)
+        self.assertEqual(result.error_code.val, MoveItErrorCodes.FAILURE, text)
+        self.assertIn("plan_only", text)
+        goal.planning_options.plan_only = False
+        state, result, text = self.send(goal, pickup)
+        self.assertEqual((state, result.error_code.val), (GoalStatus.SUCCEEDED, MoveItErrorCodes.SUCCESS), text)
+        self.assertEqual(result.grasp.id, "top")
+        attached = self.scene_now(PlanningSceneComponents.ROBOT_STATE_ATTACHED_OBJECTS)
+        self.assertIn(oid, [a.object.id for a in attached.robot_state.attached_collision_objects])
+        goal = PlaceGoal(group_name=self.group, attached_object_name=oid, support_surface_name=spec.get("support", ""))
+        where = PlaceLocation(id="there", quality=1.0)
+        where.place_pose.header.frame_id = frame
+        where.place_pose.pose = pose(*to)
+        where.pre_place_approach.direction.header.frame_id = frame
+        where.pre_place_approach.direction.vector.z = -1.0
+        where.pre_place_approach.desired_distance = 0.12
+        where.post_place_retreat.direction.header.frame_id = self.link
+        where.post_place_retreat.direction.vector.z = -1.0
+        where.post_place_retreat.desired_distance = 0.15
+        goal.place_locations = [where]
+        state, result, text = self.send(goal, place)
+        self.assertEqual((state, result.error_code.val), (GoalStatus.SUCCEEDED, MoveItErrorCodes.SUCCESS), text)
+        self.assertEqual(result.place_location.id, "there")
+        objects = self.scene_now(PlanningSceneComponents.WORLD_OBJECT_GEOMETRY).world.collision_objects
+        placed = {o.id: o for o in objects}[oid].pose.position
+        self.assertLess(math.dist((placed.x, placed.y, placed.z), to), 0.01)
+        self.assertTrue(
+            self.apply_scene(scene=diff([CollisionObject(id=oid, operation=CollisionObject.REMOVE)])).success
+        )
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ from .world_sync import grasp_name, slot_name
 log = logging.getLogger(__name__)
 
 
-def _leave(action: Action, location: str, solution: int, controller_id: str) -> None:
+def leave_line(action: Action, location: str, solution: int, controller_id: str) -> None:
     """The straight line out to `location`'s leave pose, from the IK solution the action went in by."""
     action.skill(
         "returning to the approach",
@@ -29,16 +29,16 @@ def _leave(action: Action, location: str, solution: int, controller_id: str) -> 
         phase="leave",
         cartesian=True,
         solution=solution,
-        configuration=_configuration(action, controller_id, "leave"),
+        configuration=configuration_of(action, controller_id, "leave"),
     )
 
 
-def _configuration(action: Action, given: str, phase: str) -> str | None:
+def configuration_of(action: Action, given: str, phase: str) -> str | None:
     """The configuration of a phase: the goal's, else the actions config's, else the skill's default."""
     return given or action.context.config.configurations.get(phase) or None
 
 
-def _gripper(action: Action, property_id: str, default: str) -> dict:
+def gripper_params(action: Action, property_id: str, default: str) -> dict:
     """The gripper skill's parameters of a gripper property (by id)."""
     properties = action.context.config.gripper_properties
     pid = property_id or default
@@ -50,7 +50,7 @@ def _gripper(action: Action, property_id: str, default: str) -> dict:
 
 
 @contextmanager
-def _in_contact(action: Action, location: str, solution: int, pairs: list[tuple[str, str]]) -> Iterator[Callable]:
+def in_contact(action: Action, location: str, solution: int, pairs: list[tuple[str, str]]) -> Iterator[Callable]:
     """The arm goes into contact at `location` (a grasp's or a slot's straight lines): the pairs allowed while
     the block runs; until the block calls the function it is given (once out again), a stop leaves a
     retreat in the world model, which the next action makes first."""
@@ -60,7 +60,7 @@ def _in_contact(action: Action, location: str, solution: int, pairs: list[tuple[
         yield lambda: world.set_retreat(None, gripper)
 
 
-def _contact_pairs(action: Action, obj: str, support: str) -> list[tuple[str, str]]:
+def contact_pairs(action: Action, obj: str, support: str) -> list[tuple[str, str]]:
     """The gripper's links and the object, and the object and what it rests on (as MoveIt's
     support surface): the contacts a grasp or a release makes on purpose."""
     links = action.context.config.links
@@ -156,14 +156,14 @@ class Pick(Action):
     def prepare(self) -> None:
         p = self.params
         for pid, default in ((p.property_pre_exec_id, "open"), (p.property_exec_id, "close")):
-            _gripper(self, pid, default)  # an unknown property is refused before anything moves
+            gripper_params(self, pid, default)  # an unknown property is refused before anything moves
         if p.property_post_exec_id:
-            _gripper(self, p.property_post_exec_id, "")
+            gripper_params(self, p.property_post_exec_id, "")
         self.grasps = self.candidates()
 
     def execute(self) -> str:
         p, ctx = self.params, self.context
-        self.skill("opening the gripper", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
+        self.skill("opening the gripper", "gripper", **gripper_params(self, p.property_pre_exec_id, "open"))
         chosen, k = SELECTIONS[ctx.config.grasp_selection](self, self.grasps)
         obj = chosen.rsplit("/grasp", 1)[0]
         state = ctx.world.snapshot().objects[obj]
@@ -175,10 +175,10 @@ class Pick(Action):
             location=[chosen],
             phase="approach",
             solution=k,
-            configuration=_configuration(self, p.approach_loc_ctrl_id, "approach"),
+            configuration=configuration_of(self, p.approach_loc_ctrl_id, "approach"),
         )
         # the fingers close around it; it rests on its support until it is out
-        with _in_contact(self, chosen, k, _contact_pairs(self, obj, self._support(obj))) as out:
+        with in_contact(self, chosen, k, contact_pairs(self, obj, self._support(obj))) as out:
             self.skill(
                 "approaching the grasp",
                 "move_to",
@@ -186,11 +186,12 @@ class Pick(Action):
                 phase="pose",
                 cartesian=True,
                 solution=k,
-                configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
+                configuration=configuration_of(self, p.to_loc_ctrl_id, "to"),
             )
-            closed = self.skill("grasping", "gripper", **_gripper(self, p.property_exec_id, "close"))
+            closed = self.skill("grasping", "gripper", **gripper_params(self, p.property_exec_id, "close"))
             if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
-                self.skill("opening after a missed grasp", "gripper", **_gripper(self, p.property_pre_exec_id, "open"))
+                opening = gripper_params(self, p.property_pre_exec_id, "open")
+                self.skill("opening after a missed grasp", "gripper", **opening)
                 self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
                 out()
                 raise WorldModelError(
@@ -202,10 +203,10 @@ class Pick(Action):
             ctx.world.take(
                 obj, closed.data.get("position"), ctx.gripper
             )  # held from now on: attached, out of its box or slot
-            _leave(self, chosen, k, p.leave_loc_ctrl_id)
+            leave_line(self, chosen, k, p.leave_loc_ctrl_id)
             out()
         if p.property_post_exec_id:
-            self.skill("after the pick", "gripper", **_gripper(self, p.property_post_exec_id, ""))
+            self.skill("after the pick", "gripper", **gripper_params(self, p.property_post_exec_id, ""))
         return f"picked {obj!r} from {source} at {chosen!r}"
 
     def _support(self, obj: str) -> str:
@@ -214,38 +215,14 @@ class Pick(Action):
         return world.boxes[o.box].support if o.box else world.slots[o.slot].slot.support
 
     def usable(self, candidates: list[str], tried: set[tuple[str, int]]) -> tuple[str, int] | None:
-        """The grasp and IK solution of the cheapest plan to the candidates' approaches whose straight
-        line in is free (checked before the arm moves: from some IK branches the line hits the arm or
-        the table), or None; planning only."""
-        ctx = self.context
-        group = ctx.config.group
-        self.phase = "choosing the grasp"
-        self.feedback(self.phase)
-        ctx.skills.context.sync_scene()  # plans start where the robot is
-        for _ in range(LINE_CHECKS):
-            t0 = time.perf_counter()
-            plan = ctx.locations.plan_to(group, candidates, Phase.APPROACH, exclude=tried)
-            if not plan.result:
-                self.planning_time += time.perf_counter() - t0
-                log.info("pick: no plan to the approaches of %s: %s", listed(candidates), plan.result.message)
-                return None
-            obj = plan.location.rsplit("/grasp", 1)[0]
-            with allowing(ctx.scene, _contact_pairs(self, obj, self._support(obj))):
-                end = plan.result.path[-1]
-                line = ctx.locations.plan_to(
-                    group, [plan.location], Phase.POSE, end, cartesian=True, solution=plan.solution
-                )
-            self.planning_time += time.perf_counter() - t0
-            if line.result:
-                return plan.location, plan.solution
-            tried.add((plan.location, plan.solution))
-            log.info(
-                "pick: no straight line into %s from solution %d (%s); excluded",
-                plan.location,
-                plan.solution,
-                line.result.message,
-            )
-        return None
+        """The grasp and IK solution of the cheapest plan to the candidates' approaches whose straight line
+        in is free, or None (`usable_approach`)."""
+
+        def pairs(location: str) -> list[tuple[str, str]]:
+            obj = location.rsplit("/grasp", 1)[0]
+            return contact_pairs(self, obj, self._support(obj))
+
+        return usable_approach(self, candidates, tried, pairs)
 
     def cleanup(self, status: SkillStatus) -> None:
         if status is not SkillStatus.SUCCEEDED and self.fields.get("object"):
@@ -255,6 +232,43 @@ class Pick(Action):
 
 
 LINE_CHECKS = 12  # approaches a pick plans (and straight lines in it checks) before it gives up
+
+
+def usable_approach(
+    action: Action, candidates: list[str], tried: set[tuple[str, int]], pairs: Callable[[str], list[tuple[str, str]]]
+) -> tuple[str, int] | None:
+    """The location and IK solution of the cheapest plan to the candidates' approaches whose straight line
+    in is free with `pairs(location)` allowed (checked before the arm moves: from some IK branches the line
+    hits the arm or the table), or None; planning only."""
+    ctx = action.context
+    group = ctx.config.group
+    action.phase = "choosing the grasp"
+    action.feedback(action.phase)
+    ctx.skills.context.sync_scene()  # plans start where the robot is
+    for _ in range(LINE_CHECKS):
+        t0 = time.perf_counter()
+        plan = ctx.locations.plan_to(group, candidates, Phase.APPROACH, exclude=tried)
+        if not plan.result:
+            action.planning_time += time.perf_counter() - t0
+            log.info("%s: no plan to the approaches of %s: %s", action.name, listed(candidates), plan.result.message)
+            return None
+        with allowing(ctx.scene, pairs(plan.location)):
+            end = plan.result.path[-1]
+            line = ctx.locations.plan_to(
+                group, [plan.location], Phase.POSE, end, cartesian=True, solution=plan.solution
+            )
+        action.planning_time += time.perf_counter() - t0
+        if line.result:
+            return plan.location, plan.solution
+        tried.add((plan.location, plan.solution))
+        log.info(
+            "%s: no straight line into %s from solution %d (%s); excluded",
+            action.name,
+            plan.location,
+            plan.solution,
+            line.result.message,
+        )
+    return None
 
 
 def _best_grasp(action: Pick, grasps: list[str]) -> tuple[str, int]:
@@ -337,7 +351,7 @@ class Place(Action):
         return held.object.name, reachable
 
     def prepare(self) -> None:
-        _gripper(self, self.params.property_exec_id, "open")  # an unknown property is refused before anything moves
+        gripper_params(self, self.params.property_exec_id, "open")  # an unknown property is refused before moving
         self.held, self.slots = self.candidates()
 
     def execute(self) -> str:
@@ -349,13 +363,13 @@ class Place(Action):
             "move_to",
             location=slots,
             phase="approach",
-            configuration=_configuration(self, p.approach_loc_ctrl_id, "approach"),
+            configuration=configuration_of(self, p.approach_loc_ctrl_id, "approach"),
         )
         chosen, k = approach.data["location"], approach.data["solution"]
         slot = chosen.removeprefix("slot/")
         self.fields["slot"] = slot
         support = ctx.world.snapshot().slots[slot].slot.support
-        with _in_contact(self, chosen, k, _contact_pairs(self, obj, support)) as out:
+        with in_contact(self, chosen, k, contact_pairs(self, obj, support)) as out:
             self.skill(
                 "going to the release",
                 "move_to",
@@ -363,14 +377,14 @@ class Place(Action):
                 phase="pose",
                 cartesian=True,
                 solution=k,
-                configuration=_configuration(self, p.to_loc_ctrl_id, "to"),
+                configuration=configuration_of(self, p.to_loc_ctrl_id, "to"),
             )
             mismatch = disagreement(ctx)
             if mismatch is not None:  # lost on the way: nothing to release
                 raise WorldModelError(Code.WORLD_MODEL_MISMATCH, f"nothing was placed: {mismatch}")
-            self.skill("releasing", "gripper", **_gripper(self, p.property_exec_id, "open"))
+            self.skill("releasing", "gripper", **gripper_params(self, p.property_exec_id, "open"))
             self._put(obj, slot)
-            _leave(self, chosen, k, p.leave_loc_ctrl_id)
+            leave_line(self, chosen, k, p.leave_loc_ctrl_id)
             out()
         return f"placed {obj!r} in slot {slot!r}"
 
@@ -390,7 +404,7 @@ class Place(Action):
         held = self.context.held()
         if held is None or held.object.name != obj:
             return
-        opened = self.context.skills.run("gripper", _gripper(self, self.params.property_exec_id, "open"))
+        opened = self.context.skills.run("gripper", gripper_params(self, self.params.property_exec_id, "open"))
         if opened:
             self._put(obj, slot)
         else:
@@ -419,7 +433,7 @@ class GoTo(Action):
     def execute(self) -> str:
         p, ctx = self.params, self.context
         names = self.names
-        configuration = _configuration(self, p.to_loc_ctrl_id, "to")
+        configuration = configuration_of(self, p.to_loc_ctrl_id, "to")
         if names == ["home"] and "home" not in ctx.locations.names():
             if ctx.config.home is None:
                 raise WorldModelError(Code.UNKNOWN_NAME, "go_to home: no home configured (actions.home)")

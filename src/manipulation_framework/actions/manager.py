@@ -14,7 +14,7 @@ from ..model.errors import ConfigError, ManipulationError, WorldModelError
 from ..model.geometry import invert
 from ..model.names import check_name, shown
 from ..skills.base import SkillStatus, parse_params
-from . import library  # noqa: F401  (registers pick, place, go_to)
+from . import library, scene_objects  # noqa: F401  (registers pick, place, go_to and the scene-object ones)
 from .base import ACTIONS, Action, ActionContext, ActionResult, ActionsConfig, holds
 from .custom import SequenceAction, SequenceSpec, parse_sequences, python_actions
 from .mission import MissionStep

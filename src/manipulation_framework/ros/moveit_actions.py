@@ -103,7 +103,7 @@ class MoveItActions:
             goal.feedback(MoveGroupFeedback(state=IDLE), IDLE)
             goal.finish(status, result, text)
 
-        if _has_diff(options.planning_scene_diff):
+        if has_diff(options.planning_scene_diff):
             try:
                 self.scene.apply(options.planning_scene_diff)
             except ManipulationError as exc:
@@ -231,7 +231,7 @@ def _arrays(jt, order: list[int]) -> tuple[np.ndarray, ...]:
     return times, arrays["positions"], arrays["velocities"], arrays["accelerations"]
 
 
-def _has_diff(scene) -> bool:
+def has_diff(scene) -> bool:
     """Whether a PlanningScene diff changes anything we take (an empty one is sent by every client)."""
     return bool(
         scene.world.collision_objects

@@ -48,6 +48,7 @@ from .goal_server import ArmGoals
 from .logging_bridge import forward_core_logging
 from .moveit_actions import MoveItActions, movers_of
 from .moveit_params import moveit_robot
+from .moveit_pick import MoveItPickPlace
 from .moveit_scene_service import MoveItScene
 from .moveit_service import MoveItPlanning
 from .params import cell_summary, robot_from_params
@@ -166,6 +167,7 @@ class PlanningNode:
         for group in movers:
             arms.setdefault(group, ArmGoals(group, queue))
         self.moveit_actions = MoveItActions(self.moveit, self.moveit_scene, arms, movers)
+        self.moveit_pick = MoveItPickPlace(stack, self.moveit, self.moveit_scene, arms)
         pipeline_file = rospy.get_param(namespace + "pipeline_file", "")
         if pipeline_file:  # the second paper's plan_and_move server
             pipeline_group = rospy.get_param(namespace + "pipeline_group", sorted(stack.locations.groups)[0])
