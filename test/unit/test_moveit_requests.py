@@ -118,7 +118,7 @@ def _zero_quaternion(group, planning_from):
         (
             lambda g, f: request(goal_constraints=[joint_goal(g.joint_names, g.preferred)], planner_id="Magic"),
             Code.INVALID_GROUP_NAME,
-            r"planner_id: unknown planner 'Magic'",
+            r"planner_id 'Magic': unknown planner 'Magic'",
         ),
         (lambda g, f: _nan_goal(g), Code.INVALID_GOAL_CONSTRAINTS, r"must be finite"),
         (lambda g, f: _zero_quaternion(g, f), Code.INVALID_GOAL_CONSTRAINTS, r"zero quaternion"),
@@ -170,3 +170,25 @@ def test_our_codes_are_moveits_values_where_moveit_has_the_name():
     own = [code for code in Code if not hasattr(MoveItErrorCodes, code.name)]
     taken = {getattr(MoveItErrorCodes, n) for n in dir(MoveItErrorCodes) if n.isupper()}
     assert not [c for c in own if c.value in taken]  # our own codes never take a value MoveIt gives another meaning
+
+
+def test_a_planner_configuration_of_a_moveit_config_is_its_type_with_the_settings_it_takes():
+    from moveit_msgs.msg import MotionPlanRequest
+
+    from manipulation_framework.ros.moveit_requests import plan_params
+
+    configs = {"FastRRT": ("geometric::RRTConnect", {"range": 0.5, "projection": "joints(a)"})}
+    params = plan_params(MotionPlanRequest(planner_id="FastRRT"), PlanningParams(), configs)
+    assert params.planner_id == "geometric::RRTConnect"
+    assert params.planner_settings == {"range": 0.5}  # what RRTConnect takes (the other is named at load)
+    with pytest.raises(RequestRefused) as refused:
+        plan_params(MotionPlanRequest(planner_id="SlowRRT"), PlanningParams(), configs)
+    assert refused.value.code == Code.INVALID_GROUP_NAME and "SlowRRT" in refused.value.message
+
+
+def test_a_relative_jump_cuts_a_cartesian_path_where_a_step_outgrows_the_mean():
+    from manipulation_framework.ros.moveit_requests import relative_jump_cut
+
+    path = np.array([[0.0], [0.01], [0.02], [0.5], [0.51]])
+    assert relative_jump_cut(path, 2.0) == 3  # the step to 0.5 is beyond twice the mean step
+    assert relative_jump_cut(path, 10.0) == 5

@@ -263,3 +263,11 @@ def end_target(link: str, link_pose: np.ndarray, frame: str, group: MoveGroup, p
         raise RequestRefused(Code.FRAME_TRANSFORM_FAILURE, f"{where}: {exc}") from None
     base = planning_from(group.config.base_link)
     return np.linalg.inv(base) @ in_planning @ link_pose @ np.linalg.inv(end_to_link)
+
+
+def relative_jump_cut(path: np.ndarray, threshold: float) -> int:
+    """How many waypoints of `path` to keep: up to the first step longer than `threshold` times the mean
+    step (MoveIt's relative jump_threshold, joint-space distance)."""
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    jumps = np.nonzero(steps > threshold * float(np.mean(steps)))[0]
+    return int(jumps[0]) + 1 if len(jumps) else len(path)

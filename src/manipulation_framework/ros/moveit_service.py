@@ -48,7 +48,7 @@ from ..planning.result import PlanResult
 from ..robot.move_group import MoveGroup
 from .conversions import pose_msg_from_matrix, trajectory_msg
 from .handlers import guarded
-from .moveit_requests import RequestRefused, motion_request, pose_matrix_of, start_values
+from .moveit_requests import RequestRefused, motion_request, pose_matrix_of, relative_jump_cut, start_values
 
 #: rad: the largest joint step of a Cartesian path when the request sets no revolute_jump_threshold (a
 #: step of max_step metres never needs more; MoveIt would take any step, we never do)
@@ -325,14 +325,6 @@ class MoveItPlanning:
         info = ContactInformation(contact_body_1=a, body_type_1=kind(a), contact_body_2=b, body_type_2=kind(b))
         info.header.frame_id = self.scene.frame
         return info
-
-
-def relative_jump_cut(path: np.ndarray, threshold: float) -> int:
-    """How many waypoints of `path` to keep: up to the first step longer than `threshold` times the mean
-    step (MoveIt's relative jump_threshold, joint-space distance)."""
-    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    jumps = np.nonzero(steps > threshold * float(np.mean(steps)))[0]
-    return int(jumps[0]) + 1 if len(jumps) else len(path)
 
 
 def robot_state(joints, values, group_joints, start) -> RobotState:
