@@ -25,6 +25,7 @@ from moveit_msgs.msg import (
     AttachedCollisionObject,
     CollisionObject,
     Constraints,
+    DisplayTrajectory,
     ExecuteTrajectoryAction,
     ExecuteTrajectoryGoal,
     Grasp,
@@ -48,10 +49,13 @@ from moveit_msgs.srv import (
     ApplyPlanningScene,
     GetCartesianPath,
     GetCartesianPathRequest,
+    GetMotionPlan,
     GetPlanningScene,
     GetPositionFK,
     GetPositionIK,
     GetPositionIKRequest,
+    GetStateValidity,
+    QueryPlannerInterfaces,
 )
 from sensor_msgs.msg import JointState
 from shape_msgs.msg import Mesh, MeshTriangle, SolidPrimitive
@@ -159,6 +163,12 @@ class MoveItClient(unittest.TestCase):
         cls.scene_topic = rospy.Publisher("planning_scene", PlanningScene, queue_size=4)
         cls.object_topic = rospy.Publisher("collision_object", CollisionObject, queue_size=4)
         cls.attached_topic = rospy.Publisher("attached_collision_object", AttachedCollisionObject, queue_size=4)
+        cls.plan = rospy.ServiceProxy("plan_kinematic_path", GetMotionPlan)
+        cls.validity = rospy.ServiceProxy("check_state_validity", GetStateValidity)
+        cls.planners = rospy.ServiceProxy("query_planner_interface", QueryPlannerInterfaces)
+        cls.shown, cls.monitored = [], []
+        rospy.Subscriber("move_group/display_planned_path", DisplayTrajectory, cls.shown.append, queue_size=10)
+        rospy.Subscriber("move_group/monitored_planning_scene", PlanningScene, cls.monitored.append, queue_size=10)
         cls._joints = {}
         cls._lock = threading.Lock()
         cls._sub = rospy.Subscriber("joint_states", JointState, cls._on_joints, queue_size=10)
@@ -569,6 +579,47 @@ class MoveItClient(unittest.TestCase):
         self.assertTrue(
             self.apply_scene(scene=diff([CollisionObject(id=oid, operation=CollisionObject.REMOVE)])).success
         )
+
+    def test_11_the_planning_services_and_the_published_topics(self):
+        if not self.full:
+            self.skipTest("joint and pose goals only")
+        self.assertIn("RRTConnect", self.planners().planner_interfaces[0].planner_ids)
+        start = self.turned(pan=-0.2)
+        goal = self.joint_goal(self.turned(pan=0.6, lift=0.1)).request
+        goal.start_state = self.state_of(start)
+        far = self.pose_goal(PoseStamped(header=rospy.Header(frame_id=self.frame), pose=pose(9.0, 0.0, 1.0)))
+        goal.goal_constraints = [*far.request.goal_constraints, *goal.goal_constraints]  # any may be reached
+        shown_before = len(self.shown)
+        durations = {}
+        for scaling in (1.0, 0.25):
+            goal.max_velocity_scaling_factor = goal.max_acceleration_scaling_factor = scaling
+            answer = self.plan(motion_plan_request=goal).motion_plan_response
+            self.assertEqual(answer.error_code.val, MoveItErrorCodes.SUCCESS)
+            points = answer.trajectory.joint_trajectory.points
+            order = [list(answer.trajectory.joint_trajectory.joint_names).index(n) for n in self.names]
+            self.assertTrue(np.allclose([points[0].positions[i] for i in order], start, atol=1e-6))  # its start
+            self.assertTrue(
+                np.allclose([points[-1].positions[i] for i in order], self.turned(pan=0.6, lift=0.1), atol=1e-3)
+            )
+            durations[scaling] = points[-1].time_from_start.to_sec()
+        self.assertGreater(durations[0.25], 2.0 * durations[1.0])  # a quarter of the speed takes far longer
+        self.wait_for(lambda: len(self.shown) >= shown_before + 2, "the plans on display_planned_path")
+        self.assertEqual(len(self.shown[-1].trajectory[0].joint_trajectory.points), len(points))
+        self.assertTrue(self.validity(robot_state=self.state_of(self.home), group_name=self.group).valid)
+        blocker = box_object("validity_blocker", self.frame, self.fk_of(self.home).pose, (0.15, 0.15, 0.15))
+        self.assertTrue(self.apply_scene(scene=diff([blocker])).success)
+        self.wait_for(
+            lambda: any("validity_blocker" in [o.id for o in m.world.collision_objects] for m in self.monitored),
+            "the object on move_group/monitored_planning_scene",
+        )
+        answer = self.validity(robot_state=self.state_of(self.home), group_name=self.group)
+        self.assertFalse(answer.valid)
+        self.assertIn(
+            "validity_blocker",
+            {c.contact_body_1 for c in answer.contacts} | {c.contact_body_2 for c in answer.contacts},
+        )
+        gone = CollisionObject(id="validity_blocker", operation=CollisionObject.REMOVE)
+        self.assertTrue(self.apply_scene(scene=diff([gone])).success)
 
 
 if __name__ == "__main__":

@@ -49,6 +49,19 @@ def gripper_params(action: Action, property_id: str, default: str) -> dict:
     return dict(properties[pid])
 
 
+def grasped(action: Action, location: str, solution: int, out: Callable, properties: tuple[str, str], missed: str):
+    """The gripper closed at `location` (`properties`: the close and open gripper properties); with nothing
+    between the fingers it opens again, backs out along the leave line, calls `out` and raises GRASP_FAILED
+    saying `missed`."""
+    closed = action.skill("grasping", "gripper", **gripper_params(action, properties[0], "close"))
+    if not closed.data.get("stalled"):
+        action.skill("opening after a missed grasp", "gripper", **gripper_params(action, properties[1], "open"))
+        action.skill("backing out", "move_to", location=location, phase="leave", cartesian=True, solution=solution)
+        out()
+        raise WorldModelError(Code.GRASP_FAILED, f"the gripper closed on nothing at {shown(location)}: {missed}")
+    return closed
+
+
 @contextmanager
 def in_contact(action: Action, location: str, solution: int, pairs: list[tuple[str, str]]) -> Iterator[Callable]:
     """The arm goes into contact at `location` (a grasp's or a slot's straight lines): the pairs allowed while
@@ -188,17 +201,8 @@ class Pick(Action):
                 solution=k,
                 configuration=configuration_of(self, p.to_loc_ctrl_id, "to"),
             )
-            closed = self.skill("grasping", "gripper", **gripper_params(self, p.property_exec_id, "close"))
-            if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
-                opening = gripper_params(self, p.property_pre_exec_id, "open")
-                self.skill("opening after a missed grasp", "gripper", **opening)
-                self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
-                out()
-                raise WorldModelError(
-                    Code.GRASP_FAILED,
-                    f"the gripper closed on nothing at {shown(chosen)}: {shown(obj)} is not where the world model "
-                    "has it (the world model is unchanged)",
-                )
+            missed = f"{shown(obj)} is not where the world model has it (the world model is unchanged)"
+            closed = grasped(self, chosen, k, out, (p.property_exec_id, p.property_pre_exec_id), missed)
             ctx.skills.context.sync_scene()  # attached where the robot holds it now
             ctx.world.take(
                 obj, closed.data.get("position"), ctx.gripper

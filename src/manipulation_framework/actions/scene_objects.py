@@ -22,7 +22,7 @@ from ..model.names import check_name, listed, shown
 from ..model.world import Location
 from ..skills.base import SkillStatus
 from .base import ACTIONS, Action
-from .library import contact_pairs, gripper_params, in_contact, leave_line, usable_approach
+from .library import contact_pairs, grasped, gripper_params, in_contact, leave_line, usable_approach
 
 log = logging.getLogger(__name__)
 
@@ -153,16 +153,7 @@ class PickSceneObject(_SceneObjectAction):
         self.skill("going to the pre-grasp", "move_to", location=[chosen], phase="approach", solution=k)
         with in_contact(self, chosen, k, self.pairs()) as out:
             self.skill("approaching the grasp", "move_to", location=chosen, phase="pose", cartesian=True, solution=k)
-            closed = self.skill("grasping", "gripper", **gripper_params(self, "", "close"))
-            if not closed.data.get("stalled"):  # nothing between the fingers: back out, empty-handed
-                self.skill("opening after a missed grasp", "gripper", **gripper_params(self, "", "open"))
-                self.skill("backing out", "move_to", location=chosen, phase="leave", cartesian=True, solution=k)
-                out()
-                raise WorldModelError(
-                    Code.GRASP_FAILED,
-                    f"the gripper closed on nothing at {shown(chosen)}: {shown(p.object_id)} is not there "
-                    "(the scene is unchanged)",
-                )
+            grasped(self, chosen, k, out, ("", ""), f"{shown(p.object_id)} is not there (the scene is unchanged)")
             ctx.skills.context.sync_scene()  # attached where the robot holds it now
             touch = {*ctx.config.links.touch, *p.touch_links}
             ctx.scene.attach(p.object_id, ctx.config.links.link, touch)

@@ -49,6 +49,11 @@ def guarded(name: str, handler: Callable, response_class: type) -> Callable:
     return serve
 
 
+def serve(name: str, kind: type, handler: Callable) -> rospy.Service:
+    """rospy.Service `name` of service type `kind`, its handler `guarded`."""
+    return rospy.Service(name, kind, guarded(name.lstrip("~"), handler, kind._response_class))
+
+
 def yaml_mapping(text: str) -> dict | None:
     """A goal's `parameters` text as a mapping ('' is {}); None when it is not a YAML mapping."""
     try:

@@ -33,6 +33,19 @@ from .moveit_service import MoveItPlanning, moveit_code
 PLANNING, MONITOR, IDLE = "PLANNING", "MONITOR", "IDLE"
 
 
+def moveit_server(name: str, spec, execute, lane, result, feedback, code=moveit_code) -> GoalServer:
+    """A GoalServer of one of move_group's actions: a goal refused or canceled before it ran is answered
+    with MoveIt's code (`code` of ours), feedback is MoveIt's state."""
+    return GoalServer(
+        name,
+        spec,
+        execute,
+        lane,
+        lambda ours, _message: result(error_code=MoveItErrorCodes(code(ours))),
+        lambda text: feedback(state=text),
+    )
+
+
 class TrajectoryRefused(Exception):
     """A trajectory to execute that cannot be: its code and why."""
 
@@ -54,21 +67,16 @@ class MoveItActions:
         movers: Mapping[str, MoveFunction],
     ) -> None:
         self.planning, self.scene, self.arms, self.movers = planning, scene, dict(arms), dict(movers)
-        self.move_group = GoalServer(
-            "move_group",
-            MoveGroupAction,
-            self.run_move_group,
-            self._lane_of_move,
-            lambda code, message: MoveGroupResult(error_code=MoveItErrorCodes(moveit_code(code))),
-            lambda text: MoveGroupFeedback(state=text),
+        self.move_group = moveit_server(
+            "move_group", MoveGroupAction, self.run_move_group, self._lane_of_move, MoveGroupResult, MoveGroupFeedback
         )
-        self.execute_trajectory = GoalServer(
+        self.execute_trajectory = moveit_server(
             "execute_trajectory",
             ExecuteTrajectoryAction,
             self.run_execute_trajectory,
             self._lane_of_trajectory,
-            lambda code, message: ExecuteTrajectoryResult(error_code=MoveItErrorCodes(moveit_code(code))),
-            lambda text: ExecuteTrajectoryFeedback(state=text),
+            ExecuteTrajectoryResult,
+            ExecuteTrajectoryFeedback,
         )
 
     # ---- which arm a goal waits behind --------------------------------------------------------

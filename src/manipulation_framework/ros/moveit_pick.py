@@ -31,8 +31,8 @@ from ..model.errors import ManipulationError, UnknownNameError
 from ..model.geometry import matrix_to_quaternion
 from ..planning.motion_planner import check_planner
 from ..robot.move_group import MoveGroup
-from .goal_server import ArmGoals, Goal, GoalServer
-from .moveit_actions import has_diff
+from .goal_server import ArmGoals, Goal
+from .moveit_actions import has_diff, moveit_server
 from .moveit_requests import RequestRefused, pose_matrix_of
 from .moveit_service import moveit_code
 
@@ -48,22 +48,10 @@ class MoveItPickPlace:
     def __init__(self, stack, planning, scene, arms: dict[str, ArmGoals]) -> None:
         self.stack, self.planning, self.scene = stack, planning, scene
         self.arms = arms
-        self.pickup = GoalServer(
-            "pickup",
-            PickupAction,
-            self.run_pickup,
-            self._lane,
-            lambda code, message: PickupResult(error_code=MoveItErrorCodes(_code(code))),
-            lambda text: PickupFeedback(state=text),
+        self.pickup = moveit_server(
+            "pickup", PickupAction, self.run_pickup, self._lane, PickupResult, PickupFeedback, _code
         )
-        self.place = GoalServer(
-            "place",
-            PlaceAction,
-            self.run_place,
-            self._lane,
-            lambda code, message: PlaceResult(error_code=MoveItErrorCodes(_code(code))),
-            lambda text: PlaceFeedback(state=text),
-        )
+        self.place = moveit_server("place", PlaceAction, self.run_place, self._lane, PlaceResult, PlaceFeedback, _code)
 
     def _lane(self, msg) -> ArmGoals:
         lane = self.arms.get(msg.group_name)

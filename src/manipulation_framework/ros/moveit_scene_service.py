@@ -36,7 +36,7 @@ from ..model.meshes import load_mesh
 from ..model.shapes import Mesh
 from ..scene.objects import CollisionObject as SceneObject
 from .conversions import pose_msg_from_matrix, primitive_msg
-from .handlers import guarded
+from .handlers import serve
 from .moveit_scene_diff import SceneEdit, scene_edit
 
 #: where inline meshes of collision objects become files (on the node's host: no shared filesystem)
@@ -55,16 +55,8 @@ class MoveItScene:
         self._lock = threading.Lock()  # one diff at a time: the record follows the scene's order
         self._published = rospy.Publisher("move_group/monitored_planning_scene", PlanningScene, queue_size=2)
         self._services = [
-            rospy.Service(
-                "get_planning_scene",
-                GetPlanningScene,
-                guarded("get_planning_scene", self.get_planning_scene, GetPlanningSceneResponse),
-            ),
-            rospy.Service(
-                "apply_planning_scene",
-                ApplyPlanningScene,
-                guarded("apply_planning_scene", self.apply_planning_scene, ApplyPlanningSceneResponse),
-            ),
+            serve("get_planning_scene", GetPlanningScene, self.get_planning_scene),
+            serve("apply_planning_scene", ApplyPlanningScene, self.apply_planning_scene),
         ]
         self._subscribers = [
             rospy.Subscriber("planning_scene", PlanningScene, self._on_scene, queue_size=16),

@@ -47,7 +47,7 @@ from ..planning.planners import PLANNERS
 from ..planning.result import PlanResult
 from ..robot.move_group import MoveGroup
 from .conversions import pose_msg_from_matrix, trajectory_msg
-from .handlers import guarded
+from .handlers import serve
 from .moveit_requests import RequestRefused, motion_request, pose_matrix_of, relative_jump_cut, start_values
 
 #: rad: the largest joint step of a Cartesian path when the request sets no revolute_jump_threshold (a
@@ -74,28 +74,15 @@ class MoveItPlanning:
         self.planner_configs = dict(planner_configs or {})  # a MoveIt config's, by name: (type, settings)
         self._display = rospy.Publisher("move_group/display_planned_path", DisplayTrajectory, queue_size=4)
         self._services = [
-            rospy.Service(
-                "plan_kinematic_path",
-                GetMotionPlan,
-                guarded("plan_kinematic_path", self.plan_kinematic_path, GetMotionPlanResponse),
-            ),
-            rospy.Service(
-                "query_planner_interface",
-                QueryPlannerInterfaces,
-                guarded("query_planner_interface", self.query_planner_interface, QueryPlannerInterfacesResponse),
-            ),
-            rospy.Service("compute_fk", GetPositionFK, guarded("compute_fk", self.compute_fk, GetPositionFKResponse)),
-            rospy.Service("compute_ik", GetPositionIK, guarded("compute_ik", self.compute_ik, GetPositionIKResponse)),
-            rospy.Service(
-                "compute_cartesian_path",
-                GetCartesianPath,
-                guarded("compute_cartesian_path", self.compute_cartesian_path, GetCartesianPathResponse),
-            ),
-            rospy.Service(
-                "check_state_validity",
-                GetStateValidity,
-                guarded("check_state_validity", self.check_state_validity, GetStateValidityResponse),
-            ),
+            serve(name, kind, handler)
+            for name, kind, handler in (
+                ("plan_kinematic_path", GetMotionPlan, self.plan_kinematic_path),
+                ("query_planner_interface", QueryPlannerInterfaces, self.query_planner_interface),
+                ("compute_fk", GetPositionFK, self.compute_fk),
+                ("compute_ik", GetPositionIK, self.compute_ik),
+                ("compute_cartesian_path", GetCartesianPath, self.compute_cartesian_path),
+                ("check_state_validity", GetStateValidity, self.check_state_validity),
+            )
         ]
 
     def plan_kinematic_path(self, req) -> GetMotionPlanResponse:

@@ -58,7 +58,7 @@ from .conversions import (
     pose_from_msg,
     trajectory_msg,
 )
-from .handlers import guarded, respond
+from .handlers import respond, serve
 from .scene_markers import SceneMarkers
 
 
@@ -191,10 +191,7 @@ class PlanningService:
             ("get_scene", GetScene, self.get_scene),
             ("plan", Plan, self.plan),
         ]
-        self._services = [
-            rospy.Service("~" + name, kind, guarded(name, handler, kind._response_class))
-            for name, kind, handler in services
-        ]
+        self._services = [serve("~" + name, kind, handler) for name, kind, handler in services]
         self.markers.publish()
 
     def stop(self) -> None:
