@@ -5,6 +5,7 @@ offers (at the ROS edge: control_msgs actions, controller_manager services, /joi
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import threading
@@ -167,6 +168,18 @@ def _relative(path: str, base_dir: Path | None) -> Path:
     return Path(path) if Path(path).is_absolute() or base_dir is None else base_dir / path
 
 
+def moved_links(model, joints: set[str]) -> list[str]:
+    """The links one of `joints` moves."""
+    out = []
+    for name in model.links:
+        link = name
+        while (joint := model.parent_joint(link)) is not None and joint.name not in joints:
+            link = joint.parent
+        if joint is not None:
+            out.append(name)
+    return out
+
+
 class SimCell:
     """The simulated robot of a cell, stepped by `step()` (tests) or its own thread (`start()`)."""
 
@@ -190,7 +203,10 @@ class SimCell:
             self._holders[name] = (group, self.hardware.indices(group.joint_names), base, holder.region)
         self._mimic = [j for j in robot.model.joints.values() if j.mimic is not None]
         self._body = RobotBody(robot.model)
-        self._allowed = default_allowed(self._body, robot.urdf, srdf=robot.disabled_collisions, samples=300)
+        allowed = default_allowed(self._body, robot.urdf, srdf=robot.disabled_collisions, samples=300)
+        # what the arm touches in the world, not itself: its own pairs need no tables (built in minutes)
+        moving = moved_links(robot.model, set(self.group.joint_names))
+        self._allowed = allowed.with_pairs(itertools.combinations(moving, 2))
         self._checker: tuple[tuple, CollisionChecker] | None = None
         context = SimContext(
             self.hardware,
