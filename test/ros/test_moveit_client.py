@@ -434,6 +434,7 @@ class MoveItClient(unittest.TestCase):
         carried.object.header.frame_id = self.tcp
         carried.object.primitives = [SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[0.02])]
         carried.object.primitive_poses = [pose()]
+        carried.object.subframe_names, carried.object.subframe_poses = ["tip"], [pose(z=0.02)]
         self.attached_topic.publish(carried)
 
         def attached():
@@ -442,6 +443,21 @@ class MoveItClient(unittest.TestCase):
 
         self.wait_for(lambda: "carried" in attached(), "the attached object")
         self.assertEqual(attached()["carried"].link_name, self.link)
+        self.assertEqual(list(attached()["carried"].object.subframe_names), ["tip"])
+        here = self.current()
+        tip = self.fk_of(here, self.tcp).pose
+        request = GetPositionIKRequest()
+        request.ik_request.group_name, request.ik_request.ik_link_name = self.group, "carried/tip"
+        request.ik_request.pose_stamped = PoseStamped(header=rospy.Header(frame_id=self.frame), pose=tip)
+        x, y, z = ahead(tip, HELD_AHEAD + 0.02)  # where the subframe is now
+        request.ik_request.pose_stamped.pose.position.x = x
+        request.ik_request.pose_stamped.pose.position.y = y
+        request.ik_request.pose_stamped.pose.position.z = z
+        request.ik_request.robot_state = self.state_of(here)
+        solved = self.ik(request)  # a pose of the carried object's subframe: where the arm is
+        self.assertEqual(solved.error_code.val, MoveItErrorCodes.SUCCESS)
+        q = dict(zip(solved.solution.joint_state.name, solved.solution.joint_state.position))
+        self.assertTrue(np.allclose([q[n] for n in self.names], here, atol=1e-3))
         target = self.turned(pan=0.5, lift=0.1)
         state, result, text = self.send(self.joint_goal(target))
         self.assertEqual(result.error_code.val, MoveItErrorCodes.SUCCESS, text)

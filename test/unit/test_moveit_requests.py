@@ -192,3 +192,31 @@ def test_a_relative_jump_cuts_a_cartesian_path_where_a_step_outgrows_the_mean():
     path = np.array([[0.0], [0.01], [0.02], [0.5], [0.51]])
     assert relative_jump_cut(path, 2.0) == 3  # the step to 0.5 is beyond twice the mean step
     assert relative_jump_cut(path, 10.0) == 5
+
+
+def test_a_pose_goal_may_name_an_attached_objects_frame_or_subframe(setting):
+    from manipulation_framework.model.geometry import transform
+    from manipulation_framework.model.shapes import Sphere
+    from manipulation_framework.scene.objects import AttachedObject, make_object
+
+    robot, group, current, planning_from = setting
+    held = make_object(
+        "cup", [(Sphere(0.02), np.eye(4))], transform(None, [0.0, 0.0, 0.1]), {"rim": transform(None, [0.03, 0, 0])}
+    )
+    attached = {"cup": AttachedObject(held, group.end_link)}
+    q = np.array(group.preferred) + 0.1
+    end = planning_from(group.config.base_link) @ group.fk(q)
+    for link, local in (("cup", held.pose), ("cup/rim", held.pose @ held.subframes["rim"])):
+        msg = request(goal_constraints=[pose_goal(link, end @ local)])
+        goals = motion_request(msg, robot, PlanningParams(), current, planning_from, attached=attached).goals
+        assert min(np.abs(goals - q).max(axis=1)) < 1e-6, link
+    with pytest.raises(RequestRefused) as refused:
+        motion_request(
+            request(goal_constraints=[pose_goal("cup/handle", end)]),
+            robot,
+            PlanningParams(),
+            current,
+            planning_from,
+            attached=attached,
+        )
+    assert refused.value.code == Code.INVALID_LINK_NAME

@@ -184,3 +184,20 @@ def test_a_full_scene_and_an_octomap_are_refused_and_joint_values_are_noted(scen
     assert any("/joint_states" in note for note in edit.notes)
     assert scene.snapshot().robot_state["shoulder_pan_joint"] == pytest.approx(0.0)
     assert np.isfinite(scene.get_object("a").pose).all()
+
+
+def test_subframes_are_kept_in_the_objects_frame_and_appended(scene, tmp_path):
+    msg = box("tray", 0.6)
+    msg.subframe_names, msg.subframe_poses = ["corner"], [pose(0.05, 0.05, 0.0)]
+    apply(scene, diff(msg), tmp_path)
+    more = box("tray", 0.7, MoveItObject.APPEND)  # its pose 0.1 further along x than the tray's
+    more.subframe_names, more.subframe_poses = ["far"], [pose()]
+    apply(scene, diff(more), tmp_path)
+    frames = scene.get_object("tray").subframes
+    assert frames["corner"][:3, 3] == pytest.approx([0.05, 0.05, 0.0])
+    assert frames["far"][:3, 3] == pytest.approx([0.1, 0.0, 0.0])
+    bad = box("odd", 0.6)
+    bad.subframe_names = ["a", "b"]
+    bad.subframe_poses = [pose()]
+    with pytest.raises(InvalidObjectError, match="2 subframe_names but 1 subframe_poses"):
+        apply(scene, diff(bad), tmp_path)

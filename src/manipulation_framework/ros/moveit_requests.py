@@ -20,6 +20,7 @@ from ..planning.params import PlanningParams
 from ..planning.planners import PLANNERS
 from ..robot.config import Robot
 from ..robot.move_group import MoveGroup
+from ..scene.objects import AttachedObject
 
 
 class RequestRefused(Exception):
@@ -48,17 +49,23 @@ def motion_request(
     current: Mapping[str, float],
     planning_from: Callable[[str], np.ndarray],
     planner_configs: Mapping[str, tuple[str, dict]] | None = None,
+    attached: Mapping[str, AttachedObject] | None = None,
 ) -> MotionRequest:
     """The request `msg` for `robot`, from the `current` joint values (`planning_from(frame)`: planning
-    frame <- frame; `planner_configs`: a MoveIt config's, by name); RequestRefused with MoveIt's code when
-    it cannot be served."""
+    frame <- frame; `planner_configs`: a MoveIt config's, by name; `attached`: the scene's attached objects,
+    whose frames and subframes pose goals may name); RequestRefused with MoveIt's code when it cannot be
+    served."""
     group = _group(robot, msg.group_name)
     values = start_values(msg.start_state, robot, current)
     start = np.array([values[n] for n in group.joint_names])
     if not msg.goal_constraints:
         raise RequestRefused(Code.INVALID_GOAL_CONSTRAINTS, "no goal_constraints: give joint constraints or a pose")
     _refuse_unsupported(msg)
-    goals = [row for k, c in enumerate(msg.goal_constraints) for row in _goals(c, k, group, values, planning_from)]
+    goals = [
+        row
+        for k, c in enumerate(msg.goal_constraints)
+        for row in _goals(c, k, group, values, planning_from, attached or {})
+    ]
     if not goals:
         raise RequestRefused(Code.NO_IK_SOLUTION, "no IK solution for any of the pose goals within the joint limits")
     return MotionRequest(group, start, np.array(goals), plan_params(msg, params, planner_configs))
@@ -150,7 +157,7 @@ def plan_params(msg, params: PlanningParams, planner_configs: Mapping[str, tuple
     return dataclasses.replace(params, **changes)
 
 
-def _goals(constraints, k: int, group: MoveGroup, values: Mapping[str, float], planning_from) -> list[np.ndarray]:
+def _goals(constraints, k: int, group: MoveGroup, values: Mapping[str, float], planning_from, attached) -> list:
     """The joint goals of one Constraints message: one for joint constraints, the IK solutions of a pose."""
     where = f"goal_constraints[{k}]"
     if constraints.visibility_constraints:
@@ -169,7 +176,12 @@ def _goals(constraints, k: int, group: MoveGroup, values: Mapping[str, float], p
             "a position or an orientation alone is not supported)",
         )
     target = _pose_target(
-        constraints.position_constraints[0], constraints.orientation_constraints[0], where, group, planning_from
+        constraints.position_constraints[0],
+        constraints.orientation_constraints[0],
+        where,
+        group,
+        planning_from,
+        attached,
     )
     try:
         return list(group.ik(target).solutions)
@@ -198,7 +210,7 @@ def _joint_goal(joints, where: str, group: MoveGroup, values: Mapping[str, float
     return np.array([goal[n] for n in group.joint_names])
 
 
-def _pose_target(position, orientation, where: str, group: MoveGroup, planning_from) -> np.ndarray:
+def _pose_target(position, orientation, where: str, group: MoveGroup, planning_from, attached) -> np.ndarray:
     """The group's end-link target in its base frame: the position constraint's region centre (the link's
     target point there) and the orientation constraint's orientation, for a link on the end link."""
     link = position.link_name
@@ -219,15 +231,15 @@ def _pose_target(position, orientation, where: str, group: MoveGroup, planning_f
             Code.INVALID_GOAL_CONSTRAINTS, f"{where}: position and orientation in two frames {sorted(frames)}"
         )
     link_pose = _link_pose((p.x, p.y, p.z), orientation.orientation, (offset.x, offset.y, offset.z), where)
-    return end_target(link, link_pose, next(iter(frames), ""), group, planning_from, where)
+    return end_target(link, link_pose, next(iter(frames), ""), group, planning_from, where, attached)
 
 
-def pose_matrix_of(stamped, link: str, group: MoveGroup, planning_from, where: str) -> np.ndarray:
+def pose_matrix_of(stamped, link: str, group: MoveGroup, planning_from, where: str, attached=None) -> np.ndarray:
     """The group's end-link target in its base frame for a geometry_msgs/PoseStamped of `link` (the end
-    link or a link rigidly on it)."""
+    link, a link rigidly on it, or the frame or a subframe of an object attached to one: `attached`)."""
     p = stamped.pose.position
     link_pose = _link_pose((p.x, p.y, p.z), stamped.pose.orientation, (0.0, 0.0, 0.0), where)
-    return end_target(link, link_pose, stamped.header.frame_id, group, planning_from, where)
+    return end_target(link, link_pose, stamped.header.frame_id, group, planning_from, where, attached)
 
 
 def _link_pose(position, q, offset, where: str) -> np.ndarray:
@@ -243,26 +255,56 @@ def _link_pose(position, q, offset, where: str) -> np.ndarray:
     return pose
 
 
-def end_target(link: str, link_pose: np.ndarray, frame: str, group: MoveGroup, planning_from, where: str) -> np.ndarray:
-    """The group's end-link target in its base frame of `link` at `link_pose` in `frame`."""
-    if group.members or link not in group.model.links:
+def end_target(
+    link: str,
+    link_pose: np.ndarray,
+    frame: str,
+    group: MoveGroup,
+    planning_from,
+    where: str,
+    attached: Mapping[str, AttachedObject] | None = None,
+) -> np.ndarray:
+    """The group's end-link target in its base frame of `link` at `link_pose` in `frame`: `link` is the end
+    link, a link rigidly on it, or `object` / `object/subframe` of an object attached to one (MoveIt's)."""
+    held = _held_frame(link, attached or {})
+    if group.members or (link not in group.model.links and held is None):
         known = "its members' end links" if group.members else f"the group's end link {group.end_link!r}"
-        raise RequestRefused(Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not {known} nor rigidly on it")
-    try:
-        end_to_link = group.model.fixed_transform(group.end_link, link) if link != group.end_link else np.eye(4)
-    except ChainError:
-        try:
-            end_to_link = np.linalg.inv(group.model.fixed_transform(link, group.end_link))
-        except ChainError:
-            raise RequestRefused(
-                Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not rigidly attached to {group.end_link!r}"
-            ) from None
+        raise RequestRefused(
+            Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not {known} nor rigidly on it (nor an attached object)"
+        )
+    carrier, carrier_to_link = held if held is not None else (link, np.eye(4))
+    end_to_link = _rigid(group, carrier, where) @ carrier_to_link
     try:
         in_planning = planning_from(frame)
     except ManipulationError as exc:
         raise RequestRefused(Code.FRAME_TRANSFORM_FAILURE, f"{where}: {exc}") from None
     base = planning_from(group.config.base_link)
     return np.linalg.inv(base) @ in_planning @ link_pose @ np.linalg.inv(end_to_link)
+
+
+def _held_frame(name: str, attached: Mapping[str, AttachedObject]) -> tuple[str, np.ndarray] | None:
+    """The link carrying `object` or `object/subframe` and that frame's pose in the link (None: no such)."""
+    object_id, _, subframe = name.partition("/")
+    held = attached.get(object_id)
+    if held is None or (subframe and subframe not in held.object.subframes):
+        return None
+    local = held.object.pose @ (held.object.subframes[subframe] if subframe else np.eye(4))
+    return held.link, local
+
+
+def _rigid(group: MoveGroup, link: str, where: str) -> np.ndarray:
+    """end link -> `link`, a link rigidly on the end link."""
+    if link == group.end_link:
+        return np.eye(4)
+    try:
+        return group.model.fixed_transform(group.end_link, link)
+    except ChainError:
+        try:
+            return np.linalg.inv(group.model.fixed_transform(link, group.end_link))
+        except ChainError:
+            raise RequestRefused(
+                Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not rigidly attached to {group.end_link!r}"
+            ) from None
 
 
 def relative_jump_cut(path: np.ndarray, threshold: float) -> int:

@@ -99,9 +99,20 @@ def _mesh(mesh, folder: Path, what: str) -> Mesh:
         raise InvalidObjectError(str(exc)) from None
 
 
+def subframes_of(msg, what: str) -> dict[str, np.ndarray]:
+    """A moveit_msgs/CollisionObject's subframes (poses in the object's frame), by name."""
+    names, poses = list(msg.subframe_names), list(msg.subframe_poses)
+    if len(names) != len(poses):
+        raise InvalidObjectError(f"{what}: {len(names)} subframe_names but {len(poses)} subframe_poses")
+    if len(set(names)) != len(names):
+        raise InvalidObjectError(f"{what}: a subframe name is given twice in {names}")
+    return {name: pose_matrix(p, f"{what}: subframe {name!r}") for name, p in zip(names, poses)}
+
+
 def scene_object(msg, planning_from_frame: np.ndarray, mesh_folder: Path) -> CollisionObject:
-    """The planning scene's object of a moveit_msgs/CollisionObject to ADD: its shapes, its pose in the
-    planning frame (`planning_from_frame`: planning frame <- the message's header frame)."""
+    """The planning scene's object of a moveit_msgs/CollisionObject to ADD: its shapes and subframes, its pose
+    in the planning frame (`planning_from_frame`: planning frame <- the message's header frame)."""
     what = f"collision object {msg.id!r}"
     shapes = object_shapes(msg, mesh_folder, what)
-    return make_object(msg.id, shapes, planning_from_frame @ pose_matrix(msg.pose, f"{what}: pose"))
+    pose = planning_from_frame @ pose_matrix(msg.pose, f"{what}: pose")
+    return make_object(msg.id, shapes, pose, subframes_of(msg, what))

@@ -18,7 +18,7 @@ from ..model.errors import InvalidObjectError, InvalidRequestError, UnknownLinkE
 from ..model.names import frame_name, shown
 from ..scene.objects import CollisionObject, make_object
 from ..scene.planning_scene import Change, PlanningScene, SceneState
-from .moveit_scene import object_shapes, pose_matrix, scene_object
+from .moveit_scene import object_shapes, pose_matrix, scene_object, subframes_of
 
 #: moveit_msgs/CollisionObject operations
 ADD, REMOVE, APPEND, MOVE = 0, 1, 2, 3
@@ -105,7 +105,9 @@ def _world_object(edit: SceneEdit, msg, what: str, scene, planning_from, mesh_fo
         return
     if operation == APPEND:
         shapes = object_shapes(msg, mesh_folder, what)
-        edit.changes.append(_appending(edit, msg.id, shapes, frame @ pose_matrix(msg.pose, f"{what}: pose"), what))
+        frames = subframes_of(msg, what)
+        pose = frame @ pose_matrix(msg.pose, f"{what}: pose")
+        edit.changes.append(_appending(edit, msg.id, shapes, frames, pose, what))
         return
     obj = scene_object(msg, frame, mesh_folder)
     if not obj.shapes:
@@ -155,18 +157,20 @@ def _moving(edit: SceneEdit, scene: PlanningScene, object_id: str, pose: np.ndar
     return change
 
 
-def _appending(edit: SceneEdit, object_id: str, shapes, pose: np.ndarray, what: str) -> Change:
-    """APPEND: the shapes added to the world object (made when there is none, as MoveIt)."""
+def _appending(edit: SceneEdit, object_id: str, shapes, frames, pose: np.ndarray, what: str) -> Change:
+    """APPEND: the shapes (and subframes) added to the world object (made when there is none, as MoveIt)."""
 
     def change(state: SceneState) -> SceneState:
         old = state.world.get(object_id)
         if old is None:
             if object_id in state.attached:
                 raise InvalidObjectError(f"{what}: APPEND to an attached object is not supported: detach it first")
-            obj = make_object(object_id, shapes, pose)
+            obj = make_object(object_id, shapes, pose, frames)
         else:
             in_object = np.linalg.inv(old.pose) @ pose
-            obj = make_object(object_id, [*old.shapes, *((s, in_object @ p) for s, p in shapes)], old.pose)
+            added = [*old.shapes, *((s, in_object @ p) for s, p in shapes)]
+            named = {**old.subframes, **{n: in_object @ p for n, p in frames.items()}}
+            obj = make_object(object_id, added, old.pose, named)
         edit.added[object_id] = obj
         if old is None:
             edit.created.add(object_id)

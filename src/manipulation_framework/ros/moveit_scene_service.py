@@ -199,6 +199,9 @@ def moveit_object(obj: SceneObject, frame: str) -> CollisionObject:
         else:
             msg.primitives.append(primitive_msg(shape))
             msg.primitive_poses.append(pose_msg_from_matrix(local))
+    for name, local in sorted(obj.subframes.items()):
+        msg.subframe_names.append(name)
+        msg.subframe_poses.append(pose_msg_from_matrix(local))
     return msg
 
 

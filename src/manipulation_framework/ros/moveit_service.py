@@ -95,13 +95,13 @@ class MoveItPlanning:
         plan is shown on move_group/display_planned_path. `caller` names who asked in the log."""
         t0 = time.perf_counter()
         out = MotionPlanResponse(group_name=msg.group_name)
-        state = self.scene.snapshot().robot_state
+        snapshot = self.scene.snapshot()
+        state = snapshot.robot_state
         known = msg.group_name in self.manager.groups  # its planning parameters (the group's own time)
         base = self.manager.context(msg.group_name).params if known else self.manager.params
         try:
-            request = motion_request(
-                msg, self.robot, base, state, self.transforms.in_planning_frame, self.planner_configs
-            )
+            frames = self.transforms.in_planning_frame
+            request = motion_request(msg, self.robot, base, state, frames, self.planner_configs, snapshot.attached)
         except RequestRefused as refused:
             out.error_code.val = moveit_code(refused.code)
             rospy.logwarn("%s refused: %s", caller, refused.message)
@@ -169,7 +169,9 @@ class MoveItPlanning:
                 raise RequestRefused(Code.FAILURE, "IK of several links at once is not supported: one pose_stamped")
             values = start_values(ik.robot_state, self.robot, self.scene.snapshot().robot_state)
             link = ik.ik_link_name or group.config.tip_link  # MoveIt: the chain's tip, not our TCP
-            target = pose_matrix_of(ik.pose_stamped, link, group, self.transforms.in_planning_frame, "ik_request")
+            attached = self.scene.snapshot().attached
+            frames = self.transforms.in_planning_frame
+            target = pose_matrix_of(ik.pose_stamped, link, group, frames, "ik_request", attached)
             timeout = ik.timeout.to_sec() if ik.timeout.to_sec() > 0 else None
             seed = np.array([values[n] for n in group.joint_names])
             result = group.ik(target, max_solutions=16, seed=seed, timeout=timeout)
@@ -259,6 +261,7 @@ class MoveItPlanning:
                 group,
                 self.transforms.in_planning_frame,
                 f"waypoints[{k}]",
+                self.scene.snapshot().attached,
             )
             for k, w in enumerate(req.waypoints)
         ]

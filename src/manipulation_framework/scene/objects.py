@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
@@ -56,6 +58,7 @@ class CollisionObject:
     id: str
     shapes: tuple[tuple[Geometry, np.ndarray], ...]
     pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+    subframes: Mapping[str, np.ndarray] = field(default_factory=dict)  # named poses in its frame (MoveIt's)
 
     def shape_poses(self, frame: np.ndarray | None = None) -> list[np.ndarray]:
         """Pose of each shape, in the planning frame (or under `frame` instead of the object's pose)."""
@@ -64,7 +67,7 @@ class CollisionObject:
 
     def moved(self, pose: np.ndarray) -> CollisionObject:
         """The same object at another pose."""
-        moved = CollisionObject(self.id, self.shapes, validated_pose(pose, f"object {shown(self.id)}"))
+        moved = CollisionObject(self.id, self.shapes, validated_pose(pose, f"object {shown(self.id)}"), self.subframes)
         for i, shape_pose in enumerate(moved.shape_poses()):
             validated_pose(shape_pose, f"object {shown(self.id)} shape {i} (in the planning frame)")
         return moved
@@ -134,8 +137,14 @@ def validated_shape(shape: Geometry, what: str) -> Geometry:
     return shape
 
 
-def make_object(object_id: str, shapes: list[tuple[Geometry, np.ndarray]], pose: np.ndarray) -> CollisionObject:
-    """A validated CollisionObject (a valid id, at least one valid shape, rigid poses, all within the workspace)."""
+def make_object(
+    object_id: str,
+    shapes: list[tuple[Geometry, np.ndarray]],
+    pose: np.ndarray,
+    subframes: Mapping[str, np.ndarray] | None = None,
+) -> CollisionObject:
+    """A validated CollisionObject (a valid id, at least one valid shape, rigid poses, all within the workspace;
+    named subframes: poses in the object's frame)."""
     check_name(object_id, "object id")
     where = f"object {shown(object_id)}"
     if not shapes:
@@ -145,4 +154,8 @@ def make_object(object_id: str, shapes: list[tuple[Geometry, np.ndarray]], pose:
     for i, (shape, local) in enumerate(shapes):
         checked.append((validated_shape(shape, f"{where} shape {i}"), validated_pose(local, f"{where} shape {i}")))
         validated_pose(origin @ local, f"{where} shape {i} (in the planning frame)")
-    return CollisionObject(object_id, tuple(checked), origin)
+    frames = {}
+    for name, local in (subframes or {}).items():
+        check_name(name, f"{where} subframe name")
+        frames[name] = validated_pose(local, f"{where} subframe {shown(name)}")
+    return CollisionObject(object_id, tuple(checked), origin, MappingProxyType(frames))
