@@ -532,6 +532,11 @@ class MoveItClient(unittest.TestCase):
         goal.planning_options.planning_scene_diff = diff([bad])
         self.assert_refused(goal, MoveItErrorCodes.FAILURE, "out of range")
         self.assertEqual(self.world_names(), before)
+        goal = self.joint_goal(self.home)  # a refused goal's diff is not applied either
+        goal.request.goal_constraints[0].joint_constraints[0].position = float("nan")
+        goal.planning_options.planning_scene_diff = diff([box_object("good_box", self.frame, pose(-0.6, 0.4, 1.0))])
+        self.assert_refused(goal, MoveItErrorCodes.INVALID_GOAL_CONSTRAINTS, "finite")
+        self.assertEqual(self.world_names(), before)
 
     def test_10_pickup_and_place_a_scene_object(self):
         spec = rospy.get_param("~pick", None)

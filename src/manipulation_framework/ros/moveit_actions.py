@@ -111,15 +111,21 @@ class MoveItActions:
             goal.feedback(MoveGroupFeedback(state=IDLE), IDLE)
             goal.finish(status, result, text)
 
-        if has_diff(options.planning_scene_diff):
-            try:
-                self.scene.apply(options.planning_scene_diff)
-            except ManipulationError as exc:
-                return end("aborted", MoveItErrorCodes.FAILURE, f"planning_scene_diff refused, nothing changed: {exc}")
         if not options.plan_only and msg.request.group_name not in self.movers:
             known = msg.request.group_name in self.planning.manager.groups
             code = MoveItErrorCodes.FAILURE if known else MoveItErrorCodes.INVALID_GROUP_NAME
             return end("aborted", code, self._cannot_execute(msg.request.group_name))
+        diff = options.planning_scene_diff
+        # a request refused changes nothing: checked before its diff, unless the diff attaches what it names
+        refused = None if diff.robot_state.attached_collision_objects else self.planning.refusal(msg.request)
+        if refused is not None:
+            rospy.logwarn("move_group refused, nothing changed: %s", refused.message)
+            return end("aborted", moveit_code(refused.code), refused.message)
+        if has_diff(diff):
+            try:
+                self.scene.apply(diff)
+            except ManipulationError as exc:
+                return end("aborted", MoveItErrorCodes.FAILURE, f"planning_scene_diff refused, nothing changed: {exc}")
         attempts = 1 + (max(0, options.replan_attempts) if options.replan and not options.plan_only else 0)
         for attempt in range(attempts):
             if goal.cancel.is_set():

@@ -118,6 +118,18 @@ class MoveItPlanning:
         self.display(out.trajectory_start, out.trajectory)
         return out, result, result.message
 
+    def refusal(self, msg) -> RequestRefused | None:
+        """Why a MotionPlanRequest would be refused on the current scene (None: it would be planned)."""
+        snapshot = self.scene.snapshot()
+        known = msg.group_name in self.manager.groups
+        base = self.manager.context(msg.group_name).params if known else self.manager.params
+        frames = self.transforms.in_planning_frame
+        try:
+            motion_request(msg, self.robot, base, snapshot.robot_state, frames, self.planner_configs, snapshot.attached)
+        except RequestRefused as refused:
+            return refused
+        return None
+
     def display(self, start: RobotState, trajectory: RobotTrajectory) -> None:
         """A planned trajectory on move_group/display_planned_path (RViz's Planned Path)."""
         shown_msg = DisplayTrajectory(model_id=self.robot.model.name, trajectory=[trajectory], trajectory_start=start)
