@@ -272,9 +272,15 @@ def test_goal_set_reaches_a_free_goal(context, cell):
 def test_bad_starts_and_goals_get_clear_codes(context, cell):
     chain = context.group.chain
     slightly = HOME.copy()
-    slightly[2] = chain.upper[2] + 0.01
+    slightly[5] = chain.upper[5] + 1e-3  # a driver's reading a hair past the limit: planned from the limit
     res = context.plan_to_joints(GOAL[None], start=slightly)
-    assert res.code == Code.INVALID_ROBOT_STATE and "slightly outside" in res.message and "elbow_joint" in res.message
+    assert res, res.message
+    assert res.path[0][5] == chain.upper[5] and "start: joint 'wrist_3_joint'" in res.message
+    assert "within start_state_max_bounds_error" in res.message
+    slightly[5] = chain.upper[5] + 0.1
+    res = context.plan_to_joints(GOAL[None], start=slightly)
+    assert res.code == Code.INVALID_ROBOT_STATE and "outside its limits" in res.message
+    assert "wrist_3_joint" in res.message and "it is not moved" in res.message
     touching = context.plan_to_joints(GOAL[None], start=MID)
     assert touching.code == Code.START_STATE_IN_COLLISION and "wall" in touching.message
     beyond = GOAL.copy()

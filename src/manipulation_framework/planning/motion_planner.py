@@ -31,22 +31,23 @@ START_IS_GOAL = "none (the start is a goal)"
 STRAIGHT_LINE = "straight line (no search)"
 
 
-def _limits_problem(chain, q: np.ndarray, tolerance: float) -> str | None:
+def _limits_problem(chain, q: np.ndarray) -> str | None:
     """A message naming the first joint of q outside its limits, or None."""
     for name, value, lo, hi in zip(chain.joint_names, q, chain.lower, chain.upper):
         if value < lo - 1e-9 or value > hi + 1e-9:
             excess = lo - value if value < lo else value - hi
-            near = "slightly " if excess <= tolerance else ""
             return (
-                f"joint {name!r} = {number(value)} is {near}outside its limits [{number(lo)}, {number(hi)}]"
-                f" by {excess:.2e}"
+                f"joint {name!r} = {number(value)} is outside its limits [{number(lo)}, {number(hi)}] by {excess:.2e}"
             )
     return None
 
 
-def _snap_to_limits(chain, goals: np.ndarray, tolerance: float) -> tuple[np.ndarray, dict[int, str]]:
-    """Goals with each joint that is past a limit by at most `tolerance` moved onto that limit (as
-    saved configurations write -3.141593 for a limit of -3.14159), and per moved goal what moved."""
+def _snap_to_limits(
+    chain, goals: np.ndarray, tolerance: float, within: str = "goal_joint_tolerance"
+) -> tuple[np.ndarray, dict[int, str]]:
+    """Configurations (goals, or a start) with each joint that is past a limit by at most `tolerance`
+    (the parameter `within`) moved onto that limit (as saved configurations write -3.141593 for a limit of
+    -3.14159, and a driver reports a joint a hair past it), and per moved configuration what moved."""
     lower, upper = np.asarray(chain.lower, float), np.asarray(chain.upper, float)
     below = (goals < lower) & (goals >= lower - tolerance)
     above = (goals > upper) & (goals <= upper + tolerance)
@@ -58,7 +59,7 @@ def _snap_to_limits(chain, goals: np.ndarray, tolerance: float) -> tuple[np.ndar
     for k in np.nonzero(moved.any(axis=1))[0].tolist():
         joints = [
             f"joint {chain.joint_names[j]!r} = {number(goals[k, j])} planned to its limit {number(out[k, j])}"
-            f" ({abs(goals[k, j] - out[k, j]):.2e} past it, within goal_joint_tolerance)"
+            f" ({abs(goals[k, j] - out[k, j]):.2e} past it, within {within})"
             for j in np.nonzero(moved[k])[0].tolist()
         ]
         notes[k] = "; ".join(joints)
@@ -90,9 +91,18 @@ class MotionPlanner:
         if start.shape != (dof,) or not np.all(np.isfinite(start)):
             shown = "[" + ", ".join(number(v) for v in start.reshape(-1)[: dof + 1].tolist()) + "]"
             return PlanResult(Code.INVALID_ROBOT_STATE, f"start must be {dof} finite joint values, got {shown}")
-        problem = _limits_problem(chain, start, p.start_state_max_bounds_error)
+        # a start a hair past a limit is planned from the limit, and said so (MoveIt's bounds error)
+        moved, start_notes = _snap_to_limits(
+            chain, start[None], p.start_state_max_bounds_error, "start_state_max_bounds_error"
+        )
+        start = moved[0]
+        problem = _limits_problem(chain, start)
         if problem:
-            return PlanResult(Code.INVALID_ROBOT_STATE, f"start state: {problem} (it is not moved silently)")
+            return PlanResult(
+                Code.INVALID_ROBOT_STATE,
+                f"start state: {problem} (more than start_state_max_bounds_error "
+                f"{p.start_state_max_bounds_error:g}: it is not moved)",
+            )
         if not self.checker.is_valid(start):  # exact; naming the contacts costs a full FCL pass
             pairs = ", ".join(f"{c.a}-{c.b}" for c in self.checker.contacts(start))
             return PlanResult(Code.START_STATE_IN_COLLISION, f"start state is in collision: {pairs}")
@@ -116,6 +126,8 @@ class MotionPlanner:
         goal_index = int(usable[np.argmin(np.linalg.norm(goals[usable] - path[-1], axis=1))])
         path[-1] = goals[goal_index]
         note = f"; goal {goal_index}: {snapped[goal_index]}" if goal_index in snapped else ""
+        if start_notes:
+            note += f"; start: {start_notes[0]}"
         return PlanResult(
             Code.SUCCESS,
             f"path of {len(path)} waypoints to goal {goal_index} ({search.planner}){note}",
@@ -139,7 +151,7 @@ class MotionPlanner:
         inside = np.zeros(len(goals), dtype=bool)
         inside[finite] = self.chain.within_limits(goals[finite])
         for k in np.nonzero(finite & ~inside)[0].tolist():
-            reasons.append(f"goal {k}: {_limits_problem(self.chain, goals[k], 0.0)}")
+            reasons.append(f"goal {k}: {_limits_problem(self.chain, goals[k])}")
         order = np.nonzero(inside)[0]
         if len(order):
             distance = np.linalg.norm((goals[order] - start) * self.chain.distance_weights, axis=1)

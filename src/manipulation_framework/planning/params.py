@@ -37,7 +37,7 @@ class PlanningParams:
     # path's own certified edges (decisions 101 and 107)
     trajectory_check_resolution: float = 0.01
     goal_joint_tolerance: float = 1e-4  # rad
-    start_state_max_bounds_error: float = 0.05  # rad beyond a limit that is reported, never clamped
+    start_state_max_bounds_error: float = 0.05  # rad past a limit a start is moved onto it (and said); beyond: refused
     simplify: bool = True
     simplify_time: float = 0.05  # s at most for shortcutting
     max_velocity_scaling_factor: float = 1.0
