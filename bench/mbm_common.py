@@ -1,4 +1,4 @@
-"""MotionBenchMaker problems (UR5, Panda) for the benches: robot, scenes and requests from .cache/vamp."""
+"""MotionBenchMaker problems (UR5, Panda, Fetch) for the benches: robot, scenes and requests from .cache/vamp."""
 
 from __future__ import annotations
 
@@ -57,6 +57,8 @@ ROBOTS = {
     "ur5": RobotSpec("ur5", "base_link", "ee_link"),
     "panda": RobotSpec("panda", "panda_link0", "panda_hand"),
     "panda_lift": RobotSpec("panda", "lift_base", "panda_hand", LIFT, (("torso_lift", 0.0),)),
+    # the Fetch arm on its torso (a prismatic joint, 0-0.4 m): a robot the bench was never tuned for
+    "fetch": RobotSpec("fetch", "base_link", "wrist_roll_link"),
 }
 
 

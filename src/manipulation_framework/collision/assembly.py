@@ -30,15 +30,26 @@ Pair = tuple[int, int, bool]
 
 @dataclass
 class Body:
-    """A body moving with the group: a link, or an object attached to a moving link."""
+    """A body moving with the group: a link, or an object attached to a moving link. Its FCL geometry
+    (a mesh's BVH takes tens of ms to build) is made when an exact query first needs it."""
 
     name: str
     joint: int  # index of the last group joint upstream of it
-    shapes: list[tuple[fcl.CollisionGeometry, np.ndarray]]  # geometry, joint frame -> shape
+    geometry: list[tuple[Geometry, np.ndarray]]  # our shapes, joint frame -> shape
+    padding: float
     ignores: frozenset[str]  # names it may touch (its link and touch links, for attached objects)
-    hulls: list[fcl.CollisionGeometry | None]  # convex hull per shape (None: a primitive)
     tree: SphereTree  # in the joint frame
     transient: bool = False  # at a pose that changes with every grasp (a finger, a held object)
+
+    @functools.cached_property
+    def shapes(self) -> list[tuple[fcl.CollisionGeometry, np.ndarray]]:
+        """FCL geometry per shape, joint frame -> shape."""
+        return [(fcl_geometry(g, self.padding), pose) for g, pose in self.geometry]
+
+    @functools.cached_property
+    def hulls(self) -> list[fcl.CollisionGeometry | None]:
+        """The convex hull per shape (None: a primitive)."""
+        return [fcl_hull(g, self.padding) for g, _ in self.geometry]
 
 
 @dataclass
@@ -277,15 +288,7 @@ class RobotPart:
 def _moving(name: str, joint: int, offset: np.ndarray, shapes, padding: float, ignores, transient: bool) -> Body:
     """A body moving with group joint `joint`, its shapes placed by `offset` (joint frame <- body)."""
     placed = [(g, offset @ o) for g, o in shapes]
-    return Body(
-        name,
-        joint,
-        [(fcl_geometry(g, padding), pose) for g, pose in placed],
-        ignores,
-        [fcl_hull(g, padding) for g, _ in shapes],
-        shapes_tree(placed, padding, transient),
-        transient,
-    )
+    return Body(name, joint, placed, padding, ignores, shapes_tree(placed, padding, transient), transient)
 
 
 # a checker's build paid ~0.55 of its ~0.7 ms for these (UR5); few kept, since joints outside the

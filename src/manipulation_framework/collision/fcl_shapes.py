@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping
+from pathlib import Path
 
 import fcl
 import numpy as np
 
+from ..model.cache import cached_arrays, content_key, file_digest
 from ..model.meshes import load_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 from ..robot.body import RobotBody
@@ -47,18 +49,30 @@ def fcl_geometry(shape: Geometry, padding: float = 0.0) -> fcl.CollisionGeometry
 
 @functools.lru_cache(maxsize=1024)
 def fcl_hull(shape: Geometry, padding: float = 0.0) -> fcl.CollisionGeometry | None:
-    """The FCL convex hull of a (padded) mesh, None for primitives (they are their own hull)."""
+    """The FCL convex hull of a (padded) mesh, None for primitives (they are their own hull); the hull is
+    computed once per machine (cached by the mesh file's content, its scale and the padding)."""
     if not isinstance(shape, Mesh):
         return None
-    import trimesh
+    scale = tuple(map(float, shape.scale))
+    key = content_key("hull", file_digest(Path(shape.filename)), repr(scale), repr(float(padding)), sources=[_SOURCE])
+    hull = cached_arrays("hulls", key, lambda: _hull(shape.filename, scale, padding), ("vertices", "faces"))
+    vertices, triangles = hull["vertices"], hull["faces"]
+    faces = np.hstack([np.full((len(triangles), 1), 3), triangles]).ravel()
+    return fcl.Convex(np.asarray(vertices, dtype=float), len(triangles), faces)
 
-    mesh = load_mesh(shape.filename, tuple(shape.scale))
+
+def _hull(filename: str, scale: tuple[float, ...], padding: float) -> dict[str, np.ndarray]:
+    import trimesh  # only where a hull is computed: it takes 0.2 s to import
+
+    mesh = load_mesh(filename, scale)
     vertices = mesh.vertices
     if padding:
         vertices = vertices + padding * vertex_normals(mesh.vertices, mesh.triangles)
     hull = trimesh.convex.convex_hull(vertices)
-    faces = np.hstack([np.full((len(hull.faces), 1), 3), hull.faces]).ravel()
-    return fcl.Convex(np.asarray(hull.vertices, dtype=float), len(hull.faces), faces)
+    return {"vertices": np.asarray(hull.vertices, dtype=float), "faces": np.asarray(hull.faces, dtype=np.int64)}
+
+
+_SOURCE = Path(__file__)
 
 
 def vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:

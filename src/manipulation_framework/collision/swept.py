@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .sphere_trees import SphereTree
+from ..model.cache import cached_arrays, content_key
+from .sphere_trees import SphereTree, tree_digest
 
 #: height (m) of the axial slabs whose largest radius makes the profile
 SLAB = 0.002
@@ -75,9 +77,37 @@ class SweptSolid:
 def swept_solid(tree: SphereTree, axis: np.ndarray) -> SweptSolid:
     """The solid the tree's geometry (its mesh triangles and its solid leaves) sweeps turning about
     `axis`, but for outlying mesh leaves that would make it much larger than the body (see
-    `outlying_leaves`)."""
+    `outlying_leaves`); computed once per machine (cached by the tree's content and the axis: a warm
+    start needs it for the pair tables' keys)."""
     axis_key = tuple(float(x) for x in axis)
-    return tree.derived(("swept", axis_key), lambda t: _swept(t, axis_key))
+    return tree.derived(("swept", axis_key), lambda t: _stored_swept(t, axis_key))
+
+
+_ARRAYS = ("axis", "edges", "radius", "vertices", "triangles", "outliers", "numbers")
+
+
+def _stored_swept(tree: SphereTree, axis: tuple[float, ...]) -> SweptSolid:
+    key = content_key("swept", tree_digest(tree), repr(axis), sources=[Path(__file__)])
+
+    def build() -> dict[str, np.ndarray]:
+        solid = _swept(tree, axis)
+        arrays = {name: getattr(solid, name) for name in _ARRAYS[:-1]}
+        return {**arrays, "numbers": np.array([solid.centre_offset, solid.outlier_reach])}
+
+    a = cached_arrays("swept_solids", key, build, _ARRAYS)
+    for name in _ARRAYS:
+        a[name].setflags(write=False)
+    numbers = a["numbers"]
+    return SweptSolid(
+        a["axis"],
+        a["edges"],
+        a["radius"],
+        a["vertices"],
+        a["triangles"],
+        float(numbers[0]),
+        a["outliers"].astype(np.int64),
+        float(numbers[1]),
+    )
 
 
 def _ring_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -14,6 +14,7 @@ import fcl
 import numpy as np
 
 from ..model.forked import map_rows
+from ..model.shapes import Mesh
 from .assembly import Assembly, Pair
 from .exact import ExactQueries
 from .fcl_shapes import fcl_transform
@@ -101,7 +102,7 @@ class _Measures:
         body = bodies[inner]
         # surfaces apart: each connected piece of the inner body is wholly inside or outside
         points = [surface_pieces(body.tree.triangles)] if body.tree.triangles is not None else []
-        points += [offset[None, :3, 3] for g, offset in body.shapes if not isinstance(g, fcl.BVHModel)]  # centres
+        points += [offset[None, :3, 3] for g, offset in body.geometry if not isinstance(g, Mesh)]  # centres
         points = np.concatenate(points)
 
         def distances(states: np.ndarray) -> np.ndarray:
