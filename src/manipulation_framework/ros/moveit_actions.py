@@ -27,6 +27,7 @@ from ..pipeline.movers import skills_mover
 from ..planning.result import Trajectory
 from ..robot.move_group import MoveGroup
 from .goal_server import ArmGoals, Goal, GoalServer
+from .moveit_requests import RequestRefused
 from .moveit_service import MoveItPlanning, moveit_code
 
 #: MoveIt's feedback states
@@ -116,11 +117,14 @@ class MoveItActions:
             code = MoveItErrorCodes.FAILURE if known else MoveItErrorCodes.INVALID_GROUP_NAME
             return end("aborted", code, self._cannot_execute(msg.request.group_name))
         diff = options.planning_scene_diff
-        # a request refused changes nothing: checked before its diff, unless the diff attaches what it names
-        refused = None if diff.robot_state.attached_collision_objects else self.planning.refusal(msg.request)
-        if refused is not None:
-            rospy.logwarn("move_group refused, nothing changed: %s", refused.message)
-            return end("aborted", moveit_code(refused.code), refused.message)
+        # a request refused changes nothing: parsed before its diff, unless the diff attaches what it names
+        request = None
+        if not diff.robot_state.attached_collision_objects:
+            try:
+                request = self.planning.parsed(msg.request)
+            except RequestRefused as refused:
+                rospy.logwarn("move_group refused, nothing changed: %s", refused.message)
+                return end("aborted", moveit_code(refused.code), refused.message)
         if has_diff(diff):
             try:
                 self.scene.apply(diff)
@@ -131,7 +135,8 @@ class MoveItActions:
             if goal.cancel.is_set():
                 return end("preempted", MoveItErrorCodes.PREEMPTED, "canceled before planning")
             goal.feedback(MoveGroupFeedback(state=PLANNING), PLANNING)
-            planned, plan, why = self.planning.motion_plan(msg.request, "move_group")
+            # replanning starts where the robot is now: the request parsed again
+            planned, plan, why = self.planning.motion_plan(msg.request, "move_group", request if attempt == 0 else None)
             result.trajectory_start, result.planned_trajectory = planned.trajectory_start, planned.trajectory
             result.planning_time = planned.planning_time
             if planned.error_code.val != MoveItErrorCodes.SUCCESS:

@@ -33,7 +33,7 @@ from ..planning.motion_planner import check_planner
 from ..robot.move_group import MoveGroup
 from .goal_server import ArmGoals, Goal
 from .moveit_actions import has_diff, moveit_server
-from .moveit_requests import RequestRefused, pose_matrix_of
+from .moveit_requests import RequestRefused, end_to, pose_matrix_of, rigid_on_end
 from .moveit_service import moveit_code
 
 
@@ -118,13 +118,10 @@ class MoveItPickPlace:
     def _pickup_params(self, msg, group: MoveGroup):
         if not msg.possible_grasps:
             raise RequestRefused(Code.INVALID_GOAL_CONSTRAINTS, "pickup: no possible_grasps")
-        order = sorted(range(len(msg.possible_grasps)), key=lambda k: -msg.possible_grasps[k].grasp_quality)
+        order = _by_quality(msg.possible_grasps, [g.grasp_quality for g in msg.possible_grasps], "possible_grasps")
         grasps = []
-        for k in order:
+        for k, where in order:
             g = msg.possible_grasps[k]
-            where = f"possible_grasps[{k}] ({g.id or 'no id'})"
-            if g.allowed_touch_objects:
-                raise RequestRefused(Code.FAILURE, f"{where}: allowed_touch_objects are not supported")
             target = self._tip_target(g.grasp_pose, group, where)
             grasps.append(self._place(target, g.pre_grasp_approach, g.post_grasp_retreat, group, where))
         if any(g.grasp_posture.points or g.pre_grasp_posture.points for g in msg.possible_grasps):
@@ -140,7 +137,7 @@ class MoveItPickPlace:
         def chosen(result, outcome) -> None:
             grasp = outcome.grasp.rsplit("grasp", 1)[-1] if outcome.grasp else ""
             if grasp.isdigit():
-                result.grasp = msg.possible_grasps[order[int(grasp)]]
+                result.grasp = msg.possible_grasps[order[int(grasp)][0]]
 
         return "pick_scene_object", params, chosen
 
@@ -157,22 +154,15 @@ class MoveItPickPlace:
             raise RequestRefused(
                 Code.INVALID_OBJECT_NAME, f"place: {msg.attached_object_name!r} is not attached to the robot"
             )
-        order = sorted(range(len(msg.place_locations)), key=lambda k: -msg.place_locations[k].quality)
+        order = _by_quality(msg.place_locations, [p.quality for p in msg.place_locations], "place_locations")
         places = []
-        for k in order:
+        for k, where in order:
             p = msg.place_locations[k]
-            where = f"place_locations[{k}] ({p.id or 'no id'})"
-            if p.allowed_touch_objects:
-                raise RequestRefused(Code.FAILURE, f"{where}: allowed_touch_objects are not supported")
             if msg.place_eef:
                 target = self._tip_target(p.place_pose, group, where)
             else:  # the object's pose: the end link where the object, as it is held, lies there
                 link_to_object = attached.object.pose
-                link_to_end = (
-                    np.eye(4)
-                    if attached.link == group.end_link
-                    else group.model.fixed_transform(attached.link, group.end_link)
-                )
+                link_to_end = np.linalg.inv(rigid_on_end(group, attached.link, where))
                 frames = self.planning.transforms.in_planning_frame
                 base = frames(group.config.base_link)
                 object_pose = base @ pose_matrix_of(p.place_pose, group.end_link, group, frames, where)
@@ -183,7 +173,7 @@ class MoveItPickPlace:
         def chosen(result, outcome) -> None:
             place = outcome.location.rsplit("place", 1)[-1] if outcome.location else ""
             if place.isdigit():
-                result.place_location = msg.place_locations[order[int(place)]]
+                result.place_location = msg.place_locations[order[int(place)][0]]
 
         return "place_scene_object", params, chosen
 
@@ -224,19 +214,27 @@ class MoveItPickPlace:
         return [*map(float, local), 0.0, 0.0, 0.0, 1.0]
 
     def _rotation(self, frame: str, target: np.ndarray, group: MoveGroup, where: str) -> np.ndarray:
-        model = group.model
-        if frame and frame in model.links and frame != model.root:
-            try:
-                return (target @ model.fixed_transform(group.end_link, frame))[:3, :3]
-            except ManipulationError:
-                try:
-                    return (target @ np.linalg.inv(model.fixed_transform(frame, group.end_link)))[:3, :3]
-                except ManipulationError:
-                    pass  # a link that moves apart from the end link: where it is now
+        """The orientation of `frame` with the end link at `target`: a link rigidly on the end link moves with
+        it; any other frame is where it is now."""
+        rigid = end_to(group, frame) if frame and frame in group.model.links and frame != group.model.root else None
+        if rigid is not None:
+            return (target @ rigid)[:3, :3]
         try:
             return self.planning.transforms.in_planning_frame(frame)[:3, :3]
         except ManipulationError as exc:
             raise RequestRefused(Code.FRAME_TRANSFORM_FAILURE, f"{where}: {exc}") from None
+
+
+def _by_quality(entries, quality: list[float], what: str) -> list[tuple[int, str]]:
+    """The entries' indices, best quality first (MoveIt's order), each with its name for messages;
+    RequestRefused for one with allowed_touch_objects."""
+    order = []
+    for k in sorted(range(len(entries)), key=lambda k: -quality[k]):
+        where = f"{what}[{k}] ({entries[k].id or 'no id'})"
+        if entries[k].allowed_touch_objects:
+            raise RequestRefused(Code.FAILURE, f"{where}: allowed_touch_objects are not supported")
+        order.append((k, where))
+    return order
 
 
 def _seven(matrix: np.ndarray) -> list[float]:

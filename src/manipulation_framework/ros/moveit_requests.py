@@ -273,7 +273,7 @@ def end_target(
             Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not {known} nor rigidly on it (nor an attached object)"
         )
     carrier, carrier_to_link = held if held is not None else (link, np.eye(4))
-    end_to_link = _rigid(group, carrier, where) @ carrier_to_link
+    end_to_link = rigid_on_end(group, carrier, where) @ carrier_to_link
     try:
         in_planning = planning_from(frame)
     except ManipulationError as exc:
@@ -292,8 +292,8 @@ def _held_frame(name: str, attached: Mapping[str, AttachedObject]) -> tuple[str,
     return held.link, local
 
 
-def _rigid(group: MoveGroup, link: str, where: str) -> np.ndarray:
-    """end link -> `link`, a link rigidly on the end link."""
+def end_to(group: MoveGroup, link: str) -> np.ndarray | None:
+    """end link -> `link` when `link` is rigidly on the group's end link, else None."""
     if link == group.end_link:
         return np.eye(4)
     try:
@@ -302,9 +302,17 @@ def _rigid(group: MoveGroup, link: str, where: str) -> np.ndarray:
         try:
             return np.linalg.inv(group.model.fixed_transform(link, group.end_link))
         except ChainError:
-            raise RequestRefused(
-                Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not rigidly attached to {group.end_link!r}"
-            ) from None
+            return None
+
+
+def rigid_on_end(group: MoveGroup, link: str, where: str) -> np.ndarray:
+    """end link -> `link`, a link rigidly on the end link (RequestRefused otherwise)."""
+    transform = end_to(group, link)
+    if transform is None:
+        raise RequestRefused(
+            Code.INVALID_LINK_NAME, f"{where}: link {link!r} is not rigidly attached to {group.end_link!r}"
+        )
+    return transform
 
 
 def relative_jump_cut(path: np.ndarray, threshold: float) -> int:

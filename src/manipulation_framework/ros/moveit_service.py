@@ -48,7 +48,14 @@ from ..planning.result import PlanResult
 from ..robot.move_group import MoveGroup
 from .conversions import pose_msg_from_matrix, trajectory_msg
 from .handlers import serve
-from .moveit_requests import RequestRefused, motion_request, pose_matrix_of, relative_jump_cut, start_values
+from .moveit_requests import (
+    MotionRequest,
+    RequestRefused,
+    motion_request,
+    pose_matrix_of,
+    relative_jump_cut,
+    start_values,
+)
 
 #: rad: the largest joint step of a Cartesian path when the request sets no revolute_jump_threshold (a
 #: step of max_step metres never needs more; MoveIt would take any step, we never do)
@@ -90,18 +97,17 @@ class MoveItPlanning:
         out, _, _ = self.motion_plan(req.motion_plan_request, "plan_kinematic_path")
         return GetMotionPlanResponse(motion_plan_response=out)
 
-    def motion_plan(self, msg, caller: str) -> tuple[MotionPlanResponse, PlanResult | None, str]:
-        """The MotionPlanResponse of a MotionPlanRequest, our result (None: refused) and what happened; a
-        plan is shown on move_group/display_planned_path. `caller` names who asked in the log."""
+    def motion_plan(
+        self, msg, caller: str, request: MotionRequest | None = None
+    ) -> tuple[MotionPlanResponse, PlanResult | None, str]:
+        """The MotionPlanResponse of a MotionPlanRequest (`request`: it, parsed already), our result (None:
+        refused) and what happened; a plan is shown on move_group/display_planned_path. `caller` names who
+        asked in the log."""
         t0 = time.perf_counter()
         out = MotionPlanResponse(group_name=msg.group_name)
-        snapshot = self.scene.snapshot()
-        state = snapshot.robot_state
-        known = msg.group_name in self.manager.groups  # its planning parameters (the group's own time)
-        base = self.manager.context(msg.group_name).params if known else self.manager.params
+        state = self.scene.snapshot().robot_state
         try:
-            frames = self.transforms.in_planning_frame
-            request = motion_request(msg, self.robot, base, state, frames, self.planner_configs, snapshot.attached)
+            request = self.parsed(msg) if request is None else request
         except RequestRefused as refused:
             out.error_code.val = moveit_code(refused.code)
             rospy.logwarn("%s refused: %s", caller, refused.message)
@@ -118,17 +124,16 @@ class MoveItPlanning:
         self.display(out.trajectory_start, out.trajectory)
         return out, result, result.message
 
-    def refusal(self, msg) -> RequestRefused | None:
-        """Why a MotionPlanRequest would be refused on the current scene (None: it would be planned)."""
+    def parsed(self, msg) -> MotionRequest:
+        """A MotionPlanRequest as our planning takes it, on the current scene; RequestRefused when it cannot
+        be served."""
         snapshot = self.scene.snapshot()
-        known = msg.group_name in self.manager.groups
+        known = msg.group_name in self.manager.groups  # its planning parameters (the group's own time)
         base = self.manager.context(msg.group_name).params if known else self.manager.params
         frames = self.transforms.in_planning_frame
-        try:
-            motion_request(msg, self.robot, base, snapshot.robot_state, frames, self.planner_configs, snapshot.attached)
-        except RequestRefused as refused:
-            return refused
-        return None
+        return motion_request(
+            msg, self.robot, base, snapshot.robot_state, frames, self.planner_configs, snapshot.attached
+        )
 
     def display(self, start: RobotState, trajectory: RobotTrajectory) -> None:
         """A planned trajectory on move_group/display_planned_path (RViz's Planned Path)."""
