@@ -23,7 +23,7 @@ from typing import Any, ClassVar
 
 from ..locations.manager import LocationsManager
 from ..model.codes import Code, code_for
-from ..model.errors import ConfigError, ManipulationError, WorldModelError
+from ..model.errors import CodedError, ConfigError, ManipulationError
 from ..model.registry import Registry
 from ..scene.planning_scene import PlanningScene
 from ..skills.base import SkillOutcome, SkillStatus
@@ -202,7 +202,7 @@ class Action(abc.ABC):
         try:
             mismatch = disagreement(self.context)
             if mismatch is not None:
-                raise WorldModelError(Code.WORLD_MODEL_MISMATCH, mismatch)
+                raise CodedError(Code.WORLD_MODEL_MISMATCH, mismatch)
             self.prepare()
             self._leave_contact()
             message = self.execute()

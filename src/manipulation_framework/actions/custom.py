@@ -24,7 +24,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from ..model.codes import Code
-from ..model.errors import ConfigError, WorldModelError
+from ..model.errors import CodedError, ConfigError
 from ..model.names import listed, shown
 from ..skills.base import SKILLS
 from .base import ACTIONS, Action, ActionContext
@@ -134,7 +134,7 @@ class SequenceAction(Action):
         self.name = spec.name
         unknown = sorted(set(values) - set(spec.parameters))
         if unknown:
-            raise WorldModelError(
+            raise CodedError(
                 Code.INVALID_REQUEST,
                 f"action {shown(spec.name)} has no parameter(s) {unknown} "
                 f"(parameters: {listed(sorted(spec.parameters))})",
@@ -142,7 +142,7 @@ class SequenceAction(Action):
         self.values = {**spec.parameters, **values}
         missing = sorted(k for k, v in self.values.items() if v is None or v == REQUIRED)
         if missing:
-            raise WorldModelError(Code.INVALID_REQUEST, f"action {shown(spec.name)} needs {listed(missing)}")
+            raise CodedError(Code.INVALID_REQUEST, f"action {shown(spec.name)} needs {listed(missing)}")
 
     def execute(self) -> str:
         for step in self.spec.steps:

@@ -9,7 +9,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from ..model.codes import Code
-from ..model.errors import WorldModelError
+from ..model.errors import CodedError
 from ..model.names import check_names, listed, shown
 from ..model.world import Phase
 from ..skills.base import SkillStatus
@@ -43,7 +43,7 @@ def gripper_params(action: Action, property_id: str, default: str) -> dict:
     properties = action.context.config.gripper_properties
     pid = property_id or default
     if pid not in properties:
-        raise WorldModelError(
+        raise CodedError(
             Code.INVALID_REQUEST, f"unknown gripper property {shown(pid)} (known: {listed(sorted(properties))})"
         )
     return dict(properties[pid])
@@ -58,7 +58,7 @@ def grasped(action: Action, location: str, solution: int, out: Callable, propert
         action.skill("opening after a missed grasp", "gripper", **gripper_params(action, properties[1], "open"))
         action.skill("backing out", "move_to", location=location, phase="leave", cartesian=True, solution=solution)
         out()
-        raise WorldModelError(Code.GRASP_FAILED, f"the gripper closed on nothing at {shown(location)}: {missed}")
+        raise CodedError(Code.GRASP_FAILED, f"the gripper closed on nothing at {shown(location)}: {missed}")
     return closed
 
 
@@ -109,27 +109,27 @@ class Pick(Action):
         p, world = self.params, self.context.world.snapshot()
         held = world.held(self.context.gripper)
         if held is not None:
-            raise WorldModelError(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
+            raise CodedError(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
         names = check_names(list(p.object_names), "object name")
         types = check_names(list(p.object_types), "object type")
         boxes = check_names(list(p.box_names), "box name")
         for box in boxes:
             if box not in world.boxes and box not in world.slots:
-                raise WorldModelError(
+                raise CodedError(
                     Code.UNKNOWN_BOX,
                     f"unknown box {shown(box)} (boxes: {listed(sorted(world.boxes))}; a slot may be named too: "
                     f"{listed(sorted(world.slots))})",
                 )
         for name in names:
             if name not in world.objects:
-                raise WorldModelError(
+                raise CodedError(
                     Code.INVALID_OBJECT_NAME,
                     f"unknown object {shown(name)}: {world.where(name)} (objects: {listed(sorted(world.objects))})",
                 )
         known_types = {o.object.type for o in world.objects.values()}
         for kind in types:
             if kind not in known_types:
-                raise WorldModelError(
+                raise CodedError(
                     Code.NO_OBJECTS_FOUND, f"no object of type {shown(kind)} (types: {listed(sorted(known_types))})"
                 )
         matching = [
@@ -150,7 +150,7 @@ class Pick(Action):
             elsewhere = [o for _, o in matching if not o.held]
             if elsewhere:
                 where += " (" + ", ".join(f"{shown(o.object.name)} lies in {_place(world, o)}" for o in elsewhere) + ")"
-            raise WorldModelError(Code.NO_OBJECTS_FOUND, f"no object{where} matches {what}")
+            raise CodedError(Code.NO_OBJECTS_FOUND, f"no object{where} matches {what}")
         tool = p.tool_id or self.context.config.tool_id
         stored = set(self.context.locations.names())
         grasps = [
@@ -160,7 +160,7 @@ class Pick(Action):
             if g.tool_name == tool and grasp_name(o.object.name, k) in stored
         ]
         if not grasps:
-            raise WorldModelError(
+            raise CodedError(
                 Code.NO_REACHABLE_GRASP,
                 f"none of {listed(o.object.name for o in objects)} has a reachable grasp for tool {shown(tool)}",
             )
@@ -279,7 +279,7 @@ def _best_grasp(action: Pick, grasps: list[str]) -> tuple[str, int]:
     """The cheapest of all grasps of all candidates (the Locations Manager plans to all at once)."""
     found = action.usable(grasps, set())
     if found is None:
-        raise WorldModelError(Code.NO_REACHABLE_GRASP, f"no grasp of {listed(grasps)} has a plan and a free line in")
+        raise CodedError(Code.NO_REACHABLE_GRASP, f"no grasp of {listed(grasps)} has a plan and a free line in")
     return found
 
 
@@ -290,7 +290,7 @@ def _first_grasp(action: Pick, grasps: list[str]) -> tuple[str, int]:
         found = action.usable([name], tried)
         if found is not None:
             return found
-    raise WorldModelError(Code.NO_REACHABLE_GRASP, f"no grasp of {listed(grasps)} has a plan and a free line in")
+    raise CodedError(Code.NO_REACHABLE_GRASP, f"no grasp of {listed(grasps)} has a plan and a free line in")
 
 
 SELECTIONS = {"best": _best_grasp, "first": _first_grasp}  # ActionsConfig.grasp_selection
@@ -321,37 +321,37 @@ class Place(Action):
         p, world = self.params, self.context.world.snapshot()
         held = world.held(self.context.gripper)
         if held is None:
-            raise WorldModelError(Code.NOTHING_HELD, "the gripper holds nothing to place")
+            raise CodedError(Code.NOTHING_HELD, "the gripper holds nothing to place")
         if p.object_name and p.object_name != held.object.name:
-            raise WorldModelError(
+            raise CodedError(
                 Code.NOTHING_HELD, f"the gripper holds {shown(held.object.name)}, not {shown(p.object_name)}"
             )
         self.fields.update(object=held.object.name, object_type=held.object.type)  # named by every result
         groups = check_names(list(p.slots_group_names), "slots group name")
         named = check_names(list(p.slot_names), "slot name")
         if not groups and not named:
-            raise WorldModelError(Code.INVALID_REQUEST, "place: give slots_group_names or slot_names")
+            raise CodedError(Code.INVALID_REQUEST, "place: give slots_group_names or slot_names")
         slots = []
         for group in groups:
             if group not in world.groups:
-                raise WorldModelError(
+                raise CodedError(
                     Code.UNKNOWN_SLOT, f"unknown slots group {shown(group)} (groups: {listed(sorted(world.groups))})"
                 )
             slots += list(world.groups[group])
         for slot in named:
             if slot not in world.slots:
-                raise WorldModelError(
+                raise CodedError(
                     Code.UNKNOWN_SLOT, f"unknown slot {shown(slot)} (slots: {listed(sorted(world.slots))})"
                 )
             slots.append(slot)
         free = [s for s in dict.fromkeys(slots) if world.slots[s].free]
         if not free:
             self.fields.update(slot=", ".join(groups + named))
-            raise WorldModelError(Code.FULL, f"every slot of {listed(groups + named)} is full")
+            raise CodedError(Code.FULL, f"every slot of {listed(groups + named)} is full")
         stored = set(self.context.locations.names())
         reachable = [slot_name(s) for s in free if slot_name(s) in stored]
         if not reachable:
-            raise WorldModelError(Code.NO_IK_SOLUTION, f"no free slot of {listed(free)} is reachable")
+            raise CodedError(Code.NO_IK_SOLUTION, f"no free slot of {listed(free)} is reachable")
         return held.object.name, reachable
 
     def prepare(self) -> None:
@@ -385,7 +385,7 @@ class Place(Action):
             )
             mismatch = disagreement(ctx)
             if mismatch is not None:  # lost on the way: nothing to release
-                raise WorldModelError(Code.WORLD_MODEL_MISMATCH, f"nothing was placed: {mismatch}")
+                raise CodedError(Code.WORLD_MODEL_MISMATCH, f"nothing was placed: {mismatch}")
             self.skill("releasing", "gripper", **gripper_params(self, p.property_exec_id, "open"))
             self._put(obj, slot)
             leave_line(self, chosen, k, p.leave_loc_ctrl_id)
@@ -432,7 +432,7 @@ class GoTo(Action):
     def prepare(self) -> None:
         self.names = check_names(list(self.params.location_names), "location name")
         if not self.names:
-            raise WorldModelError(Code.INVALID_REQUEST, "go_to: no location names given")
+            raise CodedError(Code.INVALID_REQUEST, "go_to: no location names given")
 
     def execute(self) -> str:
         p, ctx = self.params, self.context
@@ -440,7 +440,7 @@ class GoTo(Action):
         configuration = configuration_of(self, p.to_loc_ctrl_id, "to")
         if names == ["home"] and "home" not in ctx.locations.names():
             if ctx.config.home is None:
-                raise WorldModelError(Code.UNKNOWN_NAME, "go_to home: no home configured (actions.home)")
+                raise CodedError(Code.UNKNOWN_NAME, "go_to home: no home configured (actions.home)")
             self.skill("going home", "move_joints", joints=list(ctx.config.home), configuration=configuration)
             self.fields["location"] = "home"
         else:

@@ -10,7 +10,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from ..model.codes import Code, code_for
-from ..model.errors import ConfigError, ManipulationError, WorldModelError
+from ..model.errors import CodedError, ConfigError, ManipulationError, UnknownActionError
 from ..model.geometry import invert
 from ..model.names import check_name, shown
 from ..skills.base import SkillStatus, parse_params
@@ -46,9 +46,7 @@ class ActionManager:
             return SequenceAction(self.sequences[name], dict(params or {}), self.context)
         cls = self.python.get(name) or (ACTIONS.get(name) if name in ACTIONS else None)
         if cls is None:
-            raise WorldModelError(
-                Code.UNKNOWN_ACTION, f"unknown action {shown(name)} (known: {', '.join(self.actions())})"
-            )
+            raise UnknownActionError(f"unknown action {shown(name)} (known: {', '.join(self.actions())})")
         return cls(parse_params(cls.Params, params, name, "action"), self.context)
 
     def check_mission(self, steps: Sequence[MissionStep], where: str = "mission") -> None:
@@ -100,7 +98,7 @@ class ActionManager:
         with the cell; refused (and nothing changed) while an action runs, for an object it does not know,
         or when the gripper is open or closed on nothing but `held` is named. Returns what changed."""
         if not self._lock.acquire(blocking=False):
-            raise WorldModelError(Code.BUSY, "reconcile_world_model: an action is running; cancel it first")
+            raise CodedError(Code.BUSY, "reconcile_world_model: an action is running; cancel it first")
         try:
             ctx = self.context
             before = ctx.held()
@@ -112,7 +110,7 @@ class ActionManager:
                 grasp = None if state is None or opening is None else holds(ctx, state.object, opening)
                 if state is not None and grasp is None:
                     shown_opening = "not known" if opening is None else f"at {1000 * opening:.1f} mm"
-                    raise WorldModelError(
+                    raise CodedError(
                         Code.WORLD_MODEL_MISMATCH,
                         f"reconcile_world_model: the gripper is {shown_opening}, which fits no grasp of {shown(held)}: "
                         "it cannot be holding it; nothing changed",

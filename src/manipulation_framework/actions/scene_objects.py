@@ -16,7 +16,7 @@ import logging
 from dataclasses import dataclass, field
 
 from ..model.codes import Code
-from ..model.errors import WorldModelError
+from ..model.errors import CodedError
 from ..model.geometry import Pose
 from ..model.names import check_name, listed, shown
 from ..model.world import Location
@@ -43,7 +43,7 @@ class Place:
 def _pose(values, what: str) -> Pose:
     values = [float(v) for v in values]
     if len(values) != 7:
-        raise WorldModelError(Code.INVALID_REQUEST, f"{what}: [x, y, z, qx, qy, qz, qw], got {len(values)} numbers")
+        raise CodedError(Code.INVALID_REQUEST, f"{what}: [x, y, z, qx, qy, qz, qw], got {len(values)} numbers")
     return Pose(tuple(values[:3]), tuple(values[3:]))
 
 
@@ -71,7 +71,7 @@ class _SceneObjectAction(Action):
                 )
             )
         if not locations:
-            raise WorldModelError(Code.INVALID_REQUEST, f"{self.name}: no {kind}s given")
+            raise CodedError(Code.INVALID_REQUEST, f"{self.name}: no {kind}s given")
         stored = ctx.locations.add_locations(locations, [ctx.config.group], skip_unreachable=True)
         self.made = [loc.name for loc in locations if loc.name in stored]  # in the goal's order
         return self.made
@@ -111,7 +111,7 @@ class PickSceneObject(_SceneObjectAction):
         state = ctx.scene.snapshot()
         if p.object_id not in state.world:
             where = f"attached to {state.attached[p.object_id].link!r}" if p.object_id in state.attached else "unknown"
-            raise WorldModelError(
+            raise CodedError(
                 Code.INVALID_OBJECT_NAME,
                 f"scene object {shown(p.object_id)} is {where} (world objects: {listed(sorted(state.world))})",
             )
@@ -119,12 +119,12 @@ class PickSceneObject(_SceneObjectAction):
             [ctx.held().object.name] if ctx.held() is not None else []
         )
         if held:
-            raise WorldModelError(Code.ALREADY_HOLDING, f"the gripper holds {listed(held)}: place it first")
+            raise CodedError(Code.ALREADY_HOLDING, f"the gripper holds {listed(held)}: place it first")
         unknown = [n for n in p.touch_links if n not in ctx.scene.body.model.links]
         if unknown:
-            raise WorldModelError(Code.INVALID_LINK_NAME, f"touch_links {unknown} are not links of the robot")
+            raise CodedError(Code.INVALID_LINK_NAME, f"touch_links {unknown} are not links of the robot")
         if not self._locations("grasp", list(p.grasps)):
-            raise WorldModelError(Code.NO_REACHABLE_GRASP, f"none of the {len(p.grasps)} grasps is reachable")
+            raise CodedError(Code.NO_REACHABLE_GRASP, f"none of the {len(p.grasps)} grasps is reachable")
 
     def pairs(self, _location: str = "") -> list[tuple[str, str]]:
         """The contacts the grasp makes on purpose."""
@@ -145,9 +145,7 @@ class PickSceneObject(_SceneObjectAction):
             if found is not None:
                 break
         if found is None:
-            raise WorldModelError(
-                Code.NO_REACHABLE_GRASP, f"no grasp of {listed(self.made)} has a plan and a free line in"
-            )
+            raise CodedError(Code.NO_REACHABLE_GRASP, f"no grasp of {listed(self.made)} has a plan and a free line in")
         chosen, k = found
         self.fields.update(object=p.object_id, grasp=chosen)
         self.skill("going to the pre-grasp", "move_to", location=[chosen], phase="approach", solution=k)
@@ -186,16 +184,16 @@ class PlaceSceneObject(_SceneObjectAction):
         check_name(p.object_id, "object id")
         attached = ctx.scene.snapshot().attached.get(p.object_id)
         if attached is None or attached.link != ctx.config.links.link:
-            raise WorldModelError(
+            raise CodedError(
                 Code.NOTHING_HELD, f"the gripper does not hold scene object {shown(p.object_id)}: pick it first"
             )
         held = ctx.held()
         if held is not None:
-            raise WorldModelError(
+            raise CodedError(
                 Code.INVALID_REQUEST, f"{held.object.name!r} is a world-model object: place it with the place action"
             )
         if not self._locations("place", list(p.places)):
-            raise WorldModelError(Code.NO_IK_SOLUTION, f"none of the {len(p.places)} places is reachable")
+            raise CodedError(Code.NO_IK_SOLUTION, f"none of the {len(p.places)} places is reachable")
 
     def execute(self) -> str:
         p = self.params

@@ -17,7 +17,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..model.codes import Code
-from ..model.errors import WorldModelError
+from ..model.errors import CodedError
 from ..model.names import check_name, check_names, listed, shown
 from ..model.world import Slot, WorldObject
 from .world_state import DEPARTED, BoxState, ObjectState, Retreat, SlotState, WorldState, check
@@ -28,10 +28,6 @@ def _departed(s: WorldState, gone: Mapping[str, str]) -> Mapping[str, str]:
     merged = {k: v for k, v in s.departed.items() if k not in gone}
     merged.update(gone)
     return MappingProxyType(dict(list(merged.items())[-DEPARTED:]))
-
-
-def _error(code: Code, message: str) -> WorldModelError:
-    return WorldModelError(code, message)
 
 
 class WorldModel:
@@ -64,13 +60,13 @@ class WorldModel:
         """Adds boxes (names new and unique)."""
         boxes = list(boxes)
         if not boxes:
-            raise _error(Code.INVALID_REQUEST, "no boxes given: nothing added")
+            raise CodedError(Code.INVALID_REQUEST, "no boxes given: nothing added")
         check_names([b.name for b in boxes], "box name")
 
         def change(s: WorldState) -> WorldState:
             taken = [b.name for b in boxes if b.name in s.boxes]
             if taken:
-                raise _error(Code.DUPLICATE_NAME, f"box {shown(taken[0])} already exists: nothing added")
+                raise CodedError(Code.DUPLICATE_NAME, f"box {shown(taken[0])} already exists: nothing added")
             return replace(s, boxes=MappingProxyType({**s.boxes, **{b.name: b for b in boxes}}))
 
         return self._commit(change)
@@ -84,7 +80,7 @@ class WorldModel:
                 self._box(s, name)
                 inside = s.in_box(name)
                 if inside:
-                    raise _error(
+                    raise CodedError(
                         Code.BOX_NOT_EMPTY,
                         f"box {shown(name)} holds {listed(o.object.name for o in inside)}: remove them first",
                     )
@@ -96,14 +92,14 @@ class WorldModel:
         """Puts new objects (each with its world pose) into `box`."""
         objects = list(objects)
         if not objects:
-            raise _error(Code.INVALID_REQUEST, "no objects given: nothing added")
+            raise CodedError(Code.INVALID_REQUEST, "no objects given: nothing added")
         check_names([o.name for o, _ in objects], "object name")
         for obj, _ in objects:
             check_name(obj.type, f"object {shown(obj.name)} type")
             if not obj.shapes:
-                raise _error(Code.INVALID_OBJECT, f"object {shown(obj.name)} has no shapes: nothing added")
+                raise CodedError(Code.INVALID_OBJECT, f"object {shown(obj.name)} has no shapes: nothing added")
             if not obj.grasps:
-                raise _error(
+                raise CodedError(
                     Code.INVALID_OBJECT,
                     f"object {shown(obj.name)} has no grasps (its own or its type's): it could never be picked; "
                     "nothing added",
@@ -113,7 +109,7 @@ class WorldModel:
             self._box(s, box)
             taken = [o.name for o, _ in objects if o.name in s.objects]
             if taken:
-                raise _error(Code.DUPLICATE_NAME, f"object {shown(taken[0])} already exists: nothing added")
+                raise CodedError(Code.DUPLICATE_NAME, f"object {shown(taken[0])} already exists: nothing added")
             added = {o.name: ObjectState(o, _pose(p, o.name), box=box) for o, p in objects}
             departed = MappingProxyType({k: v for k, v in s.departed.items() if k not in added})
             return replace(s, objects=MappingProxyType({**s.objects, **added}), departed=departed)
@@ -129,7 +125,7 @@ class WorldModel:
             for name in names:
                 state = self._object(s, name)
                 if state.held:
-                    raise _error(Code.OBJECT_ATTACHED, f"object {shown(name)} is in the gripper: place it first")
+                    raise CodedError(Code.OBJECT_ATTACHED, f"object {shown(name)} is in the gripper: place it first")
                 if state.slot:
                     slot = slots[state.slot]
                     slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
@@ -156,14 +152,14 @@ class WorldModel:
         """Adds groups of slots (group and slot names new and unique)."""
         groups = {g: list(slots) for g, slots in groups.items()}
         if not groups:
-            raise _error(Code.INVALID_REQUEST, "no slots groups given: nothing added")
+            raise CodedError(Code.INVALID_REQUEST, "no slots groups given: nothing added")
         check_names(list(groups), "slots group name")
         check_names([slot.name for slots in groups.values() for slot in slots], "slot name")
 
         def change(s: WorldState) -> WorldState:
             taken = [g for g in groups if g in s.groups]
             if taken:
-                raise _error(Code.DUPLICATE_NAME, f"slots group {shown(taken[0])} already exists: nothing added")
+                raise CodedError(Code.DUPLICATE_NAME, f"slots group {shown(taken[0])} already exists: nothing added")
             return self._with_slots(s, groups)
 
         return self._commit(change)
@@ -172,7 +168,7 @@ class WorldModel:
         """Adds slots to an existing group."""
         slots = list(slots)
         if not slots:
-            raise _error(Code.INVALID_REQUEST, "no slots given: nothing added")
+            raise CodedError(Code.INVALID_REQUEST, "no slots given: nothing added")
         check_names([slot.name for slot in slots], "slot name")
 
         def change(s: WorldState) -> WorldState:
@@ -184,13 +180,13 @@ class WorldModel:
     def _with_slots(self, s: WorldState, groups: Mapping[str, list[Slot]]) -> WorldState:
         taken = [slot.name for slots in groups.values() for slot in slots if slot.name in s.slots]
         if taken:
-            raise _error(Code.DUPLICATE_NAME, f"slot {shown(taken[0])} already exists: nothing added")
+            raise CodedError(Code.DUPLICATE_NAME, f"slot {shown(taken[0])} already exists: nothing added")
         new_slots = dict(s.slots)
         new_groups = dict(s.groups)
         for group, slots in groups.items():
             for slot in slots:
                 if not isinstance(slot.size, int) or slot.size == 0:
-                    raise _error(
+                    raise CodedError(
                         Code.INVALID_REQUEST, f"slot {shown(slot.name)}: size must be < 0 (infinite), 1 or more"
                     )
                 new_slots[slot.name] = SlotState(slot, group)
@@ -252,14 +248,16 @@ class WorldModel:
         """Objects taken out of their slots (by an operator): all or none; the slots have room again."""
         names = check_names(list(names), "object name")
         if not names:
-            raise _error(Code.INVALID_REQUEST, "no object names given: nothing removed")
+            raise CodedError(Code.INVALID_REQUEST, "no object names given: nothing removed")
 
         def change(s: WorldState) -> WorldState:
             slots = dict(s.slots)
             for name in names:
                 state = self._object(s, name)
                 if not state.slot:
-                    raise _error(Code.UNKNOWN_SLOT, f"object {shown(name)} is not in a slot (it is in {state.place})")
+                    raise CodedError(
+                        Code.UNKNOWN_SLOT, f"object {shown(name)} is not in a slot (it is in {state.place})"
+                    )
                 slot = slots[state.slot]
                 slots[state.slot] = replace(slot, objects=tuple(o for o in slot.objects if o != name))
             objects = {k: v for k, v in s.objects.items() if k not in names}
@@ -283,9 +281,9 @@ class WorldModel:
             state = self._object(s, name)
             held = s.held(gripper)
             if held is not None:
-                raise _error(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
+                raise CodedError(Code.ALREADY_HOLDING, f"the gripper already holds {shown(held.object.name)}")
             if not s.pickable(state):
-                raise _error(Code.NO_OBJECTS_FOUND, f"object {shown(name)} cannot be taken from {state.place}")
+                raise CodedError(Code.NO_OBJECTS_FOUND, f"object {shown(name)} cannot be taken from {state.place}")
             slots = dict(s.slots)
             if state.slot:
                 slot = slots[state.slot]
@@ -344,10 +342,10 @@ class WorldModel:
         def change(s: WorldState) -> WorldState:
             state = self._object(s, name)
             if not state.held:
-                raise _error(Code.NOTHING_HELD, f"object {shown(name)} is not in the gripper")
+                raise CodedError(Code.NOTHING_HELD, f"object {shown(name)} is not in the gripper")
             target = self._slot(s, slot)
             if not target.free:
-                raise _error(Code.FULL, f"slot {shown(slot)} is full ({target.slot.size})")
+                raise CodedError(Code.FULL, f"slot {shown(slot)} is full ({target.slot.size})")
             departed = s.departed
             if target.slot.size < 0:  # a conveyor: the object leaves the world, the count goes on
                 objects = {k: v for k, v in s.objects.items() if k != name}
@@ -370,7 +368,7 @@ class WorldModel:
             state = self._object(s, name)
             self._box(s, box)
             if not state.held:
-                raise _error(Code.NOTHING_HELD, f"object {shown(name)} is not in the gripper")
+                raise CodedError(Code.NOTHING_HELD, f"object {shown(name)} is not in the gripper")
             return replace(
                 s,
                 objects=MappingProxyType(
@@ -388,14 +386,14 @@ class WorldModel:
     def _box(s: WorldState, name: str) -> BoxState:
         if name not in s.boxes:
             check_name(name, "box name")
-            raise _error(Code.UNKNOWN_BOX, f"unknown box {shown(name)} (boxes: {listed(sorted(s.boxes))})")
+            raise CodedError(Code.UNKNOWN_BOX, f"unknown box {shown(name)} (boxes: {listed(sorted(s.boxes))})")
         return s.boxes[name]
 
     @staticmethod
     def _object(s: WorldState, name: str) -> ObjectState:
         if name not in s.objects:
             check_name(name, "object name")
-            raise _error(
+            raise CodedError(
                 Code.INVALID_OBJECT_NAME,
                 f"unknown object {shown(name)}: {s.where(name)} (objects: {listed(sorted(s.objects))})",
             )
@@ -405,21 +403,23 @@ class WorldModel:
     def _group(s: WorldState, name: str) -> tuple[str, ...]:
         if name not in s.groups:
             check_name(name, "slots group name")
-            raise _error(Code.UNKNOWN_SLOT, f"unknown slots group {shown(name)} (groups: {listed(sorted(s.groups))})")
+            raise CodedError(
+                Code.UNKNOWN_SLOT, f"unknown slots group {shown(name)} (groups: {listed(sorted(s.groups))})"
+            )
         return s.groups[name]
 
     @staticmethod
     def _slot(s: WorldState, name: str) -> SlotState:
         if name not in s.slots:
             check_name(name, "slot name")
-            raise _error(Code.UNKNOWN_SLOT, f"unknown slot {shown(name)} (slots: {listed(sorted(s.slots))})")
+            raise CodedError(Code.UNKNOWN_SLOT, f"unknown slot {shown(name)} (slots: {listed(sorted(s.slots))})")
         return s.slots[name]
 
 
 def _pose(pose: np.ndarray, name: str) -> np.ndarray:
     m = np.asarray(pose, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise _error(Code.INVALID_GOAL_CONSTRAINTS, f"object {shown(name)}: pose must be a finite 4x4 transform")
+        raise CodedError(Code.INVALID_GOAL_CONSTRAINTS, f"object {shown(name)}: pose must be a finite 4x4 transform")
     m = m.copy()
     m.setflags(write=False)
     return m

@@ -11,7 +11,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..model.codes import Code
-from ..model.errors import WorldModelError
+from ..model.errors import CodedError
 from ..model.names import shown
 from ..model.world import Location, Slot, WorldObject
 
@@ -131,19 +131,17 @@ def check(s: WorldState) -> None:
     for gripper, held in by_gripper.items():
         if len(held) > 1 or ("" in by_gripper and len(by_gripper) > 1):
             which = f"gripper {gripper!r}" if gripper else "the gripper"
-            raise WorldModelError(Code.ALREADY_HOLDING, f"{which} would hold {sorted(held + by_gripper.get('', []))}")
+            raise CodedError(Code.ALREADY_HOLDING, f"{which} would hold {sorted(held + by_gripper.get('', []))}")
     for name, o in s.objects.items():
         places = int(bool(o.box)) + int(bool(o.slot)) + int(o.held)
         if places != 1:
-            raise WorldModelError(Code.FAILURE, f"object {shown(name)} would be in {places} places")
+            raise CodedError(Code.FAILURE, f"object {shown(name)} would be in {places} places")
         if o.box and o.box not in s.boxes:
-            raise WorldModelError(
-                Code.UNKNOWN_BOX, f"object {shown(name)} is in box {shown(o.box)}, which does not exist"
-            )
+            raise CodedError(Code.UNKNOWN_BOX, f"object {shown(name)} is in box {shown(o.box)}, which does not exist")
         if o.slot and (o.slot not in s.slots or name not in s.slots[o.slot].objects):
-            raise WorldModelError(
+            raise CodedError(
                 Code.UNKNOWN_SLOT, f"object {shown(name)} is in slot {shown(o.slot)}, which does not list it"
             )
     for slot in s.slots.values():
         if slot.slot.size > 0 and len(slot.objects) > slot.slot.size:
-            raise WorldModelError(Code.FULL, f"slot {shown(slot.slot.name)} would hold more than {slot.slot.size}")
+            raise CodedError(Code.FULL, f"slot {shown(slot.slot.name)} would hold more than {slot.slot.size}")

@@ -76,6 +76,7 @@ _ERROR_CODES: list[tuple[type[Exception], Code]] = [
     (errors.PipelineConfigError, Code.INVALID_PIPELINE),
     (errors.ConfigError, Code.INVALID_REQUEST),  # a request's content refused by a file's parser
     (errors.UnknownSkillError, Code.UNKNOWN_SKILL),
+    (errors.UnknownActionError, Code.UNKNOWN_ACTION),
     (errors.UnknownConfigurationError, Code.UNKNOWN_CONFIGURATION),
     (errors.UnknownControllerError, Code.UNKNOWN_CONTROLLER),
     (errors.UnknownJointError, Code.UNKNOWN_JOINT),
@@ -102,11 +103,10 @@ _ERROR_CODES: list[tuple[type[Exception], Code]] = [
 
 
 def code_for(exc: Exception) -> Code:
-    """The result code that reports `exc`: its own `code` when it carries one, else by its class
-    (FAILURE when no specific code applies)."""
-    own = getattr(exc, "code", None)
-    if isinstance(own, Code):
-        return own
+    """The result code that reports `exc`: the code a CodedError carries, else by its class (FAILURE
+    when no specific code applies)."""
+    if isinstance(exc, errors.CodedError) and exc.code is not None:
+        return Code(exc.code)
     for cls, code in _ERROR_CODES:
         if isinstance(exc, cls):
             return code

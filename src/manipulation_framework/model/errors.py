@@ -1,17 +1,53 @@
-"""Typed exceptions of the core; the ROS edge turns them into result codes."""
+"""Typed exceptions of the core; the ROS edge turns them into result codes (model/codes.py).
+
+Most errors get their code from their class (`codes.code_for`). A failure whose code is only known
+where it happens (a plan's own code, a request the world model refuses, a step of the pipeline)
+raises `CodedError`, which carries it; so does `ConfigError`, for the parts of files that requests
+carry too.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .codes import Code
 
 
 class ManipulationError(Exception):
     """Base class of every error raised by the framework core."""
 
 
-class ConfigError(ManipulationError):
-    """A configuration file or value is invalid; `code` is the result code it has in a request (None:
-    INVALID_REQUEST), for the parts of files that requests carry too (a world model's objects)."""
+class CodedError(ManipulationError):
+    """A failure that carries its result code: `code` (a codes.Code; None: the code of its class) and
+    the message (`str(exc)`, also `message`). The one such type, for every layer; a subclass adds
+    nothing but a name, where an `except` must tell it from the others."""
 
-    def __init__(self, message: str = "", code=None) -> None:
+    def __init__(self, code: Code | None, message: str = "") -> None:
         super().__init__(message)
         self.code = code
+
+    @property
+    def message(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+    def __reduce__(self) -> tuple[Any, ...]:  # pickled with its code (Exception's would pass the message only)
+        return (_rebuilt, (type(self), self.code, self.message), self.__dict__)
+
+
+def _rebuilt(cls: type[CodedError], code: Code | None, message: str) -> CodedError:
+    error = cls.__new__(cls)
+    CodedError.__init__(error, code, message)
+    return error
+
+
+class ConfigError(CodedError):
+    """A configuration file or value is invalid. Its code is the one it has in a request (None:
+    INVALID_REQUEST), for the parts of files that requests carry too (a world model's objects); it
+    comes after the message, as most configuration errors have none."""
+
+    def __init__(self, message: str = "", code: Code | None = None) -> None:
+        super().__init__(code, message)
 
 
 class RobotModelError(ManipulationError):
@@ -81,6 +117,10 @@ class UnknownSkillError(UnknownNameError):
     """No skill is registered under this name."""
 
 
+class UnknownActionError(UnknownNameError):
+    """No action (built-in, YAML-declared or Python) has this name."""
+
+
 class UnknownConfigurationError(UnknownNameError):
     """No controller configuration has this name."""
 
@@ -107,14 +147,6 @@ class GripperCommandError(ManipulationError, ValueError):
 
 class ControlError(ManipulationError):
     """The robot's controllers or their managers did not answer, or refused."""
-
-
-class WorldModelError(ManipulationError):
-    """A request does not fit the world model (it is left as it was); `code` says how."""
-
-    def __init__(self, code, message: str) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 class PointCloudTimeoutError(ManipulationError):

@@ -9,8 +9,8 @@ import numpy as np
 
 from ..model.codes import Code
 from ..model.errors import (
+    CodedError,
     EmptyPointCloudError,
-    ManipulationError,
     PointCloudTimeoutError,
     TransformError,
     UnknownCloudFrameError,
@@ -26,14 +26,6 @@ from .cloud import statistical_inliers, voxel_downsample
 from .heuristic import HEURISTICS, Heuristic, PipelineEnv, RunState
 
 
-class StepError(ManipulationError):
-    """A heuristic could not do its step; `code` says why."""
-
-    def __init__(self, code: Code, message: str) -> None:
-        super().__init__(message)
-        self.code = code
-
-
 def _positive(value: float, what: str) -> None:
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"{what} must be > 0, got {value}")
@@ -41,7 +33,7 @@ def _positive(value: float, what: str) -> None:
 
 def _cloud(state: RunState, heuristic: str):
     if state.cloud is None:
-        raise StepError(Code.INVALID_PIPELINE, f"{heuristic} needs a point cloud: put PointCloudRetrieval before it")
+        raise CodedError(Code.INVALID_PIPELINE, f"{heuristic} needs a point cloud: put PointCloudRetrieval before it")
     return state.cloud
 
 
@@ -251,7 +243,7 @@ class Planning(Heuristic):
         if result and ways:
             result = self._straight(planning, result, [*ways[1:], state.target.pose])
         if not result:
-            raise StepError(result.code, f"planning failed: {result.message}")
+            raise CodedError(result.code, f"planning failed: {result.message}")
         state.plan, state.trajectory = result, result.trajectory
         state.notes["planner"] = result.planner
 
@@ -281,7 +273,7 @@ class SimplePathConverter(Heuristic):
     def run(self, state: RunState, env: PipelineEnv) -> None:
         traj = state.trajectory
         if traj is None:
-            raise StepError(Code.INVALID_PIPELINE, "SimplePathConverter needs a plan: put Planning before it")
+            raise CodedError(Code.INVALID_PIPELINE, "SimplePathConverter needs a plan: put Planning before it")
         state.trajectory_msg = {
             "joint_names": list(traj.joint_names),
             "points": [
@@ -309,10 +301,10 @@ class MoveRobot(Heuristic):
         if not state.execute:
             return
         if state.trajectory is None:
-            raise StepError(Code.INVALID_PIPELINE, "MoveRobot needs a plan: put Planning before it")
+            raise CodedError(Code.INVALID_PIPELINE, "MoveRobot needs a plan: put Planning before it")
         if env.move is None:
-            raise StepError(Code.CONTROL_FAILED, "this server has no arm controller to execute on")
+            raise CodedError(Code.CONTROL_FAILED, "this server has no arm controller to execute on")
         code, message = env.move(state.trajectory, state.cancel)
         if code != Code.SUCCESS:
-            raise StepError(code, f"execution failed: {message}")
+            raise CodedError(code, f"execution failed: {message}")
         state.executed = True

@@ -13,7 +13,7 @@ import tf2_ros
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger, TriggerResponse
 
-from manipulation_framework.msg import ErrorCodes, JointPositions
+from manipulation_framework.msg import JointPositions
 from manipulation_framework.msg import LocationIk as LocationIkMsg
 from manipulation_framework.srv import (
     AddCollisionObjects,
@@ -44,8 +44,7 @@ from manipulation_framework.srv import (
 
 from ..locations.manager import LocationPlan, LocationsManager
 from ..locations.world_yaml import location_dict, world_from_dict
-from ..model.codes import Code
-from ..model.errors import InvalidPoseError, ManipulationError, ShuttingDownError, TransformError
+from ..model.errors import CodedError, InvalidPoseError, ManipulationError, ShuttingDownError, TransformError
 from ..model.geometry import pose_to_matrix
 from ..model.names import frame_name, listed, shown
 from ..model.world import Phase
@@ -407,19 +406,14 @@ class PlanningService:
             response.planning_time = result.planning_time
             response.total_time = outcome.total_time
             if not result:
-                raise _PlanFailure(result.code, f"{result.message} (start: {origin})")
+                raise CodedError(result.code, f"{result.message} (start: {origin})")
             response.trajectory = trajectory_msg(result.trajectory)
             response.location, response.solution = outcome.location, outcome.solution
             response.cost = result.length
             self.markers.set_path(self.manager.group(req.group), result.path)
             return f"{result.message} (start: {origin})"
 
-        try:
-            return respond(response, run)
-        except _PlanFailure as failure:
-            response.code, response.message = ErrorCodes(int(failure.code)), failure.message
-            rospy.logwarn("plan failed: %s", failure.message)
-            return response
+        return respond(response, run)
 
     def _plan_goal(self, req, start):
         group = self.manager.group(req.group)
@@ -433,9 +427,3 @@ class PlanningService:
             raise InvalidPoseError("plan: give candidate locations, a joint goal or a pose goal")
         target = self.scene.planning2base(group.config.base_link) @ self._frame(pose.frame) @ pose.matrix()
         return context.plan_to_pose(target, start)
-
-
-class _PlanFailure(Exception):
-    def __init__(self, code: Code, message: str) -> None:
-        super().__init__(message)
-        self.code, self.message = code, message

@@ -15,10 +15,10 @@ from ..execution.interfaces import GoalState
 from ..execution.monitor import execute
 from ..model.codes import Code
 from ..model.errors import (
+    CodedError,
     GripperCommandError,
     InvalidPoseError,
     InvalidRequestError,
-    ManipulationError,
     UnknownConfigurationError,
     UnknownJointError,
     UnknownToolError,
@@ -33,12 +33,9 @@ from .base import SKILLS, Skill, Step
 _TOOL_UNKNOWN = -1
 
 
-class PlanFailure(ManipulationError):
-    """A motion could not be planned; its plan's code is kept."""
-
-    def __init__(self, code: Code, message: str) -> None:
-        super().__init__(message)
-        self.code = code
+class PlanFailure(CodedError):
+    """A motion could not be planned, with its plan's code (a name of its own: a motion that waited for
+    another arm tells it from the other errors of planning again)."""
 
 
 #: times a motion waits for another arm's motion it crosses (then plans again) before it gives up
