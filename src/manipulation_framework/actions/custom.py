@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
-from ..model.codes import Code
-from ..model.errors import CodedError, ConfigError
-from ..model.names import listed, shown
+from ..model.errors import ConfigError
+from ..model.names import shown
+from ..model.params import Declaration, declared
 from ..skills.base import SKILLS
 from .base import ACTIONS, Action, ActionContext
 
@@ -39,15 +39,12 @@ class Step:
     params: Mapping[str, Any]
 
 
-REQUIRED = "required"  # a parameter without default (a string: the ROS parameter server has no null)
-
-
 @dataclass(frozen=True)
 class SequenceSpec:
-    """A custom action declared in YAML."""
+    """A custom action declared in YAML: its parameters (`name: default`; `required` or null: none)."""
 
     name: str
-    parameters: Mapping[str, Any]  # name -> default (REQUIRED: none)
+    parameters: Declaration
     steps: tuple[Step, ...]
 
 
@@ -83,7 +80,7 @@ def parse_sequences(data: Mapping[str, Any] | None, where: str = "actions.custom
         unknown = set(spec) - {"parameters", "steps", "description"}
         if unknown:
             raise ConfigError(f"{at}: unknown key(s) {sorted(unknown)}")
-        parameters = {k: REQUIRED if v is None else v for k, v in dict(spec.get("parameters") or {}).items()}
+        parameters = Declaration.from_defaults(dict(spec.get("parameters") or {}))
         steps = []
         for i, step in enumerate(spec.get("steps") or []):
             sat = f"{at}.steps[{i}]"
@@ -92,12 +89,10 @@ def parse_sequences(data: Mapping[str, Any] | None, where: str = "actions.custom
             skill = str(step["skill"])
             if skill not in SKILLS:
                 raise ConfigError(f"{sat}.skill: unknown skill {skill!r} (known: {', '.join(SKILLS.names())})")
-            params = dict(step.get("params") or {})
-            known = {f.name for f in fields(SKILLS.get(skill).Params)}
-            bad = sorted(set(params) - known)
-            if bad:
-                raise ConfigError(f"{sat}.params: skill {skill!r} has no parameter(s) {bad} (known: {sorted(known)})")
-            undeclared = sorted(set(_references(params)) - set(parameters))
+            params = declared(SKILLS.get(skill).Params).parse(
+                step.get("params"), f"{sat}.params: skill {skill!r}", ConfigError, partial=True
+            )
+            undeclared = sorted(set(_references(params)) - set(parameters.names()))
             if undeclared:
                 raise ConfigError(f"{sat}.params: ${undeclared[0]} is not one of the action's parameters")
             steps.append(Step(str(step.get("phase", skill)), skill, params))
@@ -132,17 +127,7 @@ class SequenceAction(Action):
         super().__init__(values, context)
         self.spec = spec
         self.name = spec.name
-        unknown = sorted(set(values) - set(spec.parameters))
-        if unknown:
-            raise CodedError(
-                Code.INVALID_REQUEST,
-                f"action {shown(spec.name)} has no parameter(s) {unknown} "
-                f"(parameters: {listed(sorted(spec.parameters))})",
-            )
-        self.values = {**spec.parameters, **values}
-        missing = sorted(k for k, v in self.values.items() if v is None or v == REQUIRED)
-        if missing:
-            raise CodedError(Code.INVALID_REQUEST, f"action {shown(spec.name)} needs {listed(missing)}")
+        self.values = spec.parameters.parse(values, f"action {shown(spec.name)}")
 
     def execute(self) -> str:
         for step in self.spec.steps:

@@ -13,7 +13,8 @@ from ..model.codes import Code, code_for
 from ..model.errors import CodedError, ConfigError, ManipulationError, UnknownActionError
 from ..model.geometry import invert
 from ..model.names import check_name, shown
-from ..skills.base import SkillStatus, parse_params
+from ..model.params import build
+from ..skills.base import SkillStatus
 from . import library, scene_objects  # noqa: F401  (registers pick, place, go_to and the scene-object ones)
 from .base import ACTIONS, Action, ActionContext, ActionResult, ActionsConfig, holds
 from .custom import SequenceAction, SequenceSpec, parse_sequences, python_actions
@@ -47,7 +48,7 @@ class ActionManager:
         cls = self.python.get(name) or (ACTIONS.get(name) if name in ACTIONS else None)
         if cls is None:
             raise UnknownActionError(f"unknown action {shown(name)} (known: {', '.join(self.actions())})")
-        return cls(parse_params(cls.Params, params, name, "action"), self.context)
+        return cls(build(cls.Params, params, f"action {shown(name)}"), self.context)
 
     def check_mission(self, steps: Sequence[MissionStep], where: str = "mission") -> None:
         """Every step names an action this manager runs, with parameters it has (ConfigError names the step)."""

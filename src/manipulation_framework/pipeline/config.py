@@ -13,12 +13,12 @@ Every error names the file, the key and the reason (PipelineConfigError)."""
 
 from __future__ import annotations
 
-import typing
 from collections.abc import Mapping
-from dataclasses import MISSING, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..model.errors import PipelineConfigError, UnknownHeuristicError, UnknownNameError
+from ..model.params import build
 from ..model.yaml_file import read_yaml
 from . import library  # noqa: F401  (registers the shipped heuristics)
 from .heuristic import HEURISTICS, Heuristic
@@ -76,38 +76,4 @@ def _step(entry: object, where: str) -> Heuristic:
         cls = HEURISTICS.get(str(name))
     except UnknownNameError as exc:
         raise UnknownHeuristicError(f"{where}: {exc}") from None
-    return cls(_params(cls, params, f"{where} ({name})"))
-
-
-def _params(cls: type[Heuristic], data: object, where: str):
-    data = {} if data is None else data
-    if not isinstance(data, Mapping):
-        raise PipelineConfigError(f"{where}: parameters are a mapping, got {data!r}")
-    known = {f.name: f for f in fields(cls.Params)}
-    unknown = sorted(set(data) - set(known))
-    if unknown:
-        raise PipelineConfigError(f"{where}: unknown parameter(s) {unknown} (known: {', '.join(known) or 'none'})")
-    hints = typing.get_type_hints(cls.Params)
-    values = {}
-    for key, value in data.items():
-        values[key] = _typed(value, hints[key], f"{where}.{key}")
-    missing = [n for n, f in known.items() if n not in values and f.default is MISSING]
-    if missing:
-        raise PipelineConfigError(f"{where}: missing parameter(s) {missing}")
-    try:
-        return cls.Params(**values)
-    except (TypeError, ValueError) as exc:
-        raise PipelineConfigError(f"{where}: {exc}") from None
-
-
-def _typed(value: object, hint: type, where: str) -> object:
-    """`value` as the parameter's type (an int where a float goes is a float); else an error."""
-    if hint is bool and isinstance(value, bool):
-        return value
-    if hint is int and isinstance(value, int) and not isinstance(value, bool):
-        return value
-    if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
-    if hint is str and isinstance(value, str):
-        return value
-    raise PipelineConfigError(f"{where}: expected {hint.__name__}, got {value!r}")
+    return cls(build(cls.Params, params, f"{where} ({name})", PipelineConfigError, typed=True))

@@ -14,14 +14,13 @@ import logging
 import threading
 import time
 from collections.abc import Mapping
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, ClassVar
 
 from ..execution.interfaces import GoalHandle
 from ..model.codes import Code, code_for
-from ..model.errors import InvalidRequestError, ManipulationError
-from ..model.names import shown
+from ..model.errors import ManipulationError
 from ..model.registry import Registry
 
 log = logging.getLogger(__name__)
@@ -74,7 +73,7 @@ class SkillOutcome:
 
 
 class Skill(abc.ABC):
-    """A skill: parameters (a dataclass `Params`), hooks, and the lifecycle in `run`."""
+    """A skill: parameters (a dataclass `Params`, checked by model/params.py), hooks, and the lifecycle in `run`."""
 
     name: ClassVar[str] = ""
     Params: ClassVar[type]
@@ -180,22 +179,3 @@ class _Canceled(Exception):
 
 
 SKILLS: Registry[type[Skill]] = Registry("skill")
-
-
-def parse_params(cls: type, data: Mapping[str, Any] | None, skill: str, kind: str = "skill") -> Any:
-    """A skill's (or an action's) parameter dataclass from a mapping: unknown names and wrong types
-    refused, naming them."""
-    data = dict(data or {})
-    known = {f.name: f for f in fields(cls)}
-    unknown = sorted(set(data) - set(known))
-    if unknown:
-        raise InvalidRequestError(
-            f"{kind} {shown(skill)}: unknown parameter(s) {unknown} (known: {', '.join(sorted(known))})"
-        )
-    missing = [n for n, f in known.items() if n not in data and f.default is MISSING and f.default_factory is MISSING]
-    if missing:
-        raise InvalidRequestError(f"{kind} {shown(skill)}: missing parameter(s) {missing}")
-    try:
-        return cls(**data)
-    except (TypeError, ValueError) as exc:
-        raise InvalidRequestError(f"{kind} {shown(skill)}: {exc}") from None

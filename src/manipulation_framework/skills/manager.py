@@ -12,8 +12,9 @@ from typing import Any
 from ..model.codes import Code, code_for
 from ..model.errors import ControlError, ManipulationError, UnknownSkillError
 from ..model.names import shown
+from ..model.params import build
 from . import library  # noqa: F401  (registers the framework's skills)
-from .base import SKILLS, SkillOutcome, SkillStatus, parse_params
+from .base import SKILLS, SkillOutcome, SkillStatus
 from .context import SkillContext
 from .library import start_configuration
 
@@ -68,7 +69,7 @@ class SkillsManager:
             if skill not in SKILLS:
                 raise UnknownSkillError(f"unknown skill {shown(skill)} (known: {', '.join(SKILLS.names())})")
             cls = SKILLS.get(skill)
-            instance = cls(parse_params(cls.Params, params, skill), self.context)
+            instance = cls(build(cls.Params, params, f"skill {shown(skill)}"), self.context)
             needed = instance.configuration()
             with self._lock:
                 switched = self._switch(skill, needed, started)
