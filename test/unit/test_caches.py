@@ -113,7 +113,7 @@ def damage(path: Path, how: str) -> None:
         path.write_bytes(b"")
     else:
         path.write_bytes(np.random.default_rng(0).integers(0, 256, len(data), dtype=np.uint8).tobytes())
-        cache.checksum_path(path).write_text(cache.file_digest(path) + "\n")
+        cache.checksum_path(path).write_text(cache.file_checksum(path) + "\n")
 
 
 def damaged_lines(log: str, path: Path) -> list[str]:
@@ -335,7 +335,7 @@ def test_a_damaged_acm_entry_is_rebuilt(
     else:
         entry.write_bytes(content)
         if matching_checksum:
-            cache.checksum_path(entry).write_text(cache.file_digest(entry) + "\n")
+            cache.checksum_path(entry).write_text(cache.file_checksum(entry) + "\n")
     with caplog.at_level(logging.WARNING):
         assert default_allowed(ur10_body, ur10_cell.urdf, samples=50) == fresh
     (record,) = [r for r in caplog.records if r.levelno == logging.WARNING]
@@ -440,3 +440,25 @@ def test_openmp_workers_sleep_unless_the_user_says_otherwise():
     # libgomp reads the policy when the first OpenMP library loads: the kernel's is the first
     assert _wait_policy() == "PASSIVE"
     assert _wait_policy(OMP_WAIT_POLICY="ACTIVE") == "ACTIVE"
+
+
+def test_array_entries_read_back_as_written_and_refuse_what_is_not_one():
+    arrays = {
+        "scalar": np.asarray(7),
+        "strided": np.arange(12.0).reshape(3, 4)[:, ::-2],
+        "empty": np.zeros((0, 3, 3)),
+        "ints": np.array([1, -2, 3], dtype=np.int32),
+    }
+    back = cache.byte_arrays(cache.array_bytes(arrays))
+    assert list(back) == list(arrays)
+    for name, value in arrays.items():
+        assert back[name].shape == value.shape and back[name].dtype == value.dtype, name
+        np.testing.assert_array_equal(back[name], value)
+        assert not back[name].flags.writeable  # views of the bytes read
+    data = cache.array_bytes(arrays)
+    with pytest.raises(cache.DamagedEntryError, match="runs past"):
+        cache.byte_arrays(data[: len(data) - 64])
+    with pytest.raises(cache.DamagedEntryError, match="not an array entry"):
+        cache.byte_arrays(b"PK\x03\x04" + data[4:])
+    with pytest.raises(TypeError, match="Python objects"):
+        cache.array_bytes({"objects": np.array([object()])})

@@ -15,7 +15,7 @@ from manipulation_framework.collision.edges import SPLIT_EDGES_FROM
 from manipulation_framework.collision.exact import ObjectPool
 from manipulation_framework.collision.fcl_shapes import fcl_transform
 from manipulation_framework.collision.kernel_bounds import GROUP_FROM, HULL_SHARE, joint_groups
-from manipulation_framework.collision.kernel_build import PROBES, probes
+from manipulation_framework.collision.sphere_trees import PROBES, probes
 from manipulation_framework.collision.swept import leaf_of_triangle, swept_solid
 from manipulation_framework.model.errors import InvalidNameError, UnknownLinkError
 from manipulation_framework.model.geometry import rpy_to_matrix, transform

@@ -83,6 +83,11 @@ class CollisionChecker:
         self._kernel = self._tables.with_tables(kernel)
         self._kernel.struct()  # built here, not in the first check
 
+    def warm(self) -> None:
+        """Builds now what the first exact query would build (the bodies' FCL meshes: ~0.1 s for each
+        finely meshed link), so that a node's first request does not wait for it."""
+        self._exact.prepare()
+
     @property
     def uses_kernel(self) -> bool:
         """True when the compiled pre-check runs; False: FCL alone (the kernel library is unavailable)."""

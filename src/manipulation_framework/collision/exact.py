@@ -85,6 +85,11 @@ class ExactQueries:
             made = self._made[index] = (objects, hulls)
         return made
 
+    def prepare(self) -> None:
+        """Makes every body's FCL objects now (a node's warm-up), not when a query first needs them."""
+        for index in range(len(self.assembly.bodies)):
+            self._fcl(index)
+
     def release(self) -> None:
         """Gives the bodies' FCL objects back to the pool (`OBJECTS`); they are made anew if asked for again."""
         for index, (body, made) in enumerate(zip(self.assembly.bodies, self._made)):

@@ -5,14 +5,12 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from ..model.cache import cached_arrays, content_key
 from .assembly import Assembly, capsule, grid_part
 from .sphere_kernel import KernelModel
-from .sphere_trees import SphereTree, tree_digest
+from .sphere_trees import SphereTree, probes
 from .world import Occupancy
 
 
@@ -68,39 +66,6 @@ def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
         out[key] = np.ascontiguousarray(value, dtype=dtypes.get(key, np.int32))
         out[key].setflags(write=False)
     out["tri"] = _merged_triangles(meshed) if meshed else np.zeros((0, 9))
-    return out
-
-
-#: vertices a body's probes hold (spread by farthest-point sampling)
-PROBES = 12
-
-
-def probes(tree: SphereTree) -> np.ndarray:
-    """Up to PROBES vertices of the tree's mesh triangles, spread over it (none without triangles; cached
-    on disk per tree: finding the distinct vertices of a link's triangles takes ~0.1 s)."""
-    return tree.derived("probes", _cached_probes)
-
-
-def _cached_probes(tree: SphereTree) -> np.ndarray:
-    if tree.triangles is None or not len(tree.triangles):
-        return _probes(tree)
-    key = content_key("probes", tree_digest(tree), str(PROBES), sources=[Path(__file__)])
-    out = cached_arrays("probes", key, lambda: {"probes": _probes(tree)}, ["probes"])["probes"]
-    out.setflags(write=False)
-    return out
-
-
-def _probes(tree: SphereTree) -> np.ndarray:
-    if tree.triangles is None or not len(tree.triangles):
-        return np.zeros((0, 3))
-    vertices = np.unique(np.asarray(tree.triangles).reshape(-1, 3), axis=0)
-    chosen = [int(np.argmax(np.linalg.norm(vertices - vertices.mean(axis=0), axis=1)))]
-    distance = np.linalg.norm(vertices - vertices[chosen[0]], axis=1)
-    while len(chosen) < min(PROBES, len(vertices)):
-        chosen.append(int(np.argmax(distance)))
-        distance = np.minimum(distance, np.linalg.norm(vertices - vertices[chosen[-1]], axis=1))
-    out = np.ascontiguousarray(vertices[chosen])
-    out.setflags(write=False)
     return out
 
 

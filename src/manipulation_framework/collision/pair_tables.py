@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.cache import cache_dir, cached, content_key, npz_arrays, npz_bytes
+from ..model.cache import array_bytes, byte_arrays, cache_dir, cached, content_key
 
 log = logging.getLogger(__name__)
 
@@ -156,11 +156,11 @@ def pair_table(
         return {"near": np.zeros(0)}  # "not near": no levels
 
     def load(data: bytes) -> dict[str, np.ndarray]:  # the load test: the arrays make a table
-        arrays = npz_arrays(data)
+        arrays = byte_arrays(data)
         _table(joints, levers, arrays)
         return arrays
 
-    arrays = cached(cache_dir("pair_tables") / f"{key}.npz", load, build, npz_bytes)
+    arrays = cached(cache_dir("pair_tables") / f"{key}.arrays", load, build, array_bytes)
     _LOADED[memo] = _table(joints, levers, arrays)
     return _LOADED[memo]
 

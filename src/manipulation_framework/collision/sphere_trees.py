@@ -226,6 +226,40 @@ def _build_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> Sp
     )
 
 
+#: vertices a body's probes hold (spread by farthest-point sampling)
+PROBES = 12
+
+
+def probes(tree: SphereTree) -> np.ndarray:
+    """Up to PROBES vertices of the tree's mesh triangles, spread over it (none without triangles); stored
+    with a tree kept on disk, else cached on disk per tree (finding the distinct vertices of a link's
+    triangles takes ~0.1 s)."""
+    return tree.derived("probes", _cached_probes)
+
+
+def _cached_probes(tree: SphereTree) -> np.ndarray:
+    if tree.triangles is None or not len(tree.triangles):
+        return _probes(tree)
+    key = content_key("probes", tree_digest(tree), str(PROBES), sources=[Path(__file__)])
+    out = cached_arrays("probes", key, lambda: {"probes": _probes(tree)}, ["probes"])["probes"]
+    out.setflags(write=False)
+    return out
+
+
+def _probes(tree: SphereTree) -> np.ndarray:
+    if tree.triangles is None or not len(tree.triangles):
+        return np.zeros((0, 3))
+    vertices = np.unique(np.asarray(tree.triangles).reshape(-1, 3), axis=0)
+    chosen = [int(np.argmax(np.linalg.norm(vertices - vertices.mean(axis=0), axis=1)))]
+    distance = np.linalg.norm(vertices - vertices[chosen[0]], axis=1)
+    while len(chosen) < min(PROBES, len(vertices)):
+        chosen.append(int(np.argmax(distance)))
+        distance = np.minimum(distance, np.linalg.norm(vertices - vertices[chosen[-1]], axis=1))
+    out = np.ascontiguousarray(vertices[chosen])
+    out.setflags(write=False)
+    return out
+
+
 _TREE_ARRAYS = ("centers", "radii", "left", "right", "root", "source", "tri_start", "tri_count", "triangles")
 
 
@@ -249,12 +283,10 @@ def _stored_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> S
 
     def build() -> dict[str, np.ndarray]:
         tree = _build_tree(parts, padding)
-        return {name: np.asarray(getattr(tree, name)) for name in _TREE_ARRAYS}
+        return {**{name: np.asarray(getattr(tree, name)) for name in _TREE_ARRAYS}, "probes": _probes(tree)}
 
-    a = cached_arrays("sphere_trees", key, build, _TREE_ARRAYS)
-    for name in _TREE_ARRAYS:
-        a[name].setflags(write=False)
-    return SphereTree(
+    a = cached_arrays("sphere_trees", key, build, (*_TREE_ARRAYS, "probes"))
+    tree = SphereTree(
         a["centers"],
         a["radii"],
         a["left"],
@@ -265,6 +297,9 @@ def _stored_tree(parts: tuple[tuple[Geometry, bytes], ...], padding: float) -> S
         a["tri_count"],
         a["triangles"],
     )
+    tree.derived("probes", lambda _: a["probes"])
+    tree.derived("digest", lambda _: key.encode())  # its inputs determine it: no need to hash 30 MB again
+    return tree
 
 
 #: trees of shapes at poses that stay (robot links, world objects), and of shapes at poses that
@@ -308,5 +343,6 @@ def _digest(tree: SphereTree) -> bytes:
 
 
 def tree_digest(tree: SphereTree) -> bytes:
-    """A content hash of a tree's leaves (and triangles), for cache keys."""
+    """A content hash of a tree's leaves (and triangles), for cache keys (a tree read from the disk: the
+    key of what it was made from)."""
     return tree.derived("digest", _digest)

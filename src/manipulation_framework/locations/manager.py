@@ -145,10 +145,11 @@ class LocationsManager:
             ) from None
 
     def warm_up(self) -> float:
-        """Builds (or loads) every group's collision checker for the current scene; returns the seconds."""
+        """Builds (or loads) every group's collision checker for the current scene, its FCL meshes
+        included; returns the seconds."""
         t0 = time.perf_counter()
         for name in sorted(self.groups):
-            self.context(name).checker()  # pair tables built (or loaded) now: the first plan does not wait
+            self.context(name).checker().warm()  # tables and meshes made now: the first plan does not wait
         return time.perf_counter() - t0
 
     def context(self, group: str) -> PlanningContext:

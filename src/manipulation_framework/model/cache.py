@@ -1,6 +1,7 @@
 """Where derived data (ACM samples, pair tables, compiled kernels) is cached on this machine, and how.
 
-Every entry has a sidecar `<entry>.sha256` holding the sha256 of its bytes. Writers put the
+Every entry has a sidecar `<entry>.crc32` holding the CRC-32 of its bytes (damage is what it
+guards against, not forgery: CRC-32 reads 30 MB in 6 ms, sha256 in 24). Writers put the
 sidecar in place before the entry (each through a temp file in the same directory and
 os.replace), so an entry that is visible always has its checksum already. Readers verify the
 checksum, then run their own load test; an entry failing either is damaged: it is logged
@@ -13,10 +14,11 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import io
+import json
 import logging
 import os
 import tempfile
+import zlib
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TypeVar
@@ -26,7 +28,7 @@ import numpy as np
 from .errors import ManipulationError
 
 log = logging.getLogger(__name__)
-CHECKSUM_SUFFIX = ".sha256"
+CHECKSUM_SUFFIX = ".crc32"
 T = TypeVar("T")
 
 
@@ -57,17 +59,38 @@ def _source_digest(path: Path) -> bytes:
 
 
 def checksum_path(path: Path) -> Path:
-    """The sidecar holding the sha256 of the entry at `path`."""
+    """The sidecar holding the checksum of the entry at `path`."""
     return path.with_name(path.name + CHECKSUM_SUFFIX)
 
 
 def file_digest(path: Path) -> str:
-    """The sha256 (hex) of a file's bytes."""
+    """The sha256 (hex) of a file's bytes, for content keys (kept per process while the file's size,
+    modification time and inode stay: a robot's meshes are keyed by every tree, hull and mesh entry)."""
+    stat = path.stat()
+    return _file_digest(path.resolve(), stat.st_size, stat.st_mtime_ns, stat.st_ino)
+
+
+@functools.lru_cache(maxsize=1024)
+def _file_digest(path: Path, size: int, mtime_ns: int, inode: int) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()
+
+
+def checksum(data: bytes) -> str:
+    """The checksum a sidecar holds for an entry of bytes `data`."""
+    return f"{zlib.crc32(data):08x}"
+
+
+def file_checksum(path: Path) -> str:
+    """The checksum of the file at `path`, as its sidecar should hold it."""
+    crc = 0
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            crc = zlib.crc32(block, crc)
+    return f"{crc:08x}"
 
 
 def atomic_write(path: Path, data: bytes) -> None:
@@ -93,13 +116,13 @@ def atomic_write(path: Path, data: bytes) -> None:
 def write_entry(path: Path, data: bytes) -> None:
     """Writes `data` to `path` atomically, its checksum first (OSError when the cache is not writable)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(checksum_path(path), (hashlib.sha256(data).hexdigest() + "\n").encode())
+    atomic_write(checksum_path(path), (checksum(data) + "\n").encode())
     atomic_write(path, data)
 
 
 def install_file(built: Path, path: Path) -> None:
     """Moves the finished file `built` (in the same directory) to the new name `path`, its checksum first."""
-    atomic_write(checksum_path(path), (file_digest(built) + "\n").encode())
+    atomic_write(checksum_path(path), (file_checksum(built) + "\n").encode())
     os.replace(built, path)
 
 
@@ -109,7 +132,7 @@ def verify(path: Path, data: bytes | None = None) -> None:
         expected = checksum_path(path).read_text().strip()
     except FileNotFoundError:
         raise DamagedEntryError("no checksum stored with it") from None
-    actual = file_digest(path) if data is None else hashlib.sha256(data).hexdigest()
+    actual = file_checksum(path) if data is None else checksum(data)
     if actual != expected:
         size = path.stat().st_size if data is None else len(data)
         raise DamagedEntryError(f"checksum mismatch ({size} bytes)")
@@ -157,30 +180,66 @@ def cached(path: Path, load: Callable[[bytes], T], build: Callable[[], T], dump:
     return value
 
 
-def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
-    """Arrays as an .npz file's bytes (the form array entries are cached in)."""
-    out = io.BytesIO()
-    np.savez(out, **arrays)
-    return out.getvalue()
+#: the first bytes of an array entry (`array_bytes`)
+ARRAYS_MAGIC = b"MFARRAYS1\n"
+_ALIGN = 64
 
 
-def npz_arrays(data: bytes) -> dict[str, np.ndarray]:
-    """The arrays of an .npz file's bytes (no pickles)."""
-    with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-        return {name: npz[name] for name in npz.files}
+def array_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """Arrays as one entry's bytes: a JSON header (name, dtype, shape, offset) and the raw data, each
+    array aligned, so that loading is views of the bytes read (an .npz costs a zip member, a copy and
+    a CRC per array: 55 ms for the UR5's 35 MB of sphere trees, against ~20 ms)."""
+    layout, offset, blocks = {}, 0, []
+    for name, value in arrays.items():
+        data = np.asarray(value)  # not ascontiguousarray: it makes a 0-d array 1-d
+        if data.dtype.hasobject:
+            raise TypeError(f"array {name!r} holds Python objects")
+        layout[name] = (data.dtype.str, list(data.shape), offset)
+        blocks.append(data.tobytes())
+        offset += -(-data.nbytes // _ALIGN) * _ALIGN
+    header = json.dumps(layout).encode()
+    start = -(-(len(ARRAYS_MAGIC) + 8 + len(header)) // _ALIGN) * _ALIGN
+    out = bytearray(start + offset)
+    out[: len(ARRAYS_MAGIC)] = ARRAYS_MAGIC
+    out[len(ARRAYS_MAGIC) : len(ARRAYS_MAGIC) + 8] = len(header).to_bytes(8, "little")
+    out[len(ARRAYS_MAGIC) + 8 : len(ARRAYS_MAGIC) + 8 + len(header)] = header
+    for (_, _, at), block in zip(layout.values(), blocks):
+        out[start + at : start + at + len(block)] = block
+    return bytes(out)
+
+
+def byte_arrays(data: bytes) -> dict[str, np.ndarray]:
+    """The arrays of an entry made by `array_bytes`, as read-only views of `data` (DamagedEntryError
+    when it is not one, or its header does not fit its size)."""
+    if not data.startswith(ARRAYS_MAGIC):
+        raise DamagedEntryError("not an array entry")
+    size = int.from_bytes(data[len(ARRAYS_MAGIC) : len(ARRAYS_MAGIC) + 8], "little")
+    header = json.loads(data[len(ARRAYS_MAGIC) + 8 : len(ARRAYS_MAGIC) + 8 + size])
+    start = -(-(len(ARRAYS_MAGIC) + 8 + size) // _ALIGN) * _ALIGN
+    out = {}
+    for name, (dtype, shape, at) in header.items():
+        dt = np.dtype(dtype)
+        if dt.hasobject:
+            raise DamagedEntryError(f"array {name!r} holds Python objects")
+        count = int(np.prod(shape, dtype=np.int64))
+        if start + at + count * dt.itemsize > len(data):
+            raise DamagedEntryError(f"array {name!r} runs past the entry's {len(data)} bytes")
+        out[name] = np.frombuffer(data, dtype=dt, count=count, offset=start + at).reshape(shape)
+    return out
 
 
 def cached_arrays(
     kind: str, key: str, build: Callable[[], dict[str, np.ndarray]], names: Iterable[str]
 ) -> dict[str, np.ndarray]:
-    """Arrays cached as `<kind>/<key>.npz` (their load test: every name in `names` is there), else built."""
+    """Arrays cached as `<kind>/<key>.arrays` (their load test: every name in `names` is there), else built
+    (read-only: the arrays are views of the bytes read)."""
     names = tuple(names)
 
     def load(data: bytes) -> dict[str, np.ndarray]:
-        arrays = npz_arrays(data)
+        arrays = byte_arrays(data)
         missing = [n for n in names if n not in arrays]
         if missing:
             raise DamagedEntryError(f"arrays {missing} missing")
         return arrays
 
-    return cached(cache_dir(kind) / f"{key}.npz", load, build, npz_bytes)
+    return cached(cache_dir(kind) / f"{key}.arrays", load, build, array_bytes)
