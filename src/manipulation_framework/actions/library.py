@@ -81,7 +81,7 @@ def contact_pairs(action: Action, obj: str, support: str) -> list[tuple[str, str
     return [(link, obj) for link in (*links.touch, links.link)] + ([(obj, support)] if support else [])
 
 
-@ACTIONS.register("pick")
+@ACTIONS.register
 class Pick(Action):
     """Picks the best reachable of the candidate objects (by name or type, from any or the named boxes):
     open, to the approach of the best grasp of all, a straight line in, close (stalled on it: held),
@@ -296,7 +296,7 @@ def _first_grasp(action: Pick, grasps: list[str]) -> tuple[str, int]:
 SELECTIONS = {"best": _best_grasp, "first": _first_grasp}  # ActionsConfig.grasp_selection
 
 
-@ACTIONS.register("place")
+@ACTIONS.register
 class Place(Action):
     """Places the held object into the best reachable free slot of the named groups (or slots): to the
     approach, a straight line down, open, detached into the world at the slot and counted, out."""
@@ -415,7 +415,7 @@ class Place(Action):
             log.warning("place: the gripper did not open after a stop while releasing: %s", opened.message)
 
 
-@ACTIONS.register("go_to")
+@ACTIONS.register
 class GoTo(Action):
     """Goes to the best reachable of some locations (or `home`, the configured joints), then,
     optionally, commands a tool there (tool_id and property_exec_id)."""

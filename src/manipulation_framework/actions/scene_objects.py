@@ -90,7 +90,7 @@ class _SceneObjectAction(Action):
         self._drop_made(keep_retreat=True)
 
 
-@ACTIONS.register("pick_scene_object")
+@ACTIONS.register
 class PickSceneObject(_SceneObjectAction):
     """Picks a scene object at the first of the grasps (in order) with a plan to its approach and a free
     straight line in; holds it attached to the gripper's link, the touch links allowed to touch it."""
@@ -166,7 +166,7 @@ class PickSceneObject(_SceneObjectAction):
                 self.context.skills.run("gripper", {"action": "open"})  # not taken: the next pick starts open
 
 
-@ACTIONS.register("place_scene_object")
+@ACTIONS.register
 class PlaceSceneObject(_SceneObjectAction):
     """Places the held scene object at the cheapest of the places (the end link's poses that put the
     object where it is to go); it is back in the world where the gripper let it go."""

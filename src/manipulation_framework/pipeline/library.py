@@ -43,7 +43,7 @@ def _left(points: np.ndarray, heuristic: str, before: int) -> np.ndarray:
     return points
 
 
-@HEURISTICS.register("PointCloudRetrieval")
+@HEURISTICS.register
 class PointCloudRetrieval(Heuristic):
     """Waits for one cloud on a topic and brings it into the planning frame through TF."""
 
@@ -77,7 +77,7 @@ class PointCloudRetrieval(Heuristic):
         state.notes["points_received"] = len(points)
 
 
-@HEURISTICS.register("PointCloudDownsamplingFilter")
+@HEURISTICS.register
 class PointCloudDownsamplingFilter(Heuristic):
     """A voxel grid: the points of each leaf replaced by their centroid."""
 
@@ -97,7 +97,7 @@ class PointCloudDownsamplingFilter(Heuristic):
         state.notes["points_downsampled"] = len(state.cloud)
 
 
-@HEURISTICS.register("PointCloudOutliersFilter")
+@HEURISTICS.register
 class PointCloudOutliersFilter(Heuristic):
     """Statistical outlier removal: points far from their neighbours, compared with the cloud, go."""
 
@@ -126,7 +126,7 @@ def _backed_off(pose: np.ndarray, distance: float) -> np.ndarray:
     return pose @ transform(None, (0.0, 0.0, -distance))
 
 
-@HEURISTICS.register("PointCloudCentroid")
+@HEURISTICS.register
 class PointCloudCentroid(Heuristic):
     """The cloud's centroid, and poses behind the goal along the tool axis for a straight final approach."""
 
@@ -156,7 +156,7 @@ class PointCloudCentroid(Heuristic):
         state.approach = [_backed_off(state.target.pose, k * p.spacing) for k in range(p.points, 0, -1)]
 
 
-@HEURISTICS.register("PointCloudPregoal")
+@HEURISTICS.register
 class PointCloudPregoal(Heuristic):
     """A pose before the goal, backed off along the tool axis: the motion ends with a straight line."""
 
@@ -174,7 +174,7 @@ class PointCloudPregoal(Heuristic):
         state.pregoal = _backed_off(state.target.pose, self.params.offset)
 
 
-@HEURISTICS.register("PointCloudOctomap")
+@HEURISTICS.register
 class PointCloudOctomap(Heuristic):
     """The cloud, less the points on the robot, ray-cast into the shared scene's OctoMap."""
 
@@ -204,7 +204,7 @@ class PointCloudOctomap(Heuristic):
         state.notes["octomap_voxels"] = env.scene.snapshot().octomap.occupied_count
 
 
-@HEURISTICS.register("Planning")
+@HEURISTICS.register
 class Planning(Heuristic):
     """A collision-free joint-space plan to the goal (through the pre-goal or the approach poses,
     then a straight line), by the planning layer on a snapshot of the shared scene."""
@@ -260,7 +260,7 @@ class Planning(Heuristic):
         return replace(result, path=path, trajectory=planning.parameterize(path, checker))
 
 
-@HEURISTICS.register("SimplePathConverter")
+@HEURISTICS.register
 class SimplePathConverter(Heuristic):
     """The planned trajectory as a trajectory_msgs/JointTrajectory, kept on the parameter server."""
 
@@ -290,7 +290,7 @@ class SimplePathConverter(Heuristic):
             env.store(self.params.parameter, state.trajectory_msg)
 
 
-@HEURISTICS.register("MoveRobot")
+@HEURISTICS.register
 class MoveRobot(Heuristic):
     """Runs the trajectory when the request asks for execution (through the Skills Manager when the
     server has one, else on the FollowJointTrajectory controller directly)."""

@@ -118,10 +118,10 @@ class Controller:
         """One control cycle (only while running)."""
 
 
-CONTROLLER_TYPES: Registry[type[Controller]] = Registry("controller type")
+CONTROLLER_TYPES: Registry[type[Controller]] = Registry("controller type", key="type_name")
 
 
-@CONTROLLER_TYPES.register("joint_state_controller/JointStateController")
+@CONTROLLER_TYPES.register
 class JointStateController(Controller):
     """Claims nothing; while it runs the node publishes /joint_states at `publish_rate`."""
 
@@ -134,7 +134,7 @@ class JointStateController(Controller):
             raise ConfigError(f"controller {name!r}: publish_rate must be >= 100 Hz, got {self.publish_rate}")
 
 
-@CONTROLLER_TYPES.register("position_controllers/JointTrajectoryController")
+@CONTROLLER_TYPES.register
 class JointTrajectoryController(Controller):
     """ros_control's joint_trajectory_controller on a position interface (FollowJointTrajectory goals).
 
@@ -289,7 +289,7 @@ class JointTrajectoryController(Controller):
         self._goal, self._stopping = stop, True
 
 
-@CONTROLLER_TYPES.register("sim_controllers/CompliantTrajectoryController")
+@CONTROLLER_TYPES.register
 class CompliantTrajectoryController(JointTrajectoryController):
     """A compliant-style trajectory controller: the same goals, at most `max_velocity` rad/s per joint
     (the trajectory is slowed down uniformly), and a stop with PATH_TOLERANCE_VIOLATED ("contact")
@@ -342,7 +342,7 @@ class CompliantTrajectoryController(JointTrajectoryController):
         return super()._check_motion(now, actual, velocity)
 
 
-@CONTROLLER_TYPES.register("position_controllers/GripperActionController")
+@CONTROLLER_TYPES.register
 class GripperActionController(Controller):
     """A parallel gripper, as ros_control's gripper_action_controller: GripperCommand goals (position =
     opening, m) that move at `max_speed`, stall on an object between the fingers (then held) and reach

@@ -139,7 +139,7 @@ def _plan_error(result) -> PlanFailure:
     return PlanFailure(result.code, f"planning failed: {result.message}")
 
 
-@SKILLS.register("move_to")
+@SKILLS.register
 class MoveTo(MotionSkill):
     """Moves to the cheapest reachable of some locations' phase pose (planned by the Locations Manager)."""
 
@@ -181,7 +181,7 @@ class MoveTo(MotionSkill):
         return Step(step.code, step.message, {**step.data, "location": self.reached[0], "solution": self.reached[1]})
 
 
-@SKILLS.register("move_joints")
+@SKILLS.register
 class MoveJoints(MotionSkill):
     """Moves to a joint configuration: a list in the group's order, or a mapping joint -> value."""
 
@@ -211,7 +211,7 @@ class MoveJoints(MotionSkill):
         return self.context.planning().plan_to_joints(goal[None], start)
 
 
-@SKILLS.register("follow_trajectory")
+@SKILLS.register
 class FollowTrajectory(MotionSkill):
     """Runs a trajectory planned elsewhere (the motion-planning pipeline's), under the same monitoring."""
 
@@ -232,7 +232,7 @@ class FollowTrajectory(MotionSkill):
         return PlanResult(Code.SUCCESS, "given", path=traj.positions, trajectory=traj, planner="given")
 
 
-@SKILLS.register("move_linear")
+@SKILLS.register
 class MoveLinear(MotionSkill):
     """A straight line of the TCP: to a location's phase pose, or by an offset (m) in the TCP's frame."""
 
@@ -272,7 +272,7 @@ class MoveLinear(MotionSkill):
         return PlanResult(Code.SUCCESS, line.message, path=line.path, trajectory=trajectory, planner="straight line")
 
 
-@SKILLS.register("gripper")
+@SKILLS.register
 class Gripper(Skill):
     """Opens or closes the gripper: to `width` (m, default fully open / closed) with `effort` (N).
     Closing succeeds either way: stalled on an object (the data says its width) or at the width."""
@@ -320,7 +320,7 @@ class Gripper(Skill):
         return Step(Code.SUCCESS, f"gripper at {v.get('position', self.width) * 1000:.1f} mm (nothing held)", data)
 
 
-@SKILLS.register("tool")
+@SKILLS.register
 class Tool(Skill):
     """Commands a tool: start (a named property, or torque and rpm), stop, or set."""
 
@@ -348,7 +348,7 @@ class Tool(Skill):
         return Step(Code.SUCCESS, reply.message, {"running": reply.running})
 
 
-@SKILLS.register("start_configuration")
+@SKILLS.register
 class StartConfiguration(Skill):
     """Starts a controller configuration (strictness 0 force restart, 1 best effort, 2 strict)."""
 
@@ -365,7 +365,7 @@ class StartConfiguration(Skill):
         return Step(Code.SUCCESS if ok else Code.CONTROL_FAILED, message)
 
 
-@SKILLS.register("wait")
+@SKILLS.register
 class Wait(Skill):
     """Waits `duration` seconds (a cancel ends it early)."""
 
