@@ -19,7 +19,13 @@ from manipulation_framework.model.geometry import Pose, pose_error, transform
 from manipulation_framework.model.point_cloud import PointCloud
 from manipulation_framework.model.shapes import Box, Cylinder, Mesh
 from manipulation_framework.model.yaml_file import read_yaml
-from manipulation_framework.pipeline.cloud import neighbour_distances, statistical_inliers, voxel_downsample
+from manipulation_framework.pipeline.cloud import (
+    cluster_inliers,
+    cluster_sizes,
+    neighbour_distances,
+    statistical_inliers,
+    voxel_downsample,
+)
 from manipulation_framework.pipeline.config import load_pipeline, pipeline_from_dict
 from manipulation_framework.pipeline.heuristic import PipelineEnv
 from manipulation_framework.pipeline.movers import direct_mover
@@ -146,6 +152,33 @@ def test_statistical_outliers_go_and_the_surface_stays(rng):
     keep = statistical_inliers(np.vstack([plane, strays]), 20, 2.0)
     assert keep[:4000].mean() > 0.97
     assert keep[4000:].mean() < 0.05
+
+
+def test_small_clusters_go_and_surfaces_stay_however_close_strays_sit_to_each_other(rng):
+    u, v = np.meshgrid(np.arange(0.0, 1.0, 0.02), np.arange(0.0, 1.0, 0.02))
+    plane = np.column_stack([u.ravel(), v.ravel(), np.zeros(u.size)])  # a surface sampled every 2 cm
+    specks = np.repeat(rng.uniform(2.0, 3.0, (30, 3)), 4, axis=0) + rng.normal(0, 0.004, (120, 3))  # 4 points each
+    lone = rng.uniform(-2.0, -1.0, (50, 3))
+    keep = cluster_inliers(np.vstack([plane, specks, lone]), tolerance=0.03, min_points=10)
+    assert keep[: len(plane)].all()
+    assert not keep[len(plane) :].any()
+    # two points closer than the tolerance are one cluster wherever the cells fall
+    for offset in rng.uniform(-1.0, 1.0, (200, 3)):
+        pair = np.array([offset, offset + rng.normal(size=3) * 0.0099 / np.sqrt(3)])
+        if np.linalg.norm(pair[1] - pair[0]) < 0.01:
+            assert list(cluster_sizes(pair, 0.01)) == [2, 2]
+    # far apart: each its own
+    assert list(cluster_sizes(np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]]), 0.01)) == [1, 1]
+    assert cluster_sizes(np.zeros((0, 3)), 0.01).shape == (0,)
+
+
+def test_the_camera_labels_its_strays():
+    wall = SimObject("w", Box((4.0, 4.0, 0.1)), transform(None, (0.0, 0.0, 2.0)))
+    config = CameraConfig(width=64, height=48, noise=0.0, outliers=0.05, horizontal_fov=0.6)
+    cloud, strays = DepthCamera(config, SimWorld([wall])).capture_labelled()
+    assert strays.sum() == round(0.05 * len(cloud))
+    assert np.allclose(cloud.points[~strays, 2], 1.95, atol=1e-9)  # every surface hit is on the wall
+    assert np.mean(np.abs(cloud.points[strays, 2] - 1.95) > 0.01) > 0.9  # the strays are not
 
 
 def test_the_camera_sees_a_box_where_it_is():
@@ -325,7 +358,7 @@ def test_wpc_sees_the_barrier_and_clears_it_where_npc_does_not(cell, env):
     assert not clears(truth, blind.trajectory.positions)  # the barrier is in the way, unseen
     seen = server.run(MoveRequest(mode="WPC", move="goal", execute=False), env)
     assert seen, seen.message
-    assert seen.notes["octomap_voxels"] > 100 and seen.notes["points_inliers"] < seen.notes["points_received"]
+    assert seen.notes["octomap_voxels"] > 100 and seen.notes["points_clustered"] < seen.notes["points_received"]
     assert clears(truth, seen.trajectory.positions)
 
 

@@ -402,6 +402,23 @@ def test_the_octomap_distance_grid_is_on_the_voxels_and_cropped_to_the_workspace
     assert cropped.distance.max() - cropped.slack <= CROP < whole.distance.max() - whole.slack
 
 
+def test_a_pruned_octomap_voxel_fills_exactly_its_cells(rng):
+    from manipulation_framework.scene.octomap_layer import OctomapLayer
+
+    res = 0.02
+    # a 4 x 4 x 4 cm block on the lattice, ray-cast into a map that holds a voxel already (a leaf, at an
+    # odd cell): OctoMap prunes the block's 8 voxels into one node
+    block = (np.array(np.meshgrid(*[np.arange(4) * 0.01 + 0.005] * 3)).reshape(3, -1).T) + 0.4
+    lone = np.array([[1.01, 0.21, 0.61]])
+    origin = np.array([0.4, 0.4, 3.0])
+    layer = OctomapLayer(res).inserted(lone, origin).inserted(block, origin)
+    centers, halves = layer.occupied_voxels
+    assert halves.max() > 0.75 * res  # a pruned node is there
+    grid = layer.distance_grid(margin=0.05)
+    assert np.allclose(np.round(grid.origin / res), grid.origin / res)  # on the lattice
+    assert int((grid.distance == 0).sum()) == int(np.sum((2 * halves / res) ** 3).round())  # cells are the voxels
+
+
 def test_the_kernel_agrees_with_fcl_state_by_state_in_a_perceived_scene(ur10, scene, rng):
     cell = ur10[0]
     tcp = tcp_world(ur10)[:3, 3]

@@ -4,7 +4,7 @@
 pipeline:
   - PointCloudRetrieval: {topic: /sim_camera/points, timeout: 3.0}
   - PointCloudDownsamplingFilter: {leaf_size: 0.02}   # the OctoMap's resolution: finer buys nothing
-  - PointCloudOutliersFilter: {neighbours: 8, std_multiplier: 2.0}
+  - PointCloudClusterFilter: {tolerance: 0.03, min_points: 10}   # strays that no surface explains go
   - PointCloudOctomap: {max_range: 3.5, self_padding: 0.03, clear: true}
   - Planning: {planning_time: 5.0, num_planning_attempts: 1}
   - SimplePathConverter: {parameter: ~last_trajectory}

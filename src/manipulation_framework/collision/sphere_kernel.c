@@ -375,8 +375,8 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p, d
 /* Does leaf n (placed by t; w its centre in the planning frame, r its radius grown by the margin)
  * come within `margin` of an occupied cell of grid part p, each cell taken as its box (grown by the
  * margin)? 0: no; 1: its sphere touches one and it has no triangles to tell (FCL decides); 2: a
- * triangle touches one
- * (FCL decides: a cell holds its voxel but may be larger); 3: only its sphere touches (grazed).
+ * triangle touches one (a contact when margin is 0: the cells are the voxels, on their lattice, and
+ * FCL's octree test is a triangle-box test too); 3: only its sphere touches (grazed).
  * The distance grid's bound is loose by up to its slack; this makes the near misses certain. A
  * sphere wider than the grid's margin is left to FCL: a grid cropped to the robot's workspace holds
  * every voxel such a leaf can reach only up to that width. */
@@ -461,7 +461,7 @@ static inline __attribute__((always_inline)) int tree_touches(const Model *m, co
             if (m->part_kind[p] == MF_PART_GRID) { /* the grid's bound was loose: the occupied cells decide */
                 int hit = leaf_touches_cells(m, t, n, p, w, m->node_r[n] + margin, margin);
                 if (hit == 1 || hit == 2)
-                    return 1;
+                    return hit;
                 grazed |= hit == 3;
                 continue;
             }

@@ -1,6 +1,7 @@
-"""PCL's point-cloud filters on numpy arrays: the voxel grid and the statistical outlier removal.
+"""PCL's point-cloud filters on numpy arrays: the voxel grid, the statistical outlier removal and the
+removal of small clusters (Euclidean clustering).
 
-Both run compiled (cloud_filters.c, built and cached as the collision kernel is) when a C compiler
+The first two run compiled (cloud_filters.c, built and cached as the collision kernel is) when a C compiler
 is there, and on numpy and scipy's KD-tree otherwise; the two give the same leaves and the same
 neighbour distances (decision 91).
 """
@@ -13,6 +14,8 @@ import os
 from pathlib import Path
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..model import native
@@ -110,3 +113,41 @@ def statistical_inliers(
         return np.ones(len(points), dtype=bool)
     mean = neighbour_distances(points, neighbours, compiled)
     return mean <= mean.mean() + std_multiplier * mean.std()
+
+
+#: the 13 cell offsets that, with their opposites, make a cell's 26 neighbours
+_HALF_NEIGHBOURS = np.array(
+    [(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1) if (i, j, k) > (0, 0, 0)], dtype=np.int64
+)
+
+
+def cluster_sizes(points: np.ndarray, tolerance: float) -> np.ndarray:
+    """Per point, how many points its cluster holds: points in the same or touching cubic cells of edge
+    `tolerance` (26 neighbours) are joined, so two points within `tolerance` always share a cluster
+    (as PCL's EuclideanClusterExtraction joins them) and points up to 2 sqrt(3) `tolerance` apart may."""
+    if len(points) == 0:
+        return np.zeros(0, dtype=np.int64)
+    keys = np.floor(np.asarray(points, dtype=float) / tolerance).astype(np.int64)
+    keys -= keys.min(axis=0) - 1  # a cell of margin on every side: neighbours' keys stay >= 0
+    span = keys.max(axis=0) + 2
+    flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
+    cells, point_cell, counts = np.unique(flat, return_inverse=True, return_counts=True)
+    rows, cols = [], []
+    for di, dj, dk in _HALF_NEIGHBOURS:
+        neighbour = cells + (di * span[1] + dj) * span[2] + dk
+        at = np.searchsorted(cells, neighbour)
+        found = at < len(cells)
+        found[found] = cells[at[found]] == neighbour[found]
+        rows.append(np.nonzero(found)[0])
+        cols.append(at[found])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(len(cells), len(cells)))
+    _, label = connected_components(graph, directed=False)
+    size = np.bincount(label, weights=counts).astype(np.int64)
+    return size[label[point_cell.ravel()]]
+
+
+def cluster_inliers(points: np.ndarray, tolerance: float, min_points: int) -> np.ndarray:
+    """True for points whose cluster (`cluster_sizes`) holds at least `min_points` points: surfaces stay,
+    small isolated groups (a sensor's strays, dust, a speck) go."""
+    return cluster_sizes(points, tolerance) >= min_points

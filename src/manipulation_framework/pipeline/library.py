@@ -22,7 +22,7 @@ from ..planning.context import PlanningContext
 from ..planning.motion_planner import check_planner
 from ..planning.result import PlanResult
 from ..scene.self_filter import on_robot
-from .cloud import statistical_inliers, voxel_downsample
+from .cloud import cluster_inliers, statistical_inliers, voxel_downsample
 from .heuristic import HEURISTICS, Heuristic, PipelineEnv, RunState
 
 
@@ -119,6 +119,31 @@ class PointCloudOutliersFilter(Heuristic):
         keep = statistical_inliers(cloud.points, self.params.neighbours, self.params.std_multiplier)
         state.cloud = cloud.with_points(_left(cloud.points[keep], self.name, len(cloud)))
         state.notes["points_inliers"] = len(state.cloud)
+
+
+@HEURISTICS.register
+class PointCloudClusterFilter(Heuristic):
+    """Euclidean clustering: points joined through neighbours within `tolerance`; clusters of fewer than
+    `min_points` points go (isolated strays that no surface explains; a surface is one large cluster)."""
+
+    name = "PointCloudClusterFilter"
+    needs_cloud = True
+
+    @dataclass(frozen=True)
+    class Params:
+        tolerance: float = 0.03  # m: points this close are always in one cluster
+        min_points: int = 10  # smallest cluster kept
+
+        def __post_init__(self) -> None:
+            _positive(self.tolerance, "tolerance")
+            if self.min_points < 1:
+                raise ValueError(f"min_points must be >= 1, got {self.min_points}")
+
+    def run(self, state: RunState, env: PipelineEnv) -> None:
+        cloud = _cloud(state, self.name)
+        keep = cluster_inliers(cloud.points, self.params.tolerance, self.params.min_points)
+        state.cloud = cloud.with_points(_left(cloud.points[keep], self.name, len(cloud)))
+        state.notes["points_clustered"] = len(state.cloud)
 
 
 def _backed_off(pose: np.ndarray, distance: float) -> np.ndarray:

@@ -115,14 +115,20 @@ class OctomapLayer:
             keep = np.all(np.abs(centers - within[0]) <= within[1] + cap + halves[:, None], axis=1)
             centers, halves = centers[keep], halves[keep]
         res = self.resolution
-        # on the voxels' lattice (corners at multiples of the resolution): each leaf voxel is one cell
-        pad = math.ceil(margin / res - 1e-9) * res
-        lo = centers.min(axis=0) - halves.max() - pad if len(centers) else np.zeros(3)
-        hi = centers.max(axis=0) + halves.max() + pad if len(centers) else np.zeros(3)
-        shape = np.maximum(np.round((hi - lo) / res).astype(int), 1)
+        # on the voxels' lattice (corners at multiples of the resolution): each leaf voxel is one cell and
+        # a pruned one exactly the cells it spans, so that the cells are the voxels (the kernel's triangle
+        # tests against them are FCL's answers)
+        pad = math.ceil(margin / res - 1e-9)
+        if len(centers):
+            lo_cell = np.floor((centers - halves[:, None]).min(axis=0) / res + 1e-6) - pad
+            hi_cell = np.ceil((centers + halves[:, None]).max(axis=0) / res - 1e-6) + pad
+        else:
+            lo_cell = hi_cell = np.zeros(3)
+        lo = lo_cell * res
+        shape = np.maximum((hi_cell - lo_cell).astype(int), 1)
         occupied = np.zeros(tuple(shape), dtype=bool)
-        a = np.clip(np.floor((centers - halves[:, None] - lo) / res + 1e-6).astype(int), 0, shape - 1)
-        b = np.clip(np.ceil((centers + halves[:, None] - lo) / res - 1e-6).astype(int), 1, shape)
+        a = np.clip(np.round((centers - halves[:, None]) / res - lo_cell).astype(int), 0, shape - 1)
+        b = np.clip(np.round((centers + halves[:, None]) / res - lo_cell).astype(int), 1, shape)
         single = np.all(b - a == 1, axis=1)  # leaf voxels: one cell each
         occupied[tuple(a[single].T)] = True
         for lo_cell, hi_cell in zip(a[~single], b[~single]):  # pruned leaves fill all the cells they span

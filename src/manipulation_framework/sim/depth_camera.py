@@ -100,6 +100,11 @@ class DepthCamera:
 
     def capture(self, stamp: float = 0.0) -> PointCloud:
         """One cloud in the optical frame: the nearest hit of every ray within range, noisy."""
+        return self.capture_labelled(stamp)[0]
+
+    def capture_labelled(self, stamp: float = 0.0) -> tuple[PointCloud, np.ndarray]:
+        """`capture`, with its ground truth: True for each point that is an outlier (a stray that no
+        surface explains), False for the surface hits."""
         c = self.config
         pose = c.pose  # parent (the world's frame) -> optical
         origin, dirs = pose[:3, 3], self._rays @ pose[:3, :3].T
@@ -112,13 +117,15 @@ class DepthCamera:
             depth = depth + self._rng.normal(0.0, c.noise, len(depth))
         points = rays * depth[:, None]
         n_out = int(round(c.outliers * len(points)))
+        strays = np.zeros(len(points), dtype=bool)
         if n_out:
             which = self._rng.choice(len(points), n_out, replace=False)
             picked = self._rays[self._rng.integers(0, len(self._rays), n_out)]
             # uniform in the view's volume (not along the ray, which crowds them at the apex)
             reach = c.max_range * np.cbrt(self._rng.uniform((NEAREST / c.max_range) ** 3, 1.0, n_out))
             points[which] = picked * reach[:, None]
-        return PointCloud(points, c.frame, stamp)
+            strays[which] = True
+        return PointCloud(points, c.frame, stamp), strays
 
 
 def ray_distances(obj: SimObject, origin: np.ndarray, dirs: np.ndarray) -> np.ndarray:
