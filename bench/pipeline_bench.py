@@ -105,6 +105,7 @@ def setup():
         ]
     )
     source = MessageSource(DepthCamera(camera, world))
+    source.world = world
     env = PipelineEnv(scene, planning, frames, source)
     pipelines = {}
     for name in ("shipped", "statistical"):
@@ -206,6 +207,18 @@ def main() -> int:
             "plan_ok": bool(plan),
             "voxels": env.scene.snapshot().octomap.occupied_count,
         }
+    # the same world as boxes (what the camera sees, less the table the self filter takes out): a plan
+    # among primitives, each with a new checker as each view makes one
+    env.scene.clear_octomap()
+    boxes = [o for o in source.world.objects() if o.name not in ("crate", "table")]
+    plans, ok = [], 0
+    for k in range(max(args.runs, 5)):
+        env.scene.add_objects([make_object(f"{o.name}_{k}", [(o.shape, np.eye(4))], o.pose) for o in boxes])
+        t0 = time.perf_counter()
+        ok += bool(env.planning.plan_to_pose(goal))
+        plans.append(time.perf_counter() - t0)
+        env.scene.remove_objects([f"{o.name}_{k}" for o in boxes])
+    baselines["the world as boxes"] = {"plan": summary(plans), "planned": ok, "runs": len(plans)}
     out = {"pipelines": {}, "baselines": baselines, "runs": args.runs}
     for name, row in rows.items():
         truth = row["truth"]
@@ -235,6 +248,12 @@ def main() -> int:
             f"{r['stray_voxels']:.0f} per view, {r['strays_kept']:.1f} kept ({100 * r['strays_removed']:.1f} % removed)"
         )
         print(f"ratio cloud->scene / raw ray-cast insertion: {r['ratio_cloud_to_scene_vs_raw_ray_cast']:.3f}")
+    b = baselines.pop("the world as boxes")
+    print(
+        f"{'plan among boxes (same world)':<30} {b['plan']['median_ms']:10.1f} {b['plan']['p95_ms']:8.1f}   "
+        f"planned {b['planned']} of {b['runs']}"
+    )
+    out["boxes"] = b
     for name, b in baselines.items():
         print(
             f"{'baseline ' + name:<30} {b['insert']['median_ms']:10.1f} {b['insert']['p95_ms']:8.1f}   "

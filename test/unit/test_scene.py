@@ -372,34 +372,29 @@ def test_a_cloud_into_an_empty_octomap_marks_what_ray_casting_marks(rng):
     assert len(centers) == 1 and np.linalg.norm(centers[0] - beam_end) < 0.02
 
 
-def test_the_compiled_distance_transform_is_scipys(rng):
-    from scipy import ndimage
-
-    from manipulation_framework.collision.sphere_kernel import distance_transform
-
-    for shape, marks in [((40, 30, 20), 200), ((60, 1, 9), 2), ((5, 5, 5), 1), ((1, 1, 1), 1), ((25, 25, 25), 9000)]:
-        marked = np.zeros(shape, dtype=bool)
-        marked[tuple(rng.integers(0, shape, (marks, 3)).T)] = True
-        expected = ndimage.distance_transform_edt(~marked, sampling=0.02).astype(np.float32)
-        assert np.allclose(distance_transform(marked, 0.02), expected, rtol=1e-6, atol=0), shape
-
-
-def test_the_octomap_distance_grid_is_on_the_voxels_and_cropped_to_the_workspace(rng):
+def test_the_octomap_occupancy_grid_is_on_the_voxels_and_cropped_to_the_workspace(rng):
     from manipulation_framework.scene.octomap_layer import CROP, OctomapLayer
 
     points = rng.uniform(-3.0, 3.0, (4000, 3))
     layer = OctomapLayer(0.02).inserted(points, np.zeros(3))
     centers, _ = layer.occupied_voxels
-    whole = layer.distance_grid(margin=0.05)
-    assert np.int64((whole.distance == 0).sum()) == len(centers)  # one cell per voxel: on its lattice
+    whole = layer.occupancy_grid()
+    assert int(whole.occupied.sum()) == len(centers)  # one cell per voxel: on its lattice
     assert np.allclose(np.round(whole.origin / 0.02), whole.origin / 0.02)
+    assert whole.margin == np.inf  # every voxel is in it
+    # each level's cell is occupied exactly when one of the cells below it is
+    for below, above in zip(whole.levels, whole.levels[1:]):
+        cells = np.argwhere(below) // 2
+        expected = np.zeros(above.shape, dtype=bool)
+        expected[tuple(cells.T)] = True
+        assert np.array_equal(above.astype(bool), expected)
+    assert whole.levels[-1].shape == (1, 1, 1) or len(whole.levels) == 12
     centre, radius = np.array([0.5, 0.0, 0.2]), 1.0
-    cropped = layer.distance_grid(margin=0.05, within=(centre, radius))
+    cropped = layer.occupancy_grid(within=(centre, radius))
     near = np.all(np.abs(centers - centre) <= radius + CROP + 0.01, axis=1)
-    assert (cropped.distance == 0).sum() == near.sum() < len(centers)
+    assert cropped.occupied.sum() == near.sum() < len(centers)
     assert np.prod(cropped.shape) < np.prod(whole.shape)
-    # no clearance above the cap: voxels left out lie beyond it
-    assert cropped.distance.max() - cropped.slack <= CROP < whole.distance.max() - whole.slack
+    assert cropped.margin == CROP  # no answer for wider spheres: voxels left out lie beyond it
 
 
 def test_a_pruned_octomap_voxel_fills_exactly_its_cells(rng):
@@ -414,9 +409,9 @@ def test_a_pruned_octomap_voxel_fills_exactly_its_cells(rng):
     layer = OctomapLayer(res).inserted(lone, origin).inserted(block, origin)
     centers, halves = layer.occupied_voxels
     assert halves.max() > 0.75 * res  # a pruned node is there
-    grid = layer.distance_grid(margin=0.05)
+    grid = layer.occupancy_grid()
     assert np.allclose(np.round(grid.origin / res), grid.origin / res)  # on the lattice
-    assert int((grid.distance == 0).sum()) == int(np.sum((2 * halves / res) ** 3).round())  # cells are the voxels
+    assert int(grid.occupied.sum()) == int(np.sum((2 * halves / res) ** 3).round())  # cells are the voxels
 
 
 def test_the_kernel_agrees_with_fcl_state_by_state_in_a_perceived_scene(ur10, scene, rng):

@@ -2,17 +2,17 @@
 
 The front is what the layers above use: `CollisionChecker` (states, edges, contacts and its
 inspection API), `CHECKERS` (checkers reused while their world is unchanged), `EdgeCheck`, the
-OctoMap's `DistanceGrid`, sphere trees for the self filter, per-link FCL objects for the
+OctoMap's `OccupancyGrid`, sphere trees for the self filter, per-link FCL objects for the
 allowed-collision sampling, and `ReferenceChecker`, the plain python-fcl reference the tests
 compare with.
 """
 
 from .assembly import OCTOMAP
 from .checker import CollisionChecker, Contact, PairInfo, Precheck
-from .distance_grid import DistanceGrid, marked_distance_grid
 from .edges import REFINE_NEAR_CONTACT, EdgeCheck, path_free
 from .fcl_reference import ReferenceChecker
 from .fcl_shapes import link_objects, place_links
+from .occupancy_grid import OccupancyGrid, occupancy_grid
 from .reuse import CHECKERS, CheckerCache
 from .sphere_trees import SphereTree, shapes_tree
 from .world import World
@@ -24,16 +24,16 @@ __all__ = [
     "CheckerCache",
     "CollisionChecker",
     "Contact",
-    "DistanceGrid",
     "EdgeCheck",
     "path_free",
     "PairInfo",
+    "OccupancyGrid",
     "Precheck",
     "ReferenceChecker",
     "SphereTree",
     "World",
     "link_objects",
-    "marked_distance_grid",
+    "occupancy_grid",
     "place_links",
     "shapes_tree",
 ]

@@ -15,9 +15,9 @@ import numpy as np
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
 from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
-from .distance_grid import DistanceGrid
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .kernel_bounds import holding_capsule
+from .occupancy_grid import OccupancyGrid
 from .sphere_kernel import PartKind
 from .sphere_trees import SphereTree, posed_tree, shapes_tree
 from .world import Allowed, World
@@ -61,7 +61,7 @@ class Part:
     size: np.ndarray  # box half extents; cylinder radius, half length; sphere radius
     bound: np.ndarray  # enclosing sphere: centre, radius
     tree: SphereTree | None = None  # static mesh, in the planning frame
-    grid: DistanceGrid | None = None  # OctoMap, in the part's frame (`pose`)
+    grid: OccupancyGrid | None = None  # OctoMap, in the part's frame (`pose`)
 
 
 @dataclass
@@ -97,8 +97,8 @@ def _part(shape: Geometry, pose: np.ndarray, padding: float, transient: bool, fr
     return Part(PartKind.TREE, np.eye(4), np.zeros(3), bound, tree=tree)
 
 
-def grid_part(grid: DistanceGrid, pose: np.ndarray) -> Part:
-    """The OctoMap's distance grid as a kernel part, at `pose` (planning frame <- grid frame)."""
+def grid_part(grid: OccupancyGrid, pose: np.ndarray) -> Part:
+    """The OctoMap's occupancy grid as a kernel part, at `pose` (planning frame <- grid frame)."""
     center, radius = grid.bound()
     return Part(PartKind.GRID, pose, np.zeros(3), np.append(pose[:3, :3] @ center + pose[:3, 3], radius), grid=grid)
 

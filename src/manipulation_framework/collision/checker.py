@@ -3,7 +3,7 @@
 Exact answers come from python-fcl (`exact.py`). A compiled pre-check comes first, over many
 states at once (sphere_kernel.c): conservative sphere trees of every moving body (leaves of a few
 millimetres) against the obstacles' exact primitives, the sphere trees of static meshes, the
-OctoMap's distance grid, and each other, with pair tables for near link pairs (`table_build.py`)
+OctoMap's occupancy grid, and each other, with pair tables for near link pairs (`table_build.py`)
 and exact triangle tests where they settle a pair. Pairs whose trees stay apart are free for
 certain; only the pairs whose leaves touch are asked of FCL.
 

@@ -3,7 +3,7 @@
 Every body the chain moves (its links and what they carry) against everything else (world
 objects, the OctoMap's octree, the links it does not move and what they carry) and against each
 other, pair by pair with fcl.collide, skipping what the scene's allowed collisions allow: no
-sphere trees, hulls, pair tables, distance grids or kernel. The checker's tests and benches
+sphere trees, hulls, pair tables, occupancy grids or kernel. The checker's tests and benches
 compare with it state by state.
 """
 

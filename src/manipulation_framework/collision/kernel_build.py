@@ -71,7 +71,7 @@ def _merged_trees(trees: tuple[SphereTree, ...]) -> dict[str, np.ndarray]:
 
 def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelModel, TreeLayout]:
     """The kernel's model of the assembly (without pair tables) and where its trees lie; the
-    OctoMap's obstacle gets its distance grid, cropped to the group's workspace."""
+    OctoMap's obstacle gets its occupancy grid, cropped to the group's workspace."""
     trees: list[SphereTree] = []
     layout = TreeLayout()
     nodes = triangles = 0  # over the trees added
@@ -91,10 +91,7 @@ def kernel_model(assembly: Assembly, octomap: Occupancy | None) -> tuple[KernelM
         body_roots.append(add(b.tree))
         layout.body_node.append(body_roots[-1] - b.tree.root)
     if assembly.octomap_index >= 0:
-        # outside the grid a centre is at least its margin from every voxel: make that
-        # margin exceed every leaf, so that leaves there are clear
-        reach = max(float(b.tree.radii[b.tree.leaves].max()) for b in bodies)
-        grid = octomap.distance_grid(margin=reach + 0.01, within=assembly.workspace())
+        grid = octomap.occupancy_grid(within=assembly.workspace())
         obstacles[assembly.octomap_index].parts = [grid_part(grid, np.eye(4))]
     kinds, owners, poses, sizes, roots, bounds, grids = [], [], [], [], [], [], []
     for index, obs in enumerate(obstacles):

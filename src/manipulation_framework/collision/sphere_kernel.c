@@ -3,7 +3,7 @@
  * For every state: forward kinematics of the group's joints (a chain, or chains below one base:
  * each joint's parent by index, parents first), then each moving body's sphere tree
  * against every obstacle part it is checked with (exact boxes, cylinders, spheres; static
- * sphere trees; the OctoMap's distance grid) and against every checked moving body. Near robot
+ * sphere trees; the OctoMap's occupancy grid) and against every checked moving body. Near robot
  * link pairs look up their pair table first (a certified clearance, or a contact witness); a
  * capsule per body rejects far pairs before any tree is opened. A pair is reported as a
  * suspect when two leaf spheres (or a leaf and a primitive) touch; a pair whose trees stay
@@ -19,14 +19,14 @@
 
 /* the version of this file's interface (structs, functions) that its Python bindings (ABI_VERSION in
  * sphere_kernel.py) are written for: change both together; the loader checks it after dlopen */
-#define MF_ABI_VERSION 8
+#define MF_ABI_VERSION 9
 
 int mf_abi_version(void) { return MF_ABI_VERSION; }
 
 /* the constants shared with Python are defined there (PartKind, the pair tables' layout) and
  * passed as -D flags: building without them is an error, not a silent default */
 #if !defined(MF_PART_BOX) || !defined(MF_PART_CYLINDER) || !defined(MF_PART_SPHERE) || !defined(MF_PART_TREE) || \
-    !defined(MF_PART_GRID) || !defined(TABLE_SUB) || !defined(TABLE_LEVELS)
+    !defined(MF_PART_GRID) || !defined(TABLE_SUB) || !defined(TABLE_LEVELS) || !defined(MF_GRID_LEVELS)
 #error "build through sphere_kernel.py: it passes the shared constants as -D flags"
 #endif
 
@@ -61,7 +61,7 @@ typedef struct {
     int32_t n_obstacles;
     const uint8_t *check;      /* B x n_obstacles */
     int32_t n_parts;
-    const int32_t *part_kind;  /* MF_PART_BOX, _CYLINDER, _SPHERE, _TREE (a sphere tree), _GRID (distance grid) */
+    const int32_t *part_kind;  /* MF_PART_BOX, _CYLINDER, _SPHERE, _TREE (a sphere tree), _GRID (occupancy grid) */
     const int32_t *part_owner; /* obstacle index */
     const double *part_pose;   /* P x 12 (planning frame) */
     const double *part_size;   /* P x 3: box half extents; cylinder radius, half length; sphere radius */
@@ -70,14 +70,16 @@ typedef struct {
     int32_t n_pairs;
     const int32_t *pair_a;
     const int32_t *pair_b;
-    /* distance grids: a lower bound on the distance to the part from any point of a cell is
-     * dist - slack; points outside the grid are at least `margin` away */
-    const double *grid_origin; /* G x 3, in the part's frame */
-    const int32_t *grid_shape; /* G x 3 */
-    const double *grid_cell;   /* G */
-    const double *grid_slack;  /* G */
+    /* occupancy grids (the OctoMap): level 0's cells are the voxels, on their lattice; a cell of level
+     * L + 1 is occupied when one of the 2 x 2 x 2 of level L it covers is; nothing is occupied outside
+     * a grid, and a grid answers for spheres up to `margin` wide (a cropped one leaves out voxels) */
+    const double *grid_origin; /* G x 3, in the part's frame: the corner of cell (0, 0, 0) */
+    const int32_t *grid_shape; /* G x 3: level 0 */
+    const double *grid_cell;   /* G: level 0's cell edge */
     const double *grid_margin; /* G */
-    const float *const *grid_dist; /* G: row-major (x, y, z) distances of each grid */
+    const int32_t *grid_levels;      /* G: levels held (<= MF_GRID_LEVELS) */
+    const int32_t *grid_level_shape; /* G x MF_GRID_LEVELS x 3 */
+    const uint8_t *const *grid_occ;  /* G x MF_GRID_LEVELS: row-major (x, y, z) occupancy of each level */
     /* pair tables: lower bounds of a robot link pair's distance at the nodes of a periodic grid
      * over the (at most two) joints its relative pose depends on; a node's cell may be refined by
      * TABLE_SUB^n sub-nodes of the next level, and so on (TABLE_LEVELS levels at most); at q
@@ -377,7 +379,7 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p, d
  * margin)? 0: no; 1: its sphere touches one and it has no triangles to tell (FCL decides); 2: a
  * triangle touches one (a contact when margin is 0: the cells are the voxels, on their lattice, and
  * FCL's octree test is a triangle-box test too); 3: only its sphere touches (grazed).
- * The distance grid's bound is loose by up to its slack; this makes the near misses certain. A
+ * The coarser levels' cells are larger than the voxels; this makes the near misses certain. A
  * sphere wider than the grid's margin is left to FCL: a grid cropped to the robot's workspace holds
  * every voxel such a leaf can reach only up to that width. */
 static int leaf_touches_cells(const Model *m, const double *t, int n, int p, const double *w, double r, double margin)
@@ -404,12 +406,13 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
     if (cells > MAX_CELLS)
         return 1;
     const int check_triangles = m->node_tri_count[n] > 0;
+    const uint8_t *occupied = m->grid_occ[g * MF_GRID_LEVELS]; /* level 0: the voxels */
     int grazed = 0;
     for (long i = lo[0]; i <= hi[0]; ++i)
         for (long j = lo[1]; j <= hi[1]; ++j)
             for (long k = lo[2]; k <= hi[2]; ++k) {
-                if (m->grid_dist[g][(i * shape[1] + j) * shape[2] + k] != 0.0f)
-                    continue; /* not occupied */
+                if (!occupied[(i * shape[1] + j) * shape[2] + k])
+                    continue;
                 const double c[3] = {origin[0] + ((double)i + 0.5) * cell, origin[1] + ((double)j + 0.5) * cell,
                                      origin[2] + ((double)k + 0.5) * cell};
                 double out2 = 0.0;
@@ -672,27 +675,49 @@ static int trees_touch(const Model *m, const double *ta, int ra, const double *t
     return grazed ? 3 : 0;
 }
 
-static double clearance(const Model *m, int g, const double *t, const double *w)
-{
-    /* w in the planning frame; t: planning frame <- grid frame */
-    const double *origin = m->grid_origin + 3 * g;
-    const int32_t *shape = m->grid_shape + 3 * g;
-    double local[3];
-    unplace(t, w, local);
-    int idx[3];
-    for (int k = 0; k < 3; ++k) {
-        double f = floor((local[k] - origin[k]) / m->grid_cell[g]);
-        if (f < 0.0 || f >= (double)shape[k])
-            return m->grid_margin[g]; /* outside the grid: at least the margin away */
-        idx[k] = (int)f;
-    }
-    long flat = ((long)idx[0] * shape[1] + idx[1]) * shape[2] + idx[2];
-    return (double)m->grid_dist[g][flat] - m->grid_slack[g];
-}
-
+/* May the sphere (w in the planning frame, radius r) touch an occupied cell of grid part p? It reads
+ * the coarsest level whose cells are at least r wide (at most 3 x 3 x 3 of them meet the sphere's
+ * box), each cell taken as its box: 0 only when none of them meets the sphere. */
 static inline int sphere_touches_grid(const Model *m, int p, const double *w, double r)
 {
-    return clearance(m, m->part_root[p], m->part_pose + 12 * p, w) < r;
+    const int g = m->part_root[p];
+    if (r > m->grid_margin[g])
+        return 1; /* a grid cropped to the workspace may leave out voxels that reach */
+    double local[3];
+    unplace(m->part_pose + 12 * p, w, local);
+    const double *origin = m->grid_origin + 3 * g;
+    double cell = m->grid_cell[g];
+    int level = 0;
+    while (level + 1 < m->grid_levels[g] && cell < r) {
+        cell *= 2.0;
+        ++level;
+    }
+    const int32_t *shape = m->grid_level_shape + 3 * (g * MF_GRID_LEVELS + level);
+    const uint8_t *occupied = m->grid_occ[g * MF_GRID_LEVELS + level];
+    long lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+        double l = floor((local[a] - r - origin[a]) / cell), h = floor((local[a] + r - origin[a]) / cell);
+        lo[a] = l < 0.0 ? 0 : (long)l;
+        hi[a] = h >= (double)shape[a] ? shape[a] - 1 : (long)h;
+        if (hi[a] < lo[a])
+            return 0; /* beyond the grid: nothing is occupied there */
+    }
+    const double half = 0.5 * cell, reach2 = (r + 1e-9) * (r + 1e-9);
+    for (long i = lo[0]; i <= hi[0]; ++i)
+        for (long j = lo[1]; j <= hi[1]; ++j)
+            for (long k = lo[2]; k <= hi[2]; ++k) {
+                if (!occupied[(i * shape[1] + j) * shape[2] + k])
+                    continue;
+                const long idx[3] = {i, j, k};
+                double out2 = 0.0;
+                for (int a = 0; a < 3; ++a) {
+                    double gap = fabs(local[a] - (origin[a] + ((double)idx[a] + 0.5) * cell)) - half;
+                    out2 += gap > 0.0 ? gap * gap : 0.0;
+                }
+                if (out2 <= reach2)
+                    return 1;
+            }
+    return 0;
 }
 
 static const double IDENTITY[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
@@ -1750,71 +1775,6 @@ int mf_path_free(void *context, const double *states, int n)
             return free;
     }
     return 1;
-}
-
-/* The squared distances (in cells) of a line of n values (0 at marks, DT_FAR elsewhere) to the
- * nearest mark along it, in place: the lower envelope of the parabolas rooted at each finite value
- * (Felzenszwalb and Huttenlocher 2012). v, z: scratch of n and n + 1. */
-#define DT_FAR 1e30f
-static void dt_line(float *f, long n, long stride, long *v, double *z, float *line)
-{
-    for (long i = 0; i < n; ++i)
-        line[i] = f[i * stride];
-    long k = -1;
-    for (long q = 0; q < n; ++q) {
-        if (line[q] >= DT_FAR)
-            continue;
-        double fq = (double)line[q] + (double)q * q, s = -INFINITY;
-        while (k >= 0) {
-            long p = v[k];
-            s = (fq - ((double)line[p] + (double)p * p)) / (2.0 * (double)(q - p));
-            if (s > z[k])
-                break;
-            --k;
-        }
-        ++k;
-        v[k] = q;
-        z[k] = k == 0 ? -INFINITY : s;
-        z[k + 1] = INFINITY;
-    }
-    if (k < 0)
-        return; /* nothing on this line: it stays far */
-    for (long q = 0, j = 0; q < n; ++q) {
-        while (z[j + 1] < (double)q)
-            ++j;
-        double d = (double)(q - v[j]);
-        f[q * stride] = (float)(d * d + (double)line[v[j]]);
-    }
-}
-
-/* out (nx*ny*nz, row-major x, y, z): the Euclidean distance from each cell centre to the nearest
- * marked cell centre, times `cell`; DT_FAR's root where nothing is marked. 0 or -1 (no memory). */
-int mf_distance_transform(const uint8_t *marked, const int32_t *shape, double cell, float *out)
-{
-    const long nx = shape[0], ny = shape[1], nz = shape[2], total = nx * ny * nz;
-    long longest = nx > ny ? (nx > nz ? nx : nz) : (ny > nz ? ny : nz);
-    long *v = malloc(sizeof(long) * (size_t)longest);
-    double *z = malloc(sizeof(double) * (size_t)(longest + 1));
-    float *line = malloc(sizeof(float) * (size_t)longest);
-    if (!v || !z || !line) {
-        free(v), free(z), free(line);
-        return -1;
-    }
-    for (long i = 0; i < total; ++i)
-        out[i] = marked[i] ? 0.0f : DT_FAR;
-    for (long x = 0; x < nx; ++x) /* along z, then y, then x: squared distances add per axis */
-        for (long y = 0; y < ny; ++y)
-            dt_line(out + (x * ny + y) * nz, nz, 1, v, z, line);
-    for (long x = 0; x < nx; ++x)
-        for (long zz = 0; zz < nz; ++zz)
-            dt_line(out + x * ny * nz + zz, ny, nz, v, z, line);
-    for (long y = 0; y < ny; ++y)
-        for (long zz = 0; zz < nz; ++zz)
-            dt_line(out + y * nz + zz, nx, ny * nz, v, z, line);
-    for (long i = 0; i < total; ++i)
-        out[i] = out[i] >= DT_FAR ? (float)sqrt(DT_FAR) : (float)(sqrt((double)out[i]) * cell);
-    free(v), free(z), free(line);
-    return 0;
 }
 
 /* the sizes of the structs the bindings mirror, in the order of STRUCTS in sphere_kernel.py: writes

@@ -20,13 +20,14 @@ import numpy as np
 
 from ..model import native
 from .kernel_bounds import joint_groups
+from .occupancy_grid import LEVELS as GRID_LEVELS
 from .pair_tables import LEVELS as TABLE_LEVELS
 from .pair_tables import SUB as TABLE_SUB
 
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("sphere_kernel.c")
 #: the interface version of sphere_kernel.c these bindings are written for (its mf_abi_version())
-ABI_VERSION = 8
+ABI_VERSION = 9
 
 
 class PartKind(IntEnum):
@@ -36,13 +37,18 @@ class PartKind(IntEnum):
     CYLINDER = 1
     SPHERE = 2
     TREE = 3  # a static sphere tree (a mesh)
-    GRID = 4  # the OctoMap's distance grid
+    GRID = 4  # the OctoMap's occupancy grid
 
 
 # the constants shared with the C side, defined here only: the pair tables' layout
 # (pair_tables.py) and the part kinds
 FLAGS = [*native.HOST_TUNED, "-O3", "-fPIC", "-shared", "-fno-math-errno", "-fopenmp"] + native.define_flags(
-    {"TABLE_SUB": TABLE_SUB, "TABLE_LEVELS": TABLE_LEVELS, **{f"MF_PART_{k.name}": k.value for k in PartKind}}
+    {
+        "TABLE_SUB": TABLE_SUB,
+        "TABLE_LEVELS": TABLE_LEVELS,
+        "MF_GRID_LEVELS": GRID_LEVELS,
+        **{f"MF_PART_{k.name}": k.value for k in PartKind},
+    }
 )
 _P = ctypes.c_void_p
 #: triangle pairs the kernel tests per pair of touching mesh trees before leaving it to FCL
@@ -91,9 +97,10 @@ class _Model(ctypes.Structure):
         ("grid_origin", _P),
         ("grid_shape", _P),
         ("grid_cell", _P),
-        ("grid_slack", _P),
         ("grid_margin", _P),
-        ("grid_dist", _P),
+        ("grid_levels", _P),
+        ("grid_level_shape", _P),
+        ("grid_occ", _P),
         ("table_count", _P),
         ("table_joints", _P),
         ("table_lower", _P),
@@ -159,8 +166,6 @@ def library() -> ctypes.CDLL:
         lib.mf_edge_check_stop.argtypes = [_P, _P]
         lib.mf_witness.restype = ctypes.c_int64
         lib.mf_witness.argtypes = [ctypes.POINTER(_Model), _P, ctypes.c_int, ctypes.c_int, ctypes.c_int]
-        lib.mf_distance_transform.restype = ctypes.c_int
-        lib.mf_distance_transform.argtypes = [_P, _P, ctypes.c_double, _P]
         _LIB = lib
     return _LIB
 
@@ -170,22 +175,6 @@ def status() -> native.NativeStatus:
     with contextlib.suppress(native.NativeBuildError):  # reported by the status below
         library()
     return native.status(SOURCE, FLAGS, ABI_VERSION, STRUCTS)
-
-
-def distance_transform(marked: np.ndarray, cell: float) -> np.ndarray | None:
-    """The Euclidean distance (float32) from each cell centre of a 3-D boolean grid to the nearest
-    marked one, times `cell`, as scipy's distance_transform_edt of ~marked gives it (at least one cell
-    marked); None without the kernel."""
-    try:
-        lib = library()
-    except native.NativeBuildError:
-        return None
-    marks = np.ascontiguousarray(marked, dtype=np.uint8)
-    shape = np.asarray(marks.shape, dtype=np.int32)
-    out = np.empty(marks.shape, dtype=np.float32)
-    if lib.mf_distance_transform(marks.ctypes.data, shape.ctypes.data, cell, out.ctypes.data) != 0:
-        raise MemoryError("no memory for the distance transform")
-    return out
 
 
 def _affine(m: np.ndarray) -> np.ndarray:
@@ -220,7 +209,7 @@ class KernelModel:
     part_bound: np.ndarray  # (P, 4)
     pair_a: np.ndarray
     pair_b: np.ndarray
-    grids: list = field(default_factory=list)  # DistanceGrid per grid part (part_root indexes it)
+    grids: list = field(default_factory=list)  # OccupancyGrid per grid part (part_root indexes it)
     tables: list = field(default_factory=list)  # PairTable
     pair_table: np.ndarray | None = None  # (pairs,) table index or -1
     bo_table: np.ndarray | None = None  # (B, O) table index or -1
@@ -281,9 +270,14 @@ class KernelModel:
             m.grid_origin = arr([x.origin for x in g], f64)
             m.grid_shape = arr([x.shape for x in g], i32)
             m.grid_cell = arr([x.cell for x in g], f64)
-            m.grid_slack = arr([x.slack for x in g], f64)
             m.grid_margin = arr([x.margin for x in g], f64)
-            m.grid_dist = arr([arr(x.distance, np.float32) for x in g], np.uintp)
+            m.grid_levels = arr([len(x.levels) for x in g], i32)
+            shapes, pointers = np.zeros((len(g), GRID_LEVELS, 3), np.int32), np.zeros((len(g), GRID_LEVELS), np.uintp)
+            for k, x in enumerate(g):
+                for level, cells in enumerate(x.levels):
+                    shapes[k, level] = cells.shape
+                    pointers[k, level] = arr(cells, np.uint8)
+            m.grid_level_shape, m.grid_occ = arr(shapes, i32), arr(pointers, np.uintp)
         if self.tables:
             block = _table_block(self.tables, self.table_tri)
             for name, value in block.fields.items():

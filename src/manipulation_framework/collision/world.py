@@ -10,7 +10,7 @@ import fcl
 import numpy as np
 
 from ..model.shapes import Geometry
-from .distance_grid import DistanceGrid
+from .occupancy_grid import OccupancyGrid
 
 
 class Shaped(Protocol):
@@ -35,12 +35,12 @@ class Allowed(Protocol):
 
 
 class Occupancy(Protocol):
-    """An OctoMap: its FCL octree (None when empty) and distance grids of its occupied voxels."""
+    """An OctoMap: its FCL octree (None when empty) and occupancy grids of its occupied voxels."""
 
     @property
     def fcl_object(self) -> fcl.CollisionObject | None: ...
 
-    def distance_grid(self, margin: float = 0.5, within: tuple[np.ndarray, float] | None = None) -> DistanceGrid: ...
+    def occupancy_grid(self, within: tuple[np.ndarray, float] | None = None) -> OccupancyGrid: ...
 
 
 class World(Protocol):

@@ -264,7 +264,7 @@ class Planning(Heuristic):
         planning = PlanningContext(base.scene, base.group, params)
         ways = state.approach or ([state.pregoal] if state.pregoal is not None else [])
         first = ways[0] if ways else state.target.pose
-        result = planning.plan_to_pose(first)
+        result = planning.plan_to_pose(first, timed=not ways)  # with a straight approach: timed once, whole
         if result and ways:
             result = self._straight(planning, result, [*ways[1:], state.target.pose])
         if not result:

@@ -69,30 +69,36 @@ class PlanningContext:
         return np.array([state[name] for name in self.group.joint_names])
 
     # ---- goals -----------------------------------------------------------------------------
-    def plan_to_joints(self, goals: np.ndarray, start: np.ndarray | None = None) -> PlanResult:
-        """A timed, collision-free trajectory to the cheapest reachable of `goals` (G, dof)."""
+    def plan_to_joints(self, goals: np.ndarray, start: np.ndarray | None = None, timed: bool = True) -> PlanResult:
+        """A timed, collision-free trajectory to the cheapest reachable of `goals` (G, dof) (not `timed`:
+        the certified path alone, for a caller that extends it before timing it once)."""
         start = self.current_configuration() if start is None else np.asarray(start, dtype=float)
-        return self.plan_with(self.checker(), start, goals)
+        return self.plan_with(self.checker(), start, goals, timed)
 
-    def plan_with(self, checker: CollisionChecker, start: np.ndarray, goals: np.ndarray) -> PlanResult:
+    def plan_with(
+        self, checker: CollisionChecker, start: np.ndarray, goals: np.ndarray, timed: bool = True
+    ) -> PlanResult:
         """plan_to_joints on a given checker (one snapshot for several plans): a certified path,
-        then its timing (`parameterize`)."""
+        then its timing (`parameterize`) when `timed`."""
         result = MotionPlanner(checker, self.params).plan(start, goals)
-        if not result:
+        if not result or not timed:
             return result
         t0 = time.perf_counter()
         trajectory = self.parameterize(result.path, checker)
         return replace(result, trajectory=trajectory, parameterization_time=time.perf_counter() - t0)
 
-    def plan_to_pose(self, pose: Pose | np.ndarray, start: np.ndarray | None = None, frame: str = "") -> PlanResult:
-        """Plan to every IK solution of the end-link pose at once; the planner picks the reachable one."""
+    def plan_to_pose(
+        self, pose: Pose | np.ndarray, start: np.ndarray | None = None, frame: str = "", timed: bool = True
+    ) -> PlanResult:
+        """Plan to every IK solution of the end-link pose at once; the planner picks the reachable one
+        (`timed` as plan_to_joints)."""
         try:
             ik = self.group.ik(pose, max_solutions=16, frame=frame)
         except ManipulationError as exc:
             return PlanResult(Code.INVALID_GOAL_CONSTRAINTS, str(exc))
         if not ik:
             return PlanResult(Code.NO_IK_SOLUTION, "no IK solution for the target pose within the joint limits")
-        return self.plan_to_joints(ik.solutions, start)
+        return self.plan_to_joints(ik.solutions, start, timed)
 
     # ---- timing ----------------------------------------------------------------------------
     def parameterize(

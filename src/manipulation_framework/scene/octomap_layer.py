@@ -11,11 +11,11 @@ import fcl
 import numpy as np
 import octomap
 
-from ..collision import DistanceGrid, marked_distance_grid
+from ..collision import OccupancyGrid, occupancy_grid
 from ..model.point_cloud import finite_points
 from .objects import SceneError
 
-#: m: how far beyond a workspace's box a cropped distance grid keeps voxels (its clearances' cap)
+#: m: how far beyond a workspace's box a cropped occupancy grid keeps voxels (the widest sphere it answers for)
 CROP = 0.25
 
 
@@ -32,7 +32,7 @@ class OctomapLayer:
             raise SceneError(f"octomap resolution must be positive, got {resolution}")
         self.resolution = float(resolution)
         self._tree = tree if tree is not None else octomap.OcTree(self.resolution)
-        self._grids: dict[tuple, DistanceGrid] = {}  # by margin and workspace
+        self._grids: dict[tuple | None, OccupancyGrid] = {}  # by workspace
         if voxels is not None:  # the tree's occupied leaves, known by whoever built it
             self.__dict__["occupied_voxels"] = voxels
 
@@ -98,43 +98,39 @@ class OctomapLayer:
         """Number of occupied leaves."""
         return len(self.occupied_voxels[1])
 
-    def distance_grid(self, margin: float = 0.5, within: tuple[np.ndarray, float] | None = None) -> DistanceGrid:
-        """The occupied voxels' distance grid (cached), covering them plus `margin` metres.
+    def occupancy_grid(self, within: tuple[np.ndarray, float] | None = None) -> OccupancyGrid:
+        """The occupied voxels as an occupancy grid (cached per `within`) on their lattice: each leaf
+        voxel is one cell and a pruned one exactly the cells it spans, so the cells are the voxels (the
+        kernel's triangle tests against them are FCL's answers).
 
-        `within`: a centre and radius holding every sphere centre that will be tested against it
-        (the robot's workspace). Then only the voxels within CROP of that sphere's box are in the
-        grid, and its clearances are capped at CROP (>= margin): a test of a radius above the cap
-        never takes the grid's word that it is clear of the voxels left out."""
-        key = (margin, None if within is None else (*np.round(within[0], 9), round(within[1], 9)))
+        `within`: a centre and radius holding every sphere centre that will be tested against it (the
+        robot's workspace). Then only the voxels within CROP of that sphere's box are in the grid, and
+        it answers only for spheres up to CROP wide: it never clears a sphere that could reach a voxel
+        left out."""
+        key = None if within is None else (*np.round(within[0], 9), round(within[1], 9))
         if key in self._grids:
             return self._grids[key]
         centers, halves = self.occupied_voxels
-        cap = None
+        answers = math.inf
         if within is not None:
-            cap = max(CROP, margin)
-            keep = np.all(np.abs(centers - within[0]) <= within[1] + cap + halves[:, None], axis=1)
+            answers = CROP
+            keep = np.all(np.abs(centers - within[0]) <= within[1] + CROP + halves[:, None], axis=1)
             centers, halves = centers[keep], halves[keep]
         res = self.resolution
-        # on the voxels' lattice (corners at multiples of the resolution): each leaf voxel is one cell and
-        # a pruned one exactly the cells it spans, so that the cells are the voxels (the kernel's triangle
-        # tests against them are FCL's answers)
-        pad = math.ceil(margin / res - 1e-9)
         if len(centers):
-            lo_cell = np.floor((centers - halves[:, None]).min(axis=0) / res + 1e-6) - pad
-            hi_cell = np.ceil((centers + halves[:, None]).max(axis=0) / res - 1e-6) + pad
+            lo_cell = np.floor((centers - halves[:, None]).min(axis=0) / res + 1e-6)
+            hi_cell = np.ceil((centers + halves[:, None]).max(axis=0) / res - 1e-6)
         else:
             lo_cell = hi_cell = np.zeros(3)
-        lo = lo_cell * res
         shape = np.maximum((hi_cell - lo_cell).astype(int), 1)
         occupied = np.zeros(tuple(shape), dtype=bool)
         a = np.clip(np.round((centers - halves[:, None]) / res - lo_cell).astype(int), 0, shape - 1)
         b = np.clip(np.round((centers + halves[:, None]) / res - lo_cell).astype(int), 1, shape)
         single = np.all(b - a == 1, axis=1)  # leaf voxels: one cell each
         occupied[tuple(a[single].T)] = True
-        for lo_cell, hi_cell in zip(a[~single], b[~single]):  # pruned leaves fill all the cells they span
-            occupied[lo_cell[0] : hi_cell[0], lo_cell[1] : hi_cell[1], lo_cell[2] : hi_cell[2]] = True
-        # cell centre to point: res*sqrt(3)/2; voxel centre to its corner: res*sqrt(3)/2
-        self._grids[key] = marked_distance_grid(occupied, lo, res, res * math.sqrt(3.0), margin, cap)
+        for lo, hi in zip(a[~single], b[~single]):  # pruned leaves fill all the cells they span
+            occupied[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = True
+        self._grids[key] = occupancy_grid(occupied, lo_cell * res, res, answers)
         return self._grids[key]
 
     @functools.cached_property

@@ -33,7 +33,7 @@ class SeedTable:
         return self.configurations[best[np.argsort(cost[best])]]
 
 
-@IK_SOLVERS.register("kdl_numeric")
+@IK_SOLVERS.register
 class KdlNumericSolver(IkSolver):
     """KDL's LMA solver from the seed, then from table seeds near the target, then random seeds.
 

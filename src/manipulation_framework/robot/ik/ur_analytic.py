@@ -139,7 +139,7 @@ def _elbow(p: _Params, sh: _Shoulder, wr: _Wrist, elbow, xp):
     return theta2, theta3, theta4, valid, gap
 
 
-@IK_SOLVERS.register("ur_analytic")
+@IK_SOLVERS.register
 class UrAnalyticSolver(IkSolver):
     """All closed-form solutions of a UR-geometry arm, each moved by whole turns into the limits.
 
