@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
-from ..model.native import NativeBuildError
+from ..runtime.native import NativeBuildError
 from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
 from . import sphere_kernel

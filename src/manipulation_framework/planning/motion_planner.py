@@ -14,7 +14,7 @@ from ..collision import CollisionChecker, EdgeCheck, path_free
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..model.names import capped, number
-from ..model.native import NativeBuildError
+from ..runtime.native import NativeBuildError
 from .compiled_planners import PlannerError  # and registers the compiled planners
 from .params import PlanningParams
 from .paths import path_length
