@@ -36,8 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT / "src"))
 
 from manipulation_framework.model.geometry import matrix_to_pose, rpy_to_matrix, transform  # noqa: E402
-from manipulation_framework.model.memory import return_large_blocks  # noqa: E402
 from manipulation_framework.model.yaml_file import read_yaml  # noqa: E402
+from manipulation_framework.runtime.memory import return_large_blocks  # noqa: E402
 from manipulation_framework.testing import SimStack  # noqa: E402
 
 CONFIG = ROOT / "config"

@@ -21,9 +21,9 @@ import pytest
 from conftest import ROOT
 
 from manipulation_framework.collision import sphere_kernel
-from manipulation_framework.model import cache, native
 from manipulation_framework.planning import compiled_planners
 from manipulation_framework.robot.body import RobotBody
+from manipulation_framework.runtime import cache, native
 from manipulation_framework.scene.acm import default_allowed
 
 KINDS = ("acm", "pair_tables", "native")
@@ -36,7 +36,7 @@ import json, logging, sys
 sys.path.insert(0, {src!r})
 logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
 import numpy as np
-from manipulation_framework.model import cache
+from manipulation_framework.runtime import cache
 from manipulation_framework.model.geometry import transform
 from manipulation_framework.model.shapes import Box
 from manipulation_framework.planning.compiled_planners import prepare_native

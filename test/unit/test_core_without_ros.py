@@ -34,6 +34,7 @@ def test_core_modules_import_without_ros():
 #: the layers, bottom first (docs/architecture.md); a layer imports only layers of a lower rank
 RANKS = {
     "model": 0,
+    "runtime": 0.5,
     "robot": 1,
     "collision": 2,
     "scene": 3,

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from manipulation_framework.model.forked import MIN_ROWS, free_cores, map_rows
+from manipulation_framework.runtime.forked import MIN_ROWS, free_cores, map_rows
 
 
 def _with_pid(rows: np.ndarray) -> np.ndarray:

@@ -4,7 +4,7 @@ the node's host, read back as any mesh file; a bad one refused naming its first 
 import numpy as np
 import pytest
 
-from manipulation_framework.model.meshes import MeshLoadError, load_mesh, write_inline_mesh
+from manipulation_framework.runtime.meshes import MeshLoadError, load_mesh, write_inline_mesh
 
 TETRAHEDRON = (
     [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]],

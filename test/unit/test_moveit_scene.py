@@ -9,10 +9,10 @@ from shape_msgs.msg import Mesh, MeshTriangle, Plane, SolidPrimitive
 
 from manipulation_framework.model.errors import InvalidObjectError
 from manipulation_framework.model.geometry import transform
-from manipulation_framework.model.meshes import load_mesh
 from manipulation_framework.model.shapes import Box, Cylinder
 from manipulation_framework.model.shapes import Mesh as MeshShape
 from manipulation_framework.ros.moveit_scene import PLANE_SIZE, scene_object
+from manipulation_framework.runtime.meshes import load_mesh
 
 
 def pose(x=0.0, y=0.0, z=0.0, w=1.0, qz=0.0) -> Pose:

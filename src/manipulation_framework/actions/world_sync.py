@@ -23,11 +23,11 @@ import numpy as np
 import yaml
 
 from ..locations.manager import LocationsManager
-from ..model.cache import atomic_write
 from ..model.errors import ConfigError
 from ..model.geometry import Pose
 from ..model.world import Location
 from ..model.yaml_file import load_yaml
+from ..runtime.cache import atomic_write
 from ..scene.objects import make_object
 from ..scene.planning_scene import Change, PlanningScene
 from .world_file import world_state_from_dict, world_state_to_dict

@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..model import native
+from ..runtime import native
 from .sphere_kernel import CONTACT_FN, KernelModel, library
 
 _P = ctypes.c_void_p

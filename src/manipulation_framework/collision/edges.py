@@ -23,7 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..model.native import NativeBuildError
+from ..runtime.native import NativeBuildError
 from .compiled_edges import CompiledEdges
 
 #: halvings of a sample's spacing and margin before a sample not certified fails its edge

@@ -9,10 +9,10 @@ from pathlib import Path
 import fcl
 import numpy as np
 
-from ..model.cache import cached_arrays, content_key, file_digest
-from ..model.meshes import load_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
 from ..robot.body import RobotBody
+from ..runtime.cache import cached_arrays, content_key, file_digest
+from ..runtime.meshes import load_mesh
 
 
 def padded(shape: Geometry, padding: float) -> Geometry:

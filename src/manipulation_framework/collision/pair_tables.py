@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.cache import array_bytes, byte_arrays, cache_dir, cached, content_key
+from ..runtime.cache import array_bytes, byte_arrays, cache_dir, cached, content_key
 
 log = logging.getLogger(__name__)
 
@@ -43,7 +43,7 @@ LEVELS = 3
 #: levels below which cells in contact are refined too (their sub-nodes' witnesses cover them
 #: better); deeper, only free cells are: free states near contact there are what FCL is asked
 REFINE_CONTACT_BELOW = 1
-#: the code a table's entries depend on: an edit to it is a new key (model/cache.content_key)
+#: the code a table's entries depend on: an edit to it is a new key (runtime/cache.content_key)
 SOURCES = tuple(
     Path(__file__).with_name(name)
     for name in (
@@ -142,7 +142,7 @@ def pair_table(
     (<= 0 in contact) and, in contact, two intersecting triangles (else -1); `samples`
     are the states its nearness is judged on: the pair is near when at least `near_share`
     of them are closer than `near` (and the pair is not in contact in as many). Both outcomes
-    are cached under `key` (checksum and load test, `model/cache.py`: a damaged file is logged
+    are cached under `key` (checksum and load test, `runtime/cache.py`: a damaged file is logged
     and rebuilt once), so this runs once per robot.
     """
     memo = (key, tuple(joints))

@@ -1,7 +1,7 @@
 """The compiled sphere-tree pre-check (sphere_kernel.c), built once per machine and cached.
 
 The C source ships with the package; it is compiled with the system C compiler into the user's
-cache and loaded with ctypes, checked by its checksum and ABI version (`model/native.py`).
+cache and loaded with ctypes, checked by its checksum and ABI version (`runtime/native.py`).
 Without a compiler (or when the build fails) `library()` raises NativeBuildError and `status()`
 says why; the collision checker then answers with FCL alone.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import native
+from ..runtime import native
 from .kernel_bounds import joint_groups
 from .occupancy_grid import LEVELS as GRID_LEVELS
 from .pair_tables import LEVELS as TABLE_LEVELS

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from ..model.cache import cached_arrays, content_key, file_digest
-from ..model.meshes import load_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from ..runtime.cache import cached_arrays, content_key, file_digest
+from ..runtime.meshes import load_mesh
 from .fcl_shapes import padded, vertex_normals
 
 #: target leaf size on meshes (m): cell of the surface clustering

@@ -19,7 +19,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..model.cache import cached_arrays, content_key
+from ..runtime.cache import cached_arrays, content_key
 from .sphere_trees import SphereTree, tree_digest
 
 #: height (m) of the axial slabs whose largest radius makes the profile

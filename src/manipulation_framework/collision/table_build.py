@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 import fcl
 import numpy as np
 
-from ..model.forked import map_rows
 from ..model.shapes import Mesh
+from ..runtime.forked import map_rows
 from .assembly import Assembly, Pair
 from .exact import ExactQueries
 from .fcl_shapes import fcl_transform

@@ -18,7 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from ..model import native
+from ..runtime import native
 
 SOURCE = Path(__file__).with_name("cloud_filters.c")
 FLAGS = ["-O3", "-fPIC", "-shared", "-fno-math-errno", "-pthread"]

@@ -40,10 +40,10 @@ import numpy as np
 
 from ..collision import sphere_kernel
 from ..collision.compiled_edges import CompiledEdges
-from ..model import native
 from ..model.errors import ConfigError, ManipulationError
-from ..model.forked import free_cores
-from ..model.native import NativeStatus
+from ..runtime import native
+from ..runtime.forked import free_cores
+from ..runtime.native import NativeStatus
 from . import reachability
 from .planners import PLANNERS, Attempts, PlannerSpec, SearchProblem
 

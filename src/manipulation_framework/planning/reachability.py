@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import native
-from ..model.native import NativeStatus
+from ..runtime import native
+from ..runtime.native import NativeStatus
 
 log = logging.getLogger(__name__)
 SOURCE = Path(__file__).with_name("reachability.c")

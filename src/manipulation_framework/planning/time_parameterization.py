@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..collision import CollisionChecker, EdgeCheck
-from ..model.native import NativeBuildError
+from ..runtime.native import NativeBuildError
 from . import reachability
 from .blended_path import BlendedPath
 from .params import PlanningParams

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.meshes import load_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from ..runtime.meshes import load_mesh
 from .tree import TreeKinematics
 from .urdf_model import RobotModel
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import rospy
 
-from ..model.cache import cache_dir
 from ..model.errors import ConfigError, UnknownNameError
 from ..planning.motion_planner import check_planner
 from ..planning.planners import PLANNERS
 from ..robot.config import Robot, build_robot
 from ..robot.moveit_config import LoadedConfig, MoveItConfig, load_moveit_config
+from ..runtime.cache import cache_dir
 
 #: where the URDF and SRDF of a config package become files (on this node's host)
 FOLDER = "moveit_config"

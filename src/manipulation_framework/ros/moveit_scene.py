@@ -9,8 +9,8 @@ import numpy as np
 
 from ..model.errors import InvalidObjectError, InvalidPoseError
 from ..model.geometry import pose_to_matrix
-from ..model.meshes import MeshLoadError, write_inline_mesh
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from ..runtime.meshes import MeshLoadError, write_inline_mesh
 from ..scene.objects import CollisionObject, make_object
 
 #: shape_msgs/SolidPrimitive types and the dimensions each takes

@@ -30,10 +30,10 @@ from shape_msgs.msg import Mesh as MeshMsg
 from shape_msgs.msg import MeshTriangle
 from std_msgs.msg import ColorRGBA
 
-from ..model.cache import cache_dir
 from ..model.errors import ManipulationError
-from ..model.meshes import load_mesh
 from ..model.shapes import Mesh
+from ..runtime.cache import cache_dir
+from ..runtime.meshes import load_mesh
 from ..scene.objects import CollisionObject as SceneObject
 from .conversions import pose_msg_from_matrix, primitive_msg
 from .handlers import serve

@@ -36,11 +36,11 @@ from pathlib import Path
 import rospy
 
 from ..model.errors import ConfigError, ManipulationError
-from ..model.memory import return_large_blocks
 from ..model.yaml_file import load_yaml
 from ..pipeline.cloud import prepare as prepare_filters
 from ..pipeline.movers import direct_mover
 from ..planning.compiled_planners import prepare_native
+from ..runtime.memory import return_large_blocks
 from ..stack import Section, Stack, StackConfig, arm_sections, build_stack
 from .actions_service import ActionsService
 from .execution_clients import DeclaredTrajectoryExecutor, ros_robot

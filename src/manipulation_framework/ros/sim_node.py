@@ -58,10 +58,10 @@ from manipulation_framework.srv import (
 )
 
 from ..model.errors import ConfigError, ManipulationError
-from ..model.memory import return_large_blocks
 from ..model.shapes import Box, Cylinder
 from ..model.yaml_file import load_yaml
 from ..robot.config import build_robot
+from ..runtime.memory import return_large_blocks
 from ..sim.cell import SimCell, SimConfig
 from ..sim.controllers import (
     Execution,

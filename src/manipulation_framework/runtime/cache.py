@@ -25,7 +25,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from .errors import ManipulationError
+from ..model.errors import ManipulationError
 
 log = logging.getLogger(__name__)
 CHECKSUM_SUFFIX = ".crc32"

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.errors import InvalidObjectError
 from .cache import cached_arrays, content_key, file_digest
-from .errors import InvalidObjectError
 
 
 class MeshLoadError(InvalidObjectError):

@@ -35,9 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.errors import ManipulationError
 from . import cache
 from .cache import DamagedEntryError, cache_dir, discard, install_file, verify
-from .errors import ManipulationError
 
 log = logging.getLogger(__name__)
 FIX = "apt install build-essential"

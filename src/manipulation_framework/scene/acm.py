@@ -13,9 +13,9 @@ import fcl
 import numpy as np
 
 from ..collision import link_objects, place_links
-from ..model.cache import cache_dir, cached, content_key
 from ..robot.body import RobotBody
 from ..robot.srdf import disabled_pairs
+from ..runtime.cache import cache_dir, cached, content_key
 
 log = logging.getLogger(__name__)
 
@@ -118,7 +118,7 @@ def default_allowed(
     naming a link the body does not have are left out with a warning.
 
     The sampled set is cached on disk by a hash of the URDF, the padding and the sample count
-    (checksum and load test, `model/cache.py`: a damaged file is logged and rebuilt once).
+    (checksum and load test, `runtime/cache.py`: a damaged file is logged and rebuilt once).
     """
     pairs = adjacent_pairs(body)
     if srdf is not None:

@@ -15,9 +15,9 @@ from ..model.errors import (
     ObjectAttachedError,
     UnknownNameError,
 )
-from ..model.meshes import MeshLoadError, load_mesh
 from ..model.names import check_name, number, shown
 from ..model.shapes import Box, Cylinder, Geometry, Mesh, Sphere
+from ..runtime.meshes import MeshLoadError, load_mesh
 
 #: sizes (box sides, radii, lengths, mesh extents) an object's shape may have, in metres
 MIN_SIZE, MAX_SIZE = 1e-5, 100.0
