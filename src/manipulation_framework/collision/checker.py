@@ -30,6 +30,7 @@ from .compiled_edges import CompiledEdges
 from .edges import REFINE_NEAR_CONTACT, SPLIT_EDGES_FROM, EdgeCheck
 from .exact import ExactQueries, homogeneous
 from .kernel_build import kernel_model
+from .kernel_model import KernelModel
 from .pair_tables import PairTable
 from .table_build import TableSet, build_tables
 from .world import World
@@ -75,7 +76,7 @@ class CollisionChecker:
         self._exact_lock = threading.Lock()  # FCL's objects are placed per query
         self._tables = TableSet()
         self._edge_checks: dict[tuple[float, int], EdgeCheck] = {}  # motion_valid's, kept
-        self._kernel: sphere_kernel.KernelModel | None = None
+        self._kernel: KernelModel | None = None
         if not sphere_kernel.status().available:
             return  # FCL alone (module docstring)
         kernel, layout = kernel_model(self._assembly, state.octomap)
@@ -204,7 +205,7 @@ class CollisionChecker:
 
     # ---- inspection API: what the engine made of the world, for tests and benches ----------------
     @property
-    def kernel(self) -> sphere_kernel.KernelModel | None:
+    def kernel(self) -> KernelModel | None:
         """The compiled pre-check's model (None with FCL alone)."""
         return self._kernel
 
@@ -225,7 +226,7 @@ class CollisionChecker:
         index = [b.name for b in self.bodies].index(name)
         return self._exact.body_objects(index, self.joint_frames(np.asarray(q, float)[None])[0])
 
-    def _compiled(self) -> sphere_kernel.KernelModel:
+    def _compiled(self) -> KernelModel:
         """The kernel model; NativeBuildError with FCL alone."""
         if self._kernel is None:
             raise NativeBuildError(sphere_kernel.status().message)

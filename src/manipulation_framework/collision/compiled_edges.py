@@ -9,7 +9,8 @@ from collections.abc import Callable
 import numpy as np
 
 from ..runtime import native
-from .sphere_kernel import CONTACT_FN, KernelModel, library
+from .kernel_model import KernelModel
+from .sphere_kernel import CONTACT_FN, library
 
 _P = ctypes.c_void_p
 

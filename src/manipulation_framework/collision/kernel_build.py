@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assembly import Assembly, capsule, grid_part
-from .sphere_kernel import KernelModel
+from .kernel_model import KernelModel
 from .sphere_trees import SphereTree, probes
 from .world import Occupancy
 

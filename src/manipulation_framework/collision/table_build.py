@@ -19,8 +19,8 @@ from .assembly import Assembly, Pair
 from .exact import ExactQueries
 from .fcl_shapes import fcl_transform
 from .kernel_build import TreeLayout
+from .kernel_model import KernelModel
 from .pair_tables import NEAR, PairTable, pair_table, table_key
-from .sphere_kernel import KernelModel
 from .sphere_trees import tree_digest
 from .swept import SweptSolid, surface_pieces, swept_solid
 
