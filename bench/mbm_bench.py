@@ -1,12 +1,17 @@
 #!/usr/bin/env python3
-"""Motion planning on MotionBenchMaker problems, UR5 and Panda (BENCHMARKS.md section 3).
+"""Motion planning on MotionBenchMaker problems, UR5, Panda and Fetch (BENCHMARKS.md section 3).
 
 Per problem: plan from start to the joint goal with a 1 s budget; report raw planning time
 and planning + simplification; re-check the final path and its timed trajectory densely (0.001
 rad) with the exact checker and count a success only when both pass (a colliding return is
-counted apart from a timeout). Ours is timed as a `plan` call costs: the checker (`CHECKERS`: a new scene builds
-one), the search, the simplification, the timing and its re-check, reported apart ("checker",
-"plan", "plan+simplify", "timing", "re-check") and together ("call").
+counted apart from a timeout). A problem whose start or goal the exact checker finds in
+collision is invalid: MotionBenchMaker made it with another robot model (VAMP's spheres; the
+Fetch's SRDF also names one pair with a typo, so it is checked), and MoveIt would refuse it as
+we do. Such problems are not planned; each row reports them apart (which state, which pairs)
+and its success rates count the valid problems only. Ours is timed as a `plan` call costs: the
+checker (`CHECKERS`: a new scene builds one), the search, the simplification, the timing and its
+re-check, reported apart ("checker", "plan", "plan+simplify", "timing", "re-check") and together
+("call").
 Ours: MotionPlanner with the framework's defaults, `PlanningParams()` (CompiledRRTConnect,
 RRT-Connect in C over the kernel's edge check, 0.9 rad range with dynamic domains, decision 110;
 edges sampled every 0.01 rad and refined 4 times near contact; shortcutting), then what PlanningContext adds before it
@@ -16,9 +21,9 @@ the search before decision 110 ("no_domains": range 0.6, no dynamic domains), be
 ("eager": every tree edge checked whole at once), the defaults before
 issue 11 ("old_defaults": OMPL RRTConnect, 0.02 rad, 3 halvings) and the baseline, OMPL RRTConnect
 with a plain python-fcl per-state checker and OMPL's own motion validator (0.02 rad) and
-simplifier. Writes one OMPL benchmark log per set to bench/results/mbm_<set>.log.
+simplifier. Writes one OMPL benchmark log per robot and set to bench/results/mbm_<robot>_<set>.log.
 
-Usage:  python bench/mbm_bench.py [--robot ur5 panda] [--problems 100] [--sets table_pick ...]
+Usage:  python bench/mbm_bench.py [--robot ur5 panda fetch] [--problems 100] [--sets table_pick ...]
                                   [--configs ours eager no_domains old_defaults] [--no-baseline] [--busy 1]
 (`--busy N`: N CPU-bound processes run beside the bench.)
 """
@@ -68,6 +73,16 @@ RESULTS = Path(__file__).resolve().parent / "results"
 def densely_free(checker: CollisionChecker, path: np.ndarray, resolution: float = DENSE_CHECK) -> bool:
     """Every state on the path, sampled every `resolution` rad, is collision-free (FCL-exact)."""
     return bool(np.all(checker.valid_states(densify(path, resolution))))
+
+
+def invalid_states(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray) -> dict[str, list[str]]:
+    """The problem's start and goal that the exact checker finds in collision, each with its
+    colliding pairs ("link-other"); empty when both are free (a valid problem)."""
+    return {
+        name: [f"{c.a}-{c.b}" for c in checker.contacts(q)]
+        for name, q in (("start", start), ("goal", goal))
+        if not checker.is_valid(q)
+    }
 
 
 def baseline_plan(robot, scene, start, goal):
@@ -138,10 +153,15 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
     """Every config (and the baseline) on the set's first `count` problems; its summary row."""
     runs = {key: PlannerRuns(f"{CONFIGS[key].planner_id}_{key}") for key in configs}
     base = PlannerRuns("geometric_RRTConnect_python_fcl_baseline")
+    invalid: list[dict] = []
     t_start = time.perf_counter()
     for index in range(1, count + 1):
         scene, request = problem(robot, name, index)
         start, goal = joints(robot, request.start), joints(robot, request.goal)
+        colliding = invalid_states(CollisionChecker(robot.body, scene.snapshot(), robot.chain), start, goal)
+        if colliding:
+            invalid.append({"problem": index, "in_collision": colliding})
+            continue
         for key in configs:
             params = CONFIGS[key]
             t0 = time.perf_counter()
@@ -188,19 +208,25 @@ def run_set(robot, name: str, count: int, configs: list[str], with_baseline: boo
     write_log(
         RESULTS / f"mbm_{robot.name}_{name}.log",
         f"mbm_{name}_{robot.name}",
-        f"MotionBenchMaker {robot.name} {name}, {count} problems",
+        f"MotionBenchMaker {robot.name} {name}, {count - len(invalid)} valid problems of {count}",
         BUDGET,
         planners,
         time.perf_counter() - t_start,
     )
-    out = {"robot": robot.name, "set": name, "problems": count}
+    out = {
+        "robot": robot.name,
+        "set": name,
+        "problems": count,
+        "valid_problems": count - len(invalid),
+        "invalid": invalid,
+    }
     labelled = [(key, runs[key]) for key in configs] + ([("baseline", base)] if with_baseline else [])
     for key, planner in labelled:
         ok = [r for r in planner.runs if r["correct solution"]]
         checks = [r["trajectory check time"] for r in ok if "trajectory check time" in r]
         timings = [r["timing time"] for r in ok if "timing time" in r]
         out[key] = {
-            "success_pct": 100.0 * len(ok) / len(planner.runs),
+            "success_pct": 100.0 * len(ok) / len(planner.runs) if planner.runs else float("nan"),
             "unsolved": sum(not r["solved"] for r in planner.runs),
             "unsolved_codes": dict(Counter(r.get("code", "FAILED") for r in planner.runs if not r["solved"])),
             "failed_recheck": sum(r["solved"] and not r["correct solution"] for r in planner.runs),
@@ -224,6 +250,13 @@ def _busy() -> None:
 def print_row(row: dict, keys: list[str]) -> None:
     """One line per config of a set's row."""
     name = f"{row['robot']} {row['set']}"
+    if row.get("invalid"):
+        shown = "; ".join(
+            f"{p['problem']} {state} {', '.join(pairs)}"
+            for p in row["invalid"]
+            for state, pairs in p["in_collision"].items()
+        )
+        print(f"  {name:22s} invalid problems {len(row['invalid'])} of {row['problems']} (not counted): {shown}")
     for key in keys:
         r = row.get(key)
         if not r:
