@@ -19,6 +19,7 @@ from .motion_planner import MotionPlanner
 from .params import PlanningParams
 from .result import PlanResult, Trajectory
 from .time_parameterization import certified_time_optimal, rest_to_rest, trajectory_edges
+from .validity import StateValidity
 
 log = logging.getLogger(__name__)
 
@@ -75,9 +76,7 @@ class PlanningContext:
         start = self.current_configuration() if start is None else np.asarray(start, dtype=float)
         return self.plan_with(self.checker(), start, goals, timed)
 
-    def plan_with(
-        self, checker: CollisionChecker, start: np.ndarray, goals: np.ndarray, timed: bool = True
-    ) -> PlanResult:
+    def plan_with(self, checker: StateValidity, start: np.ndarray, goals: np.ndarray, timed: bool = True) -> PlanResult:
         """plan_to_joints on a given checker (one snapshot for several plans): a certified path,
         then its timing (`parameterize`) when `timed`."""
         result = MotionPlanner(checker, self.params).plan(start, goals)
@@ -101,9 +100,7 @@ class PlanningContext:
         return self.plan_to_joints(ik.solutions, start, timed)
 
     # ---- timing ----------------------------------------------------------------------------
-    def parameterize(
-        self, path: np.ndarray, checker: CollisionChecker, max_velocity: float | None = None
-    ) -> Trajectory:
+    def parameterize(self, path: np.ndarray, checker: StateValidity, max_velocity: float | None = None) -> Trajectory:
         """The timed trajectory of `path`, whose edges `checker`'s edge check has passed (a plan's,
         a Cartesian line's): time-optimal with its corners' blends certified
         (`certified_time_optimal`), else rest to rest on the edges themselves. `max_velocity`
@@ -128,7 +125,7 @@ class PlanningContext:
         start: np.ndarray | None = None,
         max_step: float = 0.01,
         jump_threshold: float = 0.5,
-        checker: CollisionChecker | None = None,
+        checker: StateValidity | None = None,
         avoid_collisions: bool = True,
     ) -> CartesianResult:
         """The end link moved on a straight line to `target` (base frame, 4x4), as far as possible.

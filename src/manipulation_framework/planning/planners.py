@@ -19,11 +19,11 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from ..collision import CollisionChecker, EdgeCheck
 from ..model.errors import ConfigError
 from ..model.registry import Registry
 from .params import PlanningParams
 from .shortcut import RememberedEdges
+from .validity import MotionValidator, StateValidity
 
 #: one attempt: a path (N, dof) or None; and what frees the attempts' resources
 Attempts = tuple[Callable[[], "np.ndarray | None"], Callable[[], None]]
@@ -34,9 +34,9 @@ class SearchProblem:
     """What a planner searches: start to any goal within limits, over the plan's edge check
     (`edges` remembers its answers), with the plan's own random generator."""
 
-    checker: CollisionChecker
+    checker: StateValidity
     params: PlanningParams
-    check: EdgeCheck
+    check: MotionValidator
     edges: RememberedEdges
     start: np.ndarray
     goals: np.ndarray  # (G, dof), nearest first

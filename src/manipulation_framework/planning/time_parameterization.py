@@ -17,12 +17,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..collision import CollisionChecker, EdgeCheck
 from ..runtime.native import NativeBuildError
 from . import reachability
 from .blended_path import BlendedPath
 from .params import PlanningParams
 from .result import Trajectory
+from .validity import MotionValidator, StateValidity
 
 log = logging.getLogger(__name__)
 
@@ -36,14 +36,14 @@ _MARGINS = (0.97, 0.9, 0.75)
 _NARROWING = (1.0, 0.25)
 
 
-def trajectory_edges(checker: CollisionChecker, params: PlanningParams) -> EdgeCheck:
+def trajectory_edges(checker: StateValidity, params: PlanningParams) -> MotionValidator:
     """The edge check of timed waypoints: at trajectory_check_resolution (or longest_valid_segment
     when finer). The caller closes it."""
     resolution = min(params.trajectory_check_resolution, params.longest_valid_segment)
     return checker.edge_check(resolution, params.near_contact_refinement)
 
 
-def trajectory_free(checker: CollisionChecker, positions: np.ndarray, params: PlanningParams) -> bool:
+def trajectory_free(checker: StateValidity, positions: np.ndarray, params: PlanningParams) -> bool:
     """Are a timed trajectory's waypoints (M, dof), straight between each two, certified free?
     (Sampling its states alone would be a guess.)"""
     edges = trajectory_edges(checker, params)
