@@ -13,6 +13,7 @@ from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
+from manipulation_framework.planning import escape
 from manipulation_framework.planning.blended_path import BlendedPath
 from manipulation_framework.planning.compiled_planners import CompiledRRTConnect, SearchSlots
 from manipulation_framework.planning.context import PlanningContext
@@ -1044,3 +1045,51 @@ def test_an_arm_on_a_lift_plans_over_a_wall(lift_arm, planner_id):
         assert result, result.message
         assert np.allclose(result.path[-1], goal) and chain.within_limits(result.path).all()
         assert checker.valid_states(densify(result.path, 0.001)).all()
+
+
+# ---- a start or goal within a leaf of contact ------------------------------------------------
+
+
+def post_beside_the_hand(lift_arm, q: np.ndarray, gap: float) -> CollisionChecker:
+    """A checker of the lift arm's world with a 10 cm post `gap` (m) beside its hand at q."""
+    body, allowed, chain = lift_arm
+    wrist = chain.fk_frames(q)[3]  # the hand's box: 6 x 6 x 25 cm, centred 0.1 m below the wrist
+    centre = wrist[:3, :3] @ np.array([0.0, 0.03 + gap + 0.05, -0.1]) + wrist[:3, 3]
+    scene = PlanningScene(body, allowed)
+    scene.add_object(make_object("post", [(Box((0.1, 0.1, 0.1)), np.eye(4))], transform(None, tuple(centre))))
+    return CollisionChecker(body, scene.snapshot(), chain)
+
+
+@pytest.mark.parametrize("end", ["start", "goal"])
+def test_an_end_within_a_leaf_of_contact_is_left_by_an_edge_fcl_certifies(lift_arm, end):
+    # the hand 3 mm from a post: free by FCL, but its sphere leaves touch the post, so the kernel
+    # certifies no sample near it and no edge of its leaves it (MotionBenchMaker's Fetch has 34 of
+    # 700 such starts and goals); the plan leaves it by an edge certified over FCL's distances
+    near, far = np.zeros(4), np.array([0.0, 1.2, -0.6, 0.3])
+    checker = post_beside_the_hand(lift_arm, near, 0.003)
+    assert checker.is_valid(near) and checker.pair_distances("hand", "post", near)[0] == pytest.approx(0.003, abs=1e-4)
+    assert escape.stuck(checker, np.stack([near, far])).tolist() == [True, False]
+    rng = np.random.default_rng(1)
+    steps = rng.normal(size=(16, 4)) * 0.03
+    assert not any(checker.motion_valid(near, near + s, 0.01) for s in steps)  # the kernel's way out: none
+    start, goal = (near, far) if end == "start" else (far, near)
+    result = MotionPlanner(checker, PlanningParams(random_seed=2)).plan(start, goal[None])
+    assert result, result.message
+    assert np.array_equal(result.path[0], start) and np.array_equal(result.path[-1], goal)
+    assert checker.valid_states(densify(result.path, 0.001)).all()
+    # the edge at the stuck end is FCL's to certify, and the state it leads to is the kernel's
+    first = result.path[:2] if end == "start" else result.path[-2:][::-1]
+    exact = escape.exact_edge_check(checker, 0.01, 4)
+    assert exact(*first) and not escape.stuck(checker, first[1])[0]
+    # every other edge is the kernel's, each certified
+    inner = result.path[1:] if end == "start" else result.path[:-1]
+    assert all(checker.motion_valid(a, b, 0.01) for a, b in zip(inner[:-1], inner[1:]))
+
+
+def test_the_exact_edge_check_refuses_an_edge_through_contact_and_passes_one_clear_of_it(lift_arm):
+    checker = post_beside_the_hand(lift_arm, np.zeros(4), 0.003)
+    exact = escape.exact_edge_check(checker, 0.01, 4)
+    toward, away = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])  # shoulder: the hand's side
+    distances = checker.pair_distances("hand", "post", np.stack([toward, away]))
+    assert distances[0] <= 0.0 < 0.003 < distances[1]  # +0.05 rad swings the hand into the post
+    assert not exact(np.zeros(4), toward) and exact(np.zeros(4), away)

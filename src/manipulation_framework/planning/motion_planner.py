@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import random
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -15,6 +16,7 @@ from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..model.names import capped, number
 from ..runtime.native import NativeBuildError
+from . import escape
 from .compiled_planners import PlannerError  # and registers the compiled planners
 from .params import PlanningParams
 from .paths import path_length
@@ -218,7 +220,10 @@ class MotionPlanner:
         if edges(start, goals[0]):
             return _Search(np.stack([start, goals[0]]), time.perf_counter() - t0, 0.0, STRAIGHT_LINE)
         limits, weights = self._limits(start, goals), self.chain.distance_weights
-        problem = SearchProblem(self.checker, p, check, edges, start, goals, limits, rng, weights)
+        ends = self._ends(check, edges, start, goals, limits, rng)
+        if ends.time > 0.0:  # the escapes' time is the search's budget's
+            p = dataclasses.replace(p, planning_time=max(p.planning_time - ends.time, 1e-3))
+        problem = SearchProblem(self.checker, p, check, edges, ends.start, ends.goals, limits, rng, weights)
         planner_id = p.planner_id
         try:
             search, done = planner.attempts(problem)
@@ -239,6 +244,7 @@ class MotionPlanner:
                 states = search()
                 if states is None:
                     continue
+                states = ends.joined(states)
                 if p.simplify:
                     t_s = time.perf_counter()
                     seed = rng.getrandbits(64)
@@ -253,6 +259,62 @@ class MotionPlanner:
         finally:
             done()
         return _Search(best, time.perf_counter() - t0, simplify_time, planner_id)
+
+    def _ends(
+        self,
+        check: EdgeCheck,
+        edges: RememberedEdges,
+        start: np.ndarray,
+        goals: np.ndarray,
+        limits: np.ndarray,
+        rng: random.Random,
+    ) -> _Ends:
+        """The search's start and goals: the plan's, but for those no edge of the kernel's leaves
+        (escape.py), each replaced by a state near it joined to it by an edge FCL certifies (an
+        endpoint with no such state found is kept: the search may reach another goal)."""
+        ends = _Ends(start, goals)
+        blocked = escape.stuck(self.checker, np.vstack([start[None], goals]))
+        if not blocked.any():
+            return ends
+        t0 = time.perf_counter()
+        deadline = t0 + escape.TIME_SHARE * self.params.planning_time
+        exact = escape.exact_edge_check(self.checker, check.resolution, check.refine)
+        weights = self.chain.distance_weights
+        goals = goals.copy()
+        for k in np.nonzero(blocked)[0].tolist():
+            q = start if k == 0 else goals[k - 1].copy()  # not a view: its row is replaced below
+            left = escape.escape(self.checker, q, limits, weights, rng, exact, deadline)
+            if left is None:
+                log.info("no certified edge found out of the %s %s", "start" if k == 0 else "goal", q.tolist())
+                continue
+            edges.cover(q, left)  # certified, by FCL's distances
+            if k == 0:
+                ends.start, ends.before = left, start
+            else:
+                goals[k - 1] = left
+                ends.after.append((left, q))
+        ends.goals, ends.time = goals, time.perf_counter() - t0
+        return ends
+
+
+@dataclass
+class _Ends:
+    """A search's start and goals, and the certified edges that join them to the plan's own."""
+
+    start: np.ndarray
+    goals: np.ndarray
+    before: np.ndarray | None = None  # the plan's start, when the search starts from a state near it
+    after: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (search's goal, plan's goal)
+    time: float = 0.0  # s spent finding them
+
+    def joined(self, path: np.ndarray) -> np.ndarray:
+        """A path of the search's, from the plan's start to the plan's goal."""
+        if self.before is not None:
+            path = np.vstack([self.before[None], path])
+        for left, goal in self.after:
+            if np.array_equal(path[-1], left):
+                return np.vstack([path, goal[None]])
+        return path
 
 
 @dataclass(frozen=True)
