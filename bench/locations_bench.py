@@ -32,7 +32,7 @@ from mbm_common import summary  # noqa: E402  (bench/ is on the path when run as
 
 from manipulation_framework.locations.manager import LocationsManager  # noqa: E402
 from manipulation_framework.model.geometry import Pose, matrix_to_pose, rpy_to_matrix, transform  # noqa: E402
-from manipulation_framework.model.world import Location, Phase  # noqa: E402
+from manipulation_framework.model.world_model import Location, Phase  # noqa: E402
 from manipulation_framework.planning.params import PlanningParams  # noqa: E402
 from manipulation_framework.robot.body import RobotBody  # noqa: E402
 from manipulation_framework.robot.config import load_robot  # noqa: E402

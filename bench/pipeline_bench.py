@@ -49,7 +49,7 @@ from manipulation_framework.scene.objects import make_object  # noqa: E402
 from manipulation_framework.scene.planning_scene import PlanningScene  # noqa: E402
 from manipulation_framework.scene.self_filter import on_robot  # noqa: E402
 from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera  # noqa: E402
-from manipulation_framework.sim.world import SimObject, SimWorld  # noqa: E402
+from manipulation_framework.sim.ground_truth import SimObject, SimWorld  # noqa: E402
 
 PIPELINE = ROOT / "config" / "cells" / "ur10" / "pipeline.yaml"
 CAMERA_FILE = ROOT / "config" / "cells" / "ur10" / "camera.yaml"

@@ -25,8 +25,8 @@ from .actions.world_sync import WorldSync, open_world_model
 from .collision.crossing import CrossingCheck
 from .execution.interfaces import RobotInterfaces
 from .execution.traffic import Traffic
+from .locations.declarations import declarations_from_dict
 from .locations.manager import LocationsManager
-from .locations.world_yaml import world_from_dict
 from .model.errors import ConfigError
 from .model.yaml_file import Document, load_yaml
 from .planning.params import PlanningParams
@@ -192,7 +192,7 @@ def build_stack(
     locations = LocationsManager(scene, robot.groups, params)
     if config.world is not None:
         world = config.world
-        stored, objects = world.parse(lambda data, _: world_from_dict(data, world.base_dir))
+        stored, objects = world.parse(lambda data, _: declarations_from_dict(data, world.base_dir))
         for obj, frame in objects:
             scene.add_object(obj, frame)
         if stored:

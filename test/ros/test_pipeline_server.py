@@ -32,7 +32,7 @@ from manipulation_framework.ros.point_cloud import cloud_msg
 from manipulation_framework.scene.acm import default_allowed
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.scene.planning_scene import PlanningScene
-from manipulation_framework.sim.world import SimWorld
+from manipulation_framework.sim.ground_truth import SimWorld
 
 ROOT = Path(__file__).resolve().parents[2]
 PIPELINE = ROOT / "config" / "cells" / "ur10" / "pipeline.yaml"

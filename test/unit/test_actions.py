@@ -16,7 +16,7 @@ from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
-from manipulation_framework.model.world import Location, WorldObject
+from manipulation_framework.model.world_model import Location, WorldObject
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.scene.objects import make_object
 from manipulation_framework.skills.base import SkillStatus

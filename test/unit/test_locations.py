@@ -17,7 +17,7 @@ from manipulation_framework.model.errors import (
 )
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
-from manipulation_framework.model.world import Location, Phase
+from manipulation_framework.model.world_model import Location, Phase
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.robot.move_group import MoveGroup, MoveGroupConfig

@@ -42,7 +42,7 @@ from manipulation_framework.scene.self_filter import on_robot
 from manipulation_framework.sim.adapters import SimJointStates, SimTrajectoryExecutor
 from manipulation_framework.sim.cell import SimCell, SimConfig
 from manipulation_framework.sim.depth_camera import CameraConfig, DepthCamera, look_at
-from manipulation_framework.sim.world import SimObject, SimWorld
+from manipulation_framework.sim.ground_truth import SimObject, SimWorld
 
 PIPELINE = ROOT / "config" / "cells" / "ur10" / "pipeline.yaml"
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])

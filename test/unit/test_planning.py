@@ -1079,7 +1079,7 @@ def test_an_end_within_a_leaf_of_contact_is_left_by_an_edge_fcl_certifies(lift_a
     assert checker.valid_states(densify(result.path, 0.001)).all()
     # the edge at the stuck end is FCL's to certify, and the state it leads to is the kernel's
     first = result.path[:2] if end == "start" else result.path[-2:][::-1]
-    exact = escape.exact_edge_check(checker, 0.01, 4)
+    exact = checker.exact_edge_check(0.01, 4)
     assert exact(*first) and not escape.stuck(checker, first[1])[0]
     # every other edge is the kernel's, each certified
     inner = result.path[1:] if end == "start" else result.path[:-1]
@@ -1088,7 +1088,7 @@ def test_an_end_within_a_leaf_of_contact_is_left_by_an_edge_fcl_certifies(lift_a
 
 def test_the_exact_edge_check_refuses_an_edge_through_contact_and_passes_one_clear_of_it(lift_arm):
     checker = post_beside_the_hand(lift_arm, np.zeros(4), 0.003)
-    exact = escape.exact_edge_check(checker, 0.01, 4)
+    exact = checker.exact_edge_check(0.01, 4)
     toward, away = np.array([0.0, 0.05, 0.0, 0.0]), np.array([0.0, -0.05, 0.0, 0.0])  # shoulder: the hand's side
     distances = checker.pair_distances("hand", "post", np.stack([toward, away]))
     assert distances[0] <= 0.0 < 0.003 < distances[1]  # +0.05 rad swings the hand into the post

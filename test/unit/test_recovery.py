@@ -15,7 +15,7 @@ from manipulation_framework.actions.world_file import world_state_to_dict
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ManipulationError
 from manipulation_framework.model.geometry import transform
-from manipulation_framework.model.world import WorldObject
+from manipulation_framework.model.world_model import WorldObject
 from manipulation_framework.skills.base import SkillStatus
 from manipulation_framework.testing import CANCELS, model_objects, world_disagreements
 

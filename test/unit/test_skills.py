@@ -16,7 +16,7 @@ from manipulation_framework.locations.manager import LocationsManager
 from manipulation_framework.model.codes import Code
 from manipulation_framework.model.errors import ConfigError, ControlError
 from manipulation_framework.model.geometry import Pose, pose_error
-from manipulation_framework.model.world import Location
+from manipulation_framework.model.world_model import Location
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.robot.body import RobotBody

@@ -71,7 +71,7 @@ def test_an_arm_waits_for_the_other_arms_motion_it_would_cross_and_the_arms_neve
     import time
 
     from manipulation_framework.model.geometry import Pose
-    from manipulation_framework.model.world import Location
+    from manipulation_framework.model.world_model import Location
 
     stack = two_arm_stack()
     try:

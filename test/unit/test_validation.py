@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
+from manipulation_framework.locations.declarations import declarations_from_dict
 from manipulation_framework.locations.manager import LocationsManager
-from manipulation_framework.locations.world_yaml import world_from_dict
 from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import ManipulationError
 from manipulation_framework.model.geometry import Pose, normalized_quaternion, quaternion_to_matrix, transform
 from manipulation_framework.model.names import MAX_NAME_LENGTH, check_name, frame_name, listed, shown
 from manipulation_framework.model.shapes import Box, Mesh
-from manipulation_framework.model.world import Location, Phase
+from manipulation_framework.model.world_model import Location, Phase
 from manipulation_framework.planning.params import PlanningParams
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed
@@ -239,7 +239,7 @@ def test_bad_meshes_are_refused_at_add_with_the_file_and_the_reason(manager, mes
 
 def test_world_yaml_with_a_bad_mesh_fails_at_start_naming_the_entry(tmp_path):
     data = {"scene_objects": [object_msg(primitives=[], poses=[], meshes=[{"filename": str(tmp_path / "no.stl")}])]}
-    refused(lambda: world_from_dict(data), Code.INVALID_OBJECT, "scene_objects[0]", "no.stl", "does not exist")
+    refused(lambda: declarations_from_dict(data), Code.INVALID_OBJECT, "scene_objects[0]", "no.stl", "does not exist")
 
 
 # ---- messages that name the entry and the actual problem ---------------------------------------------

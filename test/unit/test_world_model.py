@@ -28,7 +28,7 @@ from manipulation_framework.model.codes import Code, code_for
 from manipulation_framework.model.errors import ConfigError, ManipulationError
 from manipulation_framework.model.geometry import Pose, transform
 from manipulation_framework.model.shapes import Box
-from manipulation_framework.model.world import Location, Slot, WorldObject
+from manipulation_framework.model.world_model import Location, Slot, WorldObject
 from manipulation_framework.model.yaml_file import read_yaml
 from manipulation_framework.robot.body import RobotBody
 from manipulation_framework.scene.acm import default_allowed

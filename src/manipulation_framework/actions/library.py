@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from ..model.codes import Code
 from ..model.errors import CodedError
 from ..model.names import check_names, listed, shown
-from ..model.world import Phase
+from ..model.world_model import Phase
 from ..skills.base import SkillStatus
 from .base import ACTIONS, Action, allowing, disagreement
 from .world_state import Retreat

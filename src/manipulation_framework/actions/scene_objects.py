@@ -19,7 +19,7 @@ from ..model.codes import Code
 from ..model.errors import CodedError
 from ..model.geometry import Pose
 from ..model.names import check_name, listed, shown
-from ..model.world import Location
+from ..model.world_model import Location
 from ..skills.base import SkillStatus
 from .base import ACTIONS, Action
 from .library import contact_pairs, grasped, gripper_params, in_contact, leave_line, usable_approach

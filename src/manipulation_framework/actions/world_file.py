@@ -30,7 +30,7 @@ from ..model.codes import Code
 from ..model.errors import ConfigError, ManipulationError
 from ..model.geometry import Pose, matrix_to_pose
 from ..model.shapes import Box, Cylinder, Geometry, Sphere
-from ..model.world import Grasp, Location, Slot, WorldObject
+from ..model.world_model import Grasp, Location, Slot, WorldObject
 from ..model.yaml_file import read_yaml
 from .world_state import BoxState, ObjectState, Retreat, SlotState, WorldState, check
 

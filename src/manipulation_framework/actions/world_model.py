@@ -19,7 +19,7 @@ import numpy as np
 from ..model.codes import Code
 from ..model.errors import CodedError
 from ..model.names import check_name, check_names, listed, shown
-from ..model.world import Slot, WorldObject
+from ..model.world_model import Slot, WorldObject
 from .world_state import DEPARTED, BoxState, ObjectState, Retreat, SlotState, WorldState, check
 
 

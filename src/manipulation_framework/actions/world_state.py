@@ -13,7 +13,7 @@ import numpy as np
 from ..model.codes import Code
 from ..model.errors import CodedError
 from ..model.names import shown
-from ..model.world import Location, Slot, WorldObject
+from ..model.world_model import Location, Slot, WorldObject
 
 _EMPTY: Mapping = MappingProxyType({})
 

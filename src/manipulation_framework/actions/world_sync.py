@@ -25,7 +25,7 @@ import yaml
 from ..locations.manager import LocationsManager
 from ..model.errors import ConfigError
 from ..model.geometry import Pose
-from ..model.world import Location
+from ..model.world_model import Location
 from ..model.yaml_file import load_yaml
 from ..runtime.cache import atomic_write
 from ..scene.objects import make_object

@@ -14,8 +14,8 @@ from .fcl_reference import ReferenceChecker
 from .fcl_shapes import link_objects, place_links
 from .occupancy_grid import OccupancyGrid, occupancy_grid
 from .reuse import CHECKERS, CheckerCache
+from .scene_view import SceneView
 from .sphere_trees import SphereTree, shapes_tree
-from .world import World
 
 __all__ = [
     "CHECKERS",
@@ -31,7 +31,7 @@ __all__ = [
     "Precheck",
     "ReferenceChecker",
     "SphereTree",
-    "World",
+    "SceneView",
     "link_objects",
     "occupancy_grid",
     "place_links",

@@ -18,9 +18,9 @@ from ..robot.chain import KinematicChain
 from .fcl_shapes import fcl_geometry, fcl_hull, fcl_transform, padded
 from .kernel_bounds import holding_capsule
 from .occupancy_grid import OccupancyGrid
+from .scene_view import Allowed, SceneView
 from .sphere_kernel import PartKind
 from .sphere_trees import SphereTree, posed_tree, shapes_tree
-from .world import Allowed, World
 
 OCTOMAP = "<octomap>"
 
@@ -264,7 +264,7 @@ def _reach(tree: SphereTree) -> float:
     return float(np.max(np.linalg.norm(tree.centers[tree.leaves], axis=1) + tree.radii[tree.leaves]))
 
 
-def outside_joints(state: World, chain: KinematicChain) -> tuple[tuple[str, float], ...]:
+def outside_joints(state: SceneView, chain: KinematicChain) -> tuple[tuple[str, float], ...]:
     """The values of the joints outside the group in `state` (name, value), sorted by name."""
     group = set(chain.joint_names)
     return tuple(sorted((name, float(value)) for name, value in state.robot_state.items() if name not in group))
@@ -320,7 +320,7 @@ def robot_part(body: RobotBody, chain: KinematicChain, outside: tuple[tuple[str,
     return RobotPart(MappingProxyType(poses), root_base, ref_frames, to_ref, tuple(bodies), tuple(static))
 
 
-def assemble(body: RobotBody, state: World, chain: KinematicChain) -> Assembly:
+def assemble(body: RobotBody, state: SceneView, chain: KinematicChain) -> Assembly:
     """The bodies `chain` moves and the obstacles of `state`, with the joints outside the group at
     the state's values."""
     robot = robot_part(body, chain, outside_joints(state, chain))

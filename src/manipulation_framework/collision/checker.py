@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
-from ..runtime.native import NativeBuildError
 from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
+from ..runtime.native import NativeBuildError
 from . import sphere_kernel
 from .assembly import Assembly, Body, Obstacle, Pair, assemble
 from .compiled_edges import CompiledEdges
@@ -32,8 +32,8 @@ from .exact import ExactQueries, homogeneous
 from .kernel_build import kernel_model
 from .kernel_model import KernelModel
 from .pair_tables import PairTable
+from .scene_view import SceneView
 from .table_build import TableSet, build_tables
-from .world import World
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ class CollisionChecker:
     """Checks configurations of `chain` (the move group) in `state`; not shared between threads,
     except by the edge checks of one plan's racing searches (their FCL answers take turns)."""
 
-    def __init__(self, body: RobotBody, state: World, chain: KinematicChain) -> None:
+    def __init__(self, body: RobotBody, state: SceneView, chain: KinematicChain) -> None:
         self.chain = chain
         self.state = state  # the world it checks in
         self._assembly: Assembly = assemble(body, state, chain)
@@ -152,6 +152,17 @@ class CollisionChecker:
             compiled = CompiledEdges(self._kernel, resolution, refine, SPLIT_EDGES_FROM, self.any_contact, parallel)
         unavailable = "" if compiled is not None else sphere_kernel.status().message
         return EdgeCheck(resolution, refine, compiled, self._near_classify, unavailable)
+
+    def exact_edge_check(self, resolution: float, refine: int = REFINE_NEAR_CONTACT) -> EdgeCheck:
+        """A new edge check by FCL's distances alone: the rounds of edges.py as a checker without its
+        kernel runs them, certified by exact distances where the kernel's trees give no bound
+        (milliseconds an edge: for the few edges the kernel cannot certify, `planning/escape.py`)."""
+
+        def classify(states: np.ndarray, spacing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            states = np.asarray(states, dtype=float).reshape(-1, self.chain.dof)
+            return self._exact.classify(states, True, spacing)
+
+        return EdgeCheck(resolution, refine, None, classify, "FCL alone, by request")
 
     def motion_valid(self, a: np.ndarray, b: np.ndarray, resolution: float, refine: int = REFINE_NEAR_CONTACT) -> bool:
         """True when the straight joint-space segment a -> b passes the edge check at `resolution`

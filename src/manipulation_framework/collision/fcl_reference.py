@@ -16,7 +16,7 @@ from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
 from .assembly import OCTOMAP  # the name contacts with the OctoMap carry
 from .fcl_shapes import fcl_geometry, fcl_transform, link_objects, place_links
-from .world import World
+from .scene_view import SceneView
 
 _REQUEST = fcl.CollisionRequest()
 
@@ -24,7 +24,7 @@ _REQUEST = fcl.CollisionRequest()
 class ReferenceChecker:
     """Exact, slow and simple: what a configuration's contacts are, by FCL alone."""
 
-    def __init__(self, body: RobotBody, state: World, chain: KinematicChain) -> None:
+    def __init__(self, body: RobotBody, state: SceneView, chain: KinematicChain) -> None:
         self.body, self.state, self.chain = body, state, chain
         self._links = link_objects(body)
         rest = dict(state.robot_state)

@@ -10,8 +10,8 @@ import numpy as np
 
 from .assembly import Assembly, capsule, grid_part
 from .kernel_model import KernelModel
+from .scene_view import Occupancy
 from .sphere_trees import SphereTree, probes
-from .world import Occupancy
 
 
 @dataclass

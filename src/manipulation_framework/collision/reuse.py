@@ -17,7 +17,7 @@ from ..robot.body import RobotBody
 from ..robot.chain import KinematicChain
 from .assembly import outside_joints
 from .checker import CollisionChecker
-from .world import World
+from .scene_view import SceneView
 
 #: checkers kept per thread (a plan, the re-plan after a world change, one more group)
 KEPT = 3
@@ -40,7 +40,7 @@ class CheckerCache:
         self._local = threading.local()
         self.built = 0  # checkers built, for the benches and tests
 
-    def checker(self, body: RobotBody, state: World, chain: KinematicChain) -> CollisionChecker:
+    def checker(self, body: RobotBody, state: SceneView, chain: KinematicChain) -> CollisionChecker:
         """A checker for `state`: a kept one when nothing it depends on changed, else a new one."""
         entries: list[_Entry] = self._local.__dict__.setdefault("entries", [])
         parts = (state.world, state.attached, state.octomap, state.allowed)

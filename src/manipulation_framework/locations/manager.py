@@ -25,7 +25,7 @@ from ..model.errors import (
     UnreachableError,
 )
 from ..model.names import capped, check_name, check_names, listed, shown
-from ..model.world import Location, Phase
+from ..model.world_model import Location, Phase
 from ..planning.context import PlanningContext, group_params
 from ..planning.params import PlanningParams
 from ..planning.paths import path_length

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from ..collision import CollisionChecker, EdgeCheck
+from .validity import Certifying, MotionValidator
 
 #: rad (joints weighted as the search's distance): the lengths tried towards each sample, in order;
 #: a state within a leaf of contact is certifiable a few centimetres of motion away
@@ -34,7 +34,7 @@ TIME_SHARE = 0.25
 CLEARANCE = 1e-4
 
 
-def stuck(checker: CollisionChecker, states: np.ndarray) -> np.ndarray:
+def stuck(checker: Certifying, states: np.ndarray) -> np.ndarray:
     """Per state (S, dof): free, but the kernel does not certify it CLEARANCE apart from contact
     (its leaves touch there, or a leaf and a primitive), so that the samples of an edge near it
     are not certified either: no edge the kernel passes leaves it. All False with FCL alone (its
@@ -46,28 +46,17 @@ def stuck(checker: CollisionChecker, states: np.ndarray) -> np.ndarray:
     return free & ~certified
 
 
-def exact_edge_check(checker: CollisionChecker, resolution: float, refine: int) -> EdgeCheck:
-    """A new edge check of `checker`'s world by FCL's distances alone: the rounds of edges.py as a
-    checker without its kernel runs them (its FCL classification, which this reads), certified by
-    exact distances where the kernel's trees give no bound. Milliseconds an edge."""
-
-    def classify(states: np.ndarray, spacing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return checker._exact.classify(np.asarray(states, dtype=float), True, spacing)
-
-    return EdgeCheck(resolution, refine, None, classify, "FCL alone, by request")
-
-
 def escape(
-    checker: CollisionChecker,
+    checker: Certifying,
     q: np.ndarray,
     limits: np.ndarray,
     weights: np.ndarray,
     rng: random.Random,
-    exact: EdgeCheck,
+    exact: MotionValidator,
     deadline: float,
 ) -> np.ndarray | None:
     """A state near `q` (a free state the kernel cannot leave) that it can leave, joined to `q` by
-    an edge `exact` certifies (`exact_edge_check`): towards uniform samples within
+    an edge `exact` certifies (`checker.exact_edge_check`): towards uniform samples within
     `limits` (2, dof), LENGTHS long (weighted by `weights`); None when none is found in TRIES
     samples or by `deadline`."""
     lower, upper = limits

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..collision import CollisionChecker, EdgeCheck, path_free
+from ..collision import path_free
 from ..model.codes import Code
 from ..model.errors import ConfigError, UnknownNameError
 from ..model.names import capped, number
@@ -23,6 +23,7 @@ from .paths import path_length
 from .planners import PLANNERS, SearchProblem, planner_name
 from .result import PlanResult
 from .shortcut import RememberedEdges, shorten
+from .validity import Certifying, MotionValidator, StateValidity
 
 log = logging.getLogger(__name__)
 #: goals planned to at once (the nearest usable ones), and how many are checked per batch
@@ -79,7 +80,7 @@ def check_planner(planner_id: str) -> str:
 class MotionPlanner:
     """Plans from a start configuration to any of several goal configurations."""
 
-    def __init__(self, checker: CollisionChecker, params: PlanningParams | None = None) -> None:
+    def __init__(self, checker: StateValidity, params: PlanningParams | None = None) -> None:
         self.checker = checker
         self.chain = checker.chain
         self.params = params or PlanningParams()
@@ -205,7 +206,7 @@ class MotionPlanner:
 
     def _search(
         self,
-        check: EdgeCheck,
+        check: MotionValidator,
         edges: RememberedEdges,
         planner,
         start: np.ndarray,
@@ -262,7 +263,7 @@ class MotionPlanner:
 
     def _ends(
         self,
-        check: EdgeCheck,
+        check: MotionValidator,
         edges: RememberedEdges,
         start: np.ndarray,
         goals: np.ndarray,
@@ -273,12 +274,14 @@ class MotionPlanner:
         (escape.py), each replaced by a state near it joined to it by an edge FCL certifies (an
         endpoint with no such state found is kept: the search may reach another goal)."""
         ends = _Ends(start, goals)
+        if not isinstance(self.checker, Certifying):  # its edges certify by its own answers: none is stuck
+            return ends
         blocked = escape.stuck(self.checker, np.vstack([start[None], goals]))
         if not blocked.any():
             return ends
         t0 = time.perf_counter()
         deadline = t0 + escape.TIME_SHARE * self.params.planning_time
-        exact = escape.exact_edge_check(self.checker, check.resolution, check.refine)
+        exact = self.checker.exact_edge_check(check.resolution, check.refine)
         weights = self.chain.distance_weights
         goals = goals.copy()
         for k in np.nonzero(blocked)[0].tolist():

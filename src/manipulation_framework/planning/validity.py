@@ -59,3 +59,17 @@ class StateValidity(Protocol):
     def contacts(self, q: np.ndarray) -> list[Named]: ...
 
     def edge_check(self, resolution: float, refine: int = ..., parallel: bool = True) -> MotionValidator: ...
+
+
+@runtime_checkable
+class Certifying(StateValidity, Protocol):
+    """A StateValidity whose motion validators certify samples by a pre-check's bounds (the engine's
+    kernel), so that a free state may lie where no certified edge leaves it (`escape.py`): it says
+    which states it certifies clear, and gives an edge check by exact distances alone."""
+
+    @property
+    def uses_kernel(self) -> bool: ...
+
+    def clear_of(self, states: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def exact_edge_check(self, resolution: float, refine: int = ...) -> MotionValidator: ...

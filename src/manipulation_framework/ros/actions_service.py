@@ -56,7 +56,7 @@ from ..model.names import listed, shown
 from ..stack import Stack
 from .goal_server import ArmGoals, Goal, GoalServer
 from .handlers import guarded, respond, yaml_mapping
-from .world_conversions import box_entry, box_msg, object_entry, object_msg, slot_entry, slots_group_msgs
+from .world_model_messages import box_entry, box_msg, object_entry, object_msg, slot_entry, slots_group_msgs
 
 # action name -> (action type, feedback, result); pick, place and go_to goals carry the action's parameters
 SERVERS = {

@@ -16,7 +16,7 @@ from manipulation_framework.msg import Location as LocationMsg
 
 from ..model.geometry import Pose, matrix_to_pose
 from ..model.shapes import Box, Mesh, Sphere
-from ..model.world import Location
+from ..model.world_model import Location
 from ..planning.result import Trajectory
 from ..scene.objects import CollisionObject
 

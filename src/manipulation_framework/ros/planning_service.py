@@ -42,12 +42,12 @@ from manipulation_framework.srv import (
     RemoveLocationsResponse,
 )
 
+from ..locations.declarations import declarations_from_dict, location_dict
 from ..locations.manager import LocationPlan, LocationsManager
-from ..locations.world_yaml import location_dict, world_from_dict
 from ..model.errors import CodedError, InvalidPoseError, ManipulationError, ShuttingDownError, TransformError
 from ..model.geometry import pose_to_matrix
 from ..model.names import frame_name, listed, shown
-from ..model.world import Phase
+from ..model.world_model import Phase
 from ..scene.scene_yaml import collision_object_from_msg
 from .conversions import (
     collision_object_dict,
@@ -217,7 +217,7 @@ class PlanningService:
     def restore(self, user: dict) -> str:
         """Adds back what users had added before a restart (the world-YAML form); says what. An entry
         that no longer fits (a name now taken, out of reach) is logged and kept in the record."""
-        locations, objects = world_from_dict(user)
+        locations, objects = declarations_from_dict(user)
         restored = 0
         for obj, frame in objects:
             try:

@@ -10,7 +10,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..locations.manager import LocationsManager
 from ..model.shapes import Box, Cylinder, Mesh, Sphere
-from ..model.world import Phase
+from ..model.world_model import Phase
 from ..robot.move_group import MoveGroup
 from .conversions import pose_msg_from_matrix
 

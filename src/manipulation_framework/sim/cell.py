@@ -32,9 +32,9 @@ from .controller_manager import STRICT, ControllerManager
 from .controllers import GripperActionController, SimContext
 from .depth_camera import CameraConfig, DepthCamera
 from .faults import Faults
+from .ground_truth import GraspRegion, SimWorld, objects_of
 from .hardware import SimHardware, joint_specs
 from .tool import ToolBox, parse_tools
-from .world import GraspRegion, SimWorld, objects_of
 
 log = logging.getLogger(__name__)
 

@@ -15,7 +15,7 @@ from ..model.errors import ConfigError
 from ..model.geometry import Pose
 from ..model.point_cloud import PointCloud
 from ..model.shapes import Box, Cylinder, Sphere
-from .world import SimObject, SimWorld
+from .ground_truth import SimObject, SimWorld
 
 #: nearest depth (m) an outlier can have
 NEAREST = 0.1

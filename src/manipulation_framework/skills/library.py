@@ -25,7 +25,7 @@ from ..model.errors import (
 )
 from ..model.geometry import transform
 from ..model.names import check_name, check_names, listed, number
-from ..model.world import Phase
+from ..model.world_model import Phase
 from ..planning.result import PlanResult, Trajectory
 from .base import SKILLS, Skill, Step
 

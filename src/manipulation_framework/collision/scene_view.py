@@ -1,5 +1,5 @@
-"""What the collision engine reads of a world: the scene's snapshot as protocols, so that the
-engine stands under the scene and imports nothing of it."""
+"""What the collision engine reads of a planning scene's snapshot (`SceneView`), as protocols, so that
+the engine stands under the scene and imports nothing of it."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ class Occupancy(Protocol):
     def occupancy_grid(self, within: tuple[np.ndarray, float] | None = None) -> OccupancyGrid: ...
 
 
-class World(Protocol):
+class SceneView(Protocol):
     """One immutable view of the world (the scene's SceneState)."""
 
     world: Mapping[str, Shaped]

@@ -18,7 +18,7 @@ from manipulation_framework.msg import SlotsGroup as SlotsGroupMsg
 from ..actions.world_state import BoxState, ObjectState, SlotState, WorldState
 from ..model.errors import ConfigError, InvalidPoseError
 from ..model.geometry import matrix_to_pose
-from ..model.world import Location
+from ..model.world_model import Location
 from .conversions import identity_if_unset, location_msg, pose_from_pose_msg, pose_msg_from_matrix, primitive_msg
 
 Frames = Callable[[str], np.ndarray]  # planning frame <- frame (TfFrames.in_planning_frame)

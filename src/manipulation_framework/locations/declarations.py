@@ -16,7 +16,7 @@ from typing import Any
 
 from ..model.errors import ConfigError, InvalidPoseError
 from ..model.geometry import Pose
-from ..model.world import Location
+from ..model.world_model import Location
 from ..scene.objects import CollisionObject
 from ..scene.scene_yaml import collision_object_from_msg
 
@@ -61,7 +61,7 @@ def location_dict(location: Location) -> dict:
     }
 
 
-def world_from_dict(
+def declarations_from_dict(
     data: Mapping | None, base_dir: Path | None = None
 ) -> tuple[list[Location], list[tuple[CollisionObject, str]]]:
     """The `locations` and `scene_objects` sections: locations, and objects with their frames."""
