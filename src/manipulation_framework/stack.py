@@ -126,7 +126,7 @@ class StackConfig:
     planning: Mapping[str, Any] = field(default_factory=dict)
     acm_samples: int = 2000
     padding: float = 0.0
-    world: Section | None = None  # locations and scene objects loaded at start (locations/world_yaml.py)
+    world: Section | None = None  # locations and scene objects loaded at start (locations/declarations.py)
     arms: tuple[ArmSections, ...] = ()  # the arms the robot's interfaces move (none: plan only)
     world_model: Section | None = None  # the initial world model (actions/world_file.py)
     mission: Section | None = None  # the mission's steps: checked against the actions at load

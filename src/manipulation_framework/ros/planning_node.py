@@ -2,7 +2,7 @@
 and actions configured, the Skills Manager and the Action Manager over the robot's ROS interfaces.
 
 Parameters (private): `cell`, `move_groups` (the cell YAML), `planning` (PlanningParams keys), `world`
-(locations and scene objects to load at start, see locations/world_yaml.py), `tf_timeout` (s),
+(locations and scene objects to load at start, see locations/declarations.py), `tf_timeout` (s),
 `acm_samples`, `padding` (m), `skills` (config/cells/*/skills.yaml: the `~run_skill` action runs skills on the
 robot through `robot_interfaces`: {controller_manager, configuration_manager, tool_service,
 action_timeout, ready_timeout}), `actions` (config/cells/*/actions.yaml: the pick, place, go_to and
