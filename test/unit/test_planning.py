@@ -752,6 +752,18 @@ def test_dynamic_domains_spare_a_boxed_in_tree_its_hopeless_edges():
             CompiledRRTConnect.from_settings(bad)
 
 
+def test_a_search_whose_domains_turn_every_sample_away_still_ends_at_its_budget():
+    # every edge blocked: both roots are trapped at once, and their domains (1 mm) turn every later
+    # sample away unchecked, an iteration that reads the clock only every 64th; the budget holds
+    edges = TrapEdges(blocked=True)
+    planner = CompiledRRTConnect(range=0.3, dd_radius=1e-3, dd_min_radius=1e-3)
+    t0 = time.perf_counter()
+    path, stats = planner.solve(edges, TRAP_START, TRAP_GOAL[None], TRAP_LIMITS, 0.05, 1)
+    took = time.perf_counter() - t0
+    assert path is None and 0.05 <= took < 0.2, took
+    assert edges.screens + edges.calls <= 3 and stats.iterations > 10_000  # all but the first turned away
+
+
 def test_a_lazy_search_checks_whole_only_the_edges_of_its_path():
     # the trees grow over screened edges; only a path's edges get the whole check, each once
     whole = {}

@@ -416,8 +416,12 @@ int mf_rrt_connect(const Config *c, MotionFn motion, MotionFn screen, void *cont
     double end = seconds() + c->budget, target[64];
     int64_t iterations = 0;
     int from_start = 1; /* the tree that grows towards the sample */
+    /* the clock (~25 ns, vDSO) is read after an iteration that checked an edge, and every 64th:
+     * a sample its dynamic domain rejects costs a scan of the tree, which on a boxed-in tree of a
+     * few dozen states costs about as much as the clock (the Fetch's shelves: 10 % of a search) */
+    int timed = 1;
     while (!result) {
-        if (seconds() >= end) /* the clock costs ~25 ns (vDSO) */
+        if ((timed || (iterations & 63) == 0) && seconds() >= end)
             break;
         if (c->stop && __atomic_load_n(c->stop, __ATOMIC_RELAXED))
             break;
@@ -428,6 +432,7 @@ int mf_rrt_connect(const Config *c, MotionFn motion, MotionFn screen, void *cont
         for (int k = 0; k < dof; ++k)
             target[k] = c->lower[k] + (c->upper[k] - c->lower[k]) * ((next_random(&rng) >> 11) * 0x1.0p-53);
         int added, state = grow(tree, from_start, target, c->weight, c->range, &e, &added, dd);
+        timed = state != REJECTED;
         if (state == FAILED) {
             result = -1;
             break;
