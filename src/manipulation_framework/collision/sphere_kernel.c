@@ -374,6 +374,24 @@ static int leaf_triangles_touch(const Model *m, const double *t, int n, int p, d
     return 0;
 }
 
+/* The cells of a grid level (`cell` wide, `shape` of them from `origin`) that the box of the sphere
+ * (`local` in the grid's frame, radius r) meets: their index ranges into lo and hi, and their count
+ * (0: none, the box lies beyond the grid). */
+static inline long cells_met(const double *local, double r, const double *origin, double cell, const int32_t *shape,
+                             long *lo, long *hi)
+{
+    long count = 1;
+    for (int a = 0; a < 3; ++a) {
+        double l = floor((local[a] - r - origin[a]) / cell), h = floor((local[a] + r - origin[a]) / cell);
+        lo[a] = l < 0.0 ? 0 : (long)l;
+        hi[a] = h >= (double)shape[a] ? shape[a] - 1 : (long)h;
+        if (hi[a] < lo[a])
+            return 0;
+        count *= hi[a] - lo[a] + 1;
+    }
+    return count;
+}
+
 /* Does leaf n (placed by t; w its centre in the planning frame, r its radius grown by the margin)
  * come within `margin` of an occupied cell of grid part p, each cell taken as its box (grown by the
  * margin)? 0: no; 1: its sphere touches one and it has no triangles to tell (FCL decides); 2: a
@@ -394,15 +412,10 @@ static int leaf_touches_cells(const Model *m, const double *t, int n, int p, con
         return 1; /* a grid cropped to the workspace may leave out voxels that reach */
     double local[3];
     unplace(pose, w, local);
-    long lo[3], hi[3], cells = 1;
-    for (int a = 0; a < 3; ++a) {
-        double l = floor((local[a] - r - origin[a]) / cell), h = floor((local[a] + r - origin[a]) / cell);
-        lo[a] = l < 0.0 ? 0 : (long)l;
-        hi[a] = h >= (double)shape[a] ? shape[a] - 1 : (long)h;
-        if (hi[a] < lo[a])
-            return 0; /* beyond the grid: nothing is occupied there */
-        cells *= hi[a] - lo[a] + 1;
-    }
+    long lo[3], hi[3];
+    const long cells = cells_met(local, r, origin, cell, shape, lo, hi);
+    if (!cells)
+        return 0; /* beyond the grid: nothing is occupied there */
     if (cells > MAX_CELLS)
         return 1;
     const int check_triangles = m->node_tri_count[n] > 0;
@@ -695,13 +708,8 @@ static inline int sphere_touches_grid(const Model *m, int p, const double *w, do
     const int32_t *shape = m->grid_level_shape + 3 * (g * MF_GRID_LEVELS + level);
     const uint8_t *occupied = m->grid_occ[g * MF_GRID_LEVELS + level];
     long lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) {
-        double l = floor((local[a] - r - origin[a]) / cell), h = floor((local[a] + r - origin[a]) / cell);
-        lo[a] = l < 0.0 ? 0 : (long)l;
-        hi[a] = h >= (double)shape[a] ? shape[a] - 1 : (long)h;
-        if (hi[a] < lo[a])
-            return 0; /* beyond the grid: nothing is occupied there */
-    }
+    if (!cells_met(local, r, origin, cell, shape, lo, hi))
+        return 0; /* beyond the grid: nothing is occupied there */
     const double half = 0.5 * cell, reach2 = (r + 1e-9) * (r + 1e-9);
     for (long i = lo[0]; i <= hi[0]; ++i)
         for (long j = lo[1]; j <= hi[1]; ++j)
