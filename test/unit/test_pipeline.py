@@ -362,6 +362,40 @@ def test_wpc_sees_the_barrier_and_clears_it_where_npc_does_not(cell, env):
     assert clears(truth, seen.trajectory.positions)
 
 
+def test_a_straight_approach_blocked_from_the_solution_reached_is_planned_from_another(cell, env):
+    server = MotionPipeline.from_file(PIPELINE)
+    group = env.planning.group
+    goal = resolve(server.config.moves["goal"], group, env.frames).pose
+    pregoal = goal @ transform(None, (0.0, 0.0, -0.1))  # 10 cm back along the tool's z, as PointCloudPregoal puts it
+    # start beside one IK solution of the pregoal: the plan is the straight line to it, no search
+    solutions = group.ik(pregoal, max_solutions=16).solutions
+    free = [q for q in solutions if env.planning.cartesian_path(goal, start=q).fraction == 1.0]
+    assert len(free) >= 2
+    near = free[0]
+    env.scene.set_robot_state(dict(zip(group.joint_names, near + 0.02)))
+    first = env.planning.plan_to_pose(pregoal, timed=False)
+    assert first and len(first.path) == 2 and np.allclose(first.path[-1], near), first.message
+    q = env.planning.cartesian_path(goal, start=first.path[-1]).path[-1]
+    wrist = env.scene.body.tree.link_poses(dict(zip(group.joint_names, q)))["wrist_1_link"][:3, 3]
+    # a snag where that solution's wrist ends: its straight approach is blocked, others' are not
+    snag = make_object("snag", [(Box((0.06, 0.06, 0.06)), np.eye(4))], transform(None, tuple(wrist)))
+    env.scene.add_object(snag)
+    assert env.planning.plan_to_pose(pregoal, timed=False).path[-1] == pytest.approx(first.path[-1])  # still reached
+    assert env.planning.cartesian_path(goal, start=first.path[-1]).fraction < 1.0
+    steps = [{"PointCloudPregoal": {"offset": 0.1}}, {"Planning": {"planning_time": 2.0}}]
+    pipeline = MotionPipeline(pipeline_from_dict({"pipeline": steps, "moves": read_yaml(PIPELINE)["moves"]}, "p.yaml"))
+    result = pipeline.run(MoveRequest(mode="WPC", move="goal", execute=False), env)  # WPC: the pregoal runs
+    assert result, result.message
+    positions = result.trajectory.positions
+    _, body, allowed = cell
+    truth = PlanningScene(body, allowed)
+    truth.add_objects([make_object("crate", [(CRATE.shape, np.eye(4))], CRATE.pose), snag])
+    assert clears(CollisionChecker(body, truth.snapshot(), group.chain), positions)
+    position, _ = pose_error(group.fk(positions[-1]), goal)
+    assert position < 1e-4
+    assert not np.allclose(positions[-1], q, atol=1e-3)  # another solution's line
+
+
 @pytest.mark.parametrize(
     "request_, code",
     [

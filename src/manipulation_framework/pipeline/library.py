@@ -266,23 +266,50 @@ class Planning(Heuristic):
         first = ways[0] if ways else state.target.pose
         result = planning.plan_to_pose(first, timed=not ways)  # with a straight approach: timed once, whole
         if result and ways:
-            result = self._straight(planning, result, [*ways[1:], state.target.pose])
+            lines = [*ways[1:], state.target.pose]
+            straight = self._straight(planning, result, lines)
+            # blocked from the IK solution the plan reached: plan to those it is free from
+            result = straight if straight else self._through(planning, first, lines, straight.message)
         if not result:
             raise CodedError(result.code, f"planning failed: {result.message}")
         state.plan, state.trajectory = result, result.trajectory
         state.notes["planner"] = result.planner
 
     @staticmethod
-    def _straight(planning: PlanningContext, result: PlanResult, poses: list[np.ndarray]) -> PlanResult:
-        """The joint plan, then straight lines through `poses`, timed as one trajectory."""
-        checker = planning.checker()
-        path = result.path
+    def _lines(planning: PlanningContext, q: np.ndarray, poses: list[np.ndarray]) -> tuple[np.ndarray | None, str]:
+        """The straight lines from configuration q through `poses` (their states, q first), or None and why not."""
+        checker, path = planning.checker(), q[None]
         for pose in poses:
             line = planning.cartesian_path(pose, start=path[-1], checker=checker)
             if line.fraction < 1.0:
-                return PlanResult(Code.PLANNING_FAILED, f"the straight final approach is blocked: {line.message}")
+                return None, f"the straight final approach is blocked: {line.message}"
             path = np.vstack([path, line.path[1:]])
-        return replace(result, path=path, trajectory=planning.parameterize(path, checker))
+        return path, ""
+
+    @classmethod
+    def _straight(cls, planning: PlanningContext, result: PlanResult, poses: list[np.ndarray]) -> PlanResult:
+        """The joint plan, then straight lines through `poses`, timed as one trajectory."""
+        lines, why = cls._lines(planning, result.path[-1], poses)
+        if lines is None:
+            return PlanResult(Code.PLANNING_FAILED, why)
+        path = np.vstack([result.path, lines[1:]])
+        return replace(result, path=path, trajectory=planning.parameterize(path, planning.checker()))
+
+    @classmethod
+    def _through(cls, planning: PlanningContext, first: np.ndarray, poses: list[np.ndarray], why: str) -> PlanResult:
+        """A joint plan to one of the IK solutions of `first` from which the straight lines through `poses`
+        are free, then those lines, timed as one trajectory (`why`: the first solution's refusal)."""
+        solutions = planning.group.ik(first, max_solutions=16).solutions
+        free = planning.checker().valid_states(solutions) if len(solutions) else np.zeros(0, dtype=bool)
+        lines = {k: cls._lines(planning, solutions[k], poses)[0] for k in np.nonzero(free)[0].tolist()}
+        usable = [k for k, path in lines.items() if path is not None]
+        if not usable:
+            return PlanResult(Code.PLANNING_FAILED, f"{why}, and from every other IK solution of its first pose")
+        result = planning.plan_to_joints(solutions[usable], timed=False)
+        if not result:
+            return result
+        path = np.vstack([result.path, lines[usable[result.goal_index]][1:]])
+        return replace(result, path=path, trajectory=planning.parameterize(path, planning.checker()))
 
 
 @HEURISTICS.register
