@@ -269,7 +269,9 @@ class Planning(Heuristic):
             lines = [*ways[1:], state.target.pose]
             straight = self._straight(planning, result, lines)
             # blocked from the IK solution the plan reached: plan to those it is free from
-            result = straight if straight else self._through(planning, first, lines, straight.message)
+            if not straight:
+                straight = self._through(planning, first, lines, straight.message, result.path[-1])
+            result = straight
         if not result:
             raise CodedError(result.code, f"planning failed: {result.message}")
         state.plan, state.trajectory = result, result.trajectory
@@ -296,11 +298,15 @@ class Planning(Heuristic):
         return replace(result, path=path, trajectory=planning.parameterize(path, planning.checker()))
 
     @classmethod
-    def _through(cls, planning: PlanningContext, first: np.ndarray, poses: list[np.ndarray], why: str) -> PlanResult:
+    def _through(
+        cls, planning: PlanningContext, first: np.ndarray, poses: list[np.ndarray], why: str, blocked: np.ndarray
+    ) -> PlanResult:
         """A joint plan to one of the IK solutions of `first` from which the straight lines through `poses`
-        are free, then those lines, timed as one trajectory (`why`: the first solution's refusal)."""
+        are free, then those lines, timed as one trajectory (`why`: the refusal from `blocked`, the
+        solution the first plan reached, whose lines are not tried again)."""
         solutions = planning.group.ik(first, max_solutions=16).solutions
         free = planning.checker().valid_states(solutions) if len(solutions) else np.zeros(0, dtype=bool)
+        free &= np.any(np.abs(solutions - blocked) > 1e-9, axis=1) if len(solutions) else free
         lines = {k: cls._lines(planning, solutions[k], poses)[0] for k in np.nonzero(free)[0].tolist()}
         usable = [k for k, path in lines.items() if path is not None]
         if not usable:
